@@ -1,0 +1,159 @@
+"""Gait metrics over one full stride: speed, timing, footfalls, GRF shape.
+
+Units: time in sqrt(l0/g), length in l0, speed in sqrt(g l0), force in M g,
+energy in M g l0 (MODELS.md §0).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import simpson
+from scipy.signal import find_peaks
+
+from .poincare import MapFailure, PoincareMap
+from .stride import stride_trajectory
+
+HUMP_PROMINENCE = 0.01  # of the leg's peak vertical force
+
+
+@dataclass(frozen=True)
+class Footfall:
+    """One stance interval of a leg within the stride, times in [0, T).
+
+    ``liftoff < touchdown`` means the stance wraps around the stride's start.
+    """
+
+    leg: str
+    touchdown: float
+    liftoff: float
+
+    def duration(self, stride_time: float) -> float:
+        return (self.liftoff - self.touchdown) % stride_time or (
+            stride_time if self.liftoff == self.touchdown else 0.0)
+
+
+@dataclass(frozen=True)
+class GaitMetrics:
+    stride_time: float
+    stride_length: float
+    speed: float
+    energy: float
+    footfalls: tuple[Footfall, ...]
+    duty_factors: dict[str, float]
+    phase: np.ndarray                 # normalised stride time grid t/T
+    vertical_grf: dict[str, np.ndarray]  # per leg on ``phase``
+    humps: dict[str, int]
+    mean_vertical_grf: float          # stride mean of the total vertical GRF (= 1)
+    energy_drift: float               # max |E(t) - E(0)| / |E(0)| over the stride
+
+
+def _legs(pmap: PoincareMap) -> tuple[str, ...]:
+    return tuple(n[len("phase_"):] for n in pmap.spec.discrete_names if n.startswith("phase_"))
+
+
+def _segments(t: np.ndarray) -> list[slice]:
+    """Index ranges between repeated time samples (the event points)."""
+    cuts = np.flatnonzero(np.diff(t) <= 0.0) + 1
+    bounds = np.concatenate([[0], cuts, [t.size]])
+    return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b - a >= 2]
+
+
+def _footfalls(legs, traj, T) -> list[Footfall]:
+    stance_code = 2.0
+    out = []
+    for i, leg in enumerate(legs):
+        col = traj.discrete_names.index(f"phase_{leg}")
+        ph0 = traj.z[0, col] == stance_code
+        tds = [e.t for e in traj.events if e.name == f"touchdown_{leg}" and e.t < T - 1e-12]
+        los = [e.t for e in traj.events if e.name == f"liftoff_{leg}" and e.t < T - 1e-12]
+        trans = sorted([(t, 1) for t in tds] + [(t, 0) for t in los])
+        in_stance = ph0
+        # the leg whose touch-down is the section starts its stance at t = 0
+        start = 0.0 if ph0 else None
+        wrap_lo = None
+        first_lo_pending = ph0 and not _touched_at_section(traj, leg)
+        if first_lo_pending:
+            start = None
+        for t, kind in trans:
+            if kind == 1:
+                start = t
+                in_stance = True
+            else:
+                if start is None:
+                    wrap_lo = t
+                else:
+                    out.append(Footfall(leg, start, t))
+                start = None
+                in_stance = False
+        if in_stance and start is not None:
+            out.append(Footfall(leg, start, wrap_lo if wrap_lo is not None else T))
+        elif wrap_lo is not None:
+            out.append(Footfall(leg, start if start is not None else 0.0, wrap_lo))
+    return out
+
+
+def _touched_at_section(traj, leg) -> bool:
+    """The right leg's touch-down defines the section (MODELS.md B7)."""
+    return leg == "r"
+
+
+def _count_humps(t, g, stances) -> int:
+    """Most local maxima of the vertical GRF in any one stance of the leg
+    (prominence above HUMP_PROMINENCE of the peak)."""
+    peak = float(g.max()) if g.size else 0.0
+    best = 0
+    for f in stances:
+        if f.liftoff > f.touchdown:
+            sel = (t >= f.touchdown) & (t <= f.liftoff)
+            seg = g[sel]
+        else:  # wraps around the stride start: [td, T) then [0, lo]
+            seg = np.concatenate([g[t >= f.touchdown], g[t <= f.liftoff]])
+        if seg.size < 3 or peak <= 0:
+            continue
+        pk, _ = find_peaks(np.concatenate([[0.0], seg, [0.0]]), prominence=HUMP_PROMINENCE * peak)
+        best = max(best, len(pk))
+    return best
+
+
+def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int = 2000) -> GaitMetrics:
+    """Metrics of the (periodic) gait through section state z over one full stride."""
+    z = np.asarray(z, float)
+    r = pmap(z)
+    if not r.outcome.ok:
+        raise MapFailure(r.outcome)
+    T_est = r.time * (2 if pmap.pattern.half_stride else 1)
+    traj = stride_trajectory(pmap, z, 1, dt_out=T_est / samples_per_stride)
+    if not traj.outcome.ok:
+        raise MapFailure(traj.outcome)
+    T = traj.t_end
+    L = float(traj.state("x")[-1])
+    mod = importlib.import_module(pmap.spec.module)
+    legs = _legs(pmap)
+    grf = np.zeros((traj.t.size, len(legs)))
+    energies = np.zeros(traj.t.size)
+    buf = np.zeros(len(legs))
+    for k in range(traj.t.size):
+        mod.vertical_grf(traj.y[k], traj.z[k], pmap.p, buf)
+        grf[k] = buf
+        energies[k] = mod.energy(traj.y[k], traj.z[k], pmap.p)
+    # Simpson's rule on each smooth piece between events
+    impulse = sum(simpson(grf[s].sum(axis=1), x=traj.t[s]) for s in _segments(traj.t))
+    feet = _footfalls(legs, traj, T)
+    duty = {leg: sum(f.duration(T) for f in feet if f.leg == leg) / T for leg in legs}
+    phase = np.linspace(0.0, 1.0, n_grf)
+    # for duplicate times (events) np.interp uses the later sample; use the
+    # mean of the two one-sided values only at exact event phases
+    tn = traj.t / T
+    curves = {leg: np.interp(phase, tn, grf[:, i]) for i, leg in enumerate(legs)}
+    humps = {leg: _count_humps(traj.t, grf[:, i], [f for f in feet if f.leg == leg])
+             for i, leg in enumerate(legs)}
+    e0 = energies[0]
+    return GaitMetrics(
+        stride_time=T, stride_length=L, speed=L / T, energy=float(e0),
+        footfalls=tuple(feet), duty_factors=duty, phase=phase, vertical_grf=curves,
+        humps=humps, mean_vertical_grf=float(impulse / T),
+        energy_drift=float(np.max(np.abs(energies - e0)) / abs(e0)),
+    )

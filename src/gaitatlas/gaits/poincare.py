@@ -1,0 +1,233 @@
+"""Poincaré (stride) maps of the biped's footfall patterns (MODELS.md M4, B7, B8)."""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from gaitatlas.hybrid.compile import load_kernel
+from gaitatlas.hybrid.model import ParameterError
+from gaitatlas.hybrid.simulate import check_tolerances, model_spec
+from gaitatlas.hybrid.status import (
+    BAD_START,
+    ENGINE_REASONS,
+    MODEL_FAILURE,
+    STOPPED,
+    Outcome,
+)
+from gaitatlas.hybrid.trajectory import Event, Trajectory
+
+from .patterns import SECTION_REASONS, Pattern, get_pattern
+
+SECTION_MODULES = {"biped": "gaitatlas.gaits.sections.biped"}
+DEFAULT_ARM_TOLERANCE = 1e-6
+DEFAULT_PLACEMENT_TOLERANCE = 0.05
+
+
+class MapFailure(RuntimeError):
+    """A map evaluation that did not reach its section; carries the outcome."""
+
+    def __init__(self, outcome: Outcome):
+        super().__init__(outcome.reason)
+        self.outcome = outcome
+
+
+@dataclass(frozen=True)
+class MapResult:
+    """P(z) with the stride (or half-stride) time and length and the outcome."""
+
+    z: np.ndarray
+    time: float
+    length: float
+    outcome: Outcome
+    n_events: int
+    n_steps: int
+
+
+class PoincareMap:
+    """The section-to-section map of one model and footfall pattern.
+
+    ``P = PoincareMap("biped", "asymmetric-double-stance")``; ``P(z)`` maps the
+    reduced section coordinates ``z`` (order ``P.keys``) to the next section
+    (after relabelling for half-stride patterns). Integration tolerances
+    ``rtol``/``atol`` are those of the compiled DOP853 engine.
+    """
+
+    def __init__(
+        self,
+        model: str = "biped",
+        pattern: str | Pattern = "symmetric-single-stance",
+        params: Mapping[str, float] | None = None,
+        *,
+        rtol: float = 1e-10,
+        atol: float = 1e-10,
+        t_max: float = 50.0,
+        max_events: int = 64,
+        arm_tolerance: float = DEFAULT_ARM_TOLERANCE,
+        placement_tolerance: float = DEFAULT_PLACEMENT_TOLERANCE,
+    ):
+        self.spec = model_spec(model)
+        if self.spec.name not in SECTION_MODULES:
+            raise ParameterError(f"model {self.spec.name} has no Poincaré section")
+        self.pattern = get_pattern(pattern)
+        self.model_module = importlib.import_module(self.spec.module)
+        self.p = self.spec.params(params)
+        check_tolerances(rtol, atol)
+        if not (t_max > 0 and np.isfinite(t_max)):
+            raise ParameterError(f"t_max={t_max:g} must be positive and finite")
+        if max_events < 2:
+            raise ParameterError(f"max_events={max_events} must be >= 2")
+        if not (0 <= arm_tolerance < 0.1):
+            raise ParameterError(f"arm_tolerance={arm_tolerance:g} is outside [0, 0.1)")
+        self.rtol, self.atol, self.t_max, self.max_events = rtol, atol, t_max, max_events
+        if not (0 <= placement_tolerance < 0.5):
+            raise ParameterError(
+                f"placement_tolerance={placement_tolerance:g} is outside [0, 0.5)")
+        self.cfg = np.array([float(self.pattern.code), float(arm_tolerance),
+                             float(placement_tolerance)])
+        self.kernel = load_kernel(self.spec.module, SECTION_MODULES[self.spec.name])
+        n_state = self.model_module.N_STATE
+        n_disc = self.model_module.N_DISC
+        self._ev_t = np.empty(max_events)
+        self._ev_k = np.empty(max_events, np.int64)
+        self._ev_y = np.empty((max_events, n_state))
+        self._ev_z = np.empty((max_events, n_disc))
+        self._info = np.zeros(8)
+
+    # -- basic properties -------------------------------------------------
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return self.pattern.keys
+
+    @property
+    def params(self) -> dict[str, float]:
+        return self.spec.params_dict(self.p)
+
+    @property
+    def dim(self) -> int:
+        return len(self.pattern.keys)
+
+    def vector(self, state: Mapping[str, float]) -> np.ndarray:
+        """Reduced coordinates from a mapping of state keys (missing keys: 0)."""
+        unknown = set(state) - set(self.keys)
+        if unknown:
+            raise ParameterError(
+                f"unknown state key(s) {', '.join(sorted(unknown))} for pattern "
+                f"{self.pattern.name}; allowed: {', '.join(self.keys)}"
+            )
+        z = np.array([float(state.get(k, 0.0)) for k in self.keys])
+        if not np.all(np.isfinite(z)):
+            raise ParameterError("state values must be finite numbers")
+        return z
+
+    def as_dict(self, z: np.ndarray) -> dict[str, float]:
+        return {k: float(v) for k, v in zip(self.keys, z)}
+
+    # -- evaluation -------------------------------------------------------
+    def _outcome(self) -> Outcome:
+        status = int(self._info[0])
+        mcode = int(self._info[1])
+        scode = int(self._info[2])
+        if status == BAD_START or scode:
+            reason = SECTION_REASONS.get(scode, f"section code {scode}")
+        elif status == MODEL_FAILURE:
+            reason = self.spec.failure_reason(mcode)
+        else:
+            reason = ENGINE_REASONS[status]
+        return Outcome(status, reason, mcode, scode)
+
+    def __call__(self, z) -> MapResult:
+        z = np.ascontiguousarray(z, dtype=float)
+        if z.shape != (self.dim,):
+            raise ParameterError(
+                f"section state has {z.size} values; pattern {self.pattern.name} needs "
+                f"{self.dim} ({', '.join(self.keys)})"
+            )
+        out = np.zeros(self.dim)
+        self.kernel.poincare_map(
+            z, self.p, self.cfg, self.rtol, self.atol, self.t_max, self.max_events, out,
+            self._info, self._ev_t, self._ev_k, self._ev_y, self._ev_z,
+        )
+        return MapResult(out, float(self._info[3]), float(self._info[7]), self._outcome(),
+                         int(self._info[4]), int(self._info[5]))
+
+    def image(self, z) -> np.ndarray:
+        """P(z), raising :class:`MapFailure` if the map is undefined at z."""
+        r = self(z)
+        if not r.outcome.ok:
+            raise MapFailure(r.outcome)
+        return r.z
+
+    def jacobian(self, z, step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+        """Central finite-difference Jacobian ∂P/∂z (M7) and P(z).
+
+        Step h_j = step * max(1, |z_j|); truncation error O(h²), rounding error
+        O(tol / h): with rtol = atol = 1e-10 the default 1e-6 balances the two
+        near 1e-4 … 1e-5 absolute accuracy of the entries at worst, typically
+        far better. Raises :class:`MapFailure` when a perturbed map fails.
+        """
+        if not (1e-12 < step < 1e-1):
+            raise ParameterError(f"step={step:g} is outside its allowed range (1e-12, 0.1)")
+        z = np.ascontiguousarray(z, dtype=float)
+        jac = np.zeros((self.dim, self.dim))
+        center = np.zeros(self.dim)
+        code = self.kernel.map_jacobian(
+            z, self.p, self.cfg, self.rtol, self.atol, self.t_max, self.max_events, step, jac,
+            center, self._info,
+        )
+        if code != 0:
+            outcome = self._outcome()
+            if code >= 2:
+                j = (code - 2) // 2
+                outcome = Outcome(outcome.status,
+                                  f"{outcome.reason} (at the perturbed {self.keys[j]})",
+                                  outcome.model_code, outcome.section_code)
+            raise MapFailure(outcome)
+        return jac, center
+
+    # -- full states, energy and trajectories -----------------------------
+    def full_state(self, z) -> tuple[np.ndarray, np.ndarray]:
+        """The engine's (y, z_discrete) at the section for reduced coordinates z."""
+        z = np.ascontiguousarray(z, dtype=float)
+        y = np.zeros(self.model_module.N_STATE)
+        d = np.zeros(self.model_module.N_DISC)
+        code = self.kernel.section_start(z, self.p, self.cfg, y, d)
+        if code != 0:
+            raise ParameterError(SECTION_REASONS.get(code, f"section code {code}"))
+        return y, d
+
+    def energy(self, z) -> float:
+        """Total energy (M g l0) of the section state z."""
+        y, d = self.full_state(z)
+        return float(self.model_module.energy(y, d, self.p))
+
+    def trajectory(self, z, dt_out: float = 0.005) -> Trajectory:
+        """The recorded trajectory of one map application from z (no relabelling)."""
+        y, d = self.full_state(z)
+        mod = self.model_module
+        n_cap = 2 * self.max_events + 4 + int(self.t_max / dt_out) + 1
+        out_t = np.empty(n_cap)
+        out_y = np.empty((n_cap, mod.N_STATE))
+        out_z = np.empty((n_cap, mod.N_DISC))
+        ev_t = np.empty(self.max_events)
+        ev_k = np.empty(self.max_events, np.int64)
+        ev_y = np.empty((self.max_events, mod.N_STATE))
+        ev_z = np.empty((self.max_events, mod.N_DISC))
+        stop_event, stop_count = self.kernel.section_stop(self.cfg)
+        status, mcode, t_end, n_ev, n_out, n_steps, n_rhs = self.kernel.integrate(
+            0.0, y, d, self.p, self.t_max, self.rtol, self.atol, np.inf, stop_event, stop_count,
+            ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z,
+        )
+        reason = self.spec.failure_reason(mcode) if status == MODEL_FAILURE else ENGINE_REASONS[status]
+        names = self.spec.event_names
+        evs = [Event(float(ev_t[i]), int(ev_k[i]), names[int(ev_k[i])], ev_y[i].copy(), ev_z[i].copy())
+               for i in range(n_ev)]
+        return Trajectory(out_t[:n_out].copy(), out_y[:n_out].copy(), out_z[:n_out].copy(), evs,
+                          Outcome(int(status), reason, int(mcode)), self.spec.state_names,
+                          self.spec.discrete_names, int(n_steps), int(n_rhs))
+
+
+__all__ = ["PoincareMap", "MapResult", "MapFailure", "STOPPED"]

@@ -1,0 +1,148 @@
+"""Scans along bouncing in place: where Floquet multipliers cross ±1.
+
+Bouncing in place of a footfall pattern (all legs vertical, ẋ = 0) is a
+periodic orbit for every touch-down speed ẏ0 < 0 (MODELS.md B8). By the
+fore–aft mirror symmetry the monodromy matrix splits into the ẏ row/column
+(the family direction, multiplier +1) and an odd block in the other
+coordinates; a bifurcation is where an eigenvalue of the odd block crosses +1
+(a new branch, e.g. forward hopping) or −1 (period doubling). The scan tracks
+det(J_odd ∓ I) on a grid of ẏ0 and refines every sign change by Brent's method.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+from scipy.optimize import brentq
+
+from gaitatlas.hybrid.model import ParameterError
+
+from .poincare import MapFailure, PoincareMap
+
+
+@dataclass(frozen=True)
+class Crossing:
+    yd0: float
+    multiplier: int
+    eigenvector: dict[str, float]
+    eigenvalue: complex
+
+
+@dataclass
+class ScanResult:
+    pattern: str
+    end_yd0: float
+    end_reason: str
+    crossings: list[Crossing] = field(default_factory=list)
+    grid: np.ndarray | None = None
+    fd_step: float = 1e-6
+
+    def as_dict(self) -> dict:
+        return {
+            "pattern": self.pattern,
+            "end": {"yd0": self.end_yd0, "reason": self.end_reason},
+            "crossings": [
+                {"yd0": c.yd0, "multiplier": c.multiplier, "eigenvector": c.eigenvector}
+                for c in self.crossings
+            ],
+            "fd_step": self.fd_step,
+        }
+
+
+def in_place_state(pmap: PoincareMap, yd0: float) -> np.ndarray:
+    return pmap.vector({"yd": yd0})
+
+
+def _odd_block(pmap: PoincareMap, yd0: float, step: float) -> np.ndarray:
+    jac, _ = pmap.jacobian(in_place_state(pmap, yd0), step)
+    keep = [i for i, k in enumerate(pmap.keys) if k != "yd"]
+    return jac[np.ix_(keep, keep)]
+
+
+def find_in_place_end(pmap: PoincareMap, tol: float = 1e-10) -> tuple[float, str]:
+    """The touch-down speed ẏ0 < 0 where bouncing in place stops existing, and why."""
+    ok = -1e-3
+    bad = -1.0
+    reason = ""
+    while True:
+        r = pmap(in_place_state(pmap, bad))
+        if not r.outcome.ok:
+            reason = r.outcome.reason
+            break
+        ok = bad
+        bad *= 2.0
+        if bad < -1e4:
+            raise MapFailure(r.outcome)
+    while ok - bad > tol:
+        mid = 0.5 * (ok + bad)
+        r = pmap(in_place_state(pmap, mid))
+        if r.outcome.ok:
+            ok = mid
+        else:
+            bad = mid
+            reason = r.outcome.reason
+    return ok, reason
+
+
+def scan_in_place(
+    model: str = "biped",
+    pattern: str = "asymmetric-double-stance",
+    params: Mapping[str, float] | None = None,
+    *,
+    points: int = 400,
+    yd_start: float = -0.02,
+    xtol: float = 1e-8,
+    fd_step: float = 1e-6,
+) -> ScanResult:
+    """Every ẏ0 in [end, yd_start] where a multiplier of the odd block crosses ±1.
+
+    ``points`` grid points (uniform in ẏ0) bracket the sign changes, each
+    refined by Brent's method to ``xtol``. Crossings closer than the grid
+    spacing to one another can be missed; raise ``points`` to check.
+    """
+    if points < 10:
+        raise ParameterError(f"points={points} must be >= 10")
+    if not yd_start < 0:
+        raise ParameterError(f"yd_start={yd_start:g} must be negative (a downward touch-down)")
+    pmap = PoincareMap(model, pattern, params)
+    end, reason = find_in_place_end(pmap)
+    if end > yd_start:
+        raise ParameterError(f"yd_start={yd_start:g} lies beyond the family's end at {end:g}")
+    margin = 1e-5 * abs(end)
+    grid = np.linspace(yd_start, end + margin, points)
+    m = len(pmap.keys) - 1
+    eye = np.eye(m)
+
+    def tests(yd):
+        J = _odd_block(pmap, yd, fd_step)
+        return np.linalg.det(J - eye), np.linalg.det(J + eye)
+
+    vals = []
+    for k, yd in enumerate(grid):
+        try:
+            vals.append(tests(yd))
+        except MapFailure:
+            # a perturbed map fails this close to full compression: stop here
+            grid = grid[:k]
+            break
+    vals = np.array(vals)
+    crossings: list[Crossing] = []
+    for col, mult in ((0, 1), (1, -1)):
+        f = vals[:, col]
+        for i in np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0):
+            a, b = grid[i], grid[i + 1]
+            root = brentq(lambda yd: tests(yd)[col], a, b, xtol=xtol, rtol=1e-15)
+            J = _odd_block(pmap, root, fd_step)
+            w, V = np.linalg.eig(J)
+            j = int(np.argmin(np.abs(w - mult)))
+            v = np.real(V[:, j])
+            v /= np.linalg.norm(v)
+            if v[np.argmax(np.abs(v))] < 0:
+                v = -v
+            keys = [k for k in pmap.keys if k != "yd"]
+            crossings.append(Crossing(float(root), mult, {k: float(x) for k, x in zip(keys, v)},
+                                      complex(w[j])))
+    crossings.sort(key=lambda c: -c.yd0)
+    return ScanResult(pmap.pattern.name, float(end), reason, crossings, grid, fd_step)

@@ -1,0 +1,169 @@
+"""Poincaré sections of the ``biped`` (MODELS.md B7, B8): right touch-down, x = 0.
+
+The reduced coordinates at the section are
+
+- single-stance start (only r in stance):  zr = (ẋ, ẏ, α_r, α_l, α̇_l)
+- double-stance start (l also in stance):  zr = (ẋ, ẏ, α_l, α_r)
+
+with y = cos α_r, the right foot at sin α_r, α̇_r from stance kinematics (B4)
+and, for a double-stance start, the left foot at s_l = y tan α_l.
+
+``cfg`` = [pattern, arm_tolerance, placement_tolerance]. Patterns (B8):
+
+0 symmetric-single-stance   half stride to the next left touch-down, relabel;
+                            the right leg is locked after its lift-off.
+1 asymmetric-double-stance  full stride to the next right touch-down; the left
+                            leg is in stance then, or about to land.
+2 symmetric-double-stance   half stride to the next left touch-down, relabel;
+                            the right leg is in stance then, or about to land.
+3 symmetric-single-double-stance
+                            half stride to the first left touch-down that
+                            begins a double-stance phase (right in stance),
+                            relabel; left touch-downs while the right leg is in
+                            the air do not end it.
+
+A swing leg that starts with its foot at or below the ground is unarmed (B6);
+"at" means within ``arm_tolerance`` (default 1e-6 l0). The tolerance makes the
+map smooth at in-place orbits, where the swing foot is exactly at ground level
+and a finite-difference perturbation of α_l would raise it by O(h²) and make it
+touch down at once.
+
+Double-stance sections place the other leg's foot at s = y tan α (B7): exact
+when it is in stance, and first-order exact when it lands at nearly the same
+instant (hopping, where the two legs land together). So at the end of a
+double-stance map the other leg may be in stance (its angle from its foot) or
+still in the air with its foot within ``placement_tolerance`` (default 0.05
+l0) of the ground (its swing angle); a foot higher than that breaks the
+footfall sequence. For pattern 3 a left touch-down ends the map when the right
+leg is in stance or its foot is within ``arm_tolerance`` of the ground.
+
+In-place orbits (B8): for patterns 1–3 bouncing in place with vertical legs is
+two-legged hopping in place (both legs land and lift off together), for
+pattern 0 it is running in place (one leg in stance, the other passing through
+the ground unarmed). For pattern 3 the half stride is one hop; the footfalls of
+4-beat hopping and walking appear only off the in-place orbit, where the
+right leg's lift-off separates from the left's.
+"""
+
+import numpy as np
+from numba import njit
+
+from gaitatlas.models.biped import (
+    AL, ALD, AR, ARD, ARMED, CONTACT_TOL, FOOT, LOCK, PHASE, STANCE,
+    STOP_LEFT_TD, STOP_LEFT_TD_RIGHT_STANCE, STOP_RIGHT_TD, STOP_RULE,
+    TOUCHED, UNARMED, X, XD, Y, YD,
+)
+
+N_REDUCED = 5
+
+SYMMETRIC_SINGLE_STANCE = 0
+ASYMMETRIC_DOUBLE_STANCE = 1
+SYMMETRIC_DOUBLE_STANCE = 2
+SYMMETRIC_SINGLE_DOUBLE_STANCE = 3
+
+# section codes (> 0: the start or the end does not fit the section)
+BELOW_GROUND = 1
+RIGHT_NOT_IN_AIR = 2
+LEFT_NOT_IN_STANCE = 3
+RIGHT_NOT_IN_STANCE = 4
+BAD_LEG_ANGLE = 5
+BAD_LENGTH = 6
+
+
+@njit(cache=True)
+def is_single_stance(pattern):
+    return pattern == SYMMETRIC_SINGLE_STANCE
+
+
+@njit(cache=True)
+def section_stop(cfg):
+    return -1, 1  # the biped's stop rule lives in its discrete state
+
+
+@njit(cache=True)
+def section_start(zr, p, cfg, y, z):
+    pattern = int(cfg[0])
+    single = is_single_stance(pattern)
+    if single:
+        if zr.shape[0] != 5:
+            return BAD_LENGTH
+        xd, yd, ar, al, ald = zr[0], zr[1], zr[2], zr[3], zr[4]
+    else:
+        if zr.shape[0] != 4:
+            return BAD_LENGTH
+        xd, yd, al, ar = zr[0], zr[1], zr[2], zr[3]
+        ald = 0.0
+    if not (abs(ar) < 0.5 * np.pi) or not np.isfinite(xd) or not np.isfinite(yd):
+        return BELOW_GROUND
+    if not np.isfinite(al) or not np.isfinite(ald):
+        return BAD_LEG_ANGLE
+    yy = np.cos(ar)
+    sr = np.sin(ar)
+    y[X] = 0.0
+    y[Y] = yy
+    y[XD] = xd
+    y[YD] = yd
+    y[AR] = ar
+    y[ARD] = -xd * yy - sr * yd
+    y[AL] = al
+    z[:] = 0.0
+    z[PHASE + 1] = STANCE
+    z[FOOT + 1] = sr
+    if single:
+        y[ALD] = ald
+        z[PHASE] = UNARMED if yy - np.cos(al) <= cfg[1] else ARMED
+        z[LOCK + 1] = 1.0
+        z[STOP_RULE] = STOP_LEFT_TD
+    else:
+        if not (abs(al) < 0.5 * np.pi):
+            return BAD_LEG_ANGLE
+        sl = yy * np.tan(al)
+        z[PHASE] = STANCE
+        z[FOOT] = sl
+        y[ALD] = (-xd * yy - sl * yd) / (sl * sl + yy * yy)
+        if pattern == ASYMMETRIC_DOUBLE_STANCE:
+            z[STOP_RULE] = STOP_RIGHT_TD
+        elif pattern == SYMMETRIC_DOUBLE_STANCE:
+            z[STOP_RULE] = STOP_LEFT_TD
+        else:
+            z[STOP_RULE] = STOP_LEFT_TD_RIGHT_STANCE
+            z[CONTACT_TOL] = cfg[1]
+    z[TOUCHED] = 0.0
+    return 0
+
+
+@njit(cache=True)
+def section_end(y, z, p, cfg, zr_out):
+    """Pack the state at the terminal touch-down (relabelled for half strides).
+
+    Returns (section code, stride length); the stride length is x at the end
+    (half the stride for the symmetric patterns).
+    """
+    pattern = int(cfg[0])
+    stride = y[X]
+    zr_out[0] = y[XD]
+    zr_out[1] = y[YD]
+    if pattern == SYMMETRIC_SINGLE_STANCE:
+        if z[PHASE + 1] == STANCE:
+            return RIGHT_NOT_IN_AIR, stride
+        zr_out[2] = y[AL]
+        zr_out[3] = y[AR]
+        zr_out[4] = y[ARD]
+        return 0, stride
+    if pattern == ASYMMETRIC_DOUBLE_STANCE:
+        other, code = 0, LEFT_NOT_IN_STANCE
+    else:
+        other, code = 1, RIGHT_NOT_IN_STANCE
+    if z[PHASE + other] == STANCE:
+        other_angle = np.arctan2(z[FOOT + other] - y[X], y[Y])
+    elif y[Y] - np.cos(y[AL + other]) <= cfg[2]:
+        other_angle = y[AL + other]
+    else:
+        return code, stride
+    if other == 0:
+        zr_out[2] = other_angle
+        zr_out[3] = y[AR]
+    else:
+        zr_out[2] = other_angle
+        zr_out[3] = y[AL]
+    return 0, stride

@@ -1,0 +1,108 @@
+"""Full strides from (half-)stride maps: relabelling legs and chaining maps (M6).
+
+Relabelling works by the models' naming convention: every state, discrete
+state and event named ``*_l`` swaps with its ``*_r`` twin, and ``x`` and the
+``foot_*`` positions shift by the distance already covered.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitatlas.hybrid.status import Outcome
+from gaitatlas.hybrid.trajectory import Event, Trajectory
+
+from .poincare import MapFailure, PoincareMap
+
+
+def _swap_index(names: tuple[str, ...]) -> np.ndarray:
+    idx = np.arange(len(names))
+    for i, n in enumerate(names):
+        if n.endswith("_l") and n[:-2] + "_r" in names:
+            j = names.index(n[:-2] + "_r")
+            idx[i], idx[j] = j, i
+    return idx
+
+
+def _shift_columns(names: tuple[str, ...]) -> list[int]:
+    return [i for i, n in enumerate(names) if n == "x" or n.startswith("foot_")]
+
+
+def relabel(traj: Trajectory, dt: float, dx: float, event_names: tuple[str, ...],
+            swap: bool = True) -> Trajectory:
+    """The trajectory shifted by ``dt`` in time and ``dx`` in x, with legs
+    l↔r swapped when ``swap``."""
+    n_s, n_d, n_e = len(traj.state_names), len(traj.discrete_names), len(event_names)
+    si = _swap_index(traj.state_names) if swap else np.arange(n_s)
+    di = _swap_index(traj.discrete_names) if swap else np.arange(n_d)
+    ei = _swap_index(event_names) if swap else np.arange(n_e)
+    xs = _shift_columns(traj.state_names)
+    fs = _shift_columns(traj.discrete_names)
+    y = traj.y[:, si].copy()
+    z = traj.z[:, di].copy()
+    y[:, xs] += dx
+    z[:, fs] += dx
+    evs = []
+    for e in traj.events:
+        ey = e.y[si].copy()
+        ez = e.z[di].copy()
+        ey[xs] += dx
+        ez[fs] += dx
+        k = int(ei[e.index])
+        evs.append(Event(e.t + dt, k, event_names[k], ey, ez))
+    return Trajectory(traj.t + dt, y, z, evs, traj.outcome, traj.state_names,
+                      traj.discrete_names, traj.n_steps, traj.n_rhs)
+
+
+def concatenate(parts: list[Trajectory]) -> Trajectory:
+    t = np.concatenate([p.t for p in parts])
+    y = np.concatenate([p.y for p in parts])
+    z = np.concatenate([p.z for p in parts])
+    evs = [e for p in parts for e in p.events]
+    last = parts[-1]
+    return Trajectory(t, y, z, evs, last.outcome, last.state_names, last.discrete_names,
+                      sum(p.n_steps for p in parts), sum(p.n_rhs for p in parts))
+
+
+def stride_trajectory(pmap: PoincareMap, z, strides: int = 1, dt_out: float = 0.005) -> Trajectory:
+    """``strides`` full strides from section state z, as one trajectory.
+
+    A half-stride pattern chains two maps per stride, the second relabelled.
+    Ends early (with the failing map's outcome) if a map fails.
+    """
+    z = np.asarray(z, float)
+    maps_per_stride = 2 if pmap.pattern.half_stride else 1
+    parts: list[Trajectory] = []
+    t0 = 0.0
+    x0 = 0.0
+    mirrored = False
+    for _ in range(strides * maps_per_stride):
+        tr = pmap.trajectory(z, dt_out)
+        r = pmap(z)
+        tr = relabel(tr, t0, x0, pmap.spec.event_names, swap=mirrored)
+        parts.append(tr)
+        if not r.outcome.ok:
+            tr.outcome = r.outcome
+            break
+        t0 += r.time
+        x0 += r.length
+        z = r.z
+        if pmap.pattern.half_stride:
+            mirrored = not mirrored
+    return concatenate(parts)
+
+
+def full_stride_time_and_length(pmap: PoincareMap, z) -> tuple[float, float, np.ndarray]:
+    """Full-stride time and length and the state after one full stride."""
+    r = pmap(z)
+    if not r.outcome.ok:
+        raise MapFailure(r.outcome)
+    if not pmap.pattern.half_stride:
+        return r.time, r.length, r.z
+    r2 = pmap(r.z)
+    if not r2.outcome.ok:
+        raise MapFailure(r2.outcome)
+    return r.time + r2.time, r.length + r2.length, r2.z
+
+
+__all__ = ["stride_trajectory", "relabel", "concatenate", "full_stride_time_and_length", "Outcome"]

@@ -1,0 +1,101 @@
+"""The model interface: what a model file declares besides its compiled functions.
+
+A model is one module that defines numba-compiled ``rhs``, ``events``,
+``directions`` and ``handle`` (see :mod:`gaitatlas.hybrid._kernel_template`),
+the integer constants ``N_STATE``, ``N_DISC``, ``N_EVENTS`` and one
+:class:`ModelSpec` named ``SPEC`` with the names, parameters and failure
+reasons. Nothing generic lives in a model file.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+
+
+class ParameterError(ValueError):
+    """A parameter, state or option outside its allowed range."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One model parameter with its default and allowed open/closed range."""
+
+    name: str
+    default: float
+    low: float = -math.inf
+    high: float = math.inf
+    unit: str = "1"
+    doc: str = ""
+    low_inclusive: bool = False
+    high_inclusive: bool = False
+
+    def check(self, value: float) -> float:
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(f"parameter {self.name}={value!r} is not a number") from None
+        lo_ok = v >= self.low if self.low_inclusive else v > self.low
+        hi_ok = v <= self.high if self.high_inclusive else v < self.high
+        if not (math.isfinite(v) and lo_ok and hi_ok):
+            raise ParameterError(
+                f"parameter {self.name}={v:g} is outside its allowed range {self.range_text()}"
+            )
+        return v
+
+    def range_text(self) -> str:
+        lb = "[" if self.low_inclusive else "("
+        rb = "]" if self.high_inclusive else ")"
+        return f"{lb}{self.low:g}, {self.high:g}{rb}"
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """Names and metadata of a hybrid model (the compiled parts live beside it)."""
+
+    name: str
+    version: str
+    module: str
+    state_names: tuple[str, ...]
+    discrete_names: tuple[str, ...]
+    event_names: tuple[str, ...]
+    parameters: tuple[Parameter, ...]
+    failure_reasons: Mapping[int, str] = field(default_factory=dict)
+    doc: str = ""
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parameters)
+
+    def params(self, values: Mapping[str, float] | None = None, **kw: float) -> np.ndarray:
+        """Validated parameter vector from defaults overridden by ``values``/``kw``."""
+        given = dict(values or {})
+        given.update(kw)
+        unknown = set(given) - set(self.parameter_names)
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter(s) {', '.join(sorted(unknown))} for model {self.name}; "
+                f"known: {', '.join(self.parameter_names)}"
+            )
+        return np.array([p.check(given.get(p.name, p.default)) for p in self.parameters])
+
+    def params_dict(self, p: np.ndarray) -> dict[str, float]:
+        return {q.name: float(v) for q, v in zip(self.parameters, p)}
+
+    def event_index(self, name: str) -> int:
+        try:
+            return self.event_names.index(name)
+        except ValueError:
+            raise ParameterError(
+                f"unknown event {name!r} for model {self.name}; known: {', '.join(self.event_names)}"
+            ) from None
+
+    def failure_reason(self, code: int) -> str:
+        return self.failure_reasons.get(int(code), f"model failure code {int(code)}")
+
+
+def model_functions(module) -> tuple[Callable, Callable, Callable, Callable]:
+    return module.rhs, module.events, module.directions, module.handle

@@ -1,0 +1,67 @@
+"""Model ``bouncing_ball``: a point mass bouncing on rigid ground.
+
+The smallest hybrid system, used to test the engine against closed forms:
+y'' = -1 (units of g), impact when y crosses 0 downward, velocity reset
+ẏ⁺ = -e ẏ⁻ with restitution ``e``. With e = 1 it conserves E = ½ẏ² + y.
+State (y, ẏ); no discrete state besides a bounce counter.
+"""
+
+import numpy as np
+from numba import njit
+
+from gaitatlas.hybrid.model import ModelSpec, Parameter
+
+N_STATE = 2
+N_DISC = 1
+N_EVENTS = 2
+IMPACT = 0
+APEX = 1
+
+SPEC = ModelSpec(
+    name="bouncing_ball",
+    version="1",
+    module=__name__,
+    state_names=("y", "yd"),
+    discrete_names=("bounces",),
+    event_names=("impact", "apex"),
+    parameters=(
+        Parameter("e", 1.0, 0.0, 1.0, doc="coefficient of restitution",
+                  low_inclusive=True, high_inclusive=True),
+    ),
+)
+
+
+@njit(cache=True)
+def rhs(t, y, z, p, dydt):
+    dydt[0] = y[1]
+    dydt[1] = -1.0
+
+
+@njit(cache=True)
+def events(t, y, z, p, g):
+    g[IMPACT] = y[0]
+    g[APEX] = y[1]
+
+
+@njit(cache=True)
+def directions(z, p, d):
+    d[IMPACT] = -1
+    d[APEX] = -1
+
+
+@njit(cache=True)
+def handle(k, t, y, z, p):
+    if k == IMPACT:
+        y[1] = -p[0] * y[1]
+        z[0] += 1.0
+    return 0
+
+
+@njit(cache=True)
+def group_done(t, y, z, p):
+    return 0
+
+
+@njit(cache=True)
+def energy(y, z, p):
+    return 0.5 * y[1] * y[1] + y[0]
