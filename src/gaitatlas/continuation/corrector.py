@@ -1,0 +1,124 @@
+"""Tangents and the bordered Newton corrector shared by all algorithms.
+
+The corrector solves the square system
+
+    F(u) = 0,            (m-1 equations)
+    b . (u - u_ref) = sigma        (1 equation)
+
+for a border vector ``b`` (in pseudo-arclength continuation the previous unit
+tangent).  Its Jacobian is the bordered matrix ``[J; b^T]``, regular at every
+regular point of the curve *including folds* as long as ``b`` is not
+orthogonal to the curve.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from .problem import ContinuationProblem, ContinuationStop, EvaluationFailure
+
+
+class NewtonFailure(Exception):
+    """The corrector did not converge; the message says why."""
+
+
+def unit_tangent(J: np.ndarray, orient: Optional[np.ndarray] = None) -> np.ndarray:
+    """Unit null vector of the ``(m-1, m)`` Jacobian ``J`` (from its SVD).
+
+    If ``orient`` is given the sign is chosen so that ``t . orient > 0``.
+    """
+    _, _, vt = np.linalg.svd(J, full_matrices=True)
+    t = vt[-1].copy()
+    if orient is not None and float(t @ orient) < 0.0:
+        t = -t
+    return t
+
+
+def null_space(J: np.ndarray, k: int) -> np.ndarray:
+    """Orthonormal basis ``(m, k)`` of the k right singular vectors of smallest singular value."""
+    _, _, vt = np.linalg.svd(J, full_matrices=True)
+    return vt[-k:].T.copy()
+
+
+def left_null_vector(J: np.ndarray) -> np.ndarray:
+    """Unit left singular vector of ``J`` for its smallest singular value."""
+    u, _, _ = np.linalg.svd(J, full_matrices=True)
+    return u[:, -1].copy()
+
+
+def bordered_determinant(J: np.ndarray, t: np.ndarray) -> float:
+    """``det([J; t^T])`` divided by the product of the row norms, in ``[-1, 1]``.
+
+    Its sign flips at simple branch points, not at folds.  The normalisation
+    (Hadamard's inequality) makes the value independent of the scaling of the
+    equations and keeps it from over/underflowing for larger ``m``.
+    """
+    A = np.vstack([J, t[None, :]])
+    sign, logdet = np.linalg.slogdet(A)
+    if sign == 0.0:
+        return 0.0
+    norms = np.linalg.norm(A, axis=1)
+    if np.any(norms == 0.0):
+        return 0.0
+    return float(sign * np.exp(logdet - np.sum(np.log(norms))))
+
+
+def newton_correct(
+    problem: ContinuationProblem,
+    u_guess: np.ndarray,
+    border: np.ndarray,
+    u_ref: np.ndarray,
+    sigma: float,
+    tol: float,
+    max_iter: int,
+) -> tuple[np.ndarray, int]:
+    """Solve ``F(u) = 0, border . (u - u_ref) = sigma`` by Newton's method.
+
+    Converged when the max-norm of the full residual (F and the border
+    equation) is ``<= tol``.  Returns ``(u, iterations)``.  Raises
+    `NewtonFailure` on non-convergence within ``max_iter`` iterations,
+    divergence (residual grown by 1e6), a non-finite residual, a singular
+    bordered matrix or an `EvaluationFailure`; `ContinuationStop` propagates
+    with the offending point attached as ``exc.u``.
+    """
+    u = np.array(u_guess, dtype=float)
+    res0 = None
+    for it in range(max_iter + 1):
+        try:
+            r = problem.residual(u)
+        except EvaluationFailure as exc:
+            raise NewtonFailure(f"residual evaluation failed: {exc}") from exc
+        except ContinuationStop as exc:
+            if exc.u is None:
+                exc.u = u.copy()
+            raise
+        n = float(border @ (u - u_ref)) - sigma
+        res = max(float(np.max(np.abs(r))), abs(n))
+        if not np.isfinite(res):
+            raise NewtonFailure("non-finite residual")
+        if res <= tol:
+            return u, it
+        if res0 is None:
+            res0 = res
+        elif res > 1e6 * max(res0, tol):
+            raise NewtonFailure(f"diverged (residual {res:.3e} from {res0:.3e})")
+        if it == max_iter:
+            raise NewtonFailure(f"no convergence in {max_iter} iterations (residual {res:.3e})")
+        try:
+            J = problem.jacobian(u)
+        except EvaluationFailure as exc:
+            raise NewtonFailure(f"Jacobian evaluation failed: {exc}") from exc
+        except ContinuationStop as exc:
+            if exc.u is None:
+                exc.u = u.copy()
+            raise
+        try:
+            du = np.linalg.solve(np.vstack([J, border[None, :]]), -np.append(r, n))
+        except np.linalg.LinAlgError as exc:
+            raise NewtonFailure("singular bordered Jacobian") from exc
+        if not np.all(np.isfinite(du)):
+            raise NewtonFailure("non-finite Newton update")
+        u = u + du
+    raise AssertionError("unreachable")  # pragma: no cover
