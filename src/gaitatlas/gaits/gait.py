@@ -1,0 +1,113 @@
+"""``Gait``: a periodic gait, reproducible from what is stored (DESIGN.md).
+
+A gait is fixed by the model name and version, its parameters, the footfall
+pattern (which fixes the Poincaré section) and the section state z.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Mapping
+
+import numpy as np
+
+from .floquet import Floquet, classify_multipliers
+from .metrics import GaitMetrics, gait_metrics
+from .periodic import PeriodicSolution, find_periodic
+from .poincare import PoincareMap
+from .stride import stride_trajectory
+
+DEFAULT_FD_STEP = 1e-6
+
+
+@dataclass
+class Gait:
+    model: str
+    params: dict[str, float]
+    pattern: str
+    z: np.ndarray
+    model_version: str = ""
+    solution: PeriodicSolution | None = field(default=None, repr=False)
+
+    @cached_property
+    def pmap(self) -> PoincareMap:
+        return PoincareMap(self.model, self.pattern, self.params)
+
+    @property
+    def state(self) -> dict[str, float]:
+        return self.pmap.as_dict(self.z)
+
+    def simulate(self, strides: int = 1, dt_out: float = 0.005):
+        """The trajectory of ``strides`` full strides from the section state."""
+        return stride_trajectory(self.pmap, self.z, strides, dt_out)
+
+    def floquet(self, step: float = DEFAULT_FD_STEP) -> Floquet:
+        """Multipliers of the pattern's map (the half-stride map for symmetric
+        patterns), from a central-difference monodromy matrix with ``step``."""
+        J, _ = self.pmap.jacobian(self.z, step)
+        pat = self.pmap.pattern
+        return classify_multipliers(J, single_stance=pat.single_stance, fd_step=step,
+                                    half_stride=pat.half_stride)
+
+    def metrics(self) -> GaitMetrics:
+        return gait_metrics(self.pmap, self.z)
+
+    def to_dict(self, fd_step: float = DEFAULT_FD_STEP) -> dict:
+        """Machine-readable summary (the CLI's ``find --json``)."""
+        out = {
+            "model": self.model,
+            "model_version": self.model_version,
+            "params": dict(self.params),
+            "pattern": self.pattern,
+            "converged": bool(self.solution.converged) if self.solution else None,
+            "residual": float(self.solution.residual) if self.solution else None,
+            "iterations": int(self.solution.iterations) if self.solution else None,
+            "reason": self.solution.reason if self.solution else None,
+            "state": self.state,
+        }
+        try:
+            m = self.metrics()
+            fl = self.floquet(fd_step)
+        except Exception as exc:  # noqa: BLE001 - a failed evaluation is a result
+            from .poincare import MapFailure
+
+            if not isinstance(exc, MapFailure):
+                raise
+            out["reason"] = f"{out['reason']}; gait evaluation failed: {exc.outcome.reason}"
+            out["converged"] = False
+            return out
+        out.update({
+            "speed": m.speed,
+            "stride_time": m.stride_time,
+            "stride_length": m.stride_length,
+            "energy": m.energy,
+            "map": "half-stride" if fl.half_stride else "full-stride",
+            "fd_step": fl.fd_step,
+            "multipliers": [mu.as_pair() for mu in fl.multipliers],
+            "trivial_multipliers": [{"value": mu.as_pair(), "why": mu.why} for mu in fl.trivial],
+            "stable": fl.stable,
+            "footfalls": [{"leg": f.leg, "touchdown": f.touchdown, "liftoff": f.liftoff}
+                          for f in m.footfalls],
+            "duty_factors": m.duty_factors,
+            "grf_humps": m.humps,
+            "mean_vertical_grf": m.mean_vertical_grf,
+        })
+        return out
+
+
+def find_gait(
+    model: str,
+    pattern: str,
+    guess: Mapping[str, float],
+    *,
+    fix: str = "energy",
+    params: Mapping[str, float] | None = None,
+    tol: float = 1e-9,
+) -> Gait:
+    """Newton-correct ``guess`` to a periodic gait (see :func:`find_periodic`)."""
+    pmap = PoincareMap(model, pattern, params)
+    sol = find_periodic(pmap, guess, fix=fix, tol=tol)
+    g = Gait(pmap.spec.name, pmap.params, pmap.pattern.name, sol.z, pmap.spec.version, sol)
+    g.__dict__["pmap"] = pmap
+    return g

@@ -1,0 +1,137 @@
+"""Reference path: the same hybrid model through ``scipy.integrate.solve_ivp``.
+
+An independent oracle for the tests and the baseline of the benchmarks. It uses
+scipy's DOP853 and its event location, restarting the integration at every
+event. To give the event state full accuracy (not the dense output's), each
+located event time is reached by integrating again from the last restart with
+the event time as the end of the interval. Events whose roots lie within
+``simultaneous_tol`` of the first one fire together, as in the engine.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .model import ModelSpec
+from .status import MAX_EVENTS, MODEL_FAILURE, STOPPED, T_MAX
+
+
+def reference_integrate(
+    spec: ModelSpec,
+    y0,
+    z0,
+    p,
+    *,
+    t_max: float = 10.0,
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    stop_event: int = -1,
+    stop_count: int = 1,
+    max_events: int = 1000,
+    simultaneous_tol: float = 1e-9,
+):
+    """Integrate like the compiled engine; returns (status, code, t, y, z, log).
+
+    ``log`` is a list of (t, event index) in firing order.
+    """
+    mod = importlib.import_module(spec.module)
+    ne = mod.N_EVENTS
+    y = np.array(y0, float)
+    z = np.array(z0, float)
+    p = np.asarray(p, float)
+    t = 0.0
+    log: list[tuple[float, int]] = []
+    stops = 0
+    g = np.zeros(ne)
+    dirs = np.zeros(ne, np.int64)
+
+    def f(tt, yy):
+        out = np.empty_like(yy)
+        mod.rhs(tt, yy, z, p, out)
+        return out
+
+    while True:
+        mod.directions(z, p, dirs)
+        t_start = t
+        mod.events(t, y, z, p, g)
+        g_start = g.copy()
+        active = [k for k in range(ne) if dirs[k] != 0]
+        funcs = []
+        for k in active:
+            d = int(dirs[k])
+            on_surface = abs(g_start[k]) <= 1e-12
+
+            def ev(tt, yy, k=k, d=d, on_surface=on_surface):
+                # an event on its surface at the restart counts as having
+                # crossed already (the engine clamps it the same way)
+                if on_surface and tt == t_start:
+                    return float(d)
+                mod.events(tt, yy, z, p, g)
+                return g[k]
+
+            ev.terminal = True
+            ev.direction = d
+            funcs.append(ev)
+        sol = solve_ivp(f, (t, t_max), y, method="DOP853", rtol=rtol, atol=atol, events=funcs,
+                        dense_output=True)
+        if sol.status == 0:
+            return T_MAX, 0, sol.t[-1], sol.y[:, -1].copy(), z, log
+        if sol.status < 0:
+            raise RuntimeError(sol.message)
+        roots = {}
+        for j, k in enumerate(active):
+            if len(sol.t_events[j]):
+                roots[k] = float(sol.t_events[j][0])
+        t_star = min(roots.values())
+        group = sorted(k for k, r in roots.items() if r <= t_star + simultaneous_tol)
+        # events that the terminal stop cut off: at their surface at t_star,
+        # coming from the pre-crossing side
+        mod.events(t_star, sol.sol(t_star), z, p, g)
+        g_here = g.copy()
+        mod.events(t_star, sol.sol(max(t_start, t_star - 1e-7)), z, p, g)
+        for k in active:
+            if k not in group and abs(g_here[k]) <= 1e-9 and dirs[k] * g[k] < 0:
+                group.append(k)
+        group.sort()
+        # reach the event time exactly (full step accuracy)
+        if t_star > t_start:
+            sol2 = solve_ivp(f, (t_start, t_star), y, method="DOP853", rtol=rtol, atol=atol)
+            y = sol2.y[:, -1].copy()
+        t = t_star
+        stop_hit = False
+        for k in group:
+            code = mod.handle(k, t, y, z, p)
+            log.append((t, k))
+            if code != 0:
+                return MODEL_FAILURE, int(code), t, y, z, log
+            if k == stop_event:
+                stops += 1
+                if stops >= stop_count:
+                    stop_hit = True
+        code = mod.group_done(t, y, z, p)
+        if code > 0:
+            return MODEL_FAILURE, int(code), t, y, z, log
+        if code < 0 or stop_hit:
+            return STOPPED, 0, t, y, z, log
+        if len(log) >= max_events:
+            return MAX_EVENTS, 0, t, y, z, log
+
+
+def reference_poincare_map(pmap, zr, **kw):
+    """P(zr) of a :class:`gaitatlas.gaits.PoincareMap` by the scipy path.
+
+    Returns (P(zr) or None, stride time, status, section code, log).
+    """
+    y, d = pmap.full_state(zr)
+    stop_event, stop_count = pmap.kernel.section_stop(pmap.cfg)
+    status, code, t, y, d, log = reference_integrate(
+        pmap.spec, y, d, pmap.p, t_max=pmap.t_max, rtol=pmap.rtol, atol=pmap.atol,
+        stop_event=stop_event, stop_count=stop_count, max_events=pmap.max_events, **kw)
+    if status != STOPPED:
+        return None, t, status, 0, log
+    out = np.zeros(pmap.dim)
+    scode, _ = pmap.kernel.section_end(y, d, pmap.p, pmap.cfg, out)
+    return (out if scode == 0 else None), t, status, int(scode), log
