@@ -35,6 +35,9 @@ Numerics (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4–II.6):
   ``ROOT_TOL`` in time, then one RK step is taken from the start of the step to
   the root, so the state at the event has full step accuracy; no extra steps are
   spent searching;
+- helpers that allocate nothing are compiled without numba's reference
+  counting (``_nrt=False``): an array argument otherwise costs two atomic
+  operations per call, which made the model's right-hand side 3–7× slower;
 - all events whose roots lie within ``SIMULTANEOUS_TOL`` of the earliest root
   fire together, handlers applied in event order;
 - a fired event that stays active keeps its pre-crossing sign clamped to 0, so
@@ -77,7 +80,7 @@ C_EXTRA = np.ascontiguousarray(_dc.C[N_STAGES + 1:])
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
-N_SAMPLES = 4
+N_SAMPLES = 3
 ROOT_TOL = 4e-16          # relative, in time
 SIMULTANEOUS_TOL = 1e-12  # relative to max(1, |t|)
 SURFACE_TOL = 1e-12       # |g| below which an event function is on its surface
@@ -95,66 +98,164 @@ OUTPUT_FULL = 7
 BAD_START = 8
 
 
-@njit(cache=True)
-def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
     """One DOP853 step from (t, y) with derivative f: stages in K, result in
-    y_new, derivative there in f_new (loops skip the tableau's zeros)."""
-    n = y.shape[0]
-    for i in range(n):
+    y_new, derivative there in f_new. The stage sums are written out with
+    the tableau's non-zero coefficients (generated from scipy's
+    ``dop853_coefficients``, checked against them in the tests), so the
+    compiler sees straight-line vector loops; stages go through the
+    buffer kbuf because a row view of K would cost a reference count."""
+    for i in range(N_STATE):
         K[0, i] = f[i]
-    for s in range(1, N_STAGES):
-        for i in range(n):
-            ytmp[i] = y[i]
-        for j in range(s):
-            a = A[s, j]
-            if a != 0.0:
-                ha = h * a
-                for i in range(n):
-                    ytmp[i] += ha * K[j, i]
-        rhs(t + C[s] * h, ytmp, z, p, K[s])
-    for i in range(n):
-        y_new[i] = y[i]
-    for j in range(N_STAGES):
-        b = B[j]
-        if b != 0.0:
-            hb = h * b
-            for i in range(n):
-                y_new[i] += hb * K[j, i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (0.05260015195876773 * K[0, i])
+    rhs(t + 0.05260015195876773 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[1, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (0.0197250569845379 * K[0, i] +
+                               0.0591751709536137 * K[1, i])
+    rhs(t + 0.0789002279381516 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[2, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (0.02958758547680685 * K[0, i] +
+                               0.08876275643042054 * K[2, i])
+    rhs(t + 0.1183503419072274 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[3, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (0.2413651341592667 * K[0, i] +
+                               -0.8845494793282861 * K[2, i] +
+                               0.924834003261792 * K[3, i])
+    rhs(t + 0.2816496580927726 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[4, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (0.037037037037037035 * K[0, i] +
+                               0.17082860872947386 * K[3, i] +
+                               0.12546768756682242 * K[4, i])
+    rhs(t + 0.3333333333333333 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[5, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (0.037109375 * K[0, i] +
+                               0.17025221101954405 * K[3, i] +
+                               0.06021653898045596 * K[4, i] +
+                               -0.017578125 * K[5, i])
+    rhs(t + 0.25 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[6, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (0.03709200011850479 * K[0, i] +
+                               0.17038392571223998 * K[3, i] +
+                               0.10726203044637328 * K[4, i] +
+                               -0.015319437748624402 * K[5, i] +
+                               0.008273789163814023 * K[6, i])
+    rhs(t + 0.3076923076923077 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[7, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (0.6241109587160757 * K[0, i] +
+                               -3.3608926294469414 * K[3, i] +
+                               -0.868219346841726 * K[4, i] +
+                               27.59209969944671 * K[5, i] +
+                               20.154067550477894 * K[6, i] +
+                               -43.48988418106996 * K[7, i])
+    rhs(t + 0.6512820512820513 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[8, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (0.47766253643826434 * K[0, i] +
+                               -2.4881146199716677 * K[3, i] +
+                               -0.590290826836843 * K[4, i] +
+                               21.230051448181193 * K[5, i] +
+                               15.279233632882423 * K[6, i] +
+                               -33.28821096898486 * K[7, i] +
+                               -0.020331201708508627 * K[8, i])
+    rhs(t + 0.6 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[9, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (-0.9371424300859873 * K[0, i] +
+                               5.186372428844064 * K[3, i] +
+                               1.0914373489967295 * K[4, i] +
+                               -8.149787010746927 * K[5, i] +
+                               -18.52006565999696 * K[6, i] +
+                               22.739487099350505 * K[7, i] +
+                               2.4936055526796523 * K[8, i] +
+                               -3.0467644718982196 * K[9, i])
+    rhs(t + 0.8571428571428571 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[10, i] = kbuf[i]
+    for i in range(N_STATE):
+        ytmp[i] = y[i] + h * (2.273310147516538 * K[0, i] +
+                               -10.53449546673725 * K[3, i] +
+                               -2.0008720582248625 * K[4, i] +
+                               -17.9589318631188 * K[5, i] +
+                               27.94888452941996 * K[6, i] +
+                               -2.8589982771350235 * K[7, i] +
+                               -8.87285693353063 * K[8, i] +
+                               12.360567175794303 * K[9, i] +
+                               0.6433927460157636 * K[10, i])
+    rhs(t + 1.0 * h, ytmp, z, p, kbuf)
+    for i in range(N_STATE):
+        K[11, i] = kbuf[i]
+    for i in range(N_STATE):
+        y_new[i] = y[i] + h * (0.054293734116568765 * K[0, i] +
+                               4.450312892752409 * K[5, i] +
+                               1.8915178993145003 * K[6, i] +
+                               -5.801203960010585 * K[7, i] +
+                               0.3111643669578199 * K[8, i] +
+                               -0.1521609496625161 * K[9, i] +
+                               0.20136540080403034 * K[10, i] +
+                               0.04471061572777259 * K[11, i])
     rhs(t + h, y_new, z, p, f_new)
-    for i in range(n):
-        K[N_STAGES, i] = f_new[i]
+    for i in range(N_STATE):
+        K[12, i] = f_new[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _error_norm(y, y_new, h, K, rtol, atol, e5v, e3v):
-    n = y.shape[0]
-    for i in range(n):
-        e5v[i] = 0.0
-        e3v[i] = 0.0
-    for j in range(N_STAGES + 1):
-        c5 = E5[j]
-        c3 = E3[j]
-        if c5 != 0.0 or c3 != 0.0:
-            for i in range(n):
-                e5v[i] += c5 * K[j, i]
-                e3v[i] += c3 * K[j, i]
+    """DOP853's combined 5th/3rd-order error norm (Hairer's ``err``)."""
     e5 = 0.0
     e3 = 0.0
-    for i in range(n):
+    for i in range(N_STATE):
         sc = atol + rtol * max(abs(y[i]), abs(y_new[i]))
-        a5 = e5v[i] / sc
-        a3 = e3v[i] / sc
+        a5 = (0.01312004499419488 * K[0, i] +
+              -1.2251564463762044 * K[5, i] +
+              -0.4957589496572502 * K[6, i] +
+              1.6643771824549864 * K[7, i] +
+              -0.35032884874997366 * K[8, i] +
+              0.3341791187130175 * K[9, i] +
+              0.08192320648511571 * K[10, i] +
+              -0.022355307863886294 * K[11, i]) / sc
+        a3 = (-0.18980075407240762 * K[0, i] +
+              4.450312892752409 * K[5, i] +
+              1.8915178993145003 * K[6, i] +
+              -5.801203960010585 * K[7, i] +
+              -0.4226823213237919 * K[8, i] +
+              -0.1521609496625161 * K[9, i] +
+              0.20136540080403034 * K[10, i] +
+              0.02265179219836082 * K[11, i]) / sc
         e5 += a5 * a5
         e3 += a3 * a3
     if e5 == 0.0 and e3 == 0.0:
         return 0.0
-    return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * n)
+    return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * N_STATE)
 
 
-@njit(cache=True)
-def _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _inv_eighth_root(x):
+    """x ** (-1/8) by three square roots (several times faster than pow)."""
+    return 1.0 / np.sqrt(np.sqrt(np.sqrt(x)))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp, kbuf):
     """Coefficients F (7 x n) of the 7th-order continuous extension."""
-    n = y.shape[0]
+    n = N_STATE
     for s in range(3):
         row = N_STAGES + 1 + s
         for i in range(n):
@@ -165,7 +266,9 @@ def _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp):
                 ha = h * a
                 for i in range(n):
                     ytmp[i] += ha * K[j, i]
-        rhs(t + C_EXTRA[s] * h, ytmp, z, p, K[row])
+        rhs(t + C_EXTRA[s] * h, ytmp, z, p, kbuf)
+        for i in range(n):
+            K[row, i] = kbuf[i]
     for i in range(n):
         dy = y_new[i] - y[i]
         F[0, i] = dy
@@ -182,10 +285,48 @@ def _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp):
                     F[3 + r, i] += hd * K[j, i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _hermite_coefficients(y, y_new, f, f_new, h, F):
+    """The cubic Hermite interpolant in the continuous extension's form."""
+    n = N_STATE
+    for i in range(n):
+        dy = y_new[i] - y[i]
+        F[0, i] = dy
+        F[1, i] = h * f[i] - dy
+        F[2, i] = 2.0 * dy - h * (f_new[i] + f[i])
+        for r in range(3, 7):
+            F[r, i] = 0.0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _near_surface(G, dirs):
+    """True if any active event's screened samples come within a margin of
+    its surface or cross it. The margin is twice the samples' largest
+    departure from the chord (the curvature the cubic resolves, which bounds
+    the higher-order terms it omits by a wide factor) plus 1e-9."""
+    m = G.shape[0]
+    for k in range(G.shape[1]):
+        d = dirs[k]
+        if d == 0:
+            continue
+        s0 = d * G[0, k]
+        s1 = d * G[m - 1, k]
+        curv = 0.0
+        smax = max(s0, s1)
+        for j in range(1, m - 1):
+            sj = d * G[j, k]
+            chord = s0 + (s1 - s0) * (j / (m - 1.0))
+            curv = max(curv, abs(sj - chord))
+            smax = max(smax, sj)
+        if smax >= -(2.0 * curv + 1e-9):
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _dense_eval(F, y_old, theta, out):
     """Evaluate the continuous extension at theta in [0, 1] of the step."""
-    n = y_old.shape[0]
+    n = N_STATE
     for i in range(n):
         acc = 0.0
         for r in range(6, -1, -1):
@@ -197,14 +338,14 @@ def _dense_eval(F, y_old, theta, out):
         out[i] = acc + y_old[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _signed_event(k, theta, F, y_old, t, h, z, p, ybuf, gbuf, d):
     _dense_eval(F, y_old, theta, ybuf)
     events(t + theta * h, ybuf, z, p, gbuf)
     return d * gbuf[k]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf, gbuf, d):
     """Illinois regula falsi for s(theta) = d*g_k on [a, b], s(a) < 0 <= s(b).
 
@@ -236,7 +377,7 @@ def _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf, gbuf, d):
     return b
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf, d, target):
     """Maximise s(theta) on [a, b] by golden-section search, stopping early
     once s >= target; returns (theta, s)."""
@@ -269,25 +410,26 @@ def _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf, d, target):
     return e, se
 
 
-@njit(cache=True)
-def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, ybuf,
-                  gbuf, d):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
+                  ybuf, gbuf, d, g_tol):
     """Step from (t, y) to the root of event k and polish it on the step map.
 
     The interpolant's root h0 starts a secant iteration on
     φ(h) = d·g_k(RK step of size h): the located event then satisfies its
-    condition to the step's accuracy, not just the interpolant's. Returns the
-    step size taken; y_new holds the state there.
+    condition to the step's accuracy, not just the interpolant's; it is
+    skipped when the stepped state already meets |g_k| <= g_tol (the
+    absolute tolerance). Returns the step size taken; y_new holds the state.
     """
     if h0 <= 0.0:
         for i in range(y.shape[0]):
             y_new[i] = y[i]
         return 0.0
-    _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp)
+    _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp, kbuf)
     events(t + h0, y_new, z, p, gbuf)
     phi0 = d * gbuf[k]
     scale = 1e-14 * (1.0 + abs(gbuf[k]))
-    if abs(phi0) <= 4e-16:
+    if abs(phi0) <= g_tol:
         return h0
     # slope of φ from the interpolant around the root
     th = h0 / h
@@ -300,19 +442,82 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, ybuf,
     h1 = h0 - phi0 / slope
     if not (h1 > 0.0 and h1 <= h * (1.0 + 1e-12)) or abs(h1 - h0) > 1e-6 * h:
         # the interpolant's root is already the better estimate
-        _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp)
+        _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp, kbuf)
         return h0
-    _rk_step(t, y, f, h1, z, p, K, y_new, f_new, ytmp)
+    _rk_step(t, y, f, h1, z, p, K, y_new, f_new, ytmp, kbuf)
     events(t + h1, y_new, z, p, gbuf)
     phi1 = d * gbuf[k]
     if abs(phi1) > abs(phi0) + scale:
-        _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp)
+        _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp, kbuf)
         return h0
     return h1
 
 
-@njit(cache=True)
-def _initial_step(t, y, f, z, p, rtol, atol, t_max):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d):
+    """First crossing of event k (direction d) inside the step, as theta in
+    (0, 1], or -1. G holds the event values at the samples theta_j =
+    j / (N_SAMPLES + 1), j = 0 … N_SAMPLES + 1, on the 7th-order extension.
+
+    A crossing is bracketed by a directional sign change between samples, or
+    by the maximum of s = d·g where the samples show one: at an interior
+    sample, at the step end with s falling there, at the step start with s
+    rising there, or (for a function starting on its surface) a dip to the
+    pre-crossing side before the first sample. Maxima are found by a
+    golden-section search on the interpolant.
+    """
+    m = N_SAMPLES + 1
+    jmax = 0
+    for j in range(m + 1):
+        if d * G[j, k] > d * G[jmax, k]:
+            jmax = j
+    for j in range(m):
+        sa = d * G[j, k]
+        sb = d * G[j + 1, k]
+        a = j / float(m)
+        b = (j + 1) / float(m)
+        if sa < 0.0 and sb >= 0.0:
+            return _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf,
+                                gbuf, d)
+        if j == 0 and sb >= 0.0 and abs(sa) <= SURFACE_TOL:
+            th_m, s_m = _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf,
+                                    -d, 10.0 * SURFACE_TOL)
+            if -s_m < -SURFACE_TOL:
+                return _locate_root(k, th_m, -s_m, b, sb, F, y_old, t, h, z,
+                                    p, ybuf, gbuf, d)
+    smax = d * G[jmax, k]
+    if smax >= 0.0:
+        return -1.0
+    lo = -1.0
+    hi = -1.0
+    eps = 1e-4 / m
+    if 0 < jmax < m:
+        lo = (jmax - 1) / float(m)
+        hi = (jmax + 1) / float(m)
+    elif jmax == m:
+        if _signed_event(k, 1.0 - eps, F, y_old, t, h, z, p, ybuf, gbuf,
+                         d) > smax:
+            lo = (m - 1) / float(m)
+            hi = 1.0
+    else:
+        if _signed_event(k, eps, F, y_old, t, h, z, p, ybuf, gbuf, d) > smax:
+            lo = 0.0
+            hi = 1.0 / m
+    if lo < 0.0:
+        return -1.0
+    th_m, s_m = _golden_max(k, lo, hi, F, y_old, t, h, z, p, ybuf, gbuf, d,
+                            0.0)
+    if s_m < 0.0:
+        return -1.0
+    s_lo = _signed_event(k, lo, F, y_old, t, h, z, p, ybuf, gbuf, d)
+    if s_lo >= 0.0:
+        return lo
+    return _locate_root(k, lo, s_lo, th_m, s_m, F, y_old, t, h, z, p, ybuf,
+                        gbuf, d)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _initial_step(t, y, f, z, p, rtol, atol, t_max, y1, f1):
     n = y.shape[0]
     d0 = 0.0
     d1 = 0.0
@@ -327,8 +532,6 @@ def _initial_step(t, y, f, z, p, rtol, atol, t_max):
     else:
         h0 = 0.01 * d0 / d1
     h0 = min(h0, t_max - t)
-    y1 = np.empty(n)
-    f1 = np.empty(n)
     for i in range(n):
         y1[i] = y[i] + h0 * f[i]
     rhs(t + h0, y1, z, p, f1)
@@ -344,7 +547,7 @@ def _initial_step(t, y, f, z, p, rtol, atol, t_max):
     return min(100.0 * h0, h1, t_max - t)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _record_dense(F, y_old, t, h, t_from, t_to, dt_out, next_out, z,
                   out_t, out_y, out_z, n_out):
     """Record samples at multiples of dt_out in (t_from, t_to] of this step."""
@@ -361,7 +564,7 @@ def _record_dense(F, y_old, t, h, t_from, t_to, dt_out, next_out, z,
     return next_out, n_out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _record_point(t, y, z, out_t, out_y, out_z, n_out):
     if n_out < out_t.shape[0]:
         out_t[n_out] = t
@@ -373,7 +576,7 @@ def _record_point(t, y, z, out_t, out_y, out_z, n_out):
     return n_out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
               ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z):
     """Integrate the hybrid system from (t0, y, z); y and z are updated in place.
@@ -397,6 +600,7 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     y_old = np.empty(n)
     ybuf = np.empty(n)
     ytmp = np.empty(n)
+    kbuf = np.empty(n)
     e5v = np.empty(n)
     e3v = np.empty(n)
     g_prev = np.empty(ne)
@@ -426,7 +630,7 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         next_out = t0 + dt_out if dt_out > 0.0 else np.inf
     if t_max <= t:
         return T_MAX, 0, t, n_events, n_out, n_steps, n_rhs
-    h = _initial_step(t, y, f, z, p, rtol, atol, t_max)
+    h = _initial_step(t, y, f, z, p, rtol, atol, t_max, ytmp, kbuf)
     n_rhs += 1
     h = min(h, h_max)
     rejected = False
@@ -436,12 +640,15 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         if t >= t_max:
             return T_MAX, 0, t, n_events, n_out, n_steps, n_rhs
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if t_max - t <= min_step:
+            # within rounding of the limit (e.g. an event just before it)
+            return T_MAX, 0, t, n_events, n_out, n_steps, n_rhs
         h = min(h, h_max)
         if t + h > t_max:
             h = t_max - t
         if h < min_step:
             return STEP_TOO_SMALL, 0, t, n_events, n_out, n_steps, n_rhs
-        _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp)
+        _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf)
         n_rhs += N_STAGES
         err = _error_norm(y, y_new, h, K, rtol, atol, e5v, e3v)
         if not np.isfinite(err):
@@ -451,13 +658,13 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             rejected = True
             continue
         if err > 1.0:
-            h *= max(MIN_FACTOR, SAFETY * err ** (-1.0 / 8.0))
+            h *= max(MIN_FACTOR, SAFETY * _inv_eighth_root(err))
             rejected = True
             continue
         if err == 0.0:
             factor = MAX_FACTOR
         else:
-            factor = min(MAX_FACTOR, SAFETY * err ** (-1.0 / 8.0))
+            factor = min(MAX_FACTOR, SAFETY * _inv_eighth_root(err))
         if rejected:
             factor = min(1.0, factor)
         rejected = False
@@ -467,61 +674,43 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
 
         # --- event detection on the dense output -------------------------
         events(t_new, y_new, z, p, g_new)
-        _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp)
-        n_rhs += 3
         for i in range(n):
             y_old[i] = y[i]
         for k in range(ne):
             G[0, k] = g_prev[k]
             G[N_SAMPLES + 1, k] = g_new[k]
+        # screen on the cubic Hermite interpolant (free: y, f at both ends);
+        # the 7th-order extension is built only where an event function comes
+        # near its surface, or for dense recording
+        _hermite_coefficients(y, y_new, f, f_new, h, F)
         for j in range(1, N_SAMPLES + 1):
             _dense_eval(F, y_old, j / (N_SAMPLES + 1.0), ybuf)
             events(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
             for k in range(ne):
                 G[j, k] = gbuf[k]
+        need_dense = recording and not every_step
+        if not need_dense:
+            need_dense = _near_surface(G, dirs)
+        if need_dense:
+            _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp,
+                                kbuf)
+            n_rhs += 3
+            for j in range(1, N_SAMPLES + 1):
+                _dense_eval(F, y_old, j / (N_SAMPLES + 1.0), ybuf)
+                events(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
+                for k in range(ne):
+                    G[j, k] = gbuf[k]
         t_star = np.inf
         any_root = False
         for k in range(ne):
             roots[k] = np.inf
             d = dirs[k]
-            if d == 0:
+            if d == 0 or not need_dense:
                 continue
             dd = float(d)
-            for j in range(N_SAMPLES + 1):
-                sa = dd * G[j, k]
-                sb = dd * G[j + 1, k]
-                a = j / (N_SAMPLES + 1.0)
-                b = (j + 1) / (N_SAMPLES + 1.0)
-                if sa < 0.0 and sb >= 0.0:
-                    th = _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p,
-                                      ybuf, gbuf, dd)
-                    roots[k] = t + th * h
-                    break
-                # starting on the surface (just after an event): the function
-                # may dip to the pre-crossing side and come back before the
-                # first sample
-                if j == 0 and sb >= 0.0 and abs(sa) <= SURFACE_TOL:
-                    th_m, s_m = _golden_max(k, a, b, F, y_old, t, h, z, p,
-                                            ybuf, gbuf, -dd, 10.0 * SURFACE_TOL)
-                    if -s_m < -SURFACE_TOL:
-                        th = _locate_root(k, th_m, -s_m, b, sb, F, y_old, t,
-                                          h, z, p, ybuf, gbuf, dd)
-                        roots[k] = t + th * h
-                        break
-                # a sampled local maximum of s below the surface: the
-                # interpolant may touch it between samples
-                if j >= 1 and sa < 0.0 and sb < 0.0:
-                    s_prev = dd * G[j - 1, k]
-                    if sa >= s_prev and sa >= sb:
-                        lo = (j - 1) / (N_SAMPLES + 1.0)
-                        th_m, s_m = _golden_max(k, lo, b, F, y_old, t, h, z,
-                                                p, ybuf, gbuf, dd, 0.0)
-                        if s_m >= 0.0:
-                            s_lo = dd * G[j - 1, k]
-                            th = _locate_root(k, lo, s_lo, th_m, s_m, F, y_old,
-                                              t, h, z, p, ybuf, gbuf, dd)
-                            roots[k] = t + th * h
-                            break
+            th = _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, dd)
+            if th >= 0.0:
+                roots[k] = t + th * h
             if roots[k] < t_star:
                 t_star = roots[k]
                 any_root = True
@@ -557,9 +746,9 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             if roots[k] == t_star:
                 k_first = k
         h_star = _step_to_root(k_first, t, y_old, f, t_star - t, h, z, p, K, F,
-                               y_new, f_new, ytmp, ybuf, gbuf,
-                               float(dirs[k_first]))
-        n_rhs += 2 * N_STAGES
+                               y_new, f_new, ytmp, kbuf, ybuf, gbuf,
+                               float(dirs[k_first]), atol)
+        n_rhs += N_STAGES
         for i in range(n):
             y[i] = y_new[i]
         t = t + h_star
@@ -614,7 +803,7 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         h = h_next
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                  ev_t, ev_k, ev_y, ev_z):
     """The section-to-section map P(zr) (MODELS.md M4) of the section module.
@@ -657,7 +846,7 @@ def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
     return status
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def map_jacobian(zr, p, cfg, rtol, atol, t_max, max_events, step, jac,
                  center, info):
     """Central finite-difference Jacobian of P at zr with relative step ``step``.

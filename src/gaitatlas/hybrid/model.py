@@ -14,6 +14,22 @@ from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 import numpy as np
+from numba import njit
+
+
+def model_function(fn=None, **options):
+    """Decorator for a model's compiled functions (rhs, events, handlers, ...).
+
+    ``njit`` cached on disk, with numpy's error model (a division by zero gives
+    inf/nan, which the engine reports as a non-finite state) and without
+    numba's reference counting, so passing arrays costs nothing. Such a
+    function must not allocate arrays; pass ``_nrt=True`` if it must.
+    """
+    opts = {"cache": True, "error_model": "numpy", "_nrt": False}
+    opts.update(options)
+    if fn is None:
+        return lambda f: njit(**opts)(f)
+    return njit(**opts)(fn)
 
 
 class ParameterError(ValueError):

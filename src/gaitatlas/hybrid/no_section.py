@@ -4,22 +4,22 @@
 when no section module is given; ``poincare_map`` then reports BAD_START.
 """
 
-from numba import njit
+from gaitatlas.hybrid.model import model_function
 
 N_REDUCED = 0
 NO_SECTION = 1
 
 
-@njit(cache=True)
+@model_function
 def section_start(zr, p, cfg, y, z):
     return NO_SECTION
 
 
-@njit(cache=True)
+@model_function
 def section_stop(cfg):
     return -1, 1
 
 
-@njit(cache=True)
+@model_function
 def section_end(y, z, p, cfg, zr_out):
     return NO_SECTION, 0.0

@@ -26,9 +26,8 @@ Discrete state z:
 """
 
 import numpy as np
-from numba import njit
 
-from gaitatlas.hybrid.model import ModelSpec, Parameter
+from gaitatlas.hybrid.model import ModelSpec, Parameter, model_function
 
 N_STATE = 8
 N_DISC = 9
@@ -72,14 +71,14 @@ SPEC = ModelSpec(
 LEG_NAMES = ("l", "r")
 
 
-@njit(cache=True, inline="always")
+@model_function
 def _stance_geometry(i, y, z):
     """Foot offset s - x, leg length l of stance leg i (B1)."""
     dx = z[FOOT + i] - y[X]
     return dx, np.sqrt(dx * dx + y[Y] * y[Y])
 
 
-@njit(cache=True)
+@model_function
 def leg_forces(y, z, p):
     """Total stance force (Fx, Fy) on the trunk (B1), units M g."""
     fx = 0.0
@@ -93,7 +92,7 @@ def leg_forces(y, z, p):
     return fx, fy
 
 
-@njit(cache=True)
+@model_function
 def rhs(t, y, z, p, dydt):
     k = p[K_LEG]
     fx = 0.0
@@ -140,7 +139,7 @@ def rhs(t, y, z, p, dydt):
                 dydt[ALD + i] = -w2 * a  # in the air: a harmonic oscillator
 
 
-@njit(cache=True)
+@model_function
 def events(t, y, z, p, g):
     for i in range(2):
         if z[PHASE + i] == STANCE:
@@ -158,7 +157,7 @@ def events(t, y, z, p, g):
     g[FALL] = y[Y]
 
 
-@njit(cache=True)
+@model_function
 def directions(z, p, d):
     for i in range(2):
         ph = z[PHASE + i]
@@ -169,14 +168,14 @@ def directions(z, p, d):
     d[FALL] = -1
 
 
-@njit(cache=True)
+@model_function
 def stance_rate(i, y, z):
     """α̇ of stance leg i from the foot kinematics (B4)."""
     dx, l = _stance_geometry(i, y, z)
     return (-y[XD] * y[Y] - dx * y[YD]) / (l * l)
 
 
-@njit(cache=True)
+@model_function
 def handle(k, t, y, z, p):
     if k == TOUCHDOWN_L or k == TOUCHDOWN_R:                         # B4
         i = k - TOUCHDOWN_L
@@ -199,7 +198,7 @@ def handle(k, t, y, z, p):
     return 0
 
 
-@njit(cache=True)
+@model_function
 def group_done(t, y, z, p):
     touched = int(z[TOUCHED])
     z[TOUCHED] = 0.0
@@ -214,7 +213,7 @@ def group_done(t, y, z, p):
     return 0
 
 
-@njit(cache=True)
+@model_function
 def energy(y, z, p):
     """Total energy (M g l0): kinetic + gravitational + leg springs (MODELS.md §1)."""
     e = 0.5 * (y[XD] * y[XD] + y[YD] * y[YD]) + y[Y]
@@ -225,7 +224,7 @@ def energy(y, z, p):
     return e
 
 
-@njit(cache=True)
+@model_function
 def vertical_grf(y, z, p, out):
     """Vertical ground reaction force of each leg (M g): F_i cos α_i (MODELS.md §1)."""
     for i in range(2):

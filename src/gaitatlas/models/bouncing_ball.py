@@ -7,9 +7,8 @@ State (y, ẏ); no discrete state besides a bounce counter.
 """
 
 import numpy as np
-from numba import njit
 
-from gaitatlas.hybrid.model import ModelSpec, Parameter
+from gaitatlas.hybrid.model import ModelSpec, Parameter, model_function
 
 N_STATE = 2
 N_DISC = 1
@@ -31,25 +30,25 @@ SPEC = ModelSpec(
 )
 
 
-@njit(cache=True)
+@model_function
 def rhs(t, y, z, p, dydt):
     dydt[0] = y[1]
     dydt[1] = -1.0
 
 
-@njit(cache=True)
+@model_function
 def events(t, y, z, p, g):
     g[IMPACT] = y[0]
     g[APEX] = y[1]
 
 
-@njit(cache=True)
+@model_function
 def directions(z, p, d):
     d[IMPACT] = -1
     d[APEX] = -1
 
 
-@njit(cache=True)
+@model_function
 def handle(k, t, y, z, p):
     if k == IMPACT:
         y[1] = -p[0] * y[1]
@@ -57,11 +56,11 @@ def handle(k, t, y, z, p):
     return 0
 
 
-@njit(cache=True)
+@model_function
 def group_done(t, y, z, p):
     return 0
 
 
-@njit(cache=True)
+@model_function
 def energy(y, z, p):
     return 0.5 * y[1] * y[1] + y[0]

@@ -46,7 +46,8 @@ right leg's lift-off separates from the left's.
 """
 
 import numpy as np
-from numba import njit
+
+from gaitatlas.hybrid.model import model_function
 
 from gaitatlas.models.biped import (
     AL, ALD, AR, ARD, ARMED, CONTACT_TOL, FOOT, LOCK, PHASE, STANCE,
@@ -70,17 +71,17 @@ BAD_LEG_ANGLE = 5
 BAD_LENGTH = 6
 
 
-@njit(cache=True)
+@model_function
 def is_single_stance(pattern):
     return pattern == SYMMETRIC_SINGLE_STANCE
 
 
-@njit(cache=True)
+@model_function
 def section_stop(cfg):
     return -1, 1  # the biped's stop rule lives in its discrete state
 
 
-@njit(cache=True)
+@model_function
 def section_start(zr, p, cfg, y, z):
     pattern = int(cfg[0])
     single = is_single_stance(pattern)
@@ -132,7 +133,7 @@ def section_start(zr, p, cfg, y, z):
     return 0
 
 
-@njit(cache=True)
+@model_function
 def section_end(y, z, p, cfg, zr_out):
     """Pack the state at the terminal touch-down (relabelled for half strides).
 
