@@ -1,0 +1,149 @@
+"""Drawing primitives shared by the gait figures: leg colours, the model
+(trunk, spring legs, feet), the ground, new Agg figures and atomic saving.
+
+Artists carry ``gid`` tags so figures can be checked by content:
+``trunk<tag>``, ``leg_<leg><tag>``, ``foot_<leg><tag>``, ``segment_<name><tag>``
+and ``ground``. A stance foot is filled with its leg's colour, a swing foot
+is open (white face); a stance leg is drawn solid, a swing leg lighter.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+
+from .skeleton import Pose, spring_path
+
+LEG_COLORS = {
+    "l": "#1f77b4", "r": "#d62728",
+    "LH": "#1f77b4", "RH": "#d62728", "LF": "#2ca02c", "RF": "#ff7f0e",
+    "H": "#9467bd", "F": "#8c564b",
+}
+_PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b")
+LEG_STYLES = ("-", "--", "-.", (0, (5, 1, 1, 1)))
+TRUNK_COLOR = "#333333"
+SWING_LIGHTEN = 0.45   # swing legs: the leg colour mixed with this much white
+OPEN_FACE = "white"
+
+
+def lighten(color, amount: float = SWING_LIGHTEN):
+    """``color`` mixed with ``amount`` white (opaque, so overlapping legs do not blend)."""
+    from matplotlib.colors import to_rgb
+
+    c = np.array(to_rgb(color))
+    return tuple(c + (1.0 - c) * amount)
+
+
+def leg_colors(legs) -> dict[str, str]:
+    return {leg: LEG_COLORS.get(leg, _PALETTE[i % len(_PALETTE)]) for i, leg in enumerate(legs)}
+
+
+def new_figure(figsize=(6.4, 4.0), dpi: float = 100) -> Figure:
+    """A figure on the Agg canvas (no pyplot state)."""
+    fig = Figure(figsize=figsize, dpi=dpi)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+class PoseArtists:
+    """The artists of one drawn instant of a model; :meth:`update` moves them."""
+
+    def __init__(self, ax, pose: Pose, i: int = 0, *, dx: float = 0.0, tag: str = "",
+                 colors: dict[str, str] | None = None, coils: int = 6, scale: float = 1.0):
+        self.ax = ax
+        self.legs = pose.legs
+        self.colors = colors or leg_colors(self.legs)
+        self.coils = coils
+        self.springs, self.feet = {}, {}
+        for k, leg in enumerate(self.legs):
+            c = self.colors[leg]
+            # the first legs drawn wider, so legs moving in unison all show
+            (self.springs[leg],) = ax.plot([], [], color=c, lw=max(2.4 - 0.8 * k, 1.0) * scale,
+                                           solid_joinstyle="miter", gid=f"leg_{leg}{tag}")
+            (self.feet[leg],) = ax.plot([], [], ls="none", marker="o", ms=5 * scale,
+                                        mec=c, mew=1.2 * scale, gid=f"foot_{leg}{tag}")
+        point_mass = pose.trunk.shape[1] == 1
+        self.trunk, = ax.plot([], [], color=TRUNK_COLOR, solid_capstyle="round",
+                              lw=(0 if point_mass else 7 * scale), marker="o",
+                              ms=(13 * scale if point_mass else 0), mfc=TRUNK_COLOR,
+                              mec="black", zorder=5, gid=f"trunk{tag}")
+        self.segments = {}
+        for name in pose.segments:
+            (self.segments[name],) = ax.plot([], [], color=TRUNK_COLOR, lw=5 * scale,
+                                             solid_capstyle="round", zorder=5,
+                                             gid=f"segment_{name}{tag}")
+        self.update(pose, i, dx)
+
+    def update(self, pose: Pose, i: int, dx: float = 0.0):
+        off = np.array([dx, 0.0])
+        for leg in self.legs:
+            st = bool(pose.stance[leg][i])
+            path = spring_path(pose.joints[leg][i] + off, pose.feet[leg][i] + off,
+                               pose.rest_length[leg], coils=self.coils)
+            s = self.springs[leg]
+            s.set_data(path[:, 0], path[:, 1])
+            s.set_color(self.colors[leg] if st else lighten(self.colors[leg]))
+            s.set_zorder((3 if st else 2) + 0.01 * self.legs.index(leg))
+            f = self.feet[leg]
+            foot = pose.feet[leg][i] + off
+            f.set_data([foot[0]], [foot[1]])
+            f.set_markerfacecolor(self.colors[leg] if st else OPEN_FACE)
+            f.set_zorder(4.5 if st else 4)
+        tr = pose.trunk[i] + off
+        self.trunk.set_data(tr[:, 0], tr[:, 1])
+        for name, art in self.segments.items():
+            seg = pose.segments[name][i] + off
+            art.set_data(seg[:, 0], seg[:, 1])
+        return self.artists
+
+    @property
+    def artists(self):
+        return [*self.springs.values(), *self.feet.values(), self.trunk, *self.segments.values()]
+
+
+def draw_ground(ax, x0: float, x1: float, *, hatch: float = 0.1, depth: float = 0.06):
+    """The ground line y = 0 from x0 to x1 with hatching below it (moves with
+    the world, so a moving camera shows motion)."""
+    ax.plot([x0, x1], [0.0, 0.0], color="black", lw=1.0, zorder=1, gid="ground")
+    xs = np.arange(np.floor(x0 / hatch) * hatch, x1 + hatch, hatch)
+    segs = [[(x, 0.0), (x - depth, -depth)] for x in xs]
+    ax.add_collection(LineCollection(segs, colors="0.55", lw=0.7, zorder=1))
+
+
+@contextmanager
+def atomic_path(out):
+    """Yield a temporary path beside ``out`` (same suffix); on success it
+    replaces ``out`` in one rename, on failure it is removed."""
+    out = Path(out)
+    fd, tmp = tempfile.mkstemp(dir=out.parent if str(out.parent) else ".",
+                               prefix=f".{out.name}.", suffix=out.suffix)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, out)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def save_figure(fig: Figure, out, *, dpi: float | None = None) -> Path:
+    """Save ``fig`` atomically; the format follows the suffix (png, pdf, svg, ...)."""
+    out = Path(out)
+    fmt = out.suffix.lstrip(".").lower()
+    if fmt not in fig.canvas.get_supported_filetypes():
+        raise ValueError(f"cannot save a figure as {out.suffix or 'a file without suffix'}; "
+                         f"use one of: {', '.join(sorted(fig.canvas.get_supported_filetypes()))}")
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, format=fmt, dpi=dpi)
+    return out
