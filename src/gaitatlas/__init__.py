@@ -5,3 +5,12 @@ All quantities are normalised by body mass M, rest leg length l0 and gravity g
 """
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # light top-level access without importing numba at ``import gaitatlas``
+    if name == "Atlas":
+        from gaitatlas.atlas import Atlas
+
+        return Atlas
+    raise AttributeError(name)

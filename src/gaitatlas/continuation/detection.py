@@ -149,7 +149,12 @@ def locate_zero(
     def f(sigma: float) -> float:
         if sigma not in cache:
             u, t, J = point_at(problem, options, left, right.u, sigma, sigma_right)
-            cache[sigma] = (u, t, J, float(g(u, t, J)))
+            value = float(g(u, t, J))
+            if not np.isfinite(value):
+                # a test function undefined at a trial point (e.g. a failing
+                # evaluation): keep the secant estimate, unrefined
+                raise NewtonFailure(f"test function is {value} at a trial point")
+            cache[sigma] = (u, t, J, value)
         return cache[sigma][3]
 
     if g_left == 0.0:

@@ -53,7 +53,8 @@ class Floquet:
 
 
 def classify_multipliers(
-    monodromy: np.ndarray, *, single_stance: bool, fd_step: float, half_stride: bool
+    monodromy: np.ndarray, *, single_stance: bool, fd_step: float, half_stride: bool,
+    zero_reasons: tuple[str, ...] = (),
 ) -> Floquet:
     """Eigenvalues of ``monodromy`` with the trivial ones marked.
 
@@ -63,7 +64,10 @@ def classify_multipliers(
     - for a single-stance section, one 0: the massless swing leg does not act
       on the trunk before it touches down, so its two section coordinates
       (α_l, α̇_l) reach the next section only through the touch-down instant,
-      and the map loses a rank.
+      and the map loses a rank;
+    - one 0 for each entry of ``zero_reasons`` (a model-specific rank loss,
+      e.g. a quadruped's swing timer that acts only on the leg's phase),
+      with that entry as its reason, if a multiplier of that size is left.
     """
     mu = np.linalg.eigvals(monodromy)
     order = np.argsort(-np.abs(mu), kind="stable")
@@ -82,5 +86,13 @@ def classify_multipliers(
                 trivial[i0] = True
                 why[i0] = ("massless swing leg: its state at the section acts only "
                            "through the touch-down time")
+    for reason in zero_reasons:
+        cand = [i for i in range(mu.size) if not trivial[i]]
+        if not cand:
+            break
+        i0 = min(cand, key=lambda i: abs(mu[i]))
+        if abs(mu[i0]) < SWING_ZERO_TOL:
+            trivial[i0] = True
+            why[i0] = reason
     mults = tuple(Multiplier(complex(m), bool(t), w) for m, t, w in zip(mu, trivial, why))
     return Floquet(monodromy, mults, fd_step, half_stride)

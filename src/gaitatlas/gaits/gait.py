@@ -44,11 +44,29 @@ class Gait:
 
     def floquet(self, step: float = DEFAULT_FD_STEP) -> Floquet:
         """Multipliers of the pattern's map (the half-stride map for symmetric
-        patterns), from a central-difference monodromy matrix with ``step``."""
-        J, _ = self.pmap.jacobian(self.z, step)
+        patterns), from a central-difference monodromy matrix with ``step``.
+
+        Patterns with ``full_stride_multipliers`` (the quadrupeds, MODELS.md
+        Q5) report the full stride of a half-stride pattern instead: the
+        eigenvalues of J(P(z))·J(z). A zero column of the monodromy matrix for
+        one of the pattern's ``inert_keys`` (a swing timer that only decides
+        when its leg is ready, not the motion) is a trivial multiplier 0.
+        """
+        J, pz = self.pmap.jacobian(self.z, step)
         pat = self.pmap.pattern
+        half = pat.half_stride
+        if pat.full_stride_multipliers and pat.half_stride:
+            J2, _ = self.pmap.jacobian(pz, step)
+            J = J2 @ J
+            half = False
+        scale = max(1.0, float(np.max(np.abs(J))))
+        reasons = tuple(
+            f"{k} acts only on its leg's phase (the leg is ready before its touch-down "
+            f"condition fires), not on the motion"
+            for k in pat.inert_keys
+            if k in self.pmap.keys and np.max(np.abs(J[:, self.pmap.keys.index(k)])) <= 1e-12 * scale)
         return classify_multipliers(J, single_stance=pat.single_stance, fd_step=step,
-                                    half_stride=pat.half_stride)
+                                    half_stride=half, zero_reasons=reasons)
 
     def metrics(self) -> GaitMetrics:
         return gait_metrics(self.pmap, self.z)

@@ -47,7 +47,8 @@ class GaitMetrics:
     vertical_grf: dict[str, np.ndarray]  # per leg on ``phase``
     humps: dict[str, int]
     mean_vertical_grf: float          # stride mean of the total vertical GRF (= 1)
-    energy_drift: float               # max |E(t) - E(0)| / |E(0)| over the stride
+    energy_drift: float               # max |E(t) - E(0)| / |E(0)| over the dense samples
+    swing_reversals: dict[str, int] = None  # sign changes of α̇ in the leg's swing phases
 
 
 def _legs(pmap: PoincareMap) -> tuple[str, ...]:
@@ -151,9 +152,19 @@ def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int
     humps = {leg: _count_humps(traj.t, grf[:, i], [f for f in feet if f.leg == leg])
              for i, leg in enumerate(legs)}
     e0 = energies[0]
+    reversals = {}
+    for leg in legs:
+        if f"alphad_{leg}" not in traj.state_names:
+            continue
+        rate = traj.state(f"alphad_{leg}")
+        swing = traj.discrete(f"phase_{leg}") != 2.0
+        sgn = np.sign(rate)
+        flips = (sgn[1:] * sgn[:-1] < 0) & swing[1:] & swing[:-1]
+        reversals[leg] = int(np.count_nonzero(flips))
     return GaitMetrics(
         stride_time=T, stride_length=L, speed=L / T, energy=float(e0),
         footfalls=tuple(feet), duty_factors=duty, phase=phase, vertical_grf=curves,
         humps=humps, mean_vertical_grf=float(impulse / T),
         energy_drift=float(np.max(np.abs(energies - e0)) / abs(e0)),
+        swing_reversals=reversals,
     )

@@ -1,8 +1,19 @@
-"""Footfall patterns of the biped (MODELS.md B7, B8) and their section layouts."""
+"""Footfall patterns and their section layouts, per model.
+
+The biped's patterns (MODELS.md B7, B8) are built in (``PATTERNS``); other
+models register a :class:`GaitLayer` (their section module, patterns and
+section failure reasons) from their own module in :mod:`gaitatlas.gaits`,
+imported on first use (``LAYER_MODULES``). :func:`gait_layer` returns a
+model's layer, :func:`get_pattern` one of its patterns.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import importlib
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
 
 from gaitatlas.hybrid.model import ParameterError
 
@@ -14,7 +25,18 @@ class Pattern:
     """A footfall pattern: which section start, which map, which keys.
 
     ``keys`` are the reduced section coordinates in order; ``half_stride``
-    says the map is a half stride followed by relabelling l↔r (M6).
+    says the map is a half stride followed by relabelling left↔right (M6).
+
+    Fields for models other than the biped (defaults keep the biped's
+    behaviour): ``model``; ``cfg``, the section module's configuration;
+    ``swing_zero``, whether the map carries the massless-swing-leg multiplier
+    0 (default: the biped's single-stance start); ``full_stride_multipliers``,
+    report the multipliers of two half strides (eigenvalues of
+    J(P(z))·J(z)) rather than those of the half-stride map; ``inert_keys``,
+    coordinates (swing timers) that may act only on a leg's phase, not on the
+    motion — a zero column of the monodromy matrix for such a key is a
+    trivial multiplier 0; ``section_touchdown_leg``, the leg whose touch-down
+    is the section (its stance starts at t = 0), or None.
     """
 
     name: str
@@ -22,9 +44,17 @@ class Pattern:
     keys: tuple[str, ...]
     half_stride: bool
     doc: str
+    model: str = "biped"
+    cfg: tuple[float, ...] = ()
+    swing_zero: bool | None = None
+    full_stride_multipliers: bool = False
+    inert_keys: tuple[str, ...] = ()
+    section_touchdown_leg: str | None = "r"
 
     @property
     def single_stance(self) -> bool:
+        if self.swing_zero is not None:
+            return self.swing_zero
         return len(self.keys) == 5
 
 
@@ -61,12 +91,86 @@ SECTION_REASONS = {
 }
 
 
-def get_pattern(name: str | Pattern) -> Pattern:
-    if isinstance(name, Pattern):
-        return name
+@dataclass(frozen=True)
+class GaitLayer:
+    """What the gait layer needs to know about one model's sections.
+
+    ``patterns`` are the named patterns; ``resolve`` (optional) builds a
+    pattern from any other name the model accepts (e.g. a phase code);
+    ``config(pattern, options)`` gives the section configuration array
+    (default: ``pattern.cfg``; the biped's is built by
+    :class:`~gaitatlas.gaits.poincare.PoincareMap` from its tolerances);
+    ``reasons`` maps section codes to messages.
+    """
+
+    model: str
+    section_module: str
+    patterns: Mapping[str, Pattern]
+    reasons: Mapping[int, str]
+    default_pattern: str
+    resolve: Callable[[str], Pattern | None] | None = None
+    config: Callable[[Pattern, dict], np.ndarray] | None = None
+    aliases: Mapping[str, str] = field(default_factory=dict)
+
+    def get(self, name: str | Pattern | None) -> Pattern:
+        if name is None:
+            name = self.default_pattern
+        if isinstance(name, Pattern):
+            if name.model != self.model:
+                raise ParameterError(
+                    f"pattern {name.name!r} belongs to model {name.model}, not {self.model}")
+            return name
+        key = self.aliases.get(name, name)
+        if key in self.patterns:
+            return self.patterns[key]
+        pat = self.resolve(key) if self.resolve is not None else None
+        if pat is None:
+            known = ", ".join(list(self.patterns) + list(self.aliases))
+            where = "" if self.model == "biped" else f" for model {self.model}"
+            raise ParameterError(f"unknown pattern {name!r}{where}; known: {known}")
+        return pat
+
+    def cfg(self, pattern: Pattern, options: dict) -> np.ndarray:
+        if self.config is not None:
+            return np.asarray(self.config(pattern, options), float)
+        return np.array(pattern.cfg, float)
+
+
+_LAYERS: dict[str, GaitLayer] = {
+    "biped": GaitLayer("biped", "gaitatlas.gaits.sections.biped", PATTERNS, SECTION_REASONS,
+                       "symmetric-single-stance"),
+}
+
+#: modules that register the gait layer of a model on import
+LAYER_MODULES = {
+    "quadruped_aoa": "gaitatlas.gaits.quadruped",
+    "quadruped_headed": "gaitatlas.gaits.quadruped",
+    "biped_slip": "gaitatlas.gaits.slip",
+}
+
+
+def register_layer(layer: GaitLayer) -> GaitLayer:
+    """Make ``layer`` the gait layer of its model (called by the model's gait module)."""
+    _LAYERS[layer.model] = layer
+    return layer
+
+
+def gait_layer(model: str) -> GaitLayer:
+    """The gait layer (sections and patterns) of a model, by model name."""
+    if model not in _LAYERS and model in LAYER_MODULES:
+        importlib.import_module(LAYER_MODULES[model])
     try:
-        return PATTERNS[name]
+        return _LAYERS[model]
     except KeyError:
-        raise ParameterError(
-            f"unknown pattern {name!r}; known: {', '.join(PATTERNS)}"
-        ) from None
+        raise ParameterError(f"model {model} has no Poincaré section") from None
+
+
+def models_with_sections() -> tuple[str, ...]:
+    return tuple(sorted(set(_LAYERS) | set(LAYER_MODULES)))
+
+
+def get_pattern(name: str | Pattern, model: str = "biped") -> Pattern:
+    """A footfall pattern of ``model`` (default the biped) by name."""
+    if isinstance(name, Pattern) and model == "biped":
+        model = name.model
+    return gait_layer(model).get(name)

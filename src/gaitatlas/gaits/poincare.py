@@ -20,8 +20,10 @@ from gaitatlas.hybrid.status import (
 )
 from gaitatlas.hybrid.trajectory import Event, Trajectory
 
-from .patterns import SECTION_REASONS, Pattern, get_pattern
+from .patterns import LAYER_MODULES, Pattern, gait_layer
 
+#: section modules of the models with built-in sections; other models
+#: register theirs with their gait layer (see :mod:`gaitatlas.gaits.patterns`)
 SECTION_MODULES = {"biped": "gaitatlas.gaits.sections.biped"}
 DEFAULT_ARM_TOLERANCE = 1e-6
 DEFAULT_PLACEMENT_TOLERANCE = 0.05
@@ -50,7 +52,9 @@ class MapResult:
 class PoincareMap:
     """The section-to-section map of one model and footfall pattern.
 
-    ``P = PoincareMap("biped", "asymmetric-double-stance")``; ``P(z)`` maps the
+    ``P = PoincareMap("biped", "asymmetric-double-stance")``; ``pattern`` may
+    be any pattern of the model's gait layer (default: the model's default,
+    for the biped ``symmetric-single-stance``). ``P(z)`` maps the
     reduced section coordinates ``z`` (order ``P.keys``) to the next section
     (after relabelling for half-stride patterns). Integration tolerances
     ``rtol``/``atol`` are those of the compiled DOP853 engine.
@@ -59,7 +63,7 @@ class PoincareMap:
     def __init__(
         self,
         model: str = "biped",
-        pattern: str | Pattern = "symmetric-single-stance",
+        pattern: str | Pattern | None = None,
         params: Mapping[str, float] | None = None,
         *,
         rtol: float = 1e-10,
@@ -68,11 +72,13 @@ class PoincareMap:
         max_events: int = 64,
         arm_tolerance: float = DEFAULT_ARM_TOLERANCE,
         placement_tolerance: float = DEFAULT_PLACEMENT_TOLERANCE,
+        arming: str = "passing",
     ):
         self.spec = model_spec(model)
-        if self.spec.name not in SECTION_MODULES:
+        if self.spec.name not in SECTION_MODULES and self.spec.name not in LAYER_MODULES:
             raise ParameterError(f"model {self.spec.name} has no Poincaré section")
-        self.pattern = get_pattern(pattern)
+        self.layer = gait_layer(self.spec.name)
+        self.pattern = self.layer.get(pattern)
         self.model_module = importlib.import_module(self.spec.module)
         self.p = self.spec.params(params)
         check_tolerances(rtol, atol)
@@ -86,9 +92,15 @@ class PoincareMap:
         if not (0 <= placement_tolerance < 0.5):
             raise ParameterError(
                 f"placement_tolerance={placement_tolerance:g} is outside [0, 0.5)")
+        if arming not in ("passing", "b6"):
+            raise ParameterError(f"arming={arming!r} must be 'passing' or 'b6'")
+        self.arming = arming
         self.cfg = np.array([float(self.pattern.code), float(arm_tolerance),
-                             float(placement_tolerance)])
-        self.kernel = load_kernel(self.spec.module, SECTION_MODULES[self.spec.name])
+                             float(placement_tolerance), 1.0 if arming == "passing" else 0.0])
+        if self.spec.name != "biped":
+            self.cfg = self.layer.cfg(self.pattern, {
+                "arm_tolerance": arm_tolerance, "placement_tolerance": placement_tolerance})
+        self.kernel = load_kernel(self.spec.module, self.layer.section_module)
         n_state = self.model_module.N_STATE
         n_disc = self.model_module.N_DISC
         self._ev_t = np.empty(max_events)
@@ -132,7 +144,7 @@ class PoincareMap:
         mcode = int(self._info[1])
         scode = int(self._info[2])
         if status == BAD_START or scode:
-            reason = SECTION_REASONS.get(scode, f"section code {scode}")
+            reason = self.layer.reasons.get(scode, f"section code {scode}")
         elif status == MODEL_FAILURE:
             reason = self.spec.failure_reason(mcode)
         else:
@@ -196,7 +208,7 @@ class PoincareMap:
         d = np.zeros(self.model_module.N_DISC)
         code = self.kernel.section_start(z, self.p, self.cfg, y, d)
         if code != 0:
-            raise ParameterError(SECTION_REASONS.get(code, f"section code {code}"))
+            raise ParameterError(self.layer.reasons.get(code, f"section code {code}"))
         return y, d
 
     def energy(self, z) -> float:

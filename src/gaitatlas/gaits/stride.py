@@ -1,8 +1,9 @@
 """Full strides from (half-)stride maps: relabelling legs and chaining maps (M6).
 
 Relabelling works by the models' naming convention: every state, discrete
-state and event named ``*_l`` swaps with its ``*_r`` twin, and ``x`` and the
-``foot_*`` positions shift by the distance already covered.
+state and event named ``*_l`` swaps with its ``*_r`` twin (quadrupeds:
+``*_LH`` with ``*_RH`` and ``*_LF`` with ``*_RF``), and ``x`` and the foot
+positions ``foot_*`` / ``pos_*`` shift by the distance already covered.
 """
 
 from __future__ import annotations
@@ -15,17 +16,24 @@ from gaitatlas.hybrid.trajectory import Event, Trajectory
 from .poincare import MapFailure, PoincareMap
 
 
+#: left/right label suffixes that swap under relabelling (M6)
+SWAP_SUFFIXES = (("_l", "_r"), ("_LH", "_RH"), ("_LF", "_RF"))
+
+
 def _swap_index(names: tuple[str, ...]) -> np.ndarray:
     idx = np.arange(len(names))
     for i, n in enumerate(names):
-        if n.endswith("_l") and n[:-2] + "_r" in names:
-            j = names.index(n[:-2] + "_r")
-            idx[i], idx[j] = j, i
+        for left, right in SWAP_SUFFIXES:
+            twin = n[:-len(left)] + right
+            if n.endswith(left) and twin in names:
+                j = names.index(twin)
+                idx[i], idx[j] = j, i
     return idx
 
 
 def _shift_columns(names: tuple[str, ...]) -> list[int]:
-    return [i for i, n in enumerate(names) if n == "x" or n.startswith("foot_")]
+    return [i for i, n in enumerate(names)
+            if n == "x" or n.startswith("foot_") or n.startswith("pos_")]
 
 
 def relabel(traj: Trajectory, dt: float, dx: float, event_names: tuple[str, ...],

@@ -85,6 +85,7 @@ ROOT_TOL = 4e-16          # relative, in time
 SIMULTANEOUS_TOL = 1e-12  # relative to max(1, |t|)
 SURFACE_TOL = 1e-12       # |g| below which an event function is on its surface
 MAX_STEPS = 1_000_000
+MAX_IMMEDIATE = 4        # follow-up groups at one instant
 
 # engine status codes (see gaitatlas.hybrid.status)
 STOPPED = 0
@@ -454,7 +455,7 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d):
+def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol):
     """First crossing of event k (direction d) inside the step, as theta in
     (0, 1], or -1. G holds the event values at the samples theta_j =
     j / (N_SAMPLES + 1), j = 0 … N_SAMPLES + 1, on the 7th-order extension.
@@ -463,8 +464,9 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d):
     by the maximum of s = d·g where the samples show one: at an interior
     sample, at the step end with s falling there, at the step start with s
     rising there, or (for a function starting on its surface) a dip to the
-    pre-crossing side before the first sample. Maxima are found by a
-    golden-section search on the interpolant.
+    pre-crossing side before the first sample (|g| <= surface_tol at the
+    start: events are located to the absolute tolerance). Maxima are found
+    by a golden-section search on the interpolant.
     """
     m = N_SAMPLES + 1
     jmax = 0
@@ -479,10 +481,10 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d):
         if sa < 0.0 and sb >= 0.0:
             return _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf,
                                 gbuf, d)
-        if j == 0 and sb >= 0.0 and abs(sa) <= SURFACE_TOL:
+        if j == 0 and sb >= 0.0 and abs(sa) <= surface_tol:
             th_m, s_m = _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf,
-                                    -d, 10.0 * SURFACE_TOL)
-            if -s_m < -SURFACE_TOL:
+                                    -d, 10.0 * surface_tol)
+            if -s_m < -surface_tol:
                 return _locate_root(k, th_m, -s_m, b, sb, F, y_old, t, h, z,
                                     p, ybuf, gbuf, d)
     smax = d * G[jmax, k]
@@ -514,6 +516,68 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d):
         return lo
     return _locate_root(k, lo, s_lo, th_m, s_m, F, y_old, t, h, z, p, ybuf,
                         gbuf, d)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _fire(fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events, stop_event,
+          stop_count, stops):
+    """Apply the handlers of the events marked in ``fired`` (in index
+    order), log them, then the model's group_done.
+
+    Returns (model code, n_events, stops, stop_hit).
+    """
+    cap_ev = ev_t.shape[0]
+    stop_hit = False
+    for k in range(N_EVENTS):
+        if not fired[k]:
+            continue
+        code = handle(k, t, y, z, p)
+        if n_events < cap_ev:
+            ev_t[n_events] = t
+            ev_k[n_events] = k
+            for i in range(N_STATE):
+                ev_y[n_events, i] = y[i]
+            for i in range(z.shape[0]):
+                ev_z[n_events, i] = z[i]
+        n_events += 1
+        if code != 0:
+            return code, n_events, stops, stop_hit
+        if k == stop_event:
+            stops += 1
+            if stops >= stop_count:
+                stop_hit = True
+    code = group_done(t, y, z, p)
+    if code > 0:
+        return code, n_events, stops, stop_hit
+    if code < 0:
+        stop_hit = True
+    return 0, n_events, stops, stop_hit
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, ybuf, gbuf,
+                      surface_tol):
+    """Mark in ``fired`` the newly active events that sit on their surface
+    and move in their firing direction (judged by a forward difference along
+    the new vector field f); True if there is any."""
+    cand = False
+    for k in range(N_EVENTS):
+        fired[k] = False
+        if dirs[k] != 0 and not was_active[k] and abs(g[k]) <= surface_tol:
+            cand = True
+    if not cand:
+        return False
+    dt = 1e-7
+    for i in range(N_STATE):
+        ybuf[i] = y[i] + dt * f[i]
+    events(t + dt, ybuf, z, p, gbuf)
+    anyf = False
+    for k in range(N_EVENTS):
+        if dirs[k] != 0 and not was_active[k] and abs(g[k]) <= surface_tol:
+            if dirs[k] * (gbuf[k] - g[k]) > 1e-3 * dt:
+                fired[k] = True
+                anyf = True
+    return anyf
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -610,7 +674,9 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     dirs = np.zeros(ne, np.int64)
     roots = np.empty(ne)
     fired = np.zeros(ne, np.bool_)
+    was_active = np.zeros(ne, np.bool_)
     cap_ev = ev_t.shape[0]
+    surface_tol = max(SURFACE_TOL, 2.0 * atol)
     recording = dt_out != 0.0
     every_step = dt_out < 0.0
 
@@ -708,7 +774,8 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             if d == 0 or not need_dense:
                 continue
             dd = float(d)
-            th = _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, dd)
+            th = _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, dd,
+                                surface_tol)
             if th >= 0.0:
                 roots[k] = t + th * h
             if roots[k] < t_star:
@@ -753,53 +820,48 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             y[i] = y_new[i]
         t = t + h_star
         t_star = t
+        # an event whose interpolated root lies just after t_star but whose
+        # function has already crossed in the accurate stepped state fires
+        # with the group (the two differ by the interpolant's error)
+        events(t, y, z, p, gbuf)
+        for k in range(ne):
+            if not fired[k] and roots[k] < np.inf and dirs[k] * gbuf[k] >= 0.0:
+                fired[k] = True
         if recording:
             n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
-        stop_hit = False
-        for k in range(ne):
-            if not fired[k]:
-                continue
-            code = handle(k, t, y, z, p)
-            if n_events < cap_ev:
-                ev_t[n_events] = t
-                ev_k[n_events] = k
-                for i in range(n):
-                    ev_y[n_events, i] = y[i]
-                for i in range(z.shape[0]):
-                    ev_z[n_events, i] = z[i]
-            n_events += 1
-            if code != 0:
-                if recording:
-                    n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
-                return (MODEL_FAILURE, code, t, min(n_events, cap_ev), n_out,
-                        n_steps, n_rhs)
-            if k == stop_event:
-                stops += 1
-                if stops >= stop_count:
-                    stop_hit = True
-        code = group_done(t, y, z, p)
-        if code > 0:
+        for rep in range(MAX_IMMEDIATE + 1):
+            code, n_events, stops, stop_hit = _fire(
+                fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events, stop_event,
+                stop_count, stops)
             if recording:
                 n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
-            return (MODEL_FAILURE, code, t, min(n_events, cap_ev), n_out,
-                    n_steps, n_rhs)
-        if code < 0:
-            stop_hit = True
-        if recording:
-            n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
-        if stop_hit:
-            return STOPPED, 0, t, min(n_events, cap_ev), n_out, n_steps, n_rhs
-        if n_events >= cap_ev:
-            return MAX_EVENTS, 0, t, cap_ev, n_out, n_steps, n_rhs
-        directions(z, p, dirs)
-        rhs(t, y, z, p, f)
-        n_rhs += 1
-        events(t, y, z, p, g_prev)
-        for k in range(ne):
-            # a fired event still armed in the same direction must not fire
-            # again on the crossing it just made
-            if fired[k] and dirs[k] != 0 and dirs[k] * g_prev[k] < 0.0:
-                g_prev[k] = 0.0
+            if code > 0:
+                return (MODEL_FAILURE, code, t, min(n_events, cap_ev), n_out,
+                        n_steps, n_rhs)
+            if stop_hit:
+                return (STOPPED, 0, t, min(n_events, cap_ev), n_out, n_steps,
+                        n_rhs)
+            if n_events >= cap_ev:
+                return MAX_EVENTS, 0, t, cap_ev, n_out, n_steps, n_rhs
+            for k in range(ne):
+                # fired events count as active: only events the group
+                # switched on are candidates for firing at once
+                was_active[k] = dirs[k] != 0 or fired[k]
+            directions(z, p, dirs)
+            rhs(t, y, z, p, f)
+            n_rhs += 1
+            events(t, y, z, p, g_prev)
+            for k in range(ne):
+                # a fired event still armed in the same direction must not
+                # fire again on the crossing it just made
+                if fired[k] and dirs[k] != 0 and dirs[k] * g_prev[k] < 0.0:
+                    g_prev[k] = 0.0
+            # an event that the group switched on exactly on its surface and
+            # that moves in its firing direction at once fires now (e.g. a
+            # touch-down whose leg lengthens from the start lifts off again)
+            if not _fire_immediately(t, y, z, p, f, dirs, was_active, g_prev,
+                                     fired, ybuf, gbuf, surface_tol):
+                break
         h = h_next
 
 

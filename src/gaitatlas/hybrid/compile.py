@@ -52,6 +52,30 @@ def _source_of(module_name: str) -> str:
     return inspect.getsource(mod)
 
 
+def _dependencies(module_names: tuple[str, ...]) -> list[str]:
+    """gaitatlas modules (outside :mod:`gaitatlas.hybrid`) whose compiled
+    functions or constants the given modules import, transitively, in a
+    stable order; the given modules themselves are excluded. numba's cache
+    does not see a change in a callee's module, so their sources go into the
+    kernel's hash too (a section module importing a model's helpers, a model
+    built on another model's geometry)."""
+    seen: set[str] = set(module_names)
+    order: list[str] = []
+    todo = list(module_names)
+    while todo:
+        mod = importlib.import_module(todo.pop())
+        for value in vars(mod).values():
+            target = getattr(value, "py_func", value)
+            name = value.__name__ if isinstance(value, ModuleType) else getattr(
+                target, "__module__", None)
+            if (isinstance(name, str) and name.startswith("gaitatlas.")
+                    and not name.startswith("gaitatlas.hybrid") and name not in seen):
+                seen.add(name)
+                order.append(name)
+                todo.append(name)
+    return sorted(order)
+
+
 def kernel_source(model_module: str, section_module: str) -> str:
     template = inspect.getsource(_kernel_template)
     block = (
@@ -77,9 +101,11 @@ def load_kernel(model_module: str, section_module: str | None = None) -> ModuleT
     if key in _loaded:
         return _loaded[key]
     src = kernel_source(model_module, section_module)
-    digest = hashlib.sha256(
-        (src + _source_of(model_module) + _source_of(section_module)).encode()
-    ).hexdigest()[:16]
+    text = src + _source_of(model_module) + _source_of(section_module)
+    # sources of further gaitatlas modules the two build on (empty for a
+    # self-contained model, which keeps its hash)
+    text += "".join(_source_of(m) for m in _dependencies((model_module, section_module)))
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     safe = re.sub(r"\W", "_", f"{model_module}__{section_module}")
     name = f"gaitatlas_kernel_{safe}_{digest}"
     folder = cache_dir()

@@ -233,6 +233,8 @@ def leg_angle_figure(source, *, strides: int = 1, model=None, params=None, legs=
         a, r = ang[leg]
         st = stance_mask(tr.z, data.spec, leg)[sel]
         for s, is_st in _runs(st, t):
+            if t[s.stop - 1] <= t[s.start]:
+                continue                   # a phase lasting no time (the last sample)
             kind = "stance" if is_st else "swing"
             ls = ":" if is_st else "-"
             ax1.plot(x[s], scale * a[sel][s], color=colors[leg], ls=ls, lw=_lw(k),

@@ -8,7 +8,7 @@ The reduced coordinates at the section are
 with y = cos α_r, the right foot at sin α_r, α̇_r from stance kinematics (B4)
 and, for a double-stance start, the left foot at s_l = y tan α_l.
 
-``cfg`` = [pattern, arm_tolerance, placement_tolerance]. Patterns (B8):
+``cfg`` = [pattern, arm_tolerance, placement_tolerance, passing]. Patterns (B8):
 
 0 symmetric-single-stance   half stride to the next left touch-down, relabel;
                             the right leg is locked after its lift-off.
@@ -27,6 +27,15 @@ A swing leg that starts with its foot at or below the ground is unarmed (B6);
 map smooth at in-place orbits, where the swing foot is exactly at ground level
 and a finite-difference perturbation of α_l would raise it by O(h²) and make it
 touch down at once.
+
+With ``passing`` = 1 (the default of :class:`~gaitatlas.gaits.PoincareMap`,
+``arming="passing"``) a swing foot above the ground but moving down at the
+section is unarmed too: it is on its way through the ground level (the leg has
+no knee) and is armed when it next rises through it. MODELS.md B6 leaves this
+case open; the literal reading (armed, so it lands at once) makes every
+running branch that leaves running in place start with a touch-down at the
+section, because there the swing foot sits O(ε²) above the ground and moves
+down with the trunk. ``arming="b6"`` keeps the literal rule.
 
 Double-stance sections place the other leg's foot at s = y tan α (B7): exact
 when it is in stance, and first-order exact when it lands at nearly the same
@@ -112,7 +121,10 @@ def section_start(zr, p, cfg, y, z):
     z[FOOT + 1] = sr
     if single:
         y[ALD] = ald
-        z[PHASE] = UNARMED if yy - np.cos(al) <= cfg[1] else ARMED
+        height = yy - np.cos(al)
+        rate = yd + np.sin(al) * ald
+        passing = cfg.shape[0] > 3 and cfg[3] != 0.0 and rate < 0.0
+        z[PHASE] = UNARMED if (height <= cfg[1] or passing) else ARMED
         z[LOCK + 1] = 1.0
         z[STOP_RULE] = STOP_LEFT_TD
     else:

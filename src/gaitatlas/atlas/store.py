@@ -1,0 +1,273 @@
+"""The atlas on disk: one SQLite file of branches, points and bifurcations.
+
+Readable with plain ``sqlite3`` or pandas; no pickles. The schema
+(``SCHEMA_VERSION`` 1):
+
+``meta(key, value)``
+    ``model``, ``model_version``, ``params`` (JSON), ``options`` (JSON),
+    ``schema_version``, ``status`` (``running`` or ``complete``).
+``branches(id, pattern, name, keys, status, stop_reason, n_points, parent_task)``
+    one row per branch; ``keys`` is the JSON list of section-state keys.
+``points(branch_id, idx, state, energy, speed, stride_time, stride_length,
+residual, multipliers, stable, footfalls, gait_class, swing_oscillations,
+humps, signature)``
+    ordered solution points; ``state`` is a JSON object of section
+    coordinates (MODELS.md B7), ``multipliers`` a JSON list of [re, im],
+    ``footfalls`` a JSON list of {leg, touchdown, liftoff}.
+``bifurcations(id, kind, pattern, state, energy, speed, eigenvectors,
+multipliers, branch_id, point_idx)``
+    ``kind`` is ``branch_point``, ``period_doubling`` or ``fold``.
+``connections(bifurcation_id, branch_id, role)``
+    which branches meet at a bifurcation (``on``: the point lies on the
+    branch; ``start``: the branch was started there).
+``tasks(id, pattern, bifurcation_id, seed, tangent, status, branch_id, note)``
+    the explorer's queue; ``status`` ``pending``, ``done``, ``duplicate`` or
+    ``failed``. A branch, its points, its bifurcations and the tasks it
+    spawns are written in one transaction with its task marked done, so an
+    interrupted exploration resumes at the first pending task and a crash
+    never leaves half a branch.
+
+The database runs in WAL mode.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable
+
+SCHEMA_VERSION = 1
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS branches(
+    id INTEGER PRIMARY KEY, pattern TEXT NOT NULL, name TEXT NOT NULL, keys TEXT NOT NULL,
+    status TEXT NOT NULL, stop_reason TEXT, n_points INTEGER NOT NULL, parent_task INTEGER);
+CREATE TABLE IF NOT EXISTS points(
+    branch_id INTEGER NOT NULL REFERENCES branches(id), idx INTEGER NOT NULL,
+    state TEXT NOT NULL, energy REAL, speed REAL, stride_time REAL, stride_length REAL,
+    residual REAL, multipliers TEXT, stable INTEGER, footfalls TEXT, gait_class TEXT,
+    swing_oscillations INTEGER, humps TEXT, signature TEXT,
+    PRIMARY KEY(branch_id, idx));
+CREATE TABLE IF NOT EXISTS bifurcations(
+    id INTEGER PRIMARY KEY, kind TEXT NOT NULL, pattern TEXT NOT NULL, state TEXT NOT NULL,
+    energy REAL, speed REAL, eigenvectors TEXT, multipliers TEXT,
+    branch_id INTEGER, point_idx REAL);
+CREATE TABLE IF NOT EXISTS connections(
+    bifurcation_id INTEGER NOT NULL REFERENCES bifurcations(id),
+    branch_id INTEGER NOT NULL REFERENCES branches(id), role TEXT NOT NULL,
+    PRIMARY KEY(bifurcation_id, branch_id));
+CREATE TABLE IF NOT EXISTS tasks(
+    id INTEGER PRIMARY KEY, pattern TEXT NOT NULL, bifurcation_id INTEGER,
+    seed TEXT NOT NULL, tangent TEXT NOT NULL, status TEXT NOT NULL,
+    branch_id INTEGER, note TEXT);
+"""
+
+
+class AtlasError(ValueError):
+    """An atlas file that cannot be used as asked (wrong model, bad file)."""
+
+
+@dataclass
+class PointRecord:
+    state: dict[str, float]
+    energy: float
+    speed: float
+    stride_time: float
+    stride_length: float
+    residual: float
+    multipliers: list[list[float]]
+    stable: bool
+    footfalls: list[dict[str, Any]]
+    gait_class: str
+    swing_oscillations: int
+    humps: dict[str, int]
+    signature: str
+
+
+class Atlas:
+    """An atlas file. ``Atlas.open(path)`` for reading; the explorer uses
+    ``Atlas.create``/``Atlas.open(path, writable=True)``."""
+
+    def __init__(self, path: str | os.PathLike, conn: sqlite3.Connection):
+        self.path = Path(path)
+        self.conn = conn
+
+    # -- opening ----------------------------------------------------------
+    @classmethod
+    def open(cls, path: str | os.PathLike, writable: bool = False) -> "Atlas":
+        path = Path(path)
+        if not path.exists():
+            raise AtlasError(f"atlas file {path} does not exist")
+        try:
+            if writable:
+                conn = sqlite3.connect(path, timeout=30)
+            else:
+                conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30)
+            conn.row_factory = sqlite3.Row
+            ver = conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+        except sqlite3.DatabaseError as exc:
+            raise AtlasError(f"{path} is not a gaitatlas atlas ({exc})") from None
+        if ver is None or int(ver[0]) != SCHEMA_VERSION:
+            raise AtlasError(f"{path}: unsupported atlas schema version {None if ver is None else ver[0]}")
+        if writable:
+            conn.execute("PRAGMA journal_mode=WAL")
+        return cls(path, conn)
+
+    @classmethod
+    def create(cls, path: str | os.PathLike, model: str, model_version: str,
+               params: dict, options: dict) -> "Atlas":
+        path = Path(path)
+        if path.exists():
+            raise AtlasError(f"{path} exists; use --resume to continue it or remove it")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".creating")
+        if tmp.exists():
+            tmp.unlink()
+        conn = sqlite3.connect(tmp)
+        conn.executescript(_SCHEMA)
+        with conn:
+            conn.executemany("INSERT INTO meta VALUES (?, ?)", [
+                ("schema_version", str(SCHEMA_VERSION)), ("model", model),
+                ("model_version", model_version), ("params", json.dumps(params)),
+                ("options", json.dumps(options)), ("status", "running")])
+        conn.close()
+        os.replace(tmp, path)
+        return cls.open(path, writable=True)
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- metadata ---------------------------------------------------------
+    def meta(self) -> dict[str, Any]:
+        out = {}
+        for k, v in self.conn.execute("SELECT key, value FROM meta"):
+            out[k] = json.loads(v) if k in ("params", "options") else v
+        return out
+
+    def set_status(self, status: str) -> None:
+        with self.conn:
+            self.conn.execute("UPDATE meta SET value=? WHERE key='status'", (status,))
+
+    # -- writing (used by the explorer) -----------------------------------
+    def transaction(self):
+        return self.conn
+
+    def add_task(self, pattern: str, bifurcation_id: int | None, seed, tangent, note: str = "") -> int:
+        cur = self.conn.execute(
+            "INSERT INTO tasks(pattern, bifurcation_id, seed, tangent, status, note) VALUES (?,?,?,?,?,?)",
+            (pattern, bifurcation_id, json.dumps(list(map(float, seed))),
+             json.dumps(list(map(float, tangent))), "pending", note))
+        return int(cur.lastrowid)
+
+    def finish_task(self, task_id: int, status: str, branch_id: int | None = None, note: str = "") -> None:
+        self.conn.execute("UPDATE tasks SET status=?, branch_id=?, note=? WHERE id=?",
+                          (status, branch_id, note, task_id))
+
+    def pending_tasks(self) -> list[sqlite3.Row]:
+        return list(self.conn.execute("SELECT * FROM tasks WHERE status='pending' ORDER BY id"))
+
+    def add_branch(self, pattern: str, name: str, keys: Iterable[str], status: str,
+                   stop_reason: str, points: list[PointRecord], parent_task: int | None) -> int:
+        cur = self.conn.execute(
+            "INSERT INTO branches(pattern, name, keys, status, stop_reason, n_points, parent_task)"
+            " VALUES (?,?,?,?,?,?,?)",
+            (pattern, name, json.dumps(list(keys)), status, stop_reason, len(points), parent_task))
+        bid = int(cur.lastrowid)
+        self.conn.executemany(
+            "INSERT INTO points VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+            [(bid, i, json.dumps(p.state), p.energy, p.speed, p.stride_time, p.stride_length,
+              p.residual, json.dumps(p.multipliers), int(p.stable), json.dumps(p.footfalls),
+              p.gait_class, p.swing_oscillations, json.dumps(p.humps), p.signature)
+             for i, p in enumerate(points)])
+        return bid
+
+    def add_bifurcation(self, kind: str, pattern: str, state: dict, energy: float, speed: float,
+                        eigenvectors: list, multipliers: list, branch_id: int | None,
+                        point_idx: float | None) -> int:
+        cur = self.conn.execute(
+            "INSERT INTO bifurcations(kind, pattern, state, energy, speed, eigenvectors, multipliers,"
+            " branch_id, point_idx) VALUES (?,?,?,?,?,?,?,?,?)",
+            (kind, pattern, json.dumps(state), energy, speed, json.dumps(eigenvectors),
+             json.dumps(multipliers), branch_id, point_idx))
+        return int(cur.lastrowid)
+
+    def connect(self, bifurcation_id: int, branch_id: int, role: str) -> None:
+        self.conn.execute("INSERT OR IGNORE INTO connections VALUES (?,?,?)",
+                          (bifurcation_id, branch_id, role))
+
+    # -- reading ----------------------------------------------------------
+    def branches(self) -> list[dict[str, Any]]:
+        out = []
+        for b in self.conn.execute("SELECT * FROM branches ORDER BY id"):
+            stats = self.conn.execute(
+                "SELECT MIN(speed), MAX(speed), MIN(energy), MAX(energy) FROM points WHERE branch_id=?",
+                (b["id"],)).fetchone()
+            classes = [r[0] for r in self.conn.execute(
+                "SELECT gait_class FROM points WHERE branch_id=? GROUP BY gait_class ORDER BY MIN(idx)",
+                (b["id"],))]
+            frm = [r[0] for r in self.conn.execute(
+                "SELECT bifurcation_id FROM connections WHERE branch_id=? AND role='start' ORDER BY bifurcation_id",
+                (b["id"],))]
+            to = [r[0] for r in self.conn.execute(
+                "SELECT bifurcation_id FROM connections WHERE branch_id=? AND role='on' ORDER BY bifurcation_id",
+                (b["id"],))]
+            out.append({
+                "id": b["id"], "name": b["name"], "pattern": b["pattern"], "points": b["n_points"],
+                "status": b["status"], "stop_reason": b["stop_reason"],
+                "gait_classes": classes, "speed_range": [stats[0], stats[1]],
+                "energy_range": [stats[2], stats[3]], "from": frm, "to": to,
+            })
+        return out
+
+    def bifurcations(self) -> list[dict[str, Any]]:
+        out = []
+        for r in self.conn.execute("SELECT * FROM bifurcations ORDER BY id"):
+            brs = [x[0] for x in self.conn.execute(
+                "SELECT branch_id FROM connections WHERE bifurcation_id=? ORDER BY branch_id", (r["id"],))]
+            out.append({
+                "id": r["id"], "kind": r["kind"], "pattern": r["pattern"], "branches": brs,
+                "state": json.loads(r["state"]), "energy": r["energy"], "speed": r["speed"],
+                "eigenvectors": json.loads(r["eigenvectors"] or "[]"),
+                "multipliers": json.loads(r["multipliers"] or "[]"),
+            })
+        return out
+
+    def points(self, branch_id: int) -> list[dict[str, Any]]:
+        if self.conn.execute("SELECT 1 FROM branches WHERE id=?", (branch_id,)).fetchone() is None:
+            raise AtlasError(f"no branch with id {branch_id} in {self.path}")
+        out = []
+        for r in self.conn.execute("SELECT * FROM points WHERE branch_id=? ORDER BY idx", (branch_id,)):
+            out.append({
+                "idx": r["idx"], "state": json.loads(r["state"]), "energy": r["energy"],
+                "speed": r["speed"], "stride_time": r["stride_time"],
+                "stride_length": r["stride_length"], "residual": r["residual"],
+                "multipliers": json.loads(r["multipliers"]), "stable": bool(r["stable"]),
+                "footfalls": json.loads(r["footfalls"]), "gait_class": r["gait_class"],
+                "swing_oscillations": r["swing_oscillations"], "humps": json.loads(r["humps"]),
+            })
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        m = self.meta()
+        q = self.conn.execute
+        return {
+            "model": m.get("model"), "model_version": m.get("model_version"),
+            "params": m.get("params"), "status": m.get("status"),
+            "branches": q("SELECT COUNT(*) FROM branches").fetchone()[0],
+            "points": q("SELECT COUNT(*) FROM points").fetchone()[0],
+            "bifurcations": q("SELECT COUNT(*) FROM bifurcations").fetchone()[0],
+            "bifurcations_by_kind": {k: n for k, n in q("SELECT kind, COUNT(*) FROM bifurcations GROUP BY kind")},
+            "tasks_pending": q("SELECT COUNT(*) FROM tasks WHERE status='pending'").fetchone()[0],
+            "patterns": [r[0] for r in q("SELECT DISTINCT pattern FROM branches ORDER BY pattern")],
+            "gait_classes": {k: n for k, n in q("SELECT gait_class, COUNT(*) FROM points GROUP BY gait_class")},
+        }

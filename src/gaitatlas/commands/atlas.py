@@ -1,0 +1,167 @@
+"""Commands on gait atlases: ``explore`` and ``atlas summary|branches|bifurcations|points``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from ._common import CliError, check_model, parse_assignments, print_json, run
+
+atlas_app = typer.Typer(no_args_is_help=True, help="Read a gait atlas (SQLite file).")
+
+
+def register(app: typer.Typer) -> None:
+    app.command()(explore)
+    app.add_typer(atlas_app, name="atlas")
+
+
+def explore(
+    model: str = typer.Argument(..., help="model name, e.g. biped"),
+    out: Path = typer.Option(..., "--out", "-o", help="atlas file to write (SQLite)"),
+    pattern: Optional[List[str]] = typer.Option(None, "--pattern", "-p", help="footfall pattern(s) to start from (default: all)"),
+    resume: bool = typer.Option(False, "--resume", help="continue an interrupted exploration of OUT"),
+    params: Optional[str] = typer.Option(None, "--param", help="model parameters, e.g. k_leg=20"),
+    energy_max: float = typer.Option(3.0, "--energy-max", help="upper energy limit (M g l0)"),
+    speed_max: float = typer.Option(3.0, "--speed-max", help="limit on |xd| at the section (sqrt(g l0))"),
+    max_swing: int = typer.Option(3, "--max-swing-oscillations", help="swing-leg oscillations per swing phase"),
+    max_points: int = typer.Option(20000, "--max-points", help="total point budget"),
+    max_branches: int = typer.Option(150, "--max-branches", help="branch budget"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
+):
+    """Grow a gait atlas from bouncing in place: follow every branch, switch at every bifurcation."""
+
+    def go():
+        check_model(model)
+        from gaitatlas.atlas.store import AtlasError
+        from gaitatlas.continuation.explorer import ExploreOptions, explore as run_explore
+        from gaitatlas.gaits.patterns import PATTERNS
+
+        for name, v in (("--max-points", max_points), ("--max-branches", max_branches)):
+            if v < 1:
+                raise CliError(f"{name} {v} must be >= 1")
+        if max_swing < 0:
+            raise CliError(f"--max-swing-oscillations {max_swing} must be >= 0")
+        pats = tuple(pattern) if pattern else tuple(PATTERNS)
+        opts = ExploreOptions(patterns=pats, energy_max=energy_max, speed_max=speed_max,
+                              max_swing_oscillations=max_swing, max_points=max_points,
+                              max_branches=max_branches)
+        if resume and not out.exists():
+            raise CliError(f"--resume: {out} does not exist")
+        progress = None
+        live = None
+        if not quiet:
+            from rich.console import Console
+            from rich.live import Live
+
+            con = Console(stderr=True)
+            live = Live(console=con, refresh_per_second=4, transient=False)
+            live.start()
+
+            def progress(p):
+                live.update(f"branches done {p.branches_done}  queued {p.queued}  points {p.points}  "
+                            f"elapsed {p.elapsed:.1f} s  {p.message[:80]}")
+        try:
+            atlas = run_explore(out, model, parse_assignments(params, "--param"), opts,
+                                resume=resume, progress=progress)
+        except AtlasError as exc:
+            raise CliError(str(exc)) from None
+        finally:
+            if live is not None:
+                live.stop()
+        s = atlas.summary()
+        atlas.close()
+        typer.echo(f"{out}: {s['branches']} branches, {s['points']} points, "
+                   f"{s['bifurcations']} bifurcations ({s['status']})")
+
+    run(go)
+
+
+def _open(path: Path):
+    from gaitatlas.atlas.store import Atlas, AtlasError
+
+    try:
+        return Atlas.open(path)
+    except AtlasError as exc:
+        raise CliError(str(exc)) from None
+
+
+@atlas_app.command("summary")
+def summary(file: Path = typer.Argument(..., help="atlas file"),
+            as_json: bool = typer.Option(False, "--json")):
+    """Counts of branches, points, bifurcations and gait classes."""
+
+    def go():
+        with _open(file) as a:
+            s = a.summary()
+        if as_json:
+            print_json(s)
+        else:
+            for k, v in s.items():
+                typer.echo(f"{k}: {v}")
+
+    run(go)
+
+
+@atlas_app.command("branches")
+def branches(file: Path = typer.Argument(..., help="atlas file"),
+             as_json: bool = typer.Option(False, "--json")):
+    """Every branch with its gait classes, speed and energy ranges and connections."""
+
+    def go():
+        with _open(file) as a:
+            bs = a.branches()
+        if as_json:
+            print_json(bs)
+        else:
+            for b in bs:
+                typer.echo(f"{b['id']:4d} {b['pattern']:32s} {b['name']:45s} {b['points']:4d} pts  "
+                           f"speed {b['speed_range'][0]:+.3f}..{b['speed_range'][1]:+.3f}  "
+                           f"energy {b['energy_range'][0]:.3f}..{b['energy_range'][1]:.3f}  "
+                           f"from {b['from']} to {b['to']}")
+
+    run(go)
+
+
+@atlas_app.command("bifurcations")
+def bifurcations(file: Path = typer.Argument(..., help="atlas file"),
+                 as_json: bool = typer.Option(False, "--json")):
+    """Every bifurcation point: kind, location, connected branches."""
+
+    def go():
+        with _open(file) as a:
+            bs = a.bifurcations()
+        if as_json:
+            print_json([{k: b[k] for k in ("id", "kind", "pattern", "branches", "state", "energy",
+                                           "speed", "eigenvectors", "multipliers")} for b in bs])
+        else:
+            for b in bs:
+                st = ", ".join(f"{k}={v:+.4f}" for k, v in b["state"].items())
+                typer.echo(f"{b['id']:4d} {b['kind']:16s} branches {b['branches']}  E={b['energy']:.4f} "
+                           f"v={b['speed']:+.4f}  ({st})")
+
+    run(go)
+
+
+@atlas_app.command("points")
+def points(file: Path = typer.Argument(..., help="atlas file"),
+           branch: int = typer.Option(..., "--branch", "-b", help="branch id"),
+           as_json: bool = typer.Option(False, "--json")):
+    """The solution points of one branch."""
+
+    def go():
+        from gaitatlas.atlas.store import AtlasError
+
+        with _open(file) as a:
+            try:
+                pts = a.points(branch)
+            except AtlasError as exc:
+                raise CliError(str(exc)) from None
+        if as_json:
+            print_json(pts)
+        else:
+            for p in pts:
+                typer.echo(f"{p['idx']:4d} v={p['speed']:+.4f} E={p['energy']:.4f} {p['gait_class']}")
+
+    run(go)

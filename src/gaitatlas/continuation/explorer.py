@@ -1,0 +1,402 @@
+"""The explorer: grow a whole gait atlas from bouncing in place.
+
+For each footfall pattern it scans bouncing in place for Floquet multipliers
+crossing +1 (branch points) and −1 (period doublings), starts a branch in both
+directions of every branch point's new null vector (the mirror-image forward
+and backward gaits), follows each branch by pseudo-arclength continuation,
+switches at every branch point it meets, queues the new branches, recognises
+a branch reached a second time (from another bifurcation) and stores it once
+with both connections. Everything goes into an :class:`~gaitatlas.atlas.Atlas`
+file, one transaction per branch, so ``resume=True`` continues an interrupted
+run exactly where it stopped.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+
+from gaitatlas.atlas.store import Atlas, AtlasError, PointRecord
+from gaitatlas.gaits.classify import classify, swing_oscillations
+from gaitatlas.gaits.metrics import gait_metrics
+from gaitatlas.gaits.patterns import PATTERNS
+from gaitatlas.gaits.poincare import MapFailure, PoincareMap
+from gaitatlas.gaits.scan import scan_in_place
+from gaitatlas.hybrid.model import ParameterError
+
+from .branch import Seed
+from .driver import continuation
+from .gaits import GaitFamily
+from .options import ContinuationOptions
+from .palc import Palc
+from .problem import ContinuationError
+from .switching import BranchSwitchError, switch_branch
+
+
+@dataclass(frozen=True)
+class ExploreOptions:
+    """Limits and numerics of an exploration (units: MODELS.md §0).
+
+    ``energy_max`` and ``speed_max`` (|ẋ| at the section) bound every branch;
+    ``max_swing_oscillations`` ends a branch where the swing leg oscillates
+    more often per swing phase; ``max_points`` is the total point budget,
+    ``max_points_per_branch`` and ``max_branches`` the other budgets.
+    """
+
+    patterns: tuple[str, ...] = tuple(PATTERNS)
+    energy_max: float = 3.0
+    speed_max: float = 3.0
+    max_swing_oscillations: int = 3
+    max_points: int = 20000
+    max_points_per_branch: int = 250
+    max_branches: int = 150
+    scan_points: int = 300
+    in_place_points: int = 60
+    ds: float = 0.02
+    ds_max: float = 0.08
+    seed_amplitude: float = 0.01
+    duplicate_tol: float = 2e-3
+    fd_step: float = 1e-6
+
+    def __post_init__(self):
+        def bad(name, rng):
+            raise ParameterError(f"option {name}={getattr(self, name)!r} is outside its allowed range {rng}")
+
+        for name in ("energy_max", "speed_max", "ds", "ds_max", "seed_amplitude", "duplicate_tol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                bad(name, "(0, inf)")
+        for name in ("max_points", "max_points_per_branch", "max_branches", "scan_points",
+                     "in_place_points"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 1):
+                bad(name, "integers >= 1")
+        if self.max_swing_oscillations < 0:
+            bad("max_swing_oscillations", "integers >= 0")
+        if self.ds > self.ds_max:
+            raise ParameterError(f"option ds={self.ds} must not exceed ds_max={self.ds_max}")
+        for p in self.patterns:
+            if p not in PATTERNS:
+                raise ParameterError(f"unknown pattern {p!r}; known: {', '.join(PATTERNS)}")
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["patterns"] = list(self.patterns)
+        return d
+
+
+@dataclass
+class Progress:
+    branches_done: int = 0
+    queued: int = 0
+    points: int = 0
+    elapsed: float = 0.0
+    message: str = ""
+
+
+@dataclass
+class _PatternContext:
+    pmap: PoincareMap
+    family: GaitFamily
+    branch_points: dict[int, np.ndarray] = field(default_factory=dict)  # branch id -> points
+
+
+class Explorer:
+    def __init__(self, atlas: Atlas, model: str, params: Mapping[str, float] | None,
+                 options: ExploreOptions, progress: Callable[[Progress], None] | None = None):
+        self.atlas = atlas
+        self.model = model
+        self.params = dict(params or {})
+        self.opt = options
+        self.progress_cb = progress
+        self.t0 = time.perf_counter()
+        self.ctx: dict[str, _PatternContext] = {}
+        for row in atlas.conn.execute("SELECT id, pattern FROM branches ORDER BY id"):
+            pts = [list(p["state"].values()) for p in atlas.points(row[0])]
+            self._context(row[1]).branch_points[row[0]] = np.array(pts)
+
+    # -- helpers -------------------------------------------------------------
+    def _context(self, pattern: str) -> _PatternContext:
+        if pattern not in self.ctx:
+            pmap = PoincareMap(self.model, pattern, self.params)
+            self.ctx[pattern] = _PatternContext(pmap, GaitFamily(pmap, self.opt.fd_step))
+        return self.ctx[pattern]
+
+    def _n_points(self) -> int:
+        return self.atlas.conn.execute("SELECT COUNT(*) FROM points").fetchone()[0]
+
+    def _n_branches(self) -> int:
+        return self.atlas.conn.execute("SELECT COUNT(*) FROM branches").fetchone()[0]
+
+    def _report(self, message: str = "") -> None:
+        if self.progress_cb:
+            q = self.atlas.conn.execute("SELECT COUNT(*) FROM tasks WHERE status='pending'").fetchone()[0]
+            self.progress_cb(Progress(self._n_branches(), q, self._n_points(),
+                                      time.perf_counter() - self.t0, message))
+
+    def _record(self, ctx: _PatternContext, z: np.ndarray, residual: float | None = None) -> PointRecord | None:
+        pmap, fam = ctx.pmap, ctx.family
+        try:
+            m = gait_metrics(pmap, z, samples_per_stride=240)
+            J = fam.monodromy(z)
+        except (MapFailure, Exception) as exc:  # noqa: BLE001 - a failing point is skipped
+            if isinstance(exc, (MapFailure,)) or exc.__class__.__name__ == "EvaluationFailure":
+                return None
+            raise
+        mu = np.linalg.eigvals(J)
+        mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+        # the trivial +1 (family) and, for single stance, 0 are neutral
+        nontriv = list(mu)
+        i1 = int(np.argmin(np.abs(mu - 1.0)))
+        nontriv.pop(i1)
+        stable = bool(max(abs(x) for x in nontriv) < 1 + 1e-6) if nontriv else True
+        if residual is None:
+            residual = float(np.max(np.abs(fam.G(z))))
+        return PointRecord(
+            state=pmap.as_dict(z), energy=m.energy, speed=m.speed, stride_time=m.stride_time,
+            stride_length=m.stride_length, residual=residual,
+            multipliers=[[float(x.real), float(x.imag)] for x in mu], stable=stable,
+            footfalls=[{"leg": f.leg, "touchdown": f.touchdown, "liftoff": f.liftoff} for f in m.footfalls],
+            gait_class=classify(pmap.pattern.name, m),
+            swing_oscillations=swing_oscillations(m.swing_reversals), humps=m.humps,
+            signature=" ".join(fam.signature(z)),
+        )
+
+    def _distance_to_branches(self, pattern: str, u: np.ndarray) -> tuple[float, int | None]:
+        best, which = np.inf, None
+        for bid, pts in self._context(pattern).branch_points.items():
+            if len(pts) == 0:
+                continue
+            if len(pts) == 1:
+                d = float(np.linalg.norm(pts[0] - u))
+            else:
+                a, b = pts[:-1], pts[1:]
+                ab = b - a
+                den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+                s = np.clip(np.einsum("ij,ij->i", u - a, ab) / den, 0.0, 1.0)
+                d = float(np.min(np.linalg.norm(a + s[:, None] * ab - u, axis=1)))
+            if d < best:
+                best, which = d, bid
+        return best, which
+
+    def _find_bifurcation(self, pattern: str, state: np.ndarray, kind: str) -> int | None:
+        keys = self._context(pattern).pmap.keys
+        for r in self.atlas.conn.execute("SELECT id, state FROM bifurcations WHERE pattern=? AND kind=?",
+                                         (pattern, kind)):
+            import json
+
+            s = json.loads(r[1])
+            v = np.array([s[k] for k in keys])
+            if np.linalg.norm(v - state) < self.opt.duplicate_tol:
+                return int(r[0])
+        return None
+
+    # -- in-place families -----------------------------------------------------
+    def seed_in_place(self, pattern: str) -> None:
+        ctx = self._context(pattern)
+        pmap = ctx.pmap
+        scan = scan_in_place(self.model, pattern, self.params, points=self.opt.scan_points,
+                             fd_step=self.opt.fd_step)
+        # the in-place branch, up to the energy limit
+        lo = scan.end_yd0 * (1 - 1e-4)
+        yd_max = -np.sqrt(max(2 * (self.opt.energy_max - 1.0), 1e-6))
+        lo = max(lo, yd_max)
+        grid = np.linspace(-0.02, lo, self.opt.in_place_points)
+        crossings = [c for c in scan.crossings if c.yd0 >= lo]
+        grid = np.unique(np.concatenate([grid, [c.yd0 for c in crossings]]))[::-1]
+        recs = []
+        for yd in grid:
+            r = self._record(ctx, pmap.vector({"yd": yd}))
+            if r is not None:
+                recs.append(r)
+        conn = self.atlas.conn
+        with conn:
+            bid = self.atlas.add_branch(pattern, f"{recs[0].gait_class if recs else 'in place'} ({pattern})",
+                                        pmap.keys, "complete",
+                                        f"energy limit {self.opt.energy_max:g}" if lo == yd_max else scan.end_reason,
+                                        recs, None)
+            ctx.branch_points[bid] = np.array([list(r.state.values()) for r in recs])
+            for c in crossings:
+                z = pmap.vector({"yd": c.yd0})
+                kind = "branch_point" if c.multiplier == 1 else "period_doubling"
+                v = np.array([c.eigenvector.get(k, 0.0) for k in pmap.keys])
+                e = pmap.energy(z)
+                bif = self.atlas.add_bifurcation(
+                    kind, pattern, pmap.as_dict(z), e, 0.0, [pmap.as_dict(v)],
+                    [[c.eigenvalue.real, c.eigenvalue.imag]], bid, None)
+                self.atlas.connect(bif, bid, "on")
+                if kind == "branch_point":
+                    for sign in (1.0, -1.0):
+                        tangent = sign * v / np.linalg.norm(v)
+                        seed = z + self.opt.seed_amplitude * tangent
+                        self.atlas.add_task(pattern, bif, seed, tangent,
+                                            note="forward" if sign > 0 else "backward")
+        self._report(f"scanned {pattern}: {len(crossings)} crossings")
+
+    # -- following one branch ------------------------------------------------
+    def run_task(self, task) -> None:
+        import json
+
+        pattern = task["pattern"]
+        ctx = self._context(pattern)
+        pmap, fam = ctx.pmap, ctx.family
+        seed = np.array(json.loads(task["seed"]))
+        tangent = np.array(json.loads(task["tangent"]))
+        conn = self.atlas.conn
+        d, which = self._distance_to_branches(pattern, seed)
+        if which is not None and d < self.opt.duplicate_tol:
+            with conn:
+                if task["bifurcation_id"] is not None:
+                    self.atlas.connect(task["bifurcation_id"], which, "start")
+                self.atlas.finish_task(task["id"], "duplicate", which,
+                                       f"seed lies on branch {which} (distance {d:.2e})")
+            return
+        try:
+            sig = fam.signature(seed)
+        except Exception as exc:  # noqa: BLE001
+            with conn:
+                self.atlas.finish_task(task["id"], "failed", None, f"seed map failed: {exc}")
+            return
+        budget = min(self.opt.max_points_per_branch, max(2, self.opt.max_points - self._n_points()))
+        prob = fam.problem(seed, reference_signature=sig)
+        opts = ContinuationOptions(
+            ds=self.opt.ds, ds_max=self.opt.ds_max, ds_min=1e-7, max_points=budget,
+            newton_tol=5e-10, newton_max_iter=15, detect_folds=("energy",),
+            limits={"energy": (0.0, self.opt.energy_max), "xd": (-self.opt.speed_max, self.opt.speed_max)},
+        )
+        try:
+            br = continuation(prob, Palc(), opts, start=Seed(seed, tangent))
+        except ContinuationError as exc:
+            with conn:
+                self.atlas.finish_task(task["id"], "failed", None, f"start did not converge: {exc}")
+            return
+        recs: list[PointRecord] = []
+        stop_reason = br.reason
+        if stop_reason == "step size below minimum" and fam.last_failure:
+            stop_reason = f"{stop_reason} ({fam.last_failure})"
+        kept = 0
+        for k, u in enumerate(br.points):
+            r = self._record(ctx, u)
+            if r is None:
+                continue
+            if r.swing_oscillations > self.opt.max_swing_oscillations:
+                stop_reason = f"more than {self.opt.max_swing_oscillations} swing oscillations"
+                break
+            recs.append(r)
+            kept = k + 1
+        if not recs:
+            with conn:
+                self.atlas.finish_task(task["id"], "failed", None, f"no valid points ({stop_reason})")
+            return
+        # a branch met a second time from its other end is one branch
+        d_end, which_end = self._distance_to_branches(pattern, br.points[min(3, len(br.points) - 1)])
+        name = self._branch_name(recs)
+        with conn:
+            bid = self.atlas.add_branch(pattern, name, pmap.keys, "complete", stop_reason, recs, task["id"])
+            ctx.branch_points[bid] = np.array(br.points[:kept])
+            if task["bifurcation_id"] is not None:
+                self.atlas.connect(task["bifurcation_id"], bid, "start")
+            for sp in br.special_points:
+                if sp.index >= kept:
+                    continue
+                kind = {"branch_point": "branch_point", "period_doubling": "period_doubling",
+                        "fold": "fold"}.get(sp.kind)
+                if kind is None:
+                    continue
+                if task["bifurcation_id"] is not None and np.linalg.norm(sp.u - seed) < 3 * self.opt.seed_amplitude:
+                    continue  # the bifurcation this branch started from
+                existing = self._find_bifurcation(pattern, sp.u, kind)
+                if existing is not None:
+                    self.atlas.connect(existing, bid, "on")
+                    continue
+                try:
+                    J = fam.monodromy(sp.u)
+                    mu = np.linalg.eigvals(J)
+                    e, v = pmap.energy(sp.u), fam.speed(sp.u)
+                except Exception:  # noqa: BLE001
+                    continue
+                eig = []
+                if sp.null_space is not None:
+                    eig = [pmap.as_dict(sp.null_space[:, j]) for j in range(sp.null_space.shape[1])]
+                bif = self.atlas.add_bifurcation(
+                    kind + ("" if kind != "fold" else ""), pattern, pmap.as_dict(sp.u), e, v, eig,
+                    [[float(x.real), float(x.imag)] for x in mu], bid, float(sp.index))
+                self.atlas.connect(bif, bid, "on")
+                if kind == "branch_point":
+                    try:
+                        seeds = switch_branch(prob, br, sp, amplitude=self.opt.seed_amplitude)
+                    except (BranchSwitchError, ContinuationError, Exception) as exc:  # noqa: BLE001
+                        self.atlas.add_task(pattern, bif, sp.u, sp.tangent, note=f"switching failed: {exc}")
+                        conn.execute("UPDATE tasks SET status='failed' WHERE id=last_insert_rowid()")
+                        continue
+                    for s in seeds:
+                        self.atlas.add_task(pattern, bif, s.u, s.tangent, note="switched")
+            self.atlas.finish_task(task["id"], "done", bid, "")
+        self._report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
+
+    @staticmethod
+    def _branch_name(recs: list[PointRecord]) -> str:
+        classes: dict[str, int] = {}
+        for r in recs:
+            classes[r.gait_class] = classes.get(r.gait_class, 0) + 1
+        main = max(classes, key=classes.get)
+        osc = sorted({r.swing_oscillations for r in recs if r.gait_class == main})
+        direction = "forward" if np.median([r.speed for r in recs]) >= 0 else "backward"
+        label = f"{main}, {direction}"
+        if osc and main not in ("hopping in place", "running in place"):
+            label += f", {osc[len(osc) // 2]} swing osc."
+        return label
+
+    # -- the whole run ---------------------------------------------------------
+    def run(self) -> None:
+        for pattern in self.opt.patterns:
+            seeded = self.atlas.conn.execute(
+                "SELECT 1 FROM branches WHERE pattern=? AND parent_task IS NULL", (pattern,)).fetchone()
+            if seeded is None:
+                self.seed_in_place(pattern)
+        while True:
+            tasks = self.atlas.pending_tasks()
+            if not tasks:
+                break
+            if self._n_points() >= self.opt.max_points or self._n_branches() >= self.opt.max_branches:
+                self._report("budget reached")
+                break
+            self.run_task(tasks[0])
+        if not self.atlas.pending_tasks():
+            self.atlas.set_status("complete")
+
+
+def explore(
+    path,
+    model: str = "biped",
+    params: Mapping[str, float] | None = None,
+    options: ExploreOptions | None = None,
+    *,
+    resume: bool = False,
+    progress: Callable[[Progress], None] | None = None,
+) -> Atlas:
+    """Explore the gait atlas of ``model`` into the SQLite file ``path``."""
+    options = options or ExploreOptions()
+    from gaitatlas.hybrid.simulate import model_spec
+
+    spec = model_spec(model)
+    p = spec.params_dict(spec.params(params))
+    if resume:
+        atlas = Atlas.open(path, writable=True)
+        meta = atlas.meta()
+        if meta.get("model") != spec.name:
+            atlas.close()
+            raise AtlasError(f"{path} is an atlas of model {meta.get('model')!r}, not {spec.name!r}")
+        if meta.get("params") != p:
+            atlas.close()
+            raise AtlasError(f"{path} was explored with parameters {meta.get('params')}, not {p}")
+        saved = meta.get("options") or {}
+        options = ExploreOptions(**{**saved, "patterns": tuple(saved.get("patterns", options.patterns))})
+    else:
+        atlas = Atlas.create(path, spec.name, spec.version, p, options.as_dict())
+    ex = Explorer(atlas, spec.name, p, options, progress)
+    ex.run()
+    return atlas

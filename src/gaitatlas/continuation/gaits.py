@@ -1,0 +1,174 @@
+"""Periodic gaits as a continuation problem (MODELS.md M5, DESIGN.md).
+
+The periodicity equations G(z) = P(z) − z of a conservative model have one
+redundant row: E(P(z)) = E(z) for every z, so the energy gradient ∇E is a left
+null vector of G'(z) = J − I at every periodic orbit. :class:`GaitFamily`
+hands G, G' (the finite-difference monodromy from the compiled engine) and ∇E
+to :class:`RedundantSystem`, which projects the redundant direction out, and
+adds what a gait branch needs: monitors (energy, speed, each state key), a
+period-doubling test function det(J + I), and a point check that ends the
+branch when the footfall sequence changes (a missed or extra event) or the
+map fails (full leg compression, a fall).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitatlas.gaits.poincare import MapFailure, PoincareMap
+
+from .problem import EvaluationFailure, TestFunction
+from .redundant import RedundantSystem
+
+# events that are bookkeeping, not footfalls
+_IGNORED_EVENTS = ("arm_",)
+
+
+@dataclass
+class MapEvaluation:
+    z: np.ndarray
+    image: np.ndarray
+    jac: np.ndarray | None
+    time: float
+    length: float
+    events: tuple[tuple[float, str], ...]
+
+
+def footfall_signature(events, tol: float = 1e-7) -> tuple[str, ...]:
+    """The map's touch-down/lift-off sequence; events within ``tol`` in time
+    form one simultaneous group, written sorted and joined by '+'."""
+    evs = [(t, n) for t, n in events if not n.startswith(_IGNORED_EVENTS)]
+    out: list[str] = []
+    i = 0
+    while i < len(evs):
+        j = i
+        while j + 1 < len(evs) and evs[j + 1][0] - evs[i][0] <= tol:
+            j += 1
+        out.append("+".join(sorted(n for _, n in evs[i:j + 1])))
+        i = j + 1
+    return tuple(out)
+
+
+class GaitFamily:
+    """Evaluations of one pattern's map with a one-point cache.
+
+    ``fd_step`` is the relative central-difference step of the monodromy.
+    """
+
+    def __init__(self, pmap: PoincareMap, fd_step: float = 1e-6):
+        self.pmap = pmap
+        self.fd_step = fd_step
+        self._last: MapEvaluation | None = None
+        self.last_failure: str | None = None
+        self.n_maps = 0
+
+    def evaluate(self, z, need_jacobian: bool = False) -> MapEvaluation:
+        z = np.asarray(z, float)
+        last = self._last
+        if last is not None and np.array_equal(last.z, z) and (last.jac is not None or not need_jacobian):
+            return last
+        jac = None
+        try:
+            if need_jacobian:
+                jac, _ = self.pmap.jacobian(z, self.fd_step)
+                self.n_maps += 2 * z.size + 2
+            r = self.pmap(z)
+            self.n_maps += 1
+        except MapFailure as exc:
+            self.last_failure = exc.outcome.reason
+            raise EvaluationFailure(exc.outcome.reason) from None
+        if not r.outcome.ok:
+            self.last_failure = r.outcome.reason
+            raise EvaluationFailure(r.outcome.reason)
+        names = self.pmap.spec.event_names
+        evs = tuple((float(self.pmap._ev_t[i]), names[int(self.pmap._ev_k[i])])
+                    for i in range(r.n_events))
+        self._last = MapEvaluation(z.copy(), r.z.copy(), jac, r.time, r.length, evs)
+        return self._last
+
+    # -- the square system and its parts -------------------------------------
+    def G(self, z):
+        e = self.evaluate(z)
+        return e.image - e.z
+
+    def G_jacobian(self, z):
+        e = self.evaluate(z, need_jacobian=True)
+        return e.jac - np.eye(z.size)
+
+    def energy(self, z) -> float:
+        return self.pmap.energy(z)
+
+    def energy_gradient(self, z, h: float = 1e-7):
+        g = np.zeros(len(z))
+        for j in range(len(z)):
+            zp = np.array(z, float)
+            zm = zp.copy()
+            zp[j] += h
+            zm[j] -= h
+            g[j] = (self.pmap.energy(zp) - self.pmap.energy(zm)) / (2 * h)
+        return g
+
+    def speed(self, z) -> float:
+        """Mean forward speed over the (half) stride; nan where the map fails
+        (monitors are also evaluated at points off the branch)."""
+        try:
+            e = self.evaluate(z)
+        except EvaluationFailure:
+            return float("nan")
+        return e.length / e.time
+
+    def monodromy(self, z) -> np.ndarray:
+        return self.evaluate(z, need_jacobian=True).jac
+
+    def signature(self, z) -> tuple[str, ...]:
+        """Footfall sequence of the map at z. For double-stance sections the
+        other leg may still be in the air, about to land, at the terminal
+        touch-down (the section places it, MODELS.md B7): it is counted as
+        landing with the terminal group."""
+        evs = list(self.evaluate(z).events)
+        pat = self.pmap.pattern
+        if not pat.single_stance and evs:
+            other = "l" if not pat.half_stride else "r"
+            last_other = [n for _, n in evs if n.endswith("_" + other) and not n.startswith("arm_")]
+            if last_other and last_other[-1] == f"liftoff_{other}":
+                evs.append((evs[-1][0], f"touchdown_{other}"))
+        return footfall_signature(evs)
+
+    def problem(self, z0, *, reference_signature=None, extra_monitors=None) -> RedundantSystem:
+        """The :class:`RedundantSystem` of this family starting near ``z0``.
+
+        With ``reference_signature`` the branch ends where the footfall
+        sequence differs from it.
+        """
+        keys = self.pmap.keys
+        monitors = {"energy": self.energy, "speed": self.speed}
+        monitors.update({k: i for i, k in enumerate(keys)})
+        monitors.update(extra_monitors or {})
+
+        def period_doubling(z):
+            try:
+                J = self.monodromy(z)
+            except EvaluationFailure:
+                return float("nan")
+            return float(np.linalg.det(J + np.eye(J.shape[0])))
+
+        def check(z):
+            if reference_signature is None:
+                return None
+            try:
+                sig = self.signature(z)
+            except EvaluationFailure as exc:
+                return str(exc)
+            if sig != tuple(reference_signature):
+                return ("footfall sequence changed: " + " ".join(reference_signature)
+                        + " -> " + " ".join(sig))
+            return None
+
+        return RedundantSystem(
+            self.G, z0, jacobian=self.G_jacobian, left_null=self.energy_gradient,
+            monitors=monitors,
+            test_functions={"period_doubling": TestFunction(period_doubling, kind="period_doubling")},
+            point_check=check,
+        )
