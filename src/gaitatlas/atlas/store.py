@@ -15,8 +15,13 @@ humps, signature)``
     coordinates (MODELS.md B7), ``multipliers`` a JSON list of [re, im],
     ``footfalls`` a JSON list of {leg, touchdown, liftoff}.
 ``bifurcations(id, kind, pattern, state, energy, speed, eigenvectors,
-multipliers, branch_id, point_idx)``
-    ``kind`` is ``branch_point``, ``period_doubling`` or ``fold``.
+multipliers, branch_id, point_idx, singular_value)``
+    ``kind`` is ``branch_point``, ``period_doubling`` or ``fold``, or
+    ``nonsmooth`` for a sign change of the branch-point test where J − I
+    keeps rank m − 1 (the map's derivative jumps, e.g. where the order of two
+    nearly simultaneous touch-downs flips). ``singular_value`` is the
+    second-smallest singular value of J − I (0 at a branch point, where the
+    extra Floquet multiplier is +1).
 ``connections(bifurcation_id, branch_id, role)``
     which branches meet at a bifurcation (``on``: the point lies on the
     branch; ``start``: the branch was started there).
@@ -55,7 +60,7 @@ CREATE TABLE IF NOT EXISTS points(
 CREATE TABLE IF NOT EXISTS bifurcations(
     id INTEGER PRIMARY KEY, kind TEXT NOT NULL, pattern TEXT NOT NULL, state TEXT NOT NULL,
     energy REAL, speed REAL, eigenvectors TEXT, multipliers TEXT,
-    branch_id INTEGER, point_idx REAL);
+    branch_id INTEGER, point_idx REAL, singular_value REAL);
 CREATE TABLE IF NOT EXISTS connections(
     bifurcation_id INTEGER NOT NULL REFERENCES bifurcations(id),
     branch_id INTEGER NOT NULL REFERENCES branches(id), role TEXT NOT NULL,
@@ -193,12 +198,12 @@ class Atlas:
 
     def add_bifurcation(self, kind: str, pattern: str, state: dict, energy: float, speed: float,
                         eigenvectors: list, multipliers: list, branch_id: int | None,
-                        point_idx: float | None) -> int:
+                        point_idx: float | None, singular_value: float | None = None) -> int:
         cur = self.conn.execute(
             "INSERT INTO bifurcations(kind, pattern, state, energy, speed, eigenvectors, multipliers,"
-            " branch_id, point_idx) VALUES (?,?,?,?,?,?,?,?,?)",
+            " branch_id, point_idx, singular_value) VALUES (?,?,?,?,?,?,?,?,?,?)",
             (kind, pattern, json.dumps(state), energy, speed, json.dumps(eigenvectors),
-             json.dumps(multipliers), branch_id, point_idx))
+             json.dumps(multipliers), branch_id, point_idx, singular_value))
         return int(cur.lastrowid)
 
     def connect(self, bifurcation_id: int, branch_id: int, role: str) -> None:
@@ -239,6 +244,7 @@ class Atlas:
                 "state": json.loads(r["state"]), "energy": r["energy"], "speed": r["speed"],
                 "eigenvectors": json.loads(r["eigenvectors"] or "[]"),
                 "multipliers": json.loads(r["multipliers"] or "[]"),
+                "singular_value": r["singular_value"],
             })
         return out
 

@@ -36,6 +36,11 @@ from .problem import ContinuationError
 from .switching import BranchSwitchError, switch_branch
 
 
+# a branch-point candidate is genuine when J - I has a 2-D null space: its
+# second-smallest singular value is at the finite-difference noise level
+BRANCH_POINT_SV = 1e-4
+
+
 @dataclass(frozen=True)
 class ExploreOptions:
     """Limits and numerics of an exploration (units: MODELS.md §0).
@@ -224,9 +229,14 @@ class Explorer:
                 kind = "branch_point" if c.multiplier == 1 else "period_doubling"
                 v = np.array([c.eigenvector.get(k, 0.0) for k in pmap.keys])
                 e = pmap.energy(z)
+                J = ctx.family.monodromy(z)
+                sv = np.linalg.svd(J - np.eye(J.shape[0]) if kind == "branch_point"
+                                   else J + np.eye(J.shape[0]), compute_uv=False)
+                mu = np.linalg.eigvals(J)
                 bif = self.atlas.add_bifurcation(
                     kind, pattern, pmap.as_dict(z), e, 0.0, [pmap.as_dict(v)],
-                    [[c.eigenvalue.real, c.eigenvalue.imag]], bid, None)
+                    [[float(x.real), float(x.imag)] for x in mu], bid, None,
+                    float(sv[-2] if kind == "branch_point" else sv[-1]))
                 self.atlas.connect(bif, bid, "on")
                 if kind == "branch_point":
                     for sign in (1.0, -1.0):
@@ -321,9 +331,13 @@ class Explorer:
                 eig = []
                 if sp.null_space is not None:
                     eig = [pmap.as_dict(sp.null_space[:, j]) for j in range(sp.null_space.shape[1])]
+                sv = np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)
+                sigma2 = float(sv[-2]) if sv.size >= 2 else float("nan")
+                if kind == "branch_point" and not sigma2 <= BRANCH_POINT_SV:
+                    kind = "nonsmooth"
                 bif = self.atlas.add_bifurcation(
-                    kind + ("" if kind != "fold" else ""), pattern, pmap.as_dict(sp.u), e, v, eig,
-                    [[float(x.real), float(x.imag)] for x in mu], bid, float(sp.index))
+                    kind, pattern, pmap.as_dict(sp.u), e, v, eig,
+                    [[float(x.real), float(x.imag)] for x in mu], bid, float(sp.index), sigma2)
                 self.atlas.connect(bif, bid, "on")
                 if kind == "branch_point":
                     try:
