@@ -19,6 +19,7 @@ from .poincare import PoincareMap
 from .stride import stride_trajectory
 
 DEFAULT_FD_STEP = 1e-6
+ZERO_COLUMN_TOL = 1e-6  # relative size of J·v below which v is a structural null vector
 
 
 @dataclass
@@ -59,14 +60,26 @@ class Gait:
             J2, _ = self.pmap.jacobian(pz, step)
             J = J2 @ J
             half = False
+        reasons = self._zero_reasons(J, pat)
+        return classify_multipliers(J, single_stance=pat.single_stance, fd_step=step,
+                                    half_stride=half, zero_reasons=reasons)
+
+    def _zero_reasons(self, J: np.ndarray, pat) -> tuple[str, ...]:
+        """Confirmed structural zeros of J: inert keys (zero columns, up to the
+        finite differences' accuracy) and the flow direction (J f = 0)."""
         scale = max(1.0, float(np.max(np.abs(J))))
-        reasons = tuple(
+        reasons = [
             f"{k} acts only on its leg's phase (the leg is ready before its touch-down "
             f"condition fires), not on the motion"
             for k in pat.inert_keys
-            if k in self.pmap.keys and np.max(np.abs(J[:, self.pmap.keys.index(k)])) <= 1e-12 * scale)
-        return classify_multipliers(J, single_stance=pat.single_stance, fd_step=step,
-                                    half_stride=half, zero_reasons=reasons)
+            if k in self.pmap.keys
+            and np.max(np.abs(J[:, self.pmap.keys.index(k)])) <= ZERO_COLUMN_TOL * scale]
+        flow = getattr(self.pmap.layer, "flow", None)
+        if pat.flow_zero and flow is not None:
+            f = np.asarray(flow(self.pmap, self.z), float)
+            if np.linalg.norm(J @ f) <= ZERO_COLUMN_TOL * np.linalg.norm(J) * np.linalg.norm(f):
+                reasons.append(pat.flow_zero)
+        return tuple(reasons)
 
     def metrics(self) -> GaitMetrics:
         return gait_metrics(self.pmap, self.z)

@@ -35,8 +35,12 @@ class Pattern:
     J(P(z))·J(z)) rather than those of the half-stride map; ``inert_keys``,
     coordinates (swing timers) that may act only on a leg's phase, not on the
     motion — a zero column of the monodromy matrix for such a key is a
-    trivial multiplier 0; ``section_touchdown_leg``, the leg whose touch-down
-    is the section (its stance starts at t = 0), or None.
+    trivial multiplier 0; ``flow_zero``, if not empty, the reason why the
+    map is constant along the flow through the section (the layer's
+    ``flow`` gives that direction; a section at a lift-off whose leg no
+    longer acts), a trivial multiplier 0 when J·f = 0 is confirmed;
+    ``section_touchdown_leg``, the leg whose touch-down is the section (its
+    stance starts at t = 0), or None.
     """
 
     name: str
@@ -49,6 +53,7 @@ class Pattern:
     swing_zero: bool | None = None
     full_stride_multipliers: bool = False
     inert_keys: tuple[str, ...] = ()
+    flow_zero: str = ""
     section_touchdown_leg: str | None = "r"
 
     @property
@@ -100,7 +105,8 @@ class GaitLayer:
     ``config(pattern, options)`` gives the section configuration array
     (default: ``pattern.cfg``; the biped's is built by
     :class:`~gaitatlas.gaits.poincare.PoincareMap` from its tolerances);
-    ``reasons`` maps section codes to messages.
+    ``reasons`` maps section codes to messages; ``flow(pmap, z)`` (optional)
+    the time derivative of the section coordinates along the flow at z.
     """
 
     model: str
@@ -111,6 +117,7 @@ class GaitLayer:
     resolve: Callable[[str], Pattern | None] | None = None
     config: Callable[[Pattern, dict], np.ndarray] | None = None
     aliases: Mapping[str, str] = field(default_factory=dict)
+    flow: Callable | None = None
 
     def get(self, name: str | Pattern | None) -> Pattern:
         if name is None:

@@ -10,16 +10,26 @@ always 3 (it has just lifted off). Aliases name the patterns of the named
 gaits: ``trot``, ``pace``, ``walk``, ``tolt``, ``bound``, ``gallop``.
 
 Multipliers (Q5) are reported for the full stride, also for half-stride
-patterns: the eigenvalues of J_half(P(z))·J_half(z). Trivial ones: the +1 of
-the energy family, and one 0 for every swing timer in the section state that
-only decides when its leg becomes ready (it expires before the touch-down
-condition, so a small change of it changes nothing in the motion).
+patterns: the eigenvalues of J_half(P(z))·J_half(z). Trivial ones:
+
+- +1, the energy family (the model is conservative);
+- 0 along the flow: the section is the RF lift-off, after which the RF foot
+  no longer acts, so a section state moved along its own trajectory (another
+  "RF lift-off" of the same motion) reaches the same next section;
+- 0 for every swing timer in the section state that only decides when its leg
+  becomes ready (it expires before the touch-down condition, so a small change
+  of it changes nothing in the motion).
+
+The published multipliers (e.g. the trot's 4.06, 1, 0.56 ± 0.27i) are the
+non-zero ones.
 """
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from gaitatlas.models.quadruped_aoa import LEG_NAMES
 
@@ -86,7 +96,30 @@ def make_pattern(model: str, name: str) -> Pattern | None:
     return Pattern(name, 0, tuple(keys), half, doc, model=model,
                    cfg=(1.0 if half else 0.0,) + tuple(float(p) for p in phases),
                    swing_zero=False, full_stride_multipliers=True, inert_keys=tuple(inert),
-                   section_touchdown_leg=None)
+                   flow_zero=FLOW_ZERO, section_touchdown_leg=None)
+
+
+FLOW_ZERO = ("section at a lift-off: the RF foot no longer acts, so section states on one "
+             "trajectory of the flow lead to the same next section (null vector: the flow)")
+
+
+def section_flow(pmap, z) -> np.ndarray:
+    """d/dt of the section coordinates along the flow at z (pos − x: −ẋ;
+    timers: 1)."""
+    y, d = pmap.full_state(z)
+    f = np.zeros(y.size)
+    pmap.model_module.rhs(0.0, y, d, pmap.p, f)
+    names = pmap.spec.state_names
+    xd = y[names.index("xd")]
+    out = []
+    for k in pmap.keys:
+        if k.startswith("pos_"):
+            out.append(-xd)
+        elif k.startswith("timer_"):
+            out.append(1.0)
+        else:
+            out.append(f[names.index(k)])
+    return np.array(out)
 
 
 @dataclass(frozen=True)
@@ -173,6 +206,7 @@ def _layer(model: str) -> GaitLayer:
         default_pattern="symmetric-3113",
         resolve=lambda name, model=model: make_pattern(model, name),
         aliases=ALIASES,
+        flow=section_flow,
     )
 
 
