@@ -95,18 +95,28 @@ def scan_in_place(
     yd_start: float = -0.02,
     xtol: float = 1e-8,
     fd_step: float = 1e-6,
+    rtol: float = 1e-12,
+    atol: float = 1e-12,
 ) -> ScanResult:
     """Every ẏ0 in [end, yd_start] where a multiplier of the odd block crosses ±1.
 
     ``points`` grid points (uniform in ẏ0) bracket the sign changes, each
     refined by Brent's method to ``xtol``. Crossings closer than the grid
     spacing to one another can be missed; raise ``points`` to check.
+
+    The monodromy is a central difference with relative step ``fd_step`` of
+    maps integrated at ``rtol``/``atol`` (map errors near 1e-13, so the
+    rounding error of the entries is near 1e-7). Close to full compression
+    the entries grow large and the map turns strongly nonlinear on the scale
+    of a larger step: there the crossings move with the step (at 1e-5 the
+    two last ones on running in place are lost), which is why the step is
+    small and the integration tight.
     """
     if points < 10:
         raise ParameterError(f"points={points} must be >= 10")
     if not yd_start < 0:
         raise ParameterError(f"yd_start={yd_start:g} must be negative (a downward touch-down)")
-    pmap = PoincareMap(model, pattern, params)
+    pmap = PoincareMap(model, pattern, params, rtol=rtol, atol=atol)
     end, reason = find_in_place_end(pmap)
     if end > yd_start:
         raise ParameterError(f"yd_start={yd_start:g} lies beyond the family's end at {end:g}")
