@@ -36,9 +36,19 @@ GAITS = {
     "forward running": (RUN, {"xd": 0.6, "yd": -1.016, "alpha_r": 0.208, "alpha_l": 0.201,
                               "alphad_l": -0.395}, "xd"),
 }
+TROT = "quadruped trot"       # quadruped_aoa, MODELS.md Q6 (periodic as printed)
 TOL = 1e-9
 # the camera test steps an animation by hand without saving it
 pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
+
+
+def find_trot():
+    from gaitatlas.gaits import PoincareMap
+    from gaitatlas.gaits.quadruped import NAMED_GAITS
+
+    ng = NAMED_GAITS["trot"]
+    keys = PoincareMap("quadruped_aoa", ng.pattern, ng.params).keys
+    return find_gait("quadruped_aoa", ng.pattern, ng.guess(keys), params=ng.params)
 
 
 @pytest.fixture(scope="module")
@@ -48,6 +58,8 @@ def gaits():
         g = find_gait("biped", pattern, guess, fix=fix)
         assert g.solution.converged, (name, g.solution.reason)
         out[name] = g
+    out[TROT] = find_trot()
+    assert out[TROT].solution.converged, out[TROT].solution.reason
     return out
 
 
@@ -96,7 +108,7 @@ def merged(intervals, tol=1e-9):
 
 # --- (a) footfall diagram ---------------------------------------------------
 
-@pytest.mark.parametrize("name", list(GAITS))
+@pytest.mark.parametrize("name", [*GAITS, TROT])
 def test_footfall_bars_are_the_event_logs_stance_intervals(data, name):
     d = data[name]
     T, t0 = d.stride_time, d.t0
@@ -114,7 +126,7 @@ def test_footfall_bars_are_the_event_logs_stance_intervals(data, name):
         assert sum(b - a for a, b in drawn) == pytest.approx(d.metrics.duty_factors[leg], abs=1e-9)
 
 
-@pytest.mark.parametrize("name", list(GAITS))
+@pytest.mark.parametrize("name", [*GAITS, TROT])
 def test_footfall_grf_curves_have_the_gaits_humps_and_carry_body_weight(data, name):
     d = data[name]
     fig = footfall_figure(d)
@@ -215,6 +227,41 @@ def test_keyframes_strip_has_n_frames_with_stance_feet_filled(data, name, n):
                                            [np.sin(a), -np.cos(a)], atol=1e-3)
             checked += 1
     assert checked >= n
+
+
+def test_quadruped_keyframes_hang_legs_from_hip_and_shoulder(data):
+    d = data[TROT]
+    T, t0 = d.stride_time, d.t0
+    assert d.legs == ("LH", "RH", "LF", "RF")
+    n = 6
+    fig = keyframes_figure(d, n)
+    (ax,) = fig.axes
+    times = keyframe_times(d, n)
+    colors = leg_colors(d.legs)
+    p = dict(zip(d.spec.parameter_names, d.p))
+    alpha = {leg: p[f"alpha_{leg}"] for leg in d.legs}
+    for k, t in enumerate(times):
+        (trunk,) = by_gid(ax, f"trunk_{k}")
+        hip, shoulder = np.column_stack([trunk.get_xdata(), trunk.get_ydata()])
+        assert np.hypot(*(shoulder - hip)) == pytest.approx(p["l_a"])
+        for leg in d.legs:
+            (spring,) = by_gid(ax, f"leg_{leg}_{k}")
+            (foot,) = by_gid(ax, f"foot_{leg}_{k}")
+            joint = hip if leg.endswith("H") else shoulder
+            np.testing.assert_allclose([spring.get_xdata()[0], spring.get_ydata()[0]], joint,
+                                       atol=1e-12)
+            ivs = event_log_stance(d.trajectory, leg, t0 + T)
+            if any(abs(t - a) < 1e-6 or abs(t - b) < 1e-6 for a, b in ivs):
+                continue
+            in_stance = any(a < t < b for a, b in ivs)
+            face = to_rgba(foot.get_markerfacecolor())
+            assert (face == to_rgba(colors[leg])) == in_stance
+            f = np.array([foot.get_xdata()[0], foot.get_ydata()[0]])
+            if in_stance:
+                assert f[1] == 0.0
+            else:                      # held at its angle of attack, at rest length
+                np.testing.assert_allclose(f - joint, [np.sin(alpha[leg]), -np.cos(alpha[leg])],
+                                           atol=1e-12)
 
 
 def test_spring_coils_widen_under_compression():

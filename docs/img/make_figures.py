@@ -21,6 +21,16 @@ GAITS = {
 }
 
 
+def trot():
+    """The flying trot of quadruped_aoa (MODELS.md Q6), periodic as printed."""
+    from gaitatlas.gaits import PoincareMap
+    from gaitatlas.gaits.quadruped import NAMED_GAITS
+
+    ng = NAMED_GAITS["trot"]
+    keys = PoincareMap("quadruped_aoa", ng.pattern, ng.params).keys
+    return find_gait("quadruped_aoa", ng.pattern, ng.guess(keys), params=ng.params)
+
+
 def main():
     for name, (pattern, guess, fix) in GAITS.items():
         gait = find_gait("biped", pattern, guess, fix=fix)
@@ -31,6 +41,10 @@ def main():
         save_figure(keyframes_figure(gait, 8), HERE / f"{name}-frames.png", dpi=80)
         save_figure(leg_angle_figure(gait, strides=2), HERE / f"{name}-angles.png", dpi=80)
         animate_gait(gait, HERE / f"{name}.gif", n_frames=30, strides=2, fps=10, dpi=70)
+    gait = trot()
+    assert gait.solution.converged, gait.solution.reason
+    save_figure(footfall_figure(gait), HERE / "trot-footfall.png", dpi=80)
+    save_figure(keyframes_figure(gait, 6), HERE / "trot-frames.png", dpi=70)
 
 
 if __name__ == "__main__":

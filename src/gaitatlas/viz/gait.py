@@ -62,7 +62,8 @@ def footfall_figure(source, *, model=None, params=None, legs=None, total: bool =
     colors = leg_colors(data.legs)
     T, t0 = data.stride_time, data.t0
     fig = new_figure(figsize, dpi)
-    gs = fig.add_gridspec(2, 1, height_ratios=[0.25 + 0.22 * len(legs), 2.2], hspace=0.08)
+    gs = fig.add_gridspec(2, 1, height_ratios=[0.25 + 0.22 * len(legs), 2.2], hspace=0.08,
+                          top=0.86)
     axb = fig.add_subplot(gs[0])
     axf = fig.add_subplot(gs[1], sharex=axb)
 
@@ -105,7 +106,7 @@ def footfall_figure(source, *, model=None, params=None, legs=None, total: bool =
     return fig
 
 
-def _title(data: GaitData, sep: str = "   ") -> str:
+def _title(data: GaitData, sep: str = "\n") -> str:
     parts = [f"T = {data.stride_time:.3f}"]
     m = data.metrics
     if m is not None:
@@ -177,7 +178,7 @@ def keyframes_figure(source, n_frames: int = 8, *, strides: int = 1, spacing: fl
     ax.set_axis_off()
     if title != "":
         fig.suptitle(title if title is not None else
-                     f"{_title(data, chr(10))}   (numbers: t/T)", fontsize="small")
+                     f"{_title(data)}   (numbers: t/T)", fontsize="small")
     return fig
 
 
@@ -255,8 +256,8 @@ def leg_angle_figure(source, *, strides: int = 1, model=None, params=None, legs=
                for k, leg in enumerate(legs)]
     handles += [Line2D([], [], color="0.3", ls="-", label="swing"),
                 Line2D([], [], color="0.3", ls=":", label="stance")]
-    fig.subplots_adjust(top=0.84, hspace=0.12)
-    fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.93),
+    fig.subplots_adjust(top=0.83, hspace=0.12)
+    fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.91),
                fontsize="small", frameon=False, ncol=len(handles))
     fig.suptitle(title if title is not None else _title(data), fontsize="medium")
     fig.align_ylabels([ax1, ax2])

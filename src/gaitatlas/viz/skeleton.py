@@ -13,12 +13,14 @@ A model supplies its skeleton either by registering it here::
 
     from gaitatlas.viz.skeleton import register_skeleton
 
-    @register_skeleton("quadruped_aoa")
-    def quadruped_skeleton(y, z, spec, p): ...
+    @register_skeleton("my_model")
+    def my_skeleton(y, z, spec, p): ...
 
 or by defining a plain-numpy function ``skeleton(y, z, spec, p)`` in its model
-module; :func:`skeleton_for` looks in the registry first, then the module.
-The biped's skeleton (MODELS.md §2) is registered below.
+module. :func:`skeleton_for` looks in the registry first, then the module,
+then the built-in skeletons below (``biped``, ``biped_slip``,
+``quadruped_aoa``, ``quadruped_headed``), so a model's own function wins over
+a built-in one.
 """
 
 from __future__ import annotations
@@ -73,7 +75,16 @@ class Pose:
 
 
 SkeletonFn = Callable[[np.ndarray, np.ndarray, ModelSpec, np.ndarray], Pose]
-SKELETONS: dict[str, SkeletonFn] = {}
+SKELETONS: dict[str, SkeletonFn] = {}   # registered by users and models
+BUILTIN: dict[str, SkeletonFn] = {}     # the defaults of this module
+
+
+def _builtin(model: str):
+    def deco(fn: SkeletonFn) -> SkeletonFn:
+        BUILTIN[model] = fn
+        return fn
+
+    return deco
 
 
 def register_skeleton(model: str):
@@ -87,13 +98,16 @@ def register_skeleton(model: str):
 
 
 def skeleton_for(spec: ModelSpec) -> SkeletonFn:
-    """The skeleton function of a model: the registry, then ``module.skeleton``."""
+    """The skeleton function of a model: the registry, ``module.skeleton``,
+    then the built-in one."""
     if spec.name in SKELETONS:
         return SKELETONS[spec.name]
     mod = importlib.import_module(spec.module)
     fn = getattr(mod, "skeleton", None)
     if callable(fn):
         return fn
+    if spec.name in BUILTIN:
+        return BUILTIN[spec.name]
     raise ParameterError(
         f"model {spec.name} has no skeleton to draw; register one with "
         f"gaitatlas.viz.skeleton.register_skeleton({spec.name!r}) or define "
@@ -109,25 +123,41 @@ def stance_mask(z: np.ndarray, spec: ModelSpec, leg: str) -> np.ndarray:
     return np.asarray(z)[:, spec.discrete_names.index(f"phase_{leg}")] == STANCE
 
 
-@register_skeleton("biped")
+def _columns(y, z, spec):
+    y = np.atleast_2d(np.asarray(y, float))
+    z = np.atleast_2d(np.asarray(z, float))
+    return y, z, (lambda n: y[:, spec.state_names.index(n)]), \
+        (lambda n: z[:, spec.discrete_names.index(n)])
+
+
+def _param(spec, p, name):
+    return float(np.asarray(p)[spec.parameter_names.index(name)])
+
+
+def _legs_at(joints, angles, stance, ground_x, rest=1.0):
+    """Feet: stance legs at (ground_x, 0), others at joint + rest (sin a, -cos a)."""
+    feet = {}
+    for leg, j in joints.items():
+        a = angles[leg]
+        free = j + rest * np.stack([np.sin(a), -np.cos(a)], axis=1)
+        on = np.stack([ground_x[leg], np.zeros(len(j))], axis=1)
+        feet[leg] = np.where(stance[leg][:, None], on, free)
+    return feet
+
+
+@_builtin("biped")
 def biped_skeleton(y: np.ndarray, z: np.ndarray, spec: ModelSpec, p: np.ndarray) -> Pose:
     """Biped (MODELS.md §2): a point-mass COM, both legs hinged at the COM;
     a stance foot at (foot_i, 0), a swing foot at COM + (sin α_i, −cos α_i)."""
-    y = np.atleast_2d(np.asarray(y, float))
-    z = np.atleast_2d(np.asarray(z, float))
-    s, d = spec.state_names, spec.discrete_names
-    com = np.stack([y[:, s.index("x")], y[:, s.index("y")]], axis=1)
-    joints, feet, stance = {}, {}, {}
-    for leg in legs_of(spec):
-        st = z[:, d.index(f"phase_{leg}")] == STANCE
-        a = y[:, s.index(f"alpha_{leg}")]
-        swing_foot = com + np.stack([np.sin(a), -np.cos(a)], axis=1)
-        stance_foot = np.stack([z[:, d.index(f"foot_{leg}")], np.zeros(len(y))], axis=1)
-        feet[leg] = np.where(st[:, None], stance_foot, swing_foot)
-        joints[leg] = com.copy()
-        stance[leg] = st
+    y, z, col, dcol = _columns(y, z, spec)
+    com = np.stack([col("x"), col("y")], axis=1)
+    legs = legs_of(spec)
+    stance = {leg: dcol(f"phase_{leg}") == STANCE for leg in legs}
+    joints = {leg: com.copy() for leg in legs}
+    feet = _legs_at(joints, {leg: col(f"alpha_{leg}") for leg in legs}, stance,
+                    {leg: dcol(f"foot_{leg}") for leg in legs})
     return Pose(com=com, trunk=com[:, None, :], joints=joints, feet=feet, stance=stance,
-                rest_length={leg: 1.0 for leg in joints})
+                rest_length={leg: 1.0 for leg in legs})
 
 
 def spring_path(joint, foot, rest_length: float = 1.0, *, coils: int = 6,
@@ -162,3 +192,50 @@ def spring_path(joint, foot, rest_length: float = 1.0, *, coils: int = 6,
     pts += list(j + along[:, None] * u + side[:, None] * nrm)
     pts += [j + (length - lead_len) * u, f]
     return np.array(pts)
+
+
+@_builtin("biped_slip")
+def biped_slip_skeleton(y, z, spec, p) -> Pose:
+    """Fixed-angle biped (MODELS.md §3): as the biped, but a leg in the air is
+    held at its angle of attack (α_r = alpha0, α_l = alpha0 + dalpha_l)."""
+    y, z, col, dcol = _columns(y, z, spec)
+    com = np.stack([col("x"), col("y")], axis=1)
+    a0 = _param(spec, p, "alpha0")
+    angle = {"r": np.full(len(y), a0), "l": np.full(len(y), a0 + _param(spec, p, "dalpha_l"))}
+    legs = legs_of(spec)
+    stance = {leg: dcol(f"phase_{leg}") == STANCE for leg in legs}
+    joints = {leg: com.copy() for leg in legs}
+    feet = _legs_at(joints, angle, stance, {leg: dcol(f"foot_{leg}") for leg in legs})
+    return Pose(com=com, trunk=com[:, None, :], joints=joints, feet=feet, stance=stance,
+                rest_length={leg: 1.0 for leg in legs})
+
+
+@_builtin("quadruped_aoa")
+def quadruped_skeleton(y, z, spec, p) -> Pose:
+    """Quadruped with fixed angles of attack (MODELS.md §4, Q1): the trunk from
+    hip to shoulder, hind legs at the hip, fore legs at the shoulder; a leg in
+    the air (phase 1 or 3) drawn at rest length at its angle of attack α_i
+    from the vertical, a stance foot at (pos_i, 0). ``quadruped_headed`` adds
+    the head-neck segment from the shoulder to the head's COM (H1)."""
+    y, z, col, dcol = _columns(y, z, spec)
+    x, yy, phi = col("x"), col("y"), col("phi")
+    l_a, d = _param(spec, p, "l_a"), _param(spec, p, "d_COM")
+    c, s = np.cos(phi), np.sin(phi)
+    com = np.stack([x, yy], axis=1)
+    hip = com - l_a * d * np.stack([c, s], axis=1)
+    shoulder = com + l_a * (1.0 - d) * np.stack([c, s], axis=1)
+    legs = legs_of(spec)
+    joints = {leg: (hip if leg.endswith("H") else shoulder).copy() for leg in legs}
+    stance = {leg: dcol(f"phase_{leg}") == STANCE for leg in legs}
+    angle = {leg: np.full(len(y), _param(spec, p, f"alpha_{leg}")) for leg in legs}
+    feet = _legs_at(joints, angle, stance, {leg: dcol(f"pos_{leg}") for leg in legs})
+    segments = {}
+    if "theta" in spec.state_names:
+        a = phi + col("theta")
+        head = shoulder + _param(spec, p, "l_head") * np.stack([np.cos(a), np.sin(a)], axis=1)
+        segments["head"] = np.stack([shoulder, head], axis=1)
+    return Pose(com=com, trunk=np.stack([hip, shoulder], axis=1), joints=joints, feet=feet,
+                stance=stance, rest_length={leg: 1.0 for leg in legs}, segments=segments)
+
+
+BUILTIN["quadruped_headed"] = quadruped_skeleton
