@@ -22,6 +22,25 @@ DEFAULT_FD_STEP = 1e-6
 ZERO_COLUMN_TOL = 1e-6  # relative size of J·v below which v is a structural null vector
 
 
+def structural_zeros(pmap: PoincareMap, z, J: np.ndarray) -> tuple[str, ...]:
+    """Confirmed structural zeros of the monodromy matrix J at z, as reasons:
+    the pattern's inert keys whose columns vanish (up to the finite
+    differences' accuracy) and the flow direction f if J f = 0."""
+    pat = pmap.pattern
+    scale = max(1.0, float(np.max(np.abs(J))))
+    reasons = [
+        f"{k} acts only on its leg's phase (the leg is ready before its touch-down "
+        f"condition fires), not on the motion"
+        for k in pat.inert_keys
+        if k in pmap.keys and np.max(np.abs(J[:, pmap.keys.index(k)])) <= ZERO_COLUMN_TOL * scale]
+    flow = getattr(pmap.layer, "flow", None)
+    if pat.flow_zero and flow is not None:
+        f = np.asarray(flow(pmap, z), float)
+        if np.linalg.norm(J @ f) <= ZERO_COLUMN_TOL * np.linalg.norm(J) * np.linalg.norm(f):
+            reasons.append(pat.flow_zero)
+    return tuple(reasons)
+
+
 @dataclass
 class Gait:
     model: str
@@ -65,21 +84,10 @@ class Gait:
                                     half_stride=half, zero_reasons=reasons)
 
     def _zero_reasons(self, J: np.ndarray, pat) -> tuple[str, ...]:
-        """Confirmed structural zeros of J: inert keys (zero columns, up to the
-        finite differences' accuracy) and the flow direction (J f = 0)."""
-        scale = max(1.0, float(np.max(np.abs(J))))
-        reasons = [
-            f"{k} acts only on its leg's phase (the leg is ready before its touch-down "
-            f"condition fires), not on the motion"
-            for k in pat.inert_keys
-            if k in self.pmap.keys
-            and np.max(np.abs(J[:, self.pmap.keys.index(k)])) <= ZERO_COLUMN_TOL * scale]
-        flow = getattr(self.pmap.layer, "flow", None)
-        if pat.flow_zero and flow is not None:
-            f = np.asarray(flow(self.pmap, self.z), float)
-            if np.linalg.norm(J @ f) <= ZERO_COLUMN_TOL * np.linalg.norm(J) * np.linalg.norm(f):
-                reasons.append(pat.flow_zero)
-        return tuple(reasons)
+        zeros = getattr(self.pmap.layer, "zeros", None)
+        if zeros is not None:
+            return tuple(zeros(self.pmap, self.z, J))
+        return structural_zeros(self.pmap, self.z, J)
 
     def metrics(self) -> GaitMetrics:
         return gait_metrics(self.pmap, self.z)

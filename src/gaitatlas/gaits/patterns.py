@@ -106,7 +106,14 @@ class GaitLayer:
     (default: ``pattern.cfg``; the biped's is built by
     :class:`~gaitatlas.gaits.poincare.PoincareMap` from its tolerances);
     ``reasons`` maps section codes to messages; ``flow(pmap, z)`` (optional)
-    the time derivative of the section coordinates along the flow at z.
+    the time derivative of the section coordinates along the flow at z;
+    ``param_groups(pattern)`` (optional) parameters that move together when
+    freed (by group name); ``check(pattern, params)`` (optional) raises a
+    ParameterError for parameters the pattern's map does not fit (e.g. a
+    left-right relabelled half stride of a model that is not symmetric);
+    ``zeros(pmap, z, J)`` (optional) the reasons of the structural zero
+    multipliers of the monodromy matrix J at z (default:
+    :func:`gaitatlas.gaits.gait.structural_zeros`).
     """
 
     model: str
@@ -118,6 +125,9 @@ class GaitLayer:
     config: Callable[[Pattern, dict], np.ndarray] | None = None
     aliases: Mapping[str, str] = field(default_factory=dict)
     flow: Callable | None = None
+    param_groups: Callable[[Pattern], Mapping[str, tuple[str, ...]]] | None = None
+    check: Callable[[Pattern, Mapping[str, float]], None] | None = None
+    zeros: Callable | None = None
 
     def get(self, name: str | Pattern | None) -> Pattern:
         if name is None:

@@ -26,7 +26,7 @@ from .patterns import LAYER_MODULES, Pattern, gait_layer
 #: register theirs with their gait layer (see :mod:`gaitatlas.gaits.patterns`)
 SECTION_MODULES = {"biped": "gaitatlas.gaits.sections.biped"}
 DEFAULT_ARM_TOLERANCE = 1e-6
-DEFAULT_PLACEMENT_TOLERANCE = 0.05
+DEFAULT_PLACEMENT_TOLERANCE = 1e-3
 
 
 class MapFailure(RuntimeError):
@@ -81,6 +81,8 @@ class PoincareMap:
         self.pattern = self.layer.get(pattern)
         self.model_module = importlib.import_module(self.spec.module)
         self.p = self.spec.params(params)
+        if self.layer.check is not None:
+            self.layer.check(self.pattern, self.spec.params_dict(self.p))
         check_tolerances(rtol, atol)
         if not (t_max > 0 and np.isfinite(t_max)):
             raise ParameterError(f"t_max={t_max:g} must be positive and finite")
@@ -220,7 +222,12 @@ class PoincareMap:
         """The recorded trajectory of one map application from z (no relabelling)."""
         y, d = self.full_state(z)
         mod = self.model_module
-        n_cap = 2 * self.max_events + 4 + int(self.t_max / dt_out) + 1
+        if dt_out > 0:
+            n_cap = 2 * self.max_events + 4 + int(self.t_max / dt_out) + 1
+        else:
+            # events only (0) or every accepted step (< 0): size from a first run
+            r = self(z)
+            n_cap = 4 * self.max_events + 4 + (4 * r.n_steps + 16 if dt_out < 0 else 0)
         out_t = np.empty(n_cap)
         out_y = np.empty((n_cap, mod.N_STATE))
         out_z = np.empty((n_cap, mod.N_DISC))

@@ -18,7 +18,11 @@ patterns: the eigenvalues of J_half(P(z))·J_half(z). Trivial ones:
   "RF lift-off" of the same motion) reaches the same next section;
 - 0 for every swing timer in the section state that only decides when its leg
   becomes ready (it expires before the touch-down condition, so a small change
-  of it changes nothing in the motion).
+  of it changes nothing in the motion);
+- if the stride has a flight phase (all feet in the air), the map factors
+  through the trunk's flight trajectories (5 trunk coordinates, minus the
+  flow direction; 7 − 1 with the head), so its rank is at most 4 (6) and
+  the remaining multipliers are 0.
 
 The published multipliers (e.g. the trot's 4.06, 1, 0.56 ± 0.27i) are the
 non-zero ones.
@@ -31,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models.quadruped_aoa import LEG_NAMES
 
 from .patterns import GaitLayer, Pattern, register_layer
@@ -162,7 +167,8 @@ def _alphas(a, b=None, c=None, d=None):
 _TROT_STATE = {"xd": 0.6742, "y": 0.9805, "yd": 0.1011, "phi": 0.0013, "phid": 0.0052}
 _TROT_PARAMS = {"l_a": 1.0, "j": 0.6, "k_H": 20.0, "k_F": 21.0, **_alphas(0.2), "d_COM": 0.5,
                 "t_swing": 0.51}
-_ROUNDED = ("j", "k_H", "k_F", "alpha_LH", "alpha_RH", "alpha_LF", "alpha_RF", "d_COM")
+_ROUNDED = ("j", "k_H", "k_F", "alpha_H", "alpha_F", "d_COM")
+_ROUNDED_4 = ("j", "k_H", "k_F", "alpha_LH", "alpha_RH", "alpha_LF", "alpha_RF", "d_COM")
 
 NAMED_GAITS: dict[str, NamedGait] = {g.name: g for g in (
     NamedGait("trot", "symmetric-3113", _TROT_STATE, (-0.7088, -1.2472, -0.2318, 0.3066),
@@ -191,11 +197,66 @@ NAMED_GAITS: dict[str, NamedGait] = {g.name: g for g in (
               {"l_a": 1.0, "j": 0.49, "k_H": 12.02, "k_F": 12.54,
                **_alphas(0.34, 0.22, 0.42, 0.35), "d_COM": 0.53, "t_swing": 0.81},
               timers={"timer_LH": 0.23, "timer_RH": 0.36},
-              free_params=_ROUNDED, footfalls=("LH", "RH", "LF", "RF"),
+              free_params=_ROUNDED_4, footfalls=("LH", "RH", "LF", "RF"),
               doc="transverse gallop; the swing timers at the section are unknowns"),
 )}
 
 ALIASES = {g.name: g.pattern for g in NAMED_GAITS.values()}
+
+
+FLIGHT_ZERO = ("the stride has a flight phase (all feet in the air): the motion after it is "
+               "fixed by the trunk's state on its flight trajectory, so the map's rank is at "
+               "most the number of trunk coordinates minus one")
+
+
+def has_flight(pmap, z) -> bool:
+    """Whether one map application from z has an interval with no leg in stance."""
+    tr = pmap.trajectory(z, dt_out=0.0)
+    names = pmap.spec.discrete_names
+    cols = [names.index(f"phase_{leg}") for leg in LEG_NAMES]
+    y, d = pmap.full_state(z)
+    states = [d] + [e.z for e in tr.events]
+    return any(all(st[c] != 2.0 for c in cols) for st in states)
+
+
+def trivial_zeros(pmap, z, J) -> tuple[str, ...]:
+    """Reasons of the structural zero multipliers (see the module doc)."""
+    from .gait import structural_zeros
+
+    reasons = list(structural_zeros(pmap, z, J))
+    n = len(pmap.keys)
+    if has_flight(pmap, z):
+        rank_bound = len(BASE_KEYS[pmap.spec.name]) - 1
+        reasons += [FLIGHT_ZERO] * max(0, n - rank_bound - len(reasons))
+    return tuple(reasons)
+
+
+SYMMETRY_TOL = 1e-12
+PAIR_GROUPS = {"alpha_H": ("alpha_LH", "alpha_RH"), "alpha_F": ("alpha_LF", "alpha_RF")}
+
+
+def param_groups(pattern: Pattern) -> dict[str, tuple[str, ...]]:
+    """Parameters freed together: the angles of attack of a leg pair
+    (``alpha_H``, ``alpha_F``); in a symmetric gait a left leg's angle is
+    always tied to its right twin (freeing ``alpha_LH`` frees the pair)."""
+    groups = dict(PAIR_GROUPS)
+    if pattern.half_stride:
+        for pair in PAIR_GROUPS.values():
+            for name in pair:
+                groups[name] = pair
+    return groups
+
+
+def check_params(pattern: Pattern, params) -> None:
+    """A symmetric (half-stride, relabelled) map is the model's motion only
+    if the model is left-right symmetric: α_LH = α_RH and α_LF = α_RF."""
+    if not pattern.half_stride:
+        return
+    for group, (a, b) in PAIR_GROUPS.items():
+        if abs(params[a] - params[b]) > SYMMETRY_TOL:
+            raise ParameterError(
+                f"pattern {pattern.name} is a symmetric (relabelled half-stride) gait, which "
+                f"needs a left-right symmetric model, but {a}={params[a]:g} != {b}={params[b]:g}")
 
 
 def _layer(model: str) -> GaitLayer:
@@ -207,6 +268,9 @@ def _layer(model: str) -> GaitLayer:
         resolve=lambda name, model=model: make_pattern(model, name),
         aliases=ALIASES,
         flow=section_flow,
+        param_groups=param_groups,
+        check=check_params,
+        zeros=trivial_zeros,
     )
 
 

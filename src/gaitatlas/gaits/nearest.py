@@ -1,0 +1,352 @@
+"""The periodic gait nearest to given states and parameters (free parameters).
+
+Published gaits come with rounded numbers: states to four decimals, parameters
+to two. With the parameters as printed the nearby exact gait may not exist;
+freeing chosen parameters within a small box (e.g. ±0.005, the rounding of
+two decimals) lands on it. :func:`find_nearest` solves
+
+    minimise   Σ ((u − u0) / s)²      over u = (free states, free parameters)
+    subject to P(z(u); p(u)) − z(u) = 0     (periodicity, MODELS.md M5)
+               |p − p0| ≤ box            (free parameters only)
+
+by sequential linearisation (Gauss–Newton SQP): at each iterate u_k the
+periodicity equations are linearised, and the point nearest to u0 on the
+linearised constraints inside the box is the next iterate (the minimum-norm
+solution when no bound is active, else a small quadratic programme solved
+exactly by scipy's SLSQP). A fixed point satisfies periodicity and the
+first-order optimality condition (u − u0)/s² ∈ range(Aᵀ) of the nearest-gait
+problem; convergence is quadratic in the residual. (SLSQP on the nonlinear
+problem directly, with its quasi-Newton Hessian and finite-difference
+constraint Jacobians, stopped on the gallop with the parameters at the box
+bounds and changes ten times larger; the linearised subproblems have none of
+that.)
+Scales ``s``: ``state_scale`` for states given by the user (default 1e-4, the
+rounding of four decimals), ``box`` for parameters, 1 for swing timers
+(unknowns of the problem, MODELS.md Q6), so the change is measured in units of
+the printed rounding.
+
+Periodicity has one redundant equation in a conservative model: energy is
+conserved by the map, E(P(z; p); p) = E(z; p) for every z and p, so at a
+periodic point ∇_z E is a left null vector of the constraint Jacobian
+[J − I, ∂P/∂p]. The equations are therefore projected onto the orthogonal
+complement of ∇_z E at the start (``redundancy="energy"``): m − 1 independent
+equations whose zero set is the periodic family near the start (the dropped
+component vanishes with them by energy conservation, to second order).
+``redundancy="svd"`` instead drops the direction of the smallest singular
+value of the start's constraint Jacobian (for a model without an energy);
+``"none"`` keeps all m equations.
+
+Derivatives: ∂P/∂z by the map's central differences, ∂P/∂p by central
+differences with relative step ``fd_step``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy.optimize import lsq_linear, minimize
+
+from gaitatlas.hybrid.model import ParameterError
+
+from .gait import Gait
+from .periodic import PeriodicSolution
+from .poincare import MapFailure, PoincareMap
+
+DEFAULT_BOX = 0.005
+DEFAULT_STATE_SCALE = 1e-4
+
+
+@dataclass
+class NearestInfo:
+    """What :func:`find_nearest` changed, in the user's units and scaled."""
+
+    free_states: tuple[str, ...]
+    free_params: tuple[str, ...]
+    box: dict[str, float]
+    state_change: dict[str, float]
+    param_change: dict[str, float]
+    scaled_change: float
+    at_bound: tuple[str, ...]
+    optimizer: str
+    optimizer_message: str
+    redundancy: str
+    history: list[float] = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return {
+            "free_states": list(self.free_states), "free_params": list(self.free_params),
+            "box": dict(self.box), "state_change": dict(self.state_change),
+            "param_change": dict(self.param_change), "scaled_change": self.scaled_change,
+            "params_at_box_bound": list(self.at_bound), "optimizer": self.optimizer,
+            "optimizer_message": self.optimizer_message, "redundancy": self.redundancy,
+        }
+
+
+class _Problem:
+    """Residual r(u) = P(z(u); p(u)) − z(u) and its Jacobian, memoised."""
+
+    def __init__(self, pmap: PoincareMap, z0, p0, si, pi, fd_step):
+        self.pmap, self.z0, self.p0 = pmap, z0, p0
+        self.si, self.pi, self.fd_step = si, pi, fd_step
+        self._cache: dict[bytes, tuple] = {}
+
+    def split(self, u):
+        """States and parameters of u: free states by value, free parameter
+        groups by their common change from the given values."""
+        z = self.z0.copy()
+        p = self.p0.copy()
+        z[self.si] = u[:len(self.si)]
+        for d, idx in zip(u[len(self.si):], self.pi):
+            p[idx] = self.p0[idx] + d
+        return z, p
+
+    def residual(self, u) -> np.ndarray | None:
+        z, p = self.split(u)
+        self.pmap.p = p
+        try:
+            return self.pmap.image(z) - z
+        except (MapFailure, ParameterError):
+            return None
+
+    def both(self, u):
+        key = np.asarray(u, float).tobytes()
+        if key in self._cache:
+            return self._cache[key]
+        z, p = self.split(u)
+        pm = self.pmap
+        pm.p = p
+        try:
+            J, pz = pm.jacobian(z, self.fd_step)
+        except (MapFailure, ParameterError):
+            out = (None, None)
+        else:
+            r = pz - z
+            A = np.zeros((z.size, len(self.si) + len(self.pi)))
+            A[:, :len(self.si)] = (J - np.eye(z.size))[:, self.si]
+            ok = True
+            for col, idx in enumerate(self.pi, start=len(self.si)):
+                h = self.fd_step * max(1.0, float(np.max(np.abs(p[idx]))))
+                pp, pmn = p.copy(), p.copy()
+                pp[idx] += h
+                pmn[idx] -= h
+                try:
+                    pm.p = pp
+                    fp = pm.image(z)
+                    pm.p = pmn
+                    fm = pm.image(z)
+                except (MapFailure, ParameterError):
+                    ok = False
+                    break
+                A[:, col] = (fp - fm) / (2 * h)
+            pm.p = p
+            out = (r, A) if ok else (None, None)
+        if len(self._cache) > 64:
+            self._cache.clear()
+        self._cache[key] = out
+        return out
+
+
+def _projection(pmap: PoincareMap, z, A, redundancy: str) -> np.ndarray:
+    m = z.size
+    if redundancy == "none":
+        return np.eye(m)
+    if redundancy == "energy":
+        g = np.zeros(m)
+        for j in range(m):
+            h = 1e-7 * max(1.0, abs(z[j]))
+            zp, zm = z.copy(), z.copy()
+            zp[j] += h
+            zm[j] -= h
+            g[j] = (pmap.energy(zp) - pmap.energy(zm)) / (2 * h)
+        n = g / np.linalg.norm(g)
+    elif redundancy == "svd":
+        U, _, _ = np.linalg.svd(A)
+        n = U[:, -1]
+    else:
+        raise ParameterError(f"redundancy={redundancy!r} must be 'energy', 'svd' or 'none'")
+    # orthonormal basis of the complement of n (m x (m - 1))
+    Q, _ = np.linalg.qr(np.column_stack([n, np.eye(m)]))
+    return Q[:, 1:m]
+
+
+def find_nearest(
+    model: str,
+    pattern: str,
+    guess: Mapping[str, float],
+    params: Mapping[str, float] | None = None,
+    *,
+    free_states: Sequence[str] | None = None,
+    free_params: Sequence[str] = (),
+    box: float | Mapping[str, float] = DEFAULT_BOX,
+    state_scale: float | Mapping[str, float] = DEFAULT_STATE_SCALE,
+    unknown_states: Sequence[str] = (),
+    redundancy: str = "energy",
+    tol: float = 1e-9,
+    max_iter: int = 100,
+    fd_step: float = 1e-6,
+    pmap: PoincareMap | None = None,
+) -> tuple[Gait, NearestInfo]:
+    """The periodic gait nearest to (``guess``, ``params``); see the module doc.
+
+    ``free_states``: section coordinates the solver may change (default: all);
+    the others keep their given values. ``free_params``: parameters freed
+    within ``box`` (a half-width, or one per parameter) around their given
+    values; a name may be a parameter group of the model's gait layer
+    (quadrupeds: ``alpha_H``, ``alpha_F`` move both legs of a pair), and in a
+    symmetric gait a leg's parameter is tied to its contralateral twin (the
+    group moves as one, so the model stays left-right symmetric). ``unknown_states`` (and every ``timer_*`` key) are scaled by 1
+    instead of ``state_scale``: their given values are rough guesses.
+    Returns the :class:`Gait` (its ``solution`` says whether it converged and
+    why not) and a :class:`NearestInfo` with the changes.
+    """
+    if pmap is None:
+        pmap = PoincareMap(model, pattern, params)
+    keys = pmap.keys
+    z0 = pmap.vector(guess)
+    p0 = pmap.p.copy()
+    names = pmap.spec.parameter_names
+    free_states = tuple(keys) if free_states is None else tuple(free_states)
+    for k in free_states:
+        if k not in keys:
+            raise ParameterError(f"free state {k!r} is not a section coordinate of pattern "
+                                 f"{pmap.pattern.name}; allowed: {', '.join(keys)}")
+    groups = dict(pmap.layer.param_groups(pmap.pattern)) if pmap.layer.param_groups else {}
+    chosen: list[str] = []
+    seen: set[tuple[str, ...]] = set()
+    for k in free_params:
+        if k not in names and k not in groups:
+            known = ", ".join(tuple(names) + tuple(g for g in groups if g not in names))
+            raise ParameterError(f"free parameter {k!r} is not a parameter of model "
+                                 f"{pmap.spec.name}; known: {known}")
+        members = tuple(groups.get(k, (k,)))
+        if members in seen:   # tied to a parameter already freed (same group)
+            continue
+        seen.add(members)
+        chosen.append(k)
+    free_params = tuple(chosen)
+    if len(set(free_states)) != len(free_states):
+        raise ParameterError("a free state is named twice")
+    boxes = {k: float(box[k] if isinstance(box, Mapping) else box) for k in free_params}
+    for k, b in boxes.items():
+        if not (np.isfinite(b) and b > 0):
+            raise ParameterError(f"box for {k} must be a positive number, got {b:g}")
+    if not (tol > 0 and max_iter >= 1 and 1e-12 < fd_step < 0.1):
+        raise ParameterError("tol must be > 0, max_iter >= 1 and fd_step in (1e-12, 0.1)")
+    si = [keys.index(k) for k in free_states]
+    pi = [np.array([names.index(m) for m in groups.get(k, (k,))]) for k in free_params]
+    scales = []
+    for k in free_states:
+        if k in unknown_states or k.startswith("timer_"):
+            scales.append(1.0)
+        else:
+            scales.append(float(state_scale[k] if isinstance(state_scale, Mapping)
+                                else state_scale))
+    scales += [boxes[k] for k in free_params]
+    s = np.array(scales)
+    if not np.all(np.isfinite(s) & (s > 0)):
+        raise ParameterError("state_scale must be positive")
+    bounds = [(None, None)] * len(si)
+    for k, idx in zip(free_params, pi):
+        lo, hi = -boxes[k], boxes[k]
+        for j in idx:   # keep every member inside its allowed range
+            par = pmap.spec.parameters[j]
+            eps = 1e-12 * max(1.0, abs(p0[j]))
+            if np.isfinite(par.low):
+                lo = max(lo, par.low - p0[j] + eps)
+            if np.isfinite(par.high):
+                hi = min(hi, par.high - p0[j] - eps)
+        bounds.append((lo, hi))
+    u0 = np.concatenate([z0[si], np.zeros(len(pi))])
+    prob = _Problem(pmap, z0, p0, si, pi, fd_step)
+
+    r0, A0 = prob.both(u0)
+    if r0 is None:
+        pmap.p = p0
+        raise MapFailure(pmap(z0).outcome)
+    Q = _projection(pmap, z0, A0, redundancy)
+
+    lo_b = np.array([b[0] if b[0] is not None else -np.inf for b in bounds])
+    hi_b = np.array([b[1] if b[1] is not None else np.inf for b in bounds])
+    wlo, whi = (lo_b - u0) / s, (hi_b - u0) / s
+    history: list[float] = []
+    steps: list[float] = []
+    converged = False
+    reason = "no convergence within max_iter"
+    message = ""
+    u = u0.copy()
+    for it in range(max_iter):
+        r, A = prob.both(u)
+        if r is None:
+            reason = "map failed"
+            break
+        res_max = float(np.max(np.abs(r)))
+        history.append(res_max)
+        c = Q.T @ r
+        B = (Q.T @ A) * s        # constraint Jacobian in the scaled variables w
+        w_now = (u - u0) / s
+        w_new, message = _nearest_step(B, B @ w_now - c, wlo, whi, w_now)
+        du = (w_new - w_now) * s
+        step = float(np.linalg.norm(w_new - w_now))
+        steps.append(step)
+        small = step <= 1e-7 * max(1.0, float(np.linalg.norm(w_now)))
+        if res_max <= tol and (small or res_max <= 1e-3 * tol):
+            converged = True
+            reason = "converged"
+            break
+        if (res_max <= tol and len(history) >= 4 and steps[-1] > 0.5 * steps[-4]):
+            converged = True   # the step stagnates at the map's rounding level
+            reason = "converged"
+            break
+        if len(history) >= 6 and res_max > tol and res_max > 0.5 * history[-6]:
+            reason = "stalled above the tolerance"
+            break
+        lam = 1.0
+        for _ in range(12):
+            trial = u + lam * du
+            rt = prob.residual(trial)
+            if rt is not None and np.max(np.abs(rt)) < max(res_max, 1e-6) * 1.5:
+                break
+            lam *= 0.5
+        u = np.clip(u + lam * du, lo_b, hi_b)
+    z, p = prob.split(u)
+    pmap.p = p
+    res_final = history[-1] if history else np.inf
+    sol = PeriodicSolution(z, converged, res_final, len(history), reason, "nearest", history)
+    gait = Gait(pmap.spec.name, pmap.params, pmap.pattern.name, z, pmap.spec.version, sol)
+    gait.__dict__["pmap"] = pmap
+    dz = {k: float(z[keys.index(k)] - z0[keys.index(k)]) for k in free_states}
+    dp = {k: float(d) for k, d in zip(free_params, u[len(si):])}
+    at_bound = tuple(k for k in free_params
+                     if abs(abs(dp[k]) - boxes[k]) <= 1e-9 * max(1.0, boxes[k]))
+    info = NearestInfo(free_states, free_params, boxes, dz, dp,
+                       float(np.linalg.norm((u - u0) / s)), at_bound,
+                       "Gauss-Newton SQP (SLSQP subproblems)", message, redundancy, history)
+    return gait, info
+
+
+def _nearest_step(B, b, wlo, whi, w_now):
+    """The point w nearest to 0 (the given values) with B w = b inside the
+    bounds: the linearised nearest-gait problem. Without active bounds it is
+    the minimum-norm solution B⁺ b; otherwise SLSQP solves the small QP (its
+    constraints are linear, so it is exact). Where B w = b cannot be met
+    inside the bounds, the bounded least-squares solution is taken."""
+    w = np.linalg.pinv(B, rcond=1e-10) @ b
+    if np.all(w >= wlo) and np.all(w <= whi):
+        return w, "minimum-norm step"
+    x0 = np.clip(w_now, wlo, whi)
+    bnds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
+            for lo, hi in zip(wlo, whi)]
+    res = minimize(lambda v: 0.5 * float(v @ v), x0, jac=lambda v: v, method="SLSQP",
+                   bounds=bnds,
+                   constraints=[{"type": "eq", "fun": lambda v: B @ v - b,
+                                 "jac": lambda v: B}],
+                   options={"maxiter": 200, "ftol": 1e-16})
+    if res.success and np.max(np.abs(B @ res.x - b)) <= 1e-9 * max(1.0, np.max(np.abs(b))):
+        return np.clip(res.x, wlo, whi), "bounded step (SLSQP)"
+    ls = lsq_linear(B, b, bounds=(wlo, whi))
+    return ls.x, "no step meets periodicity inside the box: least-squares step"
+
+
+__all__ = ["find_nearest", "NearestInfo", "DEFAULT_BOX", "DEFAULT_STATE_SCALE"]
