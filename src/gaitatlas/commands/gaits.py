@@ -16,23 +16,41 @@ def register(app: typer.Typer) -> None:
 
 
 def find(
-    model: str = typer.Argument(..., help="model name, e.g. biped"),
-    pattern: str = typer.Option(..., "--pattern", "-p", help="footfall pattern"),
-    guess: str = typer.Option(..., "--guess", "-g", help="section state, e.g. xd=0.05,yd=-0.7"),
-    fix: str = typer.Option("energy", "--fix", help="family condition: energy or a state key held at its guess"),
+    model: str = typer.Argument(..., help="model name, e.g. biped, quadruped_aoa, biped_slip"),
+    pattern: Optional[str] = typer.Option(None, "--pattern", "-p", help="footfall pattern"),
+    guess: Optional[str] = typer.Option(None, "--guess", "-g", help="section state, e.g. xd=0.05,yd=-0.7"),
+    fix: Optional[str] = typer.Option(None, "--fix", help="family condition: energy or a state key held at its guess (biped default: energy)"),
     params: Optional[str] = typer.Option(None, "--param", help="model parameters, e.g. k_leg=20,omega_swing=2.236"),
     tol: float = typer.Option(1e-9, "--tol", help="periodicity residual tolerance (max norm)"),
+    gait: Optional[str] = typer.Option(None, "--gait", help="named starting point (quadrupeds: trot, pace, walk, bound, gallop; biped_slip: run, walk)"),
+    free_params: Optional[str] = typer.Option(None, "--free-params", help="parameters freed within --box to land on the nearest periodic gait, e.g. j,d_COM ('none': none; non-biped models)"),
+    box: float = typer.Option(0.005, "--box", help="half-width of the box of the free parameters"),
     as_json: bool = typer.Option(False, "--json", help="machine-readable output"),
 ):
-    """Newton-correct a guess to a periodic gait and report its multipliers and metrics."""
+    """Newton-correct a guess to a periodic gait and report its multipliers and metrics.
+
+    For models other than the biped (quadruped_aoa, quadruped_headed,
+    biped_slip) the gait nearest to the guess is found, optionally with free
+    parameters (see ``gaitatlas.commands.quadruped``).
+    """
 
     def go():
+        if model != "biped":
+            from .quadruped import find_model_gait
+
+            return find_model_gait(model, gait=gait, pattern=pattern, guess=guess,
+                                   params=params, free_params=free_params, box=box, fix=fix,
+                                   tol=tol, as_json=as_json, printer=_print_gait)
         check_model(model)
         from gaitatlas.gaits import find_gait
 
+        if pattern is None or guess is None:
+            raise CliError("the biped needs --pattern and --guess")
+        if gait is not None or free_params is not None:
+            raise CliError("--gait and --free-params are for the quadrupeds and biped_slip")
         if not (tol > 0):
             raise CliError(f"--tol {tol:g} must be > 0")
-        g = find_gait(model, pattern, parse_assignments(guess, "--guess"), fix=fix,
+        g = find_gait(model, pattern, parse_assignments(guess, "--guess"), fix=fix or "energy",
                       params=parse_assignments(params, "--param"), tol=tol)
         out = g.to_dict()
         if as_json:
