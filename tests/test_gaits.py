@@ -135,10 +135,6 @@ def test_stride_mean_vertical_grf_is_body_weight_forward(maps, forward_hopping, 
         assert g.speed > 0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "accuracy limit: gait_metrics integrates the vGRF by Simpson's rule on "
-    "samples_per_stride=2000 dense samples; short stiff stances (|yd0| = 3.5) give "
-    "a 2.6e-8 error (1.1e-10 with 8000 samples)"))
 def test_stride_mean_vertical_grf_fast_hopping_in_place(maps):
     g = gait_metrics(maps[SYM_HOP], maps[SYM_HOP].vector({"yd": -3.5}))
     assert abs(g.mean_vertical_grf - 1.0) <= 1e-8
@@ -483,11 +479,6 @@ def test_random_states_always_give_a_result_with_an_outcome(maps, pattern, data)
         assert r.outcome.status != 0 or r.outcome.section_code != 0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: leg angles are not wrapped: a left leg that swings round a full turn lands "
-    "with alpha_l = -4.959 (= 1.324 mod 2 pi); P(z) reports 'reached the terminal "
-    "event' but its output alpha_r = -4.959 is rejected by the next map as 'state "
-    "below the ground'"))
 def test_map_output_is_a_valid_section_state(maps):
     m = maps[RUN]
     r = m(np.array([1.5, 0.0, 1.0625, -1.0, -10.0]))
@@ -496,21 +487,14 @@ def test_map_output_is_a_valid_section_state(maps):
     assert m(r.z).outcome.status != BAD_START
 
 
-# --- trajectory recording (known defects) ----------------------------------
+# --- trajectory recording (regressions: buffers sized from the run) ----------------------------------
 
-@pytest.mark.xfail(strict=True, raises=ZeroDivisionError, reason=(
-    "BUG: PoincareMap.trajectory sizes its buffer with int(t_max / dt_out), "
-    "so dt_out=0 (event points only) raises ZeroDivisionError"))
 def test_trajectory_with_event_points_only(maps):
     m = maps[HOP]
     tr = m.trajectory(m.vector({"yd": -1.0}), dt_out=0)
     assert [e.name for e in tr.events][-1] == "touchdown_r"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: for dt_out < 0 PoincareMap.trajectory's buffer is 2*max_events + 5 + "
-    "int(t_max/dt_out) = 83 points (t_max=50, dt_out=-1); longer strides are cut "
-    "silently while the outcome still says 'reached the terminal event'"))
 def test_trajectory_at_step_points_covers_a_long_stride(maps):
     m = maps[WALK]
     z = np.array([0.01801854785303741, -1.4905903660907012, 0.017945977885489756,

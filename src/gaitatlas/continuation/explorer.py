@@ -33,12 +33,14 @@ from .gaits import GaitFamily
 from .options import ContinuationOptions
 from .palc import Palc
 from .problem import ContinuationError
-from .switching import BranchSwitchError, switch_branch
+from .switching import BranchSwitchError, bifurcation_directions
 
 
 # a branch-point candidate is genuine when J - I has a 2-D null space: its
 # second-smallest singular value is at the finite-difference noise level
 BRANCH_POINT_SV = 1e-4
+# every stored point satisfies the full periodicity equations P(z) = z to this
+MAX_RESIDUAL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -292,6 +294,10 @@ class Explorer:
             r = self._record(ctx, u)
             if r is None:
                 continue
+            if not r.residual <= MAX_RESIDUAL:
+                stop_reason = (f"periodicity residual {r.residual:.1e} > {MAX_RESIDUAL:g} "
+                               "(the section's placement of a landing leg is not energy-exact)")
+                break
             if r.swing_oscillations > self.opt.max_swing_oscillations:
                 stop_reason = f"more than {self.opt.max_swing_oscillations} swing oscillations"
                 break
@@ -340,14 +346,19 @@ class Explorer:
                     [[float(x.real), float(x.imag)] for x in mu], bid, float(sp.index), sigma2)
                 self.atlas.connect(bif, bid, "on")
                 if kind == "branch_point":
+                    # both directions of the new branch, each its own task: one
+                    # side may not exist in this section (e.g. where the other
+                    # leg would land after the section's touch-down)
                     try:
-                        seeds = switch_branch(prob, br, sp, amplitude=self.opt.seed_amplitude)
+                        _, d_new = bifurcation_directions(prob, sp.u, sp.tangent)
                     except (BranchSwitchError, ContinuationError, Exception) as exc:  # noqa: BLE001
                         self.atlas.add_task(pattern, bif, sp.u, sp.tangent, note=f"switching failed: {exc}")
                         conn.execute("UPDATE tasks SET status='failed' WHERE id=last_insert_rowid()")
                         continue
-                    for s in seeds:
-                        self.atlas.add_task(pattern, bif, s.u, s.tangent, note="switched")
+                    for sign in (1.0, -1.0):
+                        t_new = sign * d_new / np.linalg.norm(d_new)
+                        self.atlas.add_task(pattern, bif, sp.u + self.opt.seed_amplitude * t_new,
+                                            t_new, note="switched")
             self.atlas.finish_task(task["id"], "done", bid, "")
         self._report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
 

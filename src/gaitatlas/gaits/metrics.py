@@ -121,7 +121,7 @@ def _count_humps(t, g, stances) -> int:
     return best
 
 
-def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int = 2000) -> GaitMetrics:
+def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int = 8000) -> GaitMetrics:
     """Metrics of the (periodic) gait through section state z over one full stride."""
     z = np.asarray(z, float)
     r = pmap(z)

@@ -41,9 +41,11 @@ Double-stance sections place the other leg's foot at s = y tan α (B7): exact
 when it is in stance, and first-order exact when it lands at nearly the same
 instant (hopping, where the two legs land together). So at the end of a
 double-stance map the other leg may be in stance (its angle from its foot) or
-still in the air with its foot within ``placement_tolerance`` (default 0.05
+still in the air with its foot within ``placement_tolerance`` (default 1e-3
 l0) of the ground (its swing angle); a foot higher than that breaks the
-footfall sequence. For pattern 3 a left touch-down ends the map when the right
+footfall sequence. The placement changes the leg's spring energy by
+½ k (1 − l)², so the map is conservative only to that order: the explorer
+checks the full periodicity residual of every point. For pattern 3 a left touch-down ends the map when the right
 leg is in stance or its foot is within ``arm_tolerance`` of the ground.
 
 In-place orbits (B8): for patterns 1–3 bouncing in place with vertical legs is
@@ -146,6 +148,12 @@ def section_start(zr, p, cfg, y, z):
 
 
 @model_function
+def _wrap(a):
+    """Angle in (-π, π] (a swing leg may have swung round)."""
+    return a - 2.0 * np.pi * np.floor((a + np.pi) / (2.0 * np.pi)) if abs(a) > np.pi else a
+
+
+@model_function
 def section_end(y, z, p, cfg, zr_out):
     """Pack the state at the terminal touch-down (relabelled for half strides).
 
@@ -159,8 +167,8 @@ def section_end(y, z, p, cfg, zr_out):
     if pattern == SYMMETRIC_SINGLE_STANCE:
         if z[PHASE + 1] == STANCE:
             return RIGHT_NOT_IN_AIR, stride
-        zr_out[2] = y[AL]
-        zr_out[3] = y[AR]
+        zr_out[2] = _wrap(y[AL])
+        zr_out[3] = _wrap(y[AR])
         zr_out[4] = y[ARD]
         return 0, stride
     if pattern == ASYMMETRIC_DOUBLE_STANCE:
@@ -170,13 +178,13 @@ def section_end(y, z, p, cfg, zr_out):
     if z[PHASE + other] == STANCE:
         other_angle = np.arctan2(z[FOOT + other] - y[X], y[Y])
     elif y[Y] - np.cos(y[AL + other]) <= cfg[2]:
-        other_angle = y[AL + other]
+        other_angle = _wrap(y[AL + other])
     else:
         return code, stride
     if other == 0:
         zr_out[2] = other_angle
-        zr_out[3] = y[AR]
+        zr_out[3] = _wrap(y[AR])
     else:
         zr_out[2] = other_angle
-        zr_out[3] = y[AL]
+        zr_out[3] = _wrap(y[AL])
     return 0, stride

@@ -1,0 +1,200 @@
+"""Continuation of biped gaits, the explorer and the SQLite atlas."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from gaitatlas.atlas import Atlas, AtlasError
+from gaitatlas.continuation.explorer import ExploreOptions, explore
+from gaitatlas.gaits.poincare import PoincareMap
+
+HOP_YD = -math.pi / (2 * math.sqrt(5))
+SMALL = dict(patterns=("asymmetric-double-stance",), energy_max=2.0, max_branches=14)
+EXE = [sys.executable, "-m", "gaitatlas.cli"]
+
+
+@pytest.fixture(scope="module")
+def hopping_atlas(tmp_path_factory):
+    path = tmp_path_factory.mktemp("atlas") / "hop.sqlite"
+    a = explore(path, "biped", options=ExploreOptions(**SMALL))
+    yield a
+    a.close()
+
+
+def test_forward_hopping_branch_keeps_the_bifurcation_touchdown_speed(hopping_atlas):
+    branches = hopping_atlas.branches()
+    hop = [b for b in branches if b["name"].startswith("hopping, forward")]
+    assert hop, [b["name"] for b in branches]
+    pts = hopping_atlas.points(hop[0]["id"])
+    yd = np.array([p["state"]["yd"] for p in pts])
+    assert np.max(np.abs(yd - HOP_YD)) < 1e-6
+    speeds = np.array([p["speed"] for p in pts])
+    assert speeds.max() > 0.5 and np.all(speeds > 0)
+    assert {p["gait_class"] for p in pts} == {"hopping"}
+
+
+def test_every_stored_point_is_periodic_to_1e_9(hopping_atlas):
+    pmap = PoincareMap("biped", "asymmetric-double-stance")
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for b in hopping_atlas.branches():
+        pts = hopping_atlas.points(b["id"])
+        for p in [pts[i] for i in rng.choice(len(pts), size=min(8, len(pts)), replace=False)]:
+            z = pmap.vector(p["state"])
+            r = pmap(z)
+            assert r.outcome.ok
+            worst = max(worst, float(np.max(np.abs(r.z - z))))
+            assert p["residual"] <= 1e-9
+    assert worst <= 1e-9
+
+
+def test_branch_points_have_a_second_neutral_direction(hopping_atlas):
+    pmap = PoincareMap("biped", "asymmetric-double-stance")
+    bps = [b for b in hopping_atlas.bifurcations() if b["kind"] == "branch_point"]
+    assert len(bps) >= 3
+    for b in bps:
+        J, _ = pmap.jacobian(pmap.vector(b["state"]), 1e-6)
+        sv = np.linalg.svd(J - np.eye(4), compute_uv=False)
+        # J - I loses a second rank: the extra multiplier +1
+        assert sv[-2] < 1e-4 * sv[0], (b["id"], sv)
+        assert b["singular_value"] == pytest.approx(sv[-2], abs=1e-4)
+    first = min((b for b in bps if b["speed"] == 0.0), key=lambda b: -b["state"]["yd"])
+    assert first["state"]["yd"] == pytest.approx(HOP_YD, abs=1e-6)
+
+
+def test_bipedal_galloping_branches_off_forward_hopping(tmp_path):
+    a = explore(tmp_path / "gallop.sqlite", "biped",
+                options=ExploreOptions(patterns=("asymmetric-double-stance",), energy_max=3.0,
+                                       max_branches=40))
+    names = {b["id"]: b["name"] for b in a.branches()}
+    gallops = [b for b in a.branches() if b["name"].startswith("bipedal galloping")]
+    assert gallops
+    # a galloping branch starts at a bifurcation that lies on a hopping branch
+    starts = {f: [bid for bid in bif["branches"]] for bif in a.bifurcations() for f in [bif["id"]]}
+    ok = False
+    for g in gallops:
+        for fid in g["from"]:
+            if any(names[bid].startswith("hopping,") for bid in starts[fid] if bid != g["id"]):
+                ok = True
+    assert ok
+    a.close()
+
+
+def test_running_in_place_gives_running_with_one_two_three_swing_oscillations(tmp_path):
+    a = explore(tmp_path / "run.sqlite", "biped",
+                options=ExploreOptions(patterns=("symmetric-single-stance",), energy_max=3.0))
+    runs = [b for b in a.branches() if b["name"].startswith("running,")]
+    osc = {int(b["name"].split(", ")[2].split()[0]) for b in runs if len(b["name"].split(", ")) > 2}
+    assert {1, 2, 3} <= osc
+    directions = {b["name"].split(", ")[1] for b in runs}
+    assert directions == {"forward", "backward"}
+    a.close()
+
+
+def test_atlas_is_plain_sqlite_with_the_documented_tables(hopping_atlas):
+    conn = sqlite3.connect(hopping_atlas.path)
+    tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    assert {"meta", "branches", "points", "bifurcations", "connections", "tasks"} <= tables
+    assert conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    n = conn.execute("SELECT COUNT(*) FROM points").fetchone()[0]
+    assert n == sum(b["points"] for b in hopping_atlas.branches())
+    state = json.loads(conn.execute("SELECT state FROM points LIMIT 1").fetchone()[0])
+    assert set(state) == {"xd", "yd", "alpha_l", "alpha_r"}
+    conn.close()
+
+
+def _atlas_fingerprint(path):
+    with Atlas.open(path) as a:
+        br = [(b["pattern"], b["name"], b["points"], round(b["energy_range"][1], 9)) for b in a.branches()]
+        bf = [(b["kind"], tuple(round(v, 8) for v in b["state"].values())) for b in a.bifurcations()]
+    return br, bf
+
+
+def test_resume_after_a_kill_gives_the_same_atlas(tmp_path):
+    args = ["explore", "biped", "--pattern", "asymmetric-double-stance", "--energy-max", "2.0",
+            "--max-branches", "14", "-q"]
+    ref = tmp_path / "ref.sqlite"
+    subprocess.run(EXE + args + ["--out", str(ref)], check=True, capture_output=True, timeout=600)
+    out = tmp_path / "killed.sqlite"
+    proc = subprocess.Popen(EXE + args + ["--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    done = 0
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        if out.exists():
+            try:
+                c = sqlite3.connect(f"file:{out}?mode=ro", uri=True, timeout=1)
+                done = c.execute("SELECT COUNT(*) FROM tasks WHERE status!='pending'").fetchone()[0]
+                c.close()
+            except sqlite3.Error:
+                continue
+            if done >= 2:
+                break
+    killed = proc.poll() is None
+    proc.kill()
+    proc.wait()
+    p = subprocess.run(EXE + args + ["--out", str(out), "--resume"], capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0, p.stderr
+    assert _atlas_fingerprint(out) == _atlas_fingerprint(ref)
+    assert killed or done >= 2
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--max-points", "-5"], "--max-points"),
+    (["--pattern", "trotting"], "unknown pattern"),
+    (["--energy-max", "-1"], "energy_max"),
+])
+def test_bad_explore_options_get_one_line_and_nothing_is_written(tmp_path, extra, needle):
+    out = tmp_path / "bad.sqlite"
+    p = subprocess.run(EXE + ["explore", "biped", "--out", str(out), "-q"] + extra,
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and needle in lines[0]
+    assert not out.exists()
+
+
+def test_existing_atlas_of_another_model_is_refused(tmp_path):
+    path = tmp_path / "other.sqlite"
+    Atlas.create(path, "bouncing_ball", "1", {"e": 1.0}, {}).close()
+    with pytest.raises(AtlasError, match="bouncing_ball"):
+        explore(path, "biped", options=ExploreOptions(**SMALL), resume=True)
+    p = subprocess.run(EXE + ["explore", "biped", "--out", str(path), "--resume", "-q"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "bouncing_ball" in p.stderr
+    p = subprocess.run(EXE + ["explore", "biped", "--out", str(path), "-q"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "exists" in p.stderr
+
+
+def test_atlas_cli_json_views(hopping_atlas):
+    path = str(hopping_atlas.path)
+    s = json.loads(subprocess.run(EXE + ["atlas", "summary", path, "--json"], capture_output=True,
+                                  text=True, check=True).stdout)
+    assert s["model"] == "biped" and s["branches"] == len(hopping_atlas.branches())
+    br = json.loads(subprocess.run(EXE + ["atlas", "branches", path, "--json"], capture_output=True,
+                                   text=True, check=True).stdout)
+    assert {"id", "name", "pattern", "points", "gait_classes", "speed_range", "energy_range",
+            "from", "to"} <= set(br[0])
+    bf = json.loads(subprocess.run(EXE + ["atlas", "bifurcations", path, "--json"],
+                                   capture_output=True, text=True, check=True).stdout)
+    assert {"id", "kind", "branches", "state", "energy", "speed"} <= set(bf[0])
+    pts = json.loads(subprocess.run(EXE + ["atlas", "points", path, "--branch", str(br[1]["id"]),
+                                           "--json"], capture_output=True, text=True,
+                                    check=True).stdout)
+    assert len(pts) == br[1]["points"]
+    assert {"state", "speed", "energy", "gait_class", "multipliers", "footfalls"} <= set(pts[0])
+    p = subprocess.run(EXE + ["atlas", "points", path, "--branch", "9999", "--json"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "9999" in p.stderr
