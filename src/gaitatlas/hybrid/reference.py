@@ -47,6 +47,7 @@ def reference_integrate(
     stops = 0
     g = np.zeros(ne)
     dirs = np.zeros(ne, np.int64)
+    surface_tol = max(1e-12, 2.0 * atol)
 
     def f(tt, yy):
         out = np.empty_like(yy)
@@ -62,7 +63,7 @@ def reference_integrate(
         funcs = []
         for k in active:
             d = int(dirs[k])
-            on_surface = abs(g_start[k]) <= 1e-12
+            on_surface = abs(g_start[k]) <= surface_tol
 
             def ev(tt, yy, k=k, d=d, on_surface=on_surface):
                 # an event on its surface at the restart counts as having
@@ -101,23 +102,38 @@ def reference_integrate(
             sol2 = solve_ivp(f, (t_start, t_star), y, method="DOP853", rtol=rtol, atol=atol)
             y = sol2.y[:, -1].copy()
         t = t_star
-        stop_hit = False
-        for k in group:
-            code = mod.handle(k, t, y, z, p)
-            log.append((t, k))
-            if code != 0:
+        for _rep in range(5):
+            stop_hit = False
+            for k in group:
+                code = mod.handle(k, t, y, z, p)
+                log.append((t, k))
+                if code != 0:
+                    return MODEL_FAILURE, int(code), t, y, z, log
+                if k == stop_event:
+                    stops += 1
+                    if stops >= stop_count:
+                        stop_hit = True
+            code = mod.group_done(t, y, z, p)
+            if code > 0:
                 return MODEL_FAILURE, int(code), t, y, z, log
-            if k == stop_event:
-                stops += 1
-                if stops >= stop_count:
-                    stop_hit = True
-        code = mod.group_done(t, y, z, p)
-        if code > 0:
-            return MODEL_FAILURE, int(code), t, y, z, log
-        if code < 0 or stop_hit:
-            return STOPPED, 0, t, y, z, log
-        if len(log) >= max_events:
-            return MAX_EVENTS, 0, t, y, z, log
+            if code < 0 or stop_hit:
+                return STOPPED, 0, t, y, z, log
+            if len(log) >= max_events:
+                return MAX_EVENTS, 0, t, y, z, log
+            # events the group switched on at their surface that move in
+            # their firing direction at once fire now (as in the engine)
+            was = {k for k in range(ne) if dirs[k] != 0} | set(group)
+            mod.directions(z, p, dirs)
+            mod.events(t, y, z, p, g)
+            g0 = g.copy()
+            cand = [k for k in range(ne) if dirs[k] != 0 and k not in was and abs(g0[k]) <= surface_tol]
+            if not cand:
+                break
+            dt = 1e-7
+            mod.events(t + dt, y + dt * f(t, y), z, p, g)
+            group = [k for k in cand if dirs[k] * (g[k] - g0[k]) > 1e-3 * dt]
+            if not group:
+                break
 
 
 def reference_poincare_map(pmap, zr, **kw):
