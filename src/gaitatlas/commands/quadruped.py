@@ -70,9 +70,10 @@ def resolve_start(model: str, gait: str | None, pattern: str | None, guess: dict
             raise CliError(f"unknown gait {gait!r} for model {model}; known: {known}")
         start = named[gait]
         if model == "biped_slip":
-            pat, state = start
+            pat, state, named_params = start
             full_guess = dict(state)
-            full_params = dict(params)
+            full_params = dict(named_params)
+            full_params.update(params)
             default_free: tuple[str, ...] = ()
         else:
             pat = start.pattern
@@ -168,7 +169,7 @@ def named_gaits(
         out = {}
         for name, g in named.items():
             if model == "biped_slip":
-                out[name] = {"pattern": g[0], "state": g[1]}
+                out[name] = {"pattern": g[0], "state": g[1], "params": g[2]}
             else:
                 out[name] = {"pattern": g.pattern, "state": g.state, "pos": list(g.pos),
                              "timers": g.timers, "params": g.params,

@@ -56,8 +56,12 @@ def _legs(pmap: PoincareMap) -> tuple[str, ...]:
 
 
 def _segments(t: np.ndarray) -> list[slice]:
-    """Index ranges between repeated time samples (the event points)."""
-    cuts = np.flatnonzero(np.diff(t) <= 0.0) + 1
+    """Index ranges between repeated time samples (the event points).
+
+    A dense sample that falls within rounding of an event time (1e-9 of the
+    time scale) also ends a range: Simpson's rule across a spacing of 1e-14
+    next to one of 1e-4 is wrong by 1e-4 of the impulse (seen on a gallop)."""
+    cuts = np.flatnonzero(np.diff(t) <= 1e-9 * max(1.0, float(np.max(np.abs(t))))) + 1
     bounds = np.concatenate([[0], cuts, [t.size]])
     return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b - a >= 2]
 

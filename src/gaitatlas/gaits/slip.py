@@ -16,8 +16,8 @@ are those of the pattern's map (half stride for the symmetric patterns, as
 for the ``biped``); the +1 of the energy family is trivial.
 
 Named starting points (``NAMED_GAITS``, found with this package and listed in
-docs/quadruped.md): a run and a walk at the default k_leg = 20,
-alpha0 = 0.35.
+docs/quadruped.md): a self-stable run at k_leg = 20, alpha0 = 0.5 and a walk
+at k_leg = 20, alpha0 = 0.35.
 """
 
 from __future__ import annotations
@@ -68,10 +68,12 @@ def check_params(pattern: Pattern, params) -> None:
             f"(dalpha_l = 0, got {params['dalpha_l']:g}); use {pattern.name}-full")
 
 
-#: starting points (section states) of periodic gaits at the default parameters
+#: starting points (pattern, section state, parameters) of periodic gaits:
+#: a self-stable run (apex height 1, multiplier 0.70) and a walk with
+#: double-humped forces (unstable, |multipliers| 1.31)
 NAMED_GAITS = {
-    "run": ("running", {"xd": 1.0, "y": 1.05}),
-    "walk": ("walking", {"xd": 0.3, "y": 0.96, "yd": 0.0}),
+    "run": ("running", {"xd": 1.79, "y": 1.0}, {"k_leg": 20.0, "alpha0": 0.5}),
+    "walk": ("walking", {"xd": 0.3, "y": 0.96, "yd": 0.0}, {"k_leg": 20.0, "alpha0": 0.35}),
 }
 
 register_layer(GaitLayer("biped_slip", "gaitatlas.gaits.sections.biped_slip", PATTERNS,

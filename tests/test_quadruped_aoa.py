@@ -1,0 +1,266 @@
+"""``quadruped_aoa`` (MODELS.md §4): the named gaits of Q6 found with their
+multipliers and footfalls, conservation laws, symmetry of the relabelled half
+stride, agreement with the scipy reference integrator, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from gaitatlas.cli import app
+from gaitatlas.gaits.nearest import find_nearest
+from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.gaits.quadruped import NAMED_GAITS
+from gaitatlas.hybrid.model import ParameterError
+from gaitatlas.hybrid.reference import reference_poincare_map
+from gaitatlas.models import quadruped_aoa as q
+
+pytestmark = pytest.mark.xdist_group("quadruped_aoa")
+MODEL = "quadruped_aoa"
+
+
+def solve(name, **kw):
+    g = NAMED_GAITS[name]
+    pmap = PoincareMap(MODEL, g.pattern, g.params)
+    gait, info = find_nearest(MODEL, g.pattern, g.guess(pmap.keys), g.params,
+                              free_params=g.free_params, unknown_states=tuple(g.timers),
+                              pmap=pmap, **kw)
+    assert gait.solution.converged, (name, gait.solution.reason)
+    return gait, info
+
+
+@pytest.fixture(scope="module")
+def gaits():
+    return {name: solve(name) for name in NAMED_GAITS}
+
+
+@pytest.fixture(scope="module")
+def summaries(gaits):
+    return {name: g.to_dict() for name, (g, _) in gaits.items()}
+
+
+def sequence(out, window=0.05):
+    """Footfall sequence: legs by touch-down time within the stride, legs that
+    land within ``window`` of the stride time joined by '+', rotated to start
+    with the first leg of ``q.LEG_NAMES`` order that opens a group."""
+    T = out["stride_time"]
+    feet = sorted(out["footfalls"], key=lambda f: f["touchdown"])
+    groups: list[list[str]] = []
+    last = None
+    for f in feet:
+        if last is not None and f["touchdown"] - last <= window * T:
+            groups[-1].append(f["leg"])
+        else:
+            groups.append([f["leg"]])
+        last = f["touchdown"]
+    return ["+".join(sorted(g, key=q.LEG_NAMES.index)) for g in groups]
+
+
+def cyclic_equal(a, b):
+    return len(a) == len(b) and any(a[i:] + a[:i] == list(b) for i in range(len(a)))
+
+
+# --- the trot as printed ------------------------------------------------------
+
+def test_trot_as_printed_speed_and_full_stride_multipliers(gaits, summaries):
+    gait, info = gaits["trot"]
+    out = summaries["trot"]
+    assert info.free_params == ()
+    assert out["speed"] == pytest.approx(0.66, abs=0.005)
+    assert out["speed"] == pytest.approx(0.66308, abs=1e-4)
+    assert out["map"] == "full-stride"
+    mu = np.array([complex(*m) for m in out["multipliers"]])
+    nontrivial = np.array([complex(*m["value"]) for m in out["trivial_multipliers"]])
+    assert len(mu) == 6 and len(nontrivial) == 3
+    big = mu[np.abs(mu) > 1e-6]
+    assert big[0].real == pytest.approx(4.06, abs=0.01) and abs(big[0].imag) < 1e-9
+    assert big[1] == pytest.approx(1.0, abs=1e-6)
+    assert big[2].real == pytest.approx(0.56, abs=0.01)
+    assert abs(big[2].imag) == pytest.approx(0.27, abs=0.01)
+    # the printed state was periodic to its rounding (4 decimals)
+    for k in ("xd", "y", "yd", "phi", "phid"):
+        assert abs(info.state_change[k]) < 1e-4
+    # the LH swing timer, an unknown: LH lifted off 0.0076 before RF
+    assert gait.state["timer_LH"] == pytest.approx(0.0076, abs=2e-4)
+    whys = [m["why"] for m in out["trivial_multipliers"]]
+    assert any("energy" in w for w in whys)
+    assert any("timer_LH" in w for w in whys)
+    assert any("flow" in w for w in whys)
+
+
+def test_full_stride_multipliers_are_squares_of_half_stride_ones(gaits):
+    gait, _ = gaits["trot"]
+    J, _ = gait.pmap.jacobian(gait.z)
+    half = np.linalg.eigvals(J)
+    full = gait.floquet().values
+    assert np.sort_complex(np.round(half ** 2, 6)) == pytest.approx(
+        np.sort_complex(np.round(full, 6)), abs=1e-5)
+
+
+# --- the other named gaits ------------------------------------------------------
+
+@pytest.mark.parametrize("name, expected", [
+    ("trot", ["LH+RF", "RH+LF"]),
+    ("pace", ["LH+LF", "RH+RF"]),
+    ("walk", ["RH", "RF", "LH", "LF"]),          # lateral four-beat walk
+    ("bound", ["LH+RH", "LF+RF"]),
+    ("gallop", ["RH", "LH", "RF", "LF"]),        # transverse: hind pair, fore pair, same lead
+])
+def test_named_gaits_footfall_sequences(summaries, name, expected):
+    assert cyclic_equal(sequence(summaries[name]), expected), sequence(summaries[name])
+
+
+def test_walk_is_a_four_beat_walk(summaries, gaits):
+    out = summaries["walk"]
+    assert out["speed"] == pytest.approx(0.2502, abs=2e-4)
+    assert all(0.5 < d < 0.7 for d in out["duty_factors"].values())
+    # every leg has a double-humped vertical force
+    assert set(out["grf_humps"].values()) == {2}
+    _, info = gaits["walk"]
+    assert info.free_params == ("j", "k_H", "k_F", "alpha_H", "alpha_F", "d_COM")
+    assert max(abs(v) for v in info.param_change.values()) <= 0.005 + 1e-12
+    assert max(abs(v) for v in info.state_change.values()) < 1e-4
+
+
+def test_bound_and_gallop_multipliers_and_speeds(summaries, gaits):
+    def big(out):
+        mu = np.array([complex(*m) for m in out["multipliers"]])
+        return mu[np.abs(mu) > 1e-5]
+
+    bound = big(summaries["bound"])
+    assert summaries["bound"]["speed"] == pytest.approx(0.4133, abs=2e-4)
+    assert np.abs(bound) == pytest.approx([5.656, 1.538, 1.0, 0.186], abs=0.005)
+    gallop = summaries["gallop"]
+    assert gallop["speed"] == pytest.approx(1.493, abs=1e-3)
+    mu = big(gallop)
+    assert mu[0].real == pytest.approx(3.42, abs=0.02)
+    assert mu[1] == pytest.approx(1.0, abs=1e-5)
+    assert mu[2].real == pytest.approx(0.316, abs=0.01)
+    assert abs(mu[2].imag) == pytest.approx(0.446, abs=0.01)
+    # the gallop's swing timers at the section (MODELS.md Q6: about 0.23, 0.36)
+    g, info = gaits["gallop"]
+    assert g.state["timer_LH"] == pytest.approx(0.23, abs=0.01)
+    assert g.state["timer_RH"] == pytest.approx(0.36, abs=0.01)
+    assert max(abs(v) for v in info.param_change.values()) <= 0.005 + 1e-12
+
+
+def test_gallop_needs_its_timers_carried_over(gaits):
+    """Starting the swing timers at 0 (instead of carrying them over) breaks
+    the gallop (MODELS.md Q4)."""
+    g, _ = gaits["gallop"]
+    z = g.z.copy()
+    for k in ("timer_LH", "timer_RH"):
+        z[g.pmap.keys.index(k)] = 0.0
+    r = g.pmap(z)
+    assert not r.outcome.ok or np.max(np.abs(r.z - g.z)) > 1e-2
+
+
+# --- conservation laws, symmetry, reference -------------------------------------
+
+def test_energy_conserved_and_mean_vertical_grf_is_weight(gaits):
+    g, _ = gaits["gallop"]
+    tight = PoincareMap(MODEL, g.pattern, g.params, rtol=1e-12, atol=1e-12)
+    tr = tight.trajectory(g.z, dt_out=0.002)
+    assert tr.outcome.ok and len(tr.events) >= 10
+    e = np.array([q.energy(tr.y[i], tr.z[i], tight.p) for i in range(tr.t.size)])
+    assert np.max(np.abs(e - e[0])) <= 1e-9
+    m = g.metrics()
+    assert m.mean_vertical_grf == pytest.approx(1.0, abs=1e-5)
+    assert m.energy_drift < 1e-8
+
+
+def test_relabelled_half_stride_equals_the_full_stride(gaits):
+    g, _ = gaits["trot"]
+    full = PoincareMap(MODEL, "asymmetric-3113", g.params)
+    r_full = full(g.z)
+    r1 = g.pmap(g.z)
+    r2 = g.pmap(r1.z)
+    assert r_full.outcome.ok
+    assert r_full.z == pytest.approx(r2.z, abs=1e-9)
+    assert r_full.time == pytest.approx(r1.time + r2.time, abs=1e-9)
+    assert r_full.length == pytest.approx(r1.length + r2.length, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["trot", "gallop"])
+def test_reference_integrator_agrees(gaits, name):
+    g, _ = gaits[name]
+    out, t, status, scode, log = reference_poincare_map(g.pmap, g.z)
+    r = g.pmap(g.z)
+    assert status == 0 and scode == 0
+    assert t == pytest.approx(r.time, abs=1e-8)
+    assert out == pytest.approx(r.z, abs=1e-7)
+    assert len(log) == r.n_events
+
+
+def test_stance_force_and_pitch_torque_match_the_geometry():
+    """Q2 against a direct evaluation: the leg force along the leg and its
+    moment about the COM, r × F, for a pitched trunk."""
+    p = q.SPEC.params(d_COM=0.4, l_a=1.2, j=0.5)
+    y = np.zeros(q.N_STATE)
+    y[q.Y], y[q.PHI] = 0.95, 0.1
+    z = np.zeros(q.N_DISC)
+    z[q.PHASE + q.LF] = q.STANCE
+    z[q.POS + q.LF] = 0.9
+    f = np.zeros(q.N_STATE)
+    q.rhs(0.0, y, z, p, f)
+    d = 1.2 * 0.6
+    joint = np.array([d * np.cos(0.1), 0.95 + d * np.sin(0.1)])
+    leg = joint - np.array([0.9, 0.0])
+    l = np.linalg.norm(leg)
+    force = p[q.K_F] * (1 - l) * leg / l
+    torque = (joint - [0.0, 0.95]) @ [[0, 1], [-1, 0]] @ force  # r_x F_y - r_y F_x
+    assert f[q.XD] == pytest.approx(force[0], abs=1e-13)
+    assert f[q.YD] == pytest.approx(force[1] - 1.0, abs=1e-13)
+    assert f[q.PHID] == pytest.approx(torque / 0.5, abs=1e-12)
+
+
+# --- bad input -----------------------------------------------------------------
+
+def test_bad_input_errors():
+    g = NAMED_GAITS["trot"]
+    with pytest.raises(ParameterError, match="unknown pattern"):
+        PoincareMap(MODEL, "symmetric-3112", g.params)
+    with pytest.raises(ParameterError, match="symmetric"):
+        PoincareMap(MODEL, "trot", {**g.params, "alpha_LH": 0.25})
+    with pytest.raises(ParameterError, match="d_COM"):
+        PoincareMap(MODEL, "trot", {**g.params, "d_COM": 1.0})
+    pmap = PoincareMap(MODEL, "trot", g.params)
+    with pytest.raises(ParameterError, match="needs 6"):
+        pmap(np.zeros(5))
+    z = pmap.vector(g.guess(pmap.keys))
+    z[pmap.keys.index("timer_LH")] = 0.6    # >= t_swing
+    assert "t_swing" in pmap(z).outcome.reason
+    walk = PoincareMap(MODEL, "walk", NAMED_GAITS["walk"].params)
+    zw = walk.vector(NAMED_GAITS["walk"].guess(walk.keys))
+    zw[walk.keys.index("pos_LH")] = -2.0   # foot beyond rest length
+    assert "not compressed" in walk(zw).outcome.reason
+    with pytest.raises(ParameterError, match="free parameter"):
+        find_nearest(MODEL, "trot", g.guess(pmap.keys), g.params, free_params=("k_X",))
+    with pytest.raises(ParameterError, match="box"):
+        find_nearest(MODEL, "trot", g.guess(pmap.keys), g.params, free_params=("j",), box=-1)
+
+
+def test_cli_find_trot_json_and_errors():
+    runner = CliRunner()
+    res = runner.invoke(app, ["find", "quadruped_aoa", "--gait", "trot", "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["params"]["k_F"] == 21.0 and out["converged"]
+    assert out["speed"] == pytest.approx(0.663, abs=1e-3)
+    assert out["section_map"] == "half-stride" and out["map"] == "full-stride"
+    res = runner.invoke(app, ["find", "quadruped_aoa", "--gait", "walk", "--free-params",
+                              "j,d_COM", "--box", "0.01", "--json"])
+    assert res.exit_code in (0, 1), res.output
+    out = json.loads(res.output)
+    assert out["nearest"]["free_params"] == ["j", "d_COM"]
+    assert all(abs(v) <= 0.01 for v in out["nearest"]["param_change"].values())
+    for args, msg in ((["--gait", "canter"], "unknown gait"),
+                      (["--gait", "trot", "--free-params", "k_X"], "free parameter"),
+                      (["--gait", "trot", "--box", "-1"], "--box"),
+                      (["--pattern", "symmetric-3113"], "--guess")):
+        res = runner.invoke(app, ["find", "quadruped_aoa", *args])
+        assert res.exit_code == 2, res.output
+        assert msg in res.output
