@@ -1,0 +1,175 @@
+"""``quadruped_headed`` (MODELS.md §5, H1): the mass matrix and the equations
+of motion against an independent sympy Euler–Lagrange derivation, energy
+conservation, the headless limit, the reference integrator, the section."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.gaits.quadruped import NAMED_GAITS
+from gaitatlas.hybrid.model import ParameterError
+from gaitatlas.hybrid.reference import reference_integrate
+from gaitatlas.models import quadruped_aoa as q
+from gaitatlas.models import quadruped_headed as h
+
+sp = pytest.importorskip("sympy")
+pytestmark = pytest.mark.xdist_group("quadruped_headed")
+SECTION = "gaitatlas.gaits.sections.quadruped_headed"
+
+
+@pytest.fixture(scope="module")
+def lagrange():
+    """M(q), h(q, q̇) by Euler–Lagrange from T and V written out directly
+    (two rigid bodies; the neck spring is a generalised force on θ)."""
+    x, y, phi, th = sp.symbols("x y phi theta")
+    xd, yd, phid, thd = sp.symbols("xd yd phid thetad")
+    m2, j1, j2, lf, l2 = sp.symbols("m2 j1 j2 l_F l2", positive=True)
+    q_ = sp.Matrix([x, y, phi, th])
+    qd = sp.Matrix([xd, yd, phid, thd])
+    head = sp.Matrix([x + lf * sp.cos(phi) + l2 * sp.cos(phi + th),
+                      y + lf * sp.sin(phi) + l2 * sp.sin(phi + th)])
+    v2 = head.jacobian(q_) * qd
+    T = (sp.Rational(1, 2) * (1 - m2) * (xd ** 2 + yd ** 2) + sp.Rational(1, 2) * j1 * phid ** 2
+         + sp.Rational(1, 2) * m2 * (v2.T * v2)[0] + sp.Rational(1, 2) * j2 * (phid + thd) ** 2)
+    V = (1 - m2) * y + m2 * head[1]
+    M = sp.hessian(T, qd)
+    dTdqd = sp.Matrix([sp.diff(T, v) for v in qd])
+    hvec = dTdqd.jacobian(q_) * qd - sp.Matrix([sp.diff(T, c) for c in q_]) + \
+        sp.Matrix([sp.diff(V, c) for c in q_])
+    args = (x, y, phi, th, xd, yd, phid, thd, m2, j1, j2, lf, l2)
+    return sp.lambdify(args, M, "numpy"), sp.lambdify(args, hvec, "numpy")
+
+
+def random_cases(n, seed=3):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        p = h.SPEC.params(m_head=rng.uniform(0.0, 0.4), j=rng.uniform(0.2, 1.0),
+                          j_head=rng.uniform(0.001, 0.1), l_head=rng.uniform(0.1, 0.8),
+                          l_a=rng.uniform(0.6, 1.4), d_COM=rng.uniform(0.2, 0.8),
+                          k_head=rng.uniform(0.0, 10.0), theta_rest=rng.uniform(-1, 1))
+        yv = np.zeros(h.N_STATE)
+        yv[[q.X, q.Y, q.XD, q.YD, q.PHI, q.PHID, h.THETA, h.THETAD]] = (
+            rng.uniform(-1, 1), rng.uniform(0.8, 1.0), rng.uniform(-1, 2), rng.uniform(-1, 1),
+            rng.uniform(-0.5, 0.5), rng.uniform(-2, 2), rng.uniform(-1.5, 1.5),
+            rng.uniform(-3, 3))
+        yield p, yv
+
+
+def sym_args(p, yv):
+    lf = p[q.L_A] * (1 - p[q.D_COM])
+    return (yv[q.X], yv[q.Y], yv[q.PHI], yv[h.THETA], yv[q.XD], yv[q.YD], yv[q.PHID],
+            yv[h.THETAD], p[h.M_HEAD], p[q.J], p[h.J_HEAD], lf, p[h.L_HEAD])
+
+
+def test_mass_matrix_matches_sympy_derivation(lagrange):
+    M_fn, _ = lagrange
+    for p, yv in random_cases(20):
+        M_ref = np.array(M_fn(*sym_args(p, yv)), float)
+        assert h.mass_matrix(yv, p) == pytest.approx(M_ref, abs=1e-13)
+        assert np.all(np.linalg.eigvalsh(M_ref) > 0)
+
+
+def test_equations_of_motion_match_euler_lagrange(lagrange):
+    """M q̈ + h = τ with τ = leg forces on the main body + neck torque on θ,
+    for states with two legs in stance."""
+    M_fn, h_fn = lagrange
+    for p, yv in random_cases(20, seed=5):
+        z = np.zeros(h.N_DISC)
+        for leg in (q.LH, q.RF):
+            z[q.PHASE + leg] = q.STANCE
+            xj, yj = q.joint(leg, yv, p)
+            z[q.POS + leg] = xj + 0.3 * np.sqrt(max(0.0, 1 - yj * yj)) * (1 if leg == q.RF else -1)
+        f = np.zeros(h.N_STATE)
+        h.rhs(0.0, yv, z, p, f)
+        qdd = f[[q.XD, q.YD, q.PHID, h.THETAD]]
+        fx, fy, tq = q.leg_loads(yv, z, p)
+        tau = np.array([fx, fy, tq, p[h.K_HEAD] * (p[h.THETA_REST] - yv[h.THETA])])
+        M = np.array(M_fn(*sym_args(p, yv)), float)
+        hv = np.array(h_fn(*sym_args(p, yv)), float).ravel()
+        assert M @ qdd + hv == pytest.approx(tau, abs=1e-11)
+
+
+def test_gravity_term_of_the_pitch_row_is_cos_phi(lagrange):
+    """The source prints cos θ in the φ row's gravity term; it is cos φ (H1)."""
+    _, h_fn = lagrange
+    p = h.SPEC.params(m_head=0.2, l_head=0.5)
+    yv = np.zeros(h.N_STATE)
+    yv[q.Y], yv[q.PHI], yv[h.THETA] = 1.0, 0.3, 0.9
+    lf = p[q.L_A] * (1 - p[q.D_COM])
+    hphi = h.bias_forces(yv, p)[2]
+    assert hphi == pytest.approx(0.2 * (lf * np.cos(0.3) + 0.5 * np.cos(1.2)), abs=1e-14)
+    assert hphi == pytest.approx(float(np.array(h_fn(*sym_args(p, yv)), float).ravel()[2]),
+                                 abs=1e-14)
+
+
+@pytest.fixture(scope="module")
+def start():
+    p = h.SPEC.params({**NAMED_GAITS["trot"].params, "m_head": 0.12, "k_head": 4.0})
+    yv = np.zeros(h.N_STATE)
+    yv[[q.XD, q.Y, q.YD, q.PHI, q.PHID, h.THETA, h.THETAD]] = (
+        0.6742, 0.9805, 0.1011, 0.0013, 0.0052, 0.5, 0.3)
+    z = np.array([3, 1, 1, 3, -0.7088, -1.2472, -0.2318, 0.3066], float)
+    return p, yv, z
+
+
+def test_energy_conserved_through_events(start):
+    from gaitatlas.hybrid.simulate import simulate
+
+    p, yv, z = start
+    tr = simulate(h.SPEC, yv, z, p, t_max=2.5, dt_out=0.002, rtol=1e-12, atol=1e-12,
+                  section=SECTION)
+    assert len(tr.events) >= 8
+    e = np.array([h.energy(tr.y[i], tr.z[i], p) for i in range(tr.t.size)])
+    assert np.max(np.abs(e - e[0])) <= 1e-9
+
+
+def test_headless_limit_is_quadruped_aoa(start):
+    """With m_head = 0 and k_head = 0 the head is a free disc: x, y, φ move as
+    in quadruped_aoa with j = j1."""
+    from gaitatlas.hybrid.simulate import simulate
+
+    p, yv, z = start
+    p0 = p.copy()
+    p0[h.M_HEAD] = 0.0
+    p0[h.K_HEAD] = 0.0
+    tr = simulate(h.SPEC, yv, z, p0, t_max=1.5, dt_out=0.01, section=SECTION)
+    tq = simulate(q.SPEC, yv[:q.N_STATE], z, p0[:10], t_max=1.5, dt_out=0.01,
+                  section="gaitatlas.gaits.sections.quadruped_aoa")
+    assert [e.name for e in tr.events] == [e.name for e in tq.events]
+    assert tr.y[:, :q.N_STATE] == pytest.approx(tq.y, abs=1e-8)
+    # the head keeps its absolute angular velocity
+    w = tr.state("phid") + tr.state("thetad")
+    assert w == pytest.approx(w[0], abs=1e-9)
+
+
+def test_reference_integrator_agrees(start):
+    from gaitatlas.hybrid.simulate import simulate
+
+    p, yv, z = start
+    tr = simulate(h.SPEC, yv, z, p, t_max=1.2, dt_out=0.0, section=SECTION)
+    status, code, t, y_end, z_end, log = reference_integrate(h.SPEC, yv, z, p, t_max=1.2)
+    assert [k for _, k in log] == [e.index for e in tr.events]
+    assert [t_ for t_, _ in log] == pytest.approx([e.t for e in tr.events], abs=1e-8)
+    assert y_end == pytest.approx(tr.y[-1], abs=1e-7)
+
+
+def test_section_map_and_bad_input(start):
+    p, yv, z = start
+    params = h.SPEC.params_dict(p)
+    pm = PoincareMap("quadruped_headed", "trot", params)
+    assert pm.keys == ("xd", "y", "yd", "phi", "phid", "theta", "thetad", "timer_LH")
+    state = {"xd": 0.6742, "y": 0.9805, "yd": 0.1011, "phi": 0.0013, "phid": 0.0052,
+             "theta": 0.5, "thetad": 0.3, "timer_LH": 0.0}
+    r = pm(pm.vector(state))
+    assert r.time > 0.5 and r.n_events >= 6
+    e0 = pm.energy(pm.vector(state))
+    y0, d0 = pm.full_state(pm.vector(state))
+    assert e0 == pytest.approx(h.energy(y0, d0, p))
+    with pytest.raises(ParameterError, match="m_head"):
+        h.SPEC.params(m_head=1.0)
+    with pytest.raises(ParameterError, match="needs 8"):
+        pm(np.zeros(6))
+    below = dict(state, y=0.2, phi=-1.2)
+    assert "below the ground" in pm(pm.vector(below)).outcome.reason
