@@ -48,6 +48,17 @@ import numpy as np
 from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
+from gaitatlas.hybrid.status import (  # engine status codes
+    BAD_START,
+    MAX_EVENTS,
+    MAX_STEPS_REACHED,
+    MODEL_FAILURE,
+    NON_FINITE,
+    STEP_TOO_SMALL,
+    STOPPED,
+    T_MAX,
+)
+
 # --- BEGIN MODEL IMPORTS ---
 from gaitatlas.models.bouncing_ball import (  # noqa: F401
     N_DISC,
@@ -87,16 +98,6 @@ SURFACE_TOL = 1e-12       # |g| below which an event function is on its surface
 MAX_STEPS = 1_000_000
 MAX_IMMEDIATE = 4        # follow-up groups at one instant
 
-# engine status codes (see gaitatlas.hybrid.status)
-STOPPED = 0
-T_MAX = 1
-MAX_EVENTS = 2
-STEP_TOO_SMALL = 3
-NON_FINITE = 4
-MODEL_FAILURE = 5
-MAX_STEPS_REACHED = 6
-OUTPUT_FULL = 7
-BAD_START = 8
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
