@@ -264,3 +264,26 @@ def test_cli_find_trot_json_and_errors():
         res = runner.invoke(app, ["find", "quadruped_aoa", *args])
         assert res.exit_code == 2, res.output
         assert msg in res.output
+
+
+def test_tolt_found_by_search(summaries):
+    """MODELS.md Q6: a four-beat tölt (LH→LF→RH→RF, single-hump forces, nearly
+    level trunk, very unstable) near ẋ ≈ 0.68."""
+    out = summaries["tolt"]
+    assert cyclic_equal(sequence(out), ["LH", "LF", "RH", "RF"])
+    assert out["speed"] == pytest.approx(0.6675, abs=2e-3)
+    assert set(out["grf_humps"].values()) == {1}
+    assert all(0.3 < d < 0.4 for d in out["duty_factors"].values())
+    mu = sorted((abs(complex(*m)) for m in out["multipliers"]), reverse=True)
+    assert mu[0] > 100          # very unstable
+    assert mu[0] == pytest.approx(199.7, rel=0.02)
+    # footfalls evenly spaced: a quarter stride apart
+    T = out["stride_time"]
+    tds = sorted(f["touchdown"] / T for f in out["footfalls"])
+    assert np.diff(tds) == pytest.approx([0.25] * 3, abs=0.01)
+
+
+def test_tolt_trunk_nearly_level(gaits):
+    g, _ = gaits["tolt"]
+    phi = g.simulate().state("phi")
+    assert np.max(np.abs(phi)) < 0.05

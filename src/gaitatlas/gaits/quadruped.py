@@ -9,6 +9,13 @@ in swing, RH and LF ready to touch down when RF lifts off (a trot);
 always 3 (it has just lifted off). Aliases name the patterns of the named
 gaits: ``trot``, ``pace``, ``walk``, ``tolt``, ``bound``, ``gallop``.
 
+``NAMED_GAITS`` are the starting points of MODELS.md Q6 (table rows, with the
+fixes noted there) plus a tölt that this package found by search (the
+published row is inconsistent): random section states of the pattern
+``symmetric-2113``, least-squares minimisation of the periodicity residual,
+Newton; it exists with the trot's parameters and all angles of attack 0.25
+(not with 0.2, where the tölt family of that pattern only reaches ẋ ≈ 0.46).
+
 Multipliers (Q5) are reported for the full stride, also for half-stride
 patterns: the eigenvalues of J_half(P(z))·J_half(z). Trivial ones:
 
@@ -197,8 +204,15 @@ NAMED_GAITS: dict[str, NamedGait] = {g.name: g for g in (
               {"l_a": 1.0, "j": 0.49, "k_H": 12.02, "k_F": 12.54,
                **_alphas(0.34, 0.22, 0.42, 0.35), "d_COM": 0.53, "t_swing": 0.81},
               timers={"timer_LH": 0.23, "timer_RH": 0.36},
-              free_params=_ROUNDED_4, footfalls=("LH", "RH", "LF", "RF"),
+              free_params=_ROUNDED_4, footfalls=("RH", "LH", "RF", "LF"),
               doc="transverse gallop; the swing timers at the section are unknowns"),
+    NamedGait("tolt", "symmetric-2113",
+              {"xd": 0.6723, "y": 0.9624, "yd": -0.0151, "phi": 0.0173, "phid": 0.1752},
+              (-0.3657, 0.0, 0.0, 0.0),
+              {**_TROT_PARAMS, **_alphas(0.25)}, footfalls=("LH", "LF", "RH", "RF"),
+              doc="four-beat tölt found by search (random section states, least squares, "
+                  "Newton): the trot's parameters with all angles of attack 0.25; "
+                  "single-hump forces, pitch within ±0.04 rad, very unstable"),
 )}
 
 ALIASES = {g.name: g.pattern for g in NAMED_GAITS.values()}
