@@ -1,4 +1,5 @@
-"""``gaitatlas show ...``: draw things. ``show gait`` draws one gait (docs/figures.md).
+"""``gaitatlas show ...``: draw things. ``show gait`` draws one gait (docs/figures.md),
+``show atlas`` the bifurcation diagram of an atlas (docs/atlas-views.md).
 
 ``show_app`` is a typer sub-app so that other modules can add subcommands
 (``show atlas``) with ``@show_app.command("atlas")``.
@@ -7,14 +8,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 import typer
 
 from ._common import CliError, check_model, parse_assignments, run
 
 show_app = typer.Typer(no_args_is_help=True, add_completion=False,
-                       help="Draw gaits: footfall diagrams, key frames, leg angles, animations.")
+                       help="Draw gaits (footfall diagrams, key frames, leg angles, animations) and atlases.")
 
 FIGURES = ("footfall", "frames", "angles", "animation")
 STATIC_SUFFIXES = (".png", ".pdf", ".svg")
@@ -143,4 +144,66 @@ def _draw(g, figure: str, out: Path, n_frames, n_strides, fps: float, dpi: float
     viz.save_figure(fig, out, dpi=dpi)
 
 
-__all__ = ["show_app", "register", "gait"]
+ATLAS_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+@show_app.command("atlas")
+def atlas(
+    file: Path = typer.Argument(..., help="atlas file (SQLite, from `gaitatlas explore`)"),
+    view: str = typer.Option("3d", "--view", "-v",
+                             help="3d | speed-energy | KEY1-KEY2 (e.g. xd-yd) | KEY1-KEY2-KEY3"),
+    out: Path = typer.Option(..., "--out", "-o", help="output file: .png, .pdf or .svg"),
+    pattern: Optional[List[str]] = typer.Option(None, "--pattern", "-p",
+                                                help="draw only branches of these patterns"),
+    gait_class: Optional[List[str]] = typer.Option(None, "--class", "-c",
+                                                   help="draw only branches with these gait classes"),
+    compression: bool = typer.Option(True, "--compression/--no-compression",
+                                     help="grey isolines of maximal leg compression (in place)"),
+    labels: bool = typer.Option(True, "--labels/--no-labels", help="label bifurcations with kind and id"),
+    dpi: float = typer.Option(120.0, "--dpi", help="resolution in dots per inch"),
+):
+    """Draw the bifurcation diagram of an atlas (docs/atlas-views.md)."""
+
+    def go():
+        if out.suffix.lower() not in ATLAS_SUFFIXES:
+            raise CliError(f"--out {out}: a diagram is written as {' or '.join(ATLAS_SUFFIXES)} "
+                           "(chosen by the suffix)")
+        parent = out.parent if str(out.parent) else Path(".")
+        if not parent.is_dir():
+            raise CliError(f"--out {out}: directory {parent} does not exist")
+        if out.is_dir():
+            raise CliError(f"--out {out} is a directory")
+        if not (10 <= dpi <= 600):
+            raise CliError(f"--dpi {dpi:g} must be in [10, 600]")
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from gaitatlas.atlas.store import AtlasError
+        from gaitatlas.viz import save_figure
+        from gaitatlas.viz.atlas import atlas_figure, load_atlas, parse_view
+
+        try:
+            data = load_atlas(file)
+        except AtlasError as exc:
+            raise CliError(str(exc)) from None
+        try:
+            keys = parse_view(view, data)
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+        known = {b["pattern"] for b in data.branches}
+        for p in pattern or ():
+            if p not in known:
+                raise CliError(f"--pattern {p!r}: not in this atlas; it has: {', '.join(sorted(known))}")
+        for c in gait_class or ():
+            if c not in data.gait_classes:
+                raise CliError(f"--class {c!r}: not in this atlas; it has: {', '.join(data.gait_classes)}")
+        fig = atlas_figure(data, view, compression=compression, labels=labels,
+                           patterns=pattern or None, classes=gait_class or None, dpi=dpi)
+        save_figure(fig, out, dpi=dpi)
+        typer.echo(f"wrote {out} ({'-'.join(keys)} view of {len(data.branches)} branches, "
+                   f"{len(data.bifurcations)} bifurcations)")
+
+    run(go)
+
+
+__all__ = ["show_app", "register", "gait", "atlas"]
