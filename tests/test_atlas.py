@@ -58,16 +58,22 @@ def test_every_stored_point_is_periodic_to_1e_9(hopping_atlas):
 
 
 def test_branch_points_have_a_second_neutral_direction(hopping_atlas):
-    pmap = PoincareMap("biped", "asymmetric-double-stance")
+    pmap = PoincareMap("biped", "asymmetric-double-stance", rtol=1e-12, atol=1e-12)
     bps = [b for b in hopping_atlas.bifurcations() if b["kind"] == "branch_point"]
     assert len(bps) >= 3
     for b in bps:
         J, _ = pmap.jacobian(pmap.vector(b["state"]), 1e-6)
         sv = np.linalg.svd(J - np.eye(4), compute_uv=False)
         # J - I loses a second rank: the extra multiplier +1
-        assert sv[-2] < 1e-4 * sv[0], (b["id"], sv)
-        assert b["singular_value"] == pytest.approx(sv[-2], abs=1e-4)
-    first = min((b for b in bps if b["speed"] == 0.0), key=lambda b: -b["state"]["yd"])
+        assert sv[-2] < 1e-5 * sv[0], (b["id"], sv)
+        assert b["singular_value"] == pytest.approx(sv[-2], rel=1e-3, abs=1e-9)
+        mu = np.sort(np.abs(np.linalg.eigvals(J) - 1.0))
+        print(b["id"], b["state"], "sigma2 %.1e" % sv[-2], "|mu-1| %.1e %.1e" % (mu[0], mu[1]))
+    in_place = [b for b in bps if b["speed"] == 0.0 and b["state"]["xd"] == 0.0]
+    for b in in_place:
+        mu = np.sort(np.abs(np.array([complex(*m) for m in b["multipliers"]]) - 1.0))
+        assert mu[1] <= 1e-6, (b["id"], mu)
+    first = min(in_place, key=lambda b: -b["state"]["yd"])
     assert first["state"]["yd"] == pytest.approx(HOP_YD, abs=1e-6)
 
 

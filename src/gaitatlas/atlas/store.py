@@ -21,7 +21,9 @@ multipliers, branch_id, point_idx, singular_value)``
     keeps rank m − 1 (the map's derivative jumps, e.g. where the order of two
     nearly simultaneous touch-downs flips). ``singular_value`` is the
     second-smallest singular value of J − I (0 at a branch point, where the
-    extra Floquet multiplier is +1).
+    extra Floquet multiplier is +1; for a period doubling the smallest of
+    J + I), and ``multipliers`` the eigenvalues of J, both from maps
+    integrated at rtol = atol = 1e-12.
 ``connections(bifurcation_id, branch_id, role)``
     which branches meet at a bifurcation (``on``: the point lies on the
     branch; ``start``: the branch was started there).

@@ -231,7 +231,7 @@ class Explorer:
                 kind = "branch_point" if c.multiplier == 1 else "period_doubling"
                 v = np.array([c.eigenvector.get(k, 0.0) for k in pmap.keys])
                 e = pmap.energy(z)
-                J = ctx.family.monodromy(z)
+                J, _ = self._accurate_map(pattern).jacobian(z, self.opt.fd_step)
                 sv = np.linalg.svd(J - np.eye(J.shape[0]) if kind == "branch_point"
                                    else J + np.eye(J.shape[0]), compute_uv=False)
                 mu = np.linalg.eigvals(J)
@@ -337,8 +337,16 @@ class Explorer:
                 eig = []
                 if sp.null_space is not None:
                     eig = [pmap.as_dict(sp.null_space[:, j]) for j in range(sp.null_space.shape[1])]
-                sv = np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)
-                sigma2 = float(sv[-2]) if sv.size >= 2 else float("nan")
+                if kind == "branch_point":
+                    u_bp, sigma2 = self._refine_branch_point(ctx, prob, sp)
+                    if np.isfinite(sigma2):
+                        sp.u[:] = u_bp
+                        J, _ = self._accurate_map(pattern).jacobian(sp.u, self.opt.fd_step)
+                        mu = np.linalg.eigvals(J)
+                        e, v = pmap.energy(sp.u), fam.speed(sp.u)
+                else:
+                    sv = np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)
+                    sigma2 = float(sv[-2]) if sv.size >= 2 else float("nan")
                 if kind == "branch_point" and not sigma2 <= BRANCH_POINT_SV:
                     kind = "nonsmooth"
                 bif = self.atlas.add_bifurcation(
@@ -361,6 +369,54 @@ class Explorer:
                                             t_new, note="switched")
             self.atlas.finish_task(task["id"], "done", bid, "")
         self._report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
+
+    def _accurate_map(self, pattern: str) -> PoincareMap:
+        key = ("accurate", pattern)
+        if key not in self.ctx:
+            self.ctx[key] = PoincareMap(self.model, pattern, self.params, rtol=1e-12, atol=1e-12)
+        return self.ctx[key]
+
+    def second_singular_value(self, pattern: str, u) -> float:
+        """σ₂(J − I) with the monodromy at rtol = atol = 1e-12 (entries to ~1e-7)."""
+        P = self._accurate_map(pattern)
+        J, _ = P.jacobian(np.asarray(u, float), self.opt.fd_step)
+        return float(np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)[-2])
+
+    def _refine_branch_point(self, ctx, prob, sp):
+        """The branch point where J − I has its second null direction.
+
+        The bordered determinant locates the branch point only as well as the
+        finite-difference Jacobian allows; here σ₂(J − I), computed with
+        tightly integrated maps, is minimised along the branch (points
+        corrected onto it at pseudo-arclength s from the located point).
+        Returns (point, σ₂ there); σ₂ = nan if the search failed.
+        """
+        from scipy.optimize import minimize_scalar
+
+        from .corrector import NewtonFailure, newton_correct
+
+        pattern = ctx.pmap.pattern.name
+        t = sp.tangent / np.linalg.norm(sp.tangent)
+        cache = {}
+
+        def f(sg):
+            try:
+                u, _ = newton_correct(prob, sp.u + sg * t, t, sp.u, sg, 5e-10, 15)
+                val = self.second_singular_value(pattern, u)
+            except (NewtonFailure, MapFailure, Exception):  # noqa: BLE001
+                return 1.0
+            cache[sg] = (u, val)
+            return val
+
+        try:
+            width = 4.0 * self.opt.seed_amplitude
+            res = minimize_scalar(f, bounds=(-width, width), method="bounded",
+                                  options={"xatol": 1e-9, "maxiter": 60})
+            f(0.0)
+            best = min(cache.values(), key=lambda uv: uv[1])
+            return best[0], best[1]
+        except Exception:  # noqa: BLE001
+            return sp.u, float("nan")
 
     @staticmethod
     def _branch_name(recs: list[PointRecord]) -> str:
