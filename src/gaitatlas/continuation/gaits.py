@@ -8,7 +8,9 @@ to :class:`RedundantSystem`, which projects the redundant direction out, and
 adds what a gait branch needs: monitors (energy, speed, each state key), a
 period-doubling test function det(J + I), and a point check that ends the
 branch when the footfall sequence changes (a missed or extra event) or the
-map fails (full leg compression, a fall).
+map fails (full leg compression, a fall). The order of the events may change
+along a branch (that is how 4-beat hopping turns into walking, or running into
+grounded running); their number may not.
 """
 
 from __future__ import annotations
@@ -49,6 +51,17 @@ def footfall_signature(events, tol: float = 1e-7) -> tuple[str, ...]:
         out.append("+".join(sorted(n for _, n in evs[i:j + 1])))
         i = j + 1
     return tuple(out)
+
+
+def event_counts(signature) -> tuple[tuple[str, int], ...]:
+    """How often each footfall event occurs in a signature. A branch keeps
+    its events while their order may change (a flight phase that vanishes, two
+    legs that stop landing together); a missed or an extra event ends it."""
+    counts: dict[str, int] = {}
+    for group in signature:
+        for name in group.split("+"):
+            counts[name] = counts.get(name, 0) + 1
+    return tuple(sorted(counts.items()))
 
 
 class GaitFamily:
@@ -154,6 +167,8 @@ class GaitFamily:
                 return float("nan")
             return float(np.linalg.det(J + np.eye(J.shape[0])))
 
+        ref_counts = None if reference_signature is None else event_counts(reference_signature)
+
         def check(z):
             if reference_signature is None:
                 return None
@@ -161,9 +176,9 @@ class GaitFamily:
                 sig = self.signature(z)
             except EvaluationFailure as exc:
                 return str(exc)
-            if sig != tuple(reference_signature):
-                return ("footfall sequence changed: " + " ".join(reference_signature)
-                        + " -> " + " ".join(sig))
+            if event_counts(sig) != ref_counts:
+                return ("footfall sequence broken (a missed or extra event): "
+                        + " ".join(reference_signature) + " -> " + " ".join(sig))
             return None
 
         return RedundantSystem(
