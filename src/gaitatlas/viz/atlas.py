@@ -62,7 +62,7 @@ __all__ = [
     "AtlasData", "BIFURCATION_STYLES", "GAIT_CLASS_COLORS", "POINT_KEYS", "atlas_figure",
     "class_color", "class_colors", "compression_isolines", "in_place_compression",
     "in_place_yd", "load_atlas", "parse_view", "point_compression", "point_gait",
-    "point_value", "segment_styles",
+    "point_value", "segment_styles", "trajectory_compression",
 ]
 
 #: Fixed colour of every gait class the classifiers name (biped, MODELS.md §2
@@ -421,7 +421,14 @@ def point_compression(data: AtlasData, branch: Mapping, point: Mapping, *,
     tr = g.simulate(1, T / samples)
     if not tr.outcome.ok:
         return float("nan")
-    gd = GaitData(tr, None, g.pmap.spec, g.pmap.p, T)
+    return trajectory_compression(GaitData(tr, None, g.pmap.spec, g.pmap.p, T))
+
+
+def trajectory_compression(gd) -> float:
+    """Maximal leg compression (rest length − leg length) of any stance leg
+    over a :class:`~gaitatlas.viz.data.GaitData`'s trajectory: the largest
+    sample, refined by the vertex of the parabola through its neighbours."""
+    tr = gd.trajectory
     pose = gd.pose()
     t = tr.t
     best = 0.0

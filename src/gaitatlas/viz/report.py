@@ -1,0 +1,293 @@
+"""The interactive atlas report: one self-contained HTML file (docs/atlas-views.md).
+
+:func:`write_report` turns an atlas into ``DIR/atlas.html``: plotly.js (inlined
+from the installed ``plotly`` package) draws the rotatable 3-D bifurcation
+diagram and two 2-D views (speed–energy and any two keys) from data embedded
+in the page as JSON; nothing is loaded from the network, so the file works
+opened from disk. Clicking a solution point (or a bifurcation marker) shows
+its footfall diagram and vertical ground reaction forces on normalised
+stride time, its Floquet multipliers and metrics, and plays a stick-figure
+animation of the gait; checkboxes filter branches by gait class and
+footfall pattern; the URL fragment ``#branch=ID&point=IDX`` selects a point
+(and is updated on every click), so a view can be shared.
+
+What is embedded, per point (all points): the section state, energy, speed,
+stride time and length, the stored multipliers, stability flag, gait class,
+swing oscillations, GRF humps, footfalls (normalised by the stride time),
+the maximal leg compression and the vertical GRF of every leg on
+``grf_samples`` equally spaced instants of t/T — all regenerated from the
+stored state by simulating one stride. Animation frames (``frames`` per
+stride: the trunk, each leg's joint, foot and stance flag, from the model's
+skeleton, :mod:`gaitatlas.viz.skeleton`) only for every ``every``-th point of
+each branch, its last point and the point of each bifurcation; a point
+without frames plays the nearest sampled point of its branch and the panel
+says so. One stride is stored and looped, shifted by the stride length.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import re
+from importlib import resources
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from gaitatlas.atlas.store import AtlasError
+
+from .atlas import (
+    BIFURCATION_STYLES, POINT_KEYS, STABLE_WIDTH, UNSTABLE_WIDTH, AtlasData,
+    class_colors, load_atlas, parse_view, point_gait, trajectory_compression,
+)
+from .data import GaitData, vertical_grf
+
+__all__ = ["REPORT_NAME", "report_data", "render_report", "write_report", "ReportResult"]
+
+REPORT_NAME = "atlas.html"
+DEFAULT_EVERY = 3
+DEFAULT_FRAMES = 40
+DEFAULT_GRF_SAMPLES = 61
+SIM_SAMPLES = 256  # output samples per stride of the regenerated trajectory
+MAX_REPORT_BYTES = 20 * 1024 * 1024
+
+#: plotly marker symbols of the bifurcation kinds in 2-D and in 3-D views (scatter3d
+#: knows fewer symbols), as in the matplotlib figures where possible
+PLOTLY_SYMBOLS_2D = {"branch_point": "circle-open", "period_doubling": "square-open",
+                     "fold": "triangle-up-open", "nonsmooth": "x-thin-open"}
+PLOTLY_SYMBOLS_3D = {"branch_point": "circle-open", "period_doubling": "square-open",
+                     "fold": "diamond-open", "nonsmooth": "x"}
+
+
+class ReportResult(dict):
+    """What :func:`write_report` wrote: ``path``, ``bytes``, ``points``,
+    ``animated`` (points with frames), ``branches``, ``bifurcations``,
+    ``failed`` (points whose stride could not be regenerated)."""
+
+
+def _r(a, nd: int = 4):
+    """Rounded floats as plain lists (NaN → None) for compact JSON."""
+    arr = np.round(np.asarray(a, float), nd)
+    out = arr.tolist()
+    if np.isnan(arr).any():
+        def fix(x):
+            if isinstance(x, list):
+                return [fix(v) for v in x]
+            return None if (isinstance(x, float) and math.isnan(x)) else x
+        out = fix(out)
+    return out
+
+
+def _animated_indices(data: AtlasData, every: int) -> dict[int, set[int]]:
+    out: dict[int, set[int]] = {}
+    for b in data.branches:
+        n = len(b["points"])
+        s = set(range(0, n, every))
+        if n:
+            s.add(n - 1)
+        out[b["id"]] = s
+    for f in data.bifurcations:
+        bid, idx = f.get("branch_id"), f.get("point_idx")
+        if bid in out and idx is not None:
+            n = len(data.branch(bid)["points"])
+            out[bid].add(int(min(max(round(idx), 0), n - 1)))
+    return out
+
+
+def _point_record(data: AtlasData, b: dict, p: dict, pmaps: dict, *, grf_samples: int,
+                  frames: int | None, legs_all: list[str]) -> tuple[dict, dict | None, bool]:
+    """Per-point data regenerated from one simulated stride; frames only when
+    ``frames`` is given. Returns (record, animation or None, ok)."""
+    T = float(p["stride_time"])
+    rec = {"grf": None, "comp": None}
+    g = point_gait(data, b, p, pmaps)
+    tr = g.simulate(1, T / SIM_SAMPLES)
+    if not tr.outcome.ok or tr.t[-1] - tr.t[0] < T * (1 - 1e-6):
+        return rec, None, False
+    gd = GaitData(tr, None, g.pmap.spec, g.pmap.p, T)
+    rec["comp"] = round(trajectory_compression(gd), 5)
+    grf = vertical_grf(gd)
+    phase = (tr.t - tr.t[0]) / T
+    grid = np.linspace(0.0, 1.0, grf_samples)
+    # a time repeated at an event: keep the later sample (np.interp needs increasing x)
+    keep = np.concatenate([np.diff(phase) > 0, [True]])
+    rec["grf"] = {leg: _r(np.interp(grid, phase[keep], grf[keep, k]), 3)
+                  for k, leg in enumerate(gd.legs)}
+    anim = None
+    if frames:
+        times = tr.t[0] + T * np.arange(frames) / frames
+        pose = gd.pose(times)
+        anim = {
+            "trunk": _r(pose.trunk.reshape(frames, -1), 3),
+            "legs": {leg: {"j": _r(pose.joints[leg], 3), "f": _r(pose.feet[leg], 3),
+                           "s": "".join("1" if s else "0" for s in pose.stance[leg]),
+                           "r": float(pose.rest_length[leg])}
+                     for leg in pose.legs},
+            "seg": {name: _r(v.reshape(frames, -1), 3) for name, v in pose.segments.items()},
+            "L": float(p["stride_length"]),
+        }
+    return rec, anim, True
+
+
+def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRAMES,
+                grf_samples: int = DEFAULT_GRF_SAMPLES,
+                progress: Callable[[int, int], None] | None = None) -> dict:
+    """The JSON-able payload of the report page (see the module docstring)."""
+    if every < 1:
+        raise ValueError(f"every={every} must be >= 1")
+    if not 4 <= frames <= 400:
+        raise ValueError(f"frames={frames} must be between 4 and 400")
+    if not 8 <= grf_samples <= 1000:
+        raise ValueError(f"grf_samples={grf_samples} must be between 8 and 1000")
+    data = load_atlas(source)
+    if not data.branches:
+        raise AtlasError(f"{data.path}: the atlas has no branches")
+    classes = class_colors(data.gait_classes)
+    patterns = list(dict.fromkeys(b["pattern"] for b in data.branches))
+    sk = data.state_keys
+    keys3d = list(parse_view("3d", data)) if len(sk) >= 3 else sk[:2]
+    animated = _animated_indices(data, every)
+    pmaps: dict = {}
+    legs_all: list[str] = []
+    total = sum(len(b["points"]) for b in data.branches)
+    done = failed = n_anim = 0
+    branches, anims = [], {}
+    class_index = {c: i for i, c in enumerate(classes)}
+    for b in data.branches:
+        pts = b["points"]
+        keys = list(pts[0]["state"]) if pts else []
+        cols = {k: [p["state"][k] for p in pts] for k in keys}
+        for k in POINT_KEYS:
+            cols[k] = [p[k] for p in pts]
+        out = {
+            "id": b["id"], "name": b["name"], "pattern": b["pattern"], "keys": keys,
+            "status": b["status"], "stop": b["stop_reason"], "from": b["from"], "to": b["to"],
+            "n": len(pts), "cols": cols,
+            "stable": [1 if p["stable"] else 0 for p in pts],
+            "cls": [class_index[p["gait_class"]] for p in pts],
+            "osc": [p["swing_oscillations"] for p in pts],
+            "humps": [p["humps"] for p in pts],
+            "mult": [_r(p["multipliers"], 6) for p in pts],
+            "foot": [[[f["leg"], round(f["touchdown"] / p["stride_time"], 5),
+                       round(f["liftoff"] / p["stride_time"], 5)] for f in p["footfalls"]]
+                     for p in pts],
+            "grf": [], "comp": [], "anim": sorted(animated[b["id"]]),
+        }
+        for p in pts:
+            want = p["idx"] in animated[b["id"]]
+            rec, anim, ok = _point_record(data, b, p, pmaps, grf_samples=grf_samples,
+                                          frames=frames if want else None, legs_all=legs_all)
+            if not ok:
+                failed += 1
+            out["grf"].append(rec["grf"])
+            out["comp"].append(rec["comp"])
+            if anim is not None:
+                anims[f"{b['id']}:{p['idx']}"] = anim
+                n_anim += 1
+                for leg in anim["legs"]:
+                    if leg not in legs_all:
+                        legs_all.append(leg)
+            done += 1
+            if progress and (done % 50 == 0 or done == total):
+                progress(done, total)
+        out["anim"] = sorted(int(k.split(":")[1]) for k in anims if k.startswith(f"{b['id']}:"))
+        branches.append(out)
+    bifs = []
+    for f in data.bifurcations:
+        bid, idx = f.get("branch_id"), f.get("point_idx")
+        if bid is None or idx is None:
+            continue
+        n = len(data.branch(bid)["points"])
+        style = BIFURCATION_STYLES.get(f["kind"], ("D", "?", f["kind"]))
+        bifs.append({
+            "id": f["id"], "kind": f["kind"], "short": style[1], "name": style[2],
+            "pattern": f["pattern"], "branch": bid, "idx": float(idx),
+            "point": int(min(max(round(idx), 0), n - 1)), "branches": f["branches"],
+            "state": f["state"], "energy": f["energy"], "speed": f["speed"],
+            "sv": f.get("singular_value"),
+            "mult": _r(f["multipliers"], 6),
+        })
+    leg_colors = _leg_colors(legs_all or ["l", "r"])
+    return {
+        "version": 1,
+        "meta": {
+            "model": data.model, "params": data.params,
+            "file": data.path.name if data.path else "", "status": data.meta.get("status"),
+            "created": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+            "points": total, "animated": n_anim, "failed": failed, "every": every,
+            "frames": frames, "grfSamples": grf_samples,
+        },
+        "keys3d": keys3d, "stateKeys": sk, "pointKeys": list(POINT_KEYS) + ["max_compression"],
+        "classes": [{"name": c, "color": col} for c, col in classes.items()],
+        "patterns": patterns,
+        "legs": legs_all or ["l", "r"], "legColors": leg_colors,
+        "bifStyles": {k: {"symbol2d": PLOTLY_SYMBOLS_2D.get(k, "diamond-open"),
+                          "symbol3d": PLOTLY_SYMBOLS_3D.get(k, "diamond-open"),
+                          "short": v[1], "name": v[2]}
+                      for k, v in BIFURCATION_STYLES.items()},
+        "widths": {"stable": STABLE_WIDTH, "unstable": UNSTABLE_WIDTH},
+        "branches": branches, "bifurcations": bifs, "anims": anims,
+    }
+
+
+def _leg_colors(legs) -> dict[str, str]:
+    from .draw import leg_colors
+
+    return leg_colors(legs)
+
+
+def _asset(name: str) -> str:
+    try:
+        return resources.files("gaitatlas.viz").joinpath("report_assets", name).read_text("utf-8")
+    except (FileNotFoundError, OSError) as exc:  # pragma: no cover - broken install
+        raise RuntimeError(f"the report asset {name} is missing from the installed gaitatlas "
+                           f"({exc})") from None
+
+
+def _plotly_js() -> str:
+    try:
+        from plotly.offline import get_plotlyjs
+    except ImportError as exc:  # pragma: no cover
+        raise RuntimeError("the atlas report needs plotly (pip install plotly)") from exc
+    return get_plotlyjs()
+
+
+def _json_for_script(obj) -> str:
+    text = json.dumps(obj, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+    # safe inside <script>: no "</script>", no HTML comment openers
+    return text.replace("</", "<\\/").replace("<!--", "<\\!--")
+
+
+def render_report(payload: dict, title: str | None = None) -> str:
+    """The HTML text of the report page for a :func:`report_data` payload."""
+    import html
+
+    meta = payload["meta"]
+    title = title or f"gaitatlas — {meta['model']} atlas {meta['file']}".strip()
+    parts = {"TITLE": html.escape(title), "CSS": _asset("report.css"), "PLOTLY": _plotly_js(),
+             "DATA": _json_for_script(payload), "APP": _asset("report.js")}
+    # one pass over the template: inserted text is never searched again
+    return re.sub(r"\{\{(TITLE|CSS|PLOTLY|DATA|APP)\}\}", lambda m: parts[m.group(1)],
+                  _asset("report.html"))
+
+
+def write_report(source, out_dir, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRAMES,
+                 grf_samples: int = DEFAULT_GRF_SAMPLES, title: str | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> ReportResult:
+    """Write ``out_dir/atlas.html`` (atomically) and say what it holds."""
+    from .draw import atomic_path
+
+    out_dir = Path(out_dir)
+    payload = report_data(source, every=every, frames=frames, grf_samples=grf_samples,
+                          progress=progress)
+    text = render_report(payload, title)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / REPORT_NAME
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return ReportResult(
+        path=path, bytes=path.stat().st_size, points=payload["meta"]["points"],
+        animated=payload["meta"]["animated"], failed=payload["meta"]["failed"],
+        branches=len(payload["branches"]), bifurcations=len(payload["bifurcations"]))

@@ -1,0 +1,378 @@
+"""The atlas report page (gaitatlas.viz.report, ``gaitatlas report``).
+
+The page's embedded data is checked against the atlas in Python; Playwright
+then drives Debian's Chromium (``/usr/bin/chromium``; these tests are skipped
+only where it is absent) over the page opened from a ``file://`` URL: a
+click on a point of a known branch, the URL fragment, the panel's values
+against the atlas, the animation advancing, the filters, and no network
+request. Screenshots go to the tests' tmp output.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from gaitatlas.atlas import Atlas
+from gaitatlas.continuation.explorer import ExploreOptions, explore
+from gaitatlas.viz.atlas import load_atlas, point_compression
+from gaitatlas.viz.report import MAX_REPORT_BYTES, REPORT_NAME, report_data, write_report
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--no-first-run"]
+HOP = "asymmetric-double-stance"
+EVERY = 3
+
+browser_only = pytest.mark.skipif(not CHROMIUM.exists(),
+                                  reason=f"{CHROMIUM} is absent (apt-get install chromium); "
+                                         "the report page is not driven in a browser")
+
+
+@pytest.fixture(scope="module")
+def atlas_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("atlas") / "hop.sqlite"
+    explore(path, "biped", options=ExploreOptions(patterns=(HOP,), energy_max=2.0,
+                                                  max_branches=10)).close()
+    return path
+
+
+@pytest.fixture(scope="module")
+def atlas(atlas_path):
+    with Atlas.open(atlas_path) as a:
+        yield {"branches": a.branches(), "points": {b["id"]: a.points(b["id"]) for b in a.branches()},
+               "bifurcations": a.bifurcations()}
+
+
+@pytest.fixture(scope="module")
+def report(atlas_path, tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    res = write_report(atlas_path, out, every=EVERY)
+    return res
+
+
+def _payload(path: Path) -> dict:
+    text = path.read_text("utf-8")
+    m = re.search(r'<script type="application/json" id="atlas-data">(.*?)</script>', text, re.S)
+    assert m, "no embedded data"
+    return json.loads(m.group(1).replace("<\\/", "</"))
+
+
+# --- the file ----------------------------------------------------------------
+
+def test_report_is_one_self_contained_file(report):
+    path = report["path"]
+    assert path.name == REPORT_NAME
+    assert sorted(p.name for p in path.parent.iterdir()) == [REPORT_NAME]  # no temp left
+    text = path.read_text("utf-8")
+    assert report["bytes"] == path.stat().st_size <= MAX_REPORT_BYTES
+    # nothing is loaded from elsewhere: no external scripts, styles, images or frames
+    assert not re.search(r'<(script|link|img|iframe)[^>]+(src|href)\s*=', text, re.I)
+    assert "Plotly" in text and "{{" not in text.split("<script>", 1)[0]
+    # the embedded data sits in a JSON script that the page's HTML parser cannot end early
+    payload = _payload(path)
+    assert payload["meta"]["points"] == report["points"]
+
+
+def test_embedded_data_matches_the_atlas(report, atlas, atlas_path):
+    d = _payload(report["path"])
+    data = load_atlas(atlas_path)
+    assert [b["id"] for b in d["branches"]] == [b["id"] for b in atlas["branches"]]
+    classes = [c["name"] for c in d["classes"]]
+    n_anim = 0
+    for b in d["branches"]:
+        pts = atlas["points"][b["id"]]
+        assert b["n"] == len(pts)
+        assert b["cols"]["speed"] == [p["speed"] for p in pts]
+        assert b["cols"]["energy"] == [p["energy"] for p in pts]
+        assert [classes[c] for c in b["cls"]] == [p["gait_class"] for p in pts]
+        assert b["stable"] == [int(p["stable"]) for p in pts]
+        for k in pts[0]["state"]:
+            assert b["cols"][k] == [p["state"][k] for p in pts]
+        # every point's GRF was regenerated: its stride mean is body weight
+        for p, grf in zip(pts, b["grf"]):
+            total = np.sum([grf[leg] for leg in grf], axis=0)
+            t = np.linspace(0, 1, len(total))
+            assert np.trapezoid(total, t) == pytest.approx(1.0, abs=0.02), (b["id"], p["idx"])
+        # animation frames: every EVERY-th point, the last one and the bifurcations' points
+        want = set(range(0, len(pts), EVERY)) | {len(pts) - 1}
+        want |= {f["point"] for f in d["bifurcations"] if f["branch"] == b["id"]}
+        assert set(b["anim"]) == want
+        n_anim += len(b["anim"])
+        for i in b["anim"][:3]:
+            a = d["anims"][f"{b['id']}:{i}"]
+            st = pts[i]["state"]
+            # the stride starts at the section: x = 0, right foot landing at y = cos(alpha_r)
+            assert a["trunk"][0] == pytest.approx([0.0, np.cos(st["alpha_r"])], abs=2e-3)
+            assert a["legs"]["r"]["s"][0] == "1"
+            assert a["L"] == pytest.approx(pts[i]["stride_length"])
+        i = len(pts) // 2
+        assert b["comp"][i] == pytest.approx(point_compression(data, data.branch(b["id"]), pts[i]),
+                                             abs=1e-4)
+    assert n_anim == report["animated"] == d["meta"]["animated"]
+    assert len(d["bifurcations"]) == len(atlas["bifurcations"])
+
+
+def test_report_data_rejects_bad_options(atlas_path):
+    for kw in ({"every": 0}, {"frames": 2}, {"grf_samples": 3}):
+        with pytest.raises(ValueError):
+            report_data(atlas_path, **kw)
+
+
+# --- the CLI -------------------------------------------------------------------
+
+def _app():
+    from gaitatlas.cli import app
+
+    return app
+
+
+def test_cli_report_prints_size(atlas_path, tmp_path):
+    out = tmp_path / "rep"
+    r = CliRunner().invoke(_app(), ["report", str(atlas_path), "--out", str(out), "-q"])
+    assert r.exit_code == 0, r.output
+    assert (out / REPORT_NAME).is_file()
+    m = re.search(r"wrote .*atlas\.html \(([\d.]+) MB", r.output)
+    assert m and float(m.group(1)) == pytest.approx((out / REPORT_NAME).stat().st_size / 1e6, abs=0.06)
+
+
+@pytest.mark.parametrize("what", ["missing", "junk", "empty-db", "out-is-file", "every"])
+def test_cli_report_bad_input(tmp_path, atlas_path, what):
+    import sqlite3
+
+    src, extra, out = atlas_path, [], tmp_path / "rep"
+    if what == "missing":
+        src = tmp_path / "nope.sqlite"
+    elif what == "junk":
+        src = tmp_path / "junk.sqlite"
+        src.write_text("hello")
+    elif what == "empty-db":
+        src = tmp_path / "other.sqlite"
+        sqlite3.connect(src).execute("CREATE TABLE t(a)").connection.close()
+    elif what == "out-is-file":
+        out = tmp_path / "file.txt"
+        out.write_text("x")
+    else:
+        extra = ["--every", "0"]
+    r = CliRunner().invoke(_app(), ["report", str(src), "--out", str(out), "-q", *extra])
+    assert r.exit_code == 2, r.output
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:"), r.output
+    assert not (tmp_path / "rep").exists()
+
+
+# --- in the browser --------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def browser():
+    if not CHROMIUM.exists():
+        pytest.skip(f"{CHROMIUM} is absent (apt-get install chromium)")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser, report):
+    ctx = browser.new_context(viewport={"width": 1400, "height": 1400})
+    pg = ctx.new_page()
+    pg.requests = []
+    pg.errors = []
+    pg.on("request", lambda r: pg.requests.append(r.url))
+    pg.on("pageerror", lambda e: pg.errors.append(str(e)))
+    yield pg
+    ctx.close()
+
+
+def _open(page, report, fragment: str = ""):
+    url = report["path"].resolve().as_uri() + fragment
+    page.goto(url)
+    page.wait_for_selector("body[data-ready='1']", timeout=45_000)
+    return url
+
+
+def _panel(page) -> dict:
+    return page.evaluate("""() => {
+        const g = id => document.getElementById(id);
+        return {branch: g('panel-body').dataset.branch, point: g('panel-body').dataset.point,
+                hidden: g('panel-body').hidden, cls: g('m-class').textContent,
+                speed: g('m-speed').dataset.value, speedText: g('m-speed').textContent,
+                energy: g('m-energy').dataset.value, stable: g('m-stable').textContent,
+                note: g('anim-note').textContent, shown: g('anim-note').dataset.shown,
+                frame: Number(g('anim-frame').dataset.frame), error: g('panel-error').hidden ? '' : g('panel-error').textContent,
+                bif: g('p-bif').textContent, hash: location.hash};
+    }""")
+
+
+ISOLATED_POINT_JS = """([plotIndex, bid, minPx]) => {
+    // page coordinates of an isolated point of branch bid in a 2-D view:
+    // no other drawn point or marker within minPx pixels
+    const R = gaitatlasReport, plot = R.plots[plotIndex], gd = plot.div, fl = gd._fullLayout;
+    const box = gd.getBoundingClientRect();
+    const px = (x, y) => [box.left + fl._size.l + fl.xaxis.l2p(x), box.top + fl._size.t + fl.yaxis.l2p(y)];
+    const all = [];
+    gd.data.forEach(t => { if (t.meta && t.meta.kind !== 'selected' && t.visible !== false)
+        t.x.forEach((x, k) => all.push({p: px(x, t.y[k]), cd: t.customdata[k], kind: t.meta.kind})); });
+    const b = R.data.branches.find(b => b.id === bid);
+    for (let i = 1; i < b.n - 1; i++) {
+        const p = px(R.value(b, i, plot.keys[0]), R.value(b, i, plot.keys[1]));
+        if (p[0] < box.left + fl._size.l + 5 || p[1] < box.top + fl._size.t + 5) continue;
+        const near = all.filter(q => Math.hypot(q.p[0] - p[0], q.p[1] - p[1]) < minPx &&
+            !(q.kind === 'branch' && q.cd[0] === bid && q.cd[1] === i));
+        if (!near.length) return {idx: i, x: p[0], y: p[1]};
+    }
+    return null;
+}"""
+
+
+def _forward_branch(atlas, cls="hopping"):
+    for b in atlas["branches"]:
+        pts = atlas["points"][b["id"]]
+        if all(p["gait_class"] == cls for p in pts) and np.median([p["speed"] for p in pts]) > 0:
+            return b["id"]
+    raise AssertionError(f"no forward {cls} branch in the test atlas")
+
+
+@browser_only
+def test_click_on_a_point_shows_its_gait(page, report, atlas, tmp_path):
+    _open(page, report)
+    assert _panel(page)["hidden"]
+    bid = _forward_branch(atlas)
+    hit = page.evaluate(ISOLATED_POINT_JS, [1, bid, 14])   # the speed-energy view
+    assert hit, "no isolated point to click"
+    page.mouse.move(hit["x"], hit["y"])
+    page.mouse.click(hit["x"], hit["y"])
+    page.wait_for_function(f"document.getElementById('panel-body').dataset.point === '{hit['idx']}'",
+                           timeout=10_000)
+    p = atlas["points"][bid][hit["idx"]]
+    panel = _panel(page)
+    assert (int(panel["branch"]), int(panel["point"])) == (bid, hit["idx"])
+    assert float(panel["speed"]) == p["speed"]
+    assert panel["speedText"].startswith(f"{p['speed']:.5f}")
+    assert float(panel["energy"]) == p["energy"]
+    assert panel["cls"] == p["gait_class"]
+    assert panel["stable"] == ("stable" if p["stable"] else "unstable")
+    assert panel["hash"] == f"#branch={bid}&point={hit['idx']}"
+    # the multipliers and the footfall/GRF panel are drawn for this point
+    n_mult = page.evaluate("document.querySelectorAll('#p-mult li').length")
+    assert n_mult == len(p["multipliers"])
+    n_grf = page.evaluate("document.getElementById('plot-grf').data.filter(t => t.name && t.name.startsWith('leg')).length")
+    assert n_grf == 2
+    page.screenshot(path=str(tmp_path / "report-click.png"), full_page=True)
+    assert (tmp_path / "report-click.png").stat().st_size > 20_000
+    assert not page.errors
+
+
+@browser_only
+def test_fragment_selects_and_follows_changes(page, report, atlas):
+    bid = _forward_branch(atlas)
+    idx = 4
+    _open(page, report, f"#branch={bid}&point={idx}")
+    panel = _panel(page)
+    p = atlas["points"][bid][idx]
+    assert (int(panel["branch"]), int(panel["point"])) == (bid, idx)
+    assert float(panel["speed"]) == p["speed"] and panel["cls"] == p["gait_class"]
+    # a changed fragment selects the new point (e.g. a shared link pasted)
+    other = atlas["branches"][-1]["id"]
+    page.evaluate(f"location.hash = '#branch={other}&point=0'")
+    page.wait_for_function(f"document.getElementById('panel-body').dataset.branch === '{other}'")
+    q = atlas["points"][other][0]
+    panel = _panel(page)
+    assert float(panel["speed"]) == q["speed"] and panel["cls"] == q["gait_class"]
+    # a fragment naming no point says so
+    page.evaluate("location.hash = '#branch=999&point=0'")
+    page.wait_for_function("!document.getElementById('panel-error').hidden")
+    assert "no branch 999" in _panel(page)["error"]
+    assert not page.errors
+
+
+@browser_only
+def test_animation_advances_and_says_when_it_shows_a_neighbour(page, report, atlas, tmp_path):
+    bid = _forward_branch(atlas)
+    _open(page, report, f"#branch={bid}&point=3")          # 3 = EVERY: frames of its own
+    first = _panel(page)
+    assert "this point" in first["note"]
+    x0 = page.evaluate("Number(document.getElementById('anim-frame').dataset.comX)")
+    img0 = page.evaluate("document.getElementById('anim').toDataURL()")
+    page.wait_for_timeout(700)
+    later = _panel(page)
+    assert later["frame"] > first["frame"] + 5
+    x1 = page.evaluate("Number(document.getElementById('anim-frame').dataset.comX)")
+    assert x1 != x0                                     # a forward gait moves on
+    assert page.evaluate("document.getElementById('anim').toDataURL()") != img0
+    page.locator("#panel").screenshot(path=str(tmp_path / "report-panel.png"))
+    # a point without frames plays the nearest sampled one and the panel says so
+    page.evaluate(f"location.hash = '#branch={bid}&point=4'")
+    page.wait_for_function("document.getElementById('panel-body').dataset.point === '4'")
+    panel = _panel(page)
+    assert "No frames are stored for point 4" in panel["note"] and panel["shown"] == "3"
+    # pause stops it
+    page.click("#anim-play")
+    f0 = _panel(page)["frame"]
+    page.wait_for_timeout(300)
+    assert _panel(page)["frame"] == f0
+
+
+@browser_only
+def test_filters_hide_classes_and_patterns(page, report, atlas):
+    _open(page, report)
+    vis = """(cls) => gaitatlasReport.plots.map(p => p.div.data
+        .filter(t => t.meta && t.meta.kind === 'branch')
+        .map(t => [t.meta.cls, t.meta.pattern, t.visible !== false]))"""
+    before = page.evaluate(vis, None)
+    assert all(v for plot in before for _, _, v in plot)
+    page.click("input[data-cls='hopping']")
+    after = page.evaluate(vis, None)
+    for plot in after:
+        assert plot and all(v == (c != "hopping") for c, _, v in plot)
+    page.click(f"input[data-pattern='{HOP}']")
+    after = page.evaluate(vis, None)
+    assert all(not v for plot in after for _, _, v in plot)
+    bifs = page.evaluate("""() => gaitatlasReport.plots.map(p => p.div.data
+        .filter(t => t.meta && t.meta.kind === 'bifurcation').map(t => t.visible !== false))""")
+    assert all(not v for plot in bifs for v in plot)
+
+
+@browser_only
+def test_bifurcation_click_and_3d_view_and_no_network(page, report, atlas, tmp_path):
+    _open(page, report)
+    # the 3-D view is a WebGL scene with one trace per run of every branch
+    assert page.evaluate("!!document.querySelector('#plot3d .gl-container canvas')")
+    n3 = page.evaluate("gaitatlasReport.plots[0].div.data.filter(t => t.meta.kind === 'branch').length")
+    assert n3 >= len(atlas["branches"])
+    # click a bifurcation marker in the speed-energy view: the one farthest from
+    # every other drawn point (plotly's hover prefers the larger marker anyway)
+    hit = page.evaluate("""() => {
+        const R = gaitatlasReport, gd = R.plots[1].div, fl = gd._fullLayout, box = gd.getBoundingClientRect();
+        const px = (x, y) => [box.left + fl._size.l + fl.xaxis.l2p(x), box.top + fl._size.t + fl.yaxis.l2p(y)];
+        const all = [];
+        gd.data.forEach(t => { if (t.meta.kind !== 'selected')
+            t.x.forEach((x, k) => all.push({p: px(x, t.y[k]), cd: t.customdata[k], kind: t.meta.kind})); });
+        let best = null;
+        all.filter(q => q.kind === 'bifurcation').forEach(q => {
+            const d = Math.min(...all.filter(o => o !== q).map(o => Math.hypot(o.p[0] - q.p[0], o.p[1] - q.p[1])));
+            if (!best || d > best.d) best = {d: d, x: q.p[0], y: q.p[1], id: q.cd[2]};
+        });
+        return best;
+    }""")
+    assert hit, "no bifurcation drawn"
+    f = next(f for f in atlas["bifurcations"] if f["id"] == hit["id"])
+    xy = [hit["x"], hit["y"]]
+    page.mouse.move(*xy)
+    page.mouse.click(*xy)
+    page.wait_for_function("document.getElementById('p-bif').textContent.length > 0", timeout=10_000)
+    panel = _panel(page)
+    assert re.search(rf"bifurcation [A-Z]+{f['id']} ", panel["bif"]), panel["bif"]
+    assert int(panel["branch"]) in f["branches"]
+    page.screenshot(path=str(tmp_path / "report-bifurcation.png"), full_page=True)
+    # only the file itself was requested (no CDN, no fonts)
+    assert all(u.startswith(("file:", "data:", "blob:")) for u in page.requests), page.requests
+    assert not page.errors
