@@ -126,6 +126,9 @@ def test_one_marker_per_bifurcation_labelled_with_kind_and_id(data, view):
 def test_no_labels_and_filters(data):
     fig = atlas_figure(data, "speed-energy", labels=False)
     assert not _by_gid(fig, "bif_label_")
+    fig = atlas_figure(data, "speed-energy", labels=["branch_point"])
+    assert sorted(_by_gid(fig, "bif_label_")) == sorted(
+        f"bif_label_{f['id']}" for f in data.bifurcations if f["kind"] == "branch_point")
     inplace = [b["id"] for b in data.branches if not b["from"]]   # the scanned in-place branch
     assert inplace
     fig = atlas_figure(data, "speed-energy", branches=inplace)

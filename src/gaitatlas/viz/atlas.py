@@ -356,11 +356,11 @@ def in_place_yd(delta, k_leg: float, legs: int = 1):
     return np.where(v >= 0, -np.sqrt(np.maximum(v, 0.0)), np.nan)
 
 
-def _in_place_legs(data: AtlasData) -> list[int]:
+def _in_place_legs(data: AtlasData, branches=None) -> list[int]:
     """How many legs share the stance of the atlas' in-place gaits (from the
-    footfalls of points with zero speed)."""
+    footfalls of points with zero speed; of ``branches`` if given)."""
     out = set()
-    for b in data.branches:
+    for b in data.branches if branches is None else branches:
         for p in b["points"]:
             if abs(p["speed"]) < 1e-9 and p["footfalls"]:
                 out.add(sum(1 for f in p["footfalls"] if abs(f["touchdown"]) < 1e-9))
@@ -369,22 +369,25 @@ def _in_place_legs(data: AtlasData) -> list[int]:
 
 
 def compression_isolines(data: AtlasData, levels: Sequence[float] | None = None,
-                         yd_min: float | None = None) -> list[dict[str, float]]:
+                         yd_min: float | None = None, branches=None) -> list[dict[str, float]]:
     """The in-place compression isolines to draw: dicts with ``legs``,
     ``level`` (δ), ``yd`` (touch-down velocity) and ``energy`` (1 + ½ ẏ0²),
-    for the levels reached within the atlas' ẏ range (or down to ``yd_min``).
-    Empty for a model without ``k_leg``."""
+    for the levels reached within the ẏ and energy range of the atlas (or of
+    ``branches``, a subset of ``data.branches``; or down to ``yd_min``), for
+    each number of legs its in-place gaits stand on. Empty for a model
+    without ``k_leg``."""
     k = data.params.get("k_leg")
     if k is None:
         return []
+    branches = data.branches if branches is None else branches
     if yd_min is None:
-        yds = [p["state"]["yd"] for b in data.branches for p in b["points"] if "yd" in p["state"]]
-        es = [p["energy"] for b in data.branches for p in b["points"]]
+        yds = [p["state"]["yd"] for b in branches for p in b["points"] if "yd" in p["state"]]
+        es = [p["energy"] for b in branches for p in b["points"]]
         yd_min = min(min(yds, default=0.0), -math.sqrt(max(2 * (max(es, default=1.0) - 1), 0.0)))
     if levels is None:
         levels = np.round(np.arange(0.1, 1.0001, 0.1), 10)
     out = []
-    for n in _in_place_legs(data):
+    for n in _in_place_legs(data, branches):
         for d in levels:
             yd = float(in_place_yd(d, k, n))
             if np.isfinite(yd) and yd >= yd_min - 1e-12 and yd < 0:
@@ -470,7 +473,8 @@ def _selected(data: AtlasData, patterns, classes, branches) -> list[dict]:
     return out
 
 
-def atlas_figure(source, view: str = "3d", *, compression: bool = True, labels: bool = True,
+def atlas_figure(source, view: str = "3d", *, compression: bool = True,
+                 labels: bool | Iterable[str] = True,
                  legend: bool = True, patterns: Iterable[str] | None = None,
                  classes: Iterable[str] | None = None, branches: Iterable[int] | None = None,
                  figsize=None, dpi: float = 100, title: str | None = None,
@@ -483,8 +487,9 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True, labels: 
     and ``branches`` (ids) select what is drawn (a branch is drawn whole if any
     of its points has one of ``classes``); bifurcations are drawn where they
     lie on a drawn branch. ``compression`` adds the grey in-place isolines of
-    maximal leg compression, ``labels`` the bifurcation ids, ``legend`` the
-    colour key. ``elev``/``azim`` orient a 3-D view.
+    maximal leg compression, ``labels`` the bifurcation labels (kind and id,
+    e.g. ``BP12``; True: all, False: none, or the kinds to label, e.g.
+    ``("branch_point",)``), ``legend`` the colour key. ``elev``/``azim`` orient a 3-D view.
     """
     from matplotlib.collections import LineCollection
     from matplotlib.lines import Line2D
@@ -504,7 +509,7 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True, labels: 
     if three:
         from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-        ax = fig.add_axes([0.0, 0.02, 0.66, 0.88], projection="3d")
+        ax = fig.add_axes([-0.02, -0.04, 0.7, 0.98], projection="3d")
         ax.view_init(elev=elev, azim=azim)
     else:
         ax = fig.add_axes([0.08, 0.1, 0.58, 0.78])
@@ -562,7 +567,7 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True, labels: 
             ax.scatter(pos[:, 0], pos[:, 1], pos[:, 2], depthshade=False, **kw)
         else:
             ax.scatter(pos[:, 0], pos[:, 1], **kw)
-        if labels:
+        if labels is True or (labels and not isinstance(labels, bool) and kind in set(labels)):
             for f, p in zip(sel, pos):
                 txt = f"{short}{f['id']}"
                 if three:
@@ -582,7 +587,7 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True, labels: 
     # grey isolines of maximal leg compression (in place)
     iso_used = set()
     if compression:
-        iso = compression_isolines(data)
+        iso = compression_isolines(data, branches=drawn)
         for line in iso:
             n, d = line["legs"], line["level"]
             style = dict(color=COMPRESSION_GREY, lw=0.8, ls="-" if n == 1 else ":", zorder=0.5,
@@ -638,7 +643,7 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True, labels: 
         for n in sorted(iso_used):
             handles.append(Line2D([], [], color=COMPRESSION_GREY, lw=0.8, ls="-" if n == 1 else ":",
                                   label=f"max. compression, {n} leg{'s' if n > 1 else ''}\n(in place, level in l0)"))
-        fig.legend(handles=handles, loc="center left", bbox_to_anchor=(0.69, 0.5),
+        fig.legend(handles=handles, loc="center left", bbox_to_anchor=(0.72 if three else 0.69, 0.5),
                    fontsize="small", frameon=False)
     if title is None:
         par = ", ".join(f"{k} = {v:.4g}" for k, v in data.params.items())

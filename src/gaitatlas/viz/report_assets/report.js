@@ -19,8 +19,8 @@
   D.classes.forEach(function (c) { CLASS_COLOR[c.name] = c.color; });
 
   var LABELS = {
-    xd: "ẋ", yd: "ẏ", alpha_l: "α<sub>l</sub>", alpha_r: "α<sub>r</sub>",
-    alphad_l: "α̇<sub>l</sub>", alphad_r: "α̇<sub>r</sub>", energy: "energy E [M g l0]",
+    xd: "ẋ", yd: "ẏ", alpha_l: "αₗ", alpha_r: "αᵣ",
+    alphad_l: "α̇ₗ", alphad_r: "α̇ᵣ", energy: "energy E [M g l0]",
     speed: "speed [√(g l0)]", stride_time: "stride time T [√(l0/g)]",
     stride_length: "stride length [l0]", max_compression: "max. leg compression [l0]",
     phi: "φ", phid: "φ̇", y: "y"
@@ -169,7 +169,7 @@
     if (keys.length === 3) {
       return { margin: { l: 0, r: 0, t: 10, b: 0 }, uirevision: "3d", hovermode: "closest",
         scene: { xaxis: axis(keys[0]), yaxis: axis(keys[1]), zaxis: axis(keys[2]),
-          aspectmode: "cube", camera: { eye: { x: -1.6, y: -1.5, z: 0.9 } } } };
+          aspectmode: "cube", camera: { eye: { x: -1.45, y: -1.3, z: 0.8 } } } };
     }
     return { margin: { l: 56, r: 12, t: 8, b: 44 }, uirevision: keys.join("-"), hovermode: "closest",
       xaxis: axis(keys[0]), yaxis: axis(keys[1]), dragmode: "zoom", plot_bgcolor: "#fff" };
