@@ -27,6 +27,8 @@ CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--no-first-run"]
 HOP = "asymmetric-double-stance"
+# one worker builds the module's atlas (make test: -n 2 --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("report_browser")
 EVERY = 3
 
 browser_only = pytest.mark.skipif(not CHROMIUM.exists(),

@@ -23,6 +23,8 @@ from gaitatlas.viz.atlas import (
 )
 
 HOP = "asymmetric-double-stance"
+# one worker builds the module's atlas (make test: -n 2 --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("viz_atlas")
 
 
 @pytest.fixture(scope="module")

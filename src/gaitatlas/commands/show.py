@@ -186,6 +186,8 @@ def atlas(
             data = load_atlas(file)
         except AtlasError as exc:
             raise CliError(str(exc)) from None
+        if not data.branches:
+            raise CliError(f"{file}: the atlas has no branches (nothing to draw)")
         try:
             keys = parse_view(view, data)
         except ValueError as exc:
