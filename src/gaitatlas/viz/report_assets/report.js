@@ -612,7 +612,8 @@
       var j = [L.j[k][0] + dx, L.j[k][1]], f = [L.f[k][0] + dx, L.f[k][1]];
       var path = springPath(j, f, L.r, 6);
       ctx.strokeStyle = stance ? col : lighten(col, 0.45);
-      ctx.lineWidth = stance ? 2.4 : 1.8;
+      // the first legs wider, so legs moving in unison all show (as in the figures)
+      ctx.lineWidth = Math.max(3.4 - 1.1 * legs.indexOf(leg), 1.3);
       ctx.lineJoin = "miter";
       ctx.beginPath();
       path.forEach(function (p, r) { if (r === 0) ctx.moveTo(X(p[0]), Y(p[1])); else ctx.lineTo(X(p[0]), Y(p[1])); });
