@@ -1,4 +1,4 @@
-"""Commands on single gaits of a model: ``find``, ``scan``, ``demo``."""
+"""Commands on single gaits of a model: ``find`` and ``scan``."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ from ._common import CliError, check_model, parse_assignments, print_json, run
 def register(app: typer.Typer) -> None:
     app.command()(find)
     app.command()(scan)
-    app.command()(demo)
 
 
 def find(
@@ -114,26 +113,5 @@ def scan(
     run(go)
 
 
-DEMO_GAITS = (
-    ("hopping in place", "asymmetric-double-stance", {"yd": -1.0}, "energy"),
-    ("forward hopping", "asymmetric-double-stance",
-     {"xd": 0.05, "yd": -0.70, "alpha_l": 0.013, "alpha_r": 0.013}, "xd"),
-    ("running in place", "symmetric-single-stance", {"yd": -1.5}, "energy"),
-)
-
-
-def demo():
-    """Find a few biped gaits and print them (the main job on local defaults)."""
-
-    def go():
-        from gaitatlas.gaits import find_gait
-
-        for name, pattern, guess, fix in DEMO_GAITS:
-            g = find_gait("biped", pattern, guess, fix=fix)
-            out = g.to_dict()
-            typer.echo(f"\n== {name} ==")
-            _print_gait(out)
-
-    run(go)
 
 
