@@ -96,6 +96,9 @@ def main(argv=None) -> None:
     print(f"{'name':>10} {'true':>10} {'fitted':>10} {'error':>10} {'3 sigma':>10}")
     rows = {}
     for e in sens.entries:
+        if e.name not in truth:      # the phase offset: a nuisance value, its truth is the
+            print(f"{e.name:>10} {'':>10} {e.value:10.5f} {'':>10} {3 * e.sigma:10.2e}")
+            continue                 # data layer's touch-down detection delay
         err = got[e.name] - truth[e.name]
         rows[e.name] = {"true": truth[e.name], "fitted": got[e.name], "error": err,
                         "sigma": e.sigma}
