@@ -395,6 +395,10 @@ def _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf, d, target):
             return e, se
         if b - a < 1e-12:
             break
+        # the bracketed maximum lies far below the target compared with how
+        # much s still varies inside the bracket: it cannot reach it
+        if max(sc, se) - target < -1e3 * abs(sc - se):
+            break
         if sc > se:
             b = e
             e = c
