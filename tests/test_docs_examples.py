@@ -10,7 +10,7 @@ import pytest
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 FENCE = re.compile(r"```python\n(.*?)```", re.S)
-PAGES = ["engine.md", "atlas.md", "continuation.md", "figures.md", "atlas-views.md"]
+PAGES = ["guide.md", "engine.md", "atlas.md", "continuation.md", "figures.md", "atlas-views.md"]
 
 
 @pytest.mark.parametrize("page", PAGES)
@@ -27,5 +27,5 @@ def test_python_examples_run(page, tmp_path, monkeypatch):
     for code in blocks:
         exec(compile(code, page, "exec"), ns)
     written = [f for f in os.listdir(tmp_path) if f.endswith((".png", ".gif", ".html"))]
-    if page in ("figures.md", "atlas-views.md"):
+    if page in ("guide.md", "figures.md", "atlas-views.md"):
         assert written, f"{page}: its examples wrote no figure"
