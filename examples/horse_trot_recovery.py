@@ -106,11 +106,11 @@ def main(argv=None) -> None:
               f"{3 * e.sigma:10.2e}")
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "recovery.json").write_text(json.dumps(rows, indent=2))
+        (args.out / "fitting-trot-recovery.json").write_text(json.dumps(rows, indent=2))
         from gaitatlas.fitting.report import fit_figure, sensitivity_figure
 
-        fit_figure(fit, args.out / "trot_fit.png")
-        sensitivity_figure(sens, args.out / "trot_sensitivity.png")
+        fit_figure(fit, args.out / "fitting-trot-recovery.png")
+        sensitivity_figure(sens, args.out / "fitting-trot-sensitivity.png")
 
 
 if __name__ == "__main__":

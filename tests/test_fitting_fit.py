@@ -219,3 +219,22 @@ def test_dimensional_rules(human):
     assert l0 == pytest.approx(0.135 * 660 ** 0.37) and "horse" in src
     assert math.isclose(l0, 1.49, abs_tol=0.01)
     assert resolve_leg_length(None, None, other)[0] is None
+
+
+def test_docs_python_examples_run(capsys):
+    import re
+
+    text = (ROOT / "docs" / "fitting.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert blocks
+    ns: dict = {}
+    for code in blocks:
+        if code.lstrip().startswith("fit_gait(model"):   # the signature, not an example
+            continue
+        exec(compile(code, "fitting.md", "exec"), ns)
+    out = capsys.readouterr().out
+    assert "True 0.9851" in out and "stride 1.201 s, speed 0.883 m/s" in out
+    # the printed sensitivity lines of the page are the ones the code prints
+    for line in ("k_leg    17.82668  cost +5.22e-06 / +5.29e-06  sigma 3.7e-02",
+                 "alpha0    0.39467  cost +2.37e-05 / +2.29e-05  sigma 3.9e-04"):
+        assert line in out and line in text
