@@ -120,3 +120,30 @@ def test_bad_options_exit_2(tmp_path, args, words):
     r = runner.invoke(app, ["fit", *args, "--out", str(tmp_path / "o")])
     assert r.exit_code == 2, r.output
     assert words in r.output and len(r.output.strip().splitlines()) == 1
+
+
+def test_fit_quadruped_csv_with_mass(tmp_path):
+    """A synthetic horse trot written as a CSV with a header, fitted from a start 5 % off."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("horse_trot_recovery",
+                                                  root / "examples" / "horse_trot_recovery.py")
+    ex = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ex)
+    rec = ex.synthetic_recording(ex.true_gait(), seed=3)
+    f = tmp_path / "horse.csv"
+    np.savetxt(f, np.column_stack([rec.time, rec.forces.T]), delimiter=",",
+               header="time,LH,RH,LF,RF", comments="", fmt="%.4f")
+    out = tmp_path / "horse"
+    r = _invoke("quadruped_aoa", "--data", f, "--gait", "trot", "--mass", "500",
+                "--param", "k_H=19,k_F=22", "--phase-offset", "--no-sensitivity", "--out", out)
+    assert r.exit_code == 0, r.output
+    d = json.loads((out / "fit.json").read_text())
+    assert d["converged"] and set(d["r2"]) == {"LH", "RH", "LF", "RF"} and d["r2_mean"] > 0.9999
+    assert d["leg_length_m"] == pytest.approx(0.135 * 500 ** 0.37)
+    assert "horse rule" in d["leg_length_source"]
+    assert d["params"]["k_H"] == pytest.approx(20.0, rel=0.01)
+    assert d["params"]["k_F"] == pytest.approx(21.0, rel=0.01)
+    assert d["params"]["alpha_LH"] == d["params"]["alpha_RH"]     # tied in a symmetric gait
