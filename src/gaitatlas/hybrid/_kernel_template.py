@@ -38,6 +38,7 @@ Numerics (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4–II.6):
 - helpers that allocate nothing are compiled without numba's reference
   counting (``_nrt=False``): an array argument otherwise costs two atomic
   operations per call, which made the model's right-hand side 3–7× slower;
+  they may fuse multiply-adds (``fastmath={"contract"}``, no reassociation);
 - all events whose roots lie within ``SIMULTANEOUS_TOL`` of the earliest root
   fire together, handlers applied in event order;
 - a fired event that stays active keeps its pre-crossing sign clamped to 0, so
@@ -219,7 +220,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _error_norm(y, y_new, h, K, rtol, atol, e5v, e3v):
+def _error_norm(y, y_new, h, K, rtol, atol):
     """DOP853's combined 5th/3rd-order error norm (Hairer's ``err``)."""
     e5 = 0.0
     e3 = 0.0
@@ -645,6 +646,11 @@ def _record_point(t, y, z, out_t, out_y, out_z, n_out):
     return n_out
 
 
+# one float and one int workspace per run instead of ~20 small allocations
+WORK_SIZE = (N_STAGES + 4 + 7 + 7) * N_STATE + (N_SAMPLES + 6) * N_EVENTS + N_STATE + N_DISC
+IWORK_SIZE = 3 * N_EVENTS
+
+
 @njit(cache=True, error_model="numpy")
 def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
               ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z):
@@ -659,27 +665,46 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
 
     Returns (status, model_code, t, n_events, n_out, n_steps, n_rhs).
     """
-    n = y.shape[0]
+    work = np.empty(WORK_SIZE)
+    iwork = np.zeros(IWORK_SIZE, np.int64)
+    return _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event,
+                      stop_count, ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y,
+                      out_z, work, iwork)
+
+
+@njit(cache=True, error_model="numpy")
+def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
+               ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z, work,
+               iwork):
+    """:func:`integrate` with its buffers carved from ``work``/``iwork``."""
+    n = N_STATE
     ne = N_EVENTS
-    K = np.empty((N_STAGES + 4, n))
-    F = np.empty((7, n))
-    f = np.empty(n)
-    f_new = np.empty(n)
-    y_new = np.empty(n)
-    y_old = np.empty(n)
-    ybuf = np.empty(n)
-    ytmp = np.empty(n)
-    kbuf = np.empty(n)
-    e5v = np.empty(n)
-    e3v = np.empty(n)
-    g_prev = np.empty(ne)
-    g_new = np.empty(ne)
-    gbuf = np.empty(ne)
-    G = np.empty((N_SAMPLES + 2, ne))
-    dirs = np.zeros(ne, np.int64)
-    roots = np.empty(ne)
-    fired = np.zeros(ne, np.bool_)
-    was_active = np.zeros(ne, np.bool_)
+    o = 0
+    K = work[o:o + (N_STAGES + 4) * n].reshape((N_STAGES + 4, n))
+    o += (N_STAGES + 4) * n
+    F = work[o:o + 7 * n].reshape((7, n))
+    o += 7 * n
+    f = work[o:o + n]
+    f_new = work[o + n:o + 2 * n]
+    y_new = work[o + 2 * n:o + 3 * n]
+    y_old = work[o + 3 * n:o + 4 * n]
+    ybuf = work[o + 4 * n:o + 5 * n]
+    ytmp = work[o + 5 * n:o + 6 * n]
+    kbuf = work[o + 6 * n:o + 7 * n]
+    o += 7 * n
+    g_prev = work[o:o + ne]
+    g_new = work[o + ne:o + 2 * ne]
+    gbuf = work[o + 2 * ne:o + 3 * ne]
+    roots = work[o + 3 * ne:o + 4 * ne]
+    o += 4 * ne
+    G = work[o:o + (N_SAMPLES + 2) * ne].reshape((N_SAMPLES + 2, ne))
+    dirs = iwork[0:ne]
+    fired = iwork[ne:2 * ne]
+    was_active = iwork[2 * ne:3 * ne]
+    for k in range(ne):
+        dirs[k] = 0
+        fired[k] = 0
+        was_active[k] = 0
     cap_ev = ev_t.shape[0]
     surface_tol = max(SURFACE_TOL, 2.0 * atol)
     recording = dt_out != 0.0
@@ -721,7 +746,7 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             return STEP_TOO_SMALL, 0, t, n_events, n_out, n_steps, n_rhs
         _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf)
         n_rhs += N_STAGES
-        err = _error_norm(y, y_new, h, K, rtol, atol, e5v, e3v)
+        err = _error_norm(y, y_new, h, K, rtol, atol)
         if not np.isfinite(err):
             if h <= min_step * 2:
                 return NON_FINITE, 0, t, n_events, n_out, n_steps, n_rhs
@@ -851,7 +876,7 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             for k in range(ne):
                 # fired events count as active: only events the group
                 # switched on are candidates for firing at once
-                was_active[k] = dirs[k] != 0 or fired[k]
+                was_active[k] = 1 if (dirs[k] != 0 or fired[k] != 0) else 0
             directions(z, p, dirs)
             rhs(t, y, z, p, f)
             n_rhs += 1
@@ -882,8 +907,18 @@ def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
     section rejected the start, and sets ``info[2]`` to a section code > 0
     when the end did not match the section.
     """
-    y = np.empty(N_STATE)
-    z = np.empty(N_DISC)
+    work = np.empty(WORK_SIZE)
+    iwork = np.zeros(IWORK_SIZE, np.int64)
+    return _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out,
+                         info, ev_t, ev_k, ev_y, ev_z, work, iwork)
+
+
+@njit(cache=True, error_model="numpy")
+def _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
+                  ev_t, ev_k, ev_y, ev_z, work, iwork):
+    base = WORK_SIZE - N_STATE - N_DISC
+    y = work[base:base + N_STATE]
+    z = work[base + N_STATE:base + N_STATE + N_DISC]
     info[:] = 0.0
     code = section_start(zr, p, cfg, y, z)
     if code != 0:
@@ -891,14 +926,14 @@ def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
         info[2] = code
         return BAD_START
     stop_event, stop_count = section_stop(cfg)
-    out_t = np.empty(0)
-    out_y = np.empty((0, N_STATE))
-    out_z = np.empty((0, N_DISC))
+    out_t = work[0:0]
+    out_y = work[0:0].reshape((0, N_STATE))
+    out_z = work[0:0].reshape((0, N_DISC))
     cap = min(max_events, ev_t.shape[0])
-    status, mcode, t, n_ev, n_out, n_steps, n_rhs = integrate(
+    status, mcode, t, n_ev, n_out, n_steps, n_rhs = _integrate(
         0.0, y, z, p, t_max, rtol, atol, np.inf, stop_event, stop_count,
         ev_t[:cap], ev_k[:cap], ev_y[:cap], ev_z[:cap], 0.0, out_t, out_y,
-        out_z)
+        out_z, work, iwork)
     info[0] = status
     info[1] = mcode
     info[3] = t
@@ -930,26 +965,28 @@ def map_jacobian(zr, p, cfg, rtol, atol, t_max, max_events, step, jac,
     plus = np.empty(m)
     minus = np.empty(m)
     zp = zr.copy()
-    st = poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, center, info,
-                      ev_t, ev_k, ev_y, ev_z)
+    work = np.empty(WORK_SIZE)
+    iwork = np.zeros(IWORK_SIZE, np.int64)
+    st = _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, center, info,
+                       ev_t, ev_k, ev_y, ev_z, work, iwork)
     if st != STOPPED or info[2] != 0:
         return 1
     for j in range(m):
         hj = step * max(1.0, abs(zr[j]))
         zp[j] = zr[j] + hj
-        st = poincare_map(zp, p, cfg, rtol, atol, t_max, max_events, plus,
-                          info, ev_t, ev_k, ev_y, ev_z)
+        st = _poincare_map(zp, p, cfg, rtol, atol, t_max, max_events, plus,
+                           info, ev_t, ev_k, ev_y, ev_z, work, iwork)
         if st != STOPPED or info[2] != 0:
             return 2 + 2 * j
         zp[j] = zr[j] - hj
-        st = poincare_map(zp, p, cfg, rtol, atol, t_max, max_events, minus,
-                          info, ev_t, ev_k, ev_y, ev_z)
+        st = _poincare_map(zp, p, cfg, rtol, atol, t_max, max_events, minus,
+                           info, ev_t, ev_k, ev_y, ev_z, work, iwork)
         if st != STOPPED or info[2] != 0:
             return 3 + 2 * j
         zp[j] = zr[j]
         for i in range(m):
             jac[i, j] = (plus[i] - minus[i]) / (2.0 * hj)
     # leave info describing the central evaluation
-    poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, center, info,
-                 ev_t, ev_k, ev_y, ev_z)
+    _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, center, info,
+                  ev_t, ev_k, ev_y, ev_z, work, iwork)
     return 0
