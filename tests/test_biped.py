@@ -379,11 +379,8 @@ def test_no_stance_leg_is_ever_in_tension():
     assert stretch <= 1e-9, f"a stance leg is stretched to l - 1 = {stretch:.3g}"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG (model, B4/B5): a lift-off and a new touch-down of the same leg in one event "
-    "group (t = 1.6426724116, dl/dt = +4.4e-4) leave the leg in stance while it "
-    "lengthens: stretched to l - 1 = 2.1e-7 (the ground pulls); the feet then chatter "
-    "(touch-down + lift-off pairs every 0.04) until the event limit"))
+# regression: a touch-down whose leg would lengthen at once is a graze (no stance);
+# it used to leave the leg in stance, stretched, and the feet chattered
 def test_no_stance_leg_is_ever_in_tension_after_a_zero_length_flight():
     y0 = [0.0, 1.11890657571845, 0.37532582691540106, 0.014183347890577847,
           -0.26552390027535966, -0.32602608915954634, -0.2226379677692525,

@@ -144,15 +144,15 @@ def test_trust_constr_agrees_with_slsqp(human):
     assert b.params["k_leg"] == pytest.approx(a.params["k_leg"], rel=1e-5)
 
 
-def test_swing_leg_biped_cannot_walk_so_its_fit_is_poor(human):
-    """The biped's walking pattern only has 4-beat hopping here (docs/fitting.md: a swing
-    foot armed at lift-off touches down behind the hip), so the fit is poor."""
+def test_swing_leg_biped_walks_and_fits_the_human_data(human):
+    """With grazing touch-downs passing (a foot whose leg would lengthen at once does
+    not land), the swing-leg biped walks: one stance per leg and stride, double-humped."""
     res = fit_gait("biped", human, "walk", maxiter=40)
-    assert res.r2_mean < 0.35                      # measured 0.23 (0.09 when converged)
-    # two stances per leg and stride: 4-beat hopping, not walking
+    assert res.converged
+    assert res.r2_mean > 0.98                      # measured 0.9851
     contact = res.curves.curve("r")[:-1] > 0.02   # periodic: drop the repeated end point
     n_stances = int(np.count_nonzero(contact & ~np.roll(contact, 1)))
-    assert n_stances == 2
+    assert n_stances == 1
 
 
 # --- sensitivity and parameter recovery -------------------------------------------------

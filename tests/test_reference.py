@@ -70,18 +70,11 @@ def test_compiled_map_agrees_with_scipy_oracle(maps, pattern):
     assert worst_t <= 1e-9
 
 
-TENSION_BUG = (
-    "BUG (oracle vs engine semantics): reference.py treats an event on its surface at "
-    "a restart as already crossed, so a lift-off right after a touch-down that "
-    "lengthens the leg never fires there and the leg stays in stance in tension; the "
-    "engine (since fdbeacf) fires it at once, after which the massless foot chatters "
-    "towards a Zeno point (touch-down/lift-off pairs at 3.60, 3.76, 3.81, 3.825, "
-    "3.8265, ...). The two paths end differently (e.g. 29 vs 4 events for "
-    "z = [-0.0901, -2.3637, -0.2516, -0.2020])")
+# regression: lengthening touch-downs are grazes in both paths (they used to end
+# differently, 29 vs 4 events, for z = [-0.0901, -2.3637, -0.2516, -0.2020])
 
 
-@pytest.mark.parametrize("pattern", [
-    *ALL[:3], pytest.param(ALL[3], marks=pytest.mark.xfail(strict=True, reason=TENSION_BUG))])
+@pytest.mark.parametrize("pattern", ALL)
 def test_failed_states_fail_alike_in_both_paths(maps, pattern):
     m = maps[pattern]
     rng = np.random.default_rng(77 + ALL.index(pattern))

@@ -25,7 +25,7 @@ from .problem import EvaluationFailure, TestFunction
 from .redundant import RedundantSystem
 
 # events that are bookkeeping, not footfalls
-_IGNORED_EVENTS = ("arm_",)
+_IGNORED_EVENTS = ("arm_", "graze_")
 
 
 @dataclass
@@ -96,8 +96,16 @@ class GaitFamily:
             self.last_failure = r.outcome.reason
             raise EvaluationFailure(r.outcome.reason)
         names = self.pmap.spec.event_names
-        evs = tuple((float(self.pmap._ev_t[i]), names[int(self.pmap._ev_k[i])])
-                    for i in range(r.n_events))
+        dnames = self.pmap.spec.discrete_names
+        evs = []
+        for i in range(r.n_events):
+            name = names[int(self.pmap._ev_k[i])]
+            leg = name[len("touchdown_"):]
+            if name.startswith("touchdown_") and f"phase_{leg}" in dnames:
+                if self.pmap._ev_z[i, dnames.index(f"phase_{leg}")] != 2.0:
+                    name = f"graze_{leg}"  # touched without loading the leg
+            evs.append((float(self.pmap._ev_t[i]), name))
+        evs = tuple(evs)
         self._last = MapEvaluation(z.copy(), r.z.copy(), jac, r.time, r.length, evs)
         return self._last
 

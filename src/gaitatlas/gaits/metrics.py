@@ -72,7 +72,9 @@ def _footfalls(legs, traj, T, section_leg: str | None = "r") -> list[Footfall]:
     for i, leg in enumerate(legs):
         col = traj.discrete_names.index(f"phase_{leg}")
         ph0 = traj.z[0, col] == stance_code
-        tds = [e.t for e in traj.events if e.name == f"touchdown_{leg}" and e.t < T - 1e-12]
+        # a touch-down event that does not start a stance is a graze
+        tds = [e.t for e in traj.events if e.name == f"touchdown_{leg}" and e.t < T - 1e-12
+               and e.z[col] == stance_code]
         los = [e.t for e in traj.events if e.name == f"liftoff_{leg}" and e.t < T - 1e-12]
         trans = sorted([(t, 1) for t in tds] + [(t, 0) for t in los])
         in_stance = ph0

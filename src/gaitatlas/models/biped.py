@@ -179,7 +179,14 @@ def stance_rate(i, y, z):
 def handle(k, t, y, z, p):
     if k == TOUCHDOWN_L or k == TOUCHDOWN_R:                         # B4
         i = k - TOUCHDOWN_L
-        z[FOOT + i] = y[X] + np.sin(y[AL + i])
+        dx = np.sin(y[AL + i])
+        if y[Y] * y[YD] - dx * y[XD] > 0.0:
+            # the leg would lengthen from the first instant (the trunk moves
+            # away from the foot): a graze that loads nothing; the massless
+            # foot passes and is armed again when it rises above the ground
+            z[PHASE + i] = UNARMED
+            return 0
+        z[FOOT + i] = y[X] + dx
         z[PHASE + i] = STANCE
         y[ALD + i] = stance_rate(i, y, z)
         z[TOUCHED] = float(int(z[TOUCHED]) | (1 << i))
