@@ -6,8 +6,8 @@ figures, and prints where they are:
 - ``OUT/atlas.sqlite``   the atlas (default exploration, MODELS.md §2)
 - ``OUT/atlas.html``     the interactive atlas page (opens from disk)
 - ``OUT/figures/*.png``  the bifurcation diagram and, for one running,
-  hopping, skipping and galloping gait of the atlas and the SLIP walk, the
-  footfall/GRF figure and a key-frame strip
+  hopping, skipping and galloping gait of the atlas, a walk of the biped and
+  the SLIP walk, the footfall/GRF figure and a key-frame strip
 """
 
 from __future__ import annotations
@@ -27,6 +27,11 @@ ATLAS_GAITS = (
     ("skipping", "skipping", "symmetric-double-stance"),
     ("galloping", "bipedal galloping (leaping)", "asymmetric-double-stance"),
 )
+
+
+# a double-humped walk of the biped (k_leg = 20, ω_swing = √5: speed 0.294), the
+# section state of a fit to the shipped human walking data
+BIPED_WALK = {"xd": 0.3284, "yd": -0.0587, "alpha_l": -0.2183, "alpha_r": 0.3814}
 
 
 def register(app: typer.Typer) -> None:
@@ -122,12 +127,18 @@ def demo(
                     path = figs / f"{fname}-{kind}.png"
                     save_figure(fn(g), path)
                     written.append(path)
+        # walking: a double-humped walk of the swing-leg biped (not yet reached by the
+        # explorer) and the SLIP walk for comparison
+        walks = [("walking", find_gait("biped", "symmetric-single-double-stance", BIPED_WALK,
+                                       fix="xd", params=params))]
         pattern, state, sparams = SLIP_GAITS["walk"]
-        walk = find_gait("biped_slip", pattern, state, fix="xd", params=sparams)
-        for kind, fn in (("footfall", footfall_figure), ("frames", keyframes_figure)):
-            path = figs / f"walking-slip-{kind}.png"
-            save_figure(fn(walk), path)
-            written.append(path)
+        walks.append(("walking-slip", find_gait("biped_slip", pattern, state, fix="xd",
+                                                params=sparams)))
+        for fname, walk in walks:
+            for kind, fn in (("footfall", footfall_figure), ("frames", keyframes_figure)):
+                path = figs / f"{fname}-{kind}.png"
+                save_figure(fn(walk), path)
+                written.append(path)
         typer.echo(f"figures: {figs}/ ({len(written)} files)")
         for p in written:
             typer.echo(f"  {p}")
