@@ -6,8 +6,7 @@ Three fits (SLSQP, one start each, after a warm-up that compiles/loads the kerne
   start: the named walk (k_leg 20, alpha0 0.35);
 - ``quadruped_aoa`` trot on synthetic per-limb forces (1 % noise, 30 strides of a 500 kg
   horse), start 5 % off in k_H, k_F, alpha_H, alpha_F (examples/horse_trot_recovery.py);
-- ``biped`` on the human data from its walking-pattern start (at most 200 iterations;
-  it does not converge, see docs/fitting.md).
+- ``biped`` (swing legs) walk on the human data from its walking-pattern start.
 
 Thread pools are limited to one thread (set before numpy/numba load). The last line,
 ``fit_s=<float>``, is the slowest of the first two (target: <= 60 s).
@@ -62,7 +61,7 @@ def main() -> None:
         ("quadruped_aoa trot, synthetic horse data, start 5 % off",
          lambda: fit_gait("quadruped_aoa", trot_data, "trot", params=trot_params,
                           free_params=ex.FREE_PARAMS, mass=500.0, phase_offset=True)),
-        ("biped walking pattern, human walking data (does not converge)",
+        ("biped (swing legs) walk, human walking data",
          lambda: fit_gait("biped", human, "walk")),
     ]
     worst = 0.0
