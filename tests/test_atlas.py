@@ -204,3 +204,14 @@ def test_atlas_cli_json_views(hopping_atlas):
     p = subprocess.run(EXE + ["atlas", "points", path, "--branch", "9999", "--json"],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "9999" in p.stderr
+
+
+def test_event_counts_may_change_by_whole_phases_only():
+    from gaitatlas.continuation.gaits import event_counts, same_events_up_to_phases
+
+    walk = event_counts(("liftoff_l", "touchdown_l"))
+    skip = event_counts(("liftoff_l", "liftoff_r", "touchdown_r", "touchdown_l"))
+    graze = event_counts(("liftoff_l", "liftoff_r", "touchdown_l"))
+    assert same_events_up_to_phases(skip, walk)          # a flight phase of r is born
+    assert not same_events_up_to_phases(graze, walk)     # a lift-off without its landing
+    assert not same_events_up_to_phases(event_counts(("liftoff_l", "fall")), walk)

@@ -10,7 +10,9 @@ period-doubling test function det(J + I), and a point check that ends the
 branch when the footfall sequence changes (a missed or extra event) or the
 map fails (full leg compression, a fall). The order of the events may change
 along a branch (that is how 4-beat hopping turns into walking, or running into
-grounded running); their number may not.
+grounded running), and a leg may gain or lose a whole lift-off/touch-down pair
+(a flight phase that appears with zero length: walking turning into skipping);
+any other change in the events ends the branch.
 """
 
 from __future__ import annotations
@@ -62,6 +64,20 @@ def event_counts(signature) -> tuple[tuple[str, int], ...]:
         for name in group.split("+"):
             counts[name] = counts.get(name, 0) + 1
     return tuple(sorted(counts.items()))
+
+
+def same_events_up_to_phases(a, b) -> bool:
+    """True if two event counts differ at most by whole lift-off/touch-down pairs of
+    a leg: a flight or stance phase of that leg born or vanished with zero length
+    (walking turning into skipping, a flight phase that vanishes), which leaves the
+    map continuous. Any other difference is a missed or an extra event."""
+    da, db = dict(a), dict(b)
+    diff = {k: da.get(k, 0) - db.get(k, 0) for k in set(da) | set(db)}
+    legs = {k.split("_", 1)[1] for k in diff if "_" in k}
+    for leg in legs:
+        if diff.get(f"liftoff_{leg}", 0) != diff.get(f"touchdown_{leg}", 0):
+            return False
+    return all(v == 0 for k, v in diff.items() if not k.startswith(("liftoff_", "touchdown_")))
 
 
 class GaitFamily:
@@ -184,7 +200,7 @@ class GaitFamily:
                 sig = self.signature(z)
             except EvaluationFailure as exc:
                 return str(exc)
-            if event_counts(sig) != ref_counts:
+            if not same_events_up_to_phases(event_counts(sig), ref_counts):
                 return ("footfall sequence broken (a missed or extra event): "
                         + " ".join(reference_signature) + " -> " + " ".join(sig))
             return None
