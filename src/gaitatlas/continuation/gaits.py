@@ -169,7 +169,7 @@ class GaitFamily:
         if not pat.single_stance and evs:
             other = "l" if not pat.half_stride else "r"
             last_other = [n for _, n in evs if n.endswith("_" + other) and not n.startswith("arm_")]
-            if last_other and last_other[-1] in (f"liftoff_{other}", f"graze_{other}"):
+            if last_other and last_other[-1] == f"liftoff_{other}":
                 evs.append((evs[-1][0], f"touchdown_{other}"))
         return footfall_signature(evs)
 
@@ -191,21 +191,18 @@ class GaitFamily:
                 return float("nan")
             return float(np.linalg.det(J + np.eye(J.shape[0])))
 
-        # each accepted point is compared with the previous one, so a branch may
-        # pass through several such transitions
-        last = {"sig": None if reference_signature is None else tuple(reference_signature)}
+        ref_counts = None if reference_signature is None else event_counts(reference_signature)
 
         def check(z):
-            if last["sig"] is None:
+            if reference_signature is None:
                 return None
             try:
                 sig = self.signature(z)
             except EvaluationFailure as exc:
                 return str(exc)
-            if not same_events_up_to_phases(event_counts(sig), event_counts(last["sig"])):
+            if not same_events_up_to_phases(event_counts(sig), ref_counts):
                 return ("footfall sequence broken (a missed or extra event): "
-                        + " ".join(last["sig"]) + " -> " + " ".join(sig))
-            last["sig"] = sig
+                        + " ".join(reference_signature) + " -> " + " ".join(sig))
             return None
 
         return RedundantSystem(
