@@ -45,6 +45,16 @@ def parse_assignments(text: str | None, what: str) -> dict[str, float]:
     return out
 
 
+def parse_names(text: str | None) -> list[str] | None:
+    """Parse ``a,b,c`` into a list of names; ``none`` or empty gives [], absent None."""
+    if text is None:
+        return None
+    text = text.strip()
+    if text.lower() in ("", "none"):
+        return []
+    return [n.strip() for n in text.split(",") if n.strip()]
+
+
 def check_model(model: str) -> None:
     if model not in MODELS_WITH_GAITS:
         raise CliError(f"unknown model {model!r} for this command; known: {', '.join(MODELS_WITH_GAITS)}")

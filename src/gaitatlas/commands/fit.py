@@ -20,22 +20,13 @@ from typing import Optional
 
 import typer
 
-from ._common import CliError, parse_assignments, run
+from ._common import CliError, parse_assignments, parse_names, run
 
 FIT_MODELS = ("biped", "biped_slip", "quadruped_aoa", "quadruped_headed")
 
 
 def register(app: typer.Typer) -> None:
     app.command("fit")(fit)
-
-
-def _names(text: str | None) -> list[str] | None:
-    if text is None:
-        return None
-    text = text.strip()
-    if text.lower() in ("", "none"):
-        return []
-    return [n.strip() for n in text.split(",") if n.strip()]
 
 
 def _load(data: str, legs: list[str] | None, model_legs: tuple[str, ...], reference_leg,
@@ -136,8 +127,8 @@ def fit(
         st = parse_assignments(state, "--state")
         par = parse_assignments(params, "--param")
         mlegs = model_legs(PoincareMap(model))
-        avg = _load(data, _names(legs), mlegs, reference_leg, mirror, mass, None)
-        free_names = _names(free)
+        avg = _load(data, parse_names(legs), mlegs, reference_leg, mirror, mass, None)
+        free_names = parse_names(free)
         fs = fp = None
         if free_names is not None:
             from gaitatlas.fitting.fit import resolve_start

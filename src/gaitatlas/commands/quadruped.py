@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import typer
 
-from ._common import CliError, parse_assignments, print_json, run
+from ._common import CliError, parse_assignments, parse_names, print_json, run
 
 #: models whose ``find`` is answered here
 MODELS = ("quadruped_aoa", "quadruped_headed", "biped_slip")
@@ -46,15 +46,6 @@ def _named(model: str) -> dict:
 
         return NAMED_GAITS
     return {}
-
-
-def _split_names(text: str | None) -> list[str] | None:
-    if text is None:
-        return None
-    text = text.strip()
-    if text.lower() in ("", "none"):
-        return []
-    return [n.strip() for n in text.split(",") if n.strip()]
 
 
 def resolve_start(model: str, gait: str | None, pattern: str | None, guess: dict,
@@ -111,7 +102,7 @@ def find_model_gait(model: str, *, gait: str | None, pattern: str | None, guess:
         raise CliError(f"--box {box:g} must be in (0, 1)")
     pat, g, p, free, unknown = resolve_start(
         model, gait, pattern, parse_assignments(guess, "--guess"),
-        parse_assignments(params, "--param"), _split_names(free_params))
+        parse_assignments(params, "--param"), parse_names(free_params))
     pmap = PoincareMap(model, pat, p)
     missing = [k for k in pmap.keys if k not in g]
     if missing:
