@@ -13,6 +13,7 @@ run exactly where it stopped.
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Callable, Mapping
@@ -32,7 +33,7 @@ from .driver import continuation
 from .gaits import GaitFamily
 from .options import ContinuationOptions
 from .palc import Palc
-from .problem import ContinuationError
+from .problem import ContinuationError, EvaluationFailure
 from .switching import BranchSwitchError, bifurcation_directions
 
 
@@ -149,10 +150,8 @@ class Explorer:
         try:
             m = gait_metrics(pmap, z, samples_per_stride=240)
             J = fam.monodromy(z)
-        except (MapFailure, Exception) as exc:  # noqa: BLE001 - a failing point is skipped
-            if isinstance(exc, (MapFailure,)) or exc.__class__.__name__ == "EvaluationFailure":
-                return None
-            raise
+        except (MapFailure, EvaluationFailure):  # a failing point is skipped
+            return None
         mu = np.linalg.eigvals(J)
         mu = mu[np.argsort(-np.abs(mu), kind="stable")]
         # the trivial +1 (family) and, for single stance, 0 are neutral
@@ -193,8 +192,6 @@ class Explorer:
         keys = self._context(pattern).pmap.keys
         for r in self.atlas.conn.execute("SELECT id, state FROM bifurcations WHERE pattern=? AND kind=?",
                                          (pattern, kind)):
-            import json
-
             s = json.loads(r[1])
             v = np.array([s[k] for k in keys])
             if np.linalg.norm(v - state) < self.opt.duplicate_tol:
@@ -250,8 +247,6 @@ class Explorer:
 
     # -- following one branch ------------------------------------------------
     def run_task(self, task) -> None:
-        import json
-
         pattern = task["pattern"]
         ctx = self._context(pattern)
         pmap, fam = ctx.pmap, ctx.family
