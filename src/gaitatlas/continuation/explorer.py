@@ -166,7 +166,7 @@ class Explorer:
             stride_length=m.stride_length, residual=residual,
             multipliers=[[float(x.real), float(x.imag)] for x in mu], stable=stable,
             footfalls=[{"leg": f.leg, "touchdown": f.touchdown, "liftoff": f.liftoff} for f in m.footfalls],
-            gait_class=classify(pmap.pattern.name, m),
+            gait_class=classify(pmap.pattern.name, m, pmap.as_dict(z)),
             swing_oscillations=swing_oscillations(m.swing_reversals), humps=m.humps,
             signature=" ".join(fam.signature(z)),
         )
@@ -280,6 +280,13 @@ class Explorer:
             with conn:
                 self.atlas.finish_task(task["id"], "failed", None, f"start did not converge: {exc}")
             return
+        jump = float(np.linalg.norm(br.points[0] - seed)) if len(br.points) else np.inf
+        if task["bifurcation_id"] is not None and jump > 3 * self.opt.seed_amplitude:
+            with conn:
+                self.atlas.finish_task(task["id"], "failed", None,
+                                       f"the seed corrected onto a point {jump:.2e} away, not onto a branch "
+                                       "through the bifurcation")
+            return
         recs: list[PointRecord] = []
         stop_reason = br.reason
         if stop_reason == "step size below minimum" and fam.last_failure:
@@ -352,18 +359,42 @@ class Explorer:
                     # both directions of the new branch, each its own task: one
                     # side may not exist in this section (e.g. where the other
                     # leg would land after the section's touch-down)
-                    try:
-                        _, d_new = bifurcation_directions(prob, sp.u, sp.tangent)
-                    except (BranchSwitchError, ContinuationError, Exception) as exc:  # noqa: BLE001
-                        self.atlas.add_task(pattern, bif, sp.u, sp.tangent, note=f"switching failed: {exc}")
+                    d_new, note = self._switch_direction(prob, sp)
+                    if d_new is None:
+                        self.atlas.add_task(pattern, bif, sp.u, sp.tangent, note=f"switching failed: {note}")
                         conn.execute("UPDATE tasks SET status='failed' WHERE id=last_insert_rowid()")
                         continue
                     for sign in (1.0, -1.0):
                         t_new = sign * d_new / np.linalg.norm(d_new)
                         self.atlas.add_task(pattern, bif, sp.u + self.opt.seed_amplitude * t_new,
-                                            t_new, note="switched")
+                                            t_new, note=note)
             self.atlas.finish_task(task["id"], "done", bid, "")
         self._report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
+
+    @staticmethod
+    def _switch_direction(prob, sp):
+        """The new branch's direction at a branch point, and a note.
+
+        The algebraic bifurcation equation needs the map twice differentiable
+        at the branch point. Where the branch point sits on a kink of the map
+        (two events that part there, e.g. the legs' lift-offs on a split
+        in-place orbit) the second differences are dominated by the kink and
+        the equation has no real roots; there the new branch leaves along the
+        null direction orthogonal to the old tangent (exact for the
+        symmetry-breaking pitchforks of these in-place families), and the
+        start check in :meth:`run_task` rejects a seed that does not correct
+        onto a branch near the point.
+        """
+        try:
+            _, d_new = bifurcation_directions(prob, sp.u, sp.tangent)
+            return d_new, "switched"
+        except (BranchSwitchError, ContinuationError, MapFailure, EvaluationFailure) as exc:
+            first = str(exc)
+        try:
+            _, d_new = bifurcation_directions(prob, sp.u, sp.tangent, method="orthogonal")
+            return d_new, "switched (orthogonal: the map has a kink here)"
+        except (BranchSwitchError, ContinuationError, MapFailure, EvaluationFailure) as exc:
+            return None, f"{first}; orthogonal: {exc}"
 
     def _accurate_map(self, pattern: str) -> PoincareMap:
         key = ("accurate", pattern)

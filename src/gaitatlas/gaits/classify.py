@@ -5,15 +5,19 @@ literature on its passive gaits). The rules, per footfall pattern:
 
 - symmetric-single-stance: running in place (speed 0), running (a flight
   phase), grounded running (no flight phase);
-- asymmetric-double-stance: hopping (in place) when both legs touch down and
-  lift off together, otherwise galloping in place / bipedal galloping
-  (leaping);
+- asymmetric-double-stance: hopping (in place) when both legs move together
+  — they touch down and lift off together *at the same angle* —, otherwise
+  galloping in place / bipedal galloping (leaping). On galloping in place the
+  legs land split (one in front, one behind: α_l = −α_r at the section), so
+  a leading and a trailing leg exist although their footfalls coincide;
 - symmetric-double-stance: hopping (in place) when the legs move together,
-  otherwise skipping (in place);
-- symmetric-single-double-stance: hopping in place on the in-place orbit;
-  with a flight phase 4-beat hopping (single-humped forces) or skipping
-  (double-humped); without flight walking, named by the humps of the
-  vertical GRF: triple-humped, double-humped, or level (one hump or flat).
+  otherwise skipping (in place) — the split in-place orbit is skipping in
+  place for the same reason;
+- symmetric-single-double-stance: hopping in place on the in-place orbit,
+  skipping in place on the split in-place orbits; with a flight phase 4-beat
+  hopping (single-humped forces) or skipping (double-humped); without flight
+  walking, named by the humps of the vertical GRF: triple-humped,
+  double-humped, or level (one hump or flat).
 
 ``swing_oscillations`` counts the swing leg's oscillations per swing phase:
 half the number of reversals of α̇ in swing, rounded up.
@@ -24,6 +28,8 @@ from __future__ import annotations
 import math
 
 IN_PLACE_SPEED = 1e-6
+#: legs whose section angles differ by more than this (rad) are split
+SPLIT_ANGLE = 1e-5
 
 
 def _union_covers(intervals, T, tol):
@@ -78,13 +84,26 @@ def swing_oscillations(reversals: dict[str, int] | None) -> int:
     return int(math.ceil(max(reversals.values()) / 2))
 
 
-def classify(pattern: str, metrics) -> str:
-    """The gait class of a gait with :class:`GaitMetrics` ``metrics``."""
+def legs_split(state) -> bool:
+    """True if both legs are in the section state and at different angles."""
+    if not state or "alpha_l" not in state or "alpha_r" not in state:
+        return False
+    return abs(state["alpha_l"] - state["alpha_r"]) > SPLIT_ANGLE
+
+
+def classify(pattern: str, metrics, state=None) -> str:
+    """The gait class of a gait with :class:`GaitMetrics` ``metrics``.
+
+    ``state`` (the section state as a mapping of keys to values) tells legs
+    that land together at the same angle (hopping) from legs that land
+    together split (galloping / skipping in place); without it only the
+    footfall timing counts.
+    """
     T = metrics.stride_time
     feet = metrics.footfalls
     in_place = abs(metrics.speed) < IN_PLACE_SPEED
     flight = has_flight(feet, T)
-    together = legs_together(feet, T)
+    together = legs_together(feet, T) and not (pattern != "symmetric-single-stance" and legs_split(state))
     humps = max(metrics.humps.values()) if metrics.humps else 0
     if pattern == "symmetric-single-stance":
         if in_place:
@@ -101,6 +120,8 @@ def classify(pattern: str, metrics) -> str:
     if pattern == "symmetric-single-double-stance":
         if together:
             return "hopping in place" if in_place else "hopping"
+        if in_place and flight:
+            return "skipping in place"
         if flight:
             return "skipping" if humps >= 2 else "4-beat hopping"
         if humps >= 3:
