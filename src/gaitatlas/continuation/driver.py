@@ -63,6 +63,11 @@ def continuation(
     return _Run(problem, algorithm, options).run(start)
 
 
+#: a branch whose last STALL_STEPS steps were all below STALL_FRACTION * ds_max ends
+STALL_STEPS = 10
+STALL_FRACTION = 1e-4
+
+
 class _Finish(Exception):
     def __init__(self, reason: StopReason, message: str, point: Optional[np.ndarray] = None):
         super().__init__(message)
@@ -81,6 +86,7 @@ class _Run:
         self.points: list[PointState] = []
         self.special: list[SpecialPoint] = []
         self.stats = {"rejected_steps": 0, "newton_failures": 0}
+        self._small_steps = 0
         self._n0 = (problem.n_residual, problem.n_jacobian)
 
     # -- set-up -----------------------------------------------------------
@@ -226,6 +232,20 @@ class _Run:
                 self.stats["rejected_steps"] += 1
                 h = self.alg.shrunk(h)
                 continue
+            # a branch that only creeps on (Newton converging slowly or the
+            # tangent turning fast at every step, where the map is nearly
+            # singular or not smooth) ends instead of spending its budget
+            if h < STALL_FRACTION * self.opts.ds_max:
+                self._small_steps += 1
+                if self._small_steps >= STALL_STEPS:
+                    raise _Finish(
+                        StopReason.MIN_STEP,
+                        f"stalled: {STALL_STEPS} steps in a row below {STALL_FRACTION:g} ds_max (last step "
+                        f"{h:.3e}, {iterations} Newton iterations, turn {angle:.3g} rad): the map is nearly "
+                        "singular or not smooth here",
+                    )
+            else:
+                self._small_steps = 0
             return u, t, J, iterations, angle, h
 
     def _limit_crossing(self, prev: PointState, u, t, J):

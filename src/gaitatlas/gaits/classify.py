@@ -14,10 +14,15 @@ literature on its passive gaits). The rules, per footfall pattern:
   otherwise skipping (in place) — the split in-place orbit is skipping in
   place for the same reason;
 - symmetric-single-double-stance: hopping in place on the in-place orbit,
-  skipping in place on the split in-place orbits; with a flight phase 4-beat
-  hopping (single-humped forces) or skipping (double-humped); without flight
-  walking, named by the humps of the vertical GRF: triple-humped,
-  double-humped, or level (one hump or flat).
+  skipping in place on the split in-place orbits; with a flight phase
+  4-beat hopping where the legs share most of their stance time (double
+  support at least as long as single support: near the in-place orbit the
+  legs land almost together) and skipping where single support dominates
+  (each leg lands twice in a row, the step-hop of human skipping); without
+  flight walking, named by the humps of the vertical GRF: triple-humped,
+  double-humped, or level (one hump or flat) — unless the single-humped
+  force rises above body weight at mid single support (the COM is at its
+  lowest there, it bounces instead of vaulting): grounded running.
 
 ``swing_oscillations`` counts the swing leg's oscillations per swing phase:
 half the number of reversals of α̇ in swing, rounded up.
@@ -27,9 +32,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 IN_PLACE_SPEED = 1e-6
 #: legs whose section angles differ by more than this (rad) are split
 SPLIT_ANGLE = 1e-5
+#: a single-humped walk whose force at mid single support exceeds body weight
+#: by more than this is grounded running
+GROUNDED_RUNNING_MARGIN = 0.15
 
 
 def _union_covers(intervals, T, tol):
@@ -78,6 +88,41 @@ def legs_together(footfalls, T, tol=1e-6) -> bool:
     return True
 
 
+def support_fractions(footfalls, T, samples: int = 20000) -> tuple[float, float, float]:
+    """Fractions of the stride with no, one and two or more legs in stance."""
+    t = (np.arange(samples) + 0.5) * (T / samples)
+    n = np.zeros(samples, dtype=int)
+    by_leg: dict[str, np.ndarray] = {}
+    for f in footfalls:
+        if f.liftoff >= f.touchdown:
+            inside = (t >= f.touchdown) & (t < f.liftoff)
+        else:
+            inside = (t >= f.touchdown) | (t < f.liftoff)
+        by_leg[f.leg] = by_leg.get(f.leg, np.zeros(samples, bool)) | inside
+    for mask in by_leg.values():
+        n += mask
+    return float(np.mean(n == 0)), float(np.mean(n == 1)), float(np.mean(n >= 2))
+
+
+def mid_single_support_force(metrics) -> float:
+    """Total vertical GRF (M g) at the middle of the longest single-support
+    interval; nan without single support. Above 1 the COM is at a minimum
+    there (ÿ = F − 1 > 0): a bouncing, running-like stance."""
+    if not metrics.vertical_grf:
+        return float("nan")
+    forces = np.array(list(metrics.vertical_grf.values()))
+    loaded = (forces > 1e-9).sum(axis=0) == 1
+    if not loaded.any():
+        return float("nan")
+    # longest run of single support on the (periodic) grid
+    idx = np.flatnonzero(loaded)
+    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+    if len(runs) > 1 and runs[0][0] == 0 and runs[-1][-1] == loaded.size - 1:
+        runs = [np.concatenate([runs[-1], runs[0]])] + runs[1:-1]
+    run = max(runs, key=len)
+    return float(forces[:, run[len(run) // 2]].sum())
+
+
 def swing_oscillations(reversals: dict[str, int] | None) -> int:
     if not reversals:
         return 0
@@ -123,10 +168,13 @@ def classify(pattern: str, metrics, state=None) -> str:
         if in_place and flight:
             return "skipping in place"
         if flight:
-            return "skipping" if humps >= 2 else "4-beat hopping"
+            _, single, double = support_fractions(feet, T)
+            return "4-beat hopping" if double >= single else "skipping"
         if humps >= 3:
             return "triple-humped walking"
         if humps == 2:
             return "double-humped walking"
+        if mid_single_support_force(metrics) > 1.0 + GROUNDED_RUNNING_MARGIN:
+            return "grounded running"
         return "level walking"
     return "unclassified"
