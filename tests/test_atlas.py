@@ -215,3 +215,54 @@ def test_event_counts_may_change_by_whole_phases_only():
     assert same_events_up_to_phases(skip, walk)          # a flight phase of r is born
     assert not same_events_up_to_phases(graze, walk)     # a lift-off without its landing
     assert not same_events_up_to_phases(event_counts(("liftoff_l", "fall")), walk)
+
+
+def test_single_double_stance_pattern_grows_walking_out_of_4_beat_hopping(tmp_path):
+    """MODELS.md B8: from bouncing in place the single/double-stance pattern
+    gives 4-beat hopping, which turns into walking as the speed grows; the
+    walking branch passes double-humped, level and triple-humped walking."""
+    a = explore(tmp_path / "walk.sqlite", "biped",
+                options=ExploreOptions(patterns=("symmetric-single-double-stance",), energy_max=1.2))
+    walks = []
+    for b in a.branches():
+        pts = a.points(b["id"])
+        seq = [p["gait_class"] for p in pts]
+        if "triple-humped walking" in seq:
+            walks.append((b, pts, seq))
+    assert len(walks) == 2  # forward and its mirror image, backward
+    speeds = sorted(np.median([p["speed"] for p in pts]) for _, pts, _ in walks)
+    assert speeds[0] < 0 < speeds[1]
+    for b, pts, seq in walks:
+        firsts = [seq.index(c) for c in ("4-beat hopping", "skipping", "double-humped walking",
+                                          "level walking", "triple-humped walking")]
+        assert firsts == sorted(firsts), seq
+        # walking has no flight phase and one stance per leg; 4-beat hopping two
+        walk = pts[seq.index("double-humped walking")]
+        assert len(walk["footfalls"]) == 2
+        assert len(pts[0]["footfalls"]) == 4
+        assert all(p["residual"] <= 1e-9 for p in pts)
+        # it starts at the split in-place branch point (legs land together, split)
+        start = [f for f in a.bifurcations() if f["id"] in b["from"]][0]
+        assert start["speed"] == pytest.approx(0.0, abs=1e-6)
+        assert start["state"]["alpha_l"] == pytest.approx(-start["state"]["alpha_r"], abs=1e-6)
+        assert abs(start["state"]["alpha_l"]) > 0.3
+        walking = [p for p in pts if p["gait_class"].endswith("walking")]
+        assert max(abs(p["speed"]) for p in walking) > 0.3
+    a.close()
+
+
+def test_split_in_place_orbits_are_galloping_and_skipping_in_place(hopping_atlas, tmp_path):
+    names = [b["name"] for b in hopping_atlas.branches()]
+    gallop = [n for n in names if n.startswith("galloping in place")]
+    assert len(gallop) >= 2, names
+    assert {n.split(", ")[1] for n in gallop} == {"left leg in front", "right leg in front"}
+    a = explore(tmp_path / "skip.sqlite", "biped",
+                options=ExploreOptions(patterns=("symmetric-double-stance",), energy_max=1.2))
+    skip = [b for b in a.branches() if b["name"].startswith("skipping in place")]
+    assert len(skip) == 2
+    for b in skip:
+        for p in a.points(b["id"])[1:]:
+            assert abs(p["speed"]) < 1e-6
+            assert abs(p["state"]["alpha_l"] + p["state"]["alpha_r"]) < 1e-6  # split legs
+            assert abs(p["state"]["alpha_l"]) > 1e-5
+    a.close()

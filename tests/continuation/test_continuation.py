@@ -564,3 +564,22 @@ def test_fd_jacobian_matches_analytic():
         u = rng.normal(size=4)
         exact = np.cos(A @ u)[:, None] * A + np.hstack([np.diag(3 * u[:3] ** 2), np.zeros((3, 1))])
         np.testing.assert_allclose(fd_jacobian(f, u), exact, atol=1e-9)
+
+
+def test_branch_that_only_creeps_on_ends_as_stalled():
+    """A Jacobian twice too steep in x makes every correction slow (never
+    'easy'), so a step that starts tiny never grows: the branch ends after
+    STALL_STEPS steps instead of spending its point budget of 500; with the
+    true Jacobian the same start traces the whole circle."""
+    from gaitatlas.continuation.driver import STALL_STEPS
+
+    opts = ContinuationOptions(ds=1e-6, ds_min=1e-8, ds_max=0.5, max_points=500, newton_max_iter=60,
+                               newton_tol=1e-13)
+    bad = circle(jacobian=lambda u: np.array([[4 * u[0], 2 * u[1]]]))
+    branch = continuation(bad, Palc(), opts)
+    assert branch.stop_reason is StopReason.MIN_STEP
+    assert branch.stop_message.startswith("stalled")
+    assert len(branch.points) == STALL_STEPS
+    np.testing.assert_allclose(np.linalg.norm(branch.points, axis=1), 1.0, atol=1e-12)
+    good = continuation(circle(), Palc(), opts)
+    assert good.stop_reason is StopReason.CLOSED_LOOP

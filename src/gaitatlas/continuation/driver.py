@@ -63,7 +63,8 @@ def continuation(
     return _Run(problem, algorithm, options).run(start)
 
 
-#: a branch whose last STALL_STEPS steps were all below STALL_FRACTION * ds_max ends
+#: a branch whose last STALL_STEPS steps were all below STALL_FRACTION * ds_max,
+#: none larger than the one before, ends
 STALL_STEPS = 10
 STALL_FRACTION = 1e-4
 
@@ -87,6 +88,7 @@ class _Run:
         self.special: list[SpecialPoint] = []
         self.stats = {"rejected_steps": 0, "newton_failures": 0}
         self._small_steps = 0
+        self._last_h = math.inf
         self._n0 = (problem.n_residual, problem.n_jacobian)
 
     # -- set-up -----------------------------------------------------------
@@ -235,17 +237,18 @@ class _Run:
             # a branch that only creeps on (Newton converging slowly or the
             # tangent turning fast at every step, where the map is nearly
             # singular or not smooth) ends instead of spending its budget
-            if h < STALL_FRACTION * self.opts.ds_max:
+            if h < STALL_FRACTION * self.opts.ds_max and h <= self._last_h:
                 self._small_steps += 1
                 if self._small_steps >= STALL_STEPS:
                     raise _Finish(
                         StopReason.MIN_STEP,
                         f"stalled: {STALL_STEPS} steps in a row below {STALL_FRACTION:g} ds_max (last step "
-                        f"{h:.3e}, {iterations} Newton iterations, turn {angle:.3g} rad): the map is nearly "
+                        f"{h:.3e}, {iterations} Newton iterations, turn {angle:.3g} rad): the problem is nearly "
                         "singular or not smooth here",
                     )
             else:
                 self._small_steps = 0
+            self._last_h = h
             return u, t, J, iterations, angle, h
 
     def _limit_crossing(self, prev: PointState, u, t, J):

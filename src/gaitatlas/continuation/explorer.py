@@ -42,6 +42,19 @@ from .switching import BranchSwitchError, bifurcation_directions
 BRANCH_POINT_SV = 1e-4
 # every stored point satisfies the full periodicity equations P(z) = z to this
 MAX_RESIDUAL = 1e-9
+# bifurcations are located and their multipliers computed with maps at
+# rtol = atol = 1e-12 and central differences of this relative step (the
+# integration error is smooth in the state, so it hardly reaches the
+# differences; a larger step straddles the kinks of nearby event changes:
+# 1e-5 gave 6e-6 instead of 2e-10 on the in-place branch points)
+ACCURATE_FD_STEP = 1e-6
+
+
+def extra_multiplier_distance(J: np.ndarray) -> float:
+    """|μ − 1| of the multiplier second closest to +1 (the first is the
+    family's trivial one): the extra multiplier of a branch point."""
+    d = np.sort(np.abs(np.linalg.eigvals(J) - 1.0))
+    return float(d[1]) if d.size > 1 else float("inf")
 
 
 @dataclass(frozen=True)
@@ -228,7 +241,7 @@ class Explorer:
                 kind = "branch_point" if c.multiplier == 1 else "period_doubling"
                 v = np.array([c.eigenvector.get(k, 0.0) for k in pmap.keys])
                 e = pmap.energy(z)
-                J, _ = self._accurate_map(pattern).jacobian(z, self.opt.fd_step)
+                J, _ = self._accurate_map(pattern).jacobian(z, ACCURATE_FD_STEP)
                 sv = np.linalg.svd(J - np.eye(J.shape[0]) if kind == "branch_point"
                                    else J + np.eye(J.shape[0]), compute_uv=False)
                 mu = np.linalg.eigvals(J)
@@ -343,7 +356,7 @@ class Explorer:
                     u_bp, sigma2 = self._refine_branch_point(ctx, prob, sp)
                     if np.isfinite(sigma2):
                         sp.u[:] = u_bp
-                        J, _ = self._accurate_map(pattern).jacobian(sp.u, self.opt.fd_step)
+                        J, _ = self._accurate_map(pattern).jacobian(sp.u, ACCURATE_FD_STEP)
                         mu = np.linalg.eigvals(J)
                         e, v = pmap.energy(sp.u), fam.speed(sp.u)
                 else:
@@ -403,56 +416,143 @@ class Explorer:
         return self.ctx[key]
 
     def second_singular_value(self, pattern: str, u) -> float:
-        """σ₂(J − I) with the monodromy at rtol = atol = 1e-12 (entries to ~1e-7)."""
+        """σ₂(J − I) with the monodromy at rtol = atol = 1e-12, step ACCURATE_FD_STEP."""
         P = self._accurate_map(pattern)
-        J, _ = P.jacobian(np.asarray(u, float), self.opt.fd_step)
+        J, _ = P.jacobian(np.asarray(u, float), ACCURATE_FD_STEP)
         return float(np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)[-2])
 
-    def _refine_branch_point(self, ctx, prob, sp):
-        """The branch point where J − I has its second null direction.
+    def _accurate_family(self, pattern: str) -> GaitFamily:
+        key = ("accurate family", pattern)
+        if key not in self.ctx:
+            self.ctx[key] = GaitFamily(self._accurate_map(pattern), ACCURATE_FD_STEP)
+        return self.ctx[key]
 
-        The bordered determinant locates the branch point only as well as the
-        finite-difference Jacobian allows; here σ₂(J − I), computed with
-        tightly integrated maps, is minimised along the branch (points
-        corrected onto it at pseudo-arclength s from the located point).
-        Returns (point, σ₂ there); σ₂ = nan if the search failed.
+    def _refine_branch_point(self, ctx, prob, sp):
+        """The branch point, located with tightly integrated maps.
+
+        The continuation detects a branch point by a sign change of the
+        bordered determinant of its finite-difference Jacobian at the default
+        tolerances, which places it only roughly: on the split in-place
+        branches the extra multiplier moves by 0.02 per 0.001 of arclength.
+        Here the branch near the detected point is corrected with maps at
+        rtol = atol = 1e-12 and two estimates are made: (1) the root, by
+        Brent's method, of τ(s) = det[[J − I, ∇E], [tᵀ, 0]] (zero exactly
+        where a second multiplier reaches +1; the energy gradient spans what
+        the range of J − I misses on the branch, so τ is smooth in s), its
+        sign change searched within ±0.002 and then ±4 seed amplitudes of
+        pseudo-arclength; (2) the minimum of σ₂(J − I). The one whose extra
+        multiplier is closer to +1 is kept. Returns (point, σ₂ there); σ₂ =
+        nan if both searches failed.
         """
-        from scipy.optimize import minimize_scalar
+        from scipy.optimize import brentq, minimize_scalar
 
         from .corrector import NewtonFailure, newton_correct
 
         pattern = ctx.pmap.pattern.name
+        afam = self._accurate_family(pattern)
+        aprob = afam.problem(sp.u)
         t = sp.tangent / np.linalg.norm(sp.tangent)
-        cache = {}
+        cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        failures = (NewtonFailure, MapFailure, EvaluationFailure, ContinuationError, np.linalg.LinAlgError)
 
-        def f(sg):
+        def point(sg):
+            sg = float(sg)
+            if sg not in cache:
+                u, _ = newton_correct(aprob, sp.u + sg * t, t, sp.u, sg, 5e-11, 30)
+                cache[sg] = (u, afam.monodromy(u))
+            return cache[sg]
+
+        def tau_at(u):
+            J = afam.monodromy(u)
+            m = J.shape[0]
+            A = np.zeros((m + 1, m + 1))
+            A[:m, :m] = J - np.eye(m)
+            A[:m, m] = afam.energy_gradient(u)
+            A[m, :m] = t
+            return float(np.linalg.det(A)), J
+
+        candidates = []
+        # Points corrected right at a branch point are ill-determined along
+        # the new branch (the bordered Jacobian is singular there), so the
+        # branch is sampled at regular points 1/4 … 1 width away on both
+        # sides and interpolated; τ's root is sought on the interpolant.
+        for width in (0.002, 4.0 * self.opt.seed_amplitude):
+            ss = np.concatenate([-width * np.linspace(1.0, 0.25, 4), width * np.linspace(0.25, 1.0, 4)])
             try:
-                u, _ = newton_correct(prob, sp.u + sg * t, t, sp.u, sg, 5e-10, 15)
-                val = self.second_singular_value(pattern, u)
-            except (NewtonFailure, MapFailure, Exception):  # noqa: BLE001
-                return 1.0
-            cache[sg] = (u, val)
-            return val
+                us = np.array([point(x)[0] for x in ss])
+            except failures:
+                continue
+            coef = np.polynomial.polynomial.polyfit(ss, us, len(ss) - 1)
 
-        try:
-            width = 4.0 * self.opt.seed_amplitude
-            res = minimize_scalar(f, bounds=(-width, width), method="bounded",
-                                  options={"xatol": 1e-9, "maxiter": 60})
-            f(0.0)
-            best = min(cache.values(), key=lambda uv: uv[1])
-            return best[0], best[1]
-        except Exception:  # noqa: BLE001
+            def u_of(x, coef=coef):
+                return np.polynomial.polynomial.polyval(x, coef)
+
+            def tau_s(x):
+                return tau_at(u_of(x))[0]
+
+            grid = np.linspace(-width, width, 9)
+            try:
+                vals = [(float(x), tau_s(x)) for x in grid]
+            except failures:
+                continue
+            brackets = [(a, b) for (a, fa), (b, fb) in zip(vals[:-1], vals[1:]) if fa * fb < 0]
+            if not brackets:
+                continue
+            a, b = min(brackets, key=lambda ab: min(abs(ab[0]), abs(ab[1])))
+            try:
+                root = brentq(tau_s, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=100)
+                u = u_of(root)
+                if float(np.max(np.abs(afam.G(u)))) <= MAX_RESIDUAL:
+                    candidates.append((u, tau_at(u)[1]))
+                    break
+            except failures + (ValueError, RuntimeError):
+                continue
+
+        if not candidates or extra_multiplier_distance(candidates[0][1]) > 1e-6:
+            found = {}
+
+            def f(sg):
+                try:
+                    u, J = point(sg)
+                except failures:
+                    return 1.0
+                val = float(np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)[-2])
+                found[sg] = (u, J)
+                return val
+
+            try:
+                width = 4.0 * self.opt.seed_amplitude
+                minimize_scalar(f, bounds=(-width, width), method="bounded", options={"xatol": 1e-10, "maxiter": 80})
+                f(0.0)
+                candidates += list(found.values())
+            except (ValueError, RuntimeError):
+                pass
+        if not candidates:
             return sp.u, float("nan")
+        u, J = min(candidates, key=lambda uJ: extra_multiplier_distance(uJ[1]))
+        return u, float(np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)[-2])
 
     @staticmethod
     def _branch_name(recs: list[PointRecord]) -> str:
+        """The gait classes along the branch in the order they appear (a
+        branch may pass several: 4-beat hopping → skipping → walking), its
+        direction and the swing oscillations of its main class."""
         classes: dict[str, int] = {}
+        order: list[str] = []
         for r in recs:
+            if r.gait_class not in classes:
+                order.append(r.gait_class)
             classes[r.gait_class] = classes.get(r.gait_class, 0) + 1
         main = max(classes, key=classes.get)
         osc = sorted({r.swing_oscillations for r in recs if r.gait_class == main})
-        direction = "forward" if np.median([r.speed for r in recs]) >= 0 else "backward"
-        label = f"{main}, {direction}"
+        if main.endswith("in place"):
+            # mirror images of an in-place branch differ in which leg leads
+            split = [r.state.get("alpha_l", 0.0) - r.state.get("alpha_r", 0.0) for r in recs]
+            med = float(np.median(split))
+            direction = ("left leg in front" if med > 0 else "right leg in front") if abs(med) > 1e-9 else ""
+        else:
+            direction = "forward" if np.median([r.speed for r in recs]) >= 0 else "backward"
+        label = ", ".join(x for x in (" → ".join(order), direction) if x)
         if osc and main not in ("hopping in place", "running in place"):
             label += f", {osc[len(osc) // 2]} swing osc."
         return label
