@@ -476,7 +476,7 @@ class Explorer:
         # the new branch (the bordered Jacobian is singular there), so the
         # branch is sampled at regular points 1/4 … 1 width away on both
         # sides and interpolated; τ's root is sought on the interpolant.
-        for width in (0.002, 4.0 * self.opt.seed_amplitude):
+        for width in (0.0005, 0.002, 4.0 * self.opt.seed_amplitude):
             ss = np.concatenate([-width * np.linspace(1.0, 0.25, 4), width * np.linspace(0.25, 1.0, 4)])
             try:
                 us = np.array([point(x)[0] for x in ss])

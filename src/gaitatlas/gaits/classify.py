@@ -14,11 +14,13 @@ literature on its passive gaits). The rules, per footfall pattern:
   otherwise skipping (in place) — the split in-place orbit is skipping in
   place for the same reason;
 - symmetric-single-double-stance: hopping in place on the in-place orbit,
-  skipping in place on the split in-place orbits; with a flight phase
-  4-beat hopping where the legs share most of their stance time (double
-  support at least as long as single support: near the in-place orbit the
-  legs land almost together) and skipping where single support dominates
-  (each leg lands twice in a row, the step-hop of human skipping); without
+  skipping in place on the split in-place orbits; with a flight phase and
+  two contacts of each leg per stride 4-beat hopping where the legs share
+  most of their stance time (double support at least as long as single
+  support: near the in-place orbit the legs land almost together) and
+  skipping where single support dominates (each leg lands twice in a row,
+  the step-hop of human skipping); with a flight phase and one contact per
+  leg running (each touch-down overlaps the other leg's push-off); without
   flight walking, named by the humps of the vertical GRF: triple-humped,
   double-humped, or level (one hump or flat) — unless the single-humped
   force rises above body weight at mid single support (the COM is at its
@@ -167,9 +169,12 @@ def classify(pattern: str, metrics, state=None) -> str:
             return "hopping in place" if in_place else "hopping"
         if in_place and flight:
             return "skipping in place"
-        if flight:
+        contacts = max(sum(1 for f in feet if f.leg == leg) for leg in {f.leg for f in feet}) if feet else 0
+        if flight and contacts >= 2:
             _, single, double = support_fractions(feet, T)
             return "4-beat hopping" if double >= single else "skipping"
+        if flight:  # one contact per leg, overlapping at the touch-downs
+            return "running"
         if humps >= 3:
             return "triple-humped walking"
         if humps == 2:
