@@ -23,8 +23,10 @@ literature on its passive gaits). The rules, per footfall pattern:
   leg running (each touch-down overlaps the other leg's push-off); without
   flight walking, named by the humps of the vertical GRF: triple-humped,
   double-humped, or level (one hump or flat) — unless the single-humped
-  force rises above body weight at mid single support (the COM is at its
-  lowest there, it bounces instead of vaulting): grounded running.
+  force rises more than 15 % above body weight at mid single support (the
+  COM is at its lowest there, it bounces instead of vaulting): grounded
+  running. (A level walk between double- and triple-humped walking passes
+  1.1 there, hence the margin.)
 
 ``swing_oscillations`` counts the swing leg's oscillations per swing phase:
 half the number of reversals of α̇ in swing, rounded up.
