@@ -22,7 +22,8 @@ def test_demo_writes_atlas_report_and_figures(tmp_path):
     assert (out / "atlas.html").stat().st_size < 20e6 and "<html" in html.lower()
     pngs = sorted(f.name for f in (out / "figures").glob("*.png"))
     for name in ("atlas-3d", "running-footfall", "hopping-frames", "skipping-footfall",
-                 "galloping-footfall", "walking-footfall", "walking-slip-footfall"):
+                 "galloping-footfall", "walking-footfall", "walking-triple-footfall",
+                 "walking-slip-footfall"):
         assert f"{name}.png" in pngs
     assert str(out / "atlas.html") in p.stdout
     assert not (out / "atlas.sqlite.partial").exists()

@@ -40,6 +40,8 @@ The database runs in WAL mode.
 from __future__ import annotations
 
 import json
+
+import numpy as np
 import os
 import sqlite3
 from dataclasses import dataclass
@@ -72,6 +74,18 @@ CREATE TABLE IF NOT EXISTS tasks(
     seed TEXT NOT NULL, tangent TEXT NOT NULL, status TEXT NOT NULL,
     branch_id INTEGER, note TEXT);
 """
+
+
+def _extra_multiplier(multipliers, kind):
+    """|μ − 1| of the multiplier second closest to +1 at a branch point (the
+    closest is the family's trivial one), |μ + 1| of the one closest to −1 at a
+    period doubling; None for other kinds."""
+    mu = np.array([complex(*m) for m in multipliers])
+    if mu.size < 2 or kind not in ("branch_point", "nonsmooth", "period_doubling"):
+        return None
+    if kind == "period_doubling":
+        return float(np.min(np.abs(mu + 1.0)))
+    return float(np.sort(np.abs(mu - 1.0))[1])
 
 
 class AtlasError(ValueError):
@@ -247,6 +261,7 @@ class Atlas:
                 "eigenvectors": json.loads(r["eigenvectors"] or "[]"),
                 "multipliers": json.loads(r["multipliers"] or "[]"),
                 "singular_value": r["singular_value"],
+                "extra_multiplier": _extra_multiplier(json.loads(r["multipliers"] or "[]"), r["kind"]),
             })
         return out
 

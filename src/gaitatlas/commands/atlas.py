@@ -134,12 +134,14 @@ def bifurcations(file: Path = typer.Argument(..., help="atlas file"),
             bs = a.bifurcations()
         if as_json:
             print_json([{k: b[k] for k in ("id", "kind", "pattern", "branches", "state", "energy",
-                                           "speed", "eigenvectors", "multipliers")} for b in bs])
+                                           "speed", "eigenvectors", "multipliers", "singular_value",
+                                           "extra_multiplier")} for b in bs])
         else:
             for b in bs:
                 st = ", ".join(f"{k}={v:+.4f}" for k, v in b["state"].items())
+                extra = "" if b["extra_multiplier"] is None else f"  |mu-{'(-1)' if b['kind'] == 'period_doubling' else '1'}|={b['extra_multiplier']:.1e}"
                 typer.echo(f"{b['id']:4d} {b['kind']:16s} branches {b['branches']}  E={b['energy']:.4f} "
-                           f"v={b['speed']:+.4f}  ({st})")
+                           f"v={b['speed']:+.4f}{extra}  ({st})")
 
     run(go)
 

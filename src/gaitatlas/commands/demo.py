@@ -6,8 +6,8 @@ figures, and prints where they are:
 - ``OUT/atlas.sqlite``   the atlas (default exploration, MODELS.md §2)
 - ``OUT/atlas.html``     the interactive atlas page (opens from disk)
 - ``OUT/figures/*.png``  the bifurcation diagram and, for one running,
-  hopping, skipping and galloping gait of the atlas, a walk of the biped and
-  the SLIP walk, the footfall/GRF figure and a key-frame strip
+  hopping, skipping, galloping, double- and triple-humped walking gait of
+  the atlas and the SLIP walk, the footfall/GRF figure and a key-frame strip
 """
 
 from __future__ import annotations
@@ -26,12 +26,11 @@ ATLAS_GAITS = (
     ("hopping", "hopping", "asymmetric-double-stance"),
     ("skipping", "skipping", "symmetric-double-stance"),
     ("galloping", "bipedal galloping (leaping)", "asymmetric-double-stance"),
+    ("walking", "double-humped walking", "symmetric-single-double-stance"),
+    ("walking-triple", "triple-humped walking", "symmetric-single-double-stance"),
 )
 
 
-# a double-humped walk of the biped (k_leg = 20, ω_swing = √5: speed 0.294), the
-# section state of a fit to the shipped human walking data
-BIPED_WALK = {"xd": 0.3284, "yd": -0.0587, "alpha_l": -0.2183, "alpha_r": 0.3814}
 
 
 def register(app: typer.Typer) -> None:
@@ -127,13 +126,9 @@ def demo(
                     path = figs / f"{fname}-{kind}.png"
                     save_figure(fn(g), path)
                     written.append(path)
-        # walking: a double-humped walk of the swing-leg biped (not yet reached by the
-        # explorer) and the SLIP walk for comparison
-        walks = [("walking", find_gait("biped", "symmetric-single-double-stance", BIPED_WALK,
-                                       fix="xd", params=params))]
+        # the classic SLIP walk for comparison with the swing-leg biped's walks
         pattern, state, sparams = SLIP_GAITS["walk"]
-        walks.append(("walking-slip", find_gait("biped_slip", pattern, state, fix="xd",
-                                                params=sparams)))
+        walks = [("walking-slip", find_gait("biped_slip", pattern, state, fix="xd", params=sparams))]
         for fname, walk in walks:
             for kind, fn in (("footfall", footfall_figure), ("frames", keyframes_figure)):
                 path = figs / f"{fname}-{kind}.png"

@@ -1,0 +1,58 @@
+"""Write docs/results/biped-atlas.md from an atlas made by ``gaitatlas demo``.
+
+Run: ``.venv/bin/python docs/results/biped_atlas.py out/atlas.sqlite > docs/results/biped-atlas.md``
+"""
+
+from __future__ import annotations
+
+import datetime
+import sys
+from collections import Counter
+
+from gaitatlas.atlas import Atlas
+
+
+def main(path: str) -> None:
+    with Atlas.open(path) as a:
+        s = a.summary()
+        branches = a.branches()
+        bifs = a.bifurcations()
+        stops = dict(a.conn.execute("SELECT id, stop_reason FROM branches"))
+    print(f"# The default biped atlas (k_leg = 20, ω_swing = √5), {datetime.date.today()}\n")
+    print("Made by `gaitatlas demo` (the default exploration: all four footfall patterns, energy ≤ 3)")
+    print("and listed by `docs/results/biped_atlas.py out/atlas.sqlite` (the same data as")
+    print("`gaitatlas atlas branches|bifurcations out/atlas.sqlite`, in compact form). Speeds in")
+    print("√(g l0), energies in M g l0. For a branch point |μ−1| is the distance of the extra")
+    print("multiplier from +1 and σ₂ the second singular value of J − I (monodromy by central")
+    print("differences, step 1e-6, of maps at rtol = atol = 1e-12); for a period doubling |μ+1|.")
+    print("Figures: `docs/img/demo/`.\n")
+    print(f"{s['branches']} branches, {s['points']} points, {s['bifurcations']} bifurcations "
+          f"{dict(sorted(s['bifurcations_by_kind'].items()))}; points per gait class "
+          f"{dict(sorted(s['gait_classes'].items()))}.\n")
+    print("## Branches\n")
+    print("```")
+    for b in branches:
+        print(f"B{b['id']} {b['pattern']} | {b['name']} | {b['points']} pts | "
+              f"v {b['speed_range'][0]:+.3f}..{b['speed_range'][1]:+.3f} | "
+              f"E {b['energy_range'][0]:.3f}..{b['energy_range'][1]:.3f} | from {b['from']} | "
+              f"end: {stops[b['id']][:110]}")
+    print("```\n")
+    print("## Branch points, period doublings, folds, non-smooth points\n")
+    print("```")
+    kinds = Counter()
+    for f in bifs:
+        kinds[f["kind"]] += 1
+        st = ", ".join(f"{k}={v:+.4f}" for k, v in f["state"].items())
+        extra = ""
+        if f["extra_multiplier"] is not None:
+            sym = "|μ+1|" if f["kind"] == "period_doubling" else "|μ−1|"
+            extra = f" {sym}={f['extra_multiplier']:.1e}"
+        if f["kind"] in ("branch_point", "nonsmooth") and f["singular_value"] is not None:
+            extra += f" σ₂={f['singular_value']:.1e}"
+        print(f"F{f['id']} {f['kind']} {f['pattern']} branches {f['branches']} "
+              f"E={f['energy']:.4f} v={f['speed']:+.4f}{extra} ({st})")
+    print("```")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "out/atlas.sqlite")
