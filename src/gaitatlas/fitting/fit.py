@@ -55,6 +55,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from gaitatlas.gaits.nearest import _projection, find_nearest
+from gaitatlas.gaits.periodicity import periodicity_system
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.units import G, horse_leg_length, stride_to_si
@@ -419,29 +420,12 @@ class FitProblem:
         if key in self._con_cache:
             return self._con_cache[key]
         z, p = self.split(u)
-        pm = self.pmap
-        pm.p = p
-        out = (None, None)
         try:
-            J, pz = pm.jacobian(z, 1e-6)
-            r = pz - z
-            A = np.zeros((z.size, self.n))
-            A[:, :len(self.si)] = (J - np.eye(z.size))[:, self.si]
-            for col, idx in enumerate(self.pi, start=len(self.si)):
-                h = 1e-6 * max(1.0, float(np.max(np.abs(p[idx]))))
-                pp, pmn = p.copy(), p.copy()
-                pp[idx] += h
-                pmn[idx] -= h
-                pm.p = pp
-                fp = pm.image(z)
-                pm.p = pmn
-                fm = pm.image(z)
-                A[:, col] = (fp - fm) / (2 * h)
-            out = (r, A)
+            r, A = periodicity_system(self.pmap, z, p, self.si, self.pi, 1e-6)
+            # the phase offset, if fitted, does not enter the periodicity equations
+            out = (r, np.hstack([A, np.zeros((A.shape[0], self.n - A.shape[1]))]))
         except (MapFailure, ParameterError):
-            pass
-        finally:
-            pm.p = p
+            out = (None, None)
         if len(self._con_cache) > 256:
             self._con_cache.clear()
         self._con_cache[key] = out

@@ -52,6 +52,7 @@ from gaitatlas.hybrid.model import ParameterError
 
 from .gait import Gait
 from .periodic import PeriodicSolution
+from .periodicity import periodicity_system
 from .poincare import MapFailure, PoincareMap
 
 DEFAULT_BOX = 0.005
@@ -115,33 +116,10 @@ class _Problem:
         if key in self._cache:
             return self._cache[key]
         z, p = self.split(u)
-        pm = self.pmap
-        pm.p = p
         try:
-            J, pz = pm.jacobian(z, self.fd_step)
+            out = periodicity_system(self.pmap, z, p, self.si, self.pi, self.fd_step)
         except (MapFailure, ParameterError):
             out = (None, None)
-        else:
-            r = pz - z
-            A = np.zeros((z.size, len(self.si) + len(self.pi)))
-            A[:, :len(self.si)] = (J - np.eye(z.size))[:, self.si]
-            ok = True
-            for col, idx in enumerate(self.pi, start=len(self.si)):
-                h = self.fd_step * max(1.0, float(np.max(np.abs(p[idx]))))
-                pp, pmn = p.copy(), p.copy()
-                pp[idx] += h
-                pmn[idx] -= h
-                try:
-                    pm.p = pp
-                    fp = pm.image(z)
-                    pm.p = pmn
-                    fm = pm.image(z)
-                except (MapFailure, ParameterError):
-                    ok = False
-                    break
-                A[:, col] = (fp - fm) / (2 * h)
-            pm.p = p
-            out = (r, A) if ok else (None, None)
         if len(self._cache) > 64:
             self._cache.clear()
         self._cache[key] = out
