@@ -28,7 +28,7 @@ from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.scan import scan_in_place
 from gaitatlas.hybrid.model import ParameterError
 
-from .branch import Seed
+from .branch import Seed, StopReason
 from .driver import continuation
 from .gaits import GaitFamily
 from .options import ContinuationOptions
@@ -304,6 +304,8 @@ class Explorer:
         stop_reason = br.reason
         if stop_reason == "step size below minimum" and fam.last_failure:
             stop_reason = f"{stop_reason} ({fam.last_failure})"
+        if br.stop_reason is StopReason.MIN_STEP and len(br.points):
+            stop_reason += self._event_change_near(fam, br.points[-1])
         kept = 0
         for k, u in enumerate(br.points):
             r = self._record(ctx, u)
@@ -383,6 +385,32 @@ class Explorer:
                                             t_new, note=note)
             self.atlas.finish_task(task["id"], "done", bid, "")
         self._report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
+
+    def _event_change_near(self, fam: GaitFamily, z: np.ndarray) -> str:
+        """Why Newton may fail next to ``z``: the footfall events of the maps
+        a central-difference step away, where they differ from those at
+        ``z`` (the map jumps or kinks there, e.g. a swing foot's graze that
+        becomes a touch-down); '' if they are all the same."""
+        def events(x):
+            return tuple(n for _, n in fam.evaluate(x).events)
+
+        try:
+            ref = events(z)
+        except EvaluationFailure:
+            return ""
+        for j, key in enumerate(fam.pmap.keys):
+            for sign in (1.0, -1.0):
+                x = np.array(z, float)
+                x[j] += sign * fam.fd_step * max(1.0, abs(x[j]))
+                try:
+                    ev = events(x)
+                except EvaluationFailure as exc:
+                    return f"; {key} {'+' if sign > 0 else '-'}{fam.fd_step:g} from the last point the map fails ({exc})"
+                if ev != ref:
+                    return (f"; the events change within {fam.fd_step:g} of the last point "
+                            f"({key} {'+' if sign > 0 else '-'}: {' '.join(ref)} -> {' '.join(ev)}): "
+                            "the map is not smooth there")
+        return ""
 
     @staticmethod
     def _switch_direction(prob, sp):
