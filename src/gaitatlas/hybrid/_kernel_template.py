@@ -79,6 +79,23 @@ from gaitatlas.hybrid.no_section import (  # noqa: F401
 )
 # --- END MODEL IMPORTS ---
 
+
+def _inline(fn):
+    """The model function ``fn`` recompiled to be inlined (at numba IR
+    level) where the engine calls it: LLVM does not inline a model's
+    right-hand side on its own (too large for its threshold at 13 call
+    sites), and a call passes each array as a struct of ~7 machine words.
+    Inlining changes no arithmetic (no fast-math): results are bitwise
+    the same."""
+    return njit(inline="always", error_model="numpy", _nrt=False)(
+        getattr(fn, "py_func", fn))
+
+
+# inlined copies for the hot paths (stages, dense output, event sampling);
+# the other call sites keep the plain calls, which keeps compile time down
+_rhs_inl = _inline(rhs)
+_events_inl = _inline(events)
+
 N_STAGES = 12
 A = np.ascontiguousarray(_dc.A[:N_STAGES, :N_STAGES])
 B = np.ascontiguousarray(_dc.B)
@@ -113,33 +130,33 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
         K[0, i] = f[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.05260015195876773 * K[0, i])
-    rhs(t + 0.05260015195876773 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.05260015195876773 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[1, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.0197250569845379 * K[0, i] +
                                0.0591751709536137 * K[1, i])
-    rhs(t + 0.0789002279381516 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.0789002279381516 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[2, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.02958758547680685 * K[0, i] +
                                0.08876275643042054 * K[2, i])
-    rhs(t + 0.1183503419072274 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.1183503419072274 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[3, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.2413651341592667 * K[0, i] +
                                -0.8845494793282861 * K[2, i] +
                                0.924834003261792 * K[3, i])
-    rhs(t + 0.2816496580927726 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.2816496580927726 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[4, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.037037037037037035 * K[0, i] +
                                0.17082860872947386 * K[3, i] +
                                0.12546768756682242 * K[4, i])
-    rhs(t + 0.3333333333333333 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.3333333333333333 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[5, i] = kbuf[i]
     for i in range(N_STATE):
@@ -147,7 +164,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                0.17025221101954405 * K[3, i] +
                                0.06021653898045596 * K[4, i] +
                                -0.017578125 * K[5, i])
-    rhs(t + 0.25 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.25 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[6, i] = kbuf[i]
     for i in range(N_STATE):
@@ -156,7 +173,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                0.10726203044637328 * K[4, i] +
                                -0.015319437748624402 * K[5, i] +
                                0.008273789163814023 * K[6, i])
-    rhs(t + 0.3076923076923077 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.3076923076923077 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[7, i] = kbuf[i]
     for i in range(N_STATE):
@@ -166,7 +183,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                27.59209969944671 * K[5, i] +
                                20.154067550477894 * K[6, i] +
                                -43.48988418106996 * K[7, i])
-    rhs(t + 0.6512820512820513 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.6512820512820513 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[8, i] = kbuf[i]
     for i in range(N_STATE):
@@ -177,7 +194,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                15.279233632882423 * K[6, i] +
                                -33.28821096898486 * K[7, i] +
                                -0.020331201708508627 * K[8, i])
-    rhs(t + 0.6 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.6 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[9, i] = kbuf[i]
     for i in range(N_STATE):
@@ -189,7 +206,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                22.739487099350505 * K[7, i] +
                                2.4936055526796523 * K[8, i] +
                                -3.0467644718982196 * K[9, i])
-    rhs(t + 0.8571428571428571 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.8571428571428571 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[10, i] = kbuf[i]
     for i in range(N_STATE):
@@ -202,7 +219,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                -8.87285693353063 * K[8, i] +
                                12.360567175794303 * K[9, i] +
                                0.6433927460157636 * K[10, i])
-    rhs(t + 1.0 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 1.0 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[11, i] = kbuf[i]
     for i in range(N_STATE):
@@ -214,7 +231,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                -0.1521609496625161 * K[9, i] +
                                0.20136540080403034 * K[10, i] +
                                0.04471061572777259 * K[11, i])
-    rhs(t + h, y_new, z, p, f_new)
+    _rhs_inl(t + h, y_new, z, p, f_new)
     for i in range(N_STATE):
         K[12, i] = f_new[i]
 
@@ -269,7 +286,7 @@ def _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp, kbuf):
                 ha = h * a
                 for i in range(n):
                     ytmp[i] += ha * K[j, i]
-        rhs(t + C_EXTRA[s] * h, ytmp, z, p, kbuf)
+        _rhs_inl(t + C_EXTRA[s] * h, ytmp, z, p, kbuf)
         for i in range(n):
             K[row, i] = kbuf[i]
     for i in range(n):
@@ -344,7 +361,7 @@ def _dense_eval(F, y_old, theta, out):
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _signed_event(k, theta, F, y_old, t, h, z, p, ybuf, gbuf, d):
     _dense_eval(F, y_old, theta, ybuf)
-    events(t + theta * h, ybuf, z, p, gbuf)
+    _events_inl(t + theta * h, ybuf, z, p, gbuf)
     return d * gbuf[k]
 
 
@@ -769,7 +786,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         t_new = t + h
 
         # --- event detection on the dense output -------------------------
-        events(t_new, y_new, z, p, g_new)
+        _events_inl(t_new, y_new, z, p, g_new)
         for i in range(n):
             y_old[i] = y[i]
         for k in range(ne):
@@ -781,7 +798,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         _hermite_coefficients(y, y_new, f, f_new, h, F)
         for j in range(1, N_SAMPLES + 1):
             _dense_eval(F, y_old, j / (N_SAMPLES + 1.0), ybuf)
-            events(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
+            _events_inl(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
             for k in range(ne):
                 G[j, k] = gbuf[k]
         need_dense = recording and not every_step
@@ -793,7 +810,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             n_rhs += 3
             for j in range(1, N_SAMPLES + 1):
                 _dense_eval(F, y_old, j / (N_SAMPLES + 1.0), ybuf)
-                events(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
+                _events_inl(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
                 for k in range(ne):
                     G[j, k] = gbuf[k]
         t_star = np.inf
