@@ -274,48 +274,129 @@ def _inv_eighth_root(x):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp, kbuf):
-    """Coefficients F (7 x n) of the 7th-order continuous extension."""
+    """Coefficients F (7 x n) of the 7th-order continuous extension: three
+    more stages, then F[3:] = h D K. Written out with the non-zero
+    coefficients of scipy's ``dop853_coefficients`` (A and C rows 13-15,
+    D; checked against them in the tests), each sum in stage order."""
     n = N_STATE
-    for s in range(3):
-        row = N_STAGES + 1 + s
-        for i in range(n):
-            ytmp[i] = y[i]
-        for j in range(row):
-            a = A_EXTRA[s, j]
-            if a != 0.0:
-                ha = h * a
-                for i in range(n):
-                    ytmp[i] += ha * K[j, i]
-        _rhs_inl(t + C_EXTRA[s] * h, ytmp, z, p, kbuf)
-        for i in range(n):
-            K[row, i] = kbuf[i]
+    for i in range(n):
+        ytmp[i] = (y[i] +
+                   (h * 0.056167502283047954) * K[0, i] +
+                   (h * 0.25350021021662483) * K[6, i] +
+                   (h * -0.2462390374708025) * K[7, i] +
+                   (h * -0.12419142326381637) * K[8, i] +
+                   (h * 0.15329179827876568) * K[9, i] +
+                   (h * 0.00820105229563469) * K[10, i] +
+                   (h * 0.007567897660545699) * K[11, i] +
+                   (h * -0.008298) * K[12, i])
+    _rhs_inl(t + 0.1 * h, ytmp, z, p, kbuf)
+    for i in range(n):
+        K[13, i] = kbuf[i]
+    for i in range(n):
+        ytmp[i] = (y[i] +
+                   (h * 0.03183464816350214) * K[0, i] +
+                   (h * 0.028300909672366776) * K[5, i] +
+                   (h * 0.053541988307438566) * K[6, i] +
+                   (h * -0.05492374857139099) * K[7, i] +
+                   (h * -0.00010834732869724932) * K[10, i] +
+                   (h * 0.0003825710908356584) * K[11, i] +
+                   (h * -0.00034046500868740456) * K[12, i] +
+                   (h * 0.1413124436746325) * K[13, i])
+    _rhs_inl(t + 0.2 * h, ytmp, z, p, kbuf)
+    for i in range(n):
+        K[14, i] = kbuf[i]
+    for i in range(n):
+        ytmp[i] = (y[i] +
+                   (h * -0.42889630158379194) * K[0, i] +
+                   (h * -4.697621415361164) * K[5, i] +
+                   (h * 7.683421196062599) * K[6, i] +
+                   (h * 4.06898981839711) * K[7, i] +
+                   (h * 0.3567271874552811) * K[8, i] +
+                   (h * -0.0013990241651590145) * K[12, i] +
+                   (h * 2.9475147891527724) * K[13, i] +
+                   (h * -9.15095847217987) * K[14, i])
+    _rhs_inl(t + 0.7777777777777778 * h, ytmp, z, p, kbuf)
+    for i in range(n):
+        K[15, i] = kbuf[i]
     for i in range(n):
         dy = y_new[i] - y[i]
         F[0, i] = dy
         F[1, i] = h * f[i] - dy
         F[2, i] = 2.0 * dy - h * (f_new[i] + f[i])
-    for r in range(4):
-        for i in range(n):
-            F[3 + r, i] = 0.0
-        for j in range(N_STAGES + 4):
-            d = D[r, j]
-            if d != 0.0:
-                hd = h * d
-                for i in range(n):
-                    F[3 + r, i] += hd * K[j, i]
+    for i in range(n):
+        F[3, i] = (0.0 +
+                      (h * -8.428938276109013) * K[0, i] +
+                      (h * 0.5667149535193777) * K[5, i] +
+                      (h * -3.0689499459498917) * K[6, i] +
+                      (h * 2.38466765651207) * K[7, i] +
+                      (h * 2.117034582445028) * K[8, i] +
+                      (h * -0.871391583777973) * K[9, i] +
+                      (h * 2.2404374302607883) * K[10, i] +
+                      (h * 0.6315787787694688) * K[11, i] +
+                      (h * -0.08899033645133331) * K[12, i] +
+                      (h * 18.148505520854727) * K[13, i] +
+                      (h * -9.194632392478356) * K[14, i] +
+                      (h * -4.436036387594894) * K[15, i])
+        F[4, i] = (0.0 +
+                      (h * 10.427508642579134) * K[0, i] +
+                      (h * 242.28349177525817) * K[5, i] +
+                      (h * 165.20045171727028) * K[6, i] +
+                      (h * -374.5467547226902) * K[7, i] +
+                      (h * -22.113666853125306) * K[8, i] +
+                      (h * 7.733432668472264) * K[9, i] +
+                      (h * -30.674084731089398) * K[10, i] +
+                      (h * -9.332130526430229) * K[11, i] +
+                      (h * 15.697238121770845) * K[12, i] +
+                      (h * -31.139403219565178) * K[13, i] +
+                      (h * -9.35292435884448) * K[14, i] +
+                      (h * 35.81684148639408) * K[15, i])
+        F[5, i] = (0.0 +
+                      (h * 19.985053242002433) * K[0, i] +
+                      (h * -387.0373087493518) * K[5, i] +
+                      (h * -189.17813819516758) * K[6, i] +
+                      (h * 527.8081592054236) * K[7, i] +
+                      (h * -11.57390253995963) * K[8, i] +
+                      (h * 6.8812326946963) * K[9, i] +
+                      (h * -1.0006050966910838) * K[10, i] +
+                      (h * 0.7777137798053443) * K[11, i] +
+                      (h * -2.778205752353508) * K[12, i] +
+                      (h * -60.19669523126412) * K[13, i] +
+                      (h * 84.32040550667716) * K[14, i] +
+                      (h * 11.99229113618279) * K[15, i])
+        F[6, i] = (0.0 +
+                      (h * -25.69393346270375) * K[0, i] +
+                      (h * -154.18974869023643) * K[5, i] +
+                      (h * -231.5293791760455) * K[6, i] +
+                      (h * 357.6391179106141) * K[7, i] +
+                      (h * 93.40532418362432) * K[8, i] +
+                      (h * -37.45832313645163) * K[9, i] +
+                      (h * 104.0996495089623) * K[10, i] +
+                      (h * 29.8402934266605) * K[11, i] +
+                      (h * -43.53345659001114) * K[12, i] +
+                      (h * 96.32455395918828) * K[13, i] +
+                      (h * -39.17726167561544) * K[14, i] +
+                      (h * -149.72683625798564) * K[15, i])
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _hermite_coefficients(y, y_new, f, f_new, h, F):
-    """The cubic Hermite interpolant in the continuous extension's form."""
+    """The cubic Hermite interpolant in the continuous extension's form
+    (rows 0-2 of F; evaluate it with :func:`_hermite_eval`)."""
     n = N_STATE
     for i in range(n):
         dy = y_new[i] - y[i]
         F[0, i] = dy
         F[1, i] = h * f[i] - dy
         F[2, i] = 2.0 * dy - h * (f_new[i] + f[i])
-        for r in range(3, 7):
-            F[r, i] = 0.0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _hermite_eval(F, y_old, theta, out):
+    """:func:`_dense_eval` of the Hermite rows alone: the same operations in
+    the same order as with rows 3-6 zero, so bitwise the same values."""
+    n = N_STATE
+    for i in range(n):
+        out[i] = ((F[2, i] * theta + F[1, i]) * (1.0 - theta) + F[0, i]) * theta + y_old[i]
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -478,7 +559,19 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol):
+def _edge_signed(slot, theta, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok, d):
+    """d * g_k at theta: events there are evaluated once per step for all k
+    (slot 0 near the start, 1 near the end; gx_ok marks valid slots)."""
+    if gx_ok[slot] == 0:
+        _dense_eval(F, y_old, theta, ybuf)
+        _events_inl(t + theta * h, ybuf, z, p, gx[slot])
+        gx_ok[slot] = 1
+    return d * gx[slot, k]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
+                   gx_ok):
     """First crossing of event k (direction d) inside the step, as theta in
     (0, 1], or -1. G holds the event values at the samples theta_j =
     j / (N_SAMPLES + 1), j = 0 … N_SAMPLES + 1, on the 7th-order extension.
@@ -489,7 +582,8 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol):
     rising there, or (for a function starting on its surface) a dip to the
     pre-crossing side before the first sample (|g| <= surface_tol at the
     start: events are located to the absolute tolerance). Maxima are found
-    by a golden-section search on the interpolant.
+    by a golden-section search on the interpolant. The edge samples for
+    the extremum checks are shared by all events of the step (gx, gx_ok).
     """
     m = N_SAMPLES + 1
     jmax = 0
@@ -520,12 +614,13 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol):
         lo = (jmax - 1) / float(m)
         hi = (jmax + 1) / float(m)
     elif jmax == m:
-        if _signed_event(k, 1.0 - eps, F, y_old, t, h, z, p, ybuf, gbuf,
-                         d) > smax:
+        if _edge_signed(1, 1.0 - eps, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok,
+                        d) > smax:
             lo = (m - 1) / float(m)
             hi = 1.0
     else:
-        if _signed_event(k, eps, F, y_old, t, h, z, p, ybuf, gbuf, d) > smax:
+        if _edge_signed(0, eps, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok,
+                        d) > smax:
             lo = 0.0
             hi = 1.0 / m
     if lo < 0.0:
@@ -664,8 +759,8 @@ def _record_point(t, y, z, out_t, out_y, out_z, n_out):
 
 
 # one float and one int workspace per run instead of ~20 small allocations
-WORK_SIZE = (N_STAGES + 4 + 7 + 7) * N_STATE + (N_SAMPLES + 6) * N_EVENTS + N_STATE + N_DISC
-IWORK_SIZE = 3 * N_EVENTS
+WORK_SIZE = (N_STAGES + 4 + 7 + 7) * N_STATE + (N_SAMPLES + 8) * N_EVENTS + N_STATE + N_DISC
+IWORK_SIZE = 3 * N_EVENTS + 2
 
 
 @njit(cache=True, error_model="numpy")
@@ -715,9 +810,12 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     roots = work[o + 3 * ne:o + 4 * ne]
     o += 4 * ne
     G = work[o:o + (N_SAMPLES + 2) * ne].reshape((N_SAMPLES + 2, ne))
+    o += (N_SAMPLES + 2) * ne
+    gx = work[o:o + 2 * ne].reshape((2, ne))
     dirs = iwork[0:ne]
     fired = iwork[ne:2 * ne]
     was_active = iwork[2 * ne:3 * ne]
+    gx_ok = iwork[3 * ne:3 * ne + 2]
     for k in range(ne):
         dirs[k] = 0
         fired[k] = 0
@@ -797,7 +895,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         # near its surface, or for dense recording
         _hermite_coefficients(y, y_new, f, f_new, h, F)
         for j in range(1, N_SAMPLES + 1):
-            _dense_eval(F, y_old, j / (N_SAMPLES + 1.0), ybuf)
+            _hermite_eval(F, y_old, j / (N_SAMPLES + 1.0), ybuf)
             _events_inl(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
             for k in range(ne):
                 G[j, k] = gbuf[k]
@@ -815,6 +913,8 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                     G[j, k] = gbuf[k]
         t_star = np.inf
         any_root = False
+        gx_ok[0] = 0
+        gx_ok[1] = 0
         for k in range(ne):
             roots[k] = np.inf
             d = dirs[k]
@@ -822,7 +922,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                 continue
             dd = float(d)
             th = _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, dd,
-                                surface_tol)
+                                surface_tol, gx, gx_ok)
             if th >= 0.0:
                 roots[k] = t + th * h
             if roots[k] < t_star:
