@@ -3,8 +3,9 @@
 For three representative biped maps — one periodic gait each of running,
 hopping and skipping, mid-branch points of the default atlas — at rtol = atol
 = 1e-10, prints the median wall time per map of the compiled engine (the
-numba ``poincare_map`` called from Python with preallocated buffers) and of
-the scipy ``solve_ivp`` oracle, measured in the same run, and their ratio.
+numba ``poincare_map_packed`` called from Python with the map's preallocated
+buffers, as ``PoincareMap.__call__`` calls it) and of the scipy ``solve_ivp``
+oracle, measured in the same run, and their ratio.
 Two more maps (running in place, and a non-periodic state with a long flight,
 the slowest case we know) are printed for information. The last line,
 ``median_us=<float> ratio_vs_scipy=<float>``, gives the worst of the three.
@@ -56,16 +57,17 @@ def cases():
 
 
 def time_engine(pmap: PoincareMap, z: np.ndarray, repeats: int, inner: int) -> float:
+    # the engine call of PoincareMap.__call__: the packed kernel entry with
+    # the map's own buffers (tolerances, cfg, event log and workspace)
     k = pmap.kernel
     out = np.zeros(pmap.dim)
-    args = (z, pmap.p, pmap.cfg, pmap.rtol, pmap.atol, pmap.t_max, pmap.max_events, out,
-            pmap._info, pmap._ev_t, pmap._ev_k, pmap._ev_y, pmap._ev_z)
-    k.poincare_map(*args)
+    args = (z, pmap.p, out, pmap._buf, pmap._ibuf)
+    k.poincare_map_packed(*args)
     samples = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         for _ in range(inner):
-            k.poincare_map(*args)
+            k.poincare_map_packed(*args)
         samples.append((time.perf_counter() - t0) / inner)
     return statistics.median(samples)
 

@@ -406,6 +406,34 @@ def test_time_and_event_limits_give_reasons():
     assert r.outcome.status == MAX_EVENTS and "event limit" in r.outcome.reason
 
 
+def test_options_set_after_construction_reach_the_engine():
+    # the tolerances, t_max, max_events and cfg live in the engine's packed
+    # buffers: setting them on a map must act exactly like passing them in
+    z = [-0.0007115, -2.1831617, -0.0030913, 0.0035801]
+    m = PoincareMap("biped", WALK)
+    m.max_events = 6
+    assert m.max_events == 6 and m._ev_t.shape == (6,)
+    assert m(z).outcome.status == MAX_EVENTS
+    m.max_events = 64
+    m.t_max = 0.05
+    assert m(z).outcome.status == T_MAX
+    m.t_max = 50.0
+    m.rtol = m.atol = 1e-6
+    loose = m(z)
+    fresh = PoincareMap("biped", WALK, rtol=1e-6, atol=1e-6)(z)
+    assert np.array_equal(loose.z, fresh.z) and loose.n_steps == fresh.n_steps
+    m.rtol = m.atol = 1e-10
+    tight = m(z)
+    assert tight.outcome.ok and tight.n_steps > loose.n_steps
+    assert np.array_equal(tight.z, PoincareMap("biped", WALK)(z).z)
+    b6 = PoincareMap("biped", RUN, arming="b6")
+    passing = PoincareMap("biped", RUN)
+    zr = passing.vector({"yd": -1.0, "alpha_l": 0.3, "alphad_l": -2.0})
+    assert passing(zr).outcome.ok and not b6(zr).outcome.ok  # the rules differ here
+    passing.cfg = b6.cfg
+    assert passing(zr).outcome == b6(zr).outcome and passing(zr).time == b6(zr).time
+
+
 @pytest.mark.parametrize("pattern", ALL)
 @pytest.mark.parametrize("alpha_r", [math.pi / 2, -2.0])
 def test_state_below_the_ground_gives_a_clear_reason(maps, pattern, alpha_r):

@@ -90,26 +90,95 @@ class PoincareMap:
             raise ParameterError(f"max_events={max_events} must be >= 2")
         if not (0 <= arm_tolerance < 0.1):
             raise ParameterError(f"arm_tolerance={arm_tolerance:g} is outside [0, 0.1)")
-        self.rtol, self.atol, self.t_max, self.max_events = rtol, atol, t_max, max_events
         if not (0 <= placement_tolerance < 0.5):
             raise ParameterError(
                 f"placement_tolerance={placement_tolerance:g} is outside [0, 0.5)")
         if arming not in ("passing", "b6"):
             raise ParameterError(f"arming={arming!r} must be 'passing' or 'b6'")
         self.arming = arming
-        self.cfg = np.array([float(self.pattern.code), float(arm_tolerance),
-                             float(placement_tolerance), 1.0 if arming == "passing" else 0.0])
+        cfg = np.array([float(self.pattern.code), float(arm_tolerance),
+                        float(placement_tolerance), 1.0 if arming == "passing" else 0.0])
         if self.spec.name != "biped":
-            self.cfg = self.layer.cfg(self.pattern, {
+            cfg = self.layer.cfg(self.pattern, {
                 "arm_tolerance": arm_tolerance, "placement_tolerance": placement_tolerance})
         self.kernel = load_kernel(self.spec.module, self.layer.section_module)
-        n_state = self.model_module.N_STATE
-        n_disc = self.model_module.N_DISC
-        self._ev_t = np.empty(max_events)
-        self._ev_k = np.empty(max_events, np.int64)
-        self._ev_y = np.empty((max_events, n_state))
-        self._ev_z = np.empty((max_events, n_disc))
-        self._info = np.zeros(8)
+        self._map = self.kernel.poincare_map_packed
+        self._pack(np.asarray(cfg, dtype=float), int(max_events))
+        self.rtol, self.atol, self.t_max = rtol, atol, t_max
+
+    # -- the engine's buffers ---------------------------------------------
+    def _pack(self, cfg: np.ndarray, max_events: int) -> None:
+        """(Re)allocate the two buffers of the engine's packed call (layout:
+        ``kernel.packed_layout``): the tolerances, t_max, cfg, the info
+        vector, the event log and the workspace live there, so a map costs
+        one five-argument call. ``cfg``, ``_info`` and ``_ev_*`` are views
+        into them; ``p`` stays a separate argument (callers swap it)."""
+        lay = self.kernel.packed_layout(len(cfg), max_events)
+        n_f, n_i = lay["sizes"]
+        old = getattr(self, "_buf", None)
+        buf = np.zeros(n_f)
+        ibuf = np.zeros(n_i, np.int64)
+        if old is not None:
+            buf[:3] = old[:3]
+        ibuf[:3] = len(cfg), max_events, max_events
+        views = {}
+        for name, spec in lay.items():
+            if name == "sizes":
+                continue
+            which, start, shape = spec
+            arr = buf if which == "f" else ibuf
+            views[name] = arr[start:start + int(np.prod(shape))].reshape(shape)
+        views["cfg"][:] = cfg
+        self._buf, self._ibuf = buf, ibuf
+        self._cfg = views["cfg"]
+        self._info = views["info"]
+        self._ev_t, self._ev_k = views["ev_t"], views["ev_k"]
+        self._ev_y, self._ev_z = views["ev_y"], views["ev_z"]
+
+    @property
+    def cfg(self) -> np.ndarray:
+        """The section's configuration vector (a view into the engine's buffer)."""
+        return self._cfg
+
+    @cfg.setter
+    def cfg(self, value) -> None:
+        value = np.asarray(value, dtype=float)
+        if value.shape == self._cfg.shape:
+            self._cfg[:] = value
+        else:
+            self._pack(value, self.max_events)
+
+    @property
+    def rtol(self) -> float:
+        return float(self._buf[0])
+
+    @rtol.setter
+    def rtol(self, value: float) -> None:
+        self._buf[0] = value
+
+    @property
+    def atol(self) -> float:
+        return float(self._buf[1])
+
+    @atol.setter
+    def atol(self, value: float) -> None:
+        self._buf[1] = value
+
+    @property
+    def t_max(self) -> float:
+        return float(self._buf[2])
+
+    @t_max.setter
+    def t_max(self, value: float) -> None:
+        self._buf[2] = value
+
+    @property
+    def max_events(self) -> int:
+        return int(self._ibuf[2])
+
+    @max_events.setter
+    def max_events(self, value: int) -> None:
+        self._pack(self._cfg.copy(), int(value))
 
     # -- basic properties -------------------------------------------------
     @property
@@ -161,10 +230,7 @@ class PoincareMap:
                 f"{self.dim} ({', '.join(self.keys)})"
             )
         out = np.zeros(self.dim)
-        self.kernel.poincare_map(
-            z, self.p, self.cfg, self.rtol, self.atol, self.t_max, self.max_events, out,
-            self._info, self._ev_t, self._ev_k, self._ev_y, self._ev_z,
-        )
+        self._map(z, self.p, out, self._buf, self._ibuf)
         return MapResult(out, float(self._info[3]), float(self._info[7]), self._outcome(),
                          int(self._info[4]), int(self._info[5]))
 

@@ -1065,6 +1065,55 @@ def _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
     return status
 
 
+def packed_layout(n_cfg, cap):
+    """Offsets of the buffers of :func:`poincare_map_packed`: a dict of
+    name -> (array, start, shape) with array "f" (the float buffer) or "i"
+    (the int buffer), and the two buffers' sizes under "sizes"."""
+    lay = {}
+    o = 3  # rtol, atol, t_max
+    for name, shape in (("cfg", (n_cfg,)), ("info", (8,)), ("ev_t", (cap,)),
+                        ("ev_y", (cap, N_STATE)), ("ev_z", (cap, N_DISC)),
+                        ("work", (WORK_SIZE,))):
+        lay[name] = ("f", o, shape)
+        o += int(np.prod(shape))
+    oi = 3  # n_cfg, cap, max_events
+    for name, shape in (("ev_k", (cap,)), ("iwork", (IWORK_SIZE,))):
+        lay[name] = ("i", oi, shape)
+        oi += int(np.prod(shape))
+    lay["sizes"] = (o, oi)
+    return lay
+
+
+@njit(cache=True, error_model="numpy")
+def poincare_map_packed(zr, p, zr_out, buf, ibuf):
+    """:func:`poincare_map` with its setup in two buffers laid out by
+    :func:`packed_layout` (five arguments instead of thirteen: the call from
+    Python costs ~0.4 us less, and the workspace is not allocated per call).
+
+    ``buf`` = [rtol, atol, t_max, cfg, info, ev_t, ev_y, ev_z, work] and
+    ``ibuf`` = [n_cfg, cap, max_events, ev_k, iwork], where cap is the
+    event log's capacity. Returns what :func:`poincare_map` returns.
+    """
+    nc = ibuf[0]
+    cap = ibuf[1]
+    o = 3
+    cfg = buf[o:o + nc]
+    o += nc
+    info = buf[o:o + 8]
+    o += 8
+    ev_t = buf[o:o + cap]
+    o += cap
+    ev_y = buf[o:o + cap * N_STATE].reshape((cap, N_STATE))
+    o += cap * N_STATE
+    ev_z = buf[o:o + cap * N_DISC].reshape((cap, N_DISC))
+    o += cap * N_DISC
+    work = buf[o:o + WORK_SIZE]
+    ev_k = ibuf[3:3 + cap]
+    iwork = ibuf[3 + cap:3 + cap + IWORK_SIZE]
+    return _poincare_map(zr, p, cfg, buf[0], buf[1], buf[2], ibuf[2], zr_out,
+                         info, ev_t, ev_k, ev_y, ev_z, work, iwork)
+
+
 @njit(cache=True, error_model="numpy")
 def map_jacobian(zr, p, cfg, rtol, atol, t_max, max_events, step, jac,
                  center, info):
