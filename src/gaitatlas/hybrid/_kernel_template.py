@@ -546,8 +546,9 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
         return h0
     h1 = h0 - phi0 / slope
     if not (h1 > 0.0 and h1 <= h * (1.0 + 1e-12)) or abs(h1 - h0) > 1e-6 * h:
-        # the interpolant's root is already the better estimate
-        _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp, kbuf)
+        # the interpolant's root is already the better estimate (y_new,
+        # f_new and K still hold the step to it: the slope samples use
+        # ybuf and gbuf only)
         return h0
     _rk_step(t, y, f, h1, z, p, K, y_new, f_new, ytmp, kbuf)
     events(t + h1, y_new, z, p, gbuf)
