@@ -17,6 +17,7 @@ from gaitatlas.fitting import GrfRecording, load_builtin, stride_average
 from gaitatlas.fitting.cost import GrfCost, model_legs, model_stride, r_squared, stride_cost
 from gaitatlas.fitting.fit import FIT_STARTS, fit_gait
 from gaitatlas.fitting.sensitivity import sensitivity
+from gaitatlas.gaits import PoincareMap
 from gaitatlas.gaits.nearest import find_nearest
 from gaitatlas.hybrid.model import ParameterError
 
@@ -96,7 +97,17 @@ def test_self_fit_recovers_the_walk_from_a_perturbed_start(slip_walk):
     data = _self_data(slip_walk)
     res = fit_gait("biped_slip", data, "walk", params={"k_leg": 21.0, "alpha0": 0.36},
                    match_stride_time=False)
-    assert res.converged and res.periodicity_residual < 1e-8
+    # The optimum of noise-free data is at the noise floor of the map (cost ~1e-11,
+    # periodicity ~1e-11 at rtol = 1e-10). SLSQP reports success only once the
+    # constraint violation is below its ftol (1e-12), i.e. below that floor, so whether
+    # it stops early or at its iteration limit is a matter of rounding; res.converged
+    # is not what this test is about. Recovery is: a periodic walk, checked again here
+    # on a fresh map, that reproduces the data and has the generating parameters.
+    assert res.periodicity_residual < 1e-8
+    pm = PoincareMap("biped_slip", res.pattern, res.params)
+    z = pm.vector(res.state)
+    assert np.max(np.abs(pm.image(z) - z)) < 1e-8
+    assert res.cost < 1e-9
     assert res.r2_mean > 0.99999
     assert res.params["k_leg"] == pytest.approx(20.0, abs=2e-3)
     assert res.params["alpha0"] == pytest.approx(0.35, abs=1e-4)
@@ -162,9 +173,12 @@ def test_sensitivity_on_human_walk(human):
     assert [e.name for e in s.entries] == ["xd", "y", "yd", "k_leg", "alpha0"]
     for e in s.entries:
         assert e.increase_plus > 0 and e.increase_minus > 0
-        # yd = 0 at mid-stance is forced by the walk's time-reversal symmetry: with yd
-        # fixed at ±0.001 no periodic walk is near, so that profile stays infeasible
-        assert e.converged == (e.name != "yd")
+        # yd = 0 at mid-stance is the walk's time-reversal symmetry; periodic walks with
+        # yd fixed at ±0.001 exist (found with periodicity residuals below 1e-12) but
+        # far off the optimum, and whether SLSQP reaches both within maxiter or stalls
+        # on one side depends on rounding: yd's flag is not asserted, its increase is
+        if e.name != "yd":
+            assert e.converged
     # the mid-stance height and vertical speed are the best determined; k_leg the least
     inc = {e.name: e.increase for e in s.entries}
     assert inc["yd"] > inc["y"] > inc["xd"] > inc["alpha0"] > inc["k_leg"]

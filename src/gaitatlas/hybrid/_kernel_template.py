@@ -38,7 +38,8 @@ Numerics (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4–II.6):
 - helpers that allocate nothing are compiled without numba's reference
   counting (``_nrt=False``): an array argument otherwise costs two atomic
   operations per call, which made the model's right-hand side 3–7× slower;
-  they may fuse multiply-adds (``fastmath={"contract"}``, no reassociation);
+  the engine and the model's rhs and events (inlined into it) fuse
+  multiply-adds (``fastmath={"contract"}``, no reassociation);
 - all events whose roots lie within ``SIMULTANEOUS_TOL`` of the earliest root
   fire together, handlers applied in event order;
 - a fired event that stays active keeps its pre-crossing sign clamped to 0, so
@@ -59,6 +60,11 @@ from gaitatlas.hybrid.status import (  # engine status codes
     STOPPED,
     T_MAX,
 )
+
+# numba fast-math flags of the engine: fused multiply-adds only (no
+# reassociation, no finite-math or other assumptions). A fused a*b+c rounds
+# once instead of twice and shortens the RK stages' dependency chains.
+CONTRACT = {"contract"}
 
 # --- BEGIN MODEL IMPORTS ---
 from gaitatlas.models.bouncing_ball import (  # noqa: F401
@@ -87,12 +93,12 @@ def _inline(fn):
     sites), and a call passes each array as a struct of ~7 machine words.
     Inlining changes no arithmetic (no fast-math): results are bitwise
     the same."""
-    return njit(inline="always", error_model="numpy", _nrt=False)(
+    return njit(inline="always", error_model="numpy", _nrt=False, fastmath=CONTRACT)(
         getattr(fn, "py_func", fn))
 
 
-# inlined copies for the hot paths (stages, dense output, event sampling);
-# the other call sites keep the plain calls, which keeps compile time down
+# inlined copies, compiled with the engine's flags; every call in the engine
+# goes through them, so each function rounds the same way at every call
 _rhs_inl = _inline(rhs)
 _events_inl = _inline(events)
 
@@ -118,7 +124,7 @@ MAX_IMMEDIATE = 4        # follow-up groups at one instant
 
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
     """One DOP853 step from (t, y) with derivative f: stages in K, result in
     y_new, derivative there in f_new. The stage sums are written out with
@@ -236,7 +242,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
         K[12, i] = f_new[i]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _error_norm(y, y_new, h, K, rtol, atol):
     """DOP853's combined 5th/3rd-order error norm (Hairer's ``err``)."""
     e5 = 0.0
@@ -266,13 +272,13 @@ def _error_norm(y, y_new, h, K, rtol, atol):
     return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * N_STATE)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _inv_eighth_root(x):
     """x ** (-1/8) by three square roots (several times faster than pow)."""
     return 1.0 / np.sqrt(np.sqrt(np.sqrt(x)))
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp, kbuf):
     """Coefficients F (7 x n) of the 7th-order continuous extension: three
     more stages, then F[3:] = h D K. Written out with the non-zero
@@ -378,7 +384,7 @@ def _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp, kbuf):
                       (h * -149.72683625798564) * K[15, i])
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _hermite_coefficients(y, y_new, f, f_new, h, F):
     """The cubic Hermite interpolant in the continuous extension's form
     (rows 0-2 of F; evaluate it with :func:`_hermite_eval`)."""
@@ -390,7 +396,7 @@ def _hermite_coefficients(y, y_new, f, f_new, h, F):
         F[2, i] = 2.0 * dy - h * (f_new[i] + f[i])
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _hermite_eval(F, y_old, theta, out):
     """:func:`_dense_eval` of the Hermite rows alone: the same operations in
     the same order as with rows 3-6 zero, so bitwise the same values."""
@@ -399,7 +405,7 @@ def _hermite_eval(F, y_old, theta, out):
         out[i] = ((F[2, i] * theta + F[1, i]) * (1.0 - theta) + F[0, i]) * theta + y_old[i]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _near_surface(G, dirs):
     """True if any active event's screened samples come within a margin of
     its surface or cross it. The margin is twice the samples' largest
@@ -424,7 +430,7 @@ def _near_surface(G, dirs):
     return False
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _dense_eval(F, y_old, theta, out):
     """Evaluate the continuous extension at theta in [0, 1] of the step."""
     n = N_STATE
@@ -439,14 +445,14 @@ def _dense_eval(F, y_old, theta, out):
         out[i] = acc + y_old[i]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _signed_event(k, theta, F, y_old, t, h, z, p, ybuf, gbuf, d):
     _dense_eval(F, y_old, theta, ybuf)
     _events_inl(t + theta * h, ybuf, z, p, gbuf)
     return d * gbuf[k]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf, gbuf, d):
     """Illinois regula falsi for s(theta) = d*g_k on [a, b], s(a) < 0 <= s(b).
 
@@ -478,7 +484,7 @@ def _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf, gbuf, d):
     return b
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf, d, target):
     """Maximise s(theta) on [a, b] by golden-section search, stopping early
     once s >= target; returns (theta, s)."""
@@ -515,7 +521,7 @@ def _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf, d, target):
     return e, se
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
                   ybuf, gbuf, d, g_tol):
     """Step from (t, y) to the root of event k and polish it on the step map.
@@ -531,7 +537,7 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
             y_new[i] = y[i]
         return 0.0
     _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp, kbuf)
-    events(t + h0, y_new, z, p, gbuf)
+    _events_inl(t + h0, y_new, z, p, gbuf)
     phi0 = d * gbuf[k]
     scale = 1e-14 * (1.0 + abs(gbuf[k]))
     if abs(phi0) <= g_tol:
@@ -551,7 +557,7 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
         # ybuf and gbuf only)
         return h0
     _rk_step(t, y, f, h1, z, p, K, y_new, f_new, ytmp, kbuf)
-    events(t + h1, y_new, z, p, gbuf)
+    _events_inl(t + h1, y_new, z, p, gbuf)
     phi1 = d * gbuf[k]
     if abs(phi1) > abs(phi0) + scale:
         _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp, kbuf)
@@ -559,7 +565,7 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
     return h1
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _edge_signed(slot, theta, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok, d):
     """d * g_k at theta: events there are evaluated once per step for all k
     (slot 0 near the start, 1 near the end; gx_ok marks valid slots)."""
@@ -570,7 +576,7 @@ def _edge_signed(slot, theta, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok, d):
     return d * gx[slot, k]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
                    gx_ok):
     """First crossing of event k (direction d) inside the step, as theta in
@@ -637,7 +643,7 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
                         gbuf, d)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _fire(fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events, stop_event,
           stop_count, stops):
     """Apply the handlers of the events marked in ``fired`` (in index
@@ -673,7 +679,7 @@ def _fire(fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events, stop_event,
     return 0, n_events, stops, stop_hit
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, ybuf, gbuf,
                       surface_tol):
     """Mark in ``fired`` the newly active events that sit on their surface
@@ -689,7 +695,7 @@ def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, ybuf, gbuf,
     dt = 1e-7
     for i in range(N_STATE):
         ybuf[i] = y[i] + dt * f[i]
-    events(t + dt, ybuf, z, p, gbuf)
+    _events_inl(t + dt, ybuf, z, p, gbuf)
     anyf = False
     for k in range(N_EVENTS):
         if dirs[k] != 0 and not was_active[k] and abs(g[k]) <= surface_tol:
@@ -699,7 +705,7 @@ def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, ybuf, gbuf,
     return anyf
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _initial_step(t, y, f, z, p, rtol, atol, t_max, y1, f1):
     n = y.shape[0]
     d0 = 0.0
@@ -717,7 +723,7 @@ def _initial_step(t, y, f, z, p, rtol, atol, t_max, y1, f1):
     h0 = min(h0, t_max - t)
     for i in range(n):
         y1[i] = y[i] + h0 * f[i]
-    rhs(t + h0, y1, z, p, f1)
+    _rhs_inl(t + h0, y1, z, p, f1)
     d2 = 0.0
     for i in range(n):
         sc = atol + abs(y[i]) * rtol
@@ -730,7 +736,7 @@ def _initial_step(t, y, f, z, p, rtol, atol, t_max, y1, f1):
     return min(100.0 * h0, h1, t_max - t)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _record_dense(F, y_old, t, h, t_from, t_to, dt_out, next_out, z,
                   out_t, out_y, out_z, n_out):
     """Record samples at multiples of dt_out in (t_from, t_to] of this step."""
@@ -747,7 +753,7 @@ def _record_dense(F, y_old, t, h, t_from, t_to, dt_out, next_out, z,
     return next_out, n_out
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _record_point(t, y, z, out_t, out_y, out_z, n_out):
     if n_out < out_t.shape[0]:
         out_t[n_out] = t
@@ -764,7 +770,7 @@ WORK_SIZE = (N_STAGES + 4 + 7 + 7) * N_STATE + (N_SAMPLES + 8) * N_EVENTS + N_ST
 IWORK_SIZE = 3 * N_EVENTS + 2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
               ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z):
     """Integrate the hybrid system from (t0, y, z); y and z are updated in place.
@@ -785,7 +791,7 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                       out_z, work, iwork)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z, work,
                iwork):
@@ -834,8 +840,8 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     stops = 0
     next_out = t0
     directions(z, p, dirs)
-    rhs(t, y, z, p, f)
-    events(t, y, z, p, g_prev)
+    _rhs_inl(t, y, z, p, f)
+    _events_inl(t, y, z, p, g_prev)
     n_rhs += 1
     if recording:
         n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
@@ -971,7 +977,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         # an event whose interpolated root lies just after t_star but whose
         # function has already crossed in the accurate stepped state fires
         # with the group (the two differ by the interpolant's error)
-        events(t, y, z, p, gbuf)
+        _events_inl(t, y, z, p, gbuf)
         for k in range(ne):
             if not fired[k] and roots[k] < np.inf and dirs[k] * gbuf[k] >= 0.0:
                 fired[k] = True
@@ -996,9 +1002,9 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                 # switched on are candidates for firing at once
                 was_active[k] = 1 if (dirs[k] != 0 or fired[k] != 0) else 0
             directions(z, p, dirs)
-            rhs(t, y, z, p, f)
+            _rhs_inl(t, y, z, p, f)
             n_rhs += 1
-            events(t, y, z, p, g_prev)
+            _events_inl(t, y, z, p, g_prev)
             for k in range(ne):
                 # a fired event still armed in the same direction must not
                 # fire again on the crossing it just made
@@ -1013,7 +1019,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         h = h_next
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                  ev_t, ev_k, ev_y, ev_z):
     """The section-to-section map P(zr) (MODELS.md M4) of the section module.
@@ -1031,7 +1037,7 @@ def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                          info, ev_t, ev_k, ev_y, ev_z, work, iwork)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                   ev_t, ev_k, ev_y, ev_z, work, iwork):
     base = WORK_SIZE - N_STATE - N_DISC
@@ -1085,7 +1091,7 @@ def packed_layout(n_cfg, cap):
     return lay
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def poincare_map_packed(zr, p, zr_out, buf, ibuf):
     """:func:`poincare_map` with its setup in two buffers laid out by
     :func:`packed_layout` (five arguments instead of thirteen: the call from
@@ -1115,7 +1121,7 @@ def poincare_map_packed(zr, p, zr_out, buf, ibuf):
                          info, ev_t, ev_k, ev_y, ev_z, work, iwork)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def map_jacobian(zr, p, cfg, rtol, atol, t_max, max_events, step, jac,
                  center, info):
     """Central finite-difference Jacobian of P at zr with relative step ``step``.
