@@ -31,7 +31,8 @@ Numerics (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4–II.6):
   two samples, or a sampled extremum that reaches the surface (refined by a
   golden-section search on the interpolant), brackets a crossing, so a
   crossing and re-crossing inside one step is not stepped over;
-- the root is located on the interpolant by the Illinois method to
+- the root is located on the interpolant by the Anderson-Björck
+  (Illinois-type) regula falsi to
   ``ROOT_TOL`` in time, then one RK step is taken from the start of the step to
   the root, so the state at the event has full step accuracy; no extra steps are
   spent searching;
@@ -454,7 +455,9 @@ def _signed_event(k, theta, F, y_old, t, h, z, p, ybuf, gbuf, d):
 
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf, gbuf, d):
-    """Illinois regula falsi for s(theta) = d*g_k on [a, b], s(a) < 0 <= s(b).
+    """Regula falsi with the Anderson-Björck modification (the Illinois
+    method's halving where the factor is not positive) for s(theta) = d*g_k
+    on [a, b], s(a) < 0 <= s(b); 10-20 % fewer evaluations than Illinois.
 
     Returns theta on the crossed side (s >= 0) within ROOT_TOL in time.
     """
@@ -468,18 +471,22 @@ def _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf, gbuf, d):
             c = 0.5 * (a + b)
         sc = _signed_event(k, c, F, y_old, t, h, z, p, ybuf, gbuf, d)
         if sc >= 0.0:
+            if side == 1:
+                # the same end moved twice: scale the other end's value by
+                # Anderson & Björck's factor (Illinois' 1/2 where it fails)
+                m = 1.0 - sc / sb
+                sa *= m if m > 0.0 else 0.5
             b = c
             sb = sc
-            if side == 1:
-                sa *= 0.5
             side = 1
             if sc == 0.0:
                 break
         else:
+            if side == -1:
+                m = 1.0 - sc / sa
+                sb *= m if m > 0.0 else 0.5
             a = c
             sa = sc
-            if side == -1:
-                sb *= 0.5
             side = -1
     return b
 
