@@ -36,9 +36,11 @@ Numerics (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4–II.6):
   ``ROOT_TOL`` in time, then one RK step is taken from the start of the step to
   the root, so the state at the event has full step accuracy; no extra steps are
   spent searching;
-- helpers that allocate nothing are compiled without numba's reference
-  counting (``_nrt=False``): an array argument otherwise costs two atomic
-  operations per call, which made the model's right-hand side 3–7× slower;
+- functions that allocate nothing (all but the allocating entries
+  ``integrate``, ``poincare_map`` and ``map_jacobian``) are compiled without
+  numba's reference counting (``_nrt=False``): an array argument or view
+  otherwise costs two atomic operations, which made the model's right-hand
+  side 3–7× slower and the ~30 workspace views of a map ~7 % of its time;
   the engine and the model's rhs and events (inlined into it) fuse
   multiply-adds (``fastmath={"contract"}``, no reassociation);
 - all events whose roots lie within ``SIMULTANEOUS_TOL`` of the earliest root
@@ -92,8 +94,8 @@ def _inline(fn):
     level) where the engine calls it: LLVM does not inline a model's
     right-hand side on its own (too large for its threshold at 13 call
     sites), and a call passes each array as a struct of ~7 machine words.
-    Inlining changes no arithmetic (no fast-math): results are bitwise
-    the same."""
+    Inlining itself changes no arithmetic; the copies are compiled with the
+    engine's flags (``CONTRACT``)."""
     return njit(inline="always", error_model="numpy", _nrt=False, fastmath=CONTRACT)(
         getattr(fn, "py_func", fn))
 
@@ -400,7 +402,7 @@ def _hermite_coefficients(y, y_new, f, f_new, h, F):
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _hermite_eval(F, y_old, theta, out):
     """:func:`_dense_eval` of the Hermite rows alone: the same operations in
-    the same order as with rows 3-6 zero, so bitwise the same values."""
+    the same order as :func:`_dense_eval` with rows 3-6 zero."""
     n = N_STATE
     for i in range(n):
         out[i] = ((F[2, i] * theta + F[1, i]) * (1.0 - theta) + F[0, i]) * theta + y_old[i]
@@ -798,7 +800,7 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                       out_z, work, iwork)
 
 
-@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z, work,
                iwork):
@@ -1044,7 +1046,7 @@ def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                          info, ev_t, ev_k, ev_y, ev_z, work, iwork)
 
 
-@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                   ev_t, ev_k, ev_y, ev_z, work, iwork):
     base = WORK_SIZE - N_STATE - N_DISC
@@ -1098,7 +1100,7 @@ def packed_layout(n_cfg, cap):
     return lay
 
 
-@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def poincare_map_packed(zr, p, zr_out, buf, ibuf):
     """:func:`poincare_map` with its setup in two buffers laid out by
     :func:`packed_layout` (five arguments instead of thirteen: the call from
