@@ -31,14 +31,18 @@ Numerics (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4–II.6):
   two samples, or a sampled extremum that reaches the surface (refined by a
   golden-section search on the interpolant), brackets a crossing, so a
   crossing and re-crossing inside one step is not stepped over;
-- the root is located on the interpolant by the Illinois method to
+- the root is located on the interpolant by the Anderson-Björck
+  (Illinois-type) regula falsi to
   ``ROOT_TOL`` in time, then one RK step is taken from the start of the step to
   the root, so the state at the event has full step accuracy; no extra steps are
   spent searching;
-- helpers that allocate nothing are compiled without numba's reference
-  counting (``_nrt=False``): an array argument otherwise costs two atomic
-  operations per call, which made the model's right-hand side 3–7× slower;
-  they may fuse multiply-adds (``fastmath={"contract"}``, no reassociation);
+- functions that allocate nothing (all but the allocating entries
+  ``integrate``, ``poincare_map`` and ``map_jacobian``) are compiled without
+  numba's reference counting (``_nrt=False``): an array argument or view
+  otherwise costs two atomic operations, which made the model's right-hand
+  side 3–7× slower and the ~30 workspace views of a map ~7 % of its time;
+  the engine and the model's rhs and events (inlined into it) fuse
+  multiply-adds (``fastmath={"contract"}``, no reassociation);
 - all events whose roots lie within ``SIMULTANEOUS_TOL`` of the earliest root
   fire together, handlers applied in event order;
 - a fired event that stays active keeps its pre-crossing sign clamped to 0, so
@@ -60,6 +64,11 @@ from gaitatlas.hybrid.status import (  # engine status codes
     T_MAX,
 )
 
+# numba fast-math flags of the engine: fused multiply-adds only (no
+# reassociation, no finite-math or other assumptions). A fused a*b+c rounds
+# once instead of twice and shortens the RK stages' dependency chains.
+CONTRACT = {"contract"}
+
 # --- BEGIN MODEL IMPORTS ---
 from gaitatlas.models.bouncing_ball import (  # noqa: F401
     N_DISC,
@@ -78,6 +87,23 @@ from gaitatlas.hybrid.no_section import (  # noqa: F401
     section_stop,
 )
 # --- END MODEL IMPORTS ---
+
+
+def _inline(fn):
+    """The model function ``fn`` recompiled to be inlined (at numba IR
+    level) where the engine calls it: LLVM does not inline a model's
+    right-hand side on its own (too large for its threshold at 13 call
+    sites), and a call passes each array as a struct of ~7 machine words.
+    Inlining itself changes no arithmetic; the copies are compiled with the
+    engine's flags (``CONTRACT``)."""
+    return njit(inline="always", error_model="numpy", _nrt=False, fastmath=CONTRACT)(
+        getattr(fn, "py_func", fn))
+
+
+# inlined copies, compiled with the engine's flags; every call in the engine
+# goes through them, so each function rounds the same way at every call
+_rhs_inl = _inline(rhs)
+_events_inl = _inline(events)
 
 N_STAGES = 12
 A = np.ascontiguousarray(_dc.A[:N_STAGES, :N_STAGES])
@@ -101,7 +127,7 @@ MAX_IMMEDIATE = 4        # follow-up groups at one instant
 
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
     """One DOP853 step from (t, y) with derivative f: stages in K, result in
     y_new, derivative there in f_new. The stage sums are written out with
@@ -113,33 +139,33 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
         K[0, i] = f[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.05260015195876773 * K[0, i])
-    rhs(t + 0.05260015195876773 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.05260015195876773 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[1, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.0197250569845379 * K[0, i] +
                                0.0591751709536137 * K[1, i])
-    rhs(t + 0.0789002279381516 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.0789002279381516 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[2, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.02958758547680685 * K[0, i] +
                                0.08876275643042054 * K[2, i])
-    rhs(t + 0.1183503419072274 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.1183503419072274 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[3, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.2413651341592667 * K[0, i] +
                                -0.8845494793282861 * K[2, i] +
                                0.924834003261792 * K[3, i])
-    rhs(t + 0.2816496580927726 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.2816496580927726 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[4, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.037037037037037035 * K[0, i] +
                                0.17082860872947386 * K[3, i] +
                                0.12546768756682242 * K[4, i])
-    rhs(t + 0.3333333333333333 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.3333333333333333 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[5, i] = kbuf[i]
     for i in range(N_STATE):
@@ -147,7 +173,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                0.17025221101954405 * K[3, i] +
                                0.06021653898045596 * K[4, i] +
                                -0.017578125 * K[5, i])
-    rhs(t + 0.25 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.25 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[6, i] = kbuf[i]
     for i in range(N_STATE):
@@ -156,7 +182,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                0.10726203044637328 * K[4, i] +
                                -0.015319437748624402 * K[5, i] +
                                0.008273789163814023 * K[6, i])
-    rhs(t + 0.3076923076923077 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.3076923076923077 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[7, i] = kbuf[i]
     for i in range(N_STATE):
@@ -166,7 +192,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                27.59209969944671 * K[5, i] +
                                20.154067550477894 * K[6, i] +
                                -43.48988418106996 * K[7, i])
-    rhs(t + 0.6512820512820513 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.6512820512820513 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[8, i] = kbuf[i]
     for i in range(N_STATE):
@@ -177,7 +203,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                15.279233632882423 * K[6, i] +
                                -33.28821096898486 * K[7, i] +
                                -0.020331201708508627 * K[8, i])
-    rhs(t + 0.6 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.6 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[9, i] = kbuf[i]
     for i in range(N_STATE):
@@ -189,7 +215,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                22.739487099350505 * K[7, i] +
                                2.4936055526796523 * K[8, i] +
                                -3.0467644718982196 * K[9, i])
-    rhs(t + 0.8571428571428571 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 0.8571428571428571 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[10, i] = kbuf[i]
     for i in range(N_STATE):
@@ -202,7 +228,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                -8.87285693353063 * K[8, i] +
                                12.360567175794303 * K[9, i] +
                                0.6433927460157636 * K[10, i])
-    rhs(t + 1.0 * h, ytmp, z, p, kbuf)
+    _rhs_inl(t + 1.0 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[11, i] = kbuf[i]
     for i in range(N_STATE):
@@ -214,12 +240,12 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                -0.1521609496625161 * K[9, i] +
                                0.20136540080403034 * K[10, i] +
                                0.04471061572777259 * K[11, i])
-    rhs(t + h, y_new, z, p, f_new)
+    _rhs_inl(t + h, y_new, z, p, f_new)
     for i in range(N_STATE):
         K[12, i] = f_new[i]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _error_norm(y, y_new, h, K, rtol, atol):
     """DOP853's combined 5th/3rd-order error norm (Hairer's ``err``)."""
     e5 = 0.0
@@ -249,59 +275,140 @@ def _error_norm(y, y_new, h, K, rtol, atol):
     return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * N_STATE)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _inv_eighth_root(x):
     """x ** (-1/8) by three square roots (several times faster than pow)."""
     return 1.0 / np.sqrt(np.sqrt(np.sqrt(x)))
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _dense_coefficients(t, y, y_new, f, f_new, h, z, p, K, F, ytmp, kbuf):
-    """Coefficients F (7 x n) of the 7th-order continuous extension."""
+    """Coefficients F (7 x n) of the 7th-order continuous extension: three
+    more stages, then F[3:] = h D K. Written out with the non-zero
+    coefficients of scipy's ``dop853_coefficients`` (A and C rows 13-15,
+    D; checked against them in the tests), each sum in stage order."""
     n = N_STATE
-    for s in range(3):
-        row = N_STAGES + 1 + s
-        for i in range(n):
-            ytmp[i] = y[i]
-        for j in range(row):
-            a = A_EXTRA[s, j]
-            if a != 0.0:
-                ha = h * a
-                for i in range(n):
-                    ytmp[i] += ha * K[j, i]
-        rhs(t + C_EXTRA[s] * h, ytmp, z, p, kbuf)
-        for i in range(n):
-            K[row, i] = kbuf[i]
+    for i in range(n):
+        ytmp[i] = (y[i] +
+                   (h * 0.056167502283047954) * K[0, i] +
+                   (h * 0.25350021021662483) * K[6, i] +
+                   (h * -0.2462390374708025) * K[7, i] +
+                   (h * -0.12419142326381637) * K[8, i] +
+                   (h * 0.15329179827876568) * K[9, i] +
+                   (h * 0.00820105229563469) * K[10, i] +
+                   (h * 0.007567897660545699) * K[11, i] +
+                   (h * -0.008298) * K[12, i])
+    _rhs_inl(t + 0.1 * h, ytmp, z, p, kbuf)
+    for i in range(n):
+        K[13, i] = kbuf[i]
+    for i in range(n):
+        ytmp[i] = (y[i] +
+                   (h * 0.03183464816350214) * K[0, i] +
+                   (h * 0.028300909672366776) * K[5, i] +
+                   (h * 0.053541988307438566) * K[6, i] +
+                   (h * -0.05492374857139099) * K[7, i] +
+                   (h * -0.00010834732869724932) * K[10, i] +
+                   (h * 0.0003825710908356584) * K[11, i] +
+                   (h * -0.00034046500868740456) * K[12, i] +
+                   (h * 0.1413124436746325) * K[13, i])
+    _rhs_inl(t + 0.2 * h, ytmp, z, p, kbuf)
+    for i in range(n):
+        K[14, i] = kbuf[i]
+    for i in range(n):
+        ytmp[i] = (y[i] +
+                   (h * -0.42889630158379194) * K[0, i] +
+                   (h * -4.697621415361164) * K[5, i] +
+                   (h * 7.683421196062599) * K[6, i] +
+                   (h * 4.06898981839711) * K[7, i] +
+                   (h * 0.3567271874552811) * K[8, i] +
+                   (h * -0.0013990241651590145) * K[12, i] +
+                   (h * 2.9475147891527724) * K[13, i] +
+                   (h * -9.15095847217987) * K[14, i])
+    _rhs_inl(t + 0.7777777777777778 * h, ytmp, z, p, kbuf)
+    for i in range(n):
+        K[15, i] = kbuf[i]
     for i in range(n):
         dy = y_new[i] - y[i]
         F[0, i] = dy
         F[1, i] = h * f[i] - dy
         F[2, i] = 2.0 * dy - h * (f_new[i] + f[i])
-    for r in range(4):
-        for i in range(n):
-            F[3 + r, i] = 0.0
-        for j in range(N_STAGES + 4):
-            d = D[r, j]
-            if d != 0.0:
-                hd = h * d
-                for i in range(n):
-                    F[3 + r, i] += hd * K[j, i]
+    for i in range(n):
+        F[3, i] = (0.0 +
+                      (h * -8.428938276109013) * K[0, i] +
+                      (h * 0.5667149535193777) * K[5, i] +
+                      (h * -3.0689499459498917) * K[6, i] +
+                      (h * 2.38466765651207) * K[7, i] +
+                      (h * 2.117034582445028) * K[8, i] +
+                      (h * -0.871391583777973) * K[9, i] +
+                      (h * 2.2404374302607883) * K[10, i] +
+                      (h * 0.6315787787694688) * K[11, i] +
+                      (h * -0.08899033645133331) * K[12, i] +
+                      (h * 18.148505520854727) * K[13, i] +
+                      (h * -9.194632392478356) * K[14, i] +
+                      (h * -4.436036387594894) * K[15, i])
+        F[4, i] = (0.0 +
+                      (h * 10.427508642579134) * K[0, i] +
+                      (h * 242.28349177525817) * K[5, i] +
+                      (h * 165.20045171727028) * K[6, i] +
+                      (h * -374.5467547226902) * K[7, i] +
+                      (h * -22.113666853125306) * K[8, i] +
+                      (h * 7.733432668472264) * K[9, i] +
+                      (h * -30.674084731089398) * K[10, i] +
+                      (h * -9.332130526430229) * K[11, i] +
+                      (h * 15.697238121770845) * K[12, i] +
+                      (h * -31.139403219565178) * K[13, i] +
+                      (h * -9.35292435884448) * K[14, i] +
+                      (h * 35.81684148639408) * K[15, i])
+        F[5, i] = (0.0 +
+                      (h * 19.985053242002433) * K[0, i] +
+                      (h * -387.0373087493518) * K[5, i] +
+                      (h * -189.17813819516758) * K[6, i] +
+                      (h * 527.8081592054236) * K[7, i] +
+                      (h * -11.57390253995963) * K[8, i] +
+                      (h * 6.8812326946963) * K[9, i] +
+                      (h * -1.0006050966910838) * K[10, i] +
+                      (h * 0.7777137798053443) * K[11, i] +
+                      (h * -2.778205752353508) * K[12, i] +
+                      (h * -60.19669523126412) * K[13, i] +
+                      (h * 84.32040550667716) * K[14, i] +
+                      (h * 11.99229113618279) * K[15, i])
+        F[6, i] = (0.0 +
+                      (h * -25.69393346270375) * K[0, i] +
+                      (h * -154.18974869023643) * K[5, i] +
+                      (h * -231.5293791760455) * K[6, i] +
+                      (h * 357.6391179106141) * K[7, i] +
+                      (h * 93.40532418362432) * K[8, i] +
+                      (h * -37.45832313645163) * K[9, i] +
+                      (h * 104.0996495089623) * K[10, i] +
+                      (h * 29.8402934266605) * K[11, i] +
+                      (h * -43.53345659001114) * K[12, i] +
+                      (h * 96.32455395918828) * K[13, i] +
+                      (h * -39.17726167561544) * K[14, i] +
+                      (h * -149.72683625798564) * K[15, i])
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _hermite_coefficients(y, y_new, f, f_new, h, F):
-    """The cubic Hermite interpolant in the continuous extension's form."""
+    """The cubic Hermite interpolant in the continuous extension's form
+    (rows 0-2 of F; evaluate it with :func:`_hermite_eval`)."""
     n = N_STATE
     for i in range(n):
         dy = y_new[i] - y[i]
         F[0, i] = dy
         F[1, i] = h * f[i] - dy
         F[2, i] = 2.0 * dy - h * (f_new[i] + f[i])
-        for r in range(3, 7):
-            F[r, i] = 0.0
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
+def _hermite_eval(F, y_old, theta, out):
+    """:func:`_dense_eval` of the Hermite rows alone: the same operations in
+    the same order as :func:`_dense_eval` with rows 3-6 zero."""
+    n = N_STATE
+    for i in range(n):
+        out[i] = ((F[2, i] * theta + F[1, i]) * (1.0 - theta) + F[0, i]) * theta + y_old[i]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _near_surface(G, dirs):
     """True if any active event's screened samples come within a margin of
     its surface or cross it. The margin is twice the samples' largest
@@ -326,7 +433,7 @@ def _near_surface(G, dirs):
     return False
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _dense_eval(F, y_old, theta, out):
     """Evaluate the continuous extension at theta in [0, 1] of the step."""
     n = N_STATE
@@ -341,16 +448,18 @@ def _dense_eval(F, y_old, theta, out):
         out[i] = acc + y_old[i]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _signed_event(k, theta, F, y_old, t, h, z, p, ybuf, gbuf, d):
     _dense_eval(F, y_old, theta, ybuf)
-    events(t + theta * h, ybuf, z, p, gbuf)
+    _events_inl(t + theta * h, ybuf, z, p, gbuf)
     return d * gbuf[k]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf, gbuf, d):
-    """Illinois regula falsi for s(theta) = d*g_k on [a, b], s(a) < 0 <= s(b).
+    """Regula falsi with the Anderson-Björck modification (the Illinois
+    method's halving where the factor is not positive) for s(theta) = d*g_k
+    on [a, b], s(a) < 0 <= s(b); 10-20 % fewer evaluations than Illinois.
 
     Returns theta on the crossed side (s >= 0) within ROOT_TOL in time.
     """
@@ -364,23 +473,27 @@ def _locate_root(k, a, sa, b, sb, F, y_old, t, h, z, p, ybuf, gbuf, d):
             c = 0.5 * (a + b)
         sc = _signed_event(k, c, F, y_old, t, h, z, p, ybuf, gbuf, d)
         if sc >= 0.0:
+            if side == 1:
+                # the same end moved twice: scale the other end's value by
+                # Anderson & Björck's factor (Illinois' 1/2 where it fails)
+                m = 1.0 - sc / sb
+                sa *= m if m > 0.0 else 0.5
             b = c
             sb = sc
-            if side == 1:
-                sa *= 0.5
             side = 1
             if sc == 0.0:
                 break
         else:
+            if side == -1:
+                m = 1.0 - sc / sa
+                sb *= m if m > 0.0 else 0.5
             a = c
             sa = sc
-            if side == -1:
-                sb *= 0.5
             side = -1
     return b
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf, d, target):
     """Maximise s(theta) on [a, b] by golden-section search, stopping early
     once s >= target; returns (theta, s)."""
@@ -417,7 +530,7 @@ def _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf, d, target):
     return e, se
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
                   ybuf, gbuf, d, g_tol):
     """Step from (t, y) to the root of event k and polish it on the step map.
@@ -433,7 +546,7 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
             y_new[i] = y[i]
         return 0.0
     _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp, kbuf)
-    events(t + h0, y_new, z, p, gbuf)
+    _events_inl(t + h0, y_new, z, p, gbuf)
     phi0 = d * gbuf[k]
     scale = 1e-14 * (1.0 + abs(gbuf[k]))
     if abs(phi0) <= g_tol:
@@ -448,11 +561,12 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
         return h0
     h1 = h0 - phi0 / slope
     if not (h1 > 0.0 and h1 <= h * (1.0 + 1e-12)) or abs(h1 - h0) > 1e-6 * h:
-        # the interpolant's root is already the better estimate
-        _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp, kbuf)
+        # the interpolant's root is already the better estimate (y_new,
+        # f_new and K still hold the step to it: the slope samples use
+        # ybuf and gbuf only)
         return h0
     _rk_step(t, y, f, h1, z, p, K, y_new, f_new, ytmp, kbuf)
-    events(t + h1, y_new, z, p, gbuf)
+    _events_inl(t + h1, y_new, z, p, gbuf)
     phi1 = d * gbuf[k]
     if abs(phi1) > abs(phi0) + scale:
         _rk_step(t, y, f, h0, z, p, K, y_new, f_new, ytmp, kbuf)
@@ -460,8 +574,20 @@ def _step_to_root(k, t, y, f, h0, h, z, p, K, F, y_new, f_new, ytmp, kbuf,
     return h1
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol):
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
+def _edge_signed(slot, theta, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok, d):
+    """d * g_k at theta: events there are evaluated once per step for all k
+    (slot 0 near the start, 1 near the end; gx_ok marks valid slots)."""
+    if gx_ok[slot] == 0:
+        _dense_eval(F, y_old, theta, ybuf)
+        _events_inl(t + theta * h, ybuf, z, p, gx[slot])
+        gx_ok[slot] = 1
+    return d * gx[slot, k]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
+def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
+                   gx_ok):
     """First crossing of event k (direction d) inside the step, as theta in
     (0, 1], or -1. G holds the event values at the samples theta_j =
     j / (N_SAMPLES + 1), j = 0 … N_SAMPLES + 1, on the 7th-order extension.
@@ -472,7 +598,8 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol):
     rising there, or (for a function starting on its surface) a dip to the
     pre-crossing side before the first sample (|g| <= surface_tol at the
     start: events are located to the absolute tolerance). Maxima are found
-    by a golden-section search on the interpolant.
+    by a golden-section search on the interpolant. The edge samples for
+    the extremum checks are shared by all events of the step (gx, gx_ok).
     """
     m = N_SAMPLES + 1
     jmax = 0
@@ -503,12 +630,13 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol):
         lo = (jmax - 1) / float(m)
         hi = (jmax + 1) / float(m)
     elif jmax == m:
-        if _signed_event(k, 1.0 - eps, F, y_old, t, h, z, p, ybuf, gbuf,
-                         d) > smax:
+        if _edge_signed(1, 1.0 - eps, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok,
+                        d) > smax:
             lo = (m - 1) / float(m)
             hi = 1.0
     else:
-        if _signed_event(k, eps, F, y_old, t, h, z, p, ybuf, gbuf, d) > smax:
+        if _edge_signed(0, eps, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok,
+                        d) > smax:
             lo = 0.0
             hi = 1.0 / m
     if lo < 0.0:
@@ -524,7 +652,7 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol):
                         gbuf, d)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _fire(fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events, stop_event,
           stop_count, stops):
     """Apply the handlers of the events marked in ``fired`` (in index
@@ -560,7 +688,7 @@ def _fire(fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events, stop_event,
     return 0, n_events, stops, stop_hit
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, ybuf, gbuf,
                       surface_tol):
     """Mark in ``fired`` the newly active events that sit on their surface
@@ -576,7 +704,7 @@ def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, ybuf, gbuf,
     dt = 1e-7
     for i in range(N_STATE):
         ybuf[i] = y[i] + dt * f[i]
-    events(t + dt, ybuf, z, p, gbuf)
+    _events_inl(t + dt, ybuf, z, p, gbuf)
     anyf = False
     for k in range(N_EVENTS):
         if dirs[k] != 0 and not was_active[k] and abs(g[k]) <= surface_tol:
@@ -586,7 +714,7 @@ def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, ybuf, gbuf,
     return anyf
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _initial_step(t, y, f, z, p, rtol, atol, t_max, y1, f1):
     n = y.shape[0]
     d0 = 0.0
@@ -604,7 +732,7 @@ def _initial_step(t, y, f, z, p, rtol, atol, t_max, y1, f1):
     h0 = min(h0, t_max - t)
     for i in range(n):
         y1[i] = y[i] + h0 * f[i]
-    rhs(t + h0, y1, z, p, f1)
+    _rhs_inl(t + h0, y1, z, p, f1)
     d2 = 0.0
     for i in range(n):
         sc = atol + abs(y[i]) * rtol
@@ -617,7 +745,7 @@ def _initial_step(t, y, f, z, p, rtol, atol, t_max, y1, f1):
     return min(100.0 * h0, h1, t_max - t)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _record_dense(F, y_old, t, h, t_from, t_to, dt_out, next_out, z,
                   out_t, out_y, out_z, n_out):
     """Record samples at multiples of dt_out in (t_from, t_to] of this step."""
@@ -634,7 +762,7 @@ def _record_dense(F, y_old, t, h, t_from, t_to, dt_out, next_out, z,
     return next_out, n_out
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _record_point(t, y, z, out_t, out_y, out_z, n_out):
     if n_out < out_t.shape[0]:
         out_t[n_out] = t
@@ -647,11 +775,11 @@ def _record_point(t, y, z, out_t, out_y, out_z, n_out):
 
 
 # one float and one int workspace per run instead of ~20 small allocations
-WORK_SIZE = (N_STAGES + 4 + 7 + 7) * N_STATE + (N_SAMPLES + 6) * N_EVENTS + N_STATE + N_DISC
-IWORK_SIZE = 3 * N_EVENTS
+WORK_SIZE = (N_STAGES + 4 + 7 + 7) * N_STATE + (N_SAMPLES + 8) * N_EVENTS + N_STATE + N_DISC
+IWORK_SIZE = 3 * N_EVENTS + 2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
               ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z):
     """Integrate the hybrid system from (t0, y, z); y and z are updated in place.
@@ -672,7 +800,7 @@ def integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                       out_z, work, iwork)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z, work,
                iwork):
@@ -698,9 +826,12 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     roots = work[o + 3 * ne:o + 4 * ne]
     o += 4 * ne
     G = work[o:o + (N_SAMPLES + 2) * ne].reshape((N_SAMPLES + 2, ne))
+    o += (N_SAMPLES + 2) * ne
+    gx = work[o:o + 2 * ne].reshape((2, ne))
     dirs = iwork[0:ne]
     fired = iwork[ne:2 * ne]
     was_active = iwork[2 * ne:3 * ne]
+    gx_ok = iwork[3 * ne:3 * ne + 2]
     for k in range(ne):
         dirs[k] = 0
         fired[k] = 0
@@ -718,8 +849,8 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     stops = 0
     next_out = t0
     directions(z, p, dirs)
-    rhs(t, y, z, p, f)
-    events(t, y, z, p, g_prev)
+    _rhs_inl(t, y, z, p, f)
+    _events_inl(t, y, z, p, g_prev)
     n_rhs += 1
     if recording:
         n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
@@ -769,7 +900,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         t_new = t + h
 
         # --- event detection on the dense output -------------------------
-        events(t_new, y_new, z, p, g_new)
+        _events_inl(t_new, y_new, z, p, g_new)
         for i in range(n):
             y_old[i] = y[i]
         for k in range(ne):
@@ -780,8 +911,8 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         # near its surface, or for dense recording
         _hermite_coefficients(y, y_new, f, f_new, h, F)
         for j in range(1, N_SAMPLES + 1):
-            _dense_eval(F, y_old, j / (N_SAMPLES + 1.0), ybuf)
-            events(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
+            _hermite_eval(F, y_old, j / (N_SAMPLES + 1.0), ybuf)
+            _events_inl(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
             for k in range(ne):
                 G[j, k] = gbuf[k]
         need_dense = recording and not every_step
@@ -793,11 +924,13 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             n_rhs += 3
             for j in range(1, N_SAMPLES + 1):
                 _dense_eval(F, y_old, j / (N_SAMPLES + 1.0), ybuf)
-                events(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
+                _events_inl(t + h * j / (N_SAMPLES + 1.0), ybuf, z, p, gbuf)
                 for k in range(ne):
                     G[j, k] = gbuf[k]
         t_star = np.inf
         any_root = False
+        gx_ok[0] = 0
+        gx_ok[1] = 0
         for k in range(ne):
             roots[k] = np.inf
             d = dirs[k]
@@ -805,7 +938,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                 continue
             dd = float(d)
             th = _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, dd,
-                                surface_tol)
+                                surface_tol, gx, gx_ok)
             if th >= 0.0:
                 roots[k] = t + th * h
             if roots[k] < t_star:
@@ -853,7 +986,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         # an event whose interpolated root lies just after t_star but whose
         # function has already crossed in the accurate stepped state fires
         # with the group (the two differ by the interpolant's error)
-        events(t, y, z, p, gbuf)
+        _events_inl(t, y, z, p, gbuf)
         for k in range(ne):
             if not fired[k] and roots[k] < np.inf and dirs[k] * gbuf[k] >= 0.0:
                 fired[k] = True
@@ -878,9 +1011,9 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                 # switched on are candidates for firing at once
                 was_active[k] = 1 if (dirs[k] != 0 or fired[k] != 0) else 0
             directions(z, p, dirs)
-            rhs(t, y, z, p, f)
+            _rhs_inl(t, y, z, p, f)
             n_rhs += 1
-            events(t, y, z, p, g_prev)
+            _events_inl(t, y, z, p, g_prev)
             for k in range(ne):
                 # a fired event still armed in the same direction must not
                 # fire again on the crossing it just made
@@ -895,7 +1028,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         h = h_next
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                  ev_t, ev_k, ev_y, ev_z):
     """The section-to-section map P(zr) (MODELS.md M4) of the section module.
@@ -913,7 +1046,7 @@ def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                          info, ev_t, ev_k, ev_y, ev_z, work, iwork)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                   ev_t, ev_k, ev_y, ev_z, work, iwork):
     base = WORK_SIZE - N_STATE - N_DISC
@@ -948,7 +1081,56 @@ def _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
     return status
 
 
-@njit(cache=True, error_model="numpy")
+def packed_layout(n_cfg, cap):
+    """Offsets of the buffers of :func:`poincare_map_packed`: a dict of
+    name -> (array, start, shape) with array "f" (the float buffer) or "i"
+    (the int buffer), and the two buffers' sizes under "sizes"."""
+    lay = {}
+    o = 3  # rtol, atol, t_max
+    for name, shape in (("cfg", (n_cfg,)), ("info", (8,)), ("ev_t", (cap,)),
+                        ("ev_y", (cap, N_STATE)), ("ev_z", (cap, N_DISC)),
+                        ("work", (WORK_SIZE,))):
+        lay[name] = ("f", o, shape)
+        o += int(np.prod(shape))
+    oi = 3  # n_cfg, cap, max_events
+    for name, shape in (("ev_k", (cap,)), ("iwork", (IWORK_SIZE,))):
+        lay[name] = ("i", oi, shape)
+        oi += int(np.prod(shape))
+    lay["sizes"] = (o, oi)
+    return lay
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
+def poincare_map_packed(zr, p, zr_out, buf, ibuf):
+    """:func:`poincare_map` with its setup in two buffers laid out by
+    :func:`packed_layout` (five arguments instead of thirteen: the call from
+    Python costs ~0.4 us less, and the workspace is not allocated per call).
+
+    ``buf`` = [rtol, atol, t_max, cfg, info, ev_t, ev_y, ev_z, work] and
+    ``ibuf`` = [n_cfg, cap, max_events, ev_k, iwork], where cap is the
+    event log's capacity. Returns what :func:`poincare_map` returns.
+    """
+    nc = ibuf[0]
+    cap = ibuf[1]
+    o = 3
+    cfg = buf[o:o + nc]
+    o += nc
+    info = buf[o:o + 8]
+    o += 8
+    ev_t = buf[o:o + cap]
+    o += cap
+    ev_y = buf[o:o + cap * N_STATE].reshape((cap, N_STATE))
+    o += cap * N_STATE
+    ev_z = buf[o:o + cap * N_DISC].reshape((cap, N_DISC))
+    o += cap * N_DISC
+    work = buf[o:o + WORK_SIZE]
+    ev_k = ibuf[3:3 + cap]
+    iwork = ibuf[3 + cap:3 + cap + IWORK_SIZE]
+    return _poincare_map(zr, p, cfg, buf[0], buf[1], buf[2], ibuf[2], zr_out,
+                         info, ev_t, ev_k, ev_y, ev_z, work, iwork)
+
+
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def map_jacobian(zr, p, cfg, rtol, atol, t_max, max_events, step, jac,
                  center, info):
     """Central finite-difference Jacobian of P at zr with relative step ``step``.
