@@ -40,6 +40,8 @@ from .switching import BranchSwitchError, bifurcation_directions
 # a branch-point candidate is genuine when J - I has a 2-D null space: its
 # second-smallest singular value is at the finite-difference noise level
 BRANCH_POINT_SV = 1e-4
+# a period-doubling candidate is genuine when a multiplier is this close to −1
+PERIOD_DOUBLING_TOL = 1e-4
 # every stored point satisfies the full periodicity equations P(z) = z to this
 MAX_RESIDUAL = 1e-9
 # bifurcations are located and their multipliers computed with maps at
@@ -203,7 +205,7 @@ class Explorer:
 
     def _find_bifurcation(self, pattern: str, state: np.ndarray, kind: str) -> int | None:
         keys = self._context(pattern).pmap.keys
-        for r in self.atlas.conn.execute("SELECT id, state FROM bifurcations WHERE pattern=? AND kind=?",
+        for r in self.atlas.conn.execute("SELECT id, state FROM bifurcations WHERE pattern=? AND kind IN (?, 'nonsmooth')",
                                          (pattern, kind)):
             s = json.loads(r[1])
             v = np.array([s[k] for k in keys])
@@ -325,7 +327,20 @@ class Explorer:
                 self.atlas.finish_task(task["id"], "failed", None, f"no valid points ({stop_reason})")
             return
         # a branch met a second time from its other end is one branch
-        d_end, which_end = self._distance_to_branches(pattern, br.points[min(3, len(br.points) - 1)])
+        # a seed whose correction fell back onto a stored branch (the switching
+        # direction was poor) re-traces it: store only the connection
+        probe = br.points[min(3, len(br.points) - 1)]
+        d_probe, which_probe = self._distance_to_branches(pattern, probe)
+        d_first, which_first = self._distance_to_branches(pattern, br.points[0])
+        if (which_probe is not None and which_probe == which_first
+                and max(d_probe, d_first) < self.opt.duplicate_tol):
+            with conn:
+                if task["bifurcation_id"] is not None:
+                    self.atlas.connect(task["bifurcation_id"], which_probe, "start")
+                self.atlas.finish_task(task["id"], "duplicate", which_probe,
+                                       f"the branch from this seed runs along branch {which_probe} "
+                                       f"(distance {max(d_probe, d_first):.2e})")
+            return
         name = self._branch_name(recs)
         with conn:
             bid = self.atlas.add_branch(pattern, name, pmap.keys, "complete", stop_reason, recs, task["id"])
@@ -366,6 +381,8 @@ class Explorer:
                     sigma2 = float(sv[-2]) if sv.size >= 2 else float("nan")
                 if kind == "branch_point" and not sigma2 <= BRANCH_POINT_SV:
                     kind = "nonsmooth"
+                if kind == "period_doubling" and not np.min(np.abs(mu + 1.0)) <= PERIOD_DOUBLING_TOL:
+                    kind = "nonsmooth"  # det(J + I) jumped sign: no multiplier passes −1
                 bif = self.atlas.add_bifurcation(
                     kind, pattern, pmap.as_dict(sp.u), e, v, eig,
                     [[float(x.real), float(x.imag)] for x in mu], bid, float(sp.index), sigma2)
