@@ -81,3 +81,10 @@ def test_legs_landing_together_split_are_galloping_or_skipping_in_place():
     assert classify("asymmetric-double-stance", m, split) == "galloping in place"
     assert classify("symmetric-double-stance", m, split) == "skipping in place"
     assert classify("asymmetric-double-stance", m) == "hopping in place"  # no state: timing only
+
+
+def test_a_walk_in_the_symmetric_double_stance_section_is_walking():
+    feet, grf = walk(0.7)
+    m = metrics(feet, grf, {"l": 2, "r": 2})
+    assert classify("symmetric-double-stance", m) == "double-humped walking"
+    assert classify(SSDS, m) == "double-humped walking"

@@ -531,3 +531,25 @@ def test_trajectory_at_step_points_covers_a_long_stride(maps):
     assert r.outcome.ok and r.n_steps > 100
     tr = m.trajectory(z, dt_out=-1)
     assert tr.t[-1] == r.time
+
+
+def test_relabelled_state_is_the_half_stride_image_of_a_symmetric_pattern():
+    """The single/double-stance half stride ends at the left touch-down with
+    the right leg in stance and relabels the legs (MODELS.md M6), which is
+    what gaits.relabel computes from a plain simulation: both must agree,
+    on the periodic walk and off it."""
+    from gaitatlas.gaits import find_gait
+    from gaitatlas.gaits.relabel import relabelled_state
+
+    pm = PoincareMap("biped", "symmetric-single-double-stance")
+    walk = find_gait("biped", "symmetric-single-double-stance",
+                     {"xd": 0.3284, "yd": -0.0587, "alpha_l": -0.2183, "alpha_r": 0.3814}, fix="xd")
+    assert walk.solution.converged
+    for dz in (np.zeros(4), np.array([0.01, -0.005, 0.004, -0.003])):
+        z = pm.vector(walk.state) + dz
+        image = pm(z).z
+        relab = relabelled_state(pm, z, "l")
+        assert relab is not None
+        np.testing.assert_allclose(relab, image, atol=1e-8)
+    with pytest.raises(ValueError):
+        relabelled_state(pm, z, "x")

@@ -25,6 +25,7 @@ from gaitatlas.gaits.classify import classify, swing_oscillations
 from gaitatlas.gaits.metrics import gait_metrics
 from gaitatlas.gaits.patterns import PATTERNS
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
+from gaitatlas.gaits.relabel import relabelled_state
 from gaitatlas.gaits.scan import scan_in_place
 from gaitatlas.hybrid.model import ParameterError
 
@@ -279,6 +280,8 @@ class Explorer:
         try:
             sig = fam.signature(seed)
         except Exception as exc:  # noqa: BLE001
+            if self._relabelled_duplicate(task, pattern, seed, str(exc)):
+                return
             with conn:
                 self.atlas.finish_task(task["id"], "failed", None, f"seed map failed: {exc}")
             return
@@ -402,6 +405,33 @@ class Explorer:
                                             t_new, note=note)
             self.atlas.finish_task(task["id"], "done", bid, "")
         self._report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
+
+    def _relabelled_duplicate(self, task, pattern: str, seed: np.ndarray, reason: str) -> bool:
+        """A seed whose other leg lands after the section leg's touch-down
+        is, relabelled, a gait seen from the other leg's touch-down
+        (gaits/relabel.py); if that lies on a stored branch, the bifurcation
+        connects to it and the task is a duplicate. True if so."""
+        for leg, word in (("l", "left"), ("r", "right")):
+            if f"the {word} leg is in the air" in reason:
+                break
+        else:
+            return False
+        try:
+            z = relabelled_state(self._context(pattern).pmap, seed, leg)
+        except (MapFailure, ParameterError, ValueError):
+            return False
+        if z is None:
+            return False
+        d, which = self._distance_to_branches(pattern, z)
+        if which is None or not d < 2 * self.opt.duplicate_tol:
+            return False
+        with self.atlas.conn:
+            if task["bifurcation_id"] is not None:
+                self.atlas.connect(task["bifurcation_id"], which, "start")
+            self.atlas.finish_task(task["id"], "duplicate", which,
+                                   f"{reason}; seen from the other leg's touch-down the seed lies on "
+                                   f"branch {which} (distance {d:.2e})")
+        return True
 
     def _event_change_near(self, fam: GaitFamily, z: np.ndarray) -> str:
         """Why Newton may fail next to ``z``: the footfall events of the maps

@@ -12,7 +12,9 @@ literature on its passive gaits). The rules, per footfall pattern:
   a leading and a trailing leg exist although their footfalls coincide;
 - symmetric-double-stance: hopping (in place) when the legs move together,
   otherwise skipping (in place) — the split in-place orbit is skipping in
-  place for the same reason;
+  place for the same reason; without a flight phase the section holds
+  walks too (the half stride of walking starts and ends as this pattern's),
+  named as below;
 - symmetric-single-double-stance: hopping in place on the in-place orbit,
   skipping in place on the split in-place orbits; with a flight phase and
   two contacts of each leg per stride 4-beat hopping where the legs share
@@ -140,6 +142,19 @@ def legs_split(state) -> bool:
     return abs(state["alpha_l"] - state["alpha_r"]) > SPLIT_ANGLE
 
 
+def _walking(metrics, humps: int) -> str:
+    """A gait without flight and with one contact per leg: walking named by
+    its GRF humps, or grounded running (one hump well above body weight at
+    mid single support)."""
+    if humps >= 3:
+        return "triple-humped walking"
+    if humps == 2:
+        return "double-humped walking"
+    if mid_single_support_force(metrics) > 1.0 + GROUNDED_RUNNING_MARGIN:
+        return "grounded running"
+    return "level walking"
+
+
 def classify(pattern: str, metrics, state=None) -> str:
     """The gait class of a gait with :class:`GaitMetrics` ``metrics``.
 
@@ -165,7 +180,9 @@ def classify(pattern: str, metrics, state=None) -> str:
     if pattern == "symmetric-double-stance":
         if together:
             return "hopping in place" if in_place else "hopping"
-        return "skipping in place" if in_place else "skipping"
+        if in_place:
+            return "skipping in place"
+        return "skipping" if flight else _walking(metrics, humps)
     if pattern == "symmetric-single-double-stance":
         if together:
             return "hopping in place" if in_place else "hopping"
@@ -177,11 +194,5 @@ def classify(pattern: str, metrics, state=None) -> str:
             return "4-beat hopping" if double >= single else "skipping"
         if flight:  # one contact per leg, overlapping at the touch-downs
             return "running"
-        if humps >= 3:
-            return "triple-humped walking"
-        if humps == 2:
-            return "double-humped walking"
-        if mid_single_support_force(metrics) > 1.0 + GROUNDED_RUNNING_MARGIN:
-            return "grounded running"
-        return "level walking"
+        return _walking(metrics, humps)
     return "unclassified"
