@@ -373,11 +373,18 @@ class Explorer:
                 if sp.null_space is not None:
                     eig = [pmap.as_dict(sp.null_space[:, j]) for j in range(sp.null_space.shape[1])]
                 if kind == "branch_point":
-                    u_bp, sigma2 = self._refine_branch_point(ctx, prob, sp)
+                    # the parent's secant across the point: at a branch point
+                    # the continuation's own tangent is any vector of a 2-D null space
+                    k = int(sp.index)
+                    secant = br.points[min(k + 1, len(br.points) - 1)] - br.points[k]
+                    tries = [self._refine_branch_point(ctx, prob, sp, secant)] if np.linalg.norm(secant) > 0 else []
+                    if not tries or tries[0][2] is None or extra_multiplier_distance(tries[0][2]) > 1e-6:
+                        tries.append(self._refine_branch_point(ctx, prob, sp))
+                    u_bp, sigma2, J_bp = min(
+                        tries, key=lambda r: np.inf if r[2] is None else extra_multiplier_distance(r[2]))
                     if np.isfinite(sigma2):
                         sp.u[:] = u_bp
-                        J, _ = self._accurate_map(pattern).jacobian(sp.u, ACCURATE_FD_STEP)
-                        mu = np.linalg.eigvals(J)
+                        mu = np.linalg.eigvals(J_bp)
                         e, v = pmap.energy(sp.u), fam.speed(sp.u)
                 else:
                     sv = np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)
@@ -502,7 +509,7 @@ class Explorer:
             self.ctx[key] = GaitFamily(self._accurate_map(pattern), ACCURATE_FD_STEP)
         return self.ctx[key]
 
-    def _refine_branch_point(self, ctx, prob, sp):
+    def _refine_branch_point(self, ctx, prob, sp, direction=None):
         """The branch point, located with tightly integrated maps.
 
         The continuation detects a branch point by a sign change of the
@@ -516,8 +523,10 @@ class Explorer:
         the range of J − I misses on the branch, so τ is smooth in s), its
         sign change searched within ±0.002 and then ±4 seed amplitudes of
         pseudo-arclength; (2) the minimum of σ₂(J − I). The one whose extra
-        multiplier is closer to +1 is kept. Returns (point, σ₂ there); σ₂ =
-        nan if both searches failed.
+        multiplier is closer to +1 is kept; where the map is only piecewise
+        smooth at the point the same root search also runs on each smooth
+        piece (:meth:`_refine_on_pieces`). Returns (point, σ₂ there, the
+        monodromy used); σ₂ = nan and J = None if every search failed.
         """
         from scipy.optimize import brentq, minimize_scalar
 
@@ -526,7 +535,8 @@ class Explorer:
         pattern = ctx.pmap.pattern.name
         afam = self._accurate_family(pattern)
         aprob = afam.problem(sp.u)
-        t = sp.tangent / np.linalg.norm(sp.tangent)
+        t = sp.tangent if direction is None else np.asarray(direction, float)
+        t = t / np.linalg.norm(t)
         cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         failures = (NewtonFailure, MapFailure, EvaluationFailure, ContinuationError, np.linalg.LinAlgError)
 
@@ -602,10 +612,69 @@ class Explorer:
                 candidates += list(found.values())
             except (ValueError, RuntimeError):
                 pass
+        best = min(candidates, key=lambda uJ: extra_multiplier_distance(uJ[1])) if candidates else None
+        if best is not None and extra_multiplier_distance(best[1]) > 1e-6:
+            candidates += self._refine_on_pieces(afam, aprob, sp, t, failures, at=best[0])
         if not candidates:
-            return sp.u, float("nan")
+            return sp.u, float("nan"), None
         u, J = min(candidates, key=lambda uJ: extra_multiplier_distance(uJ[1]))
-        return u, float(np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)[-2])
+        return u, float(np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)[-2]), J
+
+    def _refine_on_pieces(self, afam, aprob, sp, t, failures, at=None):
+        """Branch points that sit where the map is only piecewise smooth.
+
+        On the split in-place orbits both legs lift off together, so a
+        perturbation that parts them lands on one of two smooth pieces of the
+        map and a central difference averages their derivatives. Each piece
+        has the parent branch as fixed points and its own branch point; the
+        new branch on that side leaves from it. Here τ is formed with each
+        piece's one-sided monodromy (GaitFamily.side_monodromy) and its root
+        located as in :meth:`_refine_branch_point`.
+        """
+        from scipy.optimize import brentq
+
+        from .corrector import newton_correct
+
+        try:  # the pieces met next to the best estimate so far (on the branch)
+            orders = afam.kink_orders(sp.u if at is None else at)
+        except failures:
+            return []
+        if len(orders) < 2:
+            return []
+        m = sp.u.size
+        out = []
+        for width in (0.002, 0.0005, 0.0002):
+            ss = np.concatenate([-width * np.linspace(1.0, 0.25, 4), width * np.linspace(0.25, 1.0, 4)])
+            try:
+                us = np.array([newton_correct(aprob, sp.u + x * t, t, sp.u, x, 5e-11, 30)[0] for x in ss])
+            except failures:
+                continue  # the branch ends (a fall) within this width: try a narrower one
+            coef = np.polynomial.polynomial.polyfit(ss, us, len(ss) - 1)
+            for order in sorted(orders):
+                def tau(x, order=order, coef=coef):
+                    u = np.polynomial.polynomial.polyval(x, coef)
+                    J = afam.side_monodromy(u, order)
+                    A = np.zeros((m + 1, m + 1))
+                    A[:m, :m] = J - np.eye(m)
+                    A[:m, m] = afam.energy_gradient(u)
+                    A[m, :m] = t
+                    return float(np.linalg.det(A))
+
+                try:
+                    vals = [(float(x), tau(x)) for x in np.linspace(-width, width, 9)]
+                    brackets = [(a, b) for (a, fa), (b, fb) in zip(vals[:-1], vals[1:]) if fa * fb < 0]
+                    if not brackets:
+                        continue
+                    a, b = min(brackets, key=lambda ab: min(abs(ab[0]), abs(ab[1])))
+                    root = brentq(tau, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=100)
+                    u = np.polynomial.polynomial.polyval(root, coef)
+                    if float(np.max(np.abs(afam.G(u)))) <= MAX_RESIDUAL:
+                        out.append((u, afam.side_monodromy(u, order)))
+                except failures + (ValueError, RuntimeError):
+                    continue
+            if out:
+                break
+        return out
 
     @staticmethod
     def _branch_name(recs: list[PointRecord]) -> str:

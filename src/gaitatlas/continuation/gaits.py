@@ -159,6 +159,50 @@ class GaitFamily:
     def monodromy(self, z) -> np.ndarray:
         return self.evaluate(z, need_jacobian=True).jac
 
+    # -- where the map has a kink ---------------------------------------------
+    def _image_and_order(self, z) -> tuple[np.ndarray, tuple[str, ...]]:
+        e = self.evaluate(z)
+        return e.image, tuple(n for _, n in e.events if not n.startswith("arm_"))
+
+    def kink_orders(self, z) -> set[tuple[str, ...]]:
+        """The event orders of the maps one difference step away from z in
+        each coordinate. More than one: z lies where two events trade
+        places (e.g. both legs' lift-offs on a split in-place orbit), the
+        map is only piecewise smooth there and a central difference mixes
+        its pieces."""
+        z = np.asarray(z, float)
+        orders = set()
+        for j in range(z.size):
+            for sign in (1.0, -1.0):
+                x = z.copy()
+                x[j] += sign * self.fd_step * max(1.0, abs(z[j]))
+                orders.add(self._image_and_order(x)[1])
+        return orders
+
+    def side_monodromy(self, z, order: tuple[str, ...]) -> np.ndarray:
+        """The monodromy of the piece of the map whose events come in
+        ``order``: a column whose central difference straddles two orders
+        is replaced by the second-order one-sided difference
+        (−3 P(z) + 4 P(z + h) − P(z + 2h)) / 2h towards ``order``."""
+        z = np.asarray(z, float)
+        m = z.size
+        f0 = self._image_and_order(z)[0].copy()
+        J = np.zeros((m, m))
+        for j in range(m):
+            h = self.fd_step * max(1.0, abs(z[j]))
+            e = np.zeros(m)
+            e[j] = h
+            fp, op = (a.copy() if isinstance(a, np.ndarray) else a for a in self._image_and_order(z + e))
+            fm, om = (a.copy() if isinstance(a, np.ndarray) else a for a in self._image_and_order(z - e))
+            if op == om:
+                J[:, j] = (fp - fm) / (2 * h)
+                continue
+            sign = 1.0 if op == order else -1.0 if om == order else 1.0
+            f1 = fp if sign > 0 else fm
+            f2 = self._image_and_order(z + 2 * sign * e)[0].copy()
+            J[:, j] = sign * (-3.0 * f0 + 4.0 * f1 - f2) / (2 * h)
+        return J
+
     def signature(self, z) -> tuple[str, ...]:
         """Footfall sequence of the map at z. For double-stance sections the
         other leg may still be in the air, about to land, at the terminal
