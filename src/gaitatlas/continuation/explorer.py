@@ -497,12 +497,6 @@ class Explorer:
             self.ctx[key] = PoincareMap(self.model, pattern, self.params, rtol=1e-12, atol=1e-12)
         return self.ctx[key]
 
-    def second_singular_value(self, pattern: str, u) -> float:
-        """σ₂(J − I) with the monodromy at rtol = atol = 1e-12, step ACCURATE_FD_STEP."""
-        P = self._accurate_map(pattern)
-        J, _ = P.jacobian(np.asarray(u, float), ACCURATE_FD_STEP)
-        return float(np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)[-2])
-
     def _accurate_family(self, pattern: str) -> GaitFamily:
         key = ("accurate family", pattern)
         if key not in self.ctx:
@@ -517,18 +511,23 @@ class Explorer:
         tolerances, which places it only roughly: on the split in-place
         branches the extra multiplier moves by 0.02 per 0.001 of arclength.
         Here the branch near the detected point is corrected with maps at
-        rtol = atol = 1e-12 and two estimates are made: (1) the root, by
-        Brent's method, of τ(s) = det[[J − I, ∇E], [tᵀ, 0]] (zero exactly
-        where a second multiplier reaches +1; the energy gradient spans what
-        the range of J − I misses on the branch, so τ is smooth in s), its
-        sign change searched within ±0.002 and then ±4 seed amplitudes of
-        pseudo-arclength; (2) the minimum of σ₂(J − I). The one whose extra
-        multiplier is closer to +1 is kept; where the map is only piecewise
-        smooth at the point the same root search also runs on each smooth
-        piece (:meth:`_refine_on_pieces`). Returns (point, σ₂ there, the
-        monodromy used); σ₂ = nan and J = None if every search failed.
+        rtol = atol = 1e-12 and two estimates are made: (1) the root of
+        τ(s) (:meth:`_tau_roots`), its sign change searched within ±5e-4,
+        ±0.002 and then ±4 seed amplitudes of pseudo-arclength; (2) the
+        minimum of σ₂(J − I). The one whose extra multiplier is closer to +1
+        is kept; where the map is only piecewise smooth at the point the same
+        root search also runs on each smooth piece (see below). Returns
+        (point, σ₂ there, the monodromy used); σ₂ = nan and J = None if every
+        search failed.
+
+        On the split in-place orbits both legs lift off together, so a
+        perturbation that parts them lands on one of two smooth pieces of the
+        map and a central difference averages their derivatives. Each piece
+        has the parent branch as fixed points and its own branch point; the
+        new branch on that side leaves from it. There τ is formed with each
+        piece's one-sided monodromy (GaitFamily.side_monodromy).
         """
-        from scipy.optimize import brentq, minimize_scalar
+        from scipy.optimize import minimize_scalar
 
         from .corrector import NewtonFailure, newton_correct
 
@@ -537,68 +536,25 @@ class Explorer:
         aprob = afam.problem(sp.u)
         t = sp.tangent if direction is None else np.asarray(direction, float)
         t = t / np.linalg.norm(t)
-        cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        cache: dict[float, np.ndarray] = {}
         failures = (NewtonFailure, MapFailure, EvaluationFailure, ContinuationError, np.linalg.LinAlgError)
 
         def point(sg):
+            """The branch point at pseudo-arclength sg from sp.u along t."""
             sg = float(sg)
             if sg not in cache:
-                u, _ = newton_correct(aprob, sp.u + sg * t, t, sp.u, sg, 5e-11, 30)
-                cache[sg] = (u, afam.monodromy(u))
+                cache[sg] = newton_correct(aprob, sp.u + sg * t, t, sp.u, sg, 5e-11, 30)[0]
             return cache[sg]
 
-        def tau_at(u):
-            J = afam.monodromy(u)
-            m = J.shape[0]
-            A = np.zeros((m + 1, m + 1))
-            A[:m, :m] = J - np.eye(m)
-            A[:m, m] = afam.energy_gradient(u)
-            A[m, :m] = t
-            return float(np.linalg.det(A)), J
-
-        candidates = []
-        # Points corrected right at a branch point are ill-determined along
-        # the new branch (the bordered Jacobian is singular there), so the
-        # branch is sampled at regular points 1/4 … 1 width away on both
-        # sides and interpolated; τ's root is sought on the interpolant.
-        for width in (0.0005, 0.002, 4.0 * self.opt.seed_amplitude):
-            ss = np.concatenate([-width * np.linspace(1.0, 0.25, 4), width * np.linspace(0.25, 1.0, 4)])
-            try:
-                us = np.array([point(x)[0] for x in ss])
-            except failures:
-                continue
-            coef = np.polynomial.polynomial.polyfit(ss, us, len(ss) - 1)
-
-            def u_of(x, coef=coef):
-                return np.polynomial.polynomial.polyval(x, coef)
-
-            def tau_s(x):
-                return tau_at(u_of(x))[0]
-
-            grid = np.linspace(-width, width, 9)
-            try:
-                vals = [(float(x), tau_s(x)) for x in grid]
-            except failures:
-                continue
-            brackets = [(a, b) for (a, fa), (b, fb) in zip(vals[:-1], vals[1:]) if fa * fb < 0]
-            if not brackets:
-                continue
-            a, b = min(brackets, key=lambda ab: min(abs(ab[0]), abs(ab[1])))
-            try:
-                root = brentq(tau_s, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=100)
-                u = u_of(root)
-                if float(np.max(np.abs(afam.G(u)))) <= MAX_RESIDUAL:
-                    candidates.append((u, tau_at(u)[1]))
-                    break
-            except failures + (ValueError, RuntimeError):
-                continue
-
+        candidates = self._tau_roots(afam, point, t, (0.0005, 0.002, 4.0 * self.opt.seed_amplitude),
+                                     [afam.monodromy], failures)
         if not candidates or extra_multiplier_distance(candidates[0][1]) > 1e-6:
             found = {}
 
             def f(sg):
                 try:
-                    u, J = point(sg)
+                    u = point(sg)
+                    J = afam.monodromy(u)
                 except failures:
                     return 1.0
                 val = float(np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)[-2])
@@ -612,48 +568,51 @@ class Explorer:
                 candidates += list(found.values())
             except (ValueError, RuntimeError):
                 pass
-        best = min(candidates, key=lambda uJ: extra_multiplier_distance(uJ[1])) if candidates else None
-        if best is not None and extra_multiplier_distance(best[1]) > 1e-6:
-            candidates += self._refine_on_pieces(afam, aprob, sp, t, failures, at=best[0])
         if not candidates:
             return sp.u, float("nan"), None
-        u, J = min(candidates, key=lambda uJ: extra_multiplier_distance(uJ[1]))
+        best = min(candidates, key=lambda uJ: extra_multiplier_distance(uJ[1]))
+        if extra_multiplier_distance(best[1]) > 1e-6:
+            try:  # the pieces met next to the best estimate so far (on the branch)
+                orders = afam.kink_orders(best[0])
+            except failures:
+                orders = set()
+            if len(orders) > 1:
+                pieces = [lambda u, o=o: afam.side_monodromy(u, o) for o in sorted(orders)]
+                candidates += self._tau_roots(afam, point, t, (0.002, 0.0005, 0.0002), pieces, failures)
+                best = min(candidates, key=lambda uJ: extra_multiplier_distance(uJ[1]))
+        u, J = best
         return u, float(np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)[-2]), J
 
-    def _refine_on_pieces(self, afam, aprob, sp, t, failures, at=None):
-        """Branch points that sit where the map is only piecewise smooth.
+    @staticmethod
+    def _tau_roots(afam, point, t, widths, monodromies, failures):
+        """Branch points as roots of τ(s) = det[[J − I, ∇E], [tᵀ, 0]].
 
-        On the split in-place orbits both legs lift off together, so a
-        perturbation that parts them lands on one of two smooth pieces of the
-        map and a central difference averages their derivatives. Each piece
-        has the parent branch as fixed points and its own branch point; the
-        new branch on that side leaves from it. Here τ is formed with each
-        piece's one-sided monodromy (GaitFamily.side_monodromy) and its root
-        located as in :meth:`_refine_branch_point`.
+        τ is zero exactly where a second multiplier reaches +1 (the energy
+        gradient spans what the range of J − I misses on the branch, so τ is
+        smooth in s). Points corrected right at a branch point are
+        ill-determined along the new branch (the bordered Jacobian is singular
+        there), so for each width the branch is sampled by ``point(s)`` at
+        regular points 1/4 … 1 width away on both sides, interpolated, and
+        τ's sign change nearest s = 0 on the interpolant refined by Brent's
+        method, once for each monodromy function in ``monodromies``. Returns
+        the (point, monodromy) pairs whose periodicity residual is at most
+        MAX_RESIDUAL, from the first width that gives any.
         """
         from scipy.optimize import brentq
 
-        from .corrector import newton_correct
-
-        try:  # the pieces met next to the best estimate so far (on the branch)
-            orders = afam.kink_orders(sp.u if at is None else at)
-        except failures:
-            return []
-        if len(orders) < 2:
-            return []
-        m = sp.u.size
-        out = []
-        for width in (0.002, 0.0005, 0.0002):
+        for width in widths:
             ss = np.concatenate([-width * np.linspace(1.0, 0.25, 4), width * np.linspace(0.25, 1.0, 4)])
             try:
-                us = np.array([newton_correct(aprob, sp.u + x * t, t, sp.u, x, 5e-11, 30)[0] for x in ss])
+                us = np.array([point(x) for x in ss])
             except failures:
-                continue  # the branch ends (a fall) within this width: try a narrower one
+                continue  # the branch ends (e.g. a fall) within this width
             coef = np.polynomial.polynomial.polyfit(ss, us, len(ss) - 1)
-            for order in sorted(orders):
-                def tau(x, order=order, coef=coef):
+            out = []
+            for monodromy in monodromies:
+                def tau(x, monodromy=monodromy):
                     u = np.polynomial.polynomial.polyval(x, coef)
-                    J = afam.side_monodromy(u, order)
+                    J = monodromy(u)
+                    m = J.shape[0]
                     A = np.zeros((m + 1, m + 1))
                     A[:m, :m] = J - np.eye(m)
                     A[:m, m] = afam.energy_gradient(u)
@@ -669,12 +628,12 @@ class Explorer:
                     root = brentq(tau, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=100)
                     u = np.polynomial.polynomial.polyval(root, coef)
                     if float(np.max(np.abs(afam.G(u)))) <= MAX_RESIDUAL:
-                        out.append((u, afam.side_monodromy(u, order)))
+                        out.append((u, monodromy(u)))
                 except failures + (ValueError, RuntimeError):
                     continue
             if out:
-                break
-        return out
+                return out
+        return []
 
     @staticmethod
     def _branch_name(recs: list[PointRecord]) -> str:
