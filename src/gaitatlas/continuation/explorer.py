@@ -452,18 +452,15 @@ class Explorer:
             ref = events(z)
         except EvaluationFailure:
             return ""
-        for j, key in enumerate(fam.pmap.keys):
-            for sign in (1.0, -1.0):
-                x = np.array(z, float)
-                x[j] += sign * fam.fd_step * max(1.0, abs(x[j]))
-                try:
-                    ev = events(x)
-                except EvaluationFailure as exc:
-                    return f"; {key} {'+' if sign > 0 else '-'}{fam.fd_step:g} from the last point the map fails ({exc})"
-                if ev != ref:
-                    return (f"; the events change within {fam.fd_step:g} of the last point "
-                            f"({key} {'+' if sign > 0 else '-'}: {' '.join(ref)} -> {' '.join(ev)}): "
-                            "the map is not smooth there")
+        for j, sign, x in fam.neighbours(z):
+            key, side = fam.pmap.keys[j], "+" if sign > 0 else "-"
+            try:
+                ev = events(x)
+            except EvaluationFailure as exc:
+                return f"; {key} {side}{fam.fd_step:g} from the last point the map fails ({exc})"
+            if ev != ref:
+                return (f"; the events change within {fam.fd_step:g} of the last point "
+                        f"({key} {side}: {' '.join(ref)} -> {' '.join(ev)}): the map is not smooth there")
         return ""
 
     @staticmethod

@@ -160,6 +160,21 @@ class GaitFamily:
         return self.evaluate(z, need_jacobian=True).jac
 
     # -- where the map has a kink ---------------------------------------------
+    def difference_step(self, zj: float) -> float:
+        """The central-difference step of a coordinate with value zj (the
+        engine's rule, PoincareMap.jacobian)."""
+        return self.fd_step * max(1.0, abs(zj))
+
+    def neighbours(self, z):
+        """(j, sign, point) for the 2 n points a central difference of the
+        map at z evaluates: z ± h_j e_j."""
+        z = np.asarray(z, float)
+        for j in range(z.size):
+            for sign in (1.0, -1.0):
+                x = z.copy()
+                x[j] += sign * self.difference_step(z[j])
+                yield j, sign, x
+
     def _image_and_order(self, z) -> tuple[np.ndarray, tuple[str, ...]]:
         e = self.evaluate(z)
         return e.image, tuple(n for _, n in e.events if not n.startswith("arm_"))
@@ -170,14 +185,7 @@ class GaitFamily:
         places (e.g. both legs' lift-offs on a split in-place orbit), the
         map is only piecewise smooth there and a central difference mixes
         its pieces."""
-        z = np.asarray(z, float)
-        orders = set()
-        for j in range(z.size):
-            for sign in (1.0, -1.0):
-                x = z.copy()
-                x[j] += sign * self.fd_step * max(1.0, abs(z[j]))
-                orders.add(self._image_and_order(x)[1])
-        return orders
+        return {self._image_and_order(x)[1] for _, _, x in self.neighbours(z)}
 
     def side_monodromy(self, z, order: tuple[str, ...]) -> np.ndarray:
         """The monodromy of the piece of the map whose events come in
@@ -186,20 +194,20 @@ class GaitFamily:
         (−3 P(z) + 4 P(z + h) − P(z + 2h)) / 2h towards ``order``."""
         z = np.asarray(z, float)
         m = z.size
-        f0 = self._image_and_order(z)[0].copy()
+        f0 = self._image_and_order(z)[0]
         J = np.zeros((m, m))
         for j in range(m):
-            h = self.fd_step * max(1.0, abs(z[j]))
+            h = self.difference_step(z[j])
             e = np.zeros(m)
             e[j] = h
-            fp, op = (a.copy() if isinstance(a, np.ndarray) else a for a in self._image_and_order(z + e))
-            fm, om = (a.copy() if isinstance(a, np.ndarray) else a for a in self._image_and_order(z - e))
+            fp, op = self._image_and_order(z + e)
+            fm, om = self._image_and_order(z - e)
             if op == om:
                 J[:, j] = (fp - fm) / (2 * h)
                 continue
-            sign = 1.0 if op == order else -1.0 if om == order else 1.0
+            sign = -1.0 if op != order and om == order else 1.0
             f1 = fp if sign > 0 else fm
-            f2 = self._image_and_order(z + 2 * sign * e)[0].copy()
+            f2 = self._image_and_order(z + 2 * sign * e)[0]
             J[:, j] = sign * (-3.0 * f0 + 4.0 * f1 - f2) / (2 * h)
         return J
 
