@@ -291,3 +291,29 @@ def test_split_in_place_orbits_are_galloping_and_skipping_in_place(hopping_atlas
             assert abs(p["state"]["alpha_l"] + p["state"]["alpha_r"]) < 1e-6  # split legs
             assert abs(p["state"]["alpha_l"]) > 1e-5
     a.close()
+
+
+def test_seed_whose_other_leg_lands_late_is_a_stored_branch_seen_from_that_leg(tmp_path):
+    """Next to a branch point one side of the new branch has the other leg land
+    after the section touch-down (the section reports LEFT/RIGHT_NOT_IN_STANCE);
+    seen from that leg's touch-down (legs relabelled) it is a stored branch, so
+    the task is a duplicate and the bifurcation connects to that branch."""
+    from gaitatlas.gaits.relabel import relabelled_state
+    from gaitatlas.gaits.sections.biped import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
+
+    a = explore(tmp_path / "relabel.sqlite", "biped",
+                options=ExploreOptions(patterns=("asymmetric-double-stance",), energy_max=2.0))
+    pmap = PoincareMap("biped", "asymmetric-double-stance")
+    rows = a.conn.execute("SELECT bifurcation_id, branch_id, seed FROM tasks WHERE status='duplicate' "
+                          "AND note LIKE '%seen from the other leg%'").fetchall()
+    assert len(rows) >= 2
+    connected = {b["id"]: b["branches"] for b in a.bifurcations()}
+    for bif, branch, seed in rows:
+        seed = np.array(json.loads(seed))
+        code = pmap(seed).outcome.section_code
+        assert code in (LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE)
+        z = relabelled_state(pmap, seed, "l" if code == LEFT_NOT_IN_STANCE else "r")
+        pts = np.array([pmap.vector(p["state"]) for p in a.points(branch)])
+        assert np.min(np.linalg.norm(pts - z, axis=1)) < 0.01  # on (or next to) that branch
+        assert branch in connected[bif]
+    a.close()

@@ -27,6 +27,7 @@ from gaitatlas.gaits.patterns import PATTERNS
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.relabel import relabelled_state
 from gaitatlas.gaits.scan import scan_in_place
+from gaitatlas.gaits.sections.biped import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
 from gaitatlas.hybrid.model import ParameterError
 
 from .branch import Seed, StopReason
@@ -280,7 +281,8 @@ class Explorer:
         try:
             sig = fam.signature(seed)
         except Exception as exc:  # noqa: BLE001
-            if self._relabelled_duplicate(task, pattern, seed, str(exc)):
+            if isinstance(exc, EvaluationFailure) and self._relabelled_duplicate(
+                    task, pattern, seed, fam.last_outcome, str(exc)):
                 return
             with conn:
                 self.atlas.finish_task(task["id"], "failed", None, f"seed map failed: {exc}")
@@ -413,15 +415,14 @@ class Explorer:
             self.atlas.finish_task(task["id"], "done", bid, "")
         self._report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
 
-    def _relabelled_duplicate(self, task, pattern: str, seed: np.ndarray, reason: str) -> bool:
+    def _relabelled_duplicate(self, task, pattern: str, seed: np.ndarray, outcome, reason: str) -> bool:
         """A seed whose other leg lands after the section leg's touch-down
-        is, relabelled, a gait seen from the other leg's touch-down
+        (the map's ``outcome`` has the section's LEFT/RIGHT_NOT_IN_STANCE
+        code) is, relabelled, a gait seen from the other leg's touch-down
         (gaits/relabel.py); if that lies on a stored branch, the bifurcation
         connects to it and the task is a duplicate. True if so."""
-        for leg, word in (("l", "left"), ("r", "right")):
-            if f"the {word} leg is in the air" in reason:
-                break
-        else:
+        leg = {LEFT_NOT_IN_STANCE: "l", RIGHT_NOT_IN_STANCE: "r"}.get(getattr(outcome, "section_code", None))
+        if leg is None:
             return False
         try:
             z = relabelled_state(self._context(pattern).pmap, seed, leg)

@@ -91,6 +91,7 @@ class GaitFamily:
         self.fd_step = fd_step
         self._last: MapEvaluation | None = None
         self.last_failure: str | None = None
+        self.last_outcome = None  # the engine Outcome of the last failed map
         self.n_maps = 0
 
     def evaluate(self, z, need_jacobian: bool = False) -> MapEvaluation:
@@ -106,10 +107,10 @@ class GaitFamily:
             r = self.pmap(z)
             self.n_maps += 1
         except MapFailure as exc:
-            self.last_failure = exc.outcome.reason
+            self.last_failure, self.last_outcome = exc.outcome.reason, exc.outcome
             raise EvaluationFailure(exc.outcome.reason) from None
         if not r.outcome.ok:
-            self.last_failure = r.outcome.reason
+            self.last_failure, self.last_outcome = r.outcome.reason, r.outcome
             raise EvaluationFailure(r.outcome.reason)
         names = self.pmap.spec.event_names
         dnames = self.pmap.spec.discrete_names
