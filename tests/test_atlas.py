@@ -220,7 +220,15 @@ def test_atlas_cli_json_views(hopping_atlas):
             "from", "to"} <= set(br[0])
     bf = json.loads(subprocess.run(EXE + ["atlas", "bifurcations", path, "--json"],
                                    capture_output=True, text=True, check=True).stdout)
-    assert {"id", "kind", "branches", "state", "energy", "speed"} <= set(bf[0])
+    assert {"id", "kind", "branches", "state", "energy", "speed", "extra_multiplier"} <= set(bf[0])
+    for b in bf:  # the reported distance is that of the stored multipliers
+        mu = np.array([complex(*m) for m in b["multipliers"]])
+        if b["kind"] == "branch_point":
+            assert b["extra_multiplier"] == pytest.approx(np.sort(np.abs(mu - 1.0))[1], rel=1e-12)
+        elif b["kind"] == "period_doubling":
+            assert b["extra_multiplier"] == pytest.approx(np.min(np.abs(mu + 1.0)), rel=1e-12)
+        elif b["kind"] == "fold":
+            assert b["extra_multiplier"] is None
     pts = json.loads(subprocess.run(EXE + ["atlas", "points", path, "--branch", str(br[1]["id"]),
                                            "--json"], capture_output=True, text=True,
                                     check=True).stdout)
