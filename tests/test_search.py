@@ -1,0 +1,43 @@
+"""Random-restart gait search: what it returns is periodic, classified, distinct."""
+
+import numpy as np
+import pytest
+
+from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.gaits.search import random_gaits
+
+RUNNING = {"xd": (0.1, 1.5), "yd": (-1.2, 0.0), "alpha_r": (0.0, 0.6), "alpha_l": (-0.6, 0.6),
+           "alphad_l": (-2.0, 2.0)}
+
+
+@pytest.fixture(scope="module")
+def running_map():
+    return PoincareMap("biped", "symmetric-single-stance", {})
+
+
+def test_found_running_gaits_are_periodic_distinct_and_keep_a_flight_phase(running_map):
+    found = random_gaits(running_map, RUNNING, 150, seed=3)
+    assert len(found) >= 5
+    zs = np.array([running_map.vector(g.state) for g in found])
+    for g, z in zip(found, zs):
+        # independent check: the map at the stored state returns it
+        assert np.max(np.abs(running_map.image(z) - z)) <= 1e-9
+        assert g.speed == pytest.approx(z[0], rel=0.1)
+        assert g.gait_class == "running"
+        # the swing leg's timing forces a flight phase (docs/atlas.md, "open")
+        assert g.flight > 0.25
+        assert g.flight + g.single + g.double == pytest.approx(1.0, abs=1e-9)
+    d = np.linalg.norm(zs[:, None, :] - zs[None, :, :], axis=-1)
+    assert np.all(d[np.triu_indices(len(zs), 1)] >= 1e-3)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"ranges": {"xd": (0.1, 1.0)}, "guesses": 0}, "guesses must be an integer >= 1"),
+    ({"ranges": {"xd": (1.0, 0.1)}, "guesses": 3}, "ranges['xd'] must be a pair"),
+    ({"ranges": {"yd": (-1.0, 0.0)}, "guesses": 3}, "ranges must give 'xd'"),
+    ({"ranges": {"xd": (0.1, 1.0), "foot": (0, 1)}, "guesses": 3}, "unknown state key 'foot'"),
+    ({"ranges": {"xd": (0.1, 1.0)}, "guesses": 3, "distinct": 0.0}, "distinct must be"),
+])
+def test_bad_search_options_are_named(running_map, kwargs, message):
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("(", r"\(")):
+        random_gaits(running_map, **kwargs)
