@@ -29,6 +29,8 @@ def test_found_running_gaits_are_periodic_distinct_and_keep_a_flight_phase(runni
         assert g.flight + g.single + g.double == pytest.approx(1.0, abs=1e-9)
     d = np.linalg.norm(zs[:, None, :] - zs[None, :, :], axis=-1)
     assert np.all(d[np.triu_indices(len(zs), 1)] >= 1e-3)
+    # states already known are not found again: the same guesses give nothing new
+    assert random_gaits(running_map, RUNNING, 150, seed=3, known=zs) == []
 
 
 @pytest.mark.parametrize("kwargs, message", [

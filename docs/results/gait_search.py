@@ -52,16 +52,14 @@ def main() -> None:
     pm = PoincareMap("biped", args.pattern, {})
     found, seen, tries, t0, batch = [], [], 0, time.time(), 0
     while time.time() - t0 < args.seconds:
-        new = random_gaits(pm, RANGES[args.pattern], 200, seed=(args.seed, batch), distinct=args.distinct)
+        new = random_gaits(pm, RANGES[args.pattern], 200, seed=(args.seed, batch), distinct=args.distinct,
+                           known=seen)
         batch += 1
         tries += 200
-        for g in new:
-            z = pm.vector(g.state)
-            if any(np.linalg.norm(z - s) < args.distinct for s in seen):
-                continue
-            seen.append(z)
-            found.append(g)
-            if args.json:
+        seen.extend(pm.vector(g.state) for g in new)
+        found.extend(new)
+        if args.json:
+            for g in new:
                 print(json.dumps(dataclasses.asdict(g)), flush=True)
     per_class = defaultdict(list)
     for g in found:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -61,8 +61,9 @@ def random_gaits(
     ranges: Mapping[str, tuple[float, float]],
     guesses: int,
     *,
-    seed: int = 0,
+    seed: int | Sequence[int] = 0,
     distinct: float = 1e-3,
+    known: Sequence[np.ndarray] = (),
     tol: float = 1e-9,
     samples_per_stride: int = 1500,
 ) -> list[FoundGait]:
@@ -70,7 +71,9 @@ def random_gaits(
 
     ``ranges`` maps section-state keys to uniform ``(lo, hi)`` ranges (keys not
     given start at 0); ``xd`` is required and held fixed. Two gaits whose
-    section states are closer than ``distinct`` (Euclidean) count once.
+    section states are closer than ``distinct`` (Euclidean) count once;
+    ``known`` section states (e.g. from earlier calls) count as found already.
+    ``seed`` seeds :func:`numpy.random.default_rng` (an int or a sequence of ints).
     Guesses that fall, break the footfall pattern or do not converge to
     ``tol`` are skipped.
     """
@@ -80,7 +83,7 @@ def random_gaits(
         raise ValueError(f"distinct must be a finite number > 0, got {distinct!r}")
     ranges = _check_ranges(pmap, ranges)
     rng = np.random.default_rng(seed)
-    seen: list[np.ndarray] = []
+    seen = [np.asarray(s, float) for s in known]
     found: list[FoundGait] = []
     for _ in range(int(guesses)):
         guess = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in ranges.items()}
