@@ -28,6 +28,9 @@ def explore(
     max_swing: int = typer.Option(3, "--max-swing-oscillations", help="swing-leg oscillations per swing phase"),
     max_points: int = typer.Option(20000, "--max-points", help="total point budget"),
     max_branches: int = typer.Option(150, "--max-branches", help="branch budget"),
+    scheduled: bool = typer.Option(True, "--scheduled/--no-scheduled",
+                                   help="also trace scheduled-touch-down branches through gaits whose flight "
+                                        "vanishes (grounded running)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
 ):
     """Grow a gait atlas from bouncing in place: follow every branch, switch at every bifurcation."""
@@ -46,7 +49,7 @@ def explore(
         pats = tuple(pattern) if pattern else tuple(PATTERNS)
         opts = ExploreOptions(patterns=pats, energy_max=energy_max, speed_max=speed_max,
                               max_swing_oscillations=max_swing, max_points=max_points,
-                              max_branches=max_branches)
+                              max_branches=max_branches, scheduled=scheduled)
         if resume and not out.exists():
             raise CliError(f"--resume: {out} does not exist")
         progress = None

@@ -69,6 +69,9 @@ class ExploreOptions:
     ``max_swing_oscillations`` ends a branch where the swing leg oscillates
     more often per swing phase; ``max_points`` is the total point budget,
     ``max_points_per_branch`` and ``max_branches`` the other budgets.
+    ``scheduled`` (biped, with the single-stance pattern) adds the branches of
+    scheduled-touch-down gaits through every gait whose flight phase vanishes
+    (grounded running; :mod:`gaitatlas.continuation.scheduled`).
     """
 
     patterns: tuple[str, ...] = tuple(PATTERNS)
@@ -85,6 +88,7 @@ class ExploreOptions:
     seed_amplitude: float = 0.01
     duplicate_tol: float = 2e-3
     fd_step: float = 1e-6
+    scheduled: bool = True
 
     def __post_init__(self):
         def bad(name, rng):
@@ -101,6 +105,8 @@ class ExploreOptions:
                 bad(name, "integers >= 1")
         if self.max_swing_oscillations < 0:
             bad("max_swing_oscillations", "integers >= 0")
+        if not isinstance(self.scheduled, bool):
+            bad("scheduled", "True or False")
         if self.ds > self.ds_max:
             raise ParameterError(f"option ds={self.ds} must not exceed ds_max={self.ds_max}")
         for p in self.patterns:
@@ -139,7 +145,8 @@ class Explorer:
         self.progress_cb = progress
         self.t0 = time.perf_counter()
         self.ctx: dict[str, _PatternContext] = {}
-        for row in atlas.conn.execute("SELECT id, pattern FROM branches ORDER BY id"):
+        for row in atlas.conn.execute("SELECT id, pattern FROM branches WHERE pattern IN (%s) ORDER BY id"
+                                      % ",".join("?" * len(PATTERNS)), tuple(PATTERNS)):
             pts = [list(p["state"].values()) for p in atlas.points(row[0])]
             self._context(row[1]).branch_points[row[0]] = np.array(pts)
 
@@ -674,7 +681,49 @@ class Explorer:
                 break
             self.run_task(tasks[0])
         if not self.atlas.pending_tasks():
+            if (self.opt.scheduled and self.model == "biped" and "symmetric-single-stance" in self.opt.patterns
+                    and self.atlas.meta().get("scheduled_done") != "1"):
+                self.scheduled_stage()
             self.atlas.set_status("complete")
+
+    # -- scheduled touch-down gaits (grounded running) ----------------------------
+    def scheduled_stage(self) -> None:
+        """Branches of :class:`~gaitatlas.gaits.scheduled.ScheduledStride`
+        through every gait whose flight phase vanishes, each with its period
+        doublings; one transaction, so an interrupted stage is redone on resume."""
+        from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledStride
+        from .scheduled import flight_vanishing_gaits, scheduled_record, trace_scheduled
+
+        stride = ScheduledStride(self.params)
+        budget = max(2, min(self.opt.max_points_per_branch, self.opt.max_points - self._n_points()))
+        stored: list[np.ndarray] = []
+        conn = self.atlas.conn
+        with conn:
+            for u0 in flight_vanishing_gaits(stride, speed_max=self.opt.speed_max,
+                                             energy_max=self.opt.energy_max):
+                if any(np.min(np.linalg.norm(pts - u0, axis=1)) < self.opt.duplicate_tol for pts in stored):
+                    continue
+                if self._n_branches() >= self.opt.max_branches:
+                    break
+                trace = trace_scheduled(stride, u0, energy_max=self.opt.energy_max, speed_max=self.opt.speed_max,
+                                        max_points=budget)
+                recs = [scheduled_record(stride, u) for u in trace.points]
+                keep = [i for i, r in enumerate(recs) if r is not None and r.residual <= MAX_RESIDUAL]
+                if not keep:
+                    continue
+                recs = [recs[i] for i in keep]
+                stop = f"low-speed end: {trace.reasons[0]}; high-speed end: {trace.reasons[1]}"
+                bid = self.atlas.add_branch(SCHEDULED_PATTERN, self._branch_name(recs), stride.keys, "complete",
+                                            stop, recs, None)
+                stored.append(trace.points)
+                for pd in trace.period_doublings:
+                    mu = pd.multipliers
+                    bif = self.atlas.add_bifurcation(
+                        "period_doubling", SCHEDULED_PATTERN, stride.as_dict(pd.u), stride.energy(pd.u),
+                        pd.speed, [], [[float(x.real), float(x.imag)] for x in mu], bid, pd.index, None)
+                    self.atlas.connect(bif, bid, "on")
+                self._report(f"branch {bid}: {self._branch_name(recs)}, {len(recs)} points")
+            conn.execute("INSERT OR REPLACE INTO meta VALUES ('scheduled_done', '1')")
 
 
 def explore(

@@ -402,6 +402,10 @@ def point_gait(data: AtlasData, branch: Mapping, point: Mapping, pmaps: dict | N
     from gaitatlas.gaits import Gait, PoincareMap
 
     pat = branch["pattern"]
+    from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledGait
+
+    if pat == SCHEDULED_PATTERN:
+        return ScheduledGait(data.params, point["state"])
     pmaps = {} if pmaps is None else pmaps
     if pat not in pmaps:
         pmaps[pat] = PoincareMap(data.model, pat, data.params)

@@ -1,0 +1,165 @@
+"""Branches of scheduled-touch-down gaits of the biped (``gaits.scheduled``).
+
+:func:`flight_vanishing_gaits` finds the gaits whose flight phase has just
+vanished (σ = 0: the right leg lifts off exactly when the left one lands) by
+Newton from a grid of guesses — every branch that turns from running into
+grounded running or walking crosses σ = 0 there — and :func:`trace_scheduled`
+follows the branch through such a gait both ways with pseudo-arclength
+continuation on the redundant system G(u) = 0 (one equation redundant by
+energy conservation), until an energy or speed limit, the point budget, or a
+point where a landing leg stops being loaded.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from dataclasses import dataclass
+
+from gaitatlas.atlas.store import PointRecord
+from gaitatlas.gaits.scheduled import ScheduledStride, monodromy
+
+from .branch import StopReason
+from .options import ContinuationOptions
+from .palc import Palc
+from .driver import continuation
+from .problem import EvaluationFailure, TestFunction
+from .redundant import RedundantSystem
+
+#: guesses of the σ = 0 search: speeds ẋ (√(g l0)), leg angles α_r = −α_l (rad),
+#: half-stride times τ (√(l0/g)); ẏ = 0 (a symmetric landing at the top)
+GUESS_SPEEDS = (0.2, 0.4, 0.7, 1.0, 1.4, 1.9)
+GUESS_ANGLES = (0.1, 0.2, 0.35, 0.5)
+GUESS_TIMES = (0.9, 1.2, 1.6, 2.2, 3.0)
+#: a branch end whose landing leg's loading margin (ẋ sin α_r − y ẏ) is below
+#: this (√(g l0) l0) ends at the loading limit
+LOADING_END = 1e-2
+
+
+def flight_vanishing_gaits(stride: ScheduledStride, *, speed_max: float = 3.0, energy_max: float = 3.0,
+                           distinct: float = 1e-3, tol: float = 1e-10) -> list[np.ndarray]:
+    """Distinct solutions with σ = 0, 0 < ẋ ≤ ``speed_max`` and E ≤ ``energy_max``
+    that load their legs, from the grid ``GUESS_*`` (deterministic), followed by
+    their mirror images (ẋ, α, α̇ → −ẋ, −α, −α̇: the same gaits backward)."""
+    found: list[np.ndarray] = []
+    for xd in GUESS_SPEEDS:
+        if xd > speed_max:
+            continue
+        for a in GUESS_ANGLES:
+            for tau in GUESS_TIMES:
+                y0 = np.cos(a)
+                sl = -y0 * np.tan(a)
+                ald = (-xd * y0) / (sl * sl + y0 * y0)
+                guess = np.array([xd, 0.0, a, -a, ald, tau])
+
+                def r(v):
+                    try:
+                        return stride.residual(np.concatenate([v, [0.0]]))
+                    except EvaluationFailure:
+                        return np.full(7, 1e3)
+
+                sol = least_squares(r, guess, method="lm", xtol=1e-14, ftol=1e-14, max_nfev=600)
+                u = np.concatenate([sol.x, [0.0]])
+                if not np.all(np.isfinite(sol.fun)) or np.max(np.abs(sol.fun)) > tol:
+                    continue
+                if not (0 < u[0] <= speed_max and u[5] > 0 and stride.energy(u) <= energy_max):
+                    continue
+                if stride.check(u) is not None:
+                    continue
+                if any(np.linalg.norm(u - f) < distinct for f in found):
+                    continue
+                found.append(u)
+    # each forward gait has its mirror image, the same gait backward
+    mirror = [np.array([-u[0], u[1], -u[2], -u[3], -u[4], u[5], u[6]]) for u in found]
+    return found + mirror
+
+
+@dataclass
+class ScheduledPD:
+    """A period doubling on a scheduled branch: the point, its half-stride
+    multipliers, forward speed (√(g l0)) and fractional index on the branch."""
+
+    u: np.ndarray
+    multipliers: np.ndarray
+    speed: float
+    index: float
+
+
+@dataclass
+class ScheduledTrace:
+    points: np.ndarray           # (n, 7), ordered by increasing |ẋ|
+    reasons: list[str]           # why the low- and the high-speed end stop
+    period_doublings: list[ScheduledPD]
+
+
+def _pd_test(stride):
+    def fn(u):
+        try:
+            return float(np.linalg.det(monodromy(stride, u) + np.eye(5)))
+        except EvaluationFailure:
+            return float("nan")
+    return TestFunction(fn, "period_doubling")
+
+
+def trace_scheduled(stride: ScheduledStride, u0, *, energy_max: float = 3.0, speed_max: float = 3.0,
+                    max_points: int = 250, ds: float = 0.01, ds_max: float = 0.05,
+                    newton_tol: float = 1e-10) -> ScheduledTrace:
+    """The branch through ``u0`` both ways, ordered by increasing |ẋ|, with
+    its period doublings (a real half-stride multiplier through −1, located by
+    the continuation's test function det(J + I)) and why each end stops."""
+    halves, reasons, pds = [], [], []
+    for sign in (-1.0, 1.0):
+        prob = RedundantSystem(stride.residual, u0, monitors={"energy": stride.energy, "xd": 0},
+                               point_check=stride.check, test_functions={"pd": _pd_test(stride)})
+        opts = ContinuationOptions(ds=sign * ds, ds_max=ds_max, ds_min=1e-7, max_points=max(2, max_points // 2),
+                                   newton_tol=newton_tol, newton_max_iter=15, detect_folds=("energy",),
+                                   detect_branch_points=False, detect_events=True,
+                                   limits={"energy": (0.0, energy_max), "xd": (-speed_max, speed_max)})
+        br = continuation(prob, Palc(), opts)
+        reason = br.stop_message
+        last = br.points[-1]
+        if br.stop_reason is not StopReason.LIMIT and 0.0 < stride.loading_margin(last) < LOADING_END:
+            reason = (f"the landing leg stops being loaded at touch-down (loading margin "
+                      f"{stride.loading_margin(last):.1e} at the last point)")
+        halves.append(br.points)
+        reasons.append(reason)
+        for sp in br.special_points:
+            if sp.kind != "period_doubling":
+                continue
+            mu = np.linalg.eigvals(monodromy(stride, sp.u))
+            if np.min(np.abs(mu + 1.0)) > 1e-4:
+                continue  # det(J + I) jumped sign without a multiplier through −1
+            pds.append((sign, sp, mu))
+    n0 = len(halves[0])
+    pts = np.concatenate([halves[0][::-1], halves[1][1:]])
+    out = []
+    for sign, sp, mu in pds:
+        idx = (n0 - 1 - sp.index) if sign < 0 else (n0 - 1 + sp.index)
+        out.append([sp.u.copy(), mu, idx])
+    if abs(pts[0, 0]) > abs(pts[-1, 0]):
+        pts, reasons = pts[::-1], reasons[::-1]
+        for o in out:
+            o[2] = len(pts) - 1 - o[2]
+    period_doublings = [ScheduledPD(u, mu, stride.metrics(u).speed, float(i)) for u, mu, i in out]
+    return ScheduledTrace(pts, reasons, period_doublings)
+
+
+def scheduled_record(stride: ScheduledStride, u) -> PointRecord | None:
+    """The atlas record of one scheduled gait (None if it cannot be evaluated)."""
+    try:
+        m = stride.metrics(u)
+        res = float(np.max(np.abs(stride.residual(u))))
+        mu = np.linalg.eigvals(monodromy(stride, u))
+    except EvaluationFailure:
+        return None
+    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    rest = list(mu)
+    rest.pop(int(np.argmin(np.abs(mu - 1.0))))
+    stable = bool(max(abs(x) for x in rest) < 1 + 1e-6)
+    return PointRecord(
+        state=stride.as_dict(u), energy=m.energy, speed=m.speed, stride_time=m.stride_time,
+        stride_length=m.stride_length, residual=res,
+        multipliers=[[float(x.real), float(x.imag)] for x in mu], stable=stable,
+        footfalls=m.footfalls, gait_class=m.gait_class, swing_oscillations=m.swing_oscillations,
+        humps={"l": m.humps, "r": m.humps}, signature="scheduled touch-down")
