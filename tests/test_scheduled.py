@@ -154,3 +154,29 @@ def test_the_explorer_stores_the_grounded_running_branches(tmp_path):
     assert b.summary()["branches"] == n
     b.close()
     assert Atlas.open(path).meta()["scheduled_done"] == "1"
+
+
+def test_a_running_branch_that_ends_at_a_landing_graze_goes_on_with_scheduled_landings(tmp_path, stride):
+    a = explore(tmp_path / "graze.sqlite", "biped",
+                options=ExploreOptions(patterns=(SS,), energy_max=2.6, max_branches=30))
+    branches = {b["id"]: b for b in a.branches()}
+    past = [b for b in branches.values() if b["name"].endswith("past a landing graze")]
+    assert len(past) == 2  # the forward 2-oscillation branch and its mirror image
+    grazes = [f for f in a.bifurcations() if f["kind"] == "landing_graze"]
+    assert len(grazes) == 2
+    for f in grazes:
+        event_branch, sched_branch = (branches[i] for i in f["branches"])
+        assert event_branch["pattern"] == SS and sched_branch["pattern"] == SCHEDULED_PATTERN
+        # the event-driven branch stopped short of the energy limit; the scheduled one reaches it
+        assert event_branch["energy_range"][1] < 2.4 and sched_branch["energy_range"][1] == pytest.approx(2.6)
+        last = a.points(event_branch["id"])[-1]
+        first = a.points(sched_branch["id"])[0]
+        u_event = stride.from_section(SS, last)
+        u_first = np.array([first["state"][k] for k in stride.keys])
+        assert np.max(np.abs(u_event[:5] - u_first[:5])) < 1e-5  # they join
+        assert abs(stride.metrics(u_first).landing_foot_rate) < 0.05  # a tangential landing
+        pts = a.points(sched_branch["id"])
+        u_last = np.array([pts[-1]["state"][k] for k in stride.keys])
+        assert stride.metrics(u_last).landing_foot_rate > 0.05  # beyond it the foot lands from below
+        assert all(p["residual"] <= 1e-9 for p in pts)
+    a.close()

@@ -723,7 +723,55 @@ class Explorer:
                         pd.speed, [], [[float(x.real), float(x.imag)] for x in mu], bid, pd.index, None)
                     self.atlas.connect(bif, bid, "on")
                 self._report(f"branch {bid}: {self._branch_name(recs)}, {len(recs)} points")
+            self._beyond_landing_grazes(stride, budget)
             conn.execute("INSERT OR REPLACE INTO meta VALUES ('scheduled_done', '1')")
+
+    def _beyond_landing_grazes(self, stride, budget: int) -> None:
+        """Single-stance branches that end where the landing becomes a graze
+        continue, with scheduled landings, past it (landing from below); the
+        junction is stored as a ``landing_graze`` bifurcation of both."""
+        from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN
+        from .scheduled import GRAZE_RATE, continue_beyond, scheduled_record
+
+        for b in self.atlas.branches():
+            if b["pattern"] != "symmetric-single-stance" or b["points"] < 2:
+                continue
+            if "limit" in (b["stop_reason"] or "") or self._n_branches() >= self.opt.max_branches:
+                continue
+            pts = self.atlas.points(b["id"])
+            try:
+                u_end = stride.from_section(b["pattern"], pts[-1])
+                u_before = stride.from_section(b["pattern"], pts[-2])
+                rate = stride.metrics(u_end).landing_foot_rate
+            except (EvaluationFailure, ParameterError):
+                continue
+            if not abs(rate) < GRAZE_RATE:
+                continue
+            trace = continue_beyond(stride, u_end, u_before, energy_max=self.opt.energy_max,
+                                    speed_max=self.opt.speed_max, max_points=budget)
+            recs = [scheduled_record(stride, u) for u in trace.points]
+            recs = [r for r in recs if r is not None and r.residual <= MAX_RESIDUAL]
+            if len(recs) < 2:
+                continue
+            name = self._branch_name(recs) + ", past a landing graze"
+            stop = f"start: {trace.reasons[0]} (branch {b['id']}); end: {trace.reasons[1]}"
+            bid = self.atlas.add_branch(SCHEDULED_PATTERN, name, stride.keys, "complete", stop, recs, None)
+            u0 = trace.points[0]
+            bif = self.atlas.add_bifurcation("landing_graze", SCHEDULED_PATTERN, stride.as_dict(u0),
+                                             stride.energy(u0), recs[0].speed, [], recs[0].multipliers,
+                                             bid, 0.0, None)
+            self.atlas.connect(bif, b["id"], "on")
+            self.atlas.connect(bif, bid, "start")
+            self.atlas.conn.execute(
+                "UPDATE branches SET stop_reason = stop_reason || ? WHERE id=?",
+                (f"; there the landing becomes tangential (landing foot height rate {rate:+.1e}): "
+                 f"landing graze {bif}, continued with scheduled landings as branch {bid}", b["id"]))
+            for pd in trace.period_doublings:
+                f = self.atlas.add_bifurcation(
+                    "period_doubling", SCHEDULED_PATTERN, stride.as_dict(pd.u), stride.energy(pd.u), pd.speed,
+                    [], [[float(x.real), float(x.imag)] for x in pd.multipliers], bid, pd.index, None)
+                self.atlas.connect(f, bid, "on")
+            self._report(f"branch {bid}: {name}, {len(recs)} points")
 
 
 def explore(

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from gaitatlas.atlas.store import PointRecord
 from gaitatlas.gaits.scheduled import ScheduledStride, monodromy
 
-from .branch import StopReason
+from .branch import Seed, StopReason
 from .options import ContinuationOptions
 from .palc import Palc
 from .driver import continuation
@@ -143,6 +143,38 @@ def trace_scheduled(stride: ScheduledStride, u0, *, energy_max: float = 3.0, spe
             o[2] = len(pts) - 1 - o[2]
     period_doublings = [ScheduledPD(u, mu, stride.metrics(u).speed, float(i)) for u, mu, i in out]
     return ScheduledTrace(pts, reasons, period_doublings)
+
+
+#: an event-driven branch whose last point lands with a foot height rate below
+#: this (√(g l0)) ends at a landing graze
+GRAZE_RATE = 0.05
+
+
+def continue_beyond(stride: ScheduledStride, u_end, u_before, *, energy_max: float = 3.0,
+                    speed_max: float = 3.0, max_points: int = 250, ds: float = 0.01, ds_max: float = 0.05,
+                    newton_tol: float = 1e-10) -> ScheduledTrace:
+    """The scheduled branch from ``u_end`` (the last point of an event-driven
+    branch that ends at a landing graze) onwards, in the direction of the
+    secant ``u_end − u_before``: past the graze the landing foot rises through
+    the ground level, which only the scheduled formulation allows."""
+    u_end = np.asarray(u_end, float)
+    t0 = u_end - np.asarray(u_before, float)
+    if not np.linalg.norm(t0) > 0:
+        raise ValueError("continue_beyond: u_end and u_before must differ")
+    prob = RedundantSystem(stride.residual, u_end, monitors={"energy": stride.energy, "xd": 0},
+                           point_check=stride.check, test_functions={"pd": _pd_test(stride)})
+    opts = ContinuationOptions(ds=ds, ds_max=ds_max, ds_min=1e-7, max_points=max(2, max_points),
+                               newton_tol=newton_tol, newton_max_iter=15, detect_folds=("energy",),
+                               detect_branch_points=False, detect_events=True,
+                               limits={"energy": (0.0, energy_max), "xd": (-speed_max, speed_max)})
+    br = continuation(prob, Palc(), opts, start=Seed(u_end, t0 / np.linalg.norm(t0)))
+    pds = []
+    for sp in br.special_points:
+        if sp.kind == "period_doubling":
+            mu = np.linalg.eigvals(monodromy(stride, sp.u))
+            if np.min(np.abs(mu + 1.0)) <= 1e-4:
+                pds.append(ScheduledPD(sp.u.copy(), mu, stride.metrics(sp.u).speed, float(sp.index)))
+    return ScheduledTrace(br.points, ["the event-driven branch's landing graze", br.stop_message], pds)
 
 
 def scheduled_record(stride: ScheduledStride, u) -> PointRecord | None:

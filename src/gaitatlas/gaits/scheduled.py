@@ -51,7 +51,7 @@ from gaitatlas.continuation.problem import EvaluationFailure
 from gaitatlas.hybrid.compile import load_kernel
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.simulate import check_tolerances
-from gaitatlas.hybrid.status import STOPPED, T_MAX
+from gaitatlas.hybrid.status import ENGINE_REASONS, MODEL_FAILURE, STOPPED, T_MAX
 from gaitatlas.models import biped as B
 
 #: the pattern name of scheduled-touch-down branches in an atlas
@@ -154,6 +154,8 @@ class ScheduledStride:
         st, code, t, events, _ = self._run(y, z, 0.0, tau)
         if st != T_MAX:
             raise EvaluationFailure(self._reason(st, code))
+        if z[B.PHASE] == B.STANCE:
+            raise EvaluationFailure("the left leg is still in stance at its touch-down time")
         end, zend = y.copy(), z.copy()
         if z[B.PHASE + 1] == B.STANCE:
             y2, z2 = y.copy(), z.copy()
@@ -168,7 +170,6 @@ class ScheduledStride:
 
     @staticmethod
     def _reason(st, code):
-        from gaitatlas.hybrid.status import ENGINE_REASONS, MODEL_FAILURE
         return B.SPEC.failure_reason(code) if st == MODEL_FAILURE else ENGINE_REASONS[st]
 
     # -- the equations --------------------------------------------------------
@@ -336,17 +337,16 @@ def monodromy(stride: ScheduledStride, u, step: float = 1e-6) -> np.ndarray:
     u = np.asarray(u, float)
 
     def image(z):
-        v = np.concatenate([z, u[5:]])
         tau = float(u[5])
         for _ in range(20):
-            end, _, _, _ = stride._half_stride(np.concatenate([z, [tau, u[6]]]))
+            end = stride._half_stride(np.concatenate([z, [tau, u[6]]]))[0]
             h = end[B.Y] - np.cos(end[B.AL])
             dh = end[B.YD] + np.sin(end[B.AL]) * end[B.ALD]
             if abs(h) < 1e-13 or dh == 0:
                 break
             tau -= h / dh
-            v[5] = tau
-        end, _, _, _ = stride._half_stride(np.concatenate([z, [tau, u[6]]]))
+        else:
+            end = stride._half_stride(np.concatenate([z, [tau, u[6]]]))[0]
         return np.array([end[B.XD], end[B.YD], end[B.AL], end[B.AR], end[B.ARD]])
 
     z0 = u[:5]

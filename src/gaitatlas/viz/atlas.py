@@ -101,6 +101,7 @@ BIFURCATION_STYLES: dict[str, tuple[str, str, str]] = {
     "period_doubling": ("s", "PD", "period doubling"),
     "fold": ("^", "LP", "fold"),
     "nonsmooth": ("X", "NS", "nonsmooth (derivative jump)"),
+    "landing_graze": ("v", "LG", "landing graze (scheduled landings beyond)"),
 }
 _OTHER_BIF = ("D", "?", "other")
 

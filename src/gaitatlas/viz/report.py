@@ -56,9 +56,11 @@ MAX_REPORT_BYTES = 20 * 1024 * 1024
 #: plotly marker symbols of the bifurcation kinds in 2-D and in 3-D views (scatter3d
 #: knows fewer symbols), as in the matplotlib figures where possible
 PLOTLY_SYMBOLS_2D = {"branch_point": "circle-open", "period_doubling": "square-open",
-                     "fold": "triangle-up-open", "nonsmooth": "x-thin-open"}
+                     "fold": "triangle-up-open", "nonsmooth": "x-thin-open",
+                     "landing_graze": "triangle-down-open"}
 PLOTLY_SYMBOLS_3D = {"branch_point": "circle-open", "period_doubling": "square-open",
-                     "fold": "diamond-open", "nonsmooth": "x"}
+                     "fold": "diamond-open", "nonsmooth": "x",
+                     "landing_graze": "cross"}
 
 
 class ReportResult(dict):

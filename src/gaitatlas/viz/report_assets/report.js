@@ -307,7 +307,7 @@
       refreshVisibility();
     });
     var sym = { "circle-open": "○", "square-open": "□", "triangle-up-open": "△", "x-thin-open": "×",
-      "diamond-open": "◇" };
+      "diamond-open": "◇", "triangle-down-open": "▽", "cross": "+" };
     $("bif-key").textContent = Object.keys(D.bifStyles).map(function (k) {
       var s = D.bifStyles[k];
       var two = sym[s.symbol2d] || "◇", three = sym[s.symbol3d] || "◇";
