@@ -32,6 +32,9 @@ from .redundant import RedundantSystem
 GUESS_SPEEDS = (0.2, 0.4, 0.7, 1.0, 1.4, 1.9)
 GUESS_ANGLES = (0.1, 0.2, 0.35, 0.5)
 GUESS_TIMES = (0.9, 1.2, 1.6, 2.2, 3.0)
+#: shorter half strides (√(l0/g)) are the degenerate zero-length solutions
+#: (τ → 0 with α_l = α_r solves G trivially), not gaits
+MIN_HALF_STRIDE = 0.1
 #: a branch end whose landing leg's loading margin (ẋ sin α_r − y ẏ) is below
 #: this (√(g l0) l0) ends at the loading limit
 LOADING_END = 1e-2
@@ -63,7 +66,7 @@ def flight_vanishing_gaits(stride: ScheduledStride, *, speed_max: float = 3.0, e
                 u = np.concatenate([sol.x, [0.0]])
                 if not np.all(np.isfinite(sol.fun)) or np.max(np.abs(sol.fun)) > tol:
                     continue
-                if not (0 < u[0] <= speed_max and u[5] > 0 and stride.energy(u) <= energy_max):
+                if not (0 < u[0] <= speed_max and u[5] > MIN_HALF_STRIDE and stride.energy(u) <= energy_max):
                     continue
                 if stride.check(u) is not None:
                     continue
