@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from gaitatlas.atlas.store import PointRecord
 from gaitatlas.gaits.scheduled import ScheduledStride, monodromy
+from gaitatlas.models import biped as B
 
 from .branch import Seed, StopReason
 from .options import ContinuationOptions
@@ -46,11 +47,15 @@ def flight_vanishing_gaits(stride: ScheduledStride, *, speed_max: float = 3.0, e
     that load their legs, from the grid ``GUESS_*`` (deterministic), followed by
     their mirror images (ẋ, α, α̇ → −ẋ, −α, −α̇: the same gaits backward)."""
     found: list[np.ndarray] = []
+    # plus the model's own time scales: a full vertical oscillation on one leg
+    # (the in-place limit of the flight vanishing) and half a swing period
+    k, w = float(stride.p[B.K_LEG]), float(stride.p[B.OMEGA])
+    times = sorted(set(GUESS_TIMES) | {2 * np.pi / np.sqrt(k), np.pi / w} - {np.inf})
     for xd in GUESS_SPEEDS:
         if xd > speed_max:
             continue
         for a in GUESS_ANGLES:
-            for tau in GUESS_TIMES:
+            for tau in times:
                 y0 = np.cos(a)
                 sl = -y0 * np.tan(a)
                 ald = (-xd * y0) / (sl * sl + y0 * y0)
