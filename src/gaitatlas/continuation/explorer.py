@@ -27,6 +27,7 @@ from gaitatlas.gaits.patterns import PATTERNS
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.relabel import relabelled_state
 from gaitatlas.gaits.scan import scan_in_place
+from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledStride
 from gaitatlas.gaits.sections.biped import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
 from gaitatlas.hybrid.model import ParameterError
 
@@ -36,6 +37,8 @@ from .gaits import GaitFamily
 from .options import ContinuationOptions
 from .palc import Palc
 from .problem import ContinuationError, EvaluationFailure
+from .scheduled import (GRAZE_RATE, continue_beyond, flight_vanishing_gaits, scheduled_record,
+                        trace_scheduled)
 from .switching import BranchSwitchError, bifurcation_directions
 
 
@@ -691,9 +694,6 @@ class Explorer:
         """Branches of :class:`~gaitatlas.gaits.scheduled.ScheduledStride`
         through every gait whose flight phase vanishes, each with its period
         doublings; one transaction, so an interrupted stage is redone on resume."""
-        from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledStride
-        from .scheduled import flight_vanishing_gaits, scheduled_record, trace_scheduled
-
         stride = ScheduledStride(self.params)
         budget = max(2, min(self.opt.max_points_per_branch, self.opt.max_points - self._n_points()))
         stored: list[np.ndarray] = []
@@ -716,23 +716,25 @@ class Explorer:
                 bid = self.atlas.add_branch(SCHEDULED_PATTERN, self._branch_name(recs), stride.keys, "complete",
                                             stop, recs, None)
                 stored.append(trace.points)
-                for pd in trace.period_doublings:
-                    mu = pd.multipliers
-                    bif = self.atlas.add_bifurcation(
-                        "period_doubling", SCHEDULED_PATTERN, stride.as_dict(pd.u), stride.energy(pd.u),
-                        pd.speed, [], [[float(x.real), float(x.imag)] for x in mu], bid, pd.index, None)
-                    self.atlas.connect(bif, bid, "on")
+                self._store_period_doublings(stride, trace, bid, keep)
                 self._report(f"branch {bid}: {self._branch_name(recs)}, {len(recs)} points")
             self._beyond_landing_grazes(stride, budget)
             conn.execute("INSERT OR REPLACE INTO meta VALUES ('scheduled_done', '1')")
+
+    def _store_period_doublings(self, stride, trace, bid: int, keep: list[int]) -> None:
+        """The period doublings of a stored scheduled branch, at their index
+        among the points kept."""
+        for pd in trace.period_doublings:
+            idx = float(np.searchsorted(keep, pd.index))
+            bif = self.atlas.add_bifurcation(
+                "period_doubling", SCHEDULED_PATTERN, stride.as_dict(pd.u), stride.energy(pd.u), pd.speed,
+                [], [[float(x.real), float(x.imag)] for x in pd.multipliers], bid, idx, None)
+            self.atlas.connect(bif, bid, "on")
 
     def _beyond_landing_grazes(self, stride, budget: int) -> None:
         """Single-stance branches that end where the landing becomes a graze
         continue, with scheduled landings, past it (landing from below); the
         junction is stored as a ``landing_graze`` bifurcation of both."""
-        from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN
-        from .scheduled import GRAZE_RATE, continue_beyond, scheduled_record
-
         for b in self.atlas.branches():
             if b["pattern"] != "symmetric-single-stance" or b["points"] < 2:
                 continue
@@ -750,7 +752,8 @@ class Explorer:
             trace = continue_beyond(stride, u_end, u_before, energy_max=self.opt.energy_max,
                                     speed_max=self.opt.speed_max, max_points=budget)
             recs = [scheduled_record(stride, u) for u in trace.points]
-            recs = [r for r in recs if r is not None and r.residual <= MAX_RESIDUAL]
+            keep = [i for i, r in enumerate(recs) if r is not None and r.residual <= MAX_RESIDUAL]
+            recs = [recs[i] for i in keep]
             if len(recs) < 2:
                 continue
             name = self._branch_name(recs) + ", past a landing graze"
@@ -766,11 +769,7 @@ class Explorer:
                 "UPDATE branches SET stop_reason = stop_reason || ? WHERE id=?",
                 (f"; there the landing becomes tangential (landing foot height rate {rate:+.1e}): "
                  f"landing graze {bif}, continued with scheduled landings as branch {bid}", b["id"]))
-            for pd in trace.period_doublings:
-                f = self.atlas.add_bifurcation(
-                    "period_doubling", SCHEDULED_PATTERN, stride.as_dict(pd.u), stride.energy(pd.u), pd.speed,
-                    [], [[float(x.real), float(x.imag)] for x in pd.multipliers], bid, pd.index, None)
-                self.atlas.connect(f, bid, "on")
+            self._store_period_doublings(stride, trace, bid, keep)
             self._report(f"branch {bid}: {name}, {len(recs)} points")
 
 
