@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.gaits.metrics import gait_metrics
+from gaitatlas.gaits.poincare import MapFailure, PoincareMap
+from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.gaits.search import random_gaits
 
 RUNNING = {"xd": (0.1, 1.5), "yd": (-1.2, 0.0), "alpha_r": (0.0, 0.6), "alpha_l": (-0.6, 0.6),
@@ -43,3 +45,17 @@ def test_found_running_gaits_are_periodic_distinct_and_keep_a_flight_phase(runni
 def test_bad_search_options_are_named(running_map, kwargs, message):
     with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("(", r"\(")):
         random_gaits(running_map, **kwargs)
+
+
+def test_a_fixed_point_that_takes_no_time_is_not_a_gait():
+    # found by the hopping-section search (seed 3): the right leg lifts off and
+    # lands again at once, so the map returns its start after 1e-14
+    pmap = PoincareMap("biped", "asymmetric-double-stance")
+    z = np.array([0.3839190424188802, -0.3809715236099602, -0.10630309174212783, -0.7778862097788065])
+    r = pmap(z)
+    assert r.outcome.ok and r.time < 1e-12 and np.max(np.abs(r.z - z)) < 1e-9
+    with pytest.raises(MapFailure, match="takes no time"):
+        gait_metrics(pmap, z)
+    # and a recording step too small for the map's time limit is refused, not allocated
+    with pytest.raises(ParameterError, match="dt_out=.* is too small"):
+        pmap.trajectory(z, dt_out=1e-12)

@@ -13,6 +13,8 @@ import numpy as np
 from scipy.integrate import simpson
 from scipy.signal import find_peaks
 
+from gaitatlas.hybrid.status import Outcome
+
 from .poincare import MapFailure, PoincareMap
 from .stride import stride_trajectory
 
@@ -127,6 +129,10 @@ def _count_humps(t, g, stances) -> int:
     return best
 
 
+#: strides shorter than this (√(l0/g)) are degenerate fixed points, not gaits
+MIN_STRIDE_TIME = 1e-6
+
+
 def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int = 8000) -> GaitMetrics:
     """Metrics of the (periodic) gait through section state z over one full stride."""
     z = np.asarray(z, float)
@@ -134,6 +140,11 @@ def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int
     if not r.outcome.ok:
         raise MapFailure(r.outcome)
     T_est = r.time * (2 if pmap.pattern.half_stride else 1)
+    if not T_est > MIN_STRIDE_TIME:
+        # a fixed point of the map that takes no time (e.g. a leg lifting off and
+        # landing again at once) is not a gait
+        raise MapFailure(Outcome(r.outcome.status, f"the stride takes no time ({T_est:.1e}): not a gait",
+                                 r.outcome.model_code, r.outcome.section_code))
     traj = stride_trajectory(pmap, z, 1, dt_out=T_est / samples_per_stride)
     if not traj.outcome.ok:
         raise MapFailure(traj.outcome)

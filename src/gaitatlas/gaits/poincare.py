@@ -29,6 +29,10 @@ DEFAULT_ARM_TOLERANCE = 1e-6
 DEFAULT_PLACEMENT_TOLERANCE = 1e-3
 
 
+#: the most trajectory samples one map's recording may allocate
+MAX_SAMPLES = 5e7
+
+
 class MapFailure(RuntimeError):
     """A map evaluation that did not reach its section; carries the outcome."""
 
@@ -289,6 +293,9 @@ class PoincareMap:
         y, d = self.full_state(z)
         mod = self.model_module
         if dt_out > 0:
+            if self.t_max / dt_out > MAX_SAMPLES:
+                raise ParameterError(f"dt_out={dt_out:g} is too small: t_max={self.t_max:g} would need more "
+                                     f"than {MAX_SAMPLES:g} samples")
             n_cap = 2 * self.max_events + 4 + int(self.t_max / dt_out) + 1
         else:
             # events only (0) or every accepted step (< 0): size from a first run
