@@ -553,3 +553,24 @@ def test_relabelled_state_is_the_half_stride_image_of_a_symmetric_pattern():
         np.testing.assert_allclose(relab, image, atol=1e-8)
     with pytest.raises(ValueError):
         relabelled_state(pm, z, "x")
+
+
+def test_two_crossings_between_grid_points_are_both_found(hop_scan):
+    # at ẏ0 ≈ −2.438 two multipliers of hopping in place pass +1 within 1.2e-3 of
+    # each other, less than the grid spacing: det(J_odd − I) does not change
+    # sign across the grid interval; the count of multipliers beyond +1 does
+    pair = [c for c in hop_scan.crossings if c.multiplier == 1 and -2.45 < c.yd0 < -2.43]
+    assert len(pair) == 2
+    spacing = abs(hop_scan.grid[1] - hop_scan.grid[0])
+    assert abs(pair[0].yd0 - pair[1].yd0) < spacing
+    pmap = PoincareMap("biped", HOP, rtol=1e-12, atol=1e-12)
+    keep = [i for i, k in enumerate(pmap.keys) if k != "yd"]
+    for c in pair:
+        jac, _ = pmap.jacobian(pmap.vector({"yd": c.yd0}))
+        mu = np.linalg.eigvals(jac[np.ix_(keep, keep)])
+        assert np.min(np.abs(mu - 1.0)) < 1e-6
+    # a complex pair meeting on the real axis beyond +1 is not a crossing:
+    # running in place has one near ẏ0 = −0.195 and no crossing there
+    run = scan_in_place("biped", RUN, points=300)
+    assert not [c for c in run.crossings if -0.2 < c.yd0 < -0.19]
+    assert min(abs(c.yd0 + 0.2062) for c in run.crossings) < 1e-3

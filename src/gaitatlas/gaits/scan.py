@@ -86,6 +86,30 @@ def find_in_place_end(pmap: PoincareMap, tol: float = 1e-10) -> tuple[float, str
     return ok, reason
 
 
+#: halvings of a grid interval in which two multipliers pass ±1 (or a complex
+#: pair meets on the real axis beyond it): crossings closer than the grid
+#: spacing / 2**MAX_SPLIT_DEPTH stay unresolved
+MAX_SPLIT_DEPTH = 12
+
+
+def _split_brackets(evaluate, col, a, va, b, vb, depth):
+    """Sub-intervals of [a, b] whose ends have opposite signs of test ``col``
+    (det(J_odd ∓ I)), found by halving while the ends' counts of real
+    multipliers beyond ±1 differ by two or more. ``va``, ``vb`` = (test value,
+    count) at a and b."""
+    changes = np.sign(va[0]) * np.sign(vb[0]) < 0
+    if abs(vb[1] - va[1]) < 2 or depth == 0:
+        return [(a, b)] if changes else []
+    mid = 0.5 * (a + b)
+    try:
+        tests, counts = evaluate(mid)
+    except MapFailure:
+        return [(a, b)] if changes else []
+    vm = (tests[col], counts[col])
+    return (_split_brackets(evaluate, col, a, va, mid, vm, depth - 1)
+            + _split_brackets(evaluate, col, mid, vm, b, vb, depth - 1))
+
+
 def scan_in_place(
     model: str = "biped",
     pattern: str = "asymmetric-double-stance",
@@ -101,8 +125,10 @@ def scan_in_place(
     """Every ẏ0 in [end, yd_start] where a multiplier of the odd block crosses ±1.
 
     ``points`` grid points (uniform in ẏ0) bracket the sign changes, each
-    refined by Brent's method to ``xtol``. Crossings closer than the grid
-    spacing to one another can be missed; raise ``points`` to check.
+    refined by Brent's method to ``xtol``. Two crossings between neighbouring
+    grid points cancel in the determinant; they are found by halving the
+    interval wherever the number of real multipliers beyond ±1 changes by two
+    or more (down to the grid spacing / 2**MAX_SPLIT_DEPTH).
 
     The monodromy is a central difference with relative step ``fd_step`` of
     maps integrated at ``rtol``/``atol`` (map errors near 1e-13, so the
@@ -125,25 +151,37 @@ def scan_in_place(
     m = len(pmap.keys) - 1
     eye = np.eye(m)
 
-    def tests(yd):
+    def evaluate(yd):
+        """det(J_odd − I), det(J_odd + I) and the numbers of real multipliers
+        beyond +1 and beyond −1."""
         J = _odd_block(pmap, yd, fd_step)
-        return np.linalg.det(J - eye), np.linalg.det(J + eye)
+        w = np.linalg.eigvals(J)
+        real = w[np.abs(w.imag) <= 1e-9 * np.maximum(1.0, np.abs(w))].real
+        return (np.linalg.det(J - eye), np.linalg.det(J + eye)), (int(np.sum(real > 1)), int(np.sum(real < -1)))
 
-    vals = []
+    vals, counts = [], []
     for k, yd in enumerate(grid):
         try:
-            vals.append(tests(yd))
+            v, c = evaluate(yd)
         except MapFailure:
             # a perturbed map fails this close to full compression: stop here
             grid = grid[:k]
             break
-    vals = np.array(vals)
+        vals.append(v)
+        counts.append(c)
     crossings: list[Crossing] = []
     for col, mult in ((0, 1), (1, -1)):
-        f = vals[:, col]
-        for i in np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0):
+        brackets = []
+        for i in range(len(grid) - 1):
             a, b = grid[i], grid[i + 1]
-            root = brentq(lambda yd: tests(yd)[col], a, b, xtol=xtol, rtol=1e-15)
+            fa, fb = vals[i][col], vals[i + 1][col]
+            # two multipliers beyond ±1 appearing or vanishing between two
+            # grid points are two crossings (their det sign changes cancel) or
+            # a complex pair meeting on the real axis: halving tells them apart
+            brackets += _split_brackets(evaluate, col, a, (fa, counts[i][col]), b, (fb, counts[i + 1][col]),
+                                        MAX_SPLIT_DEPTH)
+        for a, b in brackets:
+            root = brentq(lambda yd: evaluate(yd)[0][col], a, b, xtol=xtol, rtol=1e-15)
             J = _odd_block(pmap, root, fd_step)
             w, V = np.linalg.eig(J)
             j = int(np.argmin(np.abs(w - mult)))
