@@ -142,15 +142,15 @@ def legs_split(state) -> bool:
     return abs(state["alpha_l"] - state["alpha_r"]) > SPLIT_ANGLE
 
 
-def _walking(metrics, humps: int) -> str:
+def walking_class(humps: int, force_mid_single: float) -> str:
     """A gait without flight and with one contact per leg: walking named by
     its GRF humps, or grounded running (one hump well above body weight at
-    mid single support)."""
+    mid single support; ``force_mid_single`` in M g)."""
     if humps >= 3:
         return "triple-humped walking"
     if humps == 2:
         return "double-humped walking"
-    if mid_single_support_force(metrics) > 1.0 + GROUNDED_RUNNING_MARGIN:
+    if force_mid_single > 1.0 + GROUNDED_RUNNING_MARGIN:
         return "grounded running"
     return "level walking"
 
@@ -182,7 +182,7 @@ def classify(pattern: str, metrics, state=None) -> str:
             return "hopping in place" if in_place else "hopping"
         if in_place:
             return "skipping in place"
-        return "skipping" if flight else _walking(metrics, humps)
+        return "skipping" if flight else walking_class(humps, mid_single_support_force(metrics))
     if pattern == "symmetric-single-double-stance":
         if together:
             return "hopping in place" if in_place else "hopping"
@@ -194,5 +194,5 @@ def classify(pattern: str, metrics, state=None) -> str:
             return "4-beat hopping" if double >= single else "skipping"
         if flight:  # one contact per leg, overlapping at the touch-downs
             return "running"
-        return _walking(metrics, humps)
+        return walking_class(humps, mid_single_support_force(metrics))
     return "unclassified"

@@ -111,9 +111,17 @@ def _touched_at_section(traj, leg, section_leg: str | None = "r") -> bool:
     return leg == section_leg
 
 
+def stance_humps(seg: np.ndarray, peak: float) -> int:
+    """Local maxima of one stance's vertical GRF samples ``seg`` whose
+    prominence exceeds HUMP_PROMINENCE of ``peak`` (the leg's peak force)."""
+    if seg.size < 3 or peak <= 0:
+        return 0
+    pk, _ = find_peaks(np.concatenate([[0.0], seg, [0.0]]), prominence=HUMP_PROMINENCE * peak)
+    return len(pk)
+
+
 def _count_humps(t, g, stances) -> int:
-    """Most local maxima of the vertical GRF in any one stance of the leg
-    (prominence above HUMP_PROMINENCE of the peak)."""
+    """Most humps (:func:`stance_humps`) of the vertical GRF in any one stance of the leg."""
     peak = float(g.max()) if g.size else 0.0
     best = 0
     for f in stances:
@@ -122,10 +130,7 @@ def _count_humps(t, g, stances) -> int:
             seg = g[sel]
         else:  # wraps around the stride start: [td, T) then [0, lo]
             seg = np.concatenate([g[t >= f.touchdown], g[t <= f.liftoff]])
-        if seg.size < 3 or peak <= 0:
-            continue
-        pk, _ = find_peaks(np.concatenate([[0.0], seg, [0.0]]), prominence=HUMP_PROMINENCE * peak)
-        best = max(best, len(pk))
+        best = max(best, stance_humps(seg, peak))
     return best
 
 

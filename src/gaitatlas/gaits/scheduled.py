@@ -48,6 +48,8 @@ from typing import Mapping
 import numpy as np
 
 from gaitatlas.continuation.problem import EvaluationFailure
+from gaitatlas.gaits.classify import walking_class
+from gaitatlas.gaits.metrics import stance_humps
 from gaitatlas.hybrid.compile import load_kernel
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.simulate import check_tolerances
@@ -146,19 +148,28 @@ class ScheduledStride:
         z[B.FOOT] = y[B.X] + np.sin(y[B.AL])
         y[B.ALD] = self._rate(0, y, z)
 
-    def _half_stride(self, u):
+    def _to_touchdown(self, u, dt_out=np.inf, n_out=4):
+        """Engine state (y, z) at the left touch-down time τ, just before the
+        landing, the events on the way and the samples every ``dt_out``."""
         tau = float(u[5])
         if not (tau > 0 and np.isfinite(tau)):
             raise EvaluationFailure(f"t_touchdown={tau:g} must be > 0")
         y, z = self.start(u)
-        st, code, t, events, _ = self._run(y, z, 0.0, tau)
+        st, code, t, events, samples = self._run(y, z, 0.0, tau, dt_out=dt_out, n_out=n_out)
         if st != T_MAX:
             raise EvaluationFailure(self._reason(st, code))
         if z[B.PHASE] == B.STANCE:
             raise EvaluationFailure("the left leg is still in stance at its touch-down time")
-        end, zend = y.copy(), z.copy()
-        if z[B.PHASE + 1] == B.STANCE:
-            y2, z2 = y.copy(), z.copy()
+        return y, z, events, samples
+
+    def _half_stride(self, u):
+        """The state at τ (before the landing) and the measured σ: the right
+        lift-off time minus τ, integrated on past τ with both legs in stance
+        when the right leg lifts off later."""
+        tau = float(u[5])
+        end, zend, events, _ = self._to_touchdown(u)
+        if zend[B.PHASE + 1] == B.STANCE:
+            y2, z2 = end.copy(), zend.copy()
             self._land_left(y2, z2)
             st2, code2, t2, _, _ = self._run(y2, z2, tau, tau + POST_STANCE_MAX, stop=B.LIFTOFF_R)
             if st2 != STOPPED:
@@ -166,7 +177,7 @@ class ScheduledStride:
             sigma = t2 - tau
         else:
             sigma = [te for te, k in events if k == B.LIFTOFF_R][0] - tau
-        return end, zend, events, sigma
+        return end, sigma
 
     @staticmethod
     def _reason(st, code):
@@ -178,7 +189,7 @@ class ScheduledStride:
         :class:`~gaitatlas.continuation.EvaluationFailure` where the stride
         cannot be integrated (a fall, full compression, ...)."""
         u = np.asarray(u, float)
-        end, _, _, sigma = self._half_stride(u)
+        end, sigma = self._half_stride(u)
         return np.array([
             end[B.XD] - u[0], end[B.YD] - u[1], end[B.AL] - u[2], end[B.AR] - u[3],
             end[B.ARD] - u[4], end[B.Y] - np.cos(end[B.AL]), u[6] - sigma])
@@ -200,6 +211,17 @@ class ScheduledStride:
         xd, yd, ar = (float(v) for v in u[:3])
         return float(xd * np.sin(ar) - np.cos(ar) * yd)
 
+    @staticmethod
+    def _foot_rate(end) -> float:
+        """d/dt of the left foot's height y − cos α_l in the state ``end`` at τ."""
+        return float(end[B.YD] + np.sin(end[B.AL]) * end[B.ALD])
+
+    def landing_foot_rate(self, u) -> float:
+        """d/dt of the landing foot's height just before touch-down (√(g l0)):
+        < 0 the foot comes down onto the ground (MODELS.md B4), > 0 it rises
+        through the ground level after passing below it, 0 a graze."""
+        return self._foot_rate(self._to_touchdown(np.asarray(u, float))[0])
+
     def check(self, u) -> str | None:
         """None for a physical gait, else why not: each touch-down must load its
         leg (the leg shortens from the first instant)."""
@@ -216,11 +238,7 @@ class ScheduledStride:
         the full stride (two half strides) of the solution ``u``."""
         u = np.asarray(u, float)
         tau, sig = float(u[5]), float(u[6])
-        y, z = self.start(u)
-        dt = tau / samples
-        st, code, _, events, (t, ys, zs) = self._run(y, z, 0.0, tau, dt_out=dt, n_out=samples + 64)
-        if st != T_MAX:
-            raise EvaluationFailure(self._reason(st, code))
+        y, _, _, (t, ys, zs) = self._to_touchdown(u, dt_out=tau / samples, n_out=samples + 64)
         x_end = float(y[B.X])
         T = 2.0 * tau
         grf_r = np.array([self._vertical(i=1, y=yy, z=zz) for yy, zz in zip(ys, zs)])
@@ -239,46 +257,33 @@ class ScheduledStride:
             leg = np.concatenate([grf_r[t < tau], grf_l[(t > 0) & (t <= sig)]])
         else:
             leg = grf_r[t <= tau + sig]
-        humps = _count_humps(leg)
+        humps = stance_humps(leg, float(leg.max()) if leg.size else 0.0)
         lo_r = (tau + sig) % T
         feet = [{"leg": "r", "touchdown": 0.0, "liftoff": lo_r},
                 {"leg": "l", "touchdown": tau, "liftoff": (tau + tau + sig) % T}]
         flight = max(-sig, 0.0) / tau
         double = max(sig, 0.0) / tau
-        if sig < 0:
-            gait = "running"
-        elif humps >= 3:
-            gait = "triple-humped walking"
-        elif humps == 2:
-            gait = "double-humped walking"
-        elif f_mid > 1.15:
-            gait = "grounded running"
-        else:
-            gait = "level walking"
-        # ground-level crossings of one swing: the right leg's swing after its
-        # lift-off in this half stride, then (relabelled) the left leg's
-        heights = []
+        gait = "running" if sig < 0 else walking_class(humps, f_mid)
+        # one swing: the right leg's after its lift-off in this half stride,
+        # then (relabelled) the left leg's: its ground-level crossings and the
+        # reversals of its angular velocity
+        heights, rates = [], []
         for i in (1, 0):
             swing = zs[:, B.PHASE + i] != B.STANCE
             heights.append(ys[swing, B.Y] - np.cos(ys[swing, B.AL + i]))
-        h = np.concatenate(heights)
-        rates = []
-        for i in (1, 0):
-            swing = zs[:, B.PHASE + i] != B.STANCE
             rates.append(ys[swing, B.ALD + i][1:-1])
+        h = np.concatenate(heights)
+        h = h[np.abs(h) > 1e-7]
+        passes = int(np.count_nonzero(np.diff(np.sign(h)) != 0))
         w = np.concatenate(rates)
         w = w[np.abs(w) > 1e-9]
         reversals = int(np.count_nonzero(np.diff(np.sign(w)) != 0))
-        h = h[np.abs(h) > 1e-7]
-        passes = int(np.count_nonzero(np.diff(np.sign(h)) != 0))
-        end, _, _, _ = self._half_stride(u)
-        foot_rate = float(end[B.YD] + np.sin(end[B.AL]) * end[B.ALD])
         return ScheduledPoint(
             state=self.as_dict(u), energy=self.energy(u), speed=x_end / tau, stride_time=T,
             stride_length=2.0 * x_end, flight=flight, double=double, force_mid_single=f_mid,
             humps=humps, swing_oscillations=int(np.ceil(reversals / 2)), gait_class=gait,
             footfalls=feet, ground_passes=passes,
-            landing_foot_rate=foot_rate, loading_margin=self.loading_margin(u))
+            landing_foot_rate=self._foot_rate(y), loading_margin=self.loading_margin(u))
 
     def _vertical(self, i, y, z):
         if z[B.PHASE + i] != B.STANCE:
@@ -306,27 +311,6 @@ class ScheduledStride:
         return np.array([s["xd"], s["yd"], s["alpha_r"], s["alpha_l"], ald, T, sig])
 
 
-def _count_humps(g: np.ndarray, rel: float = 1e-3) -> int:
-    """Local maxima of a force curve (ignoring ripples below rel · max)."""
-    if g.size < 3 or g.max() <= 0:
-        return 0
-    tol = rel * g.max()
-    n, rising, last_min, last_max = 0, True, g[0], g[0]
-    for v in g[1:]:
-        if rising:
-            if v > last_max:
-                last_max = v
-            elif last_max - v > tol:
-                n += 1
-                rising, last_min = False, v
-        else:
-            if v < last_min:
-                last_min = v
-            elif v - last_min > tol:
-                rising, last_max = True, v
-    return n
-
-
 def monodromy(stride: ScheduledStride, u, step: float = 1e-6) -> np.ndarray:
     """Jacobian (5 × 5) of the physical half-stride map z ↦ P(z) at the gait
     ``u``, z = (ẋ, ẏ, α_r, α_l, α̇_l): the left touch-down time of each
@@ -339,14 +323,14 @@ def monodromy(stride: ScheduledStride, u, step: float = 1e-6) -> np.ndarray:
     def image(z):
         tau = float(u[5])
         for _ in range(20):
-            end = stride._half_stride(np.concatenate([z, [tau, u[6]]]))[0]
+            end = stride._to_touchdown(np.concatenate([z, [tau, u[6]]]))[0]
             h = end[B.Y] - np.cos(end[B.AL])
-            dh = end[B.YD] + np.sin(end[B.AL]) * end[B.ALD]
+            dh = stride._foot_rate(end)
             if abs(h) < 1e-13 or dh == 0:
                 break
             tau -= h / dh
         else:
-            end = stride._half_stride(np.concatenate([z, [tau, u[6]]]))[0]
+            end = stride._to_touchdown(np.concatenate([z, [tau, u[6]]]))[0]
         return np.array([end[B.XD], end[B.YD], end[B.AL], end[B.AR], end[B.ARD]])
 
     z0 = u[:5]
