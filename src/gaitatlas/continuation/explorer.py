@@ -22,6 +22,7 @@ import numpy as np
 
 from gaitatlas.atlas.store import Atlas, AtlasError, PointRecord
 from gaitatlas.gaits.classify import classify, swing_oscillations
+from gaitatlas.gaits.floquet import multipliers_and_stability
 from gaitatlas.gaits.metrics import gait_metrics
 from gaitatlas.gaits.patterns import PATTERNS
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
@@ -179,13 +180,8 @@ class Explorer:
             J = fam.monodromy(z)
         except (MapFailure, EvaluationFailure):  # a failing point is skipped
             return None
-        mu = np.linalg.eigvals(J)
-        mu = mu[np.argsort(-np.abs(mu), kind="stable")]
         # the trivial +1 (family) and, for single stance, 0 are neutral
-        nontriv = list(mu)
-        i1 = int(np.argmin(np.abs(mu - 1.0)))
-        nontriv.pop(i1)
-        stable = bool(max(abs(x) for x in nontriv) < 1 + 1e-6) if nontriv else True
+        mu, stable = multipliers_and_stability(J)
         if residual is None:
             residual = float(np.max(np.abs(fam.G(z))))
         return PointRecord(
@@ -707,29 +703,31 @@ class Explorer:
                     break
                 trace = trace_scheduled(stride, u0, energy_max=self.opt.energy_max, speed_max=self.opt.speed_max,
                                         max_points=budget)
-                recs = [scheduled_record(stride, u) for u in trace.points]
-                keep = [i for i, r in enumerate(recs) if r is not None and r.residual <= MAX_RESIDUAL]
-                if not keep:
-                    continue
-                recs = [recs[i] for i in keep]
                 stop = f"low-speed end: {trace.reasons[0]}; high-speed end: {trace.reasons[1]}"
-                bid = self.atlas.add_branch(SCHEDULED_PATTERN, self._branch_name(recs), stride.keys, "complete",
-                                            stop, recs, None)
-                stored.append(trace.points)
-                self._store_period_doublings(stride, trace, bid, keep)
-                self._report(f"branch {bid}: {self._branch_name(recs)}, {len(recs)} points")
+                if self._store_scheduled(stride, trace, "", stop, min_points=1) is not None:
+                    stored.append(trace.points)
             self._beyond_landing_grazes(stride, budget)
             conn.execute("INSERT OR REPLACE INTO meta VALUES ('scheduled_done', '1')")
 
-    def _store_period_doublings(self, stride, trace, bid: int, keep: list[int]) -> None:
-        """The period doublings of a stored scheduled branch, at their index
-        among the points kept."""
+    def _store_scheduled(self, stride, trace, name_suffix: str, stop: str, min_points: int):
+        """Store a scheduled branch (its points that evaluate and are periodic to
+        MAX_RESIDUAL) with its period doublings; (branch id, records), or None
+        if fewer than ``min_points`` points are left."""
+        recs = [scheduled_record(stride, u) for u in trace.points]
+        keep = [i for i, r in enumerate(recs) if r is not None and r.residual <= MAX_RESIDUAL]
+        recs = [recs[i] for i in keep]
+        if len(recs) < min_points:
+            return None
+        name = self._branch_name(recs) + name_suffix
+        bid = self.atlas.add_branch(SCHEDULED_PATTERN, name, stride.keys, "complete", stop, recs, None)
         for pd in trace.period_doublings:
             idx = float(np.searchsorted(keep, pd.index))
             bif = self.atlas.add_bifurcation(
                 "period_doubling", SCHEDULED_PATTERN, stride.as_dict(pd.u), stride.energy(pd.u), pd.speed,
                 [], [[float(x.real), float(x.imag)] for x in pd.multipliers], bid, idx, None)
             self.atlas.connect(bif, bid, "on")
+        self._report(f"branch {bid}: {name}, {len(recs)} points")
+        return bid, recs
 
     def _beyond_landing_grazes(self, stride, budget: int) -> None:
         """Single-stance branches that end where the landing becomes a graze
@@ -744,21 +742,18 @@ class Explorer:
             try:
                 u_end = stride.from_section(b["pattern"], pts[-1])
                 u_before = stride.from_section(b["pattern"], pts[-2])
-                rate = stride.metrics(u_end).landing_foot_rate
+                rate = stride.landing_foot_rate(u_end)
             except (EvaluationFailure, ParameterError):
                 continue
             if not abs(rate) < GRAZE_RATE:
                 continue
             trace = continue_beyond(stride, u_end, u_before, energy_max=self.opt.energy_max,
                                     speed_max=self.opt.speed_max, max_points=budget)
-            recs = [scheduled_record(stride, u) for u in trace.points]
-            keep = [i for i, r in enumerate(recs) if r is not None and r.residual <= MAX_RESIDUAL]
-            recs = [recs[i] for i in keep]
-            if len(recs) < 2:
-                continue
-            name = self._branch_name(recs) + ", past a landing graze"
             stop = f"start: {trace.reasons[0]} (branch {b['id']}); end: {trace.reasons[1]}"
-            bid = self.atlas.add_branch(SCHEDULED_PATTERN, name, stride.keys, "complete", stop, recs, None)
+            stored = self._store_scheduled(stride, trace, ", past a landing graze", stop, min_points=2)
+            if stored is None:
+                continue
+            bid, recs = stored
             u0 = trace.points[0]
             bif = self.atlas.add_bifurcation("landing_graze", SCHEDULED_PATTERN, stride.as_dict(u0),
                                              stride.energy(u0), recs[0].speed, [], recs[0].multipliers,
@@ -769,8 +764,6 @@ class Explorer:
                 "UPDATE branches SET stop_reason = stop_reason || ? WHERE id=?",
                 (f"; there the landing becomes tangential (landing foot height rate {rate:+.1e}): "
                  f"landing graze {bif}, continued with scheduled landings as branch {bid}", b["id"]))
-            self._store_period_doublings(stride, trace, bid, keep)
-            self._report(f"branch {bid}: {name}, {len(recs)} points")
 
 
 def explore(

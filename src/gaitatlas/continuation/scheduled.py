@@ -18,6 +18,7 @@ from scipy.optimize import least_squares
 from dataclasses import dataclass
 
 from gaitatlas.atlas.store import PointRecord
+from gaitatlas.gaits.floquet import multipliers_and_stability
 from gaitatlas.gaits.scheduled import ScheduledStride, monodromy
 from gaitatlas.models import biped as B
 
@@ -110,6 +111,26 @@ def _pd_test(stride):
     return TestFunction(fn, "period_doubling")
 
 
+def _follow(stride, u0, ds, *, energy_max, speed_max, max_points, ds_max, newton_tol, start=None):
+    """One continuation run of G(u) = 0 from ``u0`` (or the ``start`` seed) and
+    its period doublings: (branch, [(special point, multipliers)]); a sign
+    change of det(J + I) without a multiplier through −1 is dropped."""
+    prob = RedundantSystem(stride.residual, u0, monitors={"energy": stride.energy, "xd": 0},
+                           point_check=stride.check, test_functions={"pd": _pd_test(stride)})
+    opts = ContinuationOptions(ds=ds, ds_max=ds_max, ds_min=1e-7, max_points=max(2, max_points),
+                               newton_tol=newton_tol, newton_max_iter=15, detect_folds=("energy",),
+                               detect_branch_points=False, detect_events=True,
+                               limits={"energy": (0.0, energy_max), "xd": (-speed_max, speed_max)})
+    br = continuation(prob, Palc(), opts, start=start)
+    pds = []
+    for sp in br.special_points:
+        if sp.kind == "period_doubling":
+            mu = np.linalg.eigvals(monodromy(stride, sp.u))
+            if np.min(np.abs(mu + 1.0)) <= 1e-4:
+                pds.append((sp, mu))
+    return br, pds
+
+
 def trace_scheduled(stride: ScheduledStride, u0, *, energy_max: float = 3.0, speed_max: float = 3.0,
                     max_points: int = 250, ds: float = 0.01, ds_max: float = 0.05,
                     newton_tol: float = 1e-10) -> ScheduledTrace:
@@ -118,13 +139,8 @@ def trace_scheduled(stride: ScheduledStride, u0, *, energy_max: float = 3.0, spe
     the continuation's test function det(J + I)) and why each end stops."""
     halves, reasons, pds = [], [], []
     for sign in (-1.0, 1.0):
-        prob = RedundantSystem(stride.residual, u0, monitors={"energy": stride.energy, "xd": 0},
-                               point_check=stride.check, test_functions={"pd": _pd_test(stride)})
-        opts = ContinuationOptions(ds=sign * ds, ds_max=ds_max, ds_min=1e-7, max_points=max(2, max_points // 2),
-                                   newton_tol=newton_tol, newton_max_iter=15, detect_folds=("energy",),
-                                   detect_branch_points=False, detect_events=True,
-                                   limits={"energy": (0.0, energy_max), "xd": (-speed_max, speed_max)})
-        br = continuation(prob, Palc(), opts)
+        br, found = _follow(stride, u0, sign * ds, energy_max=energy_max, speed_max=speed_max,
+                            max_points=max_points // 2, ds_max=ds_max, newton_tol=newton_tol)
         reason = br.stop_message
         last = br.points[-1]
         if br.stop_reason is not StopReason.LIMIT and 0.0 < stride.loading_margin(last) < LOADING_END:
@@ -132,13 +148,7 @@ def trace_scheduled(stride: ScheduledStride, u0, *, energy_max: float = 3.0, spe
                       f"{stride.loading_margin(last):.1e} at the last point)")
         halves.append(br.points)
         reasons.append(reason)
-        for sp in br.special_points:
-            if sp.kind != "period_doubling":
-                continue
-            mu = np.linalg.eigvals(monodromy(stride, sp.u))
-            if np.min(np.abs(mu + 1.0)) > 1e-4:
-                continue  # det(J + I) jumped sign without a multiplier through −1
-            pds.append((sign, sp, mu))
+        pds += [(sign, sp, mu) for sp, mu in found]
     n0 = len(halves[0])
     pts = np.concatenate([halves[0][::-1], halves[1][1:]])
     out = []
@@ -169,19 +179,9 @@ def continue_beyond(stride: ScheduledStride, u_end, u_before, *, energy_max: flo
     t0 = u_end - np.asarray(u_before, float)
     if not np.linalg.norm(t0) > 0:
         raise ValueError("continue_beyond: u_end and u_before must differ")
-    prob = RedundantSystem(stride.residual, u_end, monitors={"energy": stride.energy, "xd": 0},
-                           point_check=stride.check, test_functions={"pd": _pd_test(stride)})
-    opts = ContinuationOptions(ds=ds, ds_max=ds_max, ds_min=1e-7, max_points=max(2, max_points),
-                               newton_tol=newton_tol, newton_max_iter=15, detect_folds=("energy",),
-                               detect_branch_points=False, detect_events=True,
-                               limits={"energy": (0.0, energy_max), "xd": (-speed_max, speed_max)})
-    br = continuation(prob, Palc(), opts, start=Seed(u_end, t0 / np.linalg.norm(t0)))
-    pds = []
-    for sp in br.special_points:
-        if sp.kind == "period_doubling":
-            mu = np.linalg.eigvals(monodromy(stride, sp.u))
-            if np.min(np.abs(mu + 1.0)) <= 1e-4:
-                pds.append(ScheduledPD(sp.u.copy(), mu, stride.metrics(sp.u).speed, float(sp.index)))
+    br, found = _follow(stride, u_end, ds, energy_max=energy_max, speed_max=speed_max, max_points=max_points,
+                        ds_max=ds_max, newton_tol=newton_tol, start=Seed(u_end, t0 / np.linalg.norm(t0)))
+    pds = [ScheduledPD(sp.u.copy(), mu, stride.metrics(sp.u).speed, float(sp.index)) for sp, mu in found]
     return ScheduledTrace(br.points, ["the event-driven branch's landing graze", br.stop_message], pds)
 
 
@@ -190,13 +190,9 @@ def scheduled_record(stride: ScheduledStride, u) -> PointRecord | None:
     try:
         m = stride.metrics(u)
         res = float(np.max(np.abs(stride.residual(u))))
-        mu = np.linalg.eigvals(monodromy(stride, u))
+        mu, stable = multipliers_and_stability(monodromy(stride, u))
     except EvaluationFailure:
         return None
-    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
-    rest = list(mu)
-    rest.pop(int(np.argmin(np.abs(mu - 1.0))))
-    stable = bool(max(abs(x) for x in rest) < 1 + 1e-6)
     return PointRecord(
         state=stride.as_dict(u), energy=m.energy, speed=m.speed, stride_time=m.stride_time,
         stride_length=m.stride_length, residual=res,

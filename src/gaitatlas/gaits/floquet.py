@@ -52,6 +52,16 @@ class Floquet:
         return bool(nt.size == 0 or np.max(np.abs(nt)) < 1.0 + 1e-9)
 
 
+def multipliers_and_stability(monodromy: np.ndarray, tol: float = 1e-6) -> tuple[np.ndarray, bool]:
+    """Eigenvalues of ``monodromy`` sorted by decreasing modulus, and whether
+    all of them but the one nearest +1 (the family direction) lie inside the
+    unit circle up to ``tol`` (the stability stored in an atlas)."""
+    mu = np.linalg.eigvals(monodromy)
+    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    rest = np.delete(mu, int(np.argmin(np.abs(mu - 1.0))))
+    return mu, bool(rest.size == 0 or np.max(np.abs(rest)) < 1 + tol)
+
+
 def classify_multipliers(
     monodromy: np.ndarray, *, single_stance: bool, fd_step: float, half_stride: bool,
     zero_reasons: tuple[str, ...] = (),
