@@ -3,13 +3,17 @@ branch whose flight vanishes at low speed, and its place in the atlas."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from gaitatlas.atlas import Atlas
 from gaitatlas.continuation import EvaluationFailure
 from gaitatlas.continuation.explorer import ExploreOptions, explore
-from gaitatlas.continuation.scheduled import flight_vanishing_gaits, scheduled_record, trace_scheduled
+from gaitatlas.continuation.scheduled import (continue_beyond, flight_vanishing_gaits, scheduled_record,
+                                              trace_scheduled)
 from gaitatlas.gaits import find_periodic
 from gaitatlas.gaits.metrics import gait_metrics
 from gaitatlas.gaits.poincare import PoincareMap
@@ -180,3 +184,22 @@ def test_a_running_branch_that_ends_at_a_landing_graze_goes_on_with_scheduled_la
         assert stride.metrics(u_last).landing_foot_rate > 0.05  # beyond it the foot lands from below
         assert all(p["residual"] <= 1e-9 for p in pts)
     a.close()
+
+
+def test_the_landing_foot_rate_alone_equals_the_metrics_one_and_bad_seeds_are_named(stride, branch):
+    for u in branch.points[::20]:
+        assert stride.landing_foot_rate(u) == pytest.approx(stride.metrics(u).landing_foot_rate, abs=1e-9)
+    u = branch.points[-1]
+    with pytest.raises(ValueError, match="u_end and u_before must differ"):
+        continue_beyond(stride, u, u.copy())
+
+
+def test_the_cli_can_skip_the_scheduled_stage(tmp_path):
+    out = tmp_path / "no-sched.sqlite"
+    p = subprocess.run([sys.executable, "-m", "gaitatlas.cli", "explore", "biped", "--out", str(out),
+                        "-p", SS, "--energy-max", "1.1", "--no-scheduled", "-q"],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    with Atlas.open(out) as a:
+        patterns = {b["pattern"] for b in a.branches()}
+        assert patterns == {SS} and a.meta().get("scheduled_done") is None
