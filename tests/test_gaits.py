@@ -574,3 +574,23 @@ def test_two_crossings_between_grid_points_are_both_found(hop_scan):
     run = scan_in_place("biped", RUN, points=300)
     assert not [c for c in run.crossings if -0.2 < c.yd0 < -0.19]
     assert min(abs(c.yd0 + 0.2062) for c in run.crossings) < 1e-3
+
+
+def test_swing_oscillations_are_counted_per_swing_phase_not_per_stride(maps):
+    """A forward hop is a fixed point of both the full-stride hopping map and
+    the half-stride map of symmetric-double-stance, whose stride holds two hops
+    (two swing phases per leg): the count of swing oscillations is the same."""
+    from gaitatlas.gaits.classify import swing_oscillations
+
+    hop = find_periodic(maps[HOP], {"xd": 0.77, "yd": -1.115, "alpha_l": 0.186, "alpha_r": 0.186},
+                        fix="xd")
+    assert hop.converged
+    z = hop.z
+    assert maps[SYM_HOP](z).z == pytest.approx(z, abs=1e-8)   # the same gait in the other section
+    full, half = gait_metrics(maps[HOP], z), gait_metrics(maps[SYM_HOP], z)
+    assert half.stride_time == pytest.approx(2 * full.stride_time, rel=1e-9)
+    assert half.speed == pytest.approx(full.speed, rel=1e-9)
+    # one swing phase per leg and hop; α̇ reverses once or twice in it
+    assert full.swing_reversals == half.swing_reversals
+    assert 1 <= max(full.swing_reversals.values()) <= 2
+    assert swing_oscillations(half.swing_reversals) == swing_oscillations(full.swing_reversals) == 1

@@ -50,7 +50,25 @@ class GaitMetrics:
     humps: dict[str, int]
     mean_vertical_grf: float          # stride mean of the total vertical GRF (= 1)
     energy_drift: float               # max |E(t) - E(0)| / |E(0)| over the dense samples
-    swing_reversals: dict[str, int] = None  # sign changes of α̇ in the leg's swing phases
+    swing_reversals: dict[str, int] = None  # sign changes of α̇ in the leg's busiest swing phase
+
+
+def _most_swing_reversals(rate: np.ndarray, swing: np.ndarray) -> int:
+    """The largest number of sign changes of the angular rate within one swing
+    phase of a stride (samples ``rate``, mask ``swing``). Counted per phase,
+    not per stride, so that a gait whose stride holds two swing phases of a leg
+    (hopping seen through a half-stride map) gets the same count as the same
+    gait with one; a phase cut by the stride's end is joined to its start."""
+    sgn = np.sign(rate)
+    flips = (sgn[1:] * sgn[:-1] < 0) & swing[1:] & swing[:-1]
+    idx = np.flatnonzero(swing)
+    if idx.size == 0:
+        return 0
+    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+    counts = [int(np.count_nonzero(flips[r[0]:r[-1]])) for r in runs]
+    if len(runs) > 1 and runs[0][0] == 0 and runs[-1][-1] == swing.size - 1:
+        counts = [counts[0] + counts[-1]] + counts[1:-1]
+    return max(counts)
 
 
 def _legs(pmap: PoincareMap) -> tuple[str, ...]:
@@ -180,11 +198,8 @@ def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int
     for leg in legs:
         if f"alphad_{leg}" not in traj.state_names:
             continue
-        rate = traj.state(f"alphad_{leg}")
-        swing = traj.discrete(f"phase_{leg}") != 2.0
-        sgn = np.sign(rate)
-        flips = (sgn[1:] * sgn[:-1] < 0) & swing[1:] & swing[:-1]
-        reversals[leg] = int(np.count_nonzero(flips))
+        reversals[leg] = _most_swing_reversals(traj.state(f"alphad_{leg}"),
+                                               traj.discrete(f"phase_{leg}") != 2.0)
     return GaitMetrics(
         stride_time=T, stride_length=L, speed=L / T, energy=float(e0),
         footfalls=tuple(feet), duty_factors=duty, phase=phase, vertical_grf=curves,
