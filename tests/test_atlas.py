@@ -325,3 +325,106 @@ def test_seed_whose_other_leg_lands_late_is_a_stored_branch_seen_from_that_leg(t
         assert np.min(np.linalg.norm(pts - z, axis=1)) < 0.01  # on (or next to) that branch
         assert branch in connected[bif]
     a.close()
+
+
+def _polyline_distance(pts: np.ndarray, u: np.ndarray) -> float:
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    s = np.clip(np.einsum("ij,ij->i", u - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0, 1)
+    return float(np.min(np.linalg.norm(a + s[:, None] * ab - u, axis=1)))
+
+
+def test_a_branch_that_rejoins_a_stored_branch_ends_at_their_branch_point(hopping_atlas):
+    """Galloping that leaves galloping in place (E 1.655) and rejoins another
+    galloping-in-place branch (E 1.929) ends at the junction, connected to the
+    branch point there, instead of re-tracing the stored branch beyond it."""
+    keys = ("xd", "yd", "alpha_l", "alpha_r")
+    branches = {b["id"]: b for b in hopping_atlas.branches()}
+    bifs = {f["id"]: f for f in hopping_atlas.bifurcations()}
+
+    def states(bid):
+        return np.array([[p["state"][k] for k in keys] for p in hopping_atlas.points(bid)])
+
+    joined = [b for b in branches.values() if (b["stop_reason"] or "").startswith("rejoins branch")]
+    assert joined, [b["stop_reason"] for b in branches.values()]
+    for b in joined:
+        other = int(b["stop_reason"].split()[2])
+        assert other in branches and other != b["id"]
+        junctions = [f for f in b["to"] if other in bifs[f]["branches"] and bifs[f]["kind"] == "branch_point"]
+        assert len(junctions) == 1, (b["id"], b["to"])
+        f = bifs[junctions[0]]
+        assert f["extra_multiplier"] <= 1e-6
+        mine, theirs = states(b["id"]), states(other)
+        bp = np.array([f["state"][k] for k in keys])
+        assert np.linalg.norm(mine[-1] - bp) < 0.02          # it ends at the junction
+        near = [_polyline_distance(theirs, u) < 2e-3 for u in mine]
+        assert sum(near[len(near) // 2:]) <= 3                  # and does not run along the other branch
+        assert b["energy_range"][1] == pytest.approx(f["energy"], abs=2e-3)
+
+
+@pytest.fixture(scope="module")
+def galloping_loop_atlas(tmp_path_factory):
+    """Hopping and galloping up to E 21.6 (the default limit is 3): long enough
+    for the forward-hopping branch with two swing oscillations per flight and
+    the galloping branch that leaves it and rejoins it."""
+    path = tmp_path_factory.mktemp("atlas") / "gallop.sqlite"
+    a = explore(path, "biped", options=ExploreOptions(
+        patterns=("asymmetric-double-stance",), energy_max=21.6, speed_max=6.3,
+        max_swing_oscillations=2, max_branches=30))
+    yield a
+    a.close()
+
+
+def test_bipedal_galloping_leaves_and_rejoins_a_forward_hopping_branch(galloping_loop_atlas):
+    """The explorer, on its own: a galloping branch starts at one branch point
+    of a forward-hopping branch and ends at another branch point of the same
+    branch, 17 energy units higher. Both junctions are checked independently
+    of the explorer: they are hops of scipy's integrator with the flight in
+    closed form (docs/results/hopping_galloping_points.py), and there the
+    literature's boundary-value problem loses a second rank on both sides of
+    the simultaneous landing (σ₂ → 0), which it does not halfway between."""
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "docs", "results"))
+    try:
+        import hopping_galloping_points as hgp
+    finally:
+        sys.path.pop(0)
+    a = galloping_loop_atlas
+    branches = {b["id"]: b for b in a.branches()}
+    bifs = {f["id"]: f for f in a.bifurcations()}
+    loops = []
+    for g in branches.values():
+        if not g["name"].startswith("bipedal galloping") or g["gait_classes"] != ["bipedal galloping (leaping)"]:
+            continue
+        for f1 in g["from"]:
+            for f2 in g["to"]:
+                if bifs[f1]["kind"] == bifs[f2]["kind"] == "branch_point":
+                    hosts = set(bifs[f1]["branches"]) & set(bifs[f2]["branches"]) - {g["id"]}
+                    hosts = [h for h in hosts if branches[h]["name"].startswith("hopping, forward")]
+                    if hosts:
+                        loops.append((g, bifs[f1], bifs[f2], branches[hosts[0]]))
+    assert loops, [(b["id"], b["name"], b["from"], b["to"]) for b in branches.values()]
+    g, f1, f2, host = loops[0]
+    assert f2["energy"] - f1["energy"] > 15.0
+    assert g["energy_range"] == pytest.approx([f1["energy"], f2["energy"]], abs=0.01)
+    pts = a.points(g["id"])
+    split = np.array([p["state"]["alpha_l"] - p["state"]["alpha_r"] for p in pts])
+    assert abs(split[0]) < 0.02 and abs(split[-1]) < 0.02 and np.max(np.abs(split)) > 0.1
+    assert max(p["residual"] for p in pts) <= 1e-9
+    pmap = PoincareMap("biped", "asymmetric-double-stance", rtol=1e-12, atol=1e-12)
+    hops = []
+    for f in (f1, f2):
+        assert f["extra_multiplier"] <= 1e-6
+        s = f["state"]
+        assert s["alpha_l"] == pytest.approx(s["alpha_r"], abs=1e-6)   # a hop
+        T = pmap(pmap.vector(s)).time
+        hops.append(np.array([s["xd"], s["yd"], s["alpha_r"], T]))
+    mid = a.points(host["id"])
+    mid = min(mid, key=lambda p: abs(p["energy"] - 0.5 * (f1["energy"] + f2["energy"])))
+    hops.append(np.array([mid["state"]["xd"], mid["state"]["yd"], mid["state"]["alpha_r"], mid["stride_time"]]))
+    sig = []
+    for u in hops:
+        assert np.max(np.abs(hgp.hop_residual(u))) <= 1e-7
+        sig.append([hgp.sigma2(u, side) for side in (hgp.BEFORE, hgp.AFTER)])
+    sig = np.array(sig)
+    assert np.all(sig[:2] < 1e-4), sig
+    assert np.all(sig[2] > 2e-2), sig

@@ -132,15 +132,19 @@ def sigma2(u, side, h=1e-7):
 
 
 def hopping_branch(u0, energy_max, ds=0.02, points=1500):
-    """Both directions from u0 = (ẋ, ẏ, α, T), merged and ordered by energy."""
-    out = []
+    """Both directions from u0 = (ẋ, ẏ, α, T), joined in the order along the
+    branch (from its low-speed end; the energy need not grow monotonically:
+    the branch may fold)."""
+    halves = []
     for sign in (1.0, -1.0):
         prob = RedundantSystem(hop_residual, u0, monitors={"energy": hop_energy, "xd": 0})
         opts = ContinuationOptions(ds=sign * ds, ds_max=0.05, ds_min=1e-7, max_points=points, newton_tol=1e-10,
                                    newton_max_iter=15, detect_folds=False, detect_branch_points=False,
-                                   detect_events=False, limits={"energy": (0.0, energy_max), "xd": (0.0, 8.0)})
-        out += list(continuation(prob, Palc(), opts).points)
-    return sorted(out, key=hop_energy)
+                                   detect_events=False, limits={"energy": (0.0, energy_max), "xd": (0.0, 12.0)})
+        halves.append(list(continuation(prob, Palc(), opts).points))
+    a, b = halves
+    pts = a[::-1] + b[1:]
+    return pts if pts[0][0] <= pts[-1][0] else pts[::-1]
 
 
 def local_minima(rows, col):

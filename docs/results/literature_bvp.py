@@ -117,7 +117,7 @@ def follow(u0, ds, energy_max, points):
     prob = RedundantSystem(residual, u0, monitors={"energy": energy, "xd": 0})
     opts = ContinuationOptions(ds=ds, ds_max=0.05, ds_min=1e-7, max_points=points, newton_tol=1e-9,
                                newton_max_iter=12, detect_folds=False, detect_branch_points=False,
-                               detect_events=False, limits={"energy": (0.9, energy_max), "xd": (-6.0, 6.0)})
+                               detect_events=False, limits={"energy": (0.9, energy_max), "xd": (-9.0, 9.0)})
     return continuation(prob, Palc(), opts)
 
 

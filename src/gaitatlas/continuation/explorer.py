@@ -211,6 +211,20 @@ class Explorer:
                 best, which = d, bid
         return best, which
 
+    def _bifurcation_on(self, pattern: str, branch_id: int, state: np.ndarray, radius: float) -> int | None:
+        """The branch point (or nonsmooth point) of stored branch ``branch_id``
+        nearest to ``state``, if closer than ``radius``."""
+        keys = self._context(pattern).pmap.keys
+        best, which = radius, None
+        for r in self.atlas.conn.execute(
+                "SELECT b.id, b.state FROM bifurcations b JOIN connections c ON c.bifurcation_id = b.id "
+                "WHERE c.branch_id=? AND b.kind IN ('branch_point', 'nonsmooth')", (branch_id,)):
+            s = json.loads(r[1])
+            d = float(np.linalg.norm(np.array([s[k] for k in keys]) - state))
+            if d < best:
+                best, which = d, int(r[0])
+        return which
+
     def _find_bifurcation(self, pattern: str, state: np.ndarray, kind: str) -> int | None:
         keys = self._context(pattern).pmap.keys
         for r in self.atlas.conn.execute("SELECT id, state FROM bifurcations WHERE pattern=? AND kind IN (?, 'nonsmooth')",
@@ -319,8 +333,14 @@ class Explorer:
             stop_reason = f"{stop_reason} ({fam.last_failure})"
         if br.stop_reason is StopReason.MIN_STEP and len(br.points):
             stop_reason += self._event_change_near(fam, br.points[-1])
+        points = br.points
+        joined = self._joins_stored_branch(pattern, br)
+        if joined is not None:
+            k_join, which_join = joined
+            points = br.points[:k_join + 1]
+            stop_reason = f"rejoins branch {which_join} (from here on it would run along it)"
         kept = 0
-        for k, u in enumerate(br.points):
+        for k, u in enumerate(points):
             r = self._record(ctx, u)
             if r is None:
                 continue
@@ -358,6 +378,10 @@ class Explorer:
             ctx.branch_points[bid] = np.array(br.points[:kept])
             if task["bifurcation_id"] is not None:
                 self.atlas.connect(task["bifurcation_id"], bid, "start")
+            if joined is not None:
+                junction = self._bifurcation_on(pattern, which_join, br.points[k_join], 10 * self.opt.duplicate_tol)
+                if junction is not None:
+                    self.atlas.connect(junction, bid, "on")
             for sp in br.special_points:
                 if sp.index >= kept:
                     continue
@@ -420,6 +444,25 @@ class Explorer:
                                             t_new, note=note)
             self.atlas.finish_task(task["id"], "done", bid, "")
         self._report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
+
+    def _joins_stored_branch(self, pattern: str, br) -> tuple[int, int] | None:
+        """(k, id) if the branch, after it has left every stored branch, comes
+        back onto stored branch ``id`` at its point k and runs along it for
+        three points: a branch that leaves one branch and rejoins it (or
+        another). There PALC slides onto the stored branch (the other half of
+        the new branch may not exist in this section, e.g. where the other leg
+        would land after the section's touch-down), so the branch ends at the
+        junction and the bifurcation there connects the two. None otherwise."""
+        tol = self.opt.duplicate_tol
+        near = [self._distance_to_branches(pattern, u) for u in br.points]
+        left = next((k for k, (d, _) in enumerate(near) if d > 10 * tol), None)
+        if left is None:
+            return None
+        for k in range(left + 1, len(near) - 2):
+            ids = {w for _, w in near[k:k + 3]}
+            if len(ids) == 1 and None not in ids and all(d < tol for d, _ in near[k:k + 3]):
+                return k, ids.pop()
+        return None
 
     def _relabelled_duplicate(self, task, pattern: str, seed: np.ndarray, outcome, reason: str) -> bool:
         """A seed whose other leg lands after the section leg's touch-down
