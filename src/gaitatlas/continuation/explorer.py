@@ -195,20 +195,28 @@ class Explorer:
         )
 
     def _distance_to_branches(self, pattern: str, u: np.ndarray) -> tuple[float, int | None]:
-        best, which = np.inf, None
+        d, which = self._distances_to_branches(pattern, np.asarray(u, float)[None, :])
+        return float(d[0]), (None if which[0] < 0 else int(which[0]))
+
+    def _distances_to_branches(self, pattern: str, us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For each row of ``us``: the distance to the nearest stored branch of
+        the pattern (its polyline through the stored points) and that branch's
+        id (−1 if none is stored)."""
+        best = np.full(len(us), np.inf)
+        which = np.full(len(us), -1)
         for bid, pts in self._context(pattern).branch_points.items():
             if len(pts) == 0:
                 continue
             if len(pts) == 1:
-                d = float(np.linalg.norm(pts[0] - u))
+                d = np.linalg.norm(us - pts[0], axis=1)
             else:
-                a, b = pts[:-1], pts[1:]
-                ab = b - a
+                a, ab = pts[:-1], pts[1:] - pts[:-1]
                 den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
-                s = np.clip(np.einsum("ij,ij->i", u - a, ab) / den, 0.0, 1.0)
-                d = float(np.min(np.linalg.norm(a + s[:, None] * ab - u, axis=1)))
-            if d < best:
-                best, which = d, bid
+                rel = us[:, None, :] - a[None, :, :]                      # (points, segments, dim)
+                t = np.clip(np.einsum("psi,si->ps", rel, ab) / den, 0.0, 1.0)
+                d = np.min(np.linalg.norm(rel - t[:, :, None] * ab[None], axis=2), axis=1)
+            closer = d < best
+            best[closer], which[closer] = d[closer], bid
         return best, which
 
     def _bifurcation_on(self, pattern: str, branch_id: int, state: np.ndarray, radius: float) -> int | None:
@@ -454,14 +462,15 @@ class Explorer:
         would land after the section's touch-down), so the branch ends at the
         junction and the bifurcation there connects the two. None otherwise."""
         tol = self.opt.duplicate_tol
-        near = [self._distance_to_branches(pattern, u) for u in br.points]
-        left = next((k for k, (d, _) in enumerate(near) if d > 10 * tol), None)
-        if left is None:
+        if len(br.points) < 4:
             return None
-        for k in range(left + 1, len(near) - 2):
-            ids = {w for _, w in near[k:k + 3]}
-            if len(ids) == 1 and None not in ids and all(d < tol for d, _ in near[k:k + 3]):
-                return k, ids.pop()
+        d, which = self._distances_to_branches(pattern, np.asarray(br.points))
+        away = np.flatnonzero(d > 10 * tol)
+        if away.size == 0:
+            return None
+        for k in range(int(away[0]) + 1, len(d) - 2):
+            if np.all(d[k:k + 3] < tol) and which[k] >= 0 and np.all(which[k:k + 3] == which[k]):
+                return k, int(which[k])
         return None
 
     def _relabelled_duplicate(self, task, pattern: str, seed: np.ndarray, outcome, reason: str) -> bool:
