@@ -1,31 +1,35 @@
 """Write docs/results/biped-atlas.md from an atlas made by ``gaitatlas demo``.
 
-Run: ``.venv/bin/python docs/results/biped_atlas.py out/atlas.sqlite > docs/results/biped-atlas.md``
+Run: ``.venv/bin/python docs/results/biped_atlas.py out/atlas.sqlite > docs/results/biped-atlas.md``;
+``--title`` and ``--made-by`` describe another atlas (docs/results/galloping-loop.md).
 """
 
 from __future__ import annotations
 
+import argparse
 import datetime
-import sys
 from collections import Counter
 
 from gaitatlas.atlas import Atlas
 
 
-def main(path: str) -> None:
+DEFAULT_MADE_BY = "`gaitatlas demo` (the default exploration: all four footfall patterns, energy ≤ 3)"
+
+
+def main(path: str, title: str = "The default biped atlas", made_by: str = DEFAULT_MADE_BY) -> None:
     with Atlas.open(path) as a:
         s = a.summary()
         branches = a.branches()
         bifs = a.bifurcations()
         stops = dict(a.conn.execute("SELECT id, stop_reason FROM branches"))
-    print(f"# The default biped atlas (k_leg = 20, ω_swing = √5), {datetime.date.today()}\n")
-    print("Made by `gaitatlas demo` (the default exploration: all four footfall patterns, energy ≤ 3)")
-    print("and listed by `docs/results/biped_atlas.py out/atlas.sqlite` (the same data as")
-    print("`gaitatlas atlas branches|bifurcations out/atlas.sqlite`, in compact form). Speeds in")
+    print(f"# {title} (k_leg = 20, ω_swing = √5), {datetime.date.today()}\n")
+    print(f"Made by {made_by}")
+    print(f"and listed by `docs/results/biped_atlas.py {path}` (the same data as")
+    print(f"`gaitatlas atlas branches|bifurcations {path}`, in compact form). Speeds in")
     print("√(g l0), energies in M g l0. For a branch point |μ−1| is the distance of the extra")
     print("multiplier from +1 and σ₂ the second singular value of J − I (monodromy by central")
     print("differences, step 1e-6, of maps at rtol = atol = 1e-12); for a period doubling |μ+1|.")
-    print("Figures: `docs/img/demo/`.\n")
+    print("Figures: `docs/img/demo/`.\n" if made_by == DEFAULT_MADE_BY else "")
     print(f"{s['branches']} branches, {s['points']} points, {s['bifurcations']} bifurcations "
           f"{dict(sorted(s['bifurcations_by_kind'].items()))}; points per gait class "
           f"{dict(sorted(s['gait_classes'].items()))}.\n")
@@ -55,4 +59,9 @@ def main(path: str) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "out/atlas.sqlite")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("atlas", nargs="?", default="out/atlas.sqlite")
+    ap.add_argument("--title", default="The default biped atlas")
+    ap.add_argument("--made-by", default=DEFAULT_MADE_BY)
+    args = ap.parse_args()
+    main(args.atlas, args.title, args.made_by)
