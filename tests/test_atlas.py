@@ -405,6 +405,10 @@ def test_bipedal_galloping_leaves_and_rejoins_a_forward_hopping_branch(galloping
     assert loops, [(b["id"], b["name"], b["from"], b["to"]) for b in branches.values()]
     g, f1, f2, host = loops[0]
     assert f2["energy"] - f1["energy"] > 15.0
+    # stored once: reached again from the far junction, it is recognised
+    at_f2 = [b["id"] for b in branches.values()
+             if b["name"].startswith("bipedal galloping") and f2["id"] in b["from"] + b["to"]]
+    assert at_f2 == [g["id"]]
     assert g["energy_range"] == pytest.approx([f1["energy"], f2["energy"]], abs=0.01)
     pts = a.points(g["id"])
     split = np.array([p["state"]["alpha_l"] - p["state"]["alpha_r"] for p in pts])
