@@ -374,11 +374,11 @@ class Explorer:
         # or its points 3 … 7 run along one stored branch (the first ones may
         # still be nearer the parent, as where a branch is reached again at the
         # far branch point where it rejoins its parent)
-        d_run, w_run = self._distances_to_branches(pattern, np.asarray(br.points[3:8]))
-        if (len(br.points) >= 8 and np.all(d_run < self.opt.duplicate_tol)
-                and np.all(w_run == w_run[0]) and w_run[0] >= 0):
-            d_probe, which_probe = float(d_run.max()), int(w_run[0])
-            d_first, which_first = d_probe, which_probe
+        if len(br.points) >= 8:
+            d_run, w_run = self._distances_to_branches(pattern, np.asarray(br.points[3:8]))
+            if np.all(d_run < self.opt.duplicate_tol) and np.all(w_run == w_run[0]) and w_run[0] >= 0:
+                d_probe, which_probe = float(d_run.max()), int(w_run[0])
+                d_first, which_first = d_probe, which_probe
         if (which_probe is not None and which_probe == which_first
                 and max(d_probe, d_first) < self.opt.duplicate_tol):
             with conn:

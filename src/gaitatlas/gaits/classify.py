@@ -120,13 +120,20 @@ def mid_single_support_force(metrics) -> float:
     loaded = (forces > 1e-9).sum(axis=0) == 1
     if not loaded.any():
         return float("nan")
-    # longest run of single support on the (periodic) grid
-    idx = np.flatnonzero(loaded)
-    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
-    if len(runs) > 1 and runs[0][0] == 0 and runs[-1][-1] == loaded.size - 1:
-        runs = [np.concatenate([runs[-1], runs[0]])] + runs[1:-1]
-    run = max(runs, key=len)
+    run = max(periodic_runs(loaded), key=len)   # longest single support
     return float(forces[:, run[len(run) // 2]].sum())
+
+
+def periodic_runs(mask: np.ndarray) -> list[np.ndarray]:
+    """The index runs where ``mask`` holds, on a periodic grid (a stride): a
+    run cut by the grid's end is joined to the one at its start."""
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        return []
+    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+    if len(runs) > 1 and runs[0][0] == 0 and runs[-1][-1] == mask.size - 1:
+        runs = [np.concatenate([runs[-1], runs[0]])] + runs[1:-1]
+    return runs
 
 
 def swing_oscillations(reversals: dict[str, int] | None) -> int:

@@ -15,6 +15,7 @@ from scipy.signal import find_peaks
 
 from gaitatlas.hybrid.status import Outcome
 
+from .classify import periodic_runs
 from .poincare import MapFailure, PoincareMap
 from .stride import stride_trajectory
 
@@ -60,15 +61,9 @@ def _most_swing_reversals(rate: np.ndarray, swing: np.ndarray) -> int:
     (hopping seen through a half-stride map) gets the same count as the same
     gait with one; a phase cut by the stride's end is joined to its start."""
     sgn = np.sign(rate)
-    flips = (sgn[1:] * sgn[:-1] < 0) & swing[1:] & swing[:-1]
-    idx = np.flatnonzero(swing)
-    if idx.size == 0:
-        return 0
-    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
-    counts = [int(np.count_nonzero(flips[r[0]:r[-1]])) for r in runs]
-    if len(runs) > 1 and runs[0][0] == 0 and runs[-1][-1] == swing.size - 1:
-        counts = [counts[0] + counts[-1]] + counts[1:-1]
-    return max(counts)
+    flips = sgn[1:] * sgn[:-1] < 0           # between samples i and i + 1
+    counts = [int(np.count_nonzero(flips[r[:-1][np.diff(r) == 1]])) for r in periodic_runs(swing)]
+    return max(counts, default=0)
 
 
 def _legs(pmap: PoincareMap) -> tuple[str, ...]:
