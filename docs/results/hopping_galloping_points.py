@@ -103,12 +103,12 @@ def bvp_point(u, side):
     """The hop as a point of literature_bvp's unknowns, the left touch-down
     placed 1e-10 T before (side BEFORE) or after (AFTER) the right one."""
     xd, yd, a, T = u
-    tlo = hop_flight(u)[5]
+    _, _, _, swing_rate, _, tlo = hop_flight(u)
     y0, foot = np.cos(a), np.sin(a)
     v = np.array([xd, yd, a, a, (-xd * y0 - foot * yd) / (foot * foot + y0 * y0), 0.0, tlo, tlo, T])
     v[5] = T * (1.0 - 1e-10) if side == BEFORE else T * 1e-10
     if side == AFTER:  # the left leg starts in the air: its angular rate is the swing rate at T
-        v[4] = hop_flight(u)[3]
+        v[4] = swing_rate
     return v
 
 

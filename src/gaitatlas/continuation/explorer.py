@@ -219,28 +219,33 @@ class Explorer:
             best[closer], which[closer] = d[closer], bid
         return best, which
 
+    def _bifurcation_states(self, pattern: str, kind: str, branch_id: int | None = None):
+        """(id, section vector) of every stored bifurcation of ``kind`` or
+        ``nonsmooth`` in the pattern (only those on ``branch_id`` if given)."""
+        keys = self._context(pattern).pmap.keys
+        if branch_id is None:
+            rows = self.atlas.conn.execute(
+                "SELECT id, state FROM bifurcations WHERE pattern=? AND kind IN (?, 'nonsmooth')", (pattern, kind))
+        else:
+            rows = self.atlas.conn.execute(
+                "SELECT b.id, b.state FROM bifurcations b JOIN connections c ON c.bifurcation_id = b.id "
+                "WHERE c.branch_id=? AND b.kind IN (?, 'nonsmooth')", (branch_id, kind))
+        for r in rows:
+            s = json.loads(r[1])
+            yield int(r[0]), np.array([s[k] for k in keys])
+
     def _bifurcation_on(self, pattern: str, branch_id: int, state: np.ndarray, radius: float) -> int | None:
         """The branch point (or nonsmooth point) of stored branch ``branch_id``
         nearest to ``state``, if closer than ``radius``."""
-        keys = self._context(pattern).pmap.keys
-        best, which = radius, None
-        for r in self.atlas.conn.execute(
-                "SELECT b.id, b.state FROM bifurcations b JOIN connections c ON c.bifurcation_id = b.id "
-                "WHERE c.branch_id=? AND b.kind IN ('branch_point', 'nonsmooth')", (branch_id,)):
-            s = json.loads(r[1])
-            d = float(np.linalg.norm(np.array([s[k] for k in keys]) - state))
-            if d < best:
-                best, which = d, int(r[0])
-        return which
+        near = [(float(np.linalg.norm(v - state)), bid)
+                for bid, v in self._bifurcation_states(pattern, "branch_point", branch_id)]
+        d, bid = min(near, default=(np.inf, None))
+        return bid if d < radius else None
 
     def _find_bifurcation(self, pattern: str, state: np.ndarray, kind: str) -> int | None:
-        keys = self._context(pattern).pmap.keys
-        for r in self.atlas.conn.execute("SELECT id, state FROM bifurcations WHERE pattern=? AND kind IN (?, 'nonsmooth')",
-                                         (pattern, kind)):
-            s = json.loads(r[1])
-            v = np.array([s[k] for k in keys])
+        for bid, v in self._bifurcation_states(pattern, kind):
             if np.linalg.norm(v - state) < self.opt.duplicate_tol:
-                return int(r[0])
+                return bid
         return None
 
     # -- in-place families -----------------------------------------------------
@@ -342,7 +347,10 @@ class Explorer:
         if br.stop_reason is StopReason.MIN_STEP and len(br.points):
             stop_reason += self._event_change_near(fam, br.points[-1])
         points = br.points
-        joined = self._joins_stored_branch(pattern, br)
+        # distance of every point to the branches stored before this one
+        # (neither check below changes them)
+        d_all, w_all = self._distances_to_branches(pattern, np.asarray(br.points))
+        joined = self._joins_stored_branch(d_all, w_all)
         if joined is not None:
             k_join, which_join = joined
             points = br.points[:k_join + 1]
@@ -368,25 +376,15 @@ class Explorer:
         # a branch met a second time from its other end is one branch
         # a seed whose correction fell back onto a stored branch (the switching
         # direction was poor) re-traces it: store only the connection
-        probe = br.points[min(3, len(br.points) - 1)]
-        d_probe, which_probe = self._distance_to_branches(pattern, probe)
-        d_first, which_first = self._distance_to_branches(pattern, br.points[0])
-        # or its points 3 … 7 run along one stored branch (the first ones may
-        # still be nearer the parent, as where a branch is reached again at the
-        # far branch point where it rejoins its parent)
-        if len(br.points) >= 8:
-            d_run, w_run = self._distances_to_branches(pattern, np.asarray(br.points[3:8]))
-            if np.all(d_run < self.opt.duplicate_tol) and np.all(w_run == w_run[0]) and w_run[0] >= 0:
-                d_probe, which_probe = float(d_run.max()), int(w_run[0])
-                d_first, which_first = d_probe, which_probe
-        if (which_probe is not None and which_probe == which_first
-                and max(d_probe, d_first) < self.opt.duplicate_tol):
+        retraced = self._retraces_stored_branch(d_all, w_all)
+        if retraced is not None:
+            which, dist = retraced
             with conn:
                 if task["bifurcation_id"] is not None:
-                    self.atlas.connect(task["bifurcation_id"], which_probe, "start")
-                self.atlas.finish_task(task["id"], "duplicate", which_probe,
-                                       f"the branch from this seed runs along branch {which_probe} "
-                                       f"(distance {max(d_probe, d_first):.2e})")
+                    self.atlas.connect(task["bifurcation_id"], which, "start")
+                self.atlas.finish_task(task["id"], "duplicate", which,
+                                       f"the branch from this seed runs along branch {which} "
+                                       f"(distance {dist:.2e})")
             return
         name = self._branch_name(recs)
         with conn:
@@ -461,24 +459,41 @@ class Explorer:
             self.atlas.finish_task(task["id"], "done", bid, "")
         self._report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
 
-    def _joins_stored_branch(self, pattern: str, br) -> tuple[int, int] | None:
+    def _joins_stored_branch(self, d: np.ndarray, which: np.ndarray) -> tuple[int, int] | None:
         """(k, id) if the branch, after it has left every stored branch, comes
         back onto stored branch ``id`` at its point k and runs along it for
         three points: a branch that leaves one branch and rejoins it (or
         another). There PALC slides onto the stored branch (the other half of
         the new branch may not exist in this section, e.g. where the other leg
         would land after the section's touch-down), so the branch ends at the
-        junction and the bifurcation there connects the two. None otherwise."""
+        junction and the bifurcation there connects the two. ``d``, ``which``:
+        each point's distance to the nearest stored branch and its id (−1:
+        none). None otherwise."""
         tol = self.opt.duplicate_tol
-        if len(br.points) < 4:
+        if len(d) < 4:
             return None
-        d, which = self._distances_to_branches(pattern, np.asarray(br.points))
         away = np.flatnonzero(d > 10 * tol)
         if away.size == 0:
             return None
         for k in range(int(away[0]) + 1, len(d) - 2):
             if np.all(d[k:k + 3] < tol) and which[k] >= 0 and np.all(which[k:k + 3] == which[k]):
                 return k, int(which[k])
+        return None
+
+    def _retraces_stored_branch(self, d: np.ndarray, which: np.ndarray) -> tuple[int, float] | None:
+        """(id, distance) if the branch re-traces stored branch ``id``: a branch
+        met a second time from its other end, or a seed whose correction fell
+        back onto a stored branch (the switching direction was poor). Its first
+        point and its fourth lie on that branch — or its points 3 … 7 do (the
+        first ones may still be nearer the parent, as where a branch is reached
+        again at the far branch point where it rejoins its parent). ``d``,
+        ``which`` as in :meth:`_joins_stored_branch`."""
+        tol = self.opt.duplicate_tol
+        if len(d) >= 8 and np.all(d[3:8] < tol) and np.all(which[3:8] == which[3]) and which[3] >= 0:
+            return int(which[3]), float(d[3:8].max())
+        k = min(3, len(d) - 1)
+        if which[k] >= 0 and which[k] == which[0] and max(d[k], d[0]) < tol:
+            return int(which[k]), float(max(d[k], d[0]))
         return None
 
     def _relabelled_duplicate(self, task, pattern: str, seed: np.ndarray, outcome, reason: str) -> bool:
