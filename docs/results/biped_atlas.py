@@ -1,7 +1,7 @@
 """Write docs/results/biped-atlas.md from an atlas made by ``gaitatlas demo``.
 
 Run: ``.venv/bin/python docs/results/biped_atlas.py out/atlas.sqlite > docs/results/biped-atlas.md``;
-``--title`` and ``--made-by`` describe another atlas (docs/results/galloping-loop.md).
+``--title``, ``--made-by`` and ``--figures`` describe another atlas (docs/results/galloping-loop.md).
 """
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ from gaitatlas.atlas import Atlas
 DEFAULT_MADE_BY = "`gaitatlas demo` (the default exploration: all four footfall patterns, energy ≤ 3)"
 
 
-def main(path: str, title: str = "The default biped atlas", made_by: str = DEFAULT_MADE_BY) -> None:
+def main(path: str, title: str = "The default biped atlas", made_by: str = DEFAULT_MADE_BY,
+         figures: str = "docs/img/demo/") -> None:
     with Atlas.open(path) as a:
         s = a.summary()
         branches = a.branches()
@@ -29,7 +30,7 @@ def main(path: str, title: str = "The default biped atlas", made_by: str = DEFAU
     print("√(g l0), energies in M g l0. For a branch point |μ−1| is the distance of the extra")
     print("multiplier from +1 and σ₂ the second singular value of J − I (monodromy by central")
     print("differences, step 1e-6, of maps at rtol = atol = 1e-12); for a period doubling |μ+1|.")
-    print("Figures: `docs/img/demo/`.\n" if made_by == DEFAULT_MADE_BY else "")
+    print(f"Figures: `{figures}`.\n" if figures else "")
     print(f"{s['branches']} branches, {s['points']} points, {s['bifurcations']} bifurcations "
           f"{dict(sorted(s['bifurcations_by_kind'].items()))}; points per gait class "
           f"{dict(sorted(s['gait_classes'].items()))}.\n")
@@ -63,5 +64,6 @@ if __name__ == "__main__":
     ap.add_argument("atlas", nargs="?", default="out/atlas.sqlite")
     ap.add_argument("--title", default="The default biped atlas")
     ap.add_argument("--made-by", default=DEFAULT_MADE_BY)
+    ap.add_argument("--figures", default="docs/img/demo/", help="where its figures are ('' for none)")
     args = ap.parse_args()
-    main(args.atlas, args.title, args.made_by)
+    main(args.atlas, args.title, args.made_by, args.figures)
