@@ -153,18 +153,17 @@ class GaitLayer:
         return np.array(pattern.cfg, float)
 
 
+def _biped_config(pattern: Pattern, options: dict) -> np.ndarray:
+    """[pattern code, arm tolerance, placement tolerance, passing] (sections/biped.py)."""
+    return np.array([float(pattern.code), float(options["arm_tolerance"]),
+                     float(options["placement_tolerance"]),
+                     1.0 if options.get("arming", "passing") == "passing" else 0.0])
+
+
 _LAYERS: dict[str, GaitLayer] = {
     "biped": GaitLayer("biped", "gaitatlas.gaits.sections.biped", PATTERNS, SECTION_REASONS,
-                       "symmetric-single-stance"),
+                       "symmetric-single-stance", config=_biped_config),
 }
-
-#: modules that register the gait layer of a model on import
-LAYER_MODULES = {
-    "quadruped_aoa": "gaitatlas.gaits.quadruped",
-    "quadruped_headed": "gaitatlas.gaits.quadruped",
-    "biped_slip": "gaitatlas.gaits.slip",
-}
-
 
 def register_layer(layer: GaitLayer) -> GaitLayer:
     """Make ``layer`` the gait layer of its model (called by the model's gait module)."""
@@ -173,17 +172,13 @@ def register_layer(layer: GaitLayer) -> GaitLayer:
 
 
 def gait_layer(model: str) -> GaitLayer:
-    """The gait layer (sections and patterns) of a model, by model name."""
-    if model not in _LAYERS and model in LAYER_MODULES:
-        importlib.import_module(LAYER_MODULES[model])
-    try:
-        return _LAYERS[model]
-    except KeyError:
-        raise ParameterError(f"model {model} has no Poincaré section") from None
+    """The gait layer (sections and patterns) of a model, asked of the model."""
+    from gaitatlas.models import get_model
 
-
-def models_with_sections() -> tuple[str, ...]:
-    return tuple(sorted(set(_LAYERS) | set(LAYER_MODULES)))
+    layer = get_model(model).gait_layer()
+    if layer is None:
+        raise ParameterError(f"model {model} has no Poincaré section")
+    return layer
 
 
 def get_pattern(name: str | Pattern, model: str = "biped") -> Pattern:

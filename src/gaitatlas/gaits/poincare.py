@@ -20,11 +20,8 @@ from gaitatlas.hybrid.status import (
 )
 from gaitatlas.hybrid.trajectory import Event, Trajectory
 
-from .patterns import LAYER_MODULES, Pattern, gait_layer
+from .patterns import Pattern, gait_layer
 
-#: section modules of the models with built-in sections; other models
-#: register theirs with their gait layer (see :mod:`gaitatlas.gaits.patterns`)
-SECTION_MODULES = {"biped": "gaitatlas.gaits.sections.biped"}
 DEFAULT_ARM_TOLERANCE = 1e-6
 DEFAULT_PLACEMENT_TOLERANCE = 1e-3
 
@@ -79,8 +76,6 @@ class PoincareMap:
         arming: str = "passing",
     ):
         self.spec = model_spec(model)
-        if self.spec.name not in SECTION_MODULES and self.spec.name not in LAYER_MODULES:
-            raise ParameterError(f"model {self.spec.name} has no Poincaré section")
         self.layer = gait_layer(self.spec.name)
         self.pattern = self.layer.get(pattern)
         self.model_module = importlib.import_module(self.spec.module)
@@ -100,11 +95,9 @@ class PoincareMap:
         if arming not in ("passing", "b6"):
             raise ParameterError(f"arming={arming!r} must be 'passing' or 'b6'")
         self.arming = arming
-        cfg = np.array([float(self.pattern.code), float(arm_tolerance),
-                        float(placement_tolerance), 1.0 if arming == "passing" else 0.0])
-        if self.spec.name != "biped":
-            cfg = self.layer.cfg(self.pattern, {
-                "arm_tolerance": arm_tolerance, "placement_tolerance": placement_tolerance})
+        cfg = self.layer.cfg(self.pattern, {
+            "arm_tolerance": arm_tolerance, "placement_tolerance": placement_tolerance,
+            "arming": arming})
         self.kernel = load_kernel(self.spec.module, self.layer.section_module)
         self._map = self.kernel.poincare_map_packed
         self._pack(np.asarray(cfg, dtype=float), int(max_events))

@@ -16,11 +16,9 @@ def model_spec(model: str | ModelSpec) -> ModelSpec:
     """The :class:`ModelSpec` of a model given by name (``"biped"``) or spec."""
     if isinstance(model, ModelSpec):
         return model
-    from gaitatlas.models import MODELS
+    from gaitatlas.models import get_model
 
-    if model not in MODELS:
-        raise ParameterError(f"unknown model {model!r}; known: {', '.join(sorted(MODELS))}")
-    return importlib.import_module(MODELS[model]).SPEC
+    return get_model(model).spec
 
 
 def check_tolerances(rtol: float, atol: float) -> None:

@@ -85,10 +85,10 @@ class GaitData:
 
 
 def infer_model(traj: Trajectory) -> ModelSpec:
-    from gaitatlas.models import MODELS
+    from gaitatlas.models import models
 
-    for name in MODELS:
-        spec = model_spec(name)
+    for m in models(all=True):
+        spec = m.spec
         if spec.state_names == traj.state_names and spec.discrete_names == traj.discrete_names:
             return spec
     raise ParameterError("cannot tell the model of this trajectory; pass model=")

@@ -41,12 +41,12 @@ ten as in ``quadruped_aoa``). Discrete state z and events: as ``quadruped_aoa``.
 import numpy as np
 
 from gaitatlas.hybrid.model import ModelSpec, Parameter, model_function
-from gaitatlas.models.quadruped_aoa import (
+from gaitatlas.models.quadruped_aoa.dynamics import (
     D_COM, FELL, FULL_COMPRESSION, J, L_A, PHI, PHID, X, XD, Y, YD,
     leg_directions, leg_events, leg_handle, leg_loads, leg_vertical_grf,
     quadruped_event_names, quadruped_parameters, spring_energy, timer_rates,
 )
-from gaitatlas.models.quadruped_aoa import SPEC as _AOA
+from gaitatlas.models.quadruped_aoa.dynamics import SPEC as _AOA
 
 N_STATE = 12
 N_DISC = 8

@@ -1,0 +1,168 @@
+"""The model plug-in interface: everything gaitatlas asks of one model.
+
+A model is one package ``gaitatlas/models/<name>/`` (or any importable package
+registered under the entry-point group ``gaitatlas.models``) whose
+``__init__.py`` defines ``MODEL``, an instance of a :class:`Model` subclass.
+The generic layers (hybrid, gaits, continuation, the explorer, atlas, viz,
+fitting, commands) name no model and no leg: what they need they ask the
+model through the attributes and methods below. Each has a default that fits
+a model without that feature, so a new model declares only what it has
+(docs/new-model.md walks through one).
+
+The engine-level declaration (names, parameters, compiled functions) is the
+:class:`~gaitatlas.hybrid.model.ModelSpec` ``spec`` of the model's compiled
+module (conventionally ``<package>.dynamics``); see
+:mod:`gaitatlas.hybrid._kernel_template` for the compiled functions.
+
+Methods that need heavy imports (the gait layer, classification, drawing)
+import them inside the method, so listing the registered models stays cheap.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from gaitatlas.hybrid.model import ModelSpec
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from gaitatlas.gaits.patterns import GaitLayer, Pattern
+
+
+@dataclass(frozen=True)
+class StartingFamily:
+    """A family of in-place motions the explorer grows an atlas from.
+
+    ``pattern``: the footfall pattern whose section holds the family;
+    ``key``: the one section coordinate that moves along the family (the
+    others are 0 on it), from ``start`` towards the family's end (found by
+    :func:`gaitatlas.gaits.scan.scan_in_place`); ``energy`` gives the total
+    energy (M g l0) of the family member with that coordinate value, so an
+    energy limit can be turned into a limit on ``key``.
+    """
+
+    pattern: str
+    key: str = "yd"
+    start: float = -0.02
+    energy: Callable[[float], float] | None = None
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class DemoGait:
+    """A gait the demo draws: figure name, gait class looked for on the atlas,
+    and the footfall pattern preferred for it."""
+
+    figure: str
+    gait_class: str
+    pattern: str
+
+
+class Model:
+    """Base class of a model's declaration. Subclass it in the model package.
+
+    Required: ``name`` (the registry key; equal to ``spec.name``) and
+    ``dynamics`` (the dotted name of the module with the compiled functions
+    and ``SPEC``). Everything else is optional.
+    """
+
+    #: registry key (``gaitatlas explore NAME``)
+    name: str = ""
+    #: dotted module name of the compiled dynamics (defines ``SPEC``)
+    dynamics: str = ""
+    #: one line for the command line's model list
+    summary: str = ""
+    #: the section of docs/models.md that specifies the model
+    doc_section: str = ""
+    #: leg labels in the order footfall diagrams draw them (top to bottom)
+    legs: tuple[str, ...] = ()
+    #: colour of each leg in figures (matplotlib colour strings)
+    leg_colors: Mapping[str, str] = {}
+    #: the leg with the mirror-image role of each leg (left ↔ right)
+    contralateral: Mapping[str, str] = {}
+    #: colour of each gait class the model's classifier names
+    gait_classes: Mapping[str, str] = {}
+    #: LaTeX/plain labels of section keys for axes
+    key_labels: Mapping[str, str] = {}
+    #: the default 3-D view of its atlas (three keys), or () for the first three section keys
+    default_view_3d: tuple[str, ...] = ()
+    #: the 2-D views drawn by ``gaitatlas demo`` / the report, besides the 3-D one
+    atlas_views: tuple[str, ...] = ("speed-energy",)
+    #: the gaits ``gaitatlas demo`` draws from the atlas
+    demo_gaits: tuple[DemoGait, ...] = ()
+    #: footfall patterns the explorer uses by default
+    explore_patterns: tuple[str, ...] = ()
+    #: True for models only the engine tests use (hidden from the CLI's lists)
+    engine_only: bool = False
+
+    # -- engine ----------------------------------------------------------------
+    @property
+    def spec(self) -> ModelSpec:
+        """The engine-level declaration (``SPEC`` of :attr:`dynamics`)."""
+        return importlib.import_module(self.dynamics).SPEC
+
+    @property
+    def module(self):
+        """The compiled dynamics module."""
+        return importlib.import_module(self.dynamics)
+
+    # -- gaits -------------------------------------------------------------------
+    def gait_layer(self) -> "GaitLayer | None":
+        """Poincaré sections and footfall patterns, or None (no section)."""
+        return None
+
+    def named_gaits(self) -> Mapping[str, Any]:
+        """Named starting points (:class:`gaitatlas.gaits.named.NamedGait`) by name."""
+        return {}
+
+    def classify(self, pattern: str, metrics, state: Mapping[str, float] | None = None) -> str:
+        """The gait class of a gait with :class:`~gaitatlas.gaits.metrics.GaitMetrics`
+        ``metrics`` on ``pattern`` (section state ``state``)."""
+        return "unclassified"
+
+    # -- exploring -------------------------------------------------------------
+    def starting_families(self) -> tuple[StartingFamily, ...]:
+        """The in-place families the explorer scans, one per pattern it explores."""
+        return ()
+
+    def in_place_side(self, state: Mapping[str, float]) -> float:
+        """For naming mirror-image in-place branches: a signed number whose
+        sign tells the two mirror images apart (0: symmetric)."""
+        return 0.0
+
+    def in_place_side_names(self) -> tuple[str, str]:
+        """Names of the mirror images with :meth:`in_place_side` > 0 and < 0."""
+        return ("one side leading", "other side leading")
+
+    def plain_classes(self) -> tuple[str, ...]:
+        """Gait classes whose branch names carry no swing-oscillation count."""
+        return ()
+
+    def relabel_seed(self, pmap, z, outcome) -> np.ndarray | None:
+        """A seed whose map failed with ``outcome`` may be a gait of the same
+        family seen from another leg's event: its section state there with the
+        legs relabelled, or None."""
+        return None
+
+    def explore_stages(self) -> Sequence[Callable]:
+        """Extra exploration stages ``stage(explorer)`` run after the queue is empty."""
+        return ()
+
+    # -- drawing ---------------------------------------------------------------
+    def skeleton(self, y: np.ndarray, z: np.ndarray, p: np.ndarray):
+        """The :class:`~gaitatlas.viz.skeleton.Pose` to draw at one state."""
+        raise NotImplementedError(f"model {self.name} has no skeleton to draw")
+
+    def has_skeleton(self) -> bool:
+        return type(self).skeleton is not Model.skeleton
+
+    # -- fitting ---------------------------------------------------------------
+    def fit_starts(self) -> Mapping[str, Any]:
+        """Named starting gaits for fitting (:class:`gaitatlas.fitting.fit.FitStart`)."""
+        return {}
+
+    def __repr__(self) -> str:
+        return f"<model {self.name}>"

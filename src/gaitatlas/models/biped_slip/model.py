@@ -1,0 +1,39 @@
+"""The declaration of ``biped_slip`` (docs/models.md §3)."""
+
+from __future__ import annotations
+
+from gaitatlas.models.base import DemoGait, Model
+
+
+class BipedSlip(Model):
+    name = "biped_slip"
+    dynamics = "gaitatlas.models.biped_slip.dynamics"
+    summary = "classic bipedal spring-mass model with fixed angles of attack (baseline)"
+    doc_section = "§3"
+    legs = ("l", "r")
+    leg_colors = {"l": "#1f77b4", "r": "#d62728"}
+    contralateral = {"l": "r", "r": "l"}
+
+    def gait_layer(self):
+        import gaitatlas.gaits.slip  # noqa: F401  (registers the layer)
+        from gaitatlas.gaits.patterns import _LAYERS
+
+        return _LAYERS[self.name]
+
+    def named_gaits(self):
+        from gaitatlas.gaits.slip import NAMED_GAITS
+
+        return NAMED_GAITS
+
+    def skeleton(self, y, z, p):
+        from gaitatlas.viz.skeleton import biped_slip_skeleton
+
+        return biped_slip_skeleton(y, z, self.spec, p)
+
+    def fit_starts(self):
+        from gaitatlas.fitting.fit import _named_starts
+
+        return _named_starts(self.name)
+
+
+MODEL = BipedSlip()

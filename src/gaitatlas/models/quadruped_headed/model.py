@@ -1,0 +1,17 @@
+"""The declaration of ``quadruped_headed`` (docs/models.md §5): the
+headless quadruped's declaration with the head's states."""
+
+from __future__ import annotations
+
+from gaitatlas.models.quadruped_aoa.model import QuadrupedAoa
+
+
+class QuadrupedHeaded(QuadrupedAoa):
+    name = "quadruped_headed"
+    dynamics = "gaitatlas.models.quadruped_headed.dynamics"
+    summary = "quadruped_aoa with a head and neck on a torsional spring at the shoulder"
+    doc_section = "§5"
+    key_labels = {**QuadrupedAoa.key_labels, "theta": r"$\theta$", "thetad": r"$\dot\theta$"}
+
+
+MODEL = QuadrupedHeaded()
