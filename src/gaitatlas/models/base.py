@@ -147,6 +147,13 @@ class Model:
         legs relabelled, or None."""
         return None
 
+    def point_gait(self, pattern: str, state: Mapping[str, float], params: Mapping[str, float]):
+        """The gait of a stored atlas point of a pattern that is not in the gait
+        layer (a model's own kind of stored gait, e.g. one with scheduled
+        events), with ``simulate``/``metrics`` like :class:`~gaitatlas.gaits.Gait`;
+        None for the gait layer's patterns (the caller regenerates those)."""
+        return None
+
     def explore_stages(self) -> Sequence[Callable]:
         """Extra exploration stages ``stage(explorer)`` run after the queue is empty."""
         return ()

@@ -83,6 +83,11 @@ class Biped(Model):
             return None
         return relabelled_state(pmap, z, leg)
 
+    def point_gait(self, pattern, state, params):
+        from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledGait
+
+        return ScheduledGait(params, state) if pattern == SCHEDULED_PATTERN else None
+
     def explore_stages(self):
         from gaitatlas.continuation.explorer import Explorer
 
