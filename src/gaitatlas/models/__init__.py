@@ -19,6 +19,9 @@ from .base import DemoGait, Model, StartingFamily
 
 ENTRY_POINT_GROUP = "gaitatlas.models"
 
+#: the model generic functions use when they are given none (``model=None``)
+DEFAULT_MODEL = "biped"
+
 _REGISTRY: dict[str, Model] = {}
 _discovered = False
 
@@ -74,6 +77,11 @@ def get_model(name: "str | Model") -> Model:
         raise ParameterError(f"unknown model {name!r}; known: {', '.join(model_names(all=True))}") from None
 
 
+def default_model() -> str:
+    """The name of the model that generic functions use when given none."""
+    return DEFAULT_MODEL
+
+
 def model_names(*, all: bool = False) -> tuple[str, ...]:
     """Names of the registered models (``all``: with the engine-test models)."""
     _discover()
@@ -84,5 +92,5 @@ def models(*, all: bool = False) -> tuple[Model, ...]:
     return tuple(_REGISTRY[n] for n in model_names(all=all))
 
 
-__all__ = ["DemoGait", "ENTRY_POINT_GROUP", "Model", "StartingFamily", "get_model",
-           "model_names", "models", "register_model"]
+__all__ = ["DEFAULT_MODEL", "DemoGait", "ENTRY_POINT_GROUP", "Model", "StartingFamily", "default_model",
+           "get_model", "model_names", "models", "register_model"]
