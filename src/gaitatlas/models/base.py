@@ -61,6 +61,19 @@ class DemoGait:
     pattern: str
 
 
+@dataclass(frozen=True)
+class DemoExtra:
+    """A gait of another model the demo draws beside the atlas' gaits, for
+    comparison: figure name, the model, the name of one of its named gaits
+    (:meth:`Model.named_gaits`) and what is held at the named gait's value
+    while the gait is found (``"energy"`` or a section key)."""
+
+    figure: str
+    model: str
+    gait: str
+    fix: str = "energy"
+
+
 class Model:
     """Base class of a model's declaration. Subclass it in the model package.
 
@@ -93,6 +106,8 @@ class Model:
     atlas_views: tuple[str, ...] = ("speed-energy",)
     #: the gaits ``gaitatlas demo`` draws from the atlas
     demo_gaits: tuple[DemoGait, ...] = ()
+    #: gaits of other models ``gaitatlas demo`` draws for comparison (for the default model)
+    demo_extras: tuple[DemoExtra, ...] = ()
     #: footfall patterns the explorer uses by default
     explore_patterns: tuple[str, ...] = ()
     #: True for models only the engine tests use (hidden from the CLI's lists)
