@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from gaitatlas.gaits.floquet import classify_multipliers
 from gaitatlas.gaits.metrics import gait_metrics
-from gaitatlas.gaits.patterns import PATTERNS
+from gaitatlas.models.biped.patterns import PATTERNS
 from gaitatlas.gaits.periodic import find_periodic
 from gaitatlas.gaits.poincare import MapFailure, MapResult, PoincareMap
 from gaitatlas.gaits.scan import find_in_place_end, scan_in_place

@@ -39,7 +39,7 @@ def explore(
         check_model(model)
         from gaitatlas.atlas.store import AtlasError
         from gaitatlas.continuation.explorer import ExploreOptions, explore as run_explore
-        from gaitatlas.gaits.patterns import PATTERNS
+        from gaitatlas.models.biped.patterns import PATTERNS
 
         for name, v in (("--max-points", max_points), ("--max-branches", max_branches)):
             if v < 1:

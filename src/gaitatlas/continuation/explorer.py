@@ -24,12 +24,12 @@ from gaitatlas.atlas.store import Atlas, AtlasError, PointRecord
 from gaitatlas.gaits.classify import classify, swing_oscillations
 from gaitatlas.gaits.floquet import multipliers_and_stability
 from gaitatlas.gaits.metrics import gait_metrics
-from gaitatlas.gaits.patterns import PATTERNS
+from gaitatlas.models.biped.patterns import PATTERNS
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.relabel import relabelled_state
 from gaitatlas.gaits.scan import scan_in_place
 from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledStride
-from gaitatlas.gaits.sections.biped import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
+from gaitatlas.models.biped.section import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
 from gaitatlas.hybrid.model import ParameterError
 
 from .branch import Seed, StopReason

@@ -1,21 +1,20 @@
 """Gaits: Poincaré sections and footfall patterns, stride maps, periodic-orbit
-solvers, Floquet analysis, gait metrics, in-place scans, and the symmetric
-gaits with scheduled touch-downs (``scheduled``)."""
+solvers, Floquet analysis, gait metrics and in-place scans, for any model
+with a gait layer (the biped's symmetric gaits with scheduled touch-downs
+are :mod:`gaitatlas.models.biped.scheduled`)."""
 
 from .floquet import Floquet, Multiplier, classify_multipliers
 from .gait import Gait, find_gait
 from .metrics import Footfall, GaitMetrics, gait_metrics
-from .patterns import PATTERNS, Pattern, get_pattern
+from .patterns import Pattern, get_pattern
 from .periodic import PeriodicSolution, find_periodic
 from .poincare import MapFailure, MapResult, PoincareMap
 from .scan import Crossing, ScanResult, scan_in_place
-from .scheduled import ScheduledGait, ScheduledPoint, ScheduledStride
 from .stride import stride_trajectory
 
 __all__ = [
     "Crossing", "Floquet", "Footfall", "Gait", "GaitMetrics", "MapFailure", "MapResult",
-    "Multiplier", "PATTERNS", "Pattern", "PeriodicSolution", "PoincareMap", "ScanResult",
-    "ScheduledGait", "ScheduledPoint", "ScheduledStride",
+    "Multiplier", "Pattern", "PeriodicSolution", "PoincareMap", "ScanResult",
     "classify_multipliers", "find_gait", "find_periodic", "gait_metrics", "get_pattern",
     "scan_in_place", "stride_trajectory",
 ]

@@ -1,4 +1,5 @@
-"""Poincaré (stride) maps of the biped's footfall patterns (MODELS.md M4, B7, B8)."""
+"""Poincaré (stride) maps of a model's footfall patterns (MODELS.md M4; the
+biped's sections B7, B8)."""
 
 from __future__ import annotations
 
@@ -19,11 +20,9 @@ from gaitatlas.hybrid.status import (
     Outcome,
 )
 from gaitatlas.hybrid.trajectory import Event, Trajectory
+from gaitatlas.models import default_model
 
 from .patterns import Pattern, gait_layer
-
-DEFAULT_ARM_TOLERANCE = 1e-6
-DEFAULT_PLACEMENT_TOLERANCE = 1e-3
 
 
 #: the most trajectory samples one map's recording may allocate
@@ -53,17 +52,23 @@ class MapResult:
 class PoincareMap:
     """The section-to-section map of one model and footfall pattern.
 
-    ``P = PoincareMap("biped", "asymmetric-double-stance")``; ``pattern`` may
-    be any pattern of the model's gait layer (default: the model's default,
-    for the biped ``symmetric-single-stance``). ``P(z)`` maps the
+    ``P = PoincareMap("biped", "asymmetric-double-stance")``; ``model`` None
+    is the default model (:func:`gaitatlas.models.default_model`); ``pattern``
+    may be any pattern of the model's gait layer (default: the model's
+    default, for the biped ``symmetric-single-stance``). ``P(z)`` maps the
     reduced section coordinates ``z`` (order ``P.keys``) to the next section
     (after relabelling for half-stride patterns). Integration tolerances
     ``rtol``/``atol`` are those of the compiled DOP853 engine.
+
+    ``arm_tolerance``, ``placement_tolerance`` and ``arming`` are section
+    options (the biped's: :mod:`gaitatlas.models.biped.section`); None takes
+    the section's default. The model's gait layer checks them
+    (``GaitLayer.options``); ``section_options`` holds them as used.
     """
 
     def __init__(
         self,
-        model: str = "biped",
+        model: str | None = None,
         pattern: str | Pattern | None = None,
         params: Mapping[str, float] | None = None,
         *,
@@ -71,11 +76,11 @@ class PoincareMap:
         atol: float = 1e-10,
         t_max: float = 50.0,
         max_events: int = 64,
-        arm_tolerance: float = DEFAULT_ARM_TOLERANCE,
-        placement_tolerance: float = DEFAULT_PLACEMENT_TOLERANCE,
-        arming: str = "passing",
+        arm_tolerance: float | None = None,
+        placement_tolerance: float | None = None,
+        arming: str | None = None,
     ):
-        self.spec = model_spec(model)
+        self.spec = model_spec(default_model() if model is None else model)
         self.layer = gait_layer(self.spec.name)
         self.pattern = self.layer.get(pattern)
         self.model_module = importlib.import_module(self.spec.module)
@@ -87,17 +92,11 @@ class PoincareMap:
             raise ParameterError(f"t_max={t_max:g} must be positive and finite")
         if max_events < 2:
             raise ParameterError(f"max_events={max_events} must be >= 2")
-        if not (0 <= arm_tolerance < 0.1):
-            raise ParameterError(f"arm_tolerance={arm_tolerance:g} is outside [0, 0.1)")
-        if not (0 <= placement_tolerance < 0.5):
-            raise ParameterError(
-                f"placement_tolerance={placement_tolerance:g} is outside [0, 0.5)")
-        if arming not in ("passing", "b6"):
-            raise ParameterError(f"arming={arming!r} must be 'passing' or 'b6'")
-        self.arming = arming
-        cfg = self.layer.cfg(self.pattern, {
-            "arm_tolerance": arm_tolerance, "placement_tolerance": placement_tolerance,
-            "arming": arming})
+        given = {"arm_tolerance": arm_tolerance, "placement_tolerance": placement_tolerance,
+                 "arming": arming}
+        self.section_options = self.layer.section_options(
+            {k: v for k, v in given.items() if v is not None})
+        cfg = self.layer.cfg(self.pattern, self.section_options)
         self.kernel = load_kernel(self.spec.module, self.layer.section_module)
         self._map = self.kernel.poincare_map_packed
         self._pack(np.asarray(cfg, dtype=float), int(max_events))
@@ -205,6 +204,23 @@ class PoincareMap:
 
     def as_dict(self, z: np.ndarray) -> dict[str, float]:
         return {k: float(v) for k, v in zip(self.keys, z)}
+
+    def with_params(self, p) -> "PoincareMap":
+        """This map at parameters ``p`` (a vector in parameter order, or a
+        mapping of changes), leaving this map's ``p`` as it is: a shallow
+        copy that shares the compiled kernel, the section configuration and
+        the engine's work buffers (read a result before the next call)."""
+        from copy import copy
+
+        other = copy(self)
+        if isinstance(p, Mapping):
+            other.p = self.spec.params({**self.params, **p})
+        else:
+            other.p = np.array(p, dtype=float)
+            if other.p.shape != self.p.shape:
+                raise ParameterError(f"p has {other.p.size} values; model {self.spec.name} "
+                                     f"has {self.p.size} parameters")
+        return other
 
     # -- evaluation -------------------------------------------------------
     def _outcome(self) -> Outcome:

@@ -51,9 +51,9 @@ class Biped(Model):
     explore_patterns = PATTERN_NAMES
 
     def gait_layer(self):
-        from gaitatlas.gaits.patterns import _LAYERS
+        from .patterns import LAYER
 
-        return _LAYERS[self.name]
+        return LAYER
 
     def classify(self, pattern, metrics, state=None):
         from gaitatlas.gaits.classify import classify
@@ -76,7 +76,7 @@ class Biped(Model):
 
     def relabel_seed(self, pmap, z, outcome):
         from gaitatlas.gaits.relabel import relabelled_state
-        from gaitatlas.gaits.sections.biped import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
+        from .section import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
 
         leg = {LEFT_NOT_IN_STANCE: "l", RIGHT_NOT_IN_STANCE: "r"}.get(getattr(outcome, "section_code", None))
         if leg is None:

@@ -60,7 +60,7 @@ import numpy as np
 
 from gaitatlas.hybrid.model import model_function
 
-from gaitatlas.models.biped import (
+from .dynamics import (
     AL, ALD, AR, ARD, ARMED, CONTACT_TOL, FOOT, LOCK, PHASE, STANCE,
     STOP_LEFT_TD, STOP_LEFT_TD_RIGHT_STANCE, STOP_RIGHT_TD, STOP_RULE,
     TOUCHED, UNARMED, X, XD, Y, YD,
