@@ -1,12 +1,16 @@
-"""Gait classes from footfalls, section state and GRF shape (gaits/classify.py)."""
+"""Gait classes from footfalls, section state and GRF shape: the biped's rules
+(models/biped/classes.py) on the generic helpers (gaits/classify.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from gaitatlas.gaits.classify import classify, legs_split, mid_single_support_force, support_fractions
+from gaitatlas.gaits import classify as generic
+from gaitatlas.gaits.classify import mid_single_support_force, support_fractions
 from gaitatlas.gaits.metrics import Footfall, GaitMetrics
+from gaitatlas.models import get_model
+from gaitatlas.models.biped.classes import classify, legs_split
 
 SSDS = "symmetric-single-double-stance"
 
@@ -88,3 +92,16 @@ def test_a_walk_in_the_symmetric_double_stance_section_is_walking():
     m = metrics(feet, grf, {"l": 2, "r": 2})
     assert classify("symmetric-double-stance", m) == "double-humped walking"
     assert classify(SSDS, m) == "double-humped walking"
+
+
+def test_the_generic_classify_asks_the_model():
+    feet, grf = walk(0.7)
+    m = metrics(feet, grf, {"l": 3, "r": 3})
+    assert generic.classify("biped", SSDS, m) == "triple-humped walking"
+    assert generic.classify(get_model("biped"), "symmetric-single-stance", m) == "grounded running"
+    # the same metrics, each model's own rules: for the tutorial hopper one leg
+    # bouncing in place is hopping in place, for the biped one leg landing
+    # without the other is not the legs moving together
+    hop = metrics([Footfall("l", 0.0, 0.6)], {"l": np.zeros(101)}, {"l": 1}, speed=0.0)
+    assert generic.classify("hopper", "hop", hop) == "hopping in place"
+    assert generic.classify("biped", "asymmetric-double-stance", hop) == "galloping in place"

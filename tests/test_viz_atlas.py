@@ -146,7 +146,7 @@ def test_no_labels_and_filters(data):
 def test_palette_is_fixed_and_covers_the_classifier():
     import inspect
 
-    from gaitatlas.gaits import classify
+    from gaitatlas.models.biped import classes as classify
 
     src = inspect.getsource(classify.classify)
     import re

@@ -189,7 +189,7 @@ class Explorer:
             stride_length=m.stride_length, residual=residual,
             multipliers=[[float(x.real), float(x.imag)] for x in mu], stable=stable,
             footfalls=[{"leg": f.leg, "touchdown": f.touchdown, "liftoff": f.liftoff} for f in m.footfalls],
-            gait_class=classify(pmap.pattern.name, m, pmap.as_dict(z)),
+            gait_class=classify(self.model, pmap.pattern.name, m, pmap.as_dict(z)),
             swing_oscillations=swing_oscillations(m.swing_reversals), humps=m.humps,
             signature=" ".join(fam.signature(z)),
         )

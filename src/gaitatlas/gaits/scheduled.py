@@ -48,7 +48,7 @@ from typing import Mapping
 import numpy as np
 
 from gaitatlas.continuation.problem import EvaluationFailure
-from gaitatlas.gaits.classify import walking_class
+from gaitatlas.models.biped.classes import walking_class
 from gaitatlas.gaits.metrics import stance_humps
 from gaitatlas.hybrid.compile import load_kernel
 from gaitatlas.hybrid.model import ParameterError

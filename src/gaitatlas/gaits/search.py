@@ -4,8 +4,8 @@ Continuation finds the gaits that are connected to bouncing in place; a family
 that no bifurcation reaches needs another way in. :func:`random_gaits`
 Newton-corrects random section states (the speed ``xd`` held at its guess, as
 :func:`gaitatlas.gaits.find_periodic` does with ``fix="xd"``), keeps every
-distinct converged gait and classifies it
-(:func:`gaitatlas.gaits.classify.classify`) with its support fractions and the
+distinct converged gait and classifies it (the model's ``classify``, through
+:func:`gaitatlas.gaits.classify.classify`) with its support fractions and the
 vertical GRF at mid single support. ``docs/results/gait_search.py`` runs it for
 a wall-time budget and summarises the classes.
 """
@@ -103,6 +103,7 @@ def random_gaits(
             continue
         state = pmap.as_dict(z)
         flight, single, double = support_fractions(m.footfalls, m.stride_time)
-        found.append(FoundGait(state, classify(pmap.pattern.name, m, state), m.speed, m.energy,
+        gait_class = classify(pmap.spec.name, pmap.pattern.name, m, state)
+        found.append(FoundGait(state, gait_class, m.speed, m.energy,
                                flight, single, double, mid_single_support_force(m)))
     return found

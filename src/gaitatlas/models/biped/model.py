@@ -56,7 +56,7 @@ class Biped(Model):
         return LAYER
 
     def classify(self, pattern, metrics, state=None):
-        from gaitatlas.gaits.classify import classify
+        from .classes import classify
 
         return classify(pattern, metrics, state)
 
