@@ -306,7 +306,7 @@ def test_seed_whose_other_leg_lands_late_is_a_stored_branch_seen_from_that_leg(t
     after the section touch-down (the section reports LEFT/RIGHT_NOT_IN_STANCE);
     seen from that leg's touch-down (legs relabelled) it is a stored branch, so
     the task is a duplicate and the bifurcation connects to that branch."""
-    from gaitatlas.gaits.relabel import relabelled_state
+    from gaitatlas.models.biped.relabel import relabelled_state
     from gaitatlas.models.biped.section import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
 
     a = explore(tmp_path / "relabel.sqlite", "biped",

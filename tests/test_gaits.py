@@ -539,7 +539,7 @@ def test_relabelled_state_is_the_half_stride_image_of_a_symmetric_pattern():
     what gaits.relabel computes from a plain simulation: both must agree,
     on the periodic walk and off it."""
     from gaitatlas.gaits import find_gait
-    from gaitatlas.gaits.relabel import relabelled_state
+    from gaitatlas.models.biped.relabel import relabelled_state
 
     pm = PoincareMap("biped", "symmetric-single-double-stance")
     walk = find_gait("biped", "symmetric-single-double-stance",

@@ -26,7 +26,7 @@ from gaitatlas.gaits.floquet import multipliers_and_stability
 from gaitatlas.gaits.metrics import gait_metrics
 from gaitatlas.models.biped.patterns import PATTERNS
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
-from gaitatlas.gaits.relabel import relabelled_state
+from gaitatlas.models.biped.relabel import relabelled_state
 from gaitatlas.gaits.scan import scan_in_place
 from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledStride
 from gaitatlas.models.biped.section import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE

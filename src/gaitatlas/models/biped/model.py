@@ -75,7 +75,7 @@ class Biped(Model):
         return ("hopping in place", "running in place")
 
     def relabel_seed(self, pmap, z, outcome):
-        from gaitatlas.gaits.relabel import relabelled_state
+        from .relabel import relabelled_state
         from .section import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
 
         leg = {LEFT_NOT_IN_STANCE: "l", RIGHT_NOT_IN_STANCE: "r"}.get(getattr(outcome, "section_code", None))

@@ -1,4 +1,4 @@
-"""The same gait seen from the other leg's touch-down (two-legged sections).
+"""The same gait seen from the other leg's touch-down (the biped's double-stance sections).
 
 A double-stance section (MODELS.md B7) starts at the touch-down of the
 section leg with the other leg in stance. Next to a branch point one side of
@@ -7,16 +7,16 @@ section cannot hold those gaits as they are, but by the model's left/right
 symmetry they are gaits whose other leg lands first, seen from the other
 leg's touch-down. :func:`relabelled_state` follows the motion from a section
 state to the other leg's next touch-down with the section leg in stance and
-returns the section state there with the legs' labels swapped.
+returns the section state there with the legs' labels swapped
+(``MODEL.relabel_seed``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from gaitatlas.gaits.poincare import PoincareMap
 from gaitatlas.hybrid.simulate import simulate
-
-from .poincare import PoincareMap
 
 STANCE = 2.0
 
