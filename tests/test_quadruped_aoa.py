@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from gaitatlas.cli import app
 from gaitatlas.gaits.nearest import find_nearest
 from gaitatlas.gaits.poincare import PoincareMap
-from gaitatlas.gaits.quadruped import NAMED_GAITS
+from gaitatlas.models.quadruped_aoa.named import NAMED_GAITS
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.reference import reference_poincare_map
 from gaitatlas.models import quadruped_aoa as q
@@ -26,7 +26,7 @@ def solve(name, **kw):
     g = NAMED_GAITS[name]
     pmap = PoincareMap(MODEL, g.pattern, g.params)
     gait, info = find_nearest(MODEL, g.pattern, g.guess(pmap.keys), g.params,
-                              free_params=g.free_params, unknown_states=tuple(g.timers),
+                              free_params=g.free_params, unknown_states=g.unknown_states,
                               pmap=pmap, **kw)
     assert gait.solution.converged, (name, gait.solution.reason)
     return gait, info

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gaitatlas.gaits.poincare import PoincareMap
-from gaitatlas.gaits.quadruped import NAMED_GAITS
+from gaitatlas.models.quadruped_aoa.named import NAMED_GAITS
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.reference import reference_integrate
 from gaitatlas.models import quadruped_aoa as q
@@ -16,7 +16,7 @@ from gaitatlas.models import quadruped_headed as h
 
 sp = pytest.importorskip("sympy")
 pytestmark = pytest.mark.xdist_group("quadruped_headed")
-SECTION = "gaitatlas.gaits.sections.quadruped_headed"
+SECTION = "gaitatlas.models.quadruped_headed.section"
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +136,7 @@ def test_headless_limit_is_quadruped_aoa(start):
     p0[h.K_HEAD] = 0.0
     tr = simulate(h.SPEC, yv, z, p0, t_max=1.5, dt_out=0.01, section=SECTION)
     tq = simulate(q.SPEC, yv[:q.N_STATE], z, p0[:10], t_max=1.5, dt_out=0.01,
-                  section="gaitatlas.gaits.sections.quadruped_aoa")
+                  section="gaitatlas.models.quadruped_aoa.section")
     assert [e.name for e in tr.events] == [e.name for e in tq.events]
     assert tr.y[:, :q.N_STATE] == pytest.approx(tq.y, abs=1e-8)
     # the head keeps its absolute angular velocity

@@ -24,7 +24,7 @@ GAITS = {
 def trot():
     """The flying trot of quadruped_aoa (MODELS.md Q6), periodic as printed."""
     from gaitatlas.gaits import PoincareMap
-    from gaitatlas.gaits.quadruped import NAMED_GAITS
+    from gaitatlas.models.quadruped_aoa.named import NAMED_GAITS
 
     ng = NAMED_GAITS["trot"]
     keys = PoincareMap("quadruped_aoa", ng.pattern, ng.params).keys

@@ -15,25 +15,24 @@ class BipedSlip(Model):
     contralateral = {"l": "r", "r": "l"}
 
     def gait_layer(self):
-        import gaitatlas.gaits.slip  # noqa: F401  (registers the layer)
-        from gaitatlas.gaits.patterns import _LAYERS
+        from gaitatlas.models.biped_slip.patterns import LAYER
 
-        return _LAYERS[self.name]
+        return LAYER
 
     def named_gaits(self):
-        from gaitatlas.gaits.slip import NAMED_GAITS
+        from gaitatlas.models.biped_slip.named import NAMED_GAITS
 
         return NAMED_GAITS
 
     def skeleton(self, y, z, p):
-        from gaitatlas.viz.skeleton import biped_slip_skeleton
+        from .skeleton import biped_slip_skeleton
 
         return biped_slip_skeleton(y, z, self.spec, p)
 
     def fit_starts(self):
-        from gaitatlas.fitting.fit import _named_starts
+        from gaitatlas.fitting.fit import named_gait_starts
 
-        return _named_starts(self.name)
+        return named_gait_starts(self, ("k_leg", "alpha0"))
 
 
 MODEL = BipedSlip()

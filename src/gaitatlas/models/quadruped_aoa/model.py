@@ -15,26 +15,30 @@ class QuadrupedAoa(Model):
     contralateral = {"LH": "RH", "RH": "LH", "LF": "RF", "RF": "LF"}
     key_labels = {"phi": r"$\varphi$", "phid": r"$\dot\varphi$"}
 
-    def gait_layer(self):
-        import gaitatlas.gaits.quadruped  # noqa: F401  (registers the layer)
-        from gaitatlas.gaits.patterns import _LAYERS
+    #: the trunk's section coordinates, before the legs' foot positions and timers
+    section_base_keys = ("xd", "y", "yd", "phi", "phid")
+    #: the compiled section module (RF lift-off)
+    section_module = "gaitatlas.models.quadruped_aoa.section"
 
-        return _LAYERS[self.name]
+    def gait_layer(self):
+        from gaitatlas.models.quadruped_aoa.patterns import gait_layer
+
+        return gait_layer(self.name, self.section_base_keys, self.section_module)
 
     def named_gaits(self):
-        from gaitatlas.gaits.quadruped import NAMED_GAITS
+        from gaitatlas.models.quadruped_aoa.named import NAMED_GAITS
 
         return NAMED_GAITS
 
     def skeleton(self, y, z, p):
-        from gaitatlas.viz.skeleton import quadruped_skeleton
+        from .skeleton import quadruped_skeleton
 
         return quadruped_skeleton(y, z, self.spec, p)
 
     def fit_starts(self):
-        from gaitatlas.fitting.fit import _named_starts
+        from gaitatlas.fitting.fit import named_gait_starts
 
-        return _named_starts(self.name)
+        return named_gait_starts(self, ("k_H", "k_F", "alpha_H", "alpha_F"))
 
 
 MODEL = QuadrupedAoa()

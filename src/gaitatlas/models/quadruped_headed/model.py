@@ -1,5 +1,7 @@
 """The declaration of ``quadruped_headed`` (docs/models.md §5): the
-headless quadruped's declaration with the head's states."""
+headless quadruped's declaration with the head's states (its gait layer and
+named gaits are those of :mod:`gaitatlas.models.quadruped_aoa`, on its own
+section module)."""
 
 from __future__ import annotations
 
@@ -12,6 +14,8 @@ class QuadrupedHeaded(QuadrupedAoa):
     summary = "quadruped_aoa with a head and neck on a torsional spring at the shoulder"
     doc_section = "§5"
     key_labels = {**QuadrupedAoa.key_labels, "theta": r"$\theta$", "thetad": r"$\dot\theta$"}
+    section_base_keys = QuadrupedAoa.section_base_keys + ("theta", "thetad")
+    section_module = "gaitatlas.models.quadruped_headed.section"
 
 
 MODEL = QuadrupedHeaded()

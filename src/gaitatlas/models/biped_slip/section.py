@@ -1,4 +1,4 @@
-"""Poincaré sections of ``biped_slip`` (MODELS.md §3). ``cfg = [pattern]``.
+"""Poincaré sections of ``biped_slip`` (docs/models.md §3). ``cfg = [pattern]``.
 
 Running: the **apex** of a flight (ẏ crossing 0 downward), x = 0, the right
 leg ready to land next and the left locked. ẏ = 0 is fixed by the section, so

@@ -1,5 +1,5 @@
 """Poincaré section of ``quadruped_headed``: RF lift-off, as for
-``quadruped_aoa`` (see :mod:`gaitatlas.gaits.sections.quadruped_aoa`), with the
+``quadruped_aoa`` (see :mod:`gaitatlas.models.quadruped_aoa.section`), with the
 neck's (θ, θ̇) after φ̇ in the reduced coordinates:
 
     zr = (ẋ, y, ẏ, φ, φ̇, θ, θ̇, legs' foot positions and timers ...)
@@ -8,7 +8,7 @@ The head is a planar body, so left↔right relabelling leaves θ, θ̇ unchanged
 """
 
 from gaitatlas.hybrid.model import model_function
-from gaitatlas.gaits.sections.quadruped_aoa import (  # noqa: F401
+from gaitatlas.models.quadruped_aoa.section import (  # noqa: F401
     BAD_LENGTH, end_legs, n_leg_keys, section_stop, start_legs,
 )
 from gaitatlas.models.quadruped_aoa import PHI, PHID, X, XD, Y, YD

@@ -1,5 +1,5 @@
-"""Gait layer of ``biped_slip`` (MODELS.md §3): apex section for running,
-mid-stance section for walking (see :mod:`gaitatlas.gaits.sections.biped_slip`
+"""Gait layer of ``biped_slip`` (docs/models.md §3): apex section for running,
+mid-stance section for walking (see :mod:`gaitatlas.models.biped_slip.section`
 for the sections and why mid-stance).
 
 Patterns:
@@ -15,17 +15,17 @@ The half-stride patterns need symmetric legs (``dalpha_l`` = 0). Multipliers
 are those of the pattern's map (half stride for the symmetric patterns, as
 for the ``biped``); the +1 of the energy family is trivial.
 
-Named starting points (``NAMED_GAITS``, found with this package and listed in
-docs/quadruped.md): a self-stable run at k_leg = 20, alpha0 = 0.5 and a walk
-at k_leg = 20, alpha0 = 0.35.
+The named starting points are in :mod:`.named`.
 """
 
 from __future__ import annotations
 
+from gaitatlas.gaits.patterns import GaitLayer, Pattern
 from gaitatlas.hybrid.model import ParameterError
 
-from .patterns import GaitLayer, Pattern, register_layer
-from .sections import biped_slip as _sec
+from . import section as _sec
+
+SECTION_MODULE = "gaitatlas.models.biped_slip.section"
 
 _RUN = ("xd", "y")
 _WALK = ("xd", "y", "yd")
@@ -68,13 +68,6 @@ def check_params(pattern: Pattern, params) -> None:
             f"(dalpha_l = 0, got {params['dalpha_l']:g}); use {pattern.name}-full")
 
 
-#: starting points (pattern, section state, parameters) of periodic gaits:
-#: a self-stable run (apex height 1, multiplier 0.70) and a walk with
-#: double-humped forces (unstable, |multipliers| 1.31)
-NAMED_GAITS = {
-    "run": ("running", {"xd": 1.79, "y": 1.0}, {"k_leg": 20.0, "alpha0": 0.5}),
-    "walk": ("walking", {"xd": 0.3, "y": 0.96, "yd": 0.0}, {"k_leg": 20.0, "alpha0": 0.35}),
-}
-
-register_layer(GaitLayer("biped_slip", "gaitatlas.gaits.sections.biped_slip", PATTERNS,
-                         SECTION_REASONS, "running", check=check_params))
+#: the gait layer of ``biped_slip`` (:meth:`BipedSlip.gait_layer`)
+LAYER = GaitLayer("biped_slip", SECTION_MODULE, PATTERNS, SECTION_REASONS, "running",
+                  check=check_params)

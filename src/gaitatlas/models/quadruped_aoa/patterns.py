@@ -1,5 +1,6 @@
 """Gait layer of the quadrupeds ``quadruped_aoa`` and ``quadruped_headed``
-(MODELS.md Q4–Q6): section patterns and the named gaits of the literature.
+(docs/models.md Q4–Q6): section patterns, section failure reasons and the
+trivial multipliers. The named gaits are in :mod:`.named`.
 
 A quadruped pattern is named by its map and the leg phases at the section
 (RF lift-off), in the order LH RH LF RF: ``symmetric-3113`` is the half-stride
@@ -9,12 +10,9 @@ in swing, RH and LF ready to touch down when RF lifts off (a trot);
 always 3 (it has just lifted off). Aliases name the patterns of the named
 gaits: ``trot``, ``pace``, ``walk``, ``tolt``, ``bound``, ``gallop``.
 
-``NAMED_GAITS`` are the starting points of MODELS.md Q6 (table rows, with the
-fixes noted there) plus a tölt that this package found by search (the
-published row is inconsistent): random section states of the pattern
-``symmetric-2113``, least-squares minimisation of the periodicity residual,
-Newton; it exists with the trot's parameters and all angles of attack 0.25
-(not with 0.2, where the tölt family of that pattern only reaches ẋ ≈ 0.46).
+:func:`gait_layer` builds the layer of either quadruped from its trunk's
+section coordinates and its section module (``quadruped_headed`` adds the
+head's (θ, θ̇) and has its own section module, built on this model's).
 
 Multipliers (Q5) are reported for the full stride, also for half-stride
 patterns: the eigenvalues of J_half(P(z))·J_half(z). Trivial ones:
@@ -38,24 +36,20 @@ non-zero ones.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
+from gaitatlas.gaits.patterns import GaitLayer, Pattern
 from gaitatlas.hybrid.model import ParameterError
-from gaitatlas.models.quadruped_aoa import LEG_NAMES
 
-from .patterns import GaitLayer, Pattern, register_layer
-from .sections import quadruped_aoa as _sec
+from . import section as _sec
+from .dynamics import LEG_NAMES
+from .named import ALIASES
 
-BASE_KEYS = {
-    "quadruped_aoa": ("xd", "y", "yd", "phi", "phid"),
-    "quadruped_headed": ("xd", "y", "yd", "phi", "phid", "theta", "thetad"),
-}
-SECTION_MODULE = {
-    "quadruped_aoa": "gaitatlas.gaits.sections.quadruped_aoa",
-    "quadruped_headed": "gaitatlas.gaits.sections.quadruped_headed",
-}
+#: the trunk's section coordinates of ``quadruped_aoa`` (before the legs')
+BASE_KEYS = ("xd", "y", "yd", "phi", "phid")
+SECTION_MODULE = "gaitatlas.models.quadruped_aoa.section"
 PHASE_NAMES = {1: "ready", 2: "stance", 3: "swing"}
 
 _NAME = re.compile(r"^(symmetric|asymmetric)-([123])([123])([123])3$")
@@ -86,14 +80,15 @@ def pattern_name(phases: str | tuple[int, ...], symmetric: bool) -> str:
     return f"{'symmetric' if symmetric else 'asymmetric'}-{code}"
 
 
-def make_pattern(model: str, name: str) -> Pattern | None:
-    """The pattern of a name ``(a)symmetric-<phases LH RH LF RF>``, or None."""
+def make_pattern(model: str, name: str, base_keys: tuple[str, ...] = BASE_KEYS) -> Pattern | None:
+    """The pattern of a name ``(a)symmetric-<phases LH RH LF RF>``, or None;
+    ``base_keys``: the trunk's section coordinates of ``model``."""
     m = _NAME.match(name)
     if not m:
         return None
     half = m.group(1) == "symmetric"
     phases = tuple(int(m.group(i)) for i in (2, 3, 4))
-    keys = list(BASE_KEYS[model])
+    keys = list(base_keys)
     inert = []
     for leg, ph in zip(LEG_NAMES[:3], phases):
         if ph == 2:
@@ -134,90 +129,6 @@ def section_flow(pmap, z) -> np.ndarray:
     return np.array(out)
 
 
-@dataclass(frozen=True)
-class NamedGait:
-    """A starting point of MODELS.md Q6: section state, foot positions of all
-    legs (order LH RH LF RF; only stance legs' are used), swing-timer guesses,
-    parameters, and the parameters to free (within a box) by default."""
-
-    name: str
-    pattern: str
-    state: dict
-    pos: tuple[float, float, float, float]
-    params: dict
-    timers: dict = field(default_factory=dict)
-    free_params: tuple[str, ...] = ()
-    footfalls: tuple[str, ...] = ()
-    doc: str = ""
-
-    def guess(self, keys: tuple[str, ...]) -> dict:
-        """Section state in the pattern's keys."""
-        out = {}
-        for k in keys:
-            if k in self.state:
-                out[k] = float(self.state[k])
-            elif k.startswith("pos_"):
-                out[k] = float(self.pos[LEG_NAMES.index(k[4:])])
-            elif k.startswith("timer_"):
-                out[k] = float(self.timers.get(k, 0.0))
-            else:
-                out[k] = 0.0
-        return out
-
-
-def _alphas(a, b=None, c=None, d=None):
-    if b is None:
-        b = c = d = a
-    return {"alpha_LH": a, "alpha_RH": b, "alpha_LF": c, "alpha_RF": d}
-
-
-_TROT_STATE = {"xd": 0.6742, "y": 0.9805, "yd": 0.1011, "phi": 0.0013, "phid": 0.0052}
-_TROT_PARAMS = {"l_a": 1.0, "j": 0.6, "k_H": 20.0, "k_F": 21.0, **_alphas(0.2), "d_COM": 0.5,
-                "t_swing": 0.51}
-_ROUNDED = ("j", "k_H", "k_F", "alpha_H", "alpha_F", "d_COM")
-_ROUNDED_4 = ("j", "k_H", "k_F", "alpha_LH", "alpha_RH", "alpha_LF", "alpha_RF", "d_COM")
-
-NAMED_GAITS: dict[str, NamedGait] = {g.name: g for g in (
-    NamedGait("trot", "symmetric-3113", _TROT_STATE, (-0.7088, -1.2472, -0.2318, 0.3066),
-              _TROT_PARAMS, footfalls=("LH+RF", "RH+LF"),
-              doc="flying trot, periodic as printed (MODELS.md Q6)"),
-    NamedGait("pace", "symmetric-1313", _TROT_STATE, (-1.2472, -0.7088, -0.2318, 0.3066),
-              _TROT_PARAMS, footfalls=("LH+LF", "RH+RF"),
-              doc="flying pace, the trot's state and parameters with the lateral pairs"),
-    NamedGait("walk", "symmetric-2123",
-              {"xd": 0.2551, "y": 0.9670, "yd": 0.0102, "phi": -0.0284, "phid": 0.0616},
-              (-0.5754, -1.0730, 0.6622, 0.1646),
-              {"l_a": 1.0, "j": 0.42, "k_H": 20.02, "k_F": 21.54, **_alphas(0.3), "d_COM": 0.53,
-               "t_swing": 0.63},
-              free_params=_ROUNDED, footfalls=("RH", "RF", "LH", "LF"),
-              doc="lateral four-beat walk; LF foot position sign fixed (MODELS.md Q6)"),
-    NamedGait("bound", "asymmetric-1133",
-              {"xd": 0.4138, "y": 1.0237, "yd": 0.1683, "phi": -0.0560, "phid": 0.3325},
-              (-0.9426, -0.9426, 0.4068, 0.4068),
-              {"l_a": 1.0, "j": 0.6, "k_H": 20.0, "k_F": 20.0,
-               **_alphas(0.09, 0.09, 0.11, 0.11), "d_COM": 0.5, "t_swing": 0.61},
-              free_params=_ROUNDED, footfalls=("LH+RH", "LF+RF"),
-              doc="bound: hind pair, then fore pair"),
-    NamedGait("gallop", "asymmetric-3323",
-              {"xd": 1.4920, "y": 0.9640, "yd": 0.2727, "phi": -0.0511, "phid": 0.1311},
-              (-1.2093, -1.4859, 0.3914, 0.1292),
-              {"l_a": 1.0, "j": 0.49, "k_H": 12.02, "k_F": 12.54,
-               **_alphas(0.34, 0.22, 0.42, 0.35), "d_COM": 0.53, "t_swing": 0.81},
-              timers={"timer_LH": 0.23, "timer_RH": 0.36},
-              free_params=_ROUNDED_4, footfalls=("RH", "LH", "RF", "LF"),
-              doc="transverse gallop; the swing timers at the section are unknowns"),
-    NamedGait("tolt", "symmetric-2113",
-              {"xd": 0.6723, "y": 0.9624, "yd": -0.0151, "phi": 0.0173, "phid": 0.1752},
-              (-0.3657, 0.0, 0.0, 0.0),
-              {**_TROT_PARAMS, **_alphas(0.25)}, footfalls=("LH", "LF", "RH", "RF"),
-              doc="four-beat tölt found by search (random section states, least squares, "
-                  "Newton): the trot's parameters with all angles of attack 0.25; "
-                  "single-hump forces, pitch within ±0.04 rad, very unstable"),
-)}
-
-ALIASES = {g.name: g.pattern for g in NAMED_GAITS.values()}
-
-
 FLIGHT_ZERO = ("the stride has a flight phase (all feet in the air): the motion after it is "
                "fixed by the trunk's state on its flight trajectory, so the map's rank is at "
                "most the number of trunk coordinates minus one")
@@ -233,14 +144,15 @@ def has_flight(pmap, z) -> bool:
     return any(all(st[c] != 2.0 for c in cols) for st in states)
 
 
-def trivial_zeros(pmap, z, J) -> tuple[str, ...]:
-    """Reasons of the structural zero multipliers (see the module doc)."""
-    from .gait import structural_zeros
+def trivial_zeros(pmap, z, J, base_keys: tuple[str, ...] = BASE_KEYS) -> tuple[str, ...]:
+    """Reasons of the structural zero multipliers (see the module doc);
+    ``base_keys``: the trunk's section coordinates."""
+    from gaitatlas.gaits.gait import structural_zeros
 
     reasons = list(structural_zeros(pmap, z, J))
     n = len(pmap.keys)
     if has_flight(pmap, z):
-        rank_bound = len(BASE_KEYS[pmap.spec.name]) - 1
+        rank_bound = len(base_keys) - 1
         reasons += [FLIGHT_ZERO] * max(0, n - rank_bound - len(reasons))
     return tuple(reasons)
 
@@ -273,20 +185,20 @@ def check_params(pattern: Pattern, params) -> None:
                 f"needs a left-right symmetric model, but {a}={params[a]:g} != {b}={params[b]:g}")
 
 
-def _layer(model: str) -> GaitLayer:
+@lru_cache(maxsize=None)
+def gait_layer(model: str = "quadruped_aoa", base_keys: tuple[str, ...] = BASE_KEYS,
+               section_module: str = SECTION_MODULE) -> GaitLayer:
+    """The gait layer of a quadruped: ``model``'s name, its trunk's section
+    coordinates ``base_keys`` and its section module (one layer per model)."""
     return GaitLayer(
-        model, SECTION_MODULE[model],
+        model, section_module,
         patterns={},
         reasons=SECTION_REASONS,
         default_pattern="symmetric-3113",
-        resolve=lambda name, model=model: make_pattern(model, name),
+        resolve=lambda name: make_pattern(model, name, base_keys),
         aliases=ALIASES,
         flow=section_flow,
         param_groups=param_groups,
         check=check_params,
-        zeros=trivial_zeros,
+        zeros=lambda pmap, z, J: trivial_zeros(pmap, z, J, base_keys),
     )
-
-
-for _model in BASE_KEYS:
-    register_layer(_layer(_model))

@@ -1,4 +1,4 @@
-"""Poincaré section of ``quadruped_aoa`` (MODELS.md Q4, Q5): lift-off of the
+"""Poincaré section of ``quadruped_aoa`` (docs/models.md Q4, Q5): lift-off of the
 right fore leg (RF), x = 0.
 
 A gait's section is fixed by the leg phases at the RF lift-off, which are part
