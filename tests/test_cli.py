@@ -81,3 +81,58 @@ def test_a_failing_gait_is_a_result_with_a_reason_not_a_crash():
     assert out["converged"] is False
     assert "fully compressed" in out["reason"]
     assert "Traceback" not in p.stderr
+
+
+# --- the model lists come from the registry (in-process: no start-up per call) ------
+
+def _invoke(*args):
+    from typer.testing import CliRunner
+
+    from gaitatlas.cli import app
+
+    return CliRunner().invoke(app, list(args))
+
+
+def test_models_command_lists_the_registry_with_parameters():
+    from gaitatlas.models import get_model, model_names
+
+    res = _invoke("models", "--json")
+    assert res.exit_code == 0, res.output
+    out = {d["name"]: d for d in json.loads(res.output)}
+    assert list(out) == list(model_names())
+    assert "bouncing_ball" not in out          # engine-test models stay hidden
+    k_leg = next(p for p in out["biped"]["parameters"] if p["name"] == "k_leg")
+    assert (k_leg["default"], k_leg["range"]) == (20.0, "(0, inf)")
+    assert out["biped"]["legs"] == ["l", "r"]
+    assert out["quadruped_aoa"]["named_gaits"] == list(get_model("quadruped_aoa").named_gaits())
+    assert "trot" in out["quadruped_aoa"]["named_gaits"] and out["biped"]["named_gaits"] == []
+    text = _invoke("models")
+    assert text.exit_code == 0 and get_model("biped").summary in text.output
+
+
+def test_named_gaits_works_for_every_model():
+    res = _invoke("named-gaits", "biped")
+    assert res.exit_code == 0 and "no named gaits" in res.output
+    res = _invoke("named-gaits", "quadruped_aoa", "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["trot"]["pattern"] == "symmetric-3113"
+    assert out["trot"]["state"]["pos_LH"] == -0.7088 and out["trot"]["state"]["xd"] == 0.6742
+    assert out["gallop"]["unknown_states"] == ["timer_LH", "timer_RH"]
+    res = _invoke("named-gaits", "biped_slip", "--json")
+    assert json.loads(res.output)["walk"]["params"] == {"k_leg": 20.0, "alpha0": 0.35}
+
+
+def test_commands_ask_the_model_what_it_has():
+    from gaitatlas.models import model_names
+
+    res = _invoke("find", "nosuchmodel", "--pattern", "x", "--guess", "yd=-1")
+    assert res.exit_code == 2 and ", ".join(model_names()) in res.output
+    # biped_slip has a section but no in-place family to grow an atlas from
+    res = _invoke("explore", "biped_slip", "--out", "never-written.sqlite")
+    assert res.exit_code == 2
+    assert "in-place starting family" in res.output and "biped" in res.output
+    res = _invoke("find", "biped", "--gait", "walk")
+    assert res.exit_code == 2 and "unknown gait 'walk' for model biped; known: none" in res.output
+    help_text = _invoke("find", "--help").output
+    assert all(name in help_text for name in model_names())

@@ -1,7 +1,10 @@
-"""Shared pieces of the command line: errors, parsing, JSON output.
+"""Shared pieces of the command line: errors, parsing, models, JSON output.
 
 Bad input raises :class:`CliError` (or a ``ParameterError``); :func:`run`
 turns either into one line ``error: ...`` on stderr and exit code 2.
+The models a command accepts come from the registry
+(:func:`gaitatlas.models.model_names`); :func:`check_model` returns the
+model of a name, asking it for what the command needs.
 """
 
 from __future__ import annotations
@@ -12,8 +15,16 @@ import math
 import typer
 
 from gaitatlas.hybrid.model import ParameterError
+from gaitatlas.models import Model, get_model, model_names
 
-MODELS_WITH_GAITS = ("biped",)
+#: what a command may need of a model: (description, test)
+NEEDS = {
+    "section": ("Poincaré section (gait layer)", lambda m: m.gait_layer() is not None),
+    "families": ("in-place starting family", lambda m: bool(m.starting_families())),
+}
+
+#: the ``MODEL`` argument's help text: the registered models
+MODEL_HELP = f"model: {', '.join(model_names())}"
 
 
 class CliError(Exception):
@@ -55,9 +66,21 @@ def parse_names(text: str | None) -> list[str] | None:
     return [n.strip() for n in text.split(",") if n.strip()]
 
 
-def check_model(model: str) -> None:
-    if model not in MODELS_WITH_GAITS:
-        raise CliError(f"unknown model {model!r} for this command; known: {', '.join(MODELS_WITH_GAITS)}")
+def check_model(name: str, needs: str | None = None) -> Model:
+    """The registered model ``name``; with ``needs`` (a key of :data:`NEEDS`),
+    one that has what the command needs, else a :class:`CliError` naming the
+    models that have it."""
+    names = model_names()
+    if name not in names:
+        raise CliError(f"unknown model {name!r}; known: {', '.join(names)}")
+    model = get_model(name)
+    if needs is not None:
+        what, has = NEEDS[needs]
+        if not has(model):
+            able = [n for n in names if has(get_model(n))]
+            raise CliError(f"model {name} has no {what}, which this command needs; models "
+                           f"with one: {', '.join(able) or 'none'}")
+    return model
 
 
 def run(fn):

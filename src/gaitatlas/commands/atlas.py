@@ -7,7 +7,7 @@ from typing import List, Optional
 
 import typer
 
-from ._common import CliError, check_model, parse_assignments, print_json, run
+from ._common import MODEL_HELP, CliError, check_model, parse_assignments, print_json, run
 
 atlas_app = typer.Typer(no_args_is_help=True, help="Read a gait atlas (SQLite file).")
 
@@ -18,9 +18,9 @@ def register(app: typer.Typer) -> None:
 
 
 def explore(
-    model: str = typer.Argument(..., help="model name, e.g. biped"),
+    model: str = typer.Argument(..., help=MODEL_HELP),
     out: Path = typer.Option(..., "--out", "-o", help="atlas file to write (SQLite)"),
-    pattern: Optional[List[str]] = typer.Option(None, "--pattern", "-p", help="footfall pattern(s) to start from (default: all)"),
+    pattern: Optional[List[str]] = typer.Option(None, "--pattern", "-p", help="footfall pattern(s) to start from (default: the model's explore patterns)"),
     resume: bool = typer.Option(False, "--resume", help="continue an interrupted exploration of OUT"),
     params: Optional[str] = typer.Option(None, "--param", help="model parameters, e.g. k_leg=20"),
     energy_max: float = typer.Option(3.0, "--energy-max", help="upper energy limit (M g l0)"),
@@ -33,20 +33,19 @@ def explore(
                                         "vanishes (grounded running)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
 ):
-    """Grow a gait atlas from bouncing in place: follow every branch, switch at every bifurcation."""
+    """Grow a gait atlas from the model's in-place motions: follow every branch, switch at every bifurcation."""
 
     def go():
-        check_model(model)
+        m = check_model(model, "families")
         from gaitatlas.atlas.store import AtlasError
-        from gaitatlas.continuation.explorer import ExploreOptions, explore as run_explore
-        from gaitatlas.models.biped.patterns import PATTERNS
+        from gaitatlas.explore import ExploreOptions, explore as run_explore
 
         for name, v in (("--max-points", max_points), ("--max-branches", max_branches)):
             if v < 1:
                 raise CliError(f"{name} {v} must be >= 1")
         if max_swing < 0:
             raise CliError(f"--max-swing-oscillations {max_swing} must be >= 0")
-        pats = tuple(pattern) if pattern else tuple(PATTERNS)
+        pats = tuple(pattern) if pattern else tuple(m.explore_patterns)
         opts = ExploreOptions(patterns=pats, energy_max=energy_max, speed_max=speed_max,
                               max_swing_oscillations=max_swing, max_points=max_points,
                               max_branches=max_branches, scheduled=scheduled)

@@ -20,9 +20,7 @@ from typing import Optional
 
 import typer
 
-from ._common import CliError, parse_assignments, parse_names, run
-
-FIT_MODELS = ("biped", "biped_slip", "quadruped_aoa", "quadruped_headed")
+from ._common import MODEL_HELP, CliError, check_model, parse_assignments, parse_names, run
 
 
 def register(app: typer.Typer) -> None:
@@ -61,13 +59,13 @@ def _load(data: str, legs: list[str] | None, model_legs: tuple[str, ...], refere
 
 
 def fit(
-    model: str = typer.Argument(..., help=f"model: {', '.join(FIT_MODELS)}"),
+    model: str = typer.Argument(..., help=MODEL_HELP),
     data: str = typer.Option(..., "--data", "-d",
                              help="CSV file (time [s], one force column per leg) or a shipped "
                                   "data set: human-walking"),
-    gait: Optional[str] = typer.Option(None, "--gait", help="named start: biped_slip walk/run, "
-                                       "biped walk, quadrupeds trot/pace/walk/bound/gallop/tolt; "
-                                       "or a pattern name with --state"),
+    gait: Optional[str] = typer.Option(None, "--gait", help="named start of the model (its "
+                                       "fitting starts, e.g. its named gaits: `gaitatlas "
+                                       "named-gaits MODEL`); or a pattern name with --state"),
     pattern: Optional[str] = typer.Option(None, "--pattern", "-p", help="footfall pattern"),
     state: Optional[str] = typer.Option(None, "--state", "-s",
                                         help="start section state, e.g. xd=0.3,y=0.96,yd=0"),
@@ -81,8 +79,8 @@ def fit(
     mass: Optional[float] = typer.Option(None, "--mass",
                                          help="body mass [kg]: body weight, and l0 by the horse "
                                               "rule if no --leg-length"),
-    legs: Optional[str] = typer.Option(None, "--legs", help="names of the force columns, e.g. "
-                                                            "l,r or LH,RH,LF,RF"),
+    legs: Optional[str] = typer.Option(None, "--legs", help="names of the force columns: the "
+                                                            "model's legs (`gaitatlas models`)"),
     reference_leg: Optional[str] = typer.Option(None, "--reference-leg",
                                                 help="leg whose touch-downs start the strides"),
     mirror: Optional[bool] = typer.Option(None, "--mirror/--no-mirror",
@@ -109,8 +107,7 @@ def fit(
         from gaitatlas.fitting.report import fit_figure, sensitivity_figure, write_fit_json
         from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 
-        if model not in FIT_MODELS:
-            raise CliError(f"unknown model {model!r} for fit; known: {', '.join(FIT_MODELS)}")
+        check_model(model, "section")
         if gait is None and pattern is None:
             raise CliError("give --gait NAME (or --pattern with --state)")
         if method.lower() not in [m.lower() for m in METHODS]:

@@ -12,7 +12,7 @@ from typing import List, Optional
 
 import typer
 
-from ._common import CliError, check_model, parse_assignments, run
+from ._common import MODEL_HELP, CliError, check_model, parse_assignments, run
 
 show_app = typer.Typer(no_args_is_help=True, add_completion=False,
                        help="Draw gaits (footfall diagrams, key frames, leg angles, animations) and atlases.")
@@ -73,7 +73,7 @@ def _check_options(figure: str, out: Path, frames: int | None, strides: int | No
 
 @show_app.command("gait")
 def gait(
-    model: str = typer.Argument(..., help="model name, e.g. biped"),
+    model: str = typer.Argument(..., help=MODEL_HELP),
     pattern: str = typer.Option(..., "--pattern", "-p", help="footfall pattern"),
     state: str = typer.Option(..., "--state", "-s",
                               help="section state (a guess, Newton-corrected), e.g. xd=0.05,yd=-0.7"),
@@ -96,7 +96,7 @@ def gait(
     """Find a gait (as `find` does) and draw it to a file."""
 
     def go():
-        check_model(model)
+        check_model(model, "section")
         res = dpi if dpi is not None else (80.0 if figure == "animation" else 100.0)
         n_frames, n_strides = _check_options(figure, out, frames, strides, fps, res)
         if not (tol > 0):
