@@ -81,7 +81,7 @@ def _segments(t: np.ndarray) -> list[slice]:
     return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b - a >= 2]
 
 
-def _footfalls(legs, traj, T, section_leg: str | None = "r") -> list[Footfall]:
+def _footfalls(legs, traj, T, section_leg: str | None = None) -> list[Footfall]:
     stance_code = 2.0
     out = []
     for i, leg in enumerate(legs):
@@ -117,10 +117,10 @@ def _footfalls(legs, traj, T, section_leg: str | None = "r") -> list[Footfall]:
     return out
 
 
-def _touched_at_section(traj, leg, section_leg: str | None = "r") -> bool:
-    """Whether leg's touch-down defines the section (the biped's right leg,
-    MODELS.md B7; the pattern's ``section_touchdown_leg``, None for sections
-    that are no touch-down, whose stance legs started before t = 0)."""
+def _touched_at_section(traj, leg, section_leg: str | None = None) -> bool:
+    """Whether leg's touch-down defines the section (the pattern's
+    ``section_touchdown_leg``: the biped's right leg, MODELS.md B7; None for
+    sections that are no touch-down, whose stance legs started before t = 0)."""
     return leg == section_leg
 
 
@@ -179,7 +179,7 @@ def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int
         energies[k] = mod.energy(traj.y[k], traj.z[k], pmap.p)
     # Simpson's rule on each smooth piece between events
     impulse = sum(simpson(grf[s].sum(axis=1), x=traj.t[s]) for s in _segments(traj.t))
-    feet = _footfalls(legs, traj, T, getattr(pmap.pattern, "section_touchdown_leg", "r"))
+    feet = _footfalls(legs, traj, T, pmap.pattern.section_touchdown_leg)
     duty = {leg: sum(f.duration(T) for f in feet if f.leg == leg) / T for leg in legs}
     phase = np.linspace(0.0, 1.0, n_grf)
     # for duplicate times (events) np.interp uses the later sample; use the

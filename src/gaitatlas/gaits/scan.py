@@ -111,8 +111,8 @@ def _split_brackets(evaluate, col, a, va, b, vb, depth):
 
 
 def scan_in_place(
-    model: str = "biped",
-    pattern: str = "asymmetric-double-stance",
+    model: str | None,
+    pattern: str,
     params: Mapping[str, float] | None = None,
     *,
     points: int = 400,
@@ -123,6 +123,9 @@ def scan_in_place(
     atol: float = 1e-12,
 ) -> ScanResult:
     """Every ẏ0 in [end, yd_start] where a multiplier of the odd block crosses ±1.
+
+    ``model`` None is the default model; ``pattern`` one of its footfall
+    patterns (for the biped e.g. ``"asymmetric-double-stance"``).
 
     ``points`` grid points (uniform in ẏ0) bracket the sign changes, each
     refined by Brent's method to ``xtol``. Two crossings between neighbouring

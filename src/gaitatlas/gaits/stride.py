@@ -1,31 +1,34 @@
 """Full strides from (half-)stride maps: relabelling legs and chaining maps (M6).
 
 Relabelling works by the models' naming convention: every state, discrete
-state and event named ``*_l`` swaps with its ``*_r`` twin (quadrupeds:
-``*_LH`` with ``*_RH`` and ``*_LF`` with ``*_RF``), and ``x`` and the foot
-positions ``foot_*`` / ``pos_*`` shift by the distance already covered.
+state and event named ``*_<leg>`` swaps with its twin ``*_<other>``, where
+``other`` is the leg's mirror image (the model's ``contralateral``: for the
+biped ``l`` ↔ ``r``), and ``x`` and the foot positions ``foot_*`` / ``pos_*``
+shift by the distance already covered.
 """
 
 from __future__ import annotations
+
+from typing import Mapping
 
 import numpy as np
 
 from gaitatlas.hybrid.status import Outcome
 from gaitatlas.hybrid.trajectory import Event, Trajectory
+from gaitatlas.models import get_model
 
 from .poincare import MapFailure, PoincareMap
 
 
-#: left/right label suffixes that swap under relabelling (M6)
-SWAP_SUFFIXES = (("_l", "_r"), ("_LH", "_RH"), ("_LF", "_RF"))
-
-
-def _swap_index(names: tuple[str, ...]) -> np.ndarray:
+def _swap_index(names: tuple[str, ...], mirror: Mapping[str, str]) -> np.ndarray:
+    """The index of each name's twin under relabelling: ``*_<leg>`` ↔
+    ``*_<mirror[leg]>`` (itself for names of no leg)."""
     idx = np.arange(len(names))
     for i, n in enumerate(names):
-        for left, right in SWAP_SUFFIXES:
-            twin = n[:-len(left)] + right
-            if n.endswith(left) and twin in names:
+        for leg, other in mirror.items():
+            suffix = "_" + leg
+            twin = n[:-len(suffix)] + "_" + other
+            if n.endswith(suffix) and twin in names:
                 j = names.index(twin)
                 idx[i], idx[j] = j, i
     return idx
@@ -37,13 +40,14 @@ def _shift_columns(names: tuple[str, ...]) -> list[int]:
 
 
 def relabel(traj: Trajectory, dt: float, dx: float, event_names: tuple[str, ...],
-            swap: bool = True) -> Trajectory:
-    """The trajectory shifted by ``dt`` in time and ``dx`` in x, with legs
-    l↔r swapped when ``swap``."""
-    n_s, n_d, n_e = len(traj.state_names), len(traj.discrete_names), len(event_names)
-    si = _swap_index(traj.state_names) if swap else np.arange(n_s)
-    di = _swap_index(traj.discrete_names) if swap else np.arange(n_d)
-    ei = _swap_index(event_names) if swap else np.arange(n_e)
+            swap: Mapping[str, str] | None = None) -> Trajectory:
+    """The trajectory shifted by ``dt`` in time and ``dx`` in x, with each leg
+    swapped for its mirror image ``swap[leg]`` (a model's ``contralateral``;
+    None or empty: no swap)."""
+    swap = swap or {}
+    si = _swap_index(traj.state_names, swap)
+    di = _swap_index(traj.discrete_names, swap)
+    ei = _swap_index(event_names, swap)
     xs = _shift_columns(traj.state_names)
     fs = _shift_columns(traj.discrete_names)
     y = traj.y[:, si].copy()
@@ -80,6 +84,7 @@ def stride_trajectory(pmap: PoincareMap, z, strides: int = 1, dt_out: float = 0.
     """
     z = np.asarray(z, float)
     maps_per_stride = 2 if pmap.pattern.half_stride else 1
+    mirror = get_model(pmap.spec.name).contralateral
     parts: list[Trajectory] = []
     t0 = 0.0
     x0 = 0.0
@@ -87,7 +92,7 @@ def stride_trajectory(pmap: PoincareMap, z, strides: int = 1, dt_out: float = 0.
     for _ in range(strides * maps_per_stride):
         tr = pmap.trajectory(z, dt_out)
         r = pmap(z)
-        tr = relabel(tr, t0, x0, pmap.spec.event_names, swap=mirrored)
+        tr = relabel(tr, t0, x0, pmap.spec.event_names, swap=mirror if mirrored else None)
         parts.append(tr)
         if not r.outcome.ok:
             tr.outcome = r.outcome
