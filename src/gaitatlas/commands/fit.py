@@ -27,7 +27,7 @@ def register(app: typer.Typer) -> None:
     app.command("fit")(fit)
 
 
-def _load(data: str, legs: list[str] | None, model_legs: tuple[str, ...], reference_leg,
+def _load(data: str, legs: list[str] | None, single_leg: str | None, reference_leg,
           mirror: bool | None, mass: float | None, weight: float | None):
     from gaitatlas.fitting import GrfDataError, available, load_builtin, load_grf_csv, stride_average
     from gaitatlas.fitting.recording import default_leg_names
@@ -45,10 +45,9 @@ def _load(data: str, legs: list[str] | None, model_legs: tuple[str, ...], refere
             if path.is_dir():
                 raise CliError(f"--data {data} is a directory, not a CSV file")
             rec = load_grf_csv(path, legs=legs)
-            # one unnamed force column and a biped: it is the right foot
-            if (not legs and rec.legs == tuple(default_leg_names(1))
-                    and set(model_legs) == {"l", "r"}):
-                rec = load_grf_csv(path, legs=["r"])
+            # one unnamed force column: the leg the model takes it for (Model.fit_single_leg)
+            if not legs and rec.legs == tuple(default_leg_names(1)) and single_leg is not None:
+                rec = load_grf_csv(path, legs=[single_leg])
         do_mirror = (len(rec.legs) == 1) if mirror is None else mirror
         return stride_average(rec, reference_leg=reference_leg, mirror_half_stride=do_mirror,
                               mass=mass, weight=weight)
@@ -102,12 +101,11 @@ def fit(
     """Fit a periodic gait to measured vertical ground reaction forces (docs/fitting.md)."""
 
     def go():
-        from gaitatlas.fitting.cost import model_legs
         from gaitatlas.fitting.fit import METHODS, fit_gait
         from gaitatlas.fitting.report import fit_figure, sensitivity_figure, write_fit_json
         from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 
-        check_model(model, "section")
+        m = check_model(model, "section")
         if gait is None and pattern is None:
             raise CliError("give --gait NAME (or --pattern with --state)")
         if method.lower() not in [m.lower() for m in METHODS]:
@@ -123,8 +121,7 @@ def fit(
             raise CliError(f"--out {out} exists and is not a directory")
         st = parse_assignments(state, "--state")
         par = parse_assignments(params, "--param")
-        mlegs = model_legs(PoincareMap(model))
-        avg = _load(data, parse_names(legs), mlegs, reference_leg, mirror, mass, None)
+        avg = _load(data, parse_names(legs), m.fit_single_leg, reference_leg, mirror, mass, None)
         free_names = parse_names(free)
         fs = fp = None
         if free_names is not None:

@@ -182,6 +182,10 @@ class Model:
         return type(self).skeleton is not Model.skeleton
 
     # -- fitting ---------------------------------------------------------------
+    #: the leg a recording's one unnamed force column is taken for (``gaitatlas
+    #: fit`` on one-foot data of a two-legged walker), or None (keep the column's name)
+    fit_single_leg: str | None = None
+
     def fit_starts(self) -> Mapping[str, Any]:
         """Named starting gaits for fitting (:class:`gaitatlas.fitting.fit.FitStart`)."""
         return {}

@@ -22,6 +22,7 @@ class Biped(Model):
     legs = ("l", "r")
     leg_colors = {"l": "#1f77b4", "r": "#d62728"}
     contralateral = {"l": "r", "r": "l"}
+    fit_single_leg = "r"
     gait_classes = {
         "running in place": "#ff9896",
         "running": "#d62728",

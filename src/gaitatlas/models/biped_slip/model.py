@@ -13,6 +13,7 @@ class BipedSlip(Model):
     legs = ("l", "r")
     leg_colors = {"l": "#1f77b4", "r": "#d62728"}
     contralateral = {"l": "r", "r": "l"}
+    fit_single_leg = "r"
 
     def gait_layer(self):
         from gaitatlas.models.biped_slip.patterns import LAYER
