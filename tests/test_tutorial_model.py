@@ -177,6 +177,12 @@ def test_explored_atlas(atlas_path):
         assert any(abs(b["yd"] - YD_HALF_SWING) < 1e-6 for b in bifs)
         forward = [b for b in branches[1:] if b["points"] >= 3]
         assert forward, branches
+        # each branch point starts a forward hop and its mirror image, named by
+        # the model's classes and the swing oscillations (none in place)
+        names = [b["name"] for b in branches]
+        assert names[0] == "hopping in place (hop)"
+        assert "hopping, forward, 1 swing osc." in names
+        assert "hopping, backward, 1 swing osc." in names
         # the branches that leave ẏ0 = −π/(2ω) keep it (P9)
         kept = 0
         for b in forward:
@@ -220,8 +226,17 @@ def test_draw_a_gait_of_the_atlas(atlas_path, tmp_path):
 
 
 def test_report_of_the_atlas(atlas_path, tmp_path):
-    from gaitatlas.viz.report import write_report
+    from gaitatlas.viz.report import report_data, write_report
 
+    model = get_model("hopper")
+    payload = report_data(atlas_path, every=10, frames=6)
+    # every point regenerates its stride; the page takes legs, colours, the
+    # 3-D view and the class colours from the declaration
+    assert payload["meta"]["model"] == "hopper" and payload["meta"]["failed"] == 0
+    assert payload["legs"] == ["leg"] and payload["legColors"] == dict(model.leg_colors)
+    assert payload["keys3d"] == list(model.default_view_3d)
+    assert {c["name"]: c["color"] for c in payload["classes"]} == dict(model.gait_classes)
+    assert payload["anims"]
     write_report(atlas_path, tmp_path / "report", every=10, frames=6)
     html = (tmp_path / "report" / "atlas.html").read_text(encoding="utf-8")
     assert "hopping in place" in html and "hopper" in html
