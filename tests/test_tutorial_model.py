@@ -240,3 +240,34 @@ def test_report_of_the_atlas(atlas_path, tmp_path):
     write_report(atlas_path, tmp_path / "report", every=10, frames=6)
     html = (tmp_path / "report" / "atlas.html").read_text(encoding="utf-8")
     assert "hopping in place" in html and "hopper" in html
+
+
+def test_a_model_in_another_package_registers_through_its_entry_point(tmp_path, monkeypatch):
+    """The tutorial's last section: the same files in another package, renamed
+    and announced under the entry-point group ``gaitatlas.models``."""
+    import gaitatlas.models as registry
+
+    pkg = tmp_path / "my_hoppers" / "hopper"
+    pkg.mkdir(parents=True)
+    (pkg.parent / "__init__.py").write_text("")
+    for f in (ROOT / "src/gaitatlas/models/hopper").glob("*.py"):
+        text = f.read_text(encoding="utf-8")
+        for old, new in (('name="hopper"', 'name="hopper2"'), ('name = "hopper"', 'name = "hopper2"'),
+                         ('"gaitatlas.models.hopper.dynamics"', '"my_hoppers.hopper.dynamics"')):
+            text = text.replace(old, new)
+        (pkg / f.name).write_text(text, encoding="utf-8")
+    dist = tmp_path / "my_hoppers-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: my-hoppers\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text(f"[{registry.ENTRY_POINT_GROUP}]\n"
+                                           "hopper2 = my_hoppers.hopper:MODEL\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    # a fresh look at the entry points, restored afterwards
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    monkeypatch.setattr(registry, "_discovered", False)
+    assert "hopper2" in registry.model_names() and "hopper" in registry.model_names()
+    m = registry.get_model("hopper2")
+    assert m.name == m.spec.name == "hopper2"
+    assert m.spec.module == "my_hoppers.hopper.dynamics"
+    assert m.gait_layer().section_module == "my_hoppers.hopper.section"
+    assert m.gait_layer().get("hop").model == "hopper2"
