@@ -217,6 +217,24 @@ def test_stance_force_and_pitch_torque_match_the_geometry():
     assert f[q.PHID] == pytest.approx(torque / 0.5, abs=1e-12)
 
 
+def test_named_gait_guess_serves_any_pattern():
+    """A named gait holds every leg's foot position and timer guess; a pattern
+    takes the keys it uses (here the trot's state on the tölt's pattern, LH in
+    stance: its foot from the table; the pace's LH is ready: no key)."""
+    from gaitatlas.models import get_model
+
+    trot = NAMED_GAITS["trot"]
+    assert get_model(MODEL).named_gaits() is NAMED_GAITS
+    keys = PoincareMap(MODEL, "symmetric-2113", trot.params).keys
+    assert keys == ("xd", "y", "yd", "phi", "phid", "pos_LH")
+    assert trot.guess(keys) == {**{k: trot.state[k] for k in keys[:5]}, "pos_LH": -0.7088}
+    gallop = NAMED_GAITS["gallop"]
+    assert gallop.unknown_states == ("timer_LH", "timer_RH")
+    g = gallop.guess(PoincareMap(MODEL, gallop.pattern, gallop.params).keys)
+    assert (g["timer_LH"], g["timer_RH"], g["pos_LF"]) == (0.23, 0.36, 0.3914)
+    assert "pos_LH" not in PoincareMap(MODEL, "pace", trot.params).keys
+
+
 # --- bad input -----------------------------------------------------------------
 
 def test_bad_input_errors():

@@ -173,3 +173,22 @@ def test_section_map_and_bad_input(start):
         pm(np.zeros(6))
     below = dict(state, y=0.2, phi=-1.2)
     assert "below the ground" in pm(pm.vector(below)).outcome.reason
+
+
+def test_the_gait_layer_is_the_headless_one_on_its_own_section():
+    """The model package declares its layer: quadruped_aoa's patterns and named
+    gaits, built for the head's trunk coordinates and this model's section."""
+    from gaitatlas.models import get_model
+
+    aoa, headed = get_model("quadruped_aoa"), get_model("quadruped_headed")
+    layer = headed.gait_layer()
+    assert layer is headed.gait_layer()            # one layer per model
+    assert layer.model == "quadruped_headed" and layer.section_module == SECTION
+    assert aoa.gait_layer().section_module == "gaitatlas.models.quadruped_aoa.section"
+    pat = layer.get("gallop")
+    assert pat.model == "quadruped_headed" and pat.name == "asymmetric-3323"
+    assert pat.keys == aoa.gait_layer().get("gallop").keys[:5] + ("theta", "thetad") + (
+        "timer_LH", "timer_RH", "pos_LF")
+    assert headed.named_gaits() is aoa.named_gaits()
+    # the head starts level and at rest from a named gait
+    assert NAMED_GAITS["trot"].guess(pat.keys)["theta"] == 0.0
