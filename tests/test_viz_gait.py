@@ -44,7 +44,7 @@ pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without re
 
 def find_trot():
     from gaitatlas.gaits import PoincareMap
-    from gaitatlas.gaits.quadruped import NAMED_GAITS
+    from gaitatlas.models.quadruped_aoa.named import NAMED_GAITS
 
     ng = NAMED_GAITS["trot"]
     keys = PoincareMap("quadruped_aoa", ng.pattern, ng.params).keys

@@ -62,7 +62,7 @@ def demo(
         from gaitatlas.continuation.explorer import ExploreOptions, explore
         from gaitatlas.gaits import PoincareMap, find_gait
         from gaitatlas.gaits.gait import Gait
-        from gaitatlas.gaits.slip import NAMED_GAITS as SLIP_GAITS
+        from gaitatlas.models.biped_slip.named import NAMED_GAITS as SLIP_GAITS
         from gaitatlas.viz import footfall_figure, keyframes_figure, save_figure
         from gaitatlas.viz.atlas import atlas_figure
 
@@ -127,8 +127,9 @@ def demo(
                     save_figure(fn(g), path)
                     written.append(path)
         # the classic SLIP walk for comparison with the swing-leg biped's walks
-        pattern, state, sparams = SLIP_GAITS["walk"]
-        walks = [("walking-slip", find_gait("biped_slip", pattern, state, fix="xd", params=sparams))]
+        slip_walk = SLIP_GAITS["walk"]
+        walks = [("walking-slip", find_gait("biped_slip", slip_walk.pattern, slip_walk.state,
+                                            fix="xd", params=slip_walk.params))]
         for fname, walk in walks:
             for kind, fn in (("footfall", footfall_figure), ("frames", keyframes_figure)):
                 path = figs / f"{fname}-{kind}.png"
