@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitatlas.gaits.periodicity import ENERGY_STEP, energy_gradient
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 
 from .problem import EvaluationFailure, TestFunction
@@ -138,15 +139,9 @@ class GaitFamily:
     def energy(self, z) -> float:
         return self.pmap.energy(z)
 
-    def energy_gradient(self, z, h: float = 1e-7):
-        g = np.zeros(len(z))
-        for j in range(len(z)):
-            zp = np.array(z, float)
-            zm = zp.copy()
-            zp[j] += h
-            zm[j] -= h
-            g[j] = (self.pmap.energy(zp) - self.pmap.energy(zm)) / (2 * h)
-        return g
+    def energy_gradient(self, z, h: float = ENERGY_STEP):
+        """∇E at z (:func:`gaitatlas.gaits.periodicity.energy_gradient`, step ``h``)."""
+        return energy_gradient(self.pmap, z, step=h)
 
     def speed(self, z) -> float:
         """Mean forward speed over the (half) stride; nan where the map fails

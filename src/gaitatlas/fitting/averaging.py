@@ -25,16 +25,26 @@ __all__ = ["StrideAverage", "average_strides", "mirror_half_stride", "stride_mea
 
 DEFAULT_N_POINTS = 101
 
-_SWAP = {"l": "r", "r": "l", "L": "R", "R": "L", "left": "right", "right": "left"}
-_SWAP_QUAD = {"LH": "RH", "RH": "LH", "LF": "RF", "RF": "LF"}
+#: the other side of a side word in data column names
+_SIDES = {"l": "r", "r": "l", "L": "R", "R": "L", "left": "right", "right": "left"}
 
 
-def contralateral_name(leg: str) -> str:
-    """Name of the other leg of a pair: l↔r, L↔R, left↔right, LH↔RH, LF↔RF; else ``leg + "_mirror"``."""
-    if leg in _SWAP:
-        return _SWAP[leg]
-    if leg in _SWAP_QUAD:
-        return _SWAP_QUAD[leg]
+def contralateral_name(leg: str, names: Mapping[str, str] | None = None) -> str:
+    """Name of the other leg of a pair.
+
+    ``names`` (e.g. a model's :attr:`~gaitatlas.models.base.Model.contralateral`)
+    decides where it names ``leg``. Otherwise the column naming conventions of
+    GRF data: a side word is swapped (``l``↔``r``, ``L``↔``R``, ``left``↔``right``),
+    as is a side letter that opens an upper-case label (``L``/``R`` followed by
+    capitals, such as a limb's code: the left hind limb's ``LH`` ↔ ``RH``);
+    anything else gets ``leg + "_mirror"``.
+    """
+    if names and leg in names:
+        return names[leg]
+    if leg in _SIDES:
+        return _SIDES[leg]
+    if len(leg) > 1 and leg[0] in "LR" and leg[1:].isalpha() and leg[1:].isupper():
+        return _SIDES[leg[0]] + leg[1:]
     return f"{leg}_mirror"
 
 
@@ -178,17 +188,24 @@ def _shift_half(values: np.ndarray, phase: np.ndarray) -> np.ndarray:
     return out.reshape(values.shape)
 
 
-def mirror_half_stride(avg: StrideAverage, names: Mapping[str, str] | None = None) -> StrideAverage:
+def mirror_half_stride(avg: StrideAverage, names: Mapping[str, str] | None = None, *,
+                       model=None) -> StrideAverage:
     """Add the contralateral leg of every leg: the same force half a stride later.
 
     For a symmetric gait (left and right legs do the same half a stride apart) with one
-    leg of each pair measured. New names follow :func:`contralateral_name` unless
-    ``names`` maps measured leg → new name. The new legs get the same duty factors; the
+    leg of each pair measured. ``names`` maps measured leg → new name; legs it does not
+    name get the ``contralateral`` leg of ``model`` (a model name or
+    :class:`~gaitatlas.models.base.Model`, if given and it names the leg), else the name
+    :func:`contralateral_name` gives. The new legs get the same duty factors; the
     result has ``mirrored`` set to the new names. Already normalised averages stay
     normalised; mirror *before* estimating body weight from the total force.
     """
     names = dict(names or {})
-    new = tuple(names.get(leg, contralateral_name(leg)) for leg in avg.legs)
+    if model is not None:
+        from gaitatlas.models import get_model
+
+        names = {**get_model(model).contralateral, **names}
+    new = tuple(contralateral_name(leg, names) for leg in avg.legs)
     clash = set(new) & set(avg.legs) or (len(set(new)) != len(new))
     if clash:
         raise ValueError(f"mirrored leg names {new} clash with the legs {avg.legs}; pass names=")

@@ -19,7 +19,8 @@ event). For a half-stride pattern (symmetric gaits, MODELS.md M6) the second hal
 stride is the first half relabelled: F_leg(t) = F_twin(leg)(t − T/2) for t ∈ [T/2, T),
 with twin l↔r, LH↔RH, LF↔RF, and T = twice the half-stride time. On a periodic gait this
 is exact; off it (during an optimisation, before the periodicity constraints are met) it
-is the force the symmetric gait would have. For a full-stride pattern the stride is the
+is the force the symmetric gait would have. The twin of a leg is the model's
+``contralateral`` leg (:attr:`gaitatlas.models.base.Model.contralateral`). For a full-stride pattern the stride is the
 map's trajectory itself.
 
 **Alignment.** Measured strides start at the touch-down of the data's reference leg, as
@@ -52,7 +53,7 @@ import numpy as np
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.hybrid.model import ParameterError
 
-from .averaging import StrideAverage, contralateral_name
+from .averaging import StrideAverage
 from .errors import GrfDataError
 
 __all__ = [
@@ -61,6 +62,7 @@ __all__ = [
     "ModelCurves",
     "model_legs",
     "model_stride",
+    "model_twins",
     "r_squared",
     "stride_cost",
 ]
@@ -72,6 +74,20 @@ DEFAULT_SAMPLES = 2000
 def model_legs(pmap: PoincareMap) -> tuple[str, ...]:
     """Leg names of the model (from its ``phase_<leg>`` discrete states)."""
     return tuple(n[len("phase_"):] for n in pmap.spec.discrete_names if n.startswith("phase_"))
+
+
+def model_twins(pmap: PoincareMap) -> dict[str, str]:
+    """The contralateral leg of each model leg (the model's ``contralateral``): the leg
+    that does the same half a stride later in a half-stride (relabelled) pattern."""
+    from gaitatlas.models import get_model
+
+    twins = dict(get_model(pmap.spec.name).contralateral)
+    missing = [leg for leg in model_legs(pmap) if leg not in twins]
+    if missing:
+        raise ParameterError(f"model {pmap.spec.name} declares no contralateral leg of "
+                             f"{', '.join(missing)} (Model.contralateral), which the "
+                             f"half-stride pattern {pmap.pattern.name} needs")
+    return twins
 
 
 def _weights(phase: np.ndarray) -> np.ndarray:
@@ -131,7 +147,8 @@ class ModelCurves:
 
 
 def model_stride(pmap: PoincareMap, z, n_samples: int = DEFAULT_SAMPLES, module=None):
-    """Dense samples of one full model stride from section state z (parameters ``pmap.p``).
+    """Dense samples of one full model stride from section state z (parameters ``pmap.p``;
+    another parameter set: ``pmap.with_params(p)``).
 
     Returns (t, grf, T, L): times from the section (the states just before and after each
     event included), vertical force per model leg (:func:`model_legs` order) in body
@@ -158,7 +175,8 @@ def model_stride(pmap: PoincareMap, z, n_samples: int = DEFAULT_SAMPLES, module=
         grf[k] = buf
     if not half:
         return tr.t, grf, r.time, r.length
-    twin = [legs.index(contralateral_name(leg)) for leg in legs]
+    twins = model_twins(pmap)
+    twin = [legs.index(twins[leg]) for leg in legs]
     return (np.concatenate([tr.t, tr.t + r.time]), np.concatenate([grf, grf[:, twin]]),
             2 * r.time, 2 * r.length)
 
@@ -166,9 +184,9 @@ def model_stride(pmap: PoincareMap, z, n_samples: int = DEFAULT_SAMPLES, module=
 class GrfCost:
     """The cost of a model gait against a measured mean stride (see the module doc).
 
-    ``GrfCost(pmap, data)``; ``cost(z)`` / ``curves(z)`` at the parameters currently in
-    ``pmap.p`` (set ``pmap.p`` to change them). Raises :class:`MapFailure` where the map
-    is undefined.
+    ``GrfCost(pmap, data)``; ``cost(z, p=p)`` / ``curves(z, p=p)`` at parameters ``p``
+    (default: ``pmap.p``; ``pmap`` is never changed). Raises :class:`MapFailure` where
+    the map is undefined.
     """
 
     def __init__(
@@ -223,9 +241,12 @@ class GrfCost:
         self.threshold = thr if (align == "threshold" and 0.0 < thr < 0.5 * ref.max()) else 0.0
 
     # -- the model stride ------------------------------------------------------------
-    def stride(self, z) -> tuple[np.ndarray, np.ndarray, float, float]:
+    def _map(self, p) -> PoincareMap:
+        return self.pmap if p is None else self.pmap.with_params(p)
+
+    def stride(self, z, p=None) -> tuple[np.ndarray, np.ndarray, float, float]:
         """Dense samples of one full stride from z: (t, grf (n, n_model_legs), T, L)."""
-        return model_stride(self.pmap, z, self.n_samples, self.module)
+        return model_stride(self._map(p), z, self.n_samples, self.module)
 
     def _crossings(self, t, f, T) -> list[float]:
         """Upward crossings of the threshold by force f(t) over one period (times in [0, T))."""
@@ -244,15 +265,14 @@ class GrfCost:
             out.append(0.0)
         return out
 
-    def _touchdowns(self, z, T) -> list[float]:
-        pm = self.pmap
+    def _touchdowns(self, z, T, pm: PoincareMap) -> list[float]:
         tr = pm.trajectory(z, dt_out=0.0)
         leg = self.align_leg
         half = pm.pattern.half_stride
         th = T / 2 if half else T
         out = [e.t % T for e in tr.events if e.name == f"touchdown_{leg}"]
         if half:
-            twin = contralateral_name(leg)
+            twin = model_twins(pm)[leg]
             out += [(e.t + th) % T for e in tr.events if e.name == f"touchdown_{twin}"]
         # a stance leg at the section whose touch-down is the section (the biped's r)
         if not out:
@@ -261,19 +281,21 @@ class GrfCost:
                 out = [0.0]
         return out
 
-    def curves(self, z, offset: float = 0.0) -> ModelCurves:
-        """Model forces on the data grid for the gait through z (parameters ``pmap.p``).
+    def curves(self, z, offset: float = 0.0, p=None) -> ModelCurves:
+        """Model forces on the data grid for the gait through z at parameters ``p``
+        (default: ``pmap.p``).
 
         ``offset`` (a fraction of the stride) moves the model's φ = 0 from the aligned
         start t0 to t0 + offset·T (the fits' optional free phase offset).
         """
         z = np.asarray(z, float)
-        t, g, T, L = self.stride(z)
+        pm = self._map(p)
+        t, g, T, L = model_stride(pm, z, self.n_samples, self.module)
         cols = [self.all_model_legs.index(m) for m in self.model_order]
         ia = self.all_model_legs.index(self.align_leg)
         starts = self._crossings(t, g[:, ia], T) if self.threshold > 0 else []
         if not starts:
-            starts = self._touchdowns(z, T)
+            starts = self._touchdowns(z, T, pm)
         if not starts:
             raise _no_touchdown(self.align_leg)
         # periodic extension over three strides for interpolation at t0 + (φ + offset) T
@@ -291,8 +313,8 @@ class GrfCost:
         _, t0, F = best
         return ModelCurves(self.phase, self.data_order, self.model_order, F, T, L, t0, t, g)
 
-    def cost(self, z, offset: float = 0.0) -> float:
-        c = self.curves(z, offset)
+    def cost(self, z, offset: float = 0.0, p=None) -> float:
+        c = self.curves(z, offset, p)
         return stride_cost(c.forces, self.target, self.phase)
 
     def r2(self, curves: ModelCurves) -> dict[str, float]:

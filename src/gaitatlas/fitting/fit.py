@@ -54,8 +54,8 @@ from typing import Mapping, Sequence
 import numpy as np
 from scipy.optimize import minimize
 
-from gaitatlas.gaits.nearest import _projection, find_nearest
-from gaitatlas.gaits.periodicity import periodicity_system
+from gaitatlas.gaits.nearest import find_nearest
+from gaitatlas.gaits.periodicity import FD_STEP, redundancy_basis, residual, residual_and_jacobian
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.units import G, horse_leg_length, stride_to_si
@@ -70,6 +70,7 @@ __all__ = [
     "HUMAN_LEG_LENGTH",
     "METHODS",
     "fit_gait",
+    "named_gait_starts",
     "resolve_leg_length",
     "resolve_start",
 ]
@@ -96,43 +97,28 @@ class FitStart:
     doc: str = ""
 
 
-#: the biped's walking-pattern start (symmetric-single-double-stance), see docs/fitting.md
-_BIPED_WALK = FitStart(
-    "symmetric-single-double-stance",
-    {"xd": 0.52986063, "yd": -0.19386698, "alpha_l": -0.33827546, "alpha_r": 0.53005971},
-    {"k_leg": 20.0, "omega_swing": math.sqrt(5.0)},
-    ("k_leg", "omega_swing"),
-    "periodic gait of the walking pattern found by a grid over (xd, yd, alpha) and Newton; "
-    "its footfalls are 4-beat hopping (see docs/fitting.md: the swing foot cannot pass "
-    "under the ground in this model, so there is no walk with touch-down in front)",
-)
+def named_gait_starts(model, free_params: Sequence[str]) -> dict[str, FitStart]:
+    """Fit starts from a model's named gaits (:meth:`Model.named_gaits`,
+    :class:`~gaitatlas.gaits.named.NamedGait`), each with the section state in
+    its pattern's keys and ``free_params`` freed by default; for a model's
+    :meth:`~gaitatlas.models.base.Model.fit_starts`."""
+    from gaitatlas.models import get_model
 
-
-def _named_starts(model: str) -> dict[str, FitStart]:
-    if model == "biped_slip":
-        from gaitatlas.gaits.slip import NAMED_GAITS
-
-        return {name: FitStart(pat, dict(st), dict(par), ("k_leg", "alpha0"))
-                for name, (pat, st, par) in NAMED_GAITS.items()}
-    if model in ("quadruped_aoa", "quadruped_headed"):
-        from gaitatlas.gaits.quadruped import NAMED_GAITS
-
-        out = {}
-        for name, g in NAMED_GAITS.items():
-            pm = PoincareMap(model, g.pattern, g.params)
-            out[name] = FitStart(g.pattern, g.guess(pm.keys), dict(g.params),
-                                 ("k_H", "k_F", "alpha_H", "alpha_F"), g.doc)
-        return out
-    if model == "biped":
-        return {"walk": _BIPED_WALK}
-    return {}
+    m = get_model(model)
+    layer = m.gait_layer()
+    return {name: FitStart(g.pattern, g.guess(layer.get(g.pattern).keys), dict(g.params),
+                           tuple(free_params), g.doc)
+            for name, g in m.named_gaits().items()}
 
 
 class _Starts(dict):
-    """FIT_STARTS[model] → {gait name: FitStart}, built on first use."""
+    """FIT_STARTS[model] → {gait name: FitStart}: the model's
+    :meth:`~gaitatlas.models.base.Model.fit_starts`, asked on first use."""
 
     def __missing__(self, model):
-        val = _named_starts(model)
+        from gaitatlas.models import get_model
+
+        val = dict(get_model(model).fit_starts())
         self[model] = val
         return val
 
@@ -336,9 +322,8 @@ class FitProblem:
         if Q is None:
             r, A = self.residual_and_jacobian(u0)
             if r is None:
-                raise MapFailure(pmap(self.z0).outcome)
-            Q = _projection(pmap, self.z0, A if A is not None else np.eye(self.z0.size),
-                            redundancy)
+                raise MapFailure(pmap.with_params(self.p0)(self.z0).outcome)
+            Q = redundancy_basis(pmap, self.z0, A, redundancy, p=self.split(u0)[1])
         self.Q = Q
 
     # -- variables -------------------------------------------------------------------
@@ -370,8 +355,7 @@ class FitProblem:
     # -- cost ------------------------------------------------------------------------
     def curves(self, u) -> ModelCurves:
         z, p = self.split(u)
-        self.pmap.p = p
-        return self.gc.curves(z, self.offset(u))
+        return self.gc.curves(z, self.offset(u), p=p)
 
     def cost(self, u) -> float | None:
         """Cost at u, or None where the map fails."""
@@ -379,9 +363,8 @@ class FitProblem:
         if key in self._cost_cache:
             return self._cost_cache[key]
         z, p = self.split(u)
-        self.pmap.p = p
         try:
-            c = self.gc.cost(z, self.offset(u))
+            c = self.gc.cost(z, self.offset(u), p=p)
         except (MapFailure, ParameterError):
             c = None
         self.n_cost += 1
@@ -421,7 +404,7 @@ class FitProblem:
             return self._con_cache[key]
         z, p = self.split(u)
         try:
-            r, A = periodicity_system(self.pmap, z, p, self.si, self.pi, 1e-6)
+            r, A = residual_and_jacobian(self.pmap, z, p, self.si, self.pi, FD_STEP)
             # the phase offset, if fitted, does not enter the periodicity equations
             out = (r, np.hstack([A, np.zeros((A.shape[0], self.n - A.shape[1]))]))
         except (MapFailure, ParameterError):
@@ -434,12 +417,10 @@ class FitProblem:
     def stride_time(self, u) -> float | None:
         """Full-stride time of the map from u (model units), None where it fails."""
         z, p = self.split(u)
-        pm = self.pmap
-        pm.p = p
-        r = pm(z)
+        r = self.pmap.with_params(p)(z)
         if not r.outcome.ok:
             return None
-        return r.time * (2 if pm.pattern.half_stride else 1)
+        return r.time * (2 if self.pmap.pattern.half_stride else 1)
 
     def _time_row(self, u):
         T = self.stride_time(u)
@@ -490,9 +471,8 @@ class FitProblem:
 
     def full_residual(self, u) -> float:
         z, p = self.split(u)
-        self.pmap.p = p
         try:
-            return float(np.max(np.abs(self.pmap.image(z) - z)))
+            return float(np.max(np.abs(residual(self.pmap, z, p))))
         except (MapFailure, ParameterError):
             return float("inf")
 
@@ -505,7 +485,8 @@ class FitProblem:
         u0 = np.clip(np.asarray(u0, float), self.lo, self.hi)
         c0 = self.cost(u0)
         if c0 is None:
-            raise MapFailure(self.pmap(self.split(u0)[0]).outcome)
+            z, p = self.split(u0)
+            raise MapFailure(self.pmap.with_params(p)(z).outcome)
         self.bad_cost = c0
         fs = 1.0 / max(c0, 1e-12)            # objective scaled to 1 at the start
         sc = self.scale
@@ -565,50 +546,45 @@ class FitProblem:
         raise ParameterError(f"method {method!r} must be one of {', '.join(METHODS)}")
 
 
-def _periodic_start(pmap: PoincareMap, state: Mapping[str, float], tol: float = 1e-9,
+def _periodic_start(pmap: PoincareMap, state: Mapping[str, float], p, tol: float = 1e-9,
                     from_params: np.ndarray | None = None):
-    """Newton-correct a start to a periodic gait (states only, parameters ``pmap.p``).
+    """Newton-correct a start to a periodic gait (states only, parameters ``p`` held).
 
     If that fails and ``from_params`` (parameters at which ``state`` is a good start, e.g.
-    a named gait's) is given, walk the parameters from there to ``pmap.p`` in steps,
+    a named gait's) is given, walk the parameters from there to ``p`` in steps,
     correcting the state at each (natural-parameter continuation, steps halved on
     failure). Returns z or raises :class:`_StartError`.
     """
-    target = pmap.p.copy()
+    target = np.asarray(p, float)
 
-    def correct(st):
+    def correct(st, at):
         try:
             gait, _ = find_nearest(pmap.spec.name, pmap.pattern.name, st, free_params=(),
-                                   tol=tol, pmap=pmap)
+                                   tol=tol, pmap=pmap.with_params(at))
         except (MapFailure, ParameterError) as exc:
             return None, str(exc)
         if not gait.solution.converged:
             return None, f"{gait.solution.reason}, residual {gait.solution.residual:.2g}"
         return np.array(gait.z, float), ""
 
-    z, why = correct(state)
+    z, why = correct(state, target)
     if z is not None or from_params is None or np.allclose(from_params, target):
-        pmap.p = target
         if z is None:
             raise _StartError(f"the start is not near a periodic gait ({why})")
         return z
     p_from = np.asarray(from_params, float)
-    pmap.p = p_from.copy()
-    z, why = correct(state)
+    z, why = correct(state, p_from)
     if z is None:
-        pmap.p = target
         raise _StartError(f"the start is not near a periodic gait ({why})")
     s, ds = 0.0, 0.25
     while s < 1.0 and ds > 1e-3:
         s_new = min(1.0, s + ds)
-        pmap.p = p_from + s_new * (target - p_from)
-        zn, why = correct(pmap.as_dict(z))
+        zn, why = correct(pmap.as_dict(z), p_from + s_new * (target - p_from))
         if zn is None:
             ds /= 2
             continue
         z, s = zn, s_new
         ds = min(0.5, ds * 1.5)
-    pmap.p = target
     if s < 1.0:
         raise _StartError(f"no periodic gait found on the way from the named gait's "
                           f"parameters to the requested ones (stopped at {s:.0%}: {why})")
@@ -624,17 +600,14 @@ def _polish(prob: FitProblem, u) -> tuple[np.ndarray, float]:
     """Newton on the free states with the parameters of u held: the exact periodic gait
     (kept only if it lowers the full periodicity residual)."""
     z, p = prob.split(u)
-    pm = prob.pmap
-    pm.p = p
+    pm = prob.pmap.with_params(p)
     res0 = prob.full_residual(u)
     try:
         gait, _ = find_nearest(pm.spec.name, pm.pattern.name, pm.as_dict(z),
                                free_states=prob.free_states, free_params=(), tol=1e-10,
                                pmap=pm)
     except (MapFailure, ParameterError):
-        pm.p = p
         return u, res0
-    pm.p = p
     un = u.copy()
     un[:len(prob.si)] = np.asarray(gait.z, float)[prob.si]
     res = prob.full_residual(un)
@@ -676,7 +649,7 @@ def fit_gait(
     redundancy: str = "energy",
     n_samples: int = DEFAULT_SAMPLES,
     maxiter: int = 200,
-    fd_step: float = 1e-6,
+    fd_step: float = FD_STEP,
     match_stride_time: bool | None = None,
     phase_offset: bool = False,
 ) -> FitResult:
@@ -733,11 +706,10 @@ def fit_gait(
     fp = tuple(default_free) if free_params is None else tuple(free_params)
     p_base = pmap.p.copy()
     try:
-        z0 = _periodic_start(pmap, st, from_params=None if named_par is None
+        z0 = _periodic_start(pmap, st, p_base, from_params=None if named_par is None
                              else pmap.spec.params(named_par))
     except _StartError as exc:
         raise ParameterError(f"{model} {gait_name}: {exc}") from None
-    pmap.p = p_base.copy()
     prob = FitProblem(pmap, gc, z0, p_base, fs, fp, bounds, redundancy, fd_step,
                       stride_time_target=T_target, phase_offset=phase_offset)
 
@@ -757,9 +729,8 @@ def fit_gait(
         for k, v in d.items():
             if k in pmap.keys and k not in prob.names:
                 z[pmap.keys.index(k)] = float(v)
-        pmap.p = p
         try:
-            zs = _periodic_start(pmap, pmap.as_dict(z))
+            zs = _periodic_start(pmap, pmap.as_dict(z), p)
         except (_StartError, MapFailure, ParameterError):
             continue
         start_list.append((zs, p.copy()))
@@ -767,7 +738,6 @@ def fit_gait(
     best = None
     costs: list[float] = []
     for zs, ps in start_list:
-        pmap.p = ps
         u0 = prob.pack(zs, ps)
         # non-free states must be those of the base problem: rebuild with this start
         sub = FitProblem(pmap, gc, zs, ps, prob.free_states, prob.free_params, bounds,
@@ -795,7 +765,6 @@ def fit_gait(
     _, c, u, sub, conv, msg, nit, res = best
     curves = sub.curves(u)
     z, p = sub.split(u)
-    pmap.p = p
     r2 = gc.r2(curves)
     T, v = curves.stride_time, curves.speed
     if l0 is not None:

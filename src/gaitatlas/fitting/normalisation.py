@@ -58,7 +58,7 @@ def normalise_body_weight(
         if len(avg.legs) == 1:
             raise ValueError(
                 f"{avg.source}: only leg {avg.legs[0]!r} is present, so its stride mean is not body weight; "
-                "use mirror_half_stride=True for one foot of a symmetric biped, or give mass or weight"
+                "use mirror_half_stride=True for one foot of a symmetric two-legged gait, or give mass or weight"
             )
         w, how = avg.stride_mean(), ESTIMATED
         if not w > 0:

@@ -35,6 +35,7 @@ def stride_average(
     n_points: int = DEFAULT_N_POINTS,
     mirror_half_stride: bool = False,
     mirror_names: Mapping[str, str] | None = None,
+    model=None,
     mass: float | None = None,
     weight: float | None = None,
     normalise: bool = True,
@@ -43,7 +44,9 @@ def stride_average(
 
     Segmentation options as :func:`segment_strides`; ``n_points`` as
     :func:`average_strides`; ``mirror_half_stride=True`` adds the contralateral leg of
-    each measured leg half a stride later (names: ``mirror_names`` or l↔r etc.);
+    each measured leg half a stride later (names: ``mirror_names``, else the
+    ``contralateral`` legs of ``model`` if given, else l↔r etc.,
+    :func:`~gaitatlas.fitting.averaging.mirror_half_stride`);
     ``normalise=True`` divides by body weight from ``weight`` [N], ``mass`` [kg] or, if
     neither is given, the stride mean of the total force (after mirroring). With
     ``normalise=False`` the forces stay in the recording's units.
@@ -58,7 +61,7 @@ def stride_average(
     )
     avg = average_strides(recording, strides, n_points=n_points)
     if mirror_half_stride:
-        avg = _mirror(avg, mirror_names)
+        avg = _mirror(avg, mirror_names, model=model)
     if normalise:
         avg = normalise_body_weight(avg, mass=mass, weight=weight)
     elif mass is not None or weight is not None:

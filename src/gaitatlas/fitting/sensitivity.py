@@ -113,9 +113,8 @@ def _profile(fit: FitResult, i: int, value: float, maxiter: int) -> tuple[float 
     others_s = tuple(k for k in base.free_states if k != base.names[i])
     others_p = tuple(k for k in base.free_params if k != base.names[i])
     if not others_s and not others_p and not base.phase_offset:
-        base.pmap.p = p
         try:
-            return base.gc.cost(z), True
+            return base.gc.cost(z, p=p), True
         except MapFailure:
             return None, False
     is_offset = base.names[i] == "phase_offset"
@@ -155,7 +154,6 @@ def sensitivity(fit: FitResult, delta: float = 0.01, *, noise=None, names=None,
         raise ParameterError(f"delta={delta:g} must be in (0, 0.5)")
     prob = fit.problem
     u_star = _u_of(fit)
-    z_star, p_star = prob.split(u_star)
     c_star = fit.cost
     nc, src = noise_cost(fit, noise)
     out = SensitivityResult(float(c_star), float(delta), float(nc), src)
@@ -173,7 +171,6 @@ def sensitivity(fit: FitResult, delta: float = 0.01, *, noise=None, names=None,
             c, ok = _profile(fit, i, u_star[i] + sign * d, maxiter)
             conv &= ok
             incs.append(np.nan if c is None else max(c - c_star, 0.0))
-        prob.pmap.p = p_star
         # one side may be undefined (the footfall pattern ends there): use the other
         mean_inc = float(np.nanmean(incs)) if np.any(np.isfinite(incs)) else np.nan
         sigma = d * np.sqrt(nc / mean_inc) if mean_inc > 0 else np.inf
@@ -182,7 +179,6 @@ def sensitivity(fit: FitResult, delta: float = 0.01, *, noise=None, names=None,
         out.entries.append(SensitivityEntry(name, kind, float(u_star[i]), float(d),
                                             float(incs[0]), float(incs[1]), float(sigma),
                                             bool(conv)))
-    prob.pmap.p = p_star
     return out
 
 

@@ -46,13 +46,12 @@ from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
-from scipy.optimize import lsq_linear, minimize
 
 from gaitatlas.hybrid.model import ParameterError
 
 from .gait import Gait
 from .periodic import PeriodicSolution
-from .periodicity import periodicity_system
+from .periodicity import NearestStep, damped_newton, redundancy_basis, residual_and_jacobian
 from .poincare import MapFailure, PoincareMap
 
 DEFAULT_BOX = 0.005
@@ -86,7 +85,9 @@ class NearestInfo:
 
 
 class _Problem:
-    """Residual r(u) = P(z(u); p(u)) − z(u) and its Jacobian, memoised."""
+    """Residual r(u) = P(z(u); p(u)) − z(u) and its Jacobian (memoised) in the
+    unknowns u = (free states by value, free parameter groups by their common
+    change from the given values)."""
 
     def __init__(self, pmap: PoincareMap, z0, p0, si, pi, fd_step):
         self.pmap, self.z0, self.p0 = pmap, z0, p0
@@ -94,8 +95,7 @@ class _Problem:
         self._cache: dict[bytes, tuple] = {}
 
     def split(self, u):
-        """States and parameters of u: free states by value, free parameter
-        groups by their common change from the given values."""
+        """States and parameters of u."""
         z = self.z0.copy()
         p = self.p0.copy()
         z[self.si] = u[:len(self.si)]
@@ -103,50 +103,20 @@ class _Problem:
             p[idx] = self.p0[idx] + d
         return z, p
 
-    def residual(self, u) -> np.ndarray | None:
+    def residual(self, u) -> np.ndarray:
         z, p = self.split(u)
-        self.pmap.p = p
-        try:
-            return self.pmap.image(z) - z
-        except (MapFailure, ParameterError):
-            return None
+        return self.pmap.with_params(p).image(z) - z
 
     def both(self, u):
         key = np.asarray(u, float).tobytes()
         if key in self._cache:
             return self._cache[key]
         z, p = self.split(u)
-        try:
-            out = periodicity_system(self.pmap, z, p, self.si, self.pi, self.fd_step)
-        except (MapFailure, ParameterError):
-            out = (None, None)
+        out = residual_and_jacobian(self.pmap, z, p, self.si, self.pi, self.fd_step)
         if len(self._cache) > 64:
             self._cache.clear()
         self._cache[key] = out
         return out
-
-
-def _projection(pmap: PoincareMap, z, A, redundancy: str) -> np.ndarray:
-    m = z.size
-    if redundancy == "none":
-        return np.eye(m)
-    if redundancy == "energy":
-        g = np.zeros(m)
-        for j in range(m):
-            h = 1e-7 * max(1.0, abs(z[j]))
-            zp, zm = z.copy(), z.copy()
-            zp[j] += h
-            zm[j] -= h
-            g[j] = (pmap.energy(zp) - pmap.energy(zm)) / (2 * h)
-        n = g / np.linalg.norm(g)
-    elif redundancy == "svd":
-        U, _, _ = np.linalg.svd(A)
-        n = U[:, -1]
-    else:
-        raise ParameterError(f"redundancy={redundancy!r} must be 'energy', 'svd' or 'none'")
-    # orthonormal basis of the complement of n (m x (m - 1))
-    Q, _ = np.linalg.qr(np.column_stack([n, np.eye(m)]))
-    return Q[:, 1:m]
 
 
 def find_nearest(
@@ -238,93 +208,34 @@ def find_nearest(
         bounds.append((lo, hi))
     u0 = np.concatenate([z0[si], np.zeros(len(pi))])
     prob = _Problem(pmap, z0, p0, si, pi, fd_step)
-
-    r0, A0 = prob.both(u0)
-    if r0 is None:
-        pmap.p = p0
-        raise MapFailure(pmap(z0).outcome)
-    Q = _projection(pmap, z0, A0, redundancy)
+    try:
+        _, A0 = prob.both(u0)
+    except (MapFailure, ParameterError):
+        raise MapFailure(pmap(z0).outcome) from None
+    Q = redundancy_basis(pmap, z0, A0, redundancy)
 
     lo_b = np.array([b[0] if b[0] is not None else -np.inf for b in bounds])
     hi_b = np.array([b[1] if b[1] is not None else np.inf for b in bounds])
-    wlo, whi = (lo_b - u0) / s, (hi_b - u0) / s
-    history: list[float] = []
-    steps: list[float] = []
-    converged = False
-    reason = "no convergence within max_iter"
-    message = ""
-    u = u0.copy()
-    for it in range(max_iter):
-        r, A = prob.both(u)
-        if r is None:
-            reason = "map failed"
-            break
-        res_max = float(np.max(np.abs(r)))
-        history.append(res_max)
-        c = Q.T @ r
-        B = (Q.T @ A) * s        # constraint Jacobian in the scaled variables w
-        w_now = (u - u0) / s
-        w_new, message = _nearest_step(B, B @ w_now - c, wlo, whi, w_now)
-        du = (w_new - w_now) * s
-        step = float(np.linalg.norm(w_new - w_now))
-        steps.append(step)
-        small = step <= 1e-7 * max(1.0, float(np.linalg.norm(w_now)))
-        if res_max <= tol and (small or res_max <= 1e-3 * tol):
-            converged = True
-            reason = "converged"
-            break
-        if (res_max <= tol and len(history) >= 4 and steps[-1] > 0.5 * steps[-4]):
-            converged = True   # the step stagnates at the map's rounding level
-            reason = "converged"
-            break
-        if len(history) >= 6 and res_max > tol and res_max > 0.5 * history[-6]:
-            reason = "stalled above the tolerance"
-            break
-        lam = 1.0
-        for _ in range(12):
-            trial = u + lam * du
-            rt = prob.residual(trial)
-            if rt is not None and np.max(np.abs(rt)) < max(res_max, 1e-6) * 1.5:
-                break
-            lam *= 0.5
-        u = np.clip(u + lam * du, lo_b, hi_b)
+    out = damped_newton(prob.both, u0, residual=prob.residual, projection=Q,
+                        step=NearestStep(u0, s, lo_b, hi_b), lower=lo_b, upper=hi_b,
+                        tol=tol, max_iter=max_iter, stop="step", accept_floor=1e-6,
+                        min_damping=0.0)
+    u, history = out.u, out.history
     z, p = prob.split(u)
-    pmap.p = p
+    pm = pmap.with_params(p)
     res_final = history[-1] if history else np.inf
-    sol = PeriodicSolution(z, converged, res_final, len(history), reason, "nearest", history)
-    gait = Gait(pmap.spec.name, pmap.params, pmap.pattern.name, z, pmap.spec.version, sol)
-    gait.__dict__["pmap"] = pmap
+    sol = PeriodicSolution(z, out.converged, res_final, len(history), out.reason, "nearest",
+                           history)
+    gait = Gait(pm.spec.name, pm.params, pm.pattern.name, z, pm.spec.version, sol)
+    gait.__dict__["pmap"] = pm
     dz = {k: float(z[keys.index(k)] - z0[keys.index(k)]) for k in free_states}
     dp = {k: float(d) for k, d in zip(free_params, u[len(si):])}
     at_bound = tuple(k for k in free_params
                      if abs(abs(dp[k]) - boxes[k]) <= 1e-9 * max(1.0, boxes[k]))
     info = NearestInfo(free_states, free_params, boxes, dz, dp,
                        float(np.linalg.norm((u - u0) / s)), at_bound,
-                       "Gauss-Newton SQP (SLSQP subproblems)", message, redundancy, history)
+                       "Gauss-Newton SQP (SLSQP subproblems)", out.message, redundancy, history)
     return gait, info
-
-
-def _nearest_step(B, b, wlo, whi, w_now):
-    """The point w nearest to 0 (the given values) with B w = b inside the
-    bounds: the linearised nearest-gait problem. Without active bounds it is
-    the minimum-norm solution B⁺ b; otherwise SLSQP solves the small QP (its
-    constraints are linear, so it is exact). Where B w = b cannot be met
-    inside the bounds, the bounded least-squares solution is taken."""
-    w = np.linalg.pinv(B, rcond=1e-10) @ b
-    if np.all(w >= wlo) and np.all(w <= whi):
-        return w, "minimum-norm step"
-    x0 = np.clip(w_now, wlo, whi)
-    bnds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
-            for lo, hi in zip(wlo, whi)]
-    res = minimize(lambda v: 0.5 * float(v @ v), x0, jac=lambda v: v, method="SLSQP",
-                   bounds=bnds,
-                   constraints=[{"type": "eq", "fun": lambda v: B @ v - b,
-                                 "jac": lambda v: B}],
-                   options={"maxiter": 200, "ftol": 1e-16})
-    if res.success and np.max(np.abs(B @ res.x - b)) <= 1e-9 * max(1.0, np.max(np.abs(b))):
-        return np.clip(res.x, wlo, whi), "bounded step (SLSQP)"
-    ls = lsq_linear(B, b, bounds=(wlo, whi))
-    return ls.x, "no step meets periodicity inside the box: least-squares step"
 
 
 __all__ = ["find_nearest", "NearestInfo", "DEFAULT_BOX", "DEFAULT_STATE_SCALE"]

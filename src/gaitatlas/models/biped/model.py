@@ -100,9 +100,9 @@ class Biped(Model):
         return biped_skeleton(y, z, self.spec, p)
 
     def fit_starts(self):
-        from gaitatlas.fitting.fit import _BIPED_WALK
+        from .fitting import FIT_STARTS
 
-        return {"walk": _BIPED_WALK}
+        return FIT_STARTS
 
 
 MODEL = Biped()
