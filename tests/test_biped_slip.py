@@ -1,4 +1,4 @@
-"""``biped_slip`` (MODELS.md §3): self-stable running at the apex section,
+"""``biped_slip`` (docs/models.md §3): self-stable running at the apex section,
 walking with double-humped forces at the mid-stance section, conservation
 laws, the relabelled half stride, the reference integrator, bad input."""
 

@@ -1,4 +1,4 @@
-"""``quadruped_aoa`` (MODELS.md §4): the named gaits of Q6 found with their
+"""``quadruped_aoa`` (docs/models.md §4): the named gaits of Q6 found with their
 multipliers and footfalls, conservation laws, symmetry of the relabelled half
 stride, agreement with the scipy reference integrator, bad input."""
 
@@ -140,7 +140,7 @@ def test_bound_and_gallop_multipliers_and_speeds(summaries, gaits):
     assert mu[1] == pytest.approx(1.0, abs=1e-5)
     assert mu[2].real == pytest.approx(0.316, abs=0.01)
     assert abs(mu[2].imag) == pytest.approx(0.446, abs=0.01)
-    # the gallop's swing timers at the section (MODELS.md Q6: about 0.23, 0.36)
+    # the gallop's swing timers at the section (docs/models.md Q6: about 0.23, 0.36)
     g, info = gaits["gallop"]
     assert g.state["timer_LH"] == pytest.approx(0.23, abs=0.01)
     assert g.state["timer_RH"] == pytest.approx(0.36, abs=0.01)
@@ -149,7 +149,7 @@ def test_bound_and_gallop_multipliers_and_speeds(summaries, gaits):
 
 def test_gallop_needs_its_timers_carried_over(gaits):
     """Starting the swing timers at 0 (instead of carrying them over) breaks
-    the gallop (MODELS.md Q4)."""
+    the gallop (docs/models.md Q4)."""
     g, _ = gaits["gallop"]
     z = g.z.copy()
     for k in ("timer_LH", "timer_RH"):
@@ -285,7 +285,7 @@ def test_cli_find_trot_json_and_errors():
 
 
 def test_tolt_found_by_search(summaries):
-    """MODELS.md Q6: a four-beat tölt (LH→LF→RH→RF, single-hump forces, nearly
+    """docs/models.md Q6: a four-beat tölt (LH→LF→RH→RF, single-hump forces, nearly
     level trunk, very unstable) near ẋ ≈ 0.68."""
     out = summaries["tolt"]
     assert cyclic_equal(sequence(out), ["LH", "LF", "RH", "RF"])

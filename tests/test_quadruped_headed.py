@@ -1,4 +1,4 @@
-"""``quadruped_headed`` (MODELS.md §5, H1): the mass matrix and the equations
+"""``quadruped_headed`` (docs/models.md §5, H1): the mass matrix and the equations
 of motion against an independent sympy Euler–Lagrange derivation, energy
 conservation, the headless limit, the reference integrator, the section."""
 
