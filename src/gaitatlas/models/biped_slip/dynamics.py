@@ -1,5 +1,5 @@
 """Model ``biped_slip``: the bipedal spring-mass model with fixed angles of
-attack (MODELS.md §3) — the baseline for the swing-leg ``biped``.
+attack (docs/models.md §3) — the baseline for the swing-leg ``biped``.
 
 A point mass on two massless linear spring legs (stiffness ``k_leg``). A leg in
 the air has no dynamics: it is held at its angle of attack (from the vertical,

@@ -1,5 +1,5 @@
 """Model ``quadruped_aoa``: quadruped with fixed angles of attack and swing timers
-(MODELS.md §4, Q1–Q3).
+(docs/models.md §4, Q1–Q3).
 
 A rigid trunk (mass 1, pitch inertia ``j``, hip-to-shoulder length ``l_a``)
 on four massless spring legs LH, RH, LF, RF (left/right hind/fore). Left and
@@ -273,7 +273,7 @@ def group_done(t, y, z, p):
 
 @model_function
 def energy(y, z, p):
-    """Total energy (M g l0): kinetic + gravitational + leg springs (MODELS.md §1)."""
+    """Total energy (M g l0): kinetic + gravitational + leg springs (docs/models.md §1)."""
     return (0.5 * (y[XD] * y[XD] + y[YD] * y[YD]) + 0.5 * p[J] * y[PHID] * y[PHID]
             + y[Y] + spring_energy(y, z, p))
 

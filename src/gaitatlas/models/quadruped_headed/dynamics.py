@@ -1,5 +1,5 @@
 """Model ``quadruped_headed``: ``quadruped_aoa`` plus a head-neck segment
-(MODELS.md §5, H1).
+(docs/models.md §5, H1).
 
 A second rigid body (mass ``m_head`` = m2, inertia ``j_head`` = j2 about its own
 COM, COM at distance ``l_head`` = l2 from the shoulder) is hinged at the
