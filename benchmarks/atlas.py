@@ -21,7 +21,8 @@ import tempfile  # noqa: E402
 import time  # noqa: E402
 
 from gaitatlas.continuation.explorer import ExploreOptions, explore  # noqa: E402
-from gaitatlas.gaits import PATTERNS, PoincareMap  # noqa: E402
+from gaitatlas.gaits import PoincareMap  # noqa: E402
+from gaitatlas.models.biped.patterns import PATTERNS  # noqa: E402
 
 
 def main() -> None:

@@ -383,11 +383,7 @@ def test_bipedal_galloping_leaves_and_rejoins_a_forward_hopping_branch(galloping
     closed form (docs/results/hopping_galloping_points.py), and there the
     literature's boundary-value problem loses a second rank on both sides of
     the simultaneous landing (σ₂ → 0), which it does not halfway between."""
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "docs", "results"))
-    try:
-        import hopping_galloping_points as hgp
-    finally:
-        sys.path.pop(0)
+    from gaitatlas.models.biped import hopping_galloping as hgp
     a = galloping_loop_atlas
     branches = {b["id"]: b for b in a.branches()}
     bifs = {f["id"]: f for f in a.bifurcations()}

@@ -126,15 +126,6 @@ class GaitLayer:
         return np.array(pattern.cfg, float)
 
 
-_LAYERS: dict[str, GaitLayer] = {}
-
-
-def register_layer(layer: GaitLayer) -> GaitLayer:
-    """Make ``layer`` the gait layer of its model (called by the model's gait module)."""
-    _LAYERS[layer.model] = layer
-    return layer
-
-
 def gait_layer(model: str) -> GaitLayer:
     """The gait layer (sections and patterns) of a model, asked of the model."""
     from gaitatlas.models import get_model

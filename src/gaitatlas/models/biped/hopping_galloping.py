@@ -1,18 +1,18 @@
 """Where galloping can leave forward hopping: the literature's boundary-value problem at every hopping gait.
 
 A galloping branch leaves a hopping branch where the gait equations lose one
-more rank in the direction that moves the two touch-downs apart. This script
-follows a forward-hopping branch of an atlas (an independent implementation:
+more rank in the direction that moves the two touch-downs apart. This module
+follows a forward-hopping branch (an independent implementation:
 double stance integrated by scipy's DOP853 to the lift-off, the flight in closed
 form, the landing time an unknown, so the feet may pass through the ground in
 flight) and at every gait evaluates the Jacobian of the literature's
-formulation (``literature_bvp.residual``: all four event times unknowns) on
+formulation (:func:`.bvp.residual`: all four event times unknowns) on
 each side of the simultaneous landing: the left foot landing just *before* the
 right one, and just *after* it. Its second-smallest singular value σ₂ vanishes
 exactly at a galloping branch point (the smallest is the energy redundancy).
 By the left–right mirror symmetry both sides must vanish together.
 
-    python docs/results/hopping_galloping_points.py out/atlas.sqlite --branch 17 --energy-max 10
+    python -m gaitatlas.models.biped.hopping_galloping out/atlas.sqlite --branch 17 --energy-max 10
 
 prints, every few gaits, E, ẋ at the touch-down, the landing feet's height rate at touch-down
 (< 0: landing from above, the event-driven rule B4) and σ₂ of both sides, then
@@ -24,19 +24,15 @@ Units: √(g l0), M g l0, √(l0/g). Used for docs/atlas.md.
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import literature_bvp as L  # noqa: E402
+from gaitatlas.continuation import ContinuationOptions, EvaluationFailure, Palc, RedundantSystem, continuation
 
-from gaitatlas.continuation import (ContinuationOptions, EvaluationFailure, Palc, RedundantSystem,  # noqa: E402
-                                    continuation)
+from . import bvp
 
-OMEGA = np.sqrt(L.W2)
+OMEGA = np.sqrt(bvp.W2)
 BEFORE, AFTER = -1, +1   # the left foot lands just before / just after the right one
 
 
@@ -48,7 +44,7 @@ def _double_stance(xd, yd, a):
 
     def f(t, s):
         dx = foot - s[0]
-        g = 2.0 * L.K * (1.0 / np.hypot(dx, s[1]) - 1.0)
+        g = 2.0 * bvp.K * (1.0 / np.hypot(dx, s[1]) - 1.0)
         return [s[2], s[3], -g * dx, g * s[1] - 1.0]
 
     def lift_off(t, s):
@@ -100,7 +96,7 @@ def landing_rate(u):
 
 
 def bvp_point(u, side):
-    """The hop as a point of literature_bvp's unknowns, the left touch-down
+    """The hop as a point of :mod:`.bvp`'s unknowns, the left touch-down
     placed 1e-10 T before (side BEFORE) or after (AFTER) the right one."""
     xd, yd, a, T = u
     _, _, _, swing_rate, _, tlo = hop_flight(u)
@@ -113,21 +109,21 @@ def bvp_point(u, side):
 
 
 def sigma2(u, side, h=1e-7):
-    """Second-smallest singular value of literature_bvp's Jacobian at the hop
+    """Second-smallest singular value of :mod:`.bvp`'s Jacobian at the hop
     ``u``, differentiated on one side of the simultaneous landing (the left
     touch-down time is only moved away from the right one)."""
     v = bvp_point(u, side)
-    f0 = L.residual(v)
+    f0 = bvp.residual(v)
     J = np.empty((f0.size, v.size))
     for j in range(v.size):
         d = np.zeros(v.size)
         d[j] = h * max(1.0, abs(v[j]))
         if j == 5:
-            J[:, j] = (f0 - L.residual(v - d)) / d[j] if side == BEFORE else (L.residual(v + d) - f0) / d[j]
+            J[:, j] = ((f0 - bvp.residual(v - d)) if side == BEFORE else (bvp.residual(v + d) - f0)) / d[j]
         elif j == 8 and side == BEFORE:
-            J[:, j] = (L.residual(v + d) - f0) / d[j]
+            J[:, j] = (bvp.residual(v + d) - f0) / d[j]
         else:
-            J[:, j] = (L.residual(v + d) - L.residual(v - d)) / (2.0 * d[j])
+            J[:, j] = (bvp.residual(v + d) - bvp.residual(v - d)) / (2.0 * d[j])
     return float(np.linalg.svd(J, compute_uv=False)[-2])
 
 
@@ -148,16 +144,17 @@ def hopping_branch(u0, energy_max, ds=0.02, points=1500):
 
 
 def local_minima(rows, col):
+    """The rows whose column ``col`` is below both neighbours'."""
     return [r for a, r, b in zip(rows, rows[1:], rows[2:]) if r[col] < a[col] and r[col] < b[col]]
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("atlas")
     ap.add_argument("--branch", type=int, required=True, help="a forward-hopping branch of the atlas")
     ap.add_argument("--energy-max", type=float, default=10.0)
     ap.add_argument("--every", type=int, default=4, help="print every n-th gait")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     from gaitatlas.atlas import Atlas
 
     with Atlas.open(args.atlas) as a:

@@ -1,7 +1,7 @@
 """The biped as the literature's boundary-value problem: all four event times scheduled.
 
-An independent re-implementation (scipy's DOP853 on the equations of MODELS.md B1–B3)
-of the formulation of the model's authors: one full stride from a right touch-down
+An independent re-implementation (scipy's DOP853 on the equations of docs/models.md
+B1–B3, nothing of the compiled engine) of the formulation of the model's authors: one full stride from a right touch-down
 at x = 0; unknowns the section state (ẋ, ẏ, α_r, α_l, α̇_l), the left touch-down
 time ρ, the left and right lift-off times λ and μ, and the stride time T; the
 contact configuration between events follows from the times' order. Equations:
@@ -9,11 +9,13 @@ periodicity (5), feet on the ground at both touch-downs (2), legs at rest length
 both lift-offs (2); one is redundant (energy). Nothing forbids a stance leg to pass
 its rest length between its events (it then pulls) or a landing leg to lengthen at
 once (the landing pulls): gaitatlas's own formulations stop there, this one goes on.
+An oracle beside the engine's own (:mod:`gaitatlas.hybrid.reference`); the model's
+default parameters (k_leg = 20, ω_swing² = 5).
 
-    python docs/results/literature_bvp.py grounded
+    python -m gaitatlas.models.biped.bvp grounded
         the grounded-running branch continued past the loading limit where
         gaitatlas stops it (docs/atlas.md)
-    python docs/results/literature_bvp.py branch out/atlas.sqlite 43 12 --energy-max 4
+    python -m gaitatlas.models.biped.bvp branch out/atlas.sqlite 43 12 --energy-max 4
         an asymmetric-double-stance branch of an atlas, from its point 12, both ways
 
 Units: √(g l0), M g l0, √(l0/g). Used for docs/atlas.md.
@@ -28,10 +30,12 @@ from scipy.integrate import solve_ivp
 
 from gaitatlas.continuation import ContinuationOptions, EvaluationFailure, Palc, RedundantSystem, continuation
 
-K, W2 = 20.0, 5.0  # k_leg, ω_swing² (MODELS.md §2 defaults)
+K, W2 = 20.0, 5.0  # k_leg, ω_swing² (docs/models.md §2 defaults)
 
 
 def rhs(t, s, contact, feet):
+    """B1–B3 for s = (x, y, ẋ, ẏ, α_l, α_r, α̇_l, α̇_r), legs in ``contact``
+    with their feet at x = ``feet`` (a stance leg's angle follows its foot)."""
     x, y, xd, yd = s[:4]
     fx = fy = 0.0
     for c, f in zip(contact, feet):
@@ -63,6 +67,9 @@ def stance_rate(s, foot):
 
 
 def residual(u):
+    """The nine equations at u = (ẋ, ẏ, α_r, α_l, α̇_l, ρ, λ, μ, T): periodicity
+    of (ẋ, ẏ, α_r, α_l, α̇_l), the feet's heights at both touch-downs, the legs'
+    lengths − 1 at both lift-offs. Event times are taken modulo T."""
     xd, yd, ar, al, ald, rho, lam, mu, T = u
     if not T > 0.2:
         raise EvaluationFailure("T must be > 0.2")
@@ -101,6 +108,7 @@ def residual(u):
 
 
 def energy(u):
+    """Total energy (M g l0) at the right touch-down."""
     xd, yd, ar, al, _, rho, lam, _, T = u
     e = 0.5 * (xd * xd + yd * yd) + np.cos(ar)
     if rho % T > lam % T:
@@ -114,6 +122,8 @@ def loading(u):
 
 
 def follow(u0, ds, energy_max, points):
+    """The branch of solutions through u0, ``points`` steps of initial size
+    ``ds`` (its sign the direction), within E ∈ (0.9, energy_max)."""
     prob = RedundantSystem(residual, u0, monitors={"energy": energy, "xd": 0})
     opts = ContinuationOptions(ds=ds, ds_max=0.05, ds_min=1e-7, max_points=points, newton_tol=1e-9,
                                newton_max_iter=12, detect_folds=False, detect_branch_points=False,
@@ -122,6 +132,7 @@ def follow(u0, ds, energy_max, points):
 
 
 def show(br, every):
+    """Print every ``every``-th point of branch ``br``."""
     print(f"  {len(br.points)} points: {br.stop_message}")
     for j, u in enumerate(br.points):
         if j % every and j != len(br.points) - 1:
@@ -132,7 +143,33 @@ def show(br, every):
               f"loading {loading(u):+.4f}")
 
 
-def main() -> None:
+def from_point(p) -> np.ndarray:
+    """The unknowns of a stored asymmetric-double-stance atlas point ``p``
+    (its ``state``, ``footfalls`` and ``stride_time``); α̇_l of the left leg in
+    stance at the section from its foot."""
+    s = p["state"]
+    left = [f for f in p["footfalls"] if f["leg"] == "l"][0]
+    right = [f for f in p["footfalls"] if f["leg"] == "r"][0]
+    u0 = np.array([s["xd"], s["yd"], s["alpha_r"], s["alpha_l"], 0.0, left["touchdown"], left["liftoff"],
+                   right["liftoff"], p["stride_time"]])
+    y0, fl = np.cos(u0[2]), np.cos(u0[2]) * np.tan(u0[3])
+    u0[4] = (-u0[0] * y0 - fl * u0[1]) / (fl * fl + y0 * y0)
+    return u0
+
+
+def grounded_start() -> np.ndarray:
+    """The unknowns of a grounded-running gait: point 5 of the scheduled branch
+    that starts where running's flight vanishes."""
+    from .scheduled import ScheduledStride
+    from .scheduled_stage import flight_vanishing_gaits, trace_scheduled
+
+    st = ScheduledStride()
+    xd, yd, ar, al, ald, tau, sig = trace_scheduled(st, flight_vanishing_gaits(st)[0]).points[5]
+    T = 2 * tau
+    return np.array([xd, yd, ar, al, ald, tau, sig % T, tau + sig, T])
+
+
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     g = sub.add_parser("grounded")
@@ -145,27 +182,14 @@ def main() -> None:
     for p in (g, b):
         p.add_argument("--points", type=int, default=150)
         p.add_argument("--every", type=int, default=5)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.cmd == "grounded":
-        from gaitatlas.continuation.scheduled import flight_vanishing_gaits, trace_scheduled
-        from gaitatlas.gaits.scheduled import ScheduledStride
-
-        st = ScheduledStride()
-        xd, yd, ar, al, ald, tau, sig = trace_scheduled(st, flight_vanishing_gaits(st)[0]).points[5]
-        T = 2 * tau
-        u0 = np.array([xd, yd, ar, al, ald, tau, sig % T, tau + sig, T])
+        u0 = grounded_start()
     else:
         from gaitatlas.atlas import Atlas
 
         with Atlas.open(args.atlas) as a:
-            p = a.points(args.branch)[args.point]
-        s = p["state"]
-        left = [f for f in p["footfalls"] if f["leg"] == "l"][0]
-        right = [f for f in p["footfalls"] if f["leg"] == "r"][0]
-        u0 = np.array([s["xd"], s["yd"], s["alpha_r"], s["alpha_l"], 0.0, left["touchdown"], left["liftoff"],
-                       right["liftoff"], p["stride_time"]])
-        y0, fl = np.cos(u0[2]), np.cos(u0[2]) * np.tan(u0[3])
-        u0[4] = (-u0[0] * y0 - fl * u0[1]) / (fl * fl + y0 * y0)
+            u0 = from_point(a.points(args.branch)[args.point])
     print(f"start: residual {np.max(np.abs(residual(u0))):.1e}, E {energy(u0):.4f}")
     for ds in (0.01, -0.01):
         print(f"direction {ds:+g}:")
