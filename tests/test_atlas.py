@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from gaitatlas.atlas import Atlas, AtlasError
-from gaitatlas.continuation.explorer import ExploreOptions, explore
+from gaitatlas.explore import ExploreOptions, explore
 from gaitatlas.gaits.poincare import PoincareMap
 
 HOP_YD = -math.pi / (2 * math.sqrt(5))
@@ -428,3 +428,135 @@ def test_bipedal_galloping_leaves_and_rejoins_a_forward_hopping_branch(galloping
     sig = np.array(sig)
     assert np.all(sig[:2] < 1e-4), sig
     assert np.all(sig[2] > 2e-2), sig
+
+
+# -- the atlas's record types and queries; the explorer asks the model ------------
+
+def _rec(state, gait_class="hopping", speed=0.5, swing=1):
+    from gaitatlas.atlas import PointRecord
+
+    return PointRecord(state=state, energy=1.5, speed=speed, stride_time=1.0, stride_length=speed,
+                       residual=1e-12, multipliers=[[1.0, 0.0], [0.5, 0.0]], stable=False, footfalls=[],
+                       gait_class=gait_class, swing_oscillations=swing, humps={}, signature="a b")
+
+
+def test_atlas_records_and_queries_round_trip_and_a_failed_transaction_writes_nothing(tmp_path):
+    from gaitatlas.atlas import BifurcationRecord, BranchRecord, TaskRecord
+
+    a = Atlas.create(tmp_path / "rec.sqlite", "m", "1", {"k": 1.0}, {})
+    keys = ("xd", "yd")
+    with a.transaction():
+        b1 = a.add_branch(BranchRecord("p", "in place", keys, "scan end"),
+                          [_rec({"xd": 0.0, "yd": -0.1}), _rec({"xd": 0.0, "yd": -0.2})])
+        b2 = a.add_branch(BranchRecord("p", "hopping", keys, "limit", parent_task=7), [_rec({"xd": 0.1, "yd": -0.2})])
+        b3 = a.add_branch(BranchRecord("q", "other", keys, "limit", parent_task=8), [_rec({"xd": 0.2, "yd": -0.3})])
+        f1 = a.add_bifurcation(BifurcationRecord("branch_point", "p", {"xd": 0.0, "yd": -0.2}, 1.02, 0.0,
+                                                 branch_id=b1, point_idx=1.0, singular_value=1e-7))
+        f2 = a.add_bifurcation(BifurcationRecord("nonsmooth", "p", {"xd": 0.3, "yd": -0.4}, 1.1, 0.3))
+        f3 = a.add_bifurcation(BifurcationRecord("fold", "p", {"xd": 0.5, "yd": -0.5}, 1.2, 0.5))
+        a.connect(f1, b1, "on")
+        a.connect(f1, b2, "start")
+        a.connect(f3, b2, "on")
+        t = a.add_task("p", f1, [0.01, -0.2], [1.0, 0.0], note="forward")
+        a.add_task("p", f1, [0.0, -0.2], [0.0, 1.0], note="switching failed: x", status="failed")
+        a.set_meta("stage_done", "1")
+    assert (a.n_branches(), a.n_points(), a.pending_count()) == (3, 4, 1)
+    assert a.pending_tasks() == [TaskRecord(t, "p", f1, [0.01, -0.2], [1.0, 0.0], "pending", None, "forward")]
+    assert a.seeded("p") and not a.seeded("q") and not a.seeded("r")
+    assert [b.id for b in a.branch_records(("p",))] == [b1, b2]
+    assert a.branch_records()[2] == BranchRecord("q", "other", ["xd", "yd"], "limit", "complete", 8, b3, 1)
+    # the lookups the duplicate checks use: kinds in the pattern, or connected to one branch
+    assert [i for i, _ in a.bifurcation_states("p", ("branch_point", "nonsmooth"))] == [f1, f2]
+    assert a.bifurcation_states("p", ("fold",)) == [(f3, {"xd": 0.5, "yd": -0.5})]
+    assert [i for i, _ in a.bifurcation_states("p", ("branch_point", "nonsmooth"), b2)] == [f1]
+    assert a.bifurcation_places() == {f1: (b1, 1.0), f2: (None, None), f3: (None, None)}
+    with a.transaction():
+        a.append_stop_reason(b2, "; and more")
+    assert a.branch_records(("p",))[1].stop_reason == "limit; and more"
+    assert a.meta()["stage_done"] == "1"
+    with pytest.raises(RuntimeError):
+        with a.transaction():
+            a.add_branch(BranchRecord("p", "half", keys), [_rec({"xd": 1.0, "yd": -1.0})])
+            a.finish_task(t, "done", None)
+            raise RuntimeError("crash")
+    assert (a.n_branches(), a.n_points(), a.pending_count()) == (3, 4, 1)
+    a.close()
+
+
+class _MirrorWords:
+    """A stand-in model: only what branch naming asks."""
+
+    def in_place_side(self, state):
+        return state["front"] - state["back"]
+
+    def in_place_side_names(self):
+        return ("front ahead", "back ahead")
+
+    def plain_classes(self):
+        return ("bouncing in place",)
+
+
+def test_branch_names_take_the_mirror_words_and_plain_classes_from_the_model():
+    from gaitatlas.explore.naming import branch_name
+
+    m = _MirrorWords()
+    split = [_rec({"front": 0.2, "back": -0.2}, "galloping in place", 0.0, 2) for _ in range(3)]
+    assert branch_name(m, split) == "galloping in place, front ahead, 2 swing osc."
+    mirror = [_rec({"front": -0.2, "back": 0.2}, "galloping in place", 0.0, 2) for _ in range(3)]
+    assert branch_name(m, mirror) == "galloping in place, back ahead, 2 swing osc."
+    plain = [_rec({"front": 0.0, "back": 0.0}, "bouncing in place", 0.0, 1) for _ in range(3)]
+    assert branch_name(m, plain) == "bouncing in place"
+    moving = ([_rec({"front": 0.0, "back": 0.0}, "a", -0.3, 1)] * 2
+              + [_rec({"front": 0.0, "back": 0.0}, "b", -0.2, 3)] * 3)
+    assert branch_name(m, moving) == "a → b, backward, 3 swing osc."
+
+
+def test_explore_options_take_the_model_patterns_and_check_names_against_its_gait_layer():
+    from gaitatlas.hybrid.model import ParameterError
+    from gaitatlas.models import get_model
+
+    biped = get_model("biped")
+    assert ExploreOptions().patterns is None
+    assert ExploreOptions().for_model(biped).patterns == tuple(biped.explore_patterns)
+    assert len(biped.explore_patterns) == 4
+    assert ExploreOptions(patterns=["asymmetric-double-stance"]).for_model(biped).patterns == (
+        "asymmetric-double-stance",)
+    with pytest.raises(ParameterError, match="unknown pattern 'trotting'; known: symmetric-single-stance"):
+        ExploreOptions(patterns=("trotting",)).for_model(biped)
+
+
+def test_the_energy_limit_of_a_starting_family_without_an_inverse_is_found_numerically():
+    """Without ``at_energy`` the explorer inverts the family's energy; on the
+    biped's bouncing in place that agrees with the closed form it declares."""
+    import dataclasses
+
+    from gaitatlas.explore.seeding import key_limit
+    from gaitatlas.models import get_model
+
+    fam = get_model("biped").starting_families()[1]
+    bare = dataclasses.replace(fam, at_energy=None)
+    for e in (1.2, 2.0, 3.0):
+        assert key_limit(bare, e, -2.5) == pytest.approx(key_limit(fam, e, -2.5), abs=1e-12)
+        assert key_limit(fam, e, -2.5) == pytest.approx(-math.sqrt(2 * (e - 1)), abs=1e-15)
+    assert key_limit(bare, 5.0, -2.5) is None           # the family ends below E = 5 (4.125 at its end)
+    assert key_limit(dataclasses.replace(bare, energy=None), 2.0, -2.5) is None
+
+
+def test_no_sql_outside_the_atlas_package():
+    """Every SQL statement of gaitatlas is in gaitatlas.atlas: no other module
+    calls ``execute``/``executemany``/``executescript`` or reaches for an
+    atlas's connection."""
+    import ast
+    from pathlib import Path
+
+    import gaitatlas
+
+    root = Path(gaitatlas.__file__).parent
+    hits = []
+    for f in sorted(root.rglob("*.py")):
+        if f.relative_to(root).parts[0] == "atlas":
+            continue
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.Attribute) and node.attr in ("execute", "executemany", "executescript", "conn"):
+                hits.append(f"{f.relative_to(root)}:{node.lineno} .{node.attr}")
+    assert not hits, hits

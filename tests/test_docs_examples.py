@@ -19,7 +19,7 @@ def test_python_examples_run(page, tmp_path, monkeypatch):
     assert blocks, f"no python examples in {page}"
     monkeypatch.chdir(tmp_path)
     if page == "atlas-views.md":  # its examples read an atlas called biped.sqlite
-        from gaitatlas.continuation.explorer import ExploreOptions, explore
+        from gaitatlas.explore import ExploreOptions, explore
 
         explore("biped.sqlite", "biped", options=ExploreOptions(
             patterns=("asymmetric-double-stance",), energy_max=1.8, max_branches=6)).close()

@@ -19,7 +19,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gaitatlas.atlas import Atlas
-from gaitatlas.continuation.explorer import ExploreOptions, explore
+from gaitatlas.explore import ExploreOptions, explore
 from gaitatlas.viz.atlas import load_atlas, point_compression
 from gaitatlas.viz.report import MAX_REPORT_BYTES, REPORT_NAME, report_data, write_report
 

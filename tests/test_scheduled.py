@@ -11,13 +11,13 @@ import pytest
 
 from gaitatlas.atlas import Atlas
 from gaitatlas.continuation import EvaluationFailure
-from gaitatlas.continuation.explorer import ExploreOptions, explore
-from gaitatlas.continuation.scheduled import (continue_beyond, flight_vanishing_gaits, scheduled_record,
-                                              trace_scheduled)
+from gaitatlas.explore import ExploreOptions, explore
+from gaitatlas.models.biped.scheduled_stage import (continue_beyond, flight_vanishing_gaits, scheduled_record,
+                                                    trace_scheduled)
 from gaitatlas.gaits import find_periodic
 from gaitatlas.gaits.metrics import gait_metrics
 from gaitatlas.gaits.poincare import PoincareMap
-from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledStride, monodromy, simulate
+from gaitatlas.models.biped.scheduled import SCHEDULED_PATTERN, ScheduledStride, monodromy, simulate
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models import biped
 from gaitatlas.viz.data import GaitData, vertical_grf

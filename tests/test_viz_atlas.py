@@ -15,7 +15,7 @@ from matplotlib.colors import to_rgba
 from typer.testing import CliRunner
 
 from gaitatlas.atlas import Atlas, AtlasError
-from gaitatlas.continuation.explorer import ExploreOptions, explore
+from gaitatlas.explore import ExploreOptions, explore
 from gaitatlas.viz.atlas import (
     BIFURCATION_STYLES, GAIT_CLASS_COLORS, STABLE_WIDTH, UNSTABLE_WIDTH, atlas_figure,
     class_colors, compression_isolines, in_place_compression, in_place_yd, load_atlas,

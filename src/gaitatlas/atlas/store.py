@@ -40,13 +40,14 @@ The database runs in WAL mode.
 from __future__ import annotations
 
 import json
-
-import numpy as np
 import os
 import sqlite3
-from dataclasses import dataclass
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterator, Sequence
+
+import numpy as np
 
 SCHEMA_VERSION = 1
 
@@ -94,6 +95,8 @@ class AtlasError(ValueError):
 
 @dataclass
 class PointRecord:
+    """One solution point of a branch (a row of ``points``)."""
+
     state: dict[str, float]
     energy: float
     speed: float
@@ -107,6 +110,53 @@ class PointRecord:
     swing_oscillations: int
     humps: dict[str, int]
     signature: str
+
+
+@dataclass
+class BranchRecord:
+    """A row of ``branches``: written by :meth:`Atlas.add_branch` with its points
+    (``id`` and ``n_points`` are filled in from the file)."""
+
+    pattern: str
+    name: str
+    keys: Sequence[str]
+    stop_reason: str = ""
+    status: str = "complete"
+    parent_task: int | None = None
+    id: int | None = None
+    n_points: int = 0
+
+
+@dataclass
+class BifurcationRecord:
+    """A row of ``bifurcations`` (``id`` is filled in from the file)."""
+
+    kind: str
+    pattern: str
+    state: dict[str, float]
+    energy: float
+    speed: float
+    eigenvectors: list = field(default_factory=list)
+    multipliers: list = field(default_factory=list)
+    branch_id: int | None = None
+    point_idx: float | None = None
+    singular_value: float | None = None
+    id: int | None = None
+
+
+@dataclass
+class TaskRecord:
+    """A row of ``tasks``, the explorer's queue: start a branch at ``seed``
+    along ``tangent`` (section vectors), from bifurcation ``bifurcation_id``."""
+
+    id: int
+    pattern: str
+    bifurcation_id: int | None
+    seed: list[float]
+    tangent: list[float]
+    status: str
+    branch_id: int | None
+    note: str
 
 
 class Atlas:
@@ -180,29 +230,38 @@ class Atlas:
             self.conn.execute("UPDATE meta SET value=? WHERE key='status'", (status,))
 
     # -- writing (used by the explorer) -----------------------------------
-    def transaction(self):
-        return self.conn
+    # The writing methods below do not commit: call them inside
+    # ``with atlas.transaction():``, which commits them together (or none).
 
-    def add_task(self, pattern: str, bifurcation_id: int | None, seed, tangent, note: str = "") -> int:
+    @contextmanager
+    def transaction(self) -> Iterator["Atlas"]:
+        """Commit every write inside the block together, or none of them if it raises."""
+        with self.conn:
+            yield self
+
+    def set_meta(self, key: str, value: str) -> None:
+        """Set (or replace) the ``meta`` entry ``key``."""
+        self.conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
+
+    def add_task(self, pattern: str, bifurcation_id: int | None, seed, tangent, note: str = "",
+                 status: str = "pending") -> int:
         cur = self.conn.execute(
             "INSERT INTO tasks(pattern, bifurcation_id, seed, tangent, status, note) VALUES (?,?,?,?,?,?)",
             (pattern, bifurcation_id, json.dumps(list(map(float, seed))),
-             json.dumps(list(map(float, tangent))), "pending", note))
+             json.dumps(list(map(float, tangent))), status, note))
         return int(cur.lastrowid)
 
     def finish_task(self, task_id: int, status: str, branch_id: int | None = None, note: str = "") -> None:
         self.conn.execute("UPDATE tasks SET status=?, branch_id=?, note=? WHERE id=?",
                           (status, branch_id, note, task_id))
 
-    def pending_tasks(self) -> list[sqlite3.Row]:
-        return list(self.conn.execute("SELECT * FROM tasks WHERE status='pending' ORDER BY id"))
-
-    def add_branch(self, pattern: str, name: str, keys: Iterable[str], status: str,
-                   stop_reason: str, points: list[PointRecord], parent_task: int | None) -> int:
+    def add_branch(self, branch: BranchRecord, points: list[PointRecord]) -> int:
+        """Store ``branch`` with its ``points``; its id."""
         cur = self.conn.execute(
             "INSERT INTO branches(pattern, name, keys, status, stop_reason, n_points, parent_task)"
             " VALUES (?,?,?,?,?,?,?)",
-            (pattern, name, json.dumps(list(keys)), status, stop_reason, len(points), parent_task))
+            (branch.pattern, branch.name, json.dumps(list(branch.keys)), branch.status, branch.stop_reason,
+             len(points), branch.parent_task))
         bid = int(cur.lastrowid)
         self.conn.executemany(
             "INSERT INTO points VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
@@ -212,19 +271,80 @@ class Atlas:
              for i, p in enumerate(points)])
         return bid
 
-    def add_bifurcation(self, kind: str, pattern: str, state: dict, energy: float, speed: float,
-                        eigenvectors: list, multipliers: list, branch_id: int | None,
-                        point_idx: float | None, singular_value: float | None = None) -> int:
+    def append_stop_reason(self, branch_id: int, text: str) -> None:
+        """Append ``text`` to the stop reason of branch ``branch_id``."""
+        self.conn.execute("UPDATE branches SET stop_reason = stop_reason || ? WHERE id=?", (text, branch_id))
+
+    def add_bifurcation(self, bif: BifurcationRecord) -> int:
+        """Store ``bif``; its id."""
         cur = self.conn.execute(
             "INSERT INTO bifurcations(kind, pattern, state, energy, speed, eigenvectors, multipliers,"
             " branch_id, point_idx, singular_value) VALUES (?,?,?,?,?,?,?,?,?,?)",
-            (kind, pattern, json.dumps(state), energy, speed, json.dumps(eigenvectors),
-             json.dumps(multipliers), branch_id, point_idx, singular_value))
+            (bif.kind, bif.pattern, json.dumps(bif.state), bif.energy, bif.speed, json.dumps(bif.eigenvectors),
+             json.dumps(bif.multipliers), bif.branch_id, bif.point_idx, bif.singular_value))
         return int(cur.lastrowid)
 
     def connect(self, bifurcation_id: int, branch_id: int, role: str) -> None:
         self.conn.execute("INSERT OR IGNORE INTO connections VALUES (?,?,?)",
                           (bifurcation_id, branch_id, role))
+
+    def checkpoint(self) -> None:
+        """Write the WAL back into the main file (before moving or copying it)."""
+        self.conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+
+    # -- the explorer's queries -------------------------------------------
+    def n_points(self) -> int:
+        return self.conn.execute("SELECT COUNT(*) FROM points").fetchone()[0]
+
+    def n_branches(self) -> int:
+        return self.conn.execute("SELECT COUNT(*) FROM branches").fetchone()[0]
+
+    def pending_count(self) -> int:
+        """The number of pending tasks."""
+        return self.conn.execute("SELECT COUNT(*) FROM tasks WHERE status='pending'").fetchone()[0]
+
+    def pending_tasks(self) -> list[TaskRecord]:
+        """The pending tasks, oldest first."""
+        return [TaskRecord(r["id"], r["pattern"], r["bifurcation_id"], json.loads(r["seed"]),
+                           json.loads(r["tangent"]), r["status"], r["branch_id"], r["note"])
+                for r in self.conn.execute("SELECT * FROM tasks WHERE status='pending' ORDER BY id")]
+
+    def seeded(self, pattern: str) -> bool:
+        """True if a branch of ``pattern`` that no task started (an in-place
+        family) is stored."""
+        return self.conn.execute("SELECT 1 FROM branches WHERE pattern=? AND parent_task IS NULL",
+                                 (pattern,)).fetchone() is not None
+
+    def branch_records(self, patterns: Sequence[str] | None = None) -> list[BranchRecord]:
+        """The stored branches (of ``patterns`` only, if given), by id."""
+        if patterns is None:
+            rows = self.conn.execute("SELECT * FROM branches ORDER BY id")
+        else:
+            patterns = tuple(patterns)
+            rows = self.conn.execute("SELECT * FROM branches WHERE pattern IN (%s) ORDER BY id"
+                                     % ",".join("?" * len(patterns)), patterns)
+        return [BranchRecord(r["pattern"], r["name"], json.loads(r["keys"]), r["stop_reason"], r["status"],
+                             r["parent_task"], r["id"], r["n_points"]) for r in rows]
+
+    def bifurcation_states(self, pattern: str, kinds: Sequence[str],
+                           branch_id: int | None = None) -> list[tuple[int, dict[str, float]]]:
+        """(id, state) of every stored bifurcation of one of ``kinds`` in
+        ``pattern``, or, if ``branch_id`` is given, of those connected to that
+        branch."""
+        kinds = tuple(kinds)
+        marks = ",".join("?" * len(kinds))
+        if branch_id is None:
+            rows = self.conn.execute(
+                f"SELECT id, state FROM bifurcations WHERE pattern=? AND kind IN ({marks})", (pattern, *kinds))
+        else:
+            rows = self.conn.execute(
+                "SELECT b.id, b.state FROM bifurcations b JOIN connections c ON c.bifurcation_id = b.id "
+                f"WHERE c.branch_id=? AND b.kind IN ({marks})", (branch_id, *kinds))
+        return [(int(r[0]), json.loads(r[1])) for r in rows]
+
+    def bifurcation_places(self) -> dict[int, tuple[int | None, float | None]]:
+        """Where each bifurcation was found: id -> (branch id, fractional point index)."""
+        return {r[0]: (r[1], r[2]) for r in self.conn.execute("SELECT id, branch_id, point_idx FROM bifurcations")}
 
     # -- reading ----------------------------------------------------------
     def branches(self) -> list[dict[str, Any]]:

@@ -86,7 +86,7 @@ def demo(
 
         atlas = explore(tmp, "biped", options=ExploreOptions(), progress=progress)
         s = atlas.summary()
-        atlas.conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        atlas.checkpoint()
         atlas.close()
         for p in (Path(f"{tmp}-wal"), Path(f"{tmp}-shm")):
             if p.exists():

@@ -41,7 +41,10 @@ class StartingFamily:
     others are 0 on it), from ``start`` towards the family's end (found by
     :func:`gaitatlas.gaits.scan.scan_in_place`); ``energy`` gives the total
     energy (M g l0) of the family member with that coordinate value, so an
-    energy limit can be turned into a limit on ``key``.
+    energy limit can be turned into a limit on ``key``; ``at_energy``
+    (optional) is its inverse, the ``key`` value at a given energy on the
+    family's side of ``start`` (without it the explorer inverts ``energy``
+    numerically).
     """
 
     pattern: str
@@ -49,6 +52,7 @@ class StartingFamily:
     start: float = -0.02
     energy: Callable[[float], float] | None = None
     doc: str = ""
+    at_energy: Callable[[float], float] | None = None
 
 
 @dataclass(frozen=True)

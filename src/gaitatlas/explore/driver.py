@@ -1,0 +1,170 @@
+"""The explorer: grow a whole gait atlas from the model's in-place motions.
+
+For each footfall pattern it scans the model's starting family (bouncing in
+place) for Floquet multipliers crossing +1 (branch points) and −1 (period
+doublings), starts a branch in both directions of every branch point's new
+null vector (the mirror-image forward and backward gaits), follows each
+branch by pseudo-arclength continuation, switches at every branch point it
+meets, queues the new branches, recognises a branch reached a second time
+(from another bifurcation) and stores it once with both connections; then it
+runs the model's own stages (``explore_stages()``). Everything goes into an
+:class:`~gaitatlas.atlas.Atlas` file, one transaction per branch, so
+``resume=True`` continues an interrupted run exactly where it stopped.
+
+The parts: :mod:`.options`, :mod:`.seeding`, :mod:`.follow`,
+:mod:`.geometry`, :mod:`.refine`, :mod:`.naming`, :mod:`.records`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+
+from gaitatlas.atlas import Atlas, AtlasError, PointRecord
+from gaitatlas.continuation.gaits import GaitFamily
+from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.models import get_model
+from gaitatlas.models.base import StartingFamily
+
+from .follow import run_task
+from .naming import branch_name
+from .options import ACCURATE_FD_STEP, ExploreOptions
+from .records import point_record
+from .seeding import seed_in_place
+
+
+@dataclass
+class Progress:
+    branches_done: int = 0
+    queued: int = 0
+    points: int = 0
+    elapsed: float = 0.0
+    message: str = ""
+
+
+@dataclass
+class _PatternContext:
+    pmap: PoincareMap
+    family: GaitFamily
+    branch_points: dict[int, np.ndarray] = field(default_factory=dict)  # branch id -> points
+
+
+class Explorer:
+    """One exploration of ``model`` (a name or a
+    :class:`~gaitatlas.models.base.Model`) into ``atlas``.
+
+    What the parts and the model's stages use: ``atlas``, ``model`` (the
+    Model), ``model_name``, ``params``, ``opt`` (the
+    :class:`~gaitatlas.explore.ExploreOptions`, patterns resolved),
+    :meth:`context`, :meth:`accurate_map`, :meth:`accurate_family`,
+    :meth:`record`, :meth:`branch_name`, :meth:`report`.
+    """
+
+    def __init__(self, atlas: Atlas, model, params: Mapping[str, float] | None,
+                 options: ExploreOptions, progress: Callable[[Progress], None] | None = None):
+        self.atlas = atlas
+        self.model = get_model(model)
+        self.model_name = self.model.name
+        self.params = dict(params or {})
+        self.opt = options.for_model(self.model)
+        self.progress_cb = progress
+        self.t0 = time.perf_counter()
+        self.ctx: dict = {}
+        for b in atlas.branch_records(tuple(self.model.gait_layer().patterns)):
+            pts = [list(p["state"].values()) for p in atlas.points(b.id)]
+            self.context(b.pattern).branch_points[b.id] = np.array(pts)
+
+    # -- services of the parts ------------------------------------------------
+    def context(self, pattern: str) -> _PatternContext:
+        """The map, gait family and stored branch points of ``pattern``."""
+        if pattern not in self.ctx:
+            pmap = PoincareMap(self.model_name, pattern, self.params)
+            self.ctx[pattern] = _PatternContext(pmap, GaitFamily(pmap, self.opt.fd_step))
+        return self.ctx[pattern]
+
+    def accurate_map(self, pattern: str) -> PoincareMap:
+        """The map of ``pattern`` integrated at rtol = atol = 1e-12."""
+        key = ("accurate", pattern)
+        if key not in self.ctx:
+            self.ctx[key] = PoincareMap(self.model_name, pattern, self.params, rtol=1e-12, atol=1e-12)
+        return self.ctx[key]
+
+    def accurate_family(self, pattern: str) -> GaitFamily:
+        """The gait family of :meth:`accurate_map` (central differences of step ACCURATE_FD_STEP)."""
+        key = ("accurate family", pattern)
+        if key not in self.ctx:
+            self.ctx[key] = GaitFamily(self.accurate_map(pattern), ACCURATE_FD_STEP)
+        return self.ctx[key]
+
+    def record(self, ctx: _PatternContext, z: np.ndarray, residual: float | None = None) -> PointRecord | None:
+        """The atlas record of the gait at ``z`` of the pattern of ``ctx`` (None if it fails)."""
+        return point_record(self.model, ctx.pmap, ctx.family, z, residual)
+
+    def branch_name(self, recs: list[PointRecord]) -> str:
+        return branch_name(self.model, recs)
+
+    def report(self, message: str = "") -> None:
+        if self.progress_cb:
+            self.progress_cb(Progress(self.atlas.n_branches(), self.atlas.pending_count(), self.atlas.n_points(),
+                                      time.perf_counter() - self.t0, message))
+
+    def starting_family(self, pattern: str) -> StartingFamily:
+        """The model's starting family of ``pattern`` (the default one, bouncing
+        in place along ẏ, if the model declares none for it)."""
+        for fam in self.model.starting_families():
+            if fam.pattern == pattern:
+                return fam
+        return StartingFamily(pattern)
+
+    # -- the whole run ---------------------------------------------------------
+    def run(self) -> None:
+        for pattern in self.opt.patterns:
+            if not self.atlas.seeded(pattern):
+                seed_in_place(self, self.starting_family(pattern))
+        while True:
+            tasks = self.atlas.pending_tasks()
+            if not tasks:
+                break
+            if self.atlas.n_points() >= self.opt.max_points or self.atlas.n_branches() >= self.opt.max_branches:
+                self.report("budget reached")
+                break
+            run_task(self, tasks[0])
+        if not self.atlas.pending_tasks():
+            for stage in self.model.explore_stages():
+                stage(self)  # each stage decides itself whether it applies
+            self.atlas.set_status("complete")
+
+
+def explore(
+    path,
+    model: str,
+    params: Mapping[str, float] | None = None,
+    options: ExploreOptions | None = None,
+    *,
+    resume: bool = False,
+    progress: Callable[[Progress], None] | None = None,
+) -> Atlas:
+    """Explore the gait atlas of ``model`` into the SQLite file ``path``."""
+    m = get_model(model)
+    options = (options or ExploreOptions()).for_model(m)
+    spec = m.spec
+    p = spec.params_dict(spec.params(params))
+    if resume:
+        atlas = Atlas.open(path, writable=True)
+        meta = atlas.meta()
+        if meta.get("model") != spec.name:
+            atlas.close()
+            raise AtlasError(f"{path} is an atlas of model {meta.get('model')!r}, not {spec.name!r}")
+        if meta.get("params") != p:
+            atlas.close()
+            raise AtlasError(f"{path} was explored with parameters {meta.get('params')}, not {p}")
+        saved = meta.get("options") or {}
+        options = ExploreOptions(**{**saved, "patterns": tuple(saved.get("patterns") or options.patterns)})
+    else:
+        atlas = Atlas.create(path, spec.name, spec.version, p, options.as_dict())
+    ex = Explorer(atlas, m, p, options, progress)
+    ex.run()
+    return atlas

@@ -1,0 +1,100 @@
+"""Limits and numerics of an exploration: :class:`ExploreOptions` and the
+tolerances every stored point and bifurcation meets."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from gaitatlas.hybrid.model import ParameterError
+
+# a branch-point candidate is genuine when J - I has a 2-D null space: its
+# second-smallest singular value is at the finite-difference noise level
+BRANCH_POINT_SV = 1e-4
+# a period-doubling candidate is genuine when a multiplier is this close to −1
+PERIOD_DOUBLING_TOL = 1e-4
+# every stored point satisfies the full periodicity equations P(z) = z to this
+MAX_RESIDUAL = 1e-9
+# bifurcations are located and their multipliers computed with maps at
+# rtol = atol = 1e-12 and central differences of this relative step (the
+# integration error is smooth in the state, so it hardly reaches the
+# differences; a larger step straddles the kinks of nearby event changes:
+# 1e-5 gave 6e-6 instead of 2e-10 on the in-place branch points)
+ACCURATE_FD_STEP = 1e-6
+
+
+@dataclass(frozen=True)
+class ExploreOptions:
+    """Limits and numerics of an exploration (units: docs/models.md §0).
+
+    ``patterns``: the footfall patterns to grow the atlas from (None: the
+    model's ``explore_patterns``; :meth:`for_model` resolves and checks them).
+    ``energy_max`` and ``speed_max`` (|ẋ| at the section) bound every branch;
+    ``max_swing_oscillations`` ends a branch where the swing leg oscillates
+    more often per swing phase; ``max_points`` is the total point budget,
+    ``max_points_per_branch`` and ``max_branches`` the other budgets.
+    ``scheduled`` lets the model's extra stages with scheduled events run
+    (the biped's adds, with the single-stance pattern, the branches of
+    scheduled-touch-down gaits through every gait whose flight phase
+    vanishes: grounded running; :mod:`gaitatlas.models.biped.scheduled_stage`).
+    """
+
+    patterns: tuple[str, ...] | None = None
+    energy_max: float = 3.0
+    speed_max: float = 3.0
+    max_swing_oscillations: int = 3
+    max_points: int = 20000
+    max_points_per_branch: int = 250
+    max_branches: int = 150
+    scan_points: int = 300
+    in_place_points: int = 60
+    ds: float = 0.02
+    ds_max: float = 0.08
+    seed_amplitude: float = 0.01
+    duplicate_tol: float = 2e-3
+    fd_step: float = 1e-6
+    scheduled: bool = True
+
+    def __post_init__(self):
+        def bad(name, rng):
+            raise ParameterError(f"option {name}={getattr(self, name)!r} is outside its allowed range {rng}")
+
+        for name in ("energy_max", "speed_max", "ds", "ds_max", "seed_amplitude", "duplicate_tol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                bad(name, "(0, inf)")
+        for name in ("max_points", "max_points_per_branch", "max_branches", "scan_points",
+                     "in_place_points"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 1):
+                bad(name, "integers >= 1")
+        if self.max_swing_oscillations < 0:
+            bad("max_swing_oscillations", "integers >= 0")
+        if not isinstance(self.scheduled, bool):
+            bad("scheduled", "True or False")
+        if self.ds > self.ds_max:
+            raise ParameterError(f"option ds={self.ds} must not exceed ds_max={self.ds_max}")
+        if self.patterns is not None:
+            if isinstance(self.patterns, str) or not all(isinstance(p, str) for p in self.patterns):
+                bad("patterns", "a sequence of pattern names or None")
+            object.__setattr__(self, "patterns", tuple(self.patterns))
+
+    def for_model(self, model) -> "ExploreOptions":
+        """These options with the patterns of ``model`` (a
+        :class:`~gaitatlas.models.base.Model`) filled in and checked against
+        its gait layer (ParameterError for an unknown one)."""
+        layer = model.gait_layer()
+        known = tuple(layer.patterns) if layer is not None else ()
+        patterns = tuple(model.explore_patterns) if self.patterns is None else self.patterns
+        if not known:
+            raise ParameterError(f"model {model.name} has no footfall patterns to explore")
+        for p in patterns:
+            if p not in known:
+                raise ParameterError(f"unknown pattern {p!r}; known: {', '.join(known)}")
+        return replace(self, patterns=patterns)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["patterns"] = None if self.patterns is None else list(self.patterns)
+        return d

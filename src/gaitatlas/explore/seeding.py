@@ -1,0 +1,86 @@
+"""Seeding: a model's in-place family (:class:`~gaitatlas.models.base.StartingFamily`)
+becomes the first branch of its pattern, its multiplier crossings become
+bifurcations, and each branch point two tasks (both directions of the new
+branch)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+from gaitatlas.atlas import BifurcationRecord, BranchRecord
+from gaitatlas.gaits.scan import scan_in_place
+
+from .options import ACCURATE_FD_STEP
+
+
+def key_limit(family, energy_max: float, end: float) -> float | None:
+    """The family coordinate where the family reaches ``energy_max``, between
+    its start and its ``end``; None if it stays below (or declares no energy)."""
+    if family.at_energy is not None:
+        return family.at_energy(energy_max)
+    if family.energy is None:
+        return None
+
+    def excess(v):
+        return family.energy(v) - energy_max
+
+    if not excess(end) > 0:
+        return None
+    if excess(family.start) >= 0:
+        return family.start
+    return brentq(excess, family.start, end, xtol=1e-14, rtol=4 * np.finfo(float).eps)
+
+
+def seed_in_place(ex, family) -> None:
+    """Store the in-place branch of ``family`` up to the energy limit with its
+    crossings, and queue the branches of its branch points. ``ex``: the
+    :class:`~gaitatlas.explore.Explorer`."""
+    pattern, key, opt = family.pattern, family.key, ex.opt
+    ctx = ex.context(pattern)
+    pmap = ctx.pmap
+    scan = scan_in_place(ex.model_name, pattern, ex.params, points=opt.scan_points, yd_start=family.start,
+                         fd_step=opt.fd_step)
+    # the in-place branch, up to the energy limit
+    end = scan.end_yd0
+    side = np.sign(end - family.start)  # the direction of the family from its start
+    lo = end * (1 - 1e-4)
+    limit = key_limit(family, opt.energy_max, end)
+    if limit is not None:
+        lo = max(lo, limit) if side < 0 else min(lo, limit)
+    grid = np.linspace(family.start, lo, opt.in_place_points)
+    crossings = [c for c in scan.crossings if (c.yd0 - lo) * side <= 0]
+    grid = np.unique(np.concatenate([grid, [c.yd0 for c in crossings]]))
+    if side < 0:
+        grid = grid[::-1]
+    recs = []
+    for v in grid:
+        r = ex.record(ctx, pmap.vector({key: v}))
+        if r is not None:
+            recs.append(r)
+    stop = f"energy limit {opt.energy_max:g}" if limit is not None and lo == limit else scan.end_reason
+    with ex.atlas.transaction():
+        bid = ex.atlas.add_branch(
+            BranchRecord(pattern, f"{recs[0].gait_class if recs else 'in place'} ({pattern})", pmap.keys, stop),
+            recs)
+        ctx.branch_points[bid] = np.array([list(r.state.values()) for r in recs])
+        for c in crossings:
+            z = pmap.vector({key: c.yd0})
+            kind = "branch_point" if c.multiplier == 1 else "period_doubling"
+            v = np.array([c.eigenvector.get(k, 0.0) for k in pmap.keys])
+            e = pmap.energy(z)
+            J, _ = ex.accurate_map(pattern).jacobian(z, ACCURATE_FD_STEP)
+            sv = np.linalg.svd(J - np.eye(J.shape[0]) if kind == "branch_point"
+                               else J + np.eye(J.shape[0]), compute_uv=False)
+            mu = np.linalg.eigvals(J)
+            bif = ex.atlas.add_bifurcation(BifurcationRecord(
+                kind, pattern, pmap.as_dict(z), e, 0.0, [pmap.as_dict(v)],
+                [[float(x.real), float(x.imag)] for x in mu], bid, None,
+                float(sv[-2] if kind == "branch_point" else sv[-1])))
+            ex.atlas.connect(bif, bid, "on")
+            if kind == "branch_point":
+                for sign in (1.0, -1.0):
+                    tangent = sign * v / np.linalg.norm(v)
+                    seed = z + opt.seed_amplitude * tangent
+                    ex.atlas.add_task(pattern, bif, seed, tangent, note="forward" if sign > 0 else "backward")
+    ex.report(f"scanned {pattern}: {len(crossings)} crossings")
