@@ -15,11 +15,12 @@ from matplotlib.colors import to_rgba
 from typer.testing import CliRunner
 
 from gaitatlas.atlas import Atlas, AtlasError
-from gaitatlas.explore import ExploreOptions, explore
+from gaitatlas.continuation.explorer import ExploreOptions, explore
+from gaitatlas.models import get_model
 from gaitatlas.viz.atlas import (
-    BIFURCATION_STYLES, GAIT_CLASS_COLORS, STABLE_WIDTH, UNSTABLE_WIDTH, atlas_figure,
-    class_colors, compression_isolines, in_place_compression, in_place_yd, load_atlas,
-    parse_view, point_compression, segment_styles,
+    BIFURCATION_STYLES, EXTRA_COLORS, GAIT_CLASS_COLORS, STABLE_WIDTH, UNSTABLE_WIDTH,
+    atlas_figure, class_color, class_colors, compression_isolines, in_place_compression,
+    in_place_yd, load_atlas, parse_view, point_compression, segment_styles,
 )
 
 HOP = "asymmetric-double-stance"
@@ -72,7 +73,7 @@ def test_one_line_per_branch_coloured_by_class_thick_where_stable(data, view):
     fig = atlas_figure(data, view)
     lines = _by_gid(fig, "branch_")
     assert sorted(lines) == sorted(f"branch_{b['id']}" for b in data.branches)
-    colors = class_colors(data.gait_classes)
+    colors = class_colors(data.gait_classes, data.model)
     for b in data.branches:
         coll = lines[f"branch_{b['id']}"]
         styles = segment_styles(b["points"])
@@ -148,18 +149,25 @@ def test_palette_is_fixed_and_covers_the_classifier():
 
     from gaitatlas.models.biped import classes as classify
 
-    src = inspect.getsource(classify.classify)
+    src = inspect.getsource(classify.classify) + inspect.getsource(classify.walking_class)
     import re
 
     names = set(re.findall(r'"([a-z0-9][a-z0-9 ()\-]+)"', src)) - {
         "symmetric-single-stance", "asymmetric-double-stance", "symmetric-double-stance",
-        "symmetric-single-double-stance"}
-    assert names and names <= set(GAIT_CLASS_COLORS), names - set(GAIT_CLASS_COLORS)
-    biped = [GAIT_CLASS_COLORS[n] for n in names]
+        "symmetric-single-double-stance", "unclassified"}
+    declared = get_model("biped").gait_classes
+    # the model declares a colour for exactly the classes its classifier names
+    assert names and names == set(declared), names ^ set(declared)
+    biped = [declared[n] for n in names]
     assert len(set(biped)) == len(biped), "two biped classes share a colour"
     # unknown classes get stable colours independent of order
-    assert class_colors(["zz", "aa", "running"]) == class_colors(["running", "aa", "zz"])
-    assert class_colors(["running"])["running"] == GAIT_CLASS_COLORS["running"]
+    assert class_colors(["zz", "aa", "running"], "biped") == class_colors(["running", "aa", "zz"], "biped")
+    assert class_colors(["running"], "biped")["running"] == declared["running"]
+    assert class_color("running", "biped") == declared["running"]
+    # generic code keeps only the generic classes; without the model a class is unknown
+    assert set(GAIT_CLASS_COLORS) == {"unclassified"}
+    assert class_colors(["running"])["running"] == EXTRA_COLORS[0]
+    assert class_colors(["unclassified"], "quadruped_aoa") == {"unclassified": GAIT_CLASS_COLORS["unclassified"]}
 
 
 def test_in_place_compression_closed_form_against_trajectories(data):
@@ -188,7 +196,9 @@ def test_in_place_compression_closed_form_against_trajectories(data):
 
 
 def test_views_parse_and_reject(data):
-    assert parse_view("3d", data) == ("yd", "xd", "alpha_r")
+    assert parse_view("3d", data) == get_model("biped").default_view_3d == ("yd", "xd", "alpha_r")
+    with pytest.raises(ValueError, match="atlas"):
+        parse_view("3d")
     assert parse_view("speed-energy", data) == ("speed", "energy")
     assert parse_view("alpha_l-alpha_r-energy", data) == ("alpha_l", "alpha_r", "energy")
     for bad in ("speed", "a-b-c-d", "xd-xd", "xd-nothing", "-yd"):
@@ -196,6 +206,11 @@ def test_views_parse_and_reject(data):
             parse_view(bad, data)
     fig = atlas_figure(data, "energy-max_compression")
     assert len(_by_gid(fig, "branch_")) == len(data.branches)
+    # axis labels: the model's own keys from its declaration, the generic ones from viz
+    fig = atlas_figure(data, "alpha_r-energy", compression=False)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == get_model("biped").key_labels["alpha_r"] == r"$\alpha_r$"
+    assert ax.get_ylabel() == "energy E [M g l0]"
 
 
 def test_bad_files(tmp_path):

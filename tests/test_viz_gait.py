@@ -122,7 +122,7 @@ def test_footfall_bars_are_the_event_logs_stance_intervals(data, name):
         assert len(drawn) == len(logged)
         np.testing.assert_allclose(np.array(drawn), np.array(logged), atol=1e-9)
         # and the stance bars carry the leg's colour; the duty factor is their length
-        assert all(to_rgba(r.get_facecolor()) == to_rgba(leg_colors(d.legs)[leg]) for r in bars)
+        assert all(to_rgba(r.get_facecolor()) == to_rgba(leg_colors(d.legs, d.spec.name)[leg]) for r in bars)
         assert sum(b - a for a, b in drawn) == pytest.approx(d.metrics.duty_factors[leg], abs=1e-9)
 
 
@@ -198,7 +198,7 @@ def test_keyframes_strip_has_n_frames_with_stance_feet_filled(data, name, n):
     assert np.all(np.diff(com_x) > 0.3), "frames must run left to right without overlap"
     times = keyframe_times(d, n)
     np.testing.assert_allclose(times, t0 + np.arange(n) * T / n)
-    colors = leg_colors(d.legs)
+    colors = leg_colors(d.legs, d.spec.name)
     y, _ = d.sample(times)
     checked = 0
     for k, t in enumerate(times):
@@ -237,7 +237,7 @@ def test_quadruped_keyframes_hang_legs_from_hip_and_shoulder(data):
     fig = keyframes_figure(d, n)
     (ax,) = fig.axes
     times = keyframe_times(d, n)
-    colors = leg_colors(d.legs)
+    colors = leg_colors(d.legs, d.spec.name)
     p = dict(zip(d.spec.parameter_names, d.p))
     alpha = {leg: p[f"alpha_{leg}"] for leg in d.legs}
     for k, t in enumerate(times):
@@ -356,7 +356,7 @@ def test_models_supply_skeletons(tmp_path):
         skeleton_for(spec)
 
     @register_skeleton("bouncing_ball")
-    def two_leg_trunk(y, z, spec, p):
+    def two_leg_trunk(y, z, p):
         n = len(y)
         com = np.column_stack([np.zeros(n), np.ones(n)])
         hip, sh = com - [0.5, 0.0], com + [0.5, 0.0]
@@ -367,7 +367,8 @@ def test_models_supply_skeletons(tmp_path):
                     rest_length={"H": 1.0, "F": 1.0})
 
     try:
-        pose = skeleton_for(spec)(np.zeros((1, 2)), np.zeros((1, 1)), spec, None)
+        assert skeleton_for("bouncing_ball") is skeleton_for(spec) is two_leg_trunk
+        pose = skeleton_for(spec)(np.zeros((1, 2)), np.zeros((1, 1)), None)
         ax = new_figure().add_subplot()
         arts = PoseArtists(ax, pose, 0, tag="_0")
         (trunk,) = by_gid(ax, "trunk_0")
@@ -378,6 +379,34 @@ def test_models_supply_skeletons(tmp_path):
         assert to_rgba(fh.get_markerfacecolor()) == to_rgba(arts.colors["H"])
     finally:
         SKELETONS.pop("bouncing_ball")
+
+
+def test_leg_colours_come_from_the_model_declaration():
+    from gaitatlas.models import get_model
+
+    declared = get_model("biped").leg_colors
+    assert leg_colors(("r", "l"), "biped") == {"r": declared["r"], "l": declared["l"]}
+    # without a model (or for legs it does not declare): the palette in leg order
+    assert leg_colors(("r", "l")) == {"r": declared["l"], "l": declared["r"]}
+    assert leg_colors(("l", "X"), "biped")["X"] == leg_colors(("l", "X"))["X"]
+
+
+def test_skeletons_come_from_the_model_declarations():
+    from gaitatlas.models import get_model
+
+    for name in ("biped", "biped_slip", "quadruped_aoa", "quadruped_headed"):
+        m = get_model(name)
+        assert m.has_skeleton() and skeleton_for(name) == m.skeleton
+    assert not get_model("bouncing_ball").has_skeleton()
+    # the headed quadruped draws the headless one's body plus its head and neck
+    m = get_model("quadruped_headed")
+    spec = m.spec
+    y = np.zeros((1, len(spec.state_names)))
+    y[0, spec.state_names.index("y")] = 1.0
+    z = np.ones((1, len(spec.discrete_names)))
+    pose = skeleton_for(m)(y, z, spec.params(None))
+    assert set(pose.segments) == {"head"} and not any(pose.stance[leg][0] for leg in pose.legs)
+    np.testing.assert_allclose(pose.segments["head"][0, 0], pose.trunk[0, 1])
 
 
 def test_gait_data_needs_a_model_it_can_tell(gaits):

@@ -1,13 +1,18 @@
 """``gaitatlas demo``: the main job on the local defaults.
 
-Explores the biped gait atlas, writes the interactive report and a few
-figures, and prints where they are:
+Explores the gait atlas of the default model
+(:func:`gaitatlas.models.default_model`), writes the interactive report and a
+few figures, and prints where they are:
 
-- ``OUT/atlas.sqlite``   the atlas (default exploration, MODELS.md §2)
+- ``OUT/atlas.sqlite``   the atlas (the model's default exploration)
 - ``OUT/atlas.html``     the interactive atlas page (opens from disk)
-- ``OUT/figures/*.png``  the bifurcation diagram and, for one running,
-  hopping, skipping, galloping, double- and triple-humped walking gait of
-  the atlas and the SLIP walk, the footfall/GRF figure and a key-frame strip
+- ``OUT/figures/*.png``  the bifurcation diagrams (``atlas-3d.png`` and one
+  per view of ``Model.atlas_views``) and, for each gait of
+  ``Model.demo_gaits`` found on the atlas and each gait of another model in
+  ``Model.demo_extras``, the footfall/GRF figure ``NAME-footfall.png`` and a
+  key-frame strip ``NAME-frames.png``. For the biped (docs/models.md §2):
+  one running, hopping, skipping, galloping, double- and triple-humped
+  walking gait and the SLIP walk of ``biped_slip``.
 """
 
 from __future__ import annotations
@@ -19,19 +24,6 @@ from pathlib import Path
 import typer
 
 from ._common import CliError, run
-
-# (figure name, gait class on the atlas, preferred pattern)
-ATLAS_GAITS = (
-    ("running", "running", "symmetric-single-stance"),
-    ("hopping", "hopping", "asymmetric-double-stance"),
-    ("skipping", "skipping", "symmetric-double-stance"),
-    ("galloping", "bipedal galloping (leaping)", "asymmetric-double-stance"),
-    ("walking", "double-humped walking", "symmetric-single-double-stance"),
-    ("walking-triple", "triple-humped walking", "symmetric-single-double-stance"),
-)
-
-
-
 
 def register(app: typer.Typer) -> None:
     app.command()(demo)
@@ -56,13 +48,13 @@ def demo(
     out: Path = typer.Option(Path("out"), "--out", "-o", help="output folder"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
 ):
-    """Explore the biped atlas with defaults; write the atlas, its report page and figures."""
+    """Explore the default model's atlas; write the atlas, its report page and figures."""
 
     def go():
-        from gaitatlas.continuation.explorer import ExploreOptions, explore
+        from gaitatlas.explore import ExploreOptions, explore
         from gaitatlas.gaits import PoincareMap, find_gait
         from gaitatlas.gaits.gait import Gait
-        from gaitatlas.models.biped_slip.named import NAMED_GAITS as SLIP_GAITS
+        from gaitatlas.models import default_model, get_model
         from gaitatlas.viz import footfall_figure, keyframes_figure, save_figure
         from gaitatlas.viz.atlas import atlas_figure
 
@@ -71,6 +63,7 @@ def demo(
         figs = out / "figures"
         figs.mkdir(parents=True, exist_ok=True)
         t0 = time.perf_counter()
+        model = get_model(default_model())
 
         # 1. the atlas, written beside and renamed into place
         final = out / "atlas.sqlite"
@@ -84,7 +77,7 @@ def demo(
                 typer.echo(f"  [{p.elapsed:5.1f} s] branches {p.branches_done}, queued {p.queued}, "
                            f"points {p.points}", err=True)
 
-        atlas = explore(tmp, "biped", options=ExploreOptions(), progress=progress)
+        atlas = explore(tmp, model.name, options=ExploreOptions(), progress=progress)
         s = atlas.summary()
         atlas.checkpoint()
         atlas.close()
@@ -107,33 +100,36 @@ def demo(
 
         # 3. figures
         written = []
-        for view, name in (("3d", "atlas-3d.png"), ("speed-energy", "atlas-speed-energy.png")):
+        for view in ("3d", *model.atlas_views):
+            name = f"atlas-{view}.png"
             save_figure(atlas_figure(final, view=view), figs / name)
             written.append(figs / name)
         from gaitatlas.atlas import Atlas
 
         with Atlas.open(final) as a:
             params = a.meta()["params"]
-            for fname, cls, pattern in ATLAS_GAITS:
-                picked = _pick_point(a, cls, pattern)
+            for dg in model.demo_gaits:
+                picked = _pick_point(a, dg.gait_class, dg.pattern)
                 if picked is None:
-                    typer.echo(f"  (no {cls} branch in this atlas)", err=True)
+                    typer.echo(f"  (no {dg.gait_class} branch in this atlas)", err=True)
                     continue
                 _, point = picked
-                pmap = PoincareMap("biped", pattern, params)
-                g = Gait("biped", params, pattern, pmap.vector(point["state"]))
+                pmap = PoincareMap(model.name, dg.pattern, params)
+                g = Gait(model.name, params, dg.pattern, pmap.vector(point["state"]))
                 for kind, fn in (("footfall", footfall_figure), ("frames", keyframes_figure)):
-                    path = figs / f"{fname}-{kind}.png"
+                    path = figs / f"{dg.figure}-{kind}.png"
                     save_figure(fn(g), path)
                     written.append(path)
-        # the classic SLIP walk for comparison with the swing-leg biped's walks
-        slip_walk = SLIP_GAITS["walk"]
-        walks = [("walking-slip", find_gait("biped_slip", slip_walk.pattern, slip_walk.state,
-                                            fix="xd", params=slip_walk.params))]
-        for fname, walk in walks:
+        # gaits of other models, for comparison (the default biped: the classic SLIP walk)
+        extras = []
+        for ex in model.demo_extras:
+            ng = get_model(ex.model).named_gaits()[ex.gait]
+            extras.append((ex.figure, find_gait(ex.model, ng.pattern, ng.state, fix=ex.fix,
+                                                params=ng.params)))
+        for fname, gait in extras:
             for kind, fn in (("footfall", footfall_figure), ("frames", keyframes_figure)):
                 path = figs / f"{fname}-{kind}.png"
-                save_figure(fn(walk), path)
+                save_figure(fn(gait), path)
                 written.append(path)
         typer.echo(f"figures: {figs}/ ({len(written)} files)")
         for p in written:

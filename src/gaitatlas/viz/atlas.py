@@ -3,7 +3,8 @@
 :func:`atlas_figure` draws a stored atlas (:mod:`gaitatlas.atlas.store`) as
 the literature draws the passive biped's gaits: every branch (a one-parameter
 family of periodic gaits) as a curve through its section states, coloured by
-gait class (:data:`GAIT_CLASS_COLORS`, a fixed palette), thick where the gait
+gait class (fixed colours the model declares, ``Model.gait_classes``; see
+:func:`class_colors`), thick where the gait
 is stable and thin where it is unstable (the stored ``stable`` flag of each
 point), bifurcation points as markers whose shape says the kind and whose
 label is the bifurcation's id, and, optionally, grey isolines of maximal leg
@@ -11,8 +12,9 @@ compression.
 
 Views (``view=``):
 
-- ``"3d"``: a 3-D projection of the section states (ẏ, ẋ, α_r) — the keys
-  ``yd``, ``xd``, ``alpha_r`` (for a model without them: the first three
+- ``"3d"``: a 3-D projection of the section states along the three keys the
+  model declares (``Model.default_view_3d``; the biped's: ẏ, ẋ, α_r — keys
+  ``yd``, ``xd``, ``alpha_r``; for a model without them: the first three
   section keys);
 - ``"KEY1-KEY2"``: a 2-D view, KEY1 horizontal, KEY2 vertical, e.g.
   ``"speed-energy"`` or ``"xd-yd"``; ``"KEY1-KEY2-KEY3"`` a 3-D one. A key is a
@@ -43,7 +45,8 @@ box) and of constant energy (views with an ``energy`` axis), solid grey for
 one leg, dotted grey for two; exact for the in-place gaits, a guide (the
 compression that bouncing with that vertical velocity or energy would
 reach) elsewhere. A view with neither axis draws none. Models without a
-``k_leg`` parameter draw none.
+``k_leg`` parameter draw none. Axis labels of a model's own section keys
+come from its declaration (``Model.key_labels``).
 """
 
 from __future__ import annotations
@@ -65,31 +68,11 @@ __all__ = [
     "point_value", "segment_styles", "trajectory_compression",
 ]
 
-#: Fixed colour of every gait class the classifiers name (biped, MODELS.md §2
-#: and gaitatlas.gaits.classify; quadrupeds). Unknown classes get colours from
-#: :data:`EXTRA_COLORS` in sorted order (:func:`class_colors`).
+#: Colours of the gait classes every model may name. A model's own classes
+#: take their fixed colours from its declaration (``Model.gait_classes``);
+#: classes neither declares get colours from :data:`EXTRA_COLORS` in sorted
+#: order (:func:`class_colors`).
 GAIT_CLASS_COLORS: dict[str, str] = {
-    "running in place": "#ff9896",
-    "running": "#d62728",
-    "grounded running": "#8c1a1b",
-    "hopping in place": "#9edae5",
-    "hopping": "#1f77b4",
-    "galloping in place": "#c5b0d5",
-    "bipedal galloping (leaping)": "#9467bd",
-    "skipping in place": "#98df8a",
-    "skipping": "#2ca02c",
-    "4-beat hopping": "#ff7f0e",
-    "level walking": "#e377c2",
-    "double-humped walking": "#8c564b",
-    "triple-humped walking": "#bcbd22",
-    "walk": "#8c564b",
-    "trot": "#17becf",
-    "pace": "#bcbd22",
-    "tölt": "#e377c2",
-    "bound": "#7f7f7f",
-    "half-bound": "#aec7e8",
-    "gallop": "#9467bd",
-    "pronk": "#ffbb78",
     "unclassified": "#7f7f7f",
 }
 EXTRA_COLORS = ("#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd",
@@ -112,15 +95,33 @@ COMPRESSION_GREY = "0.62"
 #: scalar values stored with every point (beside the section state)
 POINT_KEYS = ("energy", "speed", "stride_time", "stride_length")
 COMPUTED_KEYS = ("max_compression",)
-DEFAULT_3D = ("yd", "xd", "alpha_r")
 
+#: axis labels of the keys every model has; a model labels its own section
+#: keys in its declaration (``Model.key_labels``)
 LABELS = {
-    "xd": r"$\dot x$", "yd": r"$\dot y$", "alpha_l": r"$\alpha_l$", "alpha_r": r"$\alpha_r$",
-    "alphad_l": r"$\dot\alpha_l$", "alphad_r": r"$\dot\alpha_r$", "energy": "energy E [M g l0]",
+    "xd": r"$\dot x$", "yd": r"$\dot y$", "energy": "energy E [M g l0]",
     "speed": "speed [√(g l0)]", "stride_time": "stride time T [√(l0/g)]",
     "stride_length": "stride length [l0]", "max_compression": "max. leg compression [l0]",
-    "y": "y", "phi": r"$\varphi$", "phid": r"$\dot\varphi$",
+    "y": "y",
 }
+
+
+def _declaration(model):
+    """The registered declaration of ``model`` (a name), or None for a model
+    this installation does not know (its atlas still draws, with the generic
+    colours and labels)."""
+    from gaitatlas.hybrid.model import ParameterError
+    from gaitatlas.models import get_model
+
+    try:
+        return get_model(model)
+    except ParameterError:
+        return None
+
+
+def _palette(model) -> Mapping[str, str]:
+    m = None if model is None else _declaration(model)
+    return {**GAIT_CLASS_COLORS, **(m.gait_classes if m is not None else {})}
 
 
 # --- the atlas as plain data -----------------------------------------------
@@ -209,7 +210,8 @@ def _read(atlas: Atlas) -> AtlasData:
             b["n_points"] = b["points"]
             b["points"] = atlas.points(b["id"])
         bifs = atlas.bifurcations()
-        where = atlas.bifurcation_places()
+        where = {r[0]: (r[1], r[2]) for r in atlas.conn.execute(
+            "SELECT id, branch_id, point_idx FROM bifurcations")}
     except sqlite3.DatabaseError as exc:
         raise AtlasError(f"{atlas.path} is not a readable gaitatlas atlas ({exc})") from None
     by_id = {b["id"]: b for b in branches}
@@ -235,20 +237,23 @@ def _nearest_index(points: Sequence[Mapping], state: Mapping[str, float]) -> int
 
 # --- values, colours, styles --------------------------------------------------
 
-def class_colors(classes: Iterable[str]) -> dict[str, str]:
-    """Colours for ``classes``: the fixed palette, then :data:`EXTRA_COLORS`
-    for unknown names in sorted order (so one atlas always gets the same)."""
+def class_colors(classes: Iterable[str], model=None) -> dict[str, str]:
+    """Colours for ``classes``: the fixed colours ``model`` (a name or a
+    declaration) declares and :data:`GAIT_CLASS_COLORS`, then
+    :data:`EXTRA_COLORS` for unknown names in sorted order (so one atlas
+    always gets the same)."""
+    palette = _palette(model)
     classes = list(dict.fromkeys(classes))
-    out = {c: GAIT_CLASS_COLORS[c] for c in classes if c in GAIT_CLASS_COLORS}
-    unknown = sorted(c for c in classes if c not in GAIT_CLASS_COLORS)
+    out = {c: palette[c] for c in classes if c in palette}
+    unknown = sorted(c for c in classes if c not in palette)
     for i, c in enumerate(unknown):
         out[c] = EXTRA_COLORS[i % len(EXTRA_COLORS)]
     return out
 
 
-def class_color(name: str) -> str:
-    """The colour of one gait class (unknown: the first extra colour)."""
-    return GAIT_CLASS_COLORS.get(name, EXTRA_COLORS[0])
+def class_color(name: str, model=None) -> str:
+    """The colour of one gait class of ``model`` (unknown: the first extra colour)."""
+    return _palette(model).get(name, EXTRA_COLORS[0])
 
 
 def point_value(data: AtlasData, branch: Mapping, point: Mapping, key: str) -> float:
@@ -284,17 +289,21 @@ def _bifurcation_value(data: AtlasData, bif: Mapping, key: str) -> float:
 
 
 def parse_view(view: str, data: AtlasData | None = None) -> tuple[str, ...]:
-    """The axis keys of a view: ``"3d"`` → (yd, xd, alpha_r) (or the first
-    three state keys of a model without them), ``"speed-energy"`` →
+    """The axis keys of a view: ``"3d"`` → the model's default 3-D view
+    (``Model.default_view_3d``; the first three state keys of a model
+    without one or of an atlas without its keys), ``"speed-energy"`` →
     (speed, energy), ``"a-b-c"`` → a 3-D view. Raises ValueError for an
-    unknown key (when ``data`` is given) or a malformed view."""
+    unknown key (when ``data`` is given), a malformed view or ``"3d"``
+    without ``data``."""
     v = view.strip()
     if v.lower() == "3d":
         if data is None:
-            return DEFAULT_3D
+            raise ValueError("the 3d view depends on the atlas' model; pass the atlas")
         sk = data.state_keys
-        if all(k in sk for k in DEFAULT_3D):
-            return DEFAULT_3D
+        m = _declaration(data.model)
+        default = tuple(m.default_view_3d) if m is not None else ()
+        if default and all(k in sk for k in default):
+            return default
         if len(sk) < 3:
             raise ValueError(f"the atlas has fewer than three state keys ({', '.join(sk)}); "
                              "choose a 2-D view")
@@ -343,7 +352,7 @@ def _half_segments(xyz: np.ndarray) -> np.ndarray:
 def in_place_compression(yd0, k_leg: float, legs: int = 1):
     """Maximal compression δ of bouncing in place with ``legs`` legs of
     stiffness ``k_leg`` from touch-down at y = 1 with velocity ``yd0``:
-    ½ ẏ0² = ½ n k δ² − δ (units MODELS.md §0)."""
+    ½ ẏ0² = ½ n k δ² − δ (units docs/models.md §0)."""
     nk = legs * k_leg
     return (1.0 + np.sqrt(1.0 + nk * np.square(yd0))) / nk
 
@@ -400,12 +409,12 @@ def point_gait(data: AtlasData, branch: Mapping, point: Mapping, pmaps: dict | N
     model, parameters, pattern and section state). ``pmaps`` caches one
     Poincaré map per pattern."""
     from gaitatlas.gaits import Gait, PoincareMap
+    from gaitatlas.models import get_model
 
     pat = branch["pattern"]
-    from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledGait
-
-    if pat == SCHEDULED_PATTERN:
-        return ScheduledGait(data.params, point["state"])
+    own = get_model(data.model).point_gait(pat, point["state"], data.params)
+    if own is not None:
+        return own
     pmaps = {} if pmaps is None else pmaps
     if pat not in pmaps:
         pmaps[pat] = PoincareMap(data.model, pat, data.params)
@@ -460,8 +469,10 @@ def trajectory_compression(gd) -> float:
 
 # --- the figure -------------------------------------------------------------------
 
-def _label(key: str) -> str:
-    return LABELS.get(key, key)
+def _label(key: str, model=None) -> str:
+    m = None if model is None else _declaration(model)
+    own = m.key_labels if m is not None else {}
+    return own.get(key, LABELS.get(key, key))
 
 
 def _selected(data: AtlasData, patterns, classes, branches) -> list[dict]:
@@ -507,7 +518,7 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True,
     classes = None if classes is None else set(classes)
     branches = None if branches is None else set(branches)
     drawn = _selected(data, patterns, classes, branches)
-    colors = class_colors(data.gait_classes)
+    colors = class_colors(data.gait_classes, data.model)
 
     fig = new_figure(figsize or ((9.4, 6.6) if three else (9.2, 5.8)), dpi)
     if three:
@@ -624,16 +635,16 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True,
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_zlim(lo[2], hi[2])
-        ax.set_xlabel(_label(keys[0]))
-        ax.set_ylabel(_label(keys[1]))
-        ax.set_zlabel(_label(keys[2]))
+        ax.set_xlabel(_label(keys[0], data.model))
+        ax.set_ylabel(_label(keys[1], data.model))
+        ax.set_zlabel(_label(keys[2], data.model))
         for a in (ax.xaxis, ax.yaxis, ax.zaxis):
             a.pane.set_alpha(0.15)
     else:
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
-        ax.set_xlabel(_label(keys[0]))
-        ax.set_ylabel(_label(keys[1]))
+        ax.set_xlabel(_label(keys[0], data.model))
+        ax.set_ylabel(_label(keys[1], data.model))
         ax.grid(True, color="0.92", lw=0.6, zorder=0)
 
     if legend:

@@ -64,7 +64,7 @@ class GaitData:
             y, z = self.trajectory.y, self.trajectory.z
         else:
             y, z = self.sample(times)
-        return skeleton_for(self.spec)(y, z, self.spec, self.p)
+        return skeleton_for(self.spec)(y, z, self.p)
 
     def stance_intervals(self, leg: str) -> list[tuple[float, float]]:
         """Stance intervals [touch-down, lift-off] of ``leg`` from the event

@@ -21,12 +21,8 @@ from matplotlib.figure import Figure
 
 from .skeleton import Pose, spring_path
 
-LEG_COLORS = {
-    "l": "#1f77b4", "r": "#d62728",
-    "LH": "#1f77b4", "RH": "#d62728", "LF": "#2ca02c", "RF": "#ff7f0e",
-    "H": "#9467bd", "F": "#8c564b",
-}
-_PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b")
+#: colours of legs a model declares none for, by the leg's place in the model's leg order
+LEG_PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b")
 LEG_STYLES = ("-", "--", "-.", (0, (5, 1, 1, 1)))
 TRUNK_COLOR = "#333333"
 SWING_LIGHTEN = 0.45   # swing legs: the leg colour mixed with this much white
@@ -41,8 +37,16 @@ def lighten(color, amount: float = SWING_LIGHTEN):
     return tuple(c + (1.0 - c) * amount)
 
 
-def leg_colors(legs) -> dict[str, str]:
-    return {leg: LEG_COLORS.get(leg, _PALETTE[i % len(_PALETTE)]) for i, leg in enumerate(legs)}
+def leg_colors(legs, model=None) -> dict[str, str]:
+    """The colour of each of ``legs``: the one ``model`` (a name or a
+    declaration) declares in ``leg_colors``, else :data:`LEG_PALETTE` by the
+    leg's place in ``legs``."""
+    declared = {}
+    if model is not None:
+        from gaitatlas.models import get_model
+
+        declared = get_model(model).leg_colors
+    return {leg: declared.get(leg, LEG_PALETTE[i % len(LEG_PALETTE)]) for i, leg in enumerate(legs)}
 
 
 def new_figure(figsize=(6.4, 4.0), dpi: float = 100) -> Figure:

@@ -59,7 +59,7 @@ def footfall_figure(source, *, model=None, params=None, legs=None, total: bool =
     (gid ``grf_<leg>``, and their sum ``grf_total``) on normalised stride time."""
     data = gait_data(source, model=model, params=params)
     legs = tuple(legs) if legs else data.legs
-    colors = leg_colors(data.legs)
+    colors = leg_colors(data.legs, data.spec.name)
     T, t0 = data.stride_time, data.t0
     fig = new_figure(figsize, dpi)
     gs = fig.add_gridspec(2, 1, height_ratios=[0.25 + 0.22 * len(legs), 2.2], hspace=0.08,
@@ -166,7 +166,7 @@ def keyframes_figure(source, n_frames: int = 8, *, strides: int = 1, spacing: fl
     fig = new_figure(figsize, dpi)
     ax = fig.add_axes([0.01, 0.01, 0.98, 0.86 if title != "" else 0.98])
     draw_ground(ax, x0, x1)
-    colors = leg_colors(pose.legs)
+    colors = leg_colors(pose.legs, data.spec.name)
     for k in range(n_frames):
         PoseArtists(ax, pose, k, dx=dxs[k], tag=f"_{k}", colors=colors)
         if show_time:
@@ -219,7 +219,7 @@ def leg_angle_figure(source, *, strides: int = 1, model=None, params=None, legs=
     data = gait_data(source, model=model, params=params, strides=strides)
     _check_strides(data, strides)
     legs = tuple(legs) if legs else data.legs
-    colors = leg_colors(data.legs)
+    colors = leg_colors(data.legs, data.spec.name)
     tr = data.trajectory
     sel = tr.t <= data.t0 + strides * data.stride_time * (1 + 1e-12)
     t = tr.t[sel]
@@ -301,7 +301,7 @@ def gait_animation(source, n_frames: int = 60, *, strides: int = 3, fps: float =
     ax.set_ylim(ybot, ytop)
     cx = pose.com[:, 0]
     draw_ground(ax, float(cx.min()) - view_width, float(cx.max()) + view_width)
-    arts = PoseArtists(ax, pose, 0, colors=leg_colors(pose.legs))
+    arts = PoseArtists(ax, pose, 0, colors=leg_colors(pose.legs, data.spec.name))
     label = ax.text(0.02, 0.95, "", transform=ax.transAxes, ha="left", va="top",
                     fontsize="small", color="0.25")
     name = data.label or data.spec.name

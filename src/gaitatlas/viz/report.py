@@ -146,7 +146,7 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
     data = load_atlas(source)
     if not data.branches:
         raise AtlasError(f"{data.path}: the atlas has no branches")
-    classes = class_colors(data.gait_classes)
+    classes = class_colors(data.gait_classes, data.model)
     patterns = list(dict.fromkeys(b["pattern"] for b in data.branches))
     sk = data.state_keys
     keys3d = list(parse_view("3d", data)) if len(sk) >= 3 else sk[:2]
@@ -211,7 +211,11 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
             "sv": f.get("singular_value"),
             "mult": _r(f["multipliers"], 6),
         })
-    leg_colors = _leg_colors(legs_all or ["l", "r"])
+    from gaitatlas.models import get_model
+
+    model = get_model(data.model)
+    legs_all = legs_all or list(model.legs)   # no stride regenerated: the declared legs
+    leg_colors = _leg_colors(legs_all, model)
     return {
         "version": 1,
         "meta": {
@@ -224,7 +228,7 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
         "keys3d": keys3d, "stateKeys": sk, "pointKeys": list(POINT_KEYS) + ["max_compression"],
         "classes": [{"name": c, "color": col} for c, col in classes.items()],
         "patterns": patterns,
-        "legs": legs_all or ["l", "r"], "legColors": leg_colors,
+        "legs": legs_all, "legColors": leg_colors,
         "bifStyles": {k: {"symbol2d": PLOTLY_SYMBOLS_2D.get(k, "diamond-open"),
                           "symbol3d": PLOTLY_SYMBOLS_3D.get(k, "diamond-open"),
                           "short": v[1], "name": v[2]}
@@ -234,10 +238,10 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
     }
 
 
-def _leg_colors(legs) -> dict[str, str]:
+def _leg_colors(legs, model) -> dict[str, str]:
     from .draw import leg_colors
 
-    return leg_colors(legs)
+    return leg_colors(legs, model)
 
 
 def _asset(name: str) -> str:

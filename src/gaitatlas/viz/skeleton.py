@@ -1,39 +1,44 @@
 """Drawing geometry of a model ("skeleton"): trunk, leg joints and feet over time.
 
-A skeleton function turns sampled states into a :class:`Pose`::
+A model draws itself through its declaration's hook
+(:meth:`gaitatlas.models.base.Model.skeleton`), which turns sampled states
+into a :class:`Pose`::
 
-    skeleton(y, z, spec, p) -> Pose
+    skeleton(y, z, p) -> Pose
 
-with ``y`` (n, n_state) continuous states, ``z`` (n, n_disc) discrete states,
-``spec`` the model's :class:`~gaitatlas.hybrid.model.ModelSpec` and ``p`` its
-parameter vector. Everything is in model units (l0, MODELS.md §0) and world
-coordinates (x forward, y up, ground y = 0).
-
-A model supplies its skeleton either by registering it here::
+with ``y`` (n, n_state) continuous states, ``z`` (n, n_disc) discrete states
+and ``p`` the model's parameter vector. Everything is in model units (l0,
+docs/models.md §0) and world coordinates (x forward, y up, ground y = 0).
+:func:`skeleton_for` returns that function for a model; a user can draw a
+registered model differently without touching it::
 
     from gaitatlas.viz.skeleton import register_skeleton
 
     @register_skeleton("my_model")
-    def my_skeleton(y, z, spec, p): ...
+    def my_skeleton(y, z, p): ...
 
-or by defining a plain-numpy function ``skeleton(y, z, spec, p)`` in its model
-module. :func:`skeleton_for` looks in the registry first, then the module,
-then the built-in skeletons below (``biped``, ``biped_slip``,
-``quadruped_aoa``, ``quadruped_headed``), so a model's own function wins over
-a built-in one.
+The rest of this module is a small toolkit for writing skeletons:
+:func:`columns` (state columns by name), :func:`parameter`, :func:`legs_of`,
+:func:`stance_masks` (legs in stance: discrete state ``phase_<leg>`` equal to
+:data:`STANCE`), :func:`feet_at` (stance feet on the ground, swing feet at
+rest length along the leg angle) and :func:`spring_path` (the drawn spring).
 """
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from gaitatlas.hybrid.model import ModelSpec, ParameterError
 
-STANCE = 2.0  # phase code of a leg in stance (biped and quadruped models)
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from gaitatlas.models.base import Model
+
+#: the value of a leg's discrete state ``phase_<leg>`` while it is in stance
+#: (the convention the drawing and the footfall diagrams rely on)
+STANCE = 2.0
 
 
 @dataclass
@@ -74,21 +79,13 @@ class Pose:
         return np.hypot(*(self.feet[leg] - self.joints[leg]).T)
 
 
-SkeletonFn = Callable[[np.ndarray, np.ndarray, ModelSpec, np.ndarray], Pose]
-SKELETONS: dict[str, SkeletonFn] = {}   # registered by users and models
-BUILTIN: dict[str, SkeletonFn] = {}     # the defaults of this module
-
-
-def _builtin(model: str):
-    def deco(fn: SkeletonFn) -> SkeletonFn:
-        BUILTIN[model] = fn
-        return fn
-
-    return deco
+SkeletonFn = Callable[[np.ndarray, np.ndarray, np.ndarray], Pose]
+SKELETONS: dict[str, SkeletonFn] = {}   # drawing overrides registered by users
 
 
 def register_skeleton(model: str):
-    """Decorator: register ``fn(y, z, spec, p) -> Pose`` as the skeleton of ``model``."""
+    """Decorator: draw the model named ``model`` with ``fn(y, z, p) -> Pose``
+    instead of its own skeleton (or give one to a model that has none)."""
 
     def deco(fn: SkeletonFn) -> SkeletonFn:
         SKELETONS[model] = fn
@@ -97,22 +94,26 @@ def register_skeleton(model: str):
     return deco
 
 
-def skeleton_for(spec: ModelSpec) -> SkeletonFn:
-    """The skeleton function of a model: the registry, ``module.skeleton``,
-    then the built-in one."""
-    if spec.name in SKELETONS:
-        return SKELETONS[spec.name]
-    mod = importlib.import_module(spec.module)
-    fn = getattr(mod, "skeleton", None)
-    if callable(fn):
-        return fn
-    if spec.name in BUILTIN:
-        return BUILTIN[spec.name]
-    raise ParameterError(
-        f"model {spec.name} has no skeleton to draw; register one with "
-        f"gaitatlas.viz.skeleton.register_skeleton({spec.name!r}) or define "
-        f"skeleton(y, z, spec, p) in {spec.module}")
+def _model(model: "str | Model | ModelSpec") -> "Model":
+    from gaitatlas.models import get_model
 
+    return get_model(model.name if isinstance(model, ModelSpec) else model)
+
+
+def skeleton_for(model: "str | Model | ModelSpec") -> SkeletonFn:
+    """The skeleton function ``fn(y, z, p) -> Pose`` of a model (a name, its
+    declaration or its spec): a registered override, else the model's own."""
+    m = _model(model)
+    if m.name in SKELETONS:
+        return SKELETONS[m.name]
+    if m.has_skeleton():
+        return m.skeleton
+    raise ParameterError(
+        f"model {m.name} has no skeleton to draw; declare skeleton(y, z, p) in its Model "
+        f"or register one with gaitatlas.viz.skeleton.register_skeleton({m.name!r})")
+
+
+# --- a toolkit for writing skeletons ------------------------------------------
 
 def legs_of(spec: ModelSpec) -> tuple[str, ...]:
     """Leg labels from the discrete names ``phase_<leg>``."""
@@ -120,22 +121,32 @@ def legs_of(spec: ModelSpec) -> tuple[str, ...]:
 
 
 def stance_mask(z: np.ndarray, spec: ModelSpec, leg: str) -> np.ndarray:
-    return np.asarray(z)[:, spec.discrete_names.index(f"phase_{leg}")] == STANCE
+    """(n,) bools: ``leg`` in stance at each sample of the discrete states ``z``."""
+    return np.atleast_2d(np.asarray(z))[:, spec.discrete_names.index(f"phase_{leg}")] == STANCE
 
 
-def _columns(y, z, spec):
+def stance_masks(z: np.ndarray, spec: ModelSpec) -> dict[str, np.ndarray]:
+    """:func:`stance_mask` of every leg."""
+    return {leg: stance_mask(z, spec, leg) for leg in legs_of(spec)}
+
+
+def columns(y, z, spec: ModelSpec):
+    """``(y, z, col, dcol)``: the states as 2-D float arrays and functions
+    giving a continuous (``col``) or discrete (``dcol``) state's column by name."""
     y = np.atleast_2d(np.asarray(y, float))
     z = np.atleast_2d(np.asarray(z, float))
     return y, z, (lambda n: y[:, spec.state_names.index(n)]), \
         (lambda n: z[:, spec.discrete_names.index(n)])
 
 
-def _param(spec, p, name):
+def parameter(spec: ModelSpec, p, name: str) -> float:
+    """The value of parameter ``name`` in the parameter vector ``p``."""
     return float(np.asarray(p)[spec.parameter_names.index(name)])
 
 
-def _legs_at(joints, angles, stance, ground_x, rest=1.0):
-    """Feet: stance legs at (ground_x, 0), others at joint + rest (sin a, -cos a)."""
+def feet_at(joints, angles, stance, ground_x, rest=1.0) -> dict[str, np.ndarray]:
+    """Feet (n, 2) of each leg: in stance at (``ground_x[leg]``, 0), else at
+    joint + ``rest`` · (sin a, −cos a) with ``a = angles[leg]`` from the vertical."""
     feet = {}
     for leg, j in joints.items():
         a = angles[leg]
@@ -143,21 +154,6 @@ def _legs_at(joints, angles, stance, ground_x, rest=1.0):
         on = np.stack([ground_x[leg], np.zeros(len(j))], axis=1)
         feet[leg] = np.where(stance[leg][:, None], on, free)
     return feet
-
-
-@_builtin("biped")
-def biped_skeleton(y: np.ndarray, z: np.ndarray, spec: ModelSpec, p: np.ndarray) -> Pose:
-    """Biped (MODELS.md §2): a point-mass COM, both legs hinged at the COM;
-    a stance foot at (foot_i, 0), a swing foot at COM + (sin α_i, −cos α_i)."""
-    y, z, col, dcol = _columns(y, z, spec)
-    com = np.stack([col("x"), col("y")], axis=1)
-    legs = legs_of(spec)
-    stance = {leg: dcol(f"phase_{leg}") == STANCE for leg in legs}
-    joints = {leg: com.copy() for leg in legs}
-    feet = _legs_at(joints, {leg: col(f"alpha_{leg}") for leg in legs}, stance,
-                    {leg: dcol(f"foot_{leg}") for leg in legs})
-    return Pose(com=com, trunk=com[:, None, :], joints=joints, feet=feet, stance=stance,
-                rest_length={leg: 1.0 for leg in legs})
 
 
 def spring_path(joint, foot, rest_length: float = 1.0, *, coils: int = 6,
@@ -192,50 +188,3 @@ def spring_path(joint, foot, rest_length: float = 1.0, *, coils: int = 6,
     pts += list(j + along[:, None] * u + side[:, None] * nrm)
     pts += [j + (length - lead_len) * u, f]
     return np.array(pts)
-
-
-@_builtin("biped_slip")
-def biped_slip_skeleton(y, z, spec, p) -> Pose:
-    """Fixed-angle biped (MODELS.md §3): as the biped, but a leg in the air is
-    held at its angle of attack (α_r = alpha0, α_l = alpha0 + dalpha_l)."""
-    y, z, col, dcol = _columns(y, z, spec)
-    com = np.stack([col("x"), col("y")], axis=1)
-    a0 = _param(spec, p, "alpha0")
-    angle = {"r": np.full(len(y), a0), "l": np.full(len(y), a0 + _param(spec, p, "dalpha_l"))}
-    legs = legs_of(spec)
-    stance = {leg: dcol(f"phase_{leg}") == STANCE for leg in legs}
-    joints = {leg: com.copy() for leg in legs}
-    feet = _legs_at(joints, angle, stance, {leg: dcol(f"foot_{leg}") for leg in legs})
-    return Pose(com=com, trunk=com[:, None, :], joints=joints, feet=feet, stance=stance,
-                rest_length={leg: 1.0 for leg in legs})
-
-
-@_builtin("quadruped_aoa")
-def quadruped_skeleton(y, z, spec, p) -> Pose:
-    """Quadruped with fixed angles of attack (MODELS.md §4, Q1): the trunk from
-    hip to shoulder, hind legs at the hip, fore legs at the shoulder; a leg in
-    the air (phase 1 or 3) drawn at rest length at its angle of attack α_i
-    from the vertical, a stance foot at (pos_i, 0). ``quadruped_headed`` adds
-    the head-neck segment from the shoulder to the head's COM (H1)."""
-    y, z, col, dcol = _columns(y, z, spec)
-    x, yy, phi = col("x"), col("y"), col("phi")
-    l_a, d = _param(spec, p, "l_a"), _param(spec, p, "d_COM")
-    c, s = np.cos(phi), np.sin(phi)
-    com = np.stack([x, yy], axis=1)
-    hip = com - l_a * d * np.stack([c, s], axis=1)
-    shoulder = com + l_a * (1.0 - d) * np.stack([c, s], axis=1)
-    legs = legs_of(spec)
-    joints = {leg: (hip if leg.endswith("H") else shoulder).copy() for leg in legs}
-    stance = {leg: dcol(f"phase_{leg}") == STANCE for leg in legs}
-    angle = {leg: np.full(len(y), _param(spec, p, f"alpha_{leg}")) for leg in legs}
-    feet = _legs_at(joints, angle, stance, {leg: dcol(f"pos_{leg}") for leg in legs})
-    segments = {}
-    if "theta" in spec.state_names:
-        a = phi + col("theta")
-        head = shoulder + _param(spec, p, "l_head") * np.stack([np.cos(a), np.sin(a)], axis=1)
-        segments["head"] = np.stack([shoulder, head], axis=1)
-    return Pose(com=com, trunk=np.stack([hip, shoulder], axis=1), joints=joints, feet=feet,
-                stance=stance, rest_length={leg: 1.0 for leg in legs}, segments=segments)
-
-
-BUILTIN["quadruped_headed"] = quadruped_skeleton

@@ -3,7 +3,7 @@ families, gait classes and naming, drawing, fitting."""
 
 from __future__ import annotations
 
-from gaitatlas.models.base import DemoGait, Model, StartingFamily
+from gaitatlas.models.base import DemoExtra, DemoGait, Model, StartingFamily
 
 PATTERN_NAMES = ("symmetric-single-stance", "asymmetric-double-stance", "symmetric-double-stance",
                  "symmetric-single-double-stance")
@@ -12,14 +12,6 @@ PATTERN_NAMES = ("symmetric-single-stance", "asymmetric-double-stance", "symmetr
 def _in_place_energy(yd: float) -> float:
     """Energy (M g l0) of bouncing in place that touches down at y = 1 with ẏ = yd."""
     return 1.0 + 0.5 * yd * yd
-
-
-def _in_place_touchdown_speed(energy: float) -> float:
-    """The touch-down speed ẏ < 0 of bouncing in place with that energy (its
-    inverse; ẏ = −1e-3 for energies at or below the standing one, 1)."""
-    import numpy as np
-
-    return -np.sqrt(max(2 * (energy - 1.0), 1e-6))
 
 
 class Biped(Model):
@@ -57,6 +49,8 @@ class Biped(Model):
         DemoGait("walking", "double-humped walking", "symmetric-single-double-stance"),
         DemoGait("walking-triple", "triple-humped walking", "symmetric-single-double-stance"),
     )
+    # the classic SLIP walk, for comparison with the swing-leg biped's walks
+    demo_extras = (DemoExtra("walking-slip", "biped_slip", "walk", fix="xd"),)
     explore_patterns = PATTERN_NAMES
 
     def gait_layer(self):
@@ -71,8 +65,7 @@ class Biped(Model):
 
     def starting_families(self):
         return tuple(StartingFamily(p, "yd", -0.02, _in_place_energy,
-                                    "bouncing in place: all legs vertical, touch-down at y = 1",
-                                    at_energy=_in_place_touchdown_speed)
+                                    "bouncing in place: all legs vertical, touch-down at y = 1")
                      for p in PATTERN_NAMES)
 
     def in_place_side(self, state):
@@ -94,24 +87,24 @@ class Biped(Model):
         return relabelled_state(pmap, z, leg)
 
     def point_gait(self, pattern, state, params):
-        from .scheduled import SCHEDULED_PATTERN, ScheduledGait
+        from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledGait
 
         return ScheduledGait(params, state) if pattern == SCHEDULED_PATTERN else None
 
     def explore_stages(self):
-        from .scheduled_stage import scheduled_stage
+        from gaitatlas.continuation.explorer import Explorer
 
-        return (scheduled_stage,)
+        return (Explorer.scheduled_stage,)
 
     def skeleton(self, y, z, p):
-        from gaitatlas.viz.skeleton import biped_skeleton
+        from .skeleton import biped_skeleton
 
         return biped_skeleton(y, z, self.spec, p)
 
     def fit_starts(self):
-        from .fitting import FIT_STARTS
+        from gaitatlas.fitting.fit import _BIPED_WALK
 
-        return FIT_STARTS
+        return {"walk": _BIPED_WALK}
 
 
 MODEL = Biped()
