@@ -16,7 +16,6 @@ from gaitatlas.hybrid.status import (
     BAD_START,
     ENGINE_REASONS,
     MODEL_FAILURE,
-    STOPPED,
     Outcome,
 )
 from gaitatlas.hybrid.trajectory import Event, Trajectory
@@ -331,4 +330,4 @@ class PoincareMap:
                           self.spec.discrete_names, int(n_steps), int(n_rhs))
 
 
-__all__ = ["PoincareMap", "MapResult", "MapFailure", "STOPPED"]
+__all__ = ["PoincareMap", "MapResult", "MapFailure"]

@@ -13,11 +13,10 @@ from typing import Mapping
 
 import numpy as np
 
-from gaitatlas.hybrid.status import Outcome
 from gaitatlas.hybrid.trajectory import Event, Trajectory
 from gaitatlas.models import get_model
 
-from .poincare import MapFailure, PoincareMap
+from .poincare import PoincareMap
 
 
 def _swap_index(names: tuple[str, ...], mirror: Mapping[str, str]) -> np.ndarray:
@@ -105,17 +104,4 @@ def stride_trajectory(pmap: PoincareMap, z, strides: int = 1, dt_out: float = 0.
     return concatenate(parts)
 
 
-def full_stride_time_and_length(pmap: PoincareMap, z) -> tuple[float, float, np.ndarray]:
-    """Full-stride time and length and the state after one full stride."""
-    r = pmap(z)
-    if not r.outcome.ok:
-        raise MapFailure(r.outcome)
-    if not pmap.pattern.half_stride:
-        return r.time, r.length, r.z
-    r2 = pmap(r.z)
-    if not r2.outcome.ok:
-        raise MapFailure(r2.outcome)
-    return r.time + r2.time, r.length + r2.length, r2.z
-
-
-__all__ = ["stride_trajectory", "relabel", "concatenate", "full_stride_time_and_length", "Outcome"]
+__all__ = ["stride_trajectory", "relabel", "concatenate"]
