@@ -210,8 +210,7 @@ def _read(atlas: Atlas) -> AtlasData:
             b["n_points"] = b["points"]
             b["points"] = atlas.points(b["id"])
         bifs = atlas.bifurcations()
-        where = {r[0]: (r[1], r[2]) for r in atlas.conn.execute(
-            "SELECT id, branch_id, point_idx FROM bifurcations")}
+        where = atlas.bifurcation_places()
     except sqlite3.DatabaseError as exc:
         raise AtlasError(f"{atlas.path} is not a readable gaitatlas atlas ({exc})") from None
     by_id = {b["id"]: b for b in branches}

@@ -14,6 +14,14 @@ def _in_place_energy(yd: float) -> float:
     return 1.0 + 0.5 * yd * yd
 
 
+def _in_place_touchdown_speed(energy: float) -> float:
+    """The touch-down speed ẏ < 0 of bouncing in place with that energy (its
+    inverse; ẏ = −1e-3 for energies at or below the standing one, 1)."""
+    import numpy as np
+
+    return -np.sqrt(max(2 * (energy - 1.0), 1e-6))
+
+
 class Biped(Model):
     name = "biped"
     dynamics = "gaitatlas.models.biped.dynamics"
@@ -65,7 +73,8 @@ class Biped(Model):
 
     def starting_families(self):
         return tuple(StartingFamily(p, "yd", -0.02, _in_place_energy,
-                                    "bouncing in place: all legs vertical, touch-down at y = 1")
+                                    "bouncing in place: all legs vertical, touch-down at y = 1",
+                                    at_energy=_in_place_touchdown_speed)
                      for p in PATTERN_NAMES)
 
     def in_place_side(self, state):
@@ -87,14 +96,14 @@ class Biped(Model):
         return relabelled_state(pmap, z, leg)
 
     def point_gait(self, pattern, state, params):
-        from gaitatlas.gaits.scheduled import SCHEDULED_PATTERN, ScheduledGait
+        from .scheduled import SCHEDULED_PATTERN, ScheduledGait
 
         return ScheduledGait(params, state) if pattern == SCHEDULED_PATTERN else None
 
     def explore_stages(self):
-        from gaitatlas.continuation.explorer import Explorer
+        from .scheduled_stage import scheduled_stage
 
-        return (Explorer.scheduled_stage,)
+        return (scheduled_stage,)
 
     def skeleton(self, y, z, p):
         from .skeleton import biped_skeleton
@@ -102,9 +111,9 @@ class Biped(Model):
         return biped_skeleton(y, z, self.spec, p)
 
     def fit_starts(self):
-        from gaitatlas.fitting.fit import _BIPED_WALK
+        from .fitting import FIT_STARTS
 
-        return {"walk": _BIPED_WALK}
+        return FIT_STARTS
 
 
 MODEL = Biped()
