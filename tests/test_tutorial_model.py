@@ -92,6 +92,41 @@ def test_stride_map_agrees_with_the_scipy_oracle_and_conserves_energy(hop):
         assert hop.energy(r.z) == pytest.approx(hop.energy(z), abs=1e-8)
 
 
+def test_arming_graze_and_failures_agree_with_the_oracle():
+    """P3–P6 off the section: an unarmed leg below the ground is armed when its
+    foot rises through it, lands, lifts off, passes the ground as a graze (the
+    trunk moves away from the foot) and, unarmed below the ground, lets the
+    trunk fall; a second start hops twice. Both integrators see the same
+    events at the same times and end in the same state; energy is conserved."""
+    from gaitatlas.hybrid.reference import reference_integrate
+    from gaitatlas.hybrid.simulate import simulate
+
+    model = get_model("hopper")
+    spec, p = model.spec, model.spec.params()
+    runs = {(0.0, 0.9, 0.3, 1.0, 0.0, 0.5): ["arm", "touchdown", "liftoff", "touchdown", "fall"],
+            (0.0, 0.95, 0.2, 0.8, -0.1, 0.3): ["arm", "touchdown", "liftoff", "touchdown", "liftoff"]}
+    for y0, expected in runs.items():
+        z0 = [0.0, 0.0, 0.0, 0.0]          # unarmed, no section stop
+        tr = simulate(spec, y0, z0, p, t_max=5.0, dt_out=0.01, section=model.gait_layer().section_module)
+        assert [e.name.replace("_leg", "") for e in tr.events] == expected
+        status, code, t, y, z, log = reference_integrate(spec, y0, z0, p, t_max=5.0)
+        assert [spec.event_names[k] for _, k in log] == [e.name for e in tr.events]
+        np.testing.assert_allclose([t for t, _ in log], [e.t for e in tr.events], atol=1e-8)
+        np.testing.assert_allclose(y, tr.y[-1], atol=1e-8)
+        energy = [model.module.energy(tr.y[i], tr.z[i], p) for i in range(tr.t.size)]
+        assert np.ptp(energy) < 1e-8
+        phases = [e.z[spec.discrete_names.index("phase_leg")] for e in tr.events]
+        # arming arms, a touch-down that loads starts a stance, a lift-off arms
+        assert phases[:3] == [1.0, 2.0, 1.0]
+        if expected[-1] == "fall":
+            assert phases[3] == 0.0 and tr.outcome.reason == "fell (COM hit the ground)"
+        else:
+            assert phases[3] == 2.0
+    # hopping in place beyond ẏ0 = −√(k − 2) compresses the leg fully
+    r = PoincareMap("hopper", "hop")(np.array([0.0, -4.3, 0.0]))
+    assert r.outcome.reason == "leg fully compressed"
+
+
 def test_in_place_hop_and_its_checks(hop):
     g = Gait("hopper", hop.params, "hop", np.array([0.0, -1.0, 0.0]))
     m = g.metrics()
