@@ -177,18 +177,10 @@ def test_forward_hopping_keeps_the_half_swing_touchdown_speed():
     assert get_model("hopper").classify("hop", m) == "hopping"
 
 
-def _explore():
-    """The explorer's Python API wherever it lives (it is being moved)."""
-    try:
-        from gaitatlas.explore import ExploreOptions, explore
-    except ImportError:  # pragma: no cover - before the move
-        from gaitatlas.continuation.explorer import ExploreOptions, explore
-    return ExploreOptions, explore
-
-
 @pytest.fixture(scope="module")
 def atlas_path(tmp_path_factory):
-    ExploreOptions, explore = _explore()
+    from gaitatlas.explore import ExploreOptions, explore
+
     path = tmp_path_factory.mktemp("hopper") / "hopper.sqlite"
     opts = ExploreOptions(patterns=("hop",), energy_max=2.0, speed_max=1.0, max_points=160,
                           max_points_per_branch=40, max_branches=6, scan_points=60,
@@ -255,7 +247,7 @@ def test_draw_a_gait_of_the_atlas(atlas_path, tmp_path):
     pose = model.skeleton(trajectory.y, trajectory.z, pmap.p)
     stance = pose.stance["leg"]
     assert stance.any() and not stance.all()
-    # a stance foot stays where it landed; a swing foot hangs one leg length below
+    # a stance foot is on the ground; a swing foot hangs one leg length from the COM
     np.testing.assert_allclose(pose.feet["leg"][stance, 1], 0.0, atol=1e-12)
     np.testing.assert_allclose(pose.leg_length("leg")[~stance], 1.0, atol=1e-12)
 
