@@ -114,6 +114,39 @@ def test_self_fit_recovers_the_walk_from_a_perturbed_start(slip_walk):
     assert res.state["xd"] == pytest.approx(slip_walk.state["xd"], abs=1e-4)
 
 
+def test_cost_at_explicit_parameters_leaves_the_map(slip_walk, human):
+    """GrfCost.cost(z, p=p) is the cost of the map at p, and the map keeps its own p."""
+    pm = slip_walk.pmap
+    p0 = pm.p.copy()
+    p = p0.copy()
+    p[pm.spec.parameter_names.index("k_leg")] = 21.0
+    c = GrfCost(pm, human).cost(slip_walk.z, p=p)
+    fresh = PoincareMap("biped_slip", pm.pattern.name, pm.spec.params_dict(p))
+    assert c == GrfCost(fresh, human).cost(slip_walk.z)
+    assert c != GrfCost(pm, human).cost(slip_walk.z)
+    assert np.array_equal(pm.p, p0)
+
+
+def test_fit_starts_are_the_models(human):
+    """FIT_STARTS[model] is the model's fit_starts(); the named-gait starts carry the
+    named gait's pattern, state in its pattern's keys and parameters."""
+    from gaitatlas.models import get_model
+    from gaitatlas.models.biped.fitting import WALK
+
+    assert FIT_STARTS["biped"] == {"walk": WALK}
+    assert WALK.free_params == ("k_leg", "omega_swing")
+    quad = get_model("quadruped_aoa")
+    trot, named = FIT_STARTS["quadruped_aoa"]["trot"], quad.named_gaits()["trot"]
+    keys = PoincareMap("quadruped_aoa", named.pattern, named.params).keys
+    assert (trot.pattern, trot.state, trot.params) == (named.pattern, named.guess(keys),
+                                                        dict(named.params))
+    assert trot.free_params == ("k_H", "k_F", "alpha_H", "alpha_F")
+    assert set(FIT_STARTS["biped_slip"]) == {"run", "walk"}
+    assert FIT_STARTS["biped_slip"]["walk"].state == {"xd": 0.3, "y": 0.96, "yd": 0.0}
+    with pytest.raises(ParameterError, match="unknown model"):
+        FIT_STARTS["no_such_model"]
+
+
 # --- the shipped human walking data ---------------------------------------------------
 def test_biped_slip_walk_fits_human_walking(human):
     res = fit_gait("biped_slip", human, "walk")

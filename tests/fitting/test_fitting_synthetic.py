@@ -77,6 +77,26 @@ def test_four_legs_mirror_names_and_clash():
     assert custom.legs[2:] == ("x", "y")
 
 
+def test_mirror_names_from_the_caller_a_model_or_the_naming_rule():
+    from gaitatlas.fitting import contralateral_name
+    from gaitatlas.models.base import Model
+
+    class Pairs(Model):
+        name, dynamics = "pairs", "pairs.dynamics"
+        contralateral = {"LH": "hind_2", "hind_2": "LH"}
+
+    rec = _rec(legs=(("LH", 0.0), ("LF", 0.25)))
+    avg = average_strides(rec, segment_strides(rec))
+    # the model's declaration for the legs it names, the rule for the others
+    assert mirror_half_stride(avg, model=Pairs()).legs[2:] == ("hind_2", "RF")
+    assert mirror_half_stride(avg, model="quadruped_aoa").legs[2:] == ("RH", "RF")
+    # the caller's names win
+    assert mirror_half_stride(avg, {"LH": "x"}, model=Pairs()).legs[2:] == ("x", "RF")
+    assert [contralateral_name(n) for n in ("l", "R", "left", "LF", "Rfoot", "hind", "L1")] == [
+        "r", "L", "right", "RF", "Rfoot_mirror", "hind_mirror", "L1_mirror"]
+    assert contralateral_name("hind", {"hind": "fore"}) == "fore"
+
+
 def test_outlier_stride_is_rejected_with_reason():
     t, f, legs = synthetic_recording(period=1.0, duty=0.6, n_strides=15)
     # a 0.5 s pause (no contact) inserted at t = 7.9 s, in swing: that stride lasts 1.5 s
