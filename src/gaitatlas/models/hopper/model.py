@@ -56,21 +56,15 @@ class Hopper(Model):
         return ("hopping in place",)
 
     def skeleton(self, y, z, p):
-        from gaitatlas.viz.skeleton import Pose
+        from gaitatlas.viz.skeleton import Pose, columns, feet_at, stance_masks
 
-        spec = self.spec
-        y = np.atleast_2d(np.asarray(y, float))
-        z = np.atleast_2d(np.asarray(z, float))
-        col = {n: y[:, i] for i, n in enumerate(spec.state_names)}
-        com = np.stack([col["x"], col["y"]], axis=1)
-        stance = z[:, spec.discrete_names.index("phase_leg")] == 2.0
-        a = col["alpha_leg"]
-        swing_foot = com + np.stack([np.sin(a), -np.cos(a)], axis=1)
-        ground_foot = np.stack([z[:, spec.discrete_names.index("foot_leg")],
-                                np.zeros(len(com))], axis=1)
-        foot = np.where(stance[:, None], ground_foot, swing_foot)
-        return Pose(com=com, trunk=com[:, None, :], joints={"leg": com.copy()},
-                    feet={"leg": foot}, stance={"leg": stance}, rest_length={"leg": 1.0})
+        y, z, col, dcol = columns(y, z, self.spec)
+        com = np.stack([col("x"), col("y")], axis=1)
+        joints = {"leg": com.copy()}                  # the leg hangs from the COM
+        stance = stance_masks(z, self.spec)
+        feet = feet_at(joints, {"leg": col("alpha_leg")}, stance, {"leg": dcol("foot_leg")})
+        return Pose(com=com, trunk=com[:, None, :], joints=joints, feet=feet, stance=stance,
+                    rest_length={"leg": 1.0})
 
 
 MODEL = Hopper()
