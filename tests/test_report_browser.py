@@ -20,8 +20,11 @@ from typer.testing import CliRunner
 
 from gaitatlas.atlas import Atlas
 from gaitatlas.explore import ExploreOptions, explore
+from gaitatlas.models import get_model
 from gaitatlas.viz.atlas import load_atlas, point_compression
-from gaitatlas.viz.report import MAX_REPORT_BYTES, REPORT_NAME, report_data, write_report
+from gaitatlas.viz.report import (
+    MAX_REPORT_BYTES, REPORT_NAME, report_data, text_label, write_report,
+)
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -118,6 +121,25 @@ def test_embedded_data_matches_the_atlas(report, atlas, atlas_path):
                                              abs=1e-4)
     assert n_anim == report["animated"] == d["meta"]["animated"]
     assert len(d["bifurcations"]) == len(atlas["bifurcations"])
+    # legs, their colours, class colours and key labels come from the model's declaration
+    model = get_model(data.model)
+    assert d["legs"] == list(model.legs) == ["l", "r"]
+    assert d["legColors"] == dict(model.leg_colors)
+    assert {c["name"]: c["color"] for c in d["classes"]} == {
+        c: model.gait_classes[c] for c in classes}
+    assert d["keyLabels"]["alpha_l"] == {"label": "αₗ", "plain": "α_l"}
+    assert d["keyLabels"]["alphad_r"] == {"label": "α̇ᵣ", "plain": "α̇_r"}
+    assert set(d["keyLabels"]) == set(model.key_labels)
+
+
+def test_page_labels_from_latex():
+    assert text_label(r"$\alpha_l$") == ("αₗ", "α_l")
+    assert text_label(r"$\dot\varphi$") == ("φ̇", "φ̇")
+    assert text_label(r"$\dot x$") == ("ẋ", "ẋ")
+    # no Unicode subscript for every letter: then the underscore stays
+    assert text_label(r"$\theta_{head}$") == ("θ_head", "θ_head")
+    assert text_label(r"$x_{12}$") == ("x₁₂", "x_12")
+    assert text_label("plain") == ("plain", "plain")
 
 
 def test_report_data_rejects_bad_options(atlas_path):

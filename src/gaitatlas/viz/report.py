@@ -228,7 +228,7 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
         "keys3d": keys3d, "stateKeys": sk, "pointKeys": list(POINT_KEYS) + ["max_compression"],
         "classes": [{"name": c, "color": col} for c, col in classes.items()],
         "patterns": patterns,
-        "legs": legs_all, "legColors": leg_colors,
+        "legs": legs_all, "legColors": leg_colors, "keyLabels": _key_labels(model),
         "bifStyles": {k: {"symbol2d": PLOTLY_SYMBOLS_2D.get(k, "diamond-open"),
                           "symbol3d": PLOTLY_SYMBOLS_3D.get(k, "diamond-open"),
                           "short": v[1], "name": v[2]}
@@ -236,6 +236,77 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
         "widths": {"stable": STABLE_WIDTH, "unstable": UNSTABLE_WIDTH},
         "branches": branches, "bifurcations": bifs, "anims": anims,
     }
+
+
+_GREEK = {
+    "alpha": "α", "beta": "β", "gamma": "γ", "delta": "δ", "epsilon": "ε", "varepsilon": "ε",
+    "zeta": "ζ", "eta": "η", "theta": "θ", "vartheta": "ϑ", "iota": "ι", "kappa": "κ",
+    "lambda": "λ", "mu": "μ", "nu": "ν", "xi": "ξ", "pi": "π", "rho": "ρ", "sigma": "σ",
+    "tau": "τ", "upsilon": "υ", "phi": "φ", "varphi": "φ", "chi": "χ", "psi": "ψ", "omega": "ω",
+    "Gamma": "Γ", "Delta": "Δ", "Theta": "Θ", "Lambda": "Λ", "Xi": "Ξ", "Pi": "Π", "Sigma": "Σ",
+    "Phi": "Φ", "Psi": "Ψ", "Omega": "Ω",
+}
+_ACCENTS = {"dot": "\u0307", "ddot": "\u0308", "hat": "\u0302", "bar": "\u0304", "tilde": "\u0303"}
+_SUBSCRIPTS = dict(zip("aehijklmnoprstuvx0123456789+-=()", "ₐₑₕᵢⱼₖₗₘₙₒₚᵣₛₜᵤᵥₓ₀₁₂₃₄₅₆₇₈₉₊₋₌₍₎"))
+
+
+def text_label(tex: str) -> tuple[str, str]:
+    """A matplotlib (LaTeX) axis label such as ``$\\dot\\alpha_l$`` as plain
+    text for the page (plotly draws no LaTeX offline): (label with Unicode
+    subscripts where they exist, ``"α̇ₗ"``; label with ``_`` subscripts, ``"α̇_l"``).
+    Greek letters, accents (``\\dot``, ``\\ddot``, …), ``_`` and ``{…}``
+    are understood; other commands lose their backslash."""
+    tokens = re.findall(r"\\[A-Za-z]+|\\.|[_^{}]|\s+|[^\\_^{}\s]", tex.replace("$", ""))
+
+    def atom(i):
+        if i >= len(tokens):
+            return "", "", i
+        t = tokens[i]
+        if t == "{":
+            lab, pl, i = seq(i + 1)
+            return lab, pl, i + 1          # past "}"
+        if t.startswith("\\") and t[1:] in _ACCENTS:
+            lab, pl, j = atom(i + 1)
+            return lab + _ACCENTS[t[1:]], pl + _ACCENTS[t[1:]], j
+        if t.startswith("\\"):
+            c = _GREEK.get(t[1:], t[1:])
+            return c, c, i + 1
+        if t.isspace():
+            return atom(i + 1)
+        return t, t, i + 1
+
+    def seq(i):
+        lab = pl = ""
+        while i < len(tokens) and tokens[i] != "}":
+            if tokens[i] in ("_", "^"):
+                mark = tokens[i]
+                a, b, i = atom(i + 1)
+                if mark == "_" and a and all(c in _SUBSCRIPTS for c in a):
+                    lab += "".join(_SUBSCRIPTS[c] for c in a)
+                else:
+                    lab += mark + a
+                pl += mark + b
+                continue
+            if tokens[i].isspace():
+                i += 1
+                continue
+            a, b, i = atom(i)
+            lab, pl = lab + a, pl + b
+        return lab, pl, i
+
+    import unicodedata
+
+    lab, pl, _ = seq(0)
+    return unicodedata.normalize("NFC", lab), unicodedata.normalize("NFC", pl)
+
+
+def _key_labels(model) -> dict[str, dict[str, str]]:
+    """The page's labels of the model's own section keys (``Model.key_labels``)."""
+    out = {}
+    for key, tex in model.key_labels.items():
+        lab, pl = text_label(tex)
+        out[key] = {"label": lab, "plain": pl}
+    return out
 
 
 def _leg_colors(legs, model) -> dict[str, str]:

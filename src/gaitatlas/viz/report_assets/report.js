@@ -18,14 +18,19 @@
   var CLASS_COLOR = {};
   D.classes.forEach(function (c) { CLASS_COLOR[c.name] = c.color; });
 
+  // the generic keys; a model's own section keys are labelled by its
+  // declaration (D.keyLabels, from Model.key_labels)
   var LABELS = {
-    xd: "ẋ", yd: "ẏ", alpha_l: "αₗ", alpha_r: "αᵣ",
-    alphad_l: "α̇ₗ", alphad_r: "α̇ᵣ", energy: "energy E [M g l0]",
+    xd: "ẋ", yd: "ẏ", energy: "energy E [M g l0]",
     speed: "speed [√(g l0)]", stride_time: "stride time T [√(l0/g)]",
     stride_length: "stride length [l0]", max_compression: "max. leg compression [l0]",
-    phi: "φ", phid: "φ̇", y: "y"
+    y: "y"
   };
-  var PLAIN = { xd: "ẋ", yd: "ẏ", alpha_l: "α_l", alpha_r: "α_r", alphad_l: "α̇_l", alphad_r: "α̇_r" };
+  var PLAIN = { xd: "ẋ", yd: "ẏ" };
+  Object.keys(D.keyLabels || {}).forEach(function (k) {
+    LABELS[k] = D.keyLabels[k].label;
+    PLAIN[k] = D.keyLabels[k].plain;
+  });
 
   var st = {
     classOn: new Set(CLASS_NAMES),
