@@ -172,7 +172,7 @@ def test_palette_is_fixed_and_covers_the_classifier():
 
 def test_in_place_compression_closed_form_against_trajectories(data):
     k = data.params["k_leg"]
-    # MODELS.md §2: in-place branches end at full compression
+    # docs/models.md §2: in-place branches end at full compression
     assert in_place_yd(1.0, k, 1) == pytest.approx(-np.sqrt(k - 2), rel=1e-12)
     assert in_place_yd(1.0, k, 2) == pytest.approx(-np.sqrt(2 * k - 2), rel=1e-12)
     assert in_place_compression(in_place_yd(0.37, k, 2), k, 2) == pytest.approx(0.37)

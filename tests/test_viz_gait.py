@@ -36,7 +36,7 @@ GAITS = {
     "forward running": (RUN, {"xd": 0.6, "yd": -1.016, "alpha_r": 0.208, "alpha_l": 0.201,
                               "alphad_l": -0.395}, "xd"),
 }
-TROT = "quadruped trot"       # quadruped_aoa, MODELS.md Q6 (periodic as printed)
+TROT = "quadruped trot"       # quadruped_aoa, docs/models.md Q6 (periodic as printed)
 TOL = 1e-9
 # the camera test steps an animation by hand without saving it
 pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
@@ -148,7 +148,7 @@ def test_footfall_grf_curves_have_the_gaits_humps_and_carry_body_weight(data, na
         for a, b in stance[leg]:
             edge |= (x >= a - 1e-9) & (x <= b + 1e-9)
         assert np.all(np.abs(f[~edge]) <= 1e-8)     # (a touch-down at t = T: F = 0 + rounding)
-    # the drawn total GRF averages to body weight over the stride (MODELS.md §1)
+    # the drawn total GRF averages to body weight over the stride (docs/models.md §1)
     (tot,) = by_gid(fig, "grf_total")
     x, f = np.asarray(tot.get_xdata()), np.asarray(tot.get_ydata())
     assert np.trapezoid(f, x) == pytest.approx(1.0, rel=2e-3)

@@ -174,7 +174,7 @@ def leg_angles(data: GaitData) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Each leg's angle and angular rate at every trajectory sample.
 
     From the states ``alpha_<leg>`` and ``alphad_<leg>`` when the model has
-    them (the model's own leg angle, MODELS.md §0); otherwise the absolute
+    them (the model's own leg angle, docs/models.md §0); otherwise the absolute
     angle of the skeleton's leg (foot relative to joint) and its time
     derivative on each smooth piece.
     """

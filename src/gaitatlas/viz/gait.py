@@ -8,7 +8,7 @@ trajectory (see :func:`~gaitatlas.viz.data.gait_data`; ``model=`` and
 matplotlib :class:`~matplotlib.figure.Figure` on the Agg canvas (or, for the
 animation, a :class:`~matplotlib.animation.FuncAnimation`). Time is shown as
 normalised stride time t/T from the stride's start (the Poincaré section),
-lengths in l0, forces in M g (MODELS.md §0).
+lengths in l0, forces in M g (docs/models.md §0).
 """
 
 from __future__ import annotations
