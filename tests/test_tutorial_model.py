@@ -177,6 +177,23 @@ def test_forward_hopping_keeps_the_half_swing_touchdown_speed():
     assert get_model("hopper").classify("hop", m) == "hopping"
 
 
+def test_the_named_gait_is_a_self_stable_forward_hop():
+    from gaitatlas.gaits.classify import swing_oscillations
+
+    named = get_model("hopper").named_gaits()["stable-hop"]
+    g = find_gait("hopper", named.pattern, named.guess(("xd", "yd", "alpha_leg")))
+    assert g.solution.converged
+    fl = g.floquet()
+    assert [mu.why for mu in fl.trivial] == [
+        "family direction of a conservative system (energy is conserved)"]
+    # a complex pair inside the unit circle: a passive, self-stable hop
+    assert fl.stable and np.abs(fl.nontrivial) == pytest.approx([0.573, 0.573], abs=2e-3)
+    m = g.metrics()
+    assert m.speed == pytest.approx(0.525, abs=1e-3)
+    # the leg swings back and forward again: one oscillation per flight
+    assert swing_oscillations(m.swing_reversals) == 1
+
+
 @pytest.fixture(scope="module")
 def atlas_path(tmp_path_factory):
     from gaitatlas.explore import ExploreOptions, explore

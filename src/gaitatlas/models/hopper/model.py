@@ -55,6 +55,14 @@ class Hopper(Model):
     def plain_classes(self):
         return ("hopping in place",)
 
+    def named_gaits(self):
+        from gaitatlas.gaits.named import NamedGait
+
+        hop = NamedGait("stable-hop", "hop", {"xd": 0.54, "yd": -1.007, "alpha_leg": 0.189},
+                        doc="a self-stable forward hop at the defaults: the leg swings back "
+                            "and forward again in each flight")
+        return {hop.name: hop}
+
     def skeleton(self, y, z, p):
         from gaitatlas.viz.skeleton import Pose, columns, feet_at, stance_masks
 
