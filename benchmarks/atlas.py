@@ -22,11 +22,11 @@ import time  # noqa: E402
 
 from gaitatlas.explore import ExploreOptions, explore  # noqa: E402
 from gaitatlas.gaits import PoincareMap  # noqa: E402
-from gaitatlas.models.biped.patterns import PATTERNS  # noqa: E402
+from gaitatlas.models import get_model  # noqa: E402
 
 
 def main() -> None:
-    for pattern in PATTERNS:  # compile / load every kernel before timing
+    for pattern in get_model("biped").explore_patterns:  # compile / load every kernel before timing
         P = PoincareMap("biped", pattern)
         P(P.vector({"yd": -1.0}))
         P.jacobian(P.vector({"yd": -1.0}))
