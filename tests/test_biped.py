@@ -1,4 +1,4 @@
-"""The ``biped`` model (MODELS.md §2) against closed forms and its own formulas.
+"""The ``biped`` model (docs/models.md §2) against closed forms and its own formulas.
 
 - In the air the trunk is a projectile and each swing leg a harmonic
   oscillator of frequency ω = omega_swing (B3 with no stance leg).

@@ -1,5 +1,5 @@
 """Poincaré maps, periodic gaits, Floquet multipliers, metrics and in-place
-scans of the ``biped`` (MODELS.md §1–2), checked against conservation laws,
+scans of the ``biped`` (docs/models.md §1–2), checked against conservation laws,
 symmetry and the published facts of §2.
 """
 
@@ -274,7 +274,7 @@ def test_forward_hopping_has_a_trivial_plus_one(maps, forward_hopping):
     assert len(f.trivial) == 1 and abs(f.trivial[0].value - 1) <= 1e-5
 
 
-# --- published facts (MODELS.md §2) ----------------------------------------
+# --- published facts (docs/models.md §2) ----------------------------------------
 
 @pytest.fixture(scope="module")
 def hop_scan():
@@ -535,7 +535,7 @@ def test_trajectory_at_step_points_covers_a_long_stride(maps):
 
 def test_relabelled_state_is_the_half_stride_image_of_a_symmetric_pattern():
     """The single/double-stance half stride ends at the left touch-down with
-    the right leg in stance and relabels the legs (MODELS.md M6), which is
+    the right leg in stance and relabels the legs (docs/models.md M6), which is
     what gaits.relabel computes from a plain simulation: both must agree,
     on the periodic walk and off it."""
     from gaitatlas.gaits import find_gait

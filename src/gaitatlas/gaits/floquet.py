@@ -1,4 +1,4 @@
-"""Floquet multipliers of a periodic gait (MODELS.md M7) and which are trivial."""
+"""Floquet multipliers of a periodic gait (docs/models.md M7) and which are trivial."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Gait metrics over one full stride: speed, timing, footfalls, GRF shape.
 
 Units: time in sqrt(l0/g), length in l0, speed in sqrt(g l0), force in M g,
-energy in M g l0 (MODELS.md §0).
+energy in M g l0 (docs/models.md §0).
 """
 
 from __future__ import annotations
@@ -119,7 +119,7 @@ def _footfalls(legs, traj, T, section_leg: str | None = None) -> list[Footfall]:
 
 def _touched_at_section(traj, leg, section_leg: str | None = None) -> bool:
     """Whether leg's touch-down defines the section (the pattern's
-    ``section_touchdown_leg``: the biped's right leg, MODELS.md B7; None for
+    ``section_touchdown_leg``: the biped's right leg, docs/models.md B7; None for
     sections that are no touch-down, whose stance legs started before t = 0)."""
     return leg == section_leg
 

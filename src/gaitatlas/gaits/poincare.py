@@ -1,4 +1,4 @@
-"""Poincaré (stride) maps of a model's footfall patterns (MODELS.md M4; the
+"""Poincaré (stride) maps of a model's footfall patterns (docs/models.md M4; the
 biped's sections B7, B8)."""
 
 from __future__ import annotations
@@ -209,9 +209,8 @@ class PoincareMap:
         mapping of changes), leaving this map's ``p`` as it is: a shallow
         copy that shares the compiled kernel, the section configuration and
         the engine's work buffers (read a result before the next call)."""
-        from copy import copy
-
-        other = copy(self)
+        other = object.__new__(type(self))
+        other.__dict__.update(self.__dict__)
         if isinstance(p, Mapping):
             other.p = self.spec.params({**self.params, **p})
         else:

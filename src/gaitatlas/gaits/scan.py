@@ -1,7 +1,7 @@
 """Scans along bouncing in place: where Floquet multipliers cross ±1.
 
 Bouncing in place of a footfall pattern (all legs vertical, ẋ = 0) is a
-periodic orbit for every touch-down speed ẏ0 < 0 (MODELS.md B8). By the
+periodic orbit for every touch-down speed ẏ0 < 0 (docs/models.md B8). By the
 fore–aft mirror symmetry the monodromy matrix splits into the ẏ row/column
 (the family direction, multiplier +1) and an odd block in the other
 coordinates; a bifurcation is where an eigenvalue of the odd block crosses +1

@@ -1,6 +1,6 @@
 """The same gait seen from the other leg's touch-down (the biped's double-stance sections).
 
-A double-stance section (MODELS.md B7) starts at the touch-down of the
+A double-stance section (docs/models.md B7) starts at the touch-down of the
 section leg with the other leg in stance. Next to a branch point one side of
 the new branch may have the other leg land *after* the section leg: the
 section cannot hold those gaits as they are, but by the model's left/right

@@ -1,4 +1,4 @@
-"""Poincaré sections of the ``biped`` (MODELS.md B7, B8): right touch-down, x = 0.
+"""Poincaré sections of the ``biped`` (docs/models.md B7, B8): right touch-down, x = 0.
 
 The reduced coordinates at the section are
 
@@ -31,7 +31,7 @@ touch down at once.
 With ``passing`` = 1 (the default of :class:`~gaitatlas.gaits.PoincareMap`,
 ``arming="passing"``) a swing foot above the ground but moving down at the
 section is unarmed too: it is on its way through the ground level (the leg has
-no knee) and is armed when it next rises through it. MODELS.md B6 leaves this
+no knee) and is armed when it next rises through it. docs/models.md B6 leaves this
 case open; the literal reading (armed, so it lands at once) makes every
 running branch that leaves running in place start with a touch-down at the
 section, because there the swing foot sits O(ε²) above the ground and moves
