@@ -146,14 +146,16 @@ class ModelCurves:
         return self.forces[self.legs.index(leg)]
 
 
-def model_stride(pmap: PoincareMap, z, n_samples: int = DEFAULT_SAMPLES, module=None):
+def model_stride(pmap: PoincareMap, z, n_samples: int = DEFAULT_SAMPLES, module=None,
+                 twins: Mapping[str, str] | None = None):
     """Dense samples of one full model stride from section state z (parameters ``pmap.p``;
     another parameter set: ``pmap.with_params(p)``).
 
     Returns (t, grf, T, L): times from the section (the states just before and after each
     event included), vertical force per model leg (:func:`model_legs` order) in body
     weights, stride time and length. A half-stride pattern's second half is the first
-    relabelled (module doc). Raises :class:`MapFailure` where the map is undefined.
+    relabelled (module doc; ``twins`` default: :func:`model_twins`). Raises
+    :class:`MapFailure` where the map is undefined.
     """
     z = np.asarray(z, float)
     mod = module or importlib.import_module(pmap.spec.module)
@@ -166,16 +168,15 @@ def model_stride(pmap: PoincareMap, z, n_samples: int = DEFAULT_SAMPLES, module=
     tr = pmap.trajectory(z, dt_out=dt)
     if not tr.outcome.ok:
         raise MapFailure(tr.outcome)
-    grf = np.empty((tr.t.size, len(legs)))
-    buf = np.zeros(len(legs))
+    grf = np.zeros((tr.t.size, len(legs)))
     vg = mod.vertical_grf
     p = pmap.p
+    ys, zs = tr.y, tr.z
     for k in range(tr.t.size):
-        vg(tr.y[k], tr.z[k], p, buf)
-        grf[k] = buf
+        vg(ys[k], zs[k], p, grf[k])          # each row is written in place
     if not half:
         return tr.t, grf, r.time, r.length
-    twins = model_twins(pmap)
+    twins = model_twins(pmap) if twins is None else twins
     twin = [legs.index(twins[leg]) for leg in legs]
     return (np.concatenate([tr.t, tr.t + r.time]), np.concatenate([grf, grf[:, twin]]),
             2 * r.time, 2 * r.length)
@@ -208,6 +209,7 @@ class GrfCost:
         self.pmap, self.data, self.align, self.n_samples = pmap, data, align, int(n_samples)
         self.module = importlib.import_module(pmap.spec.module)
         self.all_model_legs = model_legs(pmap)
+        self.twins = model_twins(pmap) if pmap.pattern.half_stride else {}
         mapping = dict(leg_map) if leg_map else {leg: leg for leg in self.all_model_legs
                                                  if leg in data.legs}
         for m, d in mapping.items():
@@ -246,7 +248,7 @@ class GrfCost:
 
     def stride(self, z, p=None) -> tuple[np.ndarray, np.ndarray, float, float]:
         """Dense samples of one full stride from z: (t, grf (n, n_model_legs), T, L)."""
-        return model_stride(self._map(p), z, self.n_samples, self.module)
+        return model_stride(self._map(p), z, self.n_samples, self.module, self.twins)
 
     def _crossings(self, t, f, T) -> list[float]:
         """Upward crossings of the threshold by force f(t) over one period (times in [0, T))."""
@@ -272,7 +274,7 @@ class GrfCost:
         th = T / 2 if half else T
         out = [e.t % T for e in tr.events if e.name == f"touchdown_{leg}"]
         if half:
-            twin = model_twins(pm)[leg]
+            twin = self.twins[leg]
             out += [(e.t + th) % T for e in tr.events if e.name == f"touchdown_{twin}"]
         # a stance leg at the section whose touch-down is the section (the biped's r)
         if not out:
@@ -290,7 +292,7 @@ class GrfCost:
         """
         z = np.asarray(z, float)
         pm = self._map(p)
-        t, g, T, L = model_stride(pm, z, self.n_samples, self.module)
+        t, g, T, L = model_stride(pm, z, self.n_samples, self.module, self.twins)
         cols = [self.all_model_legs.index(m) for m in self.model_order]
         ia = self.all_model_legs.index(self.align_leg)
         starts = self._crossings(t, g[:, ia], T) if self.threshold > 0 else []
