@@ -27,8 +27,7 @@ class Pattern:
     ``model`` is the model whose gait layer holds the pattern; ``cfg``, the
     section module's configuration (unless the layer builds it);
     ``swing_zero``, whether the map carries the massless-swing-leg multiplier
-    0 (default None: a start with five section keys, the biped's single-stance
-    start); ``full_stride_multipliers``,
+    0 (the biped's single-stance start); ``full_stride_multipliers``,
     report the multipliers of two half strides (eigenvalues of
     J(P(z))·J(z)) rather than those of the half-stride map; ``inert_keys``,
     coordinates (swing timers) that may act only on a leg's phase, not on the
@@ -48,7 +47,7 @@ class Pattern:
     doc: str
     model: str = ""
     cfg: tuple[float, ...] = ()
-    swing_zero: bool | None = None
+    swing_zero: bool = False
     full_stride_multipliers: bool = False
     inert_keys: tuple[str, ...] = ()
     flow_zero: str = ""
@@ -56,9 +55,8 @@ class Pattern:
 
     @property
     def single_stance(self) -> bool:
-        if self.swing_zero is not None:
-            return self.swing_zero
-        return len(self.keys) == 5
+        """Whether the map has the swing leg's trivial multiplier 0 (``swing_zero``)."""
+        return self.swing_zero
 
 
 @dataclass(frozen=True)

@@ -25,8 +25,10 @@ _DOUBLE = ("xd", "yd", "alpha_l", "alpha_r")
 
 
 def _pattern(name: str, code: int, keys: tuple[str, ...], half_stride: bool, doc: str) -> Pattern:
-    # the section is the right leg's touch-down: its stance starts at t = 0
-    return Pattern(name, code, keys, half_stride, doc, model="biped", section_touchdown_leg="r")
+    # the section is the right leg's touch-down: its stance starts at t = 0; a
+    # single-stance start carries the massless swing leg's multiplier 0
+    return Pattern(name, code, keys, half_stride, doc, model="biped", section_touchdown_leg="r",
+                   swing_zero=code == _sec.SYMMETRIC_SINGLE_STANCE)
 
 
 PATTERNS: dict[str, Pattern] = {
