@@ -459,6 +459,35 @@ def test_bad_k_leg_raises_parameter_error_naming_k_leg():
         PoincareMap("biped", HOP, {"k_leg": -1.0})
 
 
+def test_section_options_are_checked_and_completed_by_the_model_s_gait_layer():
+    """PoincareMap leaves its section options to the gait layer: the biped's
+    checks them (same messages as before the move) and fills in its defaults;
+    None is the default model."""
+    m = PoincareMap(None, HOP)
+    assert m.spec.name == "biped" and m.pattern.name == HOP
+    assert m.section_options == {"arm_tolerance": 1e-6, "placement_tolerance": 1e-3, "arming": "passing"}
+    assert list(m.cfg) == [1.0, 1e-6, 1e-3, 1.0]
+    b6 = PoincareMap("biped", RUN, arm_tolerance=0.0, placement_tolerance=0.01, arming="b6")
+    assert list(b6.cfg) == [0.0, 0.0, 0.01, 0.0]
+    with pytest.raises(ParameterError, match=r"^arming='knee' must be 'passing' or 'b6'$"):
+        PoincareMap("biped", HOP, arming="knee")
+    with pytest.raises(ParameterError, match=r"^arm_tolerance=0.2 is outside \[0, 0.1\)$"):
+        PoincareMap("biped", HOP, arm_tolerance=0.2)
+    with pytest.raises(ParameterError, match=r"^placement_tolerance=-0.1 is outside \[0, 0.5\)$"):
+        PoincareMap("biped", HOP, placement_tolerance=-0.1)
+
+
+def test_relabelling_swaps_each_leg_with_its_mirror_image():
+    from gaitatlas.gaits.stride import _swap_index
+
+    names = ("x", "alpha_l", "alpha_r", "alphad_l", "alphad_r", "stop_rule")
+    assert list(_swap_index(names, {"l": "r", "r": "l"})) == [0, 2, 1, 4, 3, 5]
+    assert list(_swap_index(names, {})) == [0, 1, 2, 3, 4, 5]
+    quad = ("phi", "timer_LH", "timer_RH", "timer_LF", "timer_RF")
+    mirror = {"LH": "RH", "RH": "LH", "LF": "RF", "RF": "LF"}
+    assert list(_swap_index(quad, mirror)) == [0, 2, 1, 4, 3]
+
+
 def test_unknown_pattern_raises_listing_the_known_patterns():
     with pytest.raises(ParameterError) as info:
         PoincareMap("biped", "walking")
