@@ -565,7 +565,7 @@ def test_trajectory_at_step_points_covers_a_long_stride(maps):
 def test_relabelled_state_is_the_half_stride_image_of_a_symmetric_pattern():
     """The single/double-stance half stride ends at the left touch-down with
     the right leg in stance and relabels the legs (docs/models.md M6), which is
-    what gaits.relabel computes from a plain simulation: both must agree,
+    what models.biped.relabel computes from a plain simulation: both must agree,
     on the periodic walk and off it."""
     from gaitatlas.gaits import find_gait
     from gaitatlas.models.biped.relabel import relabelled_state
