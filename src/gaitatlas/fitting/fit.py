@@ -55,7 +55,13 @@ import numpy as np
 from scipy.optimize import minimize
 
 from gaitatlas.gaits.nearest import find_nearest
-from gaitatlas.gaits.periodicity import FD_STEP, redundancy_basis, residual, residual_and_jacobian
+from gaitatlas.gaits.periodicity import (
+    FD_STEP,
+    free_unknowns,
+    redundancy_basis,
+    residual,
+    residual_and_jacobian,
+)
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.units import G, horse_leg_length, stride_to_si
@@ -258,30 +264,10 @@ class FitProblem:
         self.stride_time_target = stride_time_target
         self.z0 = np.array(z0, float)
         self.p0 = np.array(p0, float)
-        keys = pmap.keys
-        names = pmap.spec.parameter_names
-        groups = dict(pmap.layer.param_groups(pmap.pattern)) if pmap.layer.param_groups else {}
-        self.free_states = tuple(free_states)
-        for k in self.free_states:
-            if k not in keys:
-                raise ParameterError(f"free state {k!r} is not a section coordinate of pattern "
-                                     f"{pmap.pattern.name}; allowed: {', '.join(keys)}")
-        chosen, seen = [], set()
-        for k in free_params:
-            if k not in names and k not in groups:
-                known = ", ".join(tuple(names) + tuple(g for g in groups if g not in names))
-                raise ParameterError(f"free parameter {k!r} is not a parameter of model "
-                                     f"{pmap.spec.name}; known: {known}")
-            members = tuple(groups.get(k, (k,)))
-            if members in seen:
-                continue
-            seen.add(members)
-            chosen.append(k)
-        self.free_params = tuple(chosen)
-        if len(set(self.free_states)) != len(self.free_states):
-            raise ParameterError("a free state is named twice")
-        self.si = np.array([keys.index(k) for k in self.free_states], int)
-        self.pi = [np.array([names.index(m) for m in groups.get(k, (k,))]) for k in self.free_params]
+        unknowns = free_unknowns(pmap, tuple(free_states), free_params)
+        self.free_states, self.free_params = unknowns.states, unknowns.params
+        self.si = np.array(unknowns.state_idx, int)
+        self.pi = unknowns.param_groups
         self.names = self.free_states + self.free_params + (
             ("phase_offset",) if self.phase_offset else ())
         self.n = len(self.names)

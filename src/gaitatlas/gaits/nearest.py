@@ -51,7 +51,13 @@ from gaitatlas.hybrid.model import ParameterError
 
 from .gait import Gait
 from .periodic import PeriodicSolution
-from .periodicity import NearestStep, damped_newton, redundancy_basis, residual_and_jacobian
+from .periodicity import (
+    NearestStep,
+    damped_newton,
+    free_unknowns,
+    redundancy_basis,
+    residual_and_jacobian,
+)
 from .poincare import MapFailure, PoincareMap
 
 DEFAULT_BOX = 0.005
@@ -154,36 +160,15 @@ def find_nearest(
     keys = pmap.keys
     z0 = pmap.vector(guess)
     p0 = pmap.p.copy()
-    names = pmap.spec.parameter_names
-    free_states = tuple(keys) if free_states is None else tuple(free_states)
-    for k in free_states:
-        if k not in keys:
-            raise ParameterError(f"free state {k!r} is not a section coordinate of pattern "
-                                 f"{pmap.pattern.name}; allowed: {', '.join(keys)}")
-    groups = dict(pmap.layer.param_groups(pmap.pattern)) if pmap.layer.param_groups else {}
-    chosen: list[str] = []
-    seen: set[tuple[str, ...]] = set()
-    for k in free_params:
-        if k not in names and k not in groups:
-            known = ", ".join(tuple(names) + tuple(g for g in groups if g not in names))
-            raise ParameterError(f"free parameter {k!r} is not a parameter of model "
-                                 f"{pmap.spec.name}; known: {known}")
-        members = tuple(groups.get(k, (k,)))
-        if members in seen:   # tied to a parameter already freed (same group)
-            continue
-        seen.add(members)
-        chosen.append(k)
-    free_params = tuple(chosen)
-    if len(set(free_states)) != len(free_states):
-        raise ParameterError("a free state is named twice")
+    unknowns = free_unknowns(pmap, free_states, free_params)
+    free_states, free_params = unknowns.states, unknowns.params
     boxes = {k: float(box[k] if isinstance(box, Mapping) else box) for k in free_params}
     for k, b in boxes.items():
         if not (np.isfinite(b) and b > 0):
             raise ParameterError(f"box for {k} must be a positive number, got {b:g}")
     if not (tol > 0 and max_iter >= 1 and 1e-12 < fd_step < 0.1):
         raise ParameterError("tol must be > 0, max_iter >= 1 and fd_step in (1e-12, 0.1)")
-    si = [keys.index(k) for k in free_states]
-    pi = [np.array([names.index(m) for m in groups.get(k, (k,))]) for k in free_params]
+    si, pi = unknowns.state_idx, unknowns.param_groups
     scales = []
     for k in free_states:
         if k in unknown_states or k.startswith("timer_"):

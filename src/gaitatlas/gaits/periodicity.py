@@ -7,6 +7,7 @@ state z at parameters p. Everything that solves these equations — ``find``
 (:mod:`gaitatlas.fitting.fit`) and the gait families of the continuation
 (:class:`gaitatlas.continuation.gaits.GaitFamily`) — uses the pieces here:
 
+- :func:`free_unknowns`: the free states and parameter groups, checked;
 - :func:`residual` and :func:`residual_and_jacobian`: P(z; p) − z and its
   Jacobian in the free unknowns (chosen state coordinates and parameter
   groups that move together);
@@ -45,6 +46,53 @@ ENERGY_STEP = 1e-7
 def at_params(pmap: PoincareMap, p=None) -> PoincareMap:
     """``pmap`` itself for ``p`` None, else the map at parameters ``p``."""
     return pmap if p is None else pmap.with_params(p)
+
+
+# -- the unknowns ---------------------------------------------------------------
+@dataclass(frozen=True)
+class Unknowns:
+    """The free unknowns of a periodicity problem: section coordinates
+    (``states``, at ``state_idx`` of z) and parameter groups (``params``,
+    each moving the parameters at one index array of ``param_groups``)."""
+
+    states: tuple[str, ...]
+    params: tuple[str, ...]
+    state_idx: list[int]
+    param_groups: list[np.ndarray]
+
+
+def free_unknowns(pmap: PoincareMap, free_states: Sequence[str] | None = None,
+                  free_params: Sequence[str] = ()) -> Unknowns:
+    """Check and index the free states (default: all section coordinates) and
+    free parameters of ``pmap``. A parameter name may be a group of the
+    model's gait layer (``GaitLayer.param_groups``: parameters that move
+    together, such as the two legs of a pair); a name whose group is already
+    freed (a leg tied to its twin) is dropped. Raises :class:`ParameterError`
+    naming what is allowed."""
+    keys = pmap.keys
+    names = pmap.spec.parameter_names
+    states = tuple(keys) if free_states is None else tuple(free_states)
+    for k in states:
+        if k not in keys:
+            raise ParameterError(f"free state {k!r} is not a section coordinate of pattern "
+                                 f"{pmap.pattern.name}; allowed: {', '.join(keys)}")
+    groups = dict(pmap.layer.param_groups(pmap.pattern)) if pmap.layer.param_groups else {}
+    chosen: list[str] = []
+    seen: set[tuple[str, ...]] = set()
+    for k in free_params:
+        if k not in names and k not in groups:
+            known = ", ".join(tuple(names) + tuple(g for g in groups if g not in names))
+            raise ParameterError(f"free parameter {k!r} is not a parameter of model "
+                                 f"{pmap.spec.name}; known: {known}")
+        members = tuple(groups.get(k, (k,)))
+        if members in seen:   # tied to a parameter already freed (same group)
+            continue
+        seen.add(members)
+        chosen.append(k)
+    if len(set(states)) != len(states):
+        raise ParameterError("a free state is named twice")
+    return Unknowns(states, tuple(chosen), [keys.index(k) for k in states],
+                    [np.array([names.index(m) for m in groups.get(k, (k,))]) for k in chosen])
 
 
 # -- the equations --------------------------------------------------------------
@@ -372,7 +420,7 @@ def damped_newton(
 
 
 __all__ = [
-    "ENERGY_STEP", "FD_STEP", "NearestStep", "NewtonResult", "Step", "at_params",
-    "damped_newton", "energy_gradient", "family_condition", "least_squares_step",
+    "ENERGY_STEP", "FD_STEP", "NearestStep", "NewtonResult", "Step", "Unknowns", "at_params",
+    "damped_newton", "energy_gradient", "family_condition", "free_unknowns", "least_squares_step",
     "redundancy_basis", "residual", "residual_and_jacobian",
 ]
