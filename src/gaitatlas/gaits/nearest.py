@@ -37,7 +37,10 @@ value of the start's constraint Jacobian (for a model without an energy);
 ``"none"`` keeps all m equations.
 
 Derivatives: ∂P/∂z by the map's central differences, ∂P/∂p by central
-differences with relative step ``fd_step``.
+differences with relative step ``fd_step``. The residual, its Jacobian, ∇E,
+the projection, the bounded nearest-point step and the damped iteration are
+the periodicity toolkit's (:mod:`gaitatlas.gaits.periodicity`); the given map
+is never changed (the gait returned carries a map at its own parameters).
 """
 
 from __future__ import annotations
