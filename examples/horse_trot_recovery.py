@@ -1,6 +1,6 @@
 """Parameter recovery: fit the quadruped_aoa trot to its own noisy per-limb forces.
 
-1. The trot of MODELS.md Q6 (``quadruped_aoa``, named gait ``trot``) is made exactly
+1. The trot of docs/models.md Q6 (``quadruped_aoa``, named gait ``trot``) is made exactly
    periodic (Newton on the states, parameters as printed).
 2. Its vertical force per limb (LH, RH, LF, RF) over ``n_strides`` strides is written as a
    dimensional recording of a horse of ``mass`` kg (leg length by the horse rule

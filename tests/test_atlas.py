@@ -251,7 +251,7 @@ def test_event_counts_may_change_by_whole_phases_only():
 
 
 def test_single_double_stance_pattern_grows_walking_out_of_4_beat_hopping(tmp_path):
-    """MODELS.md B8: from bouncing in place the single/double-stance pattern
+    """docs/models.md B8: from bouncing in place the single/double-stance pattern
     gives 4-beat hopping, which turns into walking as the speed grows; the
     walking branch passes double-humped, level and triple-humped walking."""
     a = explore(tmp_path / "walk.sqlite", "biped",

@@ -86,7 +86,7 @@ def test_scheduled_gaits_conserve_energy_and_carry_body_weight(stride, branch):
         assert np.max(np.abs(tr.y[-1, 2:] - tr.y[0, 2:])) < 1e-8
         gd = GaitData(tr, None, biped.SPEC, stride.p, T)
         f = vertical_grf(gd).sum(axis=1)
-        assert abs(np.trapezoid(f, tr.t) / T - 1.0) < 1e-4  # MODELS.md §1: mean vertical GRF = M g
+        assert abs(np.trapezoid(f, tr.t) / T - 1.0) < 1e-4  # docs/models.md §1: mean vertical GRF = M g
         e = [biped.energy(tr.y[i], tr.z[i], stride.p) for i in range(0, len(tr.t), 50)]
         assert max(e) - min(e) < 1e-8
 

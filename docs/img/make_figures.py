@@ -9,7 +9,7 @@ from gaitatlas.viz import (
 
 HERE = Path(__file__).parent
 GAITS = {
-    # forward running, continued from running in place (MODELS.md B8) to xd = 0.6
+    # forward running, continued from running in place (docs/models.md B8) to xd = 0.6
     "running": ("symmetric-single-stance",
                 {"xd": 0.6, "yd": -1.016, "alpha_r": 0.208, "alpha_l": 0.201,
                  "alphad_l": -0.395}, "xd"),
@@ -22,7 +22,7 @@ GAITS = {
 
 
 def trot():
-    """The flying trot of quadruped_aoa (MODELS.md Q6), periodic as printed."""
+    """The flying trot of quadruped_aoa (docs/models.md Q6), periodic as printed."""
     from gaitatlas.gaits import PoincareMap
     from gaitatlas.models.quadruped_aoa.named import NAMED_GAITS
 

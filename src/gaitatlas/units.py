@@ -1,6 +1,6 @@
 """Dimensional conversions: the ONE place where gaitatlas meets SI units.
 
-Models work in normalised units (MODELS.md §0): body mass M = 1, rest leg length l0 = 1,
+Models work in normalised units (docs/models.md §0): body mass M = 1, rest leg length l0 = 1,
 gravity g = 1. So lengths are in l0, times in sqrt(l0/g), velocities in sqrt(g l0),
 forces in M g, energies in M g l0, inertias in M l0², frequencies in sqrt(g/l0).
 

@@ -12,7 +12,7 @@ Readable with plain ``sqlite3`` or pandas; no pickles. The schema
 residual, multipliers, stable, footfalls, gait_class, swing_oscillations,
 humps, signature)``
     ordered solution points; ``state`` is a JSON object of section
-    coordinates (MODELS.md B7), ``multipliers`` a JSON list of [re, im],
+    coordinates (docs/models.md B7), ``multipliers`` a JSON list of [re, im],
     ``footfalls`` a JSON list of {leg, touchdown, liftoff}.
 ``bifurcations(id, kind, pattern, state, energy, speed, eigenvectors,
 multipliers, branch_id, point_idx, singular_value)``

@@ -1,4 +1,4 @@
-"""Periodic gaits as a continuation problem (MODELS.md M5, DESIGN.md).
+"""Periodic gaits as a continuation problem (docs/models.md M5, DESIGN.md).
 
 The periodicity equations G(z) = P(z) − z of a conservative model have one
 redundant row: E(P(z)) = E(z) for every z, so the energy gradient ∇E is a left
@@ -210,7 +210,7 @@ class GaitFamily:
     def signature(self, z) -> tuple[str, ...]:
         """Footfall sequence of the map at z. For double-stance sections the
         other leg may still be in the air, about to land, at the terminal
-        touch-down (the section places it, MODELS.md B7): it is counted as
+        touch-down (the section places it, docs/models.md B7): it is counted as
         landing with the terminal group."""
         evs = list(self.evaluate(z).events)
         pat = self.pmap.pattern

@@ -66,7 +66,7 @@ class Gait:
         """Multipliers of the pattern's map (the half-stride map for symmetric
         patterns), from a central-difference monodromy matrix with ``step``.
 
-        Patterns with ``full_stride_multipliers`` (the quadrupeds, MODELS.md
+        Patterns with ``full_stride_multipliers`` (the quadrupeds, docs/models.md
         Q5) report the full stride of a half-stride pattern instead: the
         eigenvalues of J(P(z))·J(z). A zero column of the monodromy matrix for
         one of the pattern's ``inert_keys`` (a swing timer that only decides

@@ -1,4 +1,4 @@
-"""Periodic gaits by single shooting: Newton on P(z) - z = 0 (MODELS.md M5).
+"""Periodic gaits by single shooting: Newton on P(z) - z = 0 (docs/models.md M5).
 
 The periodicity equations of a conservative model have one redundant row, so
 their solutions form one-parameter families. A family member is fixed by one

@@ -24,7 +24,7 @@ class Event:
 class Trajectory:
     """Samples (t, y, z) of a run, with the states just before and after each
     event included (so a velocity reset appears as two samples at one time),
-    the event log and the outcome. Units as the model's state (MODELS.md §0).
+    the event log and the outcome. Units as the model's state (docs/models.md §0).
     """
 
     t: np.ndarray

@@ -1,4 +1,4 @@
-"""Model ``biped``: the passive swing-leg biped (MODELS.md §2).
+"""Model ``biped``: the passive swing-leg biped (docs/models.md §2).
 
 A point-mass trunk with two massless spring legs hinged at the COM, each with a
 hip torsional spring in the limit of vanishing foot mass (ω_swing fixed), so
@@ -222,7 +222,7 @@ def group_done(t, y, z, p):
 
 @model_function
 def energy(y, z, p):
-    """Total energy (M g l0): kinetic + gravitational + leg springs (MODELS.md §1)."""
+    """Total energy (M g l0): kinetic + gravitational + leg springs (docs/models.md §1)."""
     e = 0.5 * (y[XD] * y[XD] + y[YD] * y[YD]) + y[Y]
     for i in range(2):
         if z[PHASE + i] == STANCE:
@@ -233,7 +233,7 @@ def energy(y, z, p):
 
 @model_function
 def vertical_grf(y, z, p, out):
-    """Vertical ground reaction force of each leg (M g): F_i cos α_i (MODELS.md §1)."""
+    """Vertical ground reaction force of each leg (M g): F_i cos α_i (docs/models.md §1)."""
     for i in range(2):
         out[i] = 0.0
         if z[PHASE + i] == STANCE:

@@ -1,7 +1,7 @@
 """Symmetric biped gaits with the touch-down time as an unknown (scheduled touch-down).
 
 The event-driven Poincaré maps (``gaits.poincare``) let a swing leg land at the
-first downward ground crossing of its foot after it was armed (MODELS.md B4,
+first downward ground crossing of its foot after it was armed (docs/models.md B4,
 B6). The literature on this model (Gan et al. 2018) writes a gait instead as a
 boundary-value problem whose event times are unknowns: the swing foot may pass
 through the ground anywhere (the leg has no knee) and lands where the gait
@@ -22,7 +22,7 @@ at the right touch-down (x = 0, y = cos α_r, the right foot at sin α_r):
 double-support time: the right leg lifts off at τ + σ, so σ < 0 is a flight of
 length −σ before the left touch-down and σ > 0 a double support of length σ
 after it. By the half-stride symmetry the left leg, for σ > 0, is in stance at
-the start (its foot at y tan α_l, MODELS.md B7) and lifts off at σ; α̇_l is then
+the start (its foot at y tan α_l, docs/models.md B7) and lifts off at σ; α̇_l is then
 the stance-kinematic value, fixed by its own periodicity equation. Lift-offs
 are the engine's events (B5); the left touch-down is placed at τ (B4 handler)
 and the foot height there is an equation. The residual (7 equations, one of
@@ -66,7 +66,7 @@ POST_STANCE_MAX = 5.0
 
 @dataclass(frozen=True)
 class ScheduledPoint:
-    """Metrics of one solution (units: MODELS.md §0)."""
+    """Metrics of one solution (units: docs/models.md §0)."""
 
     state: dict
     energy: float
@@ -88,7 +88,7 @@ class ScheduledPoint:
 class ScheduledStride:
     """The scheduled-touch-down half stride of the ``biped`` (module docstring).
 
-    ``params``: ``k_leg``, ``omega_swing`` (defaults of MODELS.md §2);
+    ``params``: ``k_leg``, ``omega_swing`` (defaults of docs/models.md §2);
     ``rtol``/``atol``: the DOP853 engine's tolerances.
     """
 
@@ -195,7 +195,7 @@ class ScheduledStride:
             end[B.ARD] - u[4], end[B.Y] - np.cos(end[B.AL]), u[6] - sigma])
 
     def energy(self, u) -> float:
-        """Total energy (M g l0) at the right touch-down (MODELS.md §1)."""
+        """Total energy (M g l0) at the right touch-down (docs/models.md §1)."""
         xd, yd, ar, al = (float(v) for v in u[:4])
         e = 0.5 * (xd * xd + yd * yd) + np.cos(ar)
         y, z = self.start(u)
@@ -218,7 +218,7 @@ class ScheduledStride:
 
     def landing_foot_rate(self, u) -> float:
         """d/dt of the landing foot's height just before touch-down (√(g l0)):
-        < 0 the foot comes down onto the ground (MODELS.md B4), > 0 it rises
+        < 0 the foot comes down onto the ground (docs/models.md B4), > 0 it rises
         through the ground level after passing below it, 0 a graze."""
         return self._foot_rate(self._to_touchdown(np.asarray(u, float))[0])
 
