@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import Mapping
 
 import numpy as np
 from numba import njit
@@ -113,5 +113,3 @@ class ModelSpec:
         return self.failure_reasons.get(int(code), f"model failure code {int(code)}")
 
 
-def model_functions(module) -> tuple[Callable, Callable, Callable, Callable]:
-    return module.rhs, module.events, module.directions, module.handle

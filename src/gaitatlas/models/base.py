@@ -29,7 +29,7 @@ import numpy as np
 from gaitatlas.hybrid.model import ModelSpec
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from gaitatlas.gaits.patterns import GaitLayer, Pattern
+    from gaitatlas.gaits.patterns import GaitLayer
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from gaitatlas.hybrid.model import ModelSpec, ParameterError
 from gaitatlas.hybrid.simulate import model_spec
 from gaitatlas.hybrid.trajectory import Trajectory
 
-from .skeleton import Pose, legs_of, skeleton_for, stance_mask
+from .skeleton import Pose, legs_of, skeleton_for
 
 SAMPLES_PER_STRIDE = 600
 
@@ -65,23 +65,6 @@ class GaitData:
         else:
             y, z = self.sample(times)
         return skeleton_for(self.spec)(y, z, self.p)
-
-    def stance_intervals(self, leg: str) -> list[tuple[float, float]]:
-        """Stance intervals [touch-down, lift-off] of ``leg`` from the event
-        log, clipped to the trajectory's time span."""
-        tr = self.trajectory
-        st = bool(stance_mask(tr.z[:1], self.spec, leg)[0])
-        start = tr.t[0] if st else None
-        out = []
-        for e in tr.events:
-            if e.name == f"touchdown_{leg}" and start is None:
-                start = e.t
-            elif e.name == f"liftoff_{leg}" and start is not None:
-                out.append((float(start), float(e.t)))
-                start = None
-        if start is not None:
-            out.append((float(start), float(tr.t_end)))
-        return [(a, b) for a, b in out if b > a]
 
 
 def infer_model(traj: Trajectory) -> ModelSpec:

@@ -79,20 +79,6 @@ def _stance_geometry(i, y, z):
 
 
 @model_function
-def leg_forces(y, z, p):
-    """Total stance force (Fx, Fy) on the trunk (B1), units M g."""
-    fx = 0.0
-    fy = 0.0
-    for i in range(2):
-        if z[PHASE + i] == STANCE:
-            dx, l = _stance_geometry(i, y, z)
-            f = p[K_LEG] * (1.0 - l)
-            fx -= f * dx / l
-            fy += f * y[Y] / l
-    return fx, fy
-
-
-@model_function
 def rhs(t, y, z, p, dydt):
     k = p[K_LEG]
     fx = 0.0

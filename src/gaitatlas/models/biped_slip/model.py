@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from gaitatlas.models.base import DemoGait, Model
+from gaitatlas.models.base import Model
 
 
 class BipedSlip(Model):

@@ -75,11 +75,6 @@ SECTION_REASONS = {
 }
 
 
-def pattern_name(phases: str | tuple[int, ...], symmetric: bool) -> str:
-    code = "".join(str(int(c)) for c in phases)
-    return f"{'symmetric' if symmetric else 'asymmetric'}-{code}"
-
-
 def make_pattern(model: str, name: str, base_keys: tuple[str, ...] = BASE_KEYS) -> Pattern | None:
     """The pattern of a name ``(a)symmetric-<phases LH RH LF RF>``, or None;
     ``base_keys``: the trunk's section coordinates of ``model``."""
