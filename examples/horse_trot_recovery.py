@@ -27,7 +27,7 @@ import numpy as np
 from gaitatlas.fitting import GrfRecording, stride_average
 from gaitatlas.fitting.cost import model_legs, model_stride
 from gaitatlas.fitting.fit import FIT_STARTS, fit_gait
-from gaitatlas.gaits.nearest import find_nearest
+from gaitatlas.gaits.nearest import NearestOptions, find_nearest
 from gaitatlas.units import G, Scale
 
 MODEL = "quadruped_aoa"
@@ -41,7 +41,7 @@ PERTURBATION = {"k_H": -0.05, "k_F": +0.05, "alpha_LH": -0.05, "alpha_RH": -0.05
 def true_gait():
     """The exactly periodic trot (states Newton-corrected, parameters as printed)."""
     st = FIT_STARTS[MODEL][GAIT]
-    gait, _ = find_nearest(MODEL, st.pattern, st.state, st.params, free_params=())
+    gait, _ = find_nearest(MODEL, st.pattern, st.state, st.params, NearestOptions(free_params=()))
     assert gait.solution.converged, gait.solution.reason
     return gait
 

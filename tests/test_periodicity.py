@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gaitatlas.gaits.nearest import find_nearest
+from gaitatlas.gaits.nearest import NearestOptions, find_nearest
 from gaitatlas.gaits.periodic import find_periodic
 from gaitatlas.gaits.periodicity import (
     NearestStep,
@@ -131,8 +131,8 @@ def test_find_nearest_with_free_parameters_leaves_the_given_map(walk):
     pm, z = walk
     p0 = pm.p.copy()
     start = pm.as_dict(z + np.array([0.0, 0.0005, 0.0]))
-    gait, info = find_nearest(MODEL, "walking", start, free_params=("k_leg",), box=0.01,
-                              state_scale=1e-3, pmap=pm)
+    opts = NearestOptions(free_params=("k_leg",), box=0.01, state_scale=1e-3)
+    gait, info = find_nearest(MODEL, "walking", start, options=opts, pmap=pm)
     assert gait.solution.converged
     assert np.array_equal(pm.p, p0)
     assert gait.pmap.params["k_leg"] == pytest.approx(20.0 + info.param_change["k_leg"])

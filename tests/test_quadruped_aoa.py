@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gaitatlas.cli import app
-from gaitatlas.gaits.nearest import find_nearest
+from gaitatlas.gaits.nearest import NearestOptions, find_nearest
 from gaitatlas.gaits.poincare import PoincareMap
 from gaitatlas.models.quadruped_aoa.named import NAMED_GAITS
 from gaitatlas.hybrid.model import ParameterError
@@ -25,9 +25,8 @@ MODEL = "quadruped_aoa"
 def solve(name, **kw):
     g = NAMED_GAITS[name]
     pmap = PoincareMap(MODEL, g.pattern, g.params)
-    gait, info = find_nearest(MODEL, g.pattern, g.guess(pmap.keys), g.params,
-                              free_params=g.free_params, unknown_states=g.unknown_states,
-                              pmap=pmap, **kw)
+    opts = NearestOptions(free_params=g.free_params, unknown_states=g.unknown_states, **kw)
+    gait, info = find_nearest(MODEL, g.pattern, g.guess(pmap.keys), g.params, opts, pmap=pmap)
     assert gait.solution.converged, (name, gait.solution.reason)
     return gait, info
 
@@ -256,9 +255,10 @@ def test_bad_input_errors():
     zw[walk.keys.index("pos_LH")] = -2.0   # foot beyond rest length
     assert "not compressed" in walk(zw).outcome.reason
     with pytest.raises(ParameterError, match="free parameter"):
-        find_nearest(MODEL, "trot", g.guess(pmap.keys), g.params, free_params=("k_X",))
+        find_nearest(MODEL, "trot", g.guess(pmap.keys), g.params,
+                     NearestOptions(free_params=("k_X",)))
     with pytest.raises(ParameterError, match="box"):
-        find_nearest(MODEL, "trot", g.guess(pmap.keys), g.params, free_params=("j",), box=-1)
+        NearestOptions(free_params=("j",), box=-1)
 
 
 def test_cli_find_trot_json_and_errors():

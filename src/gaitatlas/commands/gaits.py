@@ -140,7 +140,7 @@ def _start(m, gait: str | None, pattern: str | None, guess: dict, params: dict,
 def _nearest(model: str, pmap, pattern: str, guess: dict, params: dict, free: list[str],
              unknown: tuple[str, ...], box: float, tol: float):
     """The periodic gait nearest to ``guess`` and what changed (as a dict)."""
-    from gaitatlas.gaits.nearest import find_nearest
+    from gaitatlas.gaits.nearest import NearestOptions, find_nearest
     from gaitatlas.gaits.poincare import MapFailure
 
     missing = [k for k in pmap.keys if k not in guess]
@@ -148,8 +148,8 @@ def _nearest(model: str, pmap, pattern: str, guess: dict, params: dict, free: li
         raise CliError(f"--guess lacks {', '.join(missing)} (pattern {pmap.pattern.name} needs "
                        f"{', '.join(pmap.keys)})")
     try:
-        result, info = find_nearest(model, pattern, guess, params, free_params=free, box=box,
-                                    unknown_states=unknown, tol=tol, pmap=pmap)
+        opts = NearestOptions(free_params=free, box=box, unknown_states=unknown, tol=tol)
+        result, info = find_nearest(model, pattern, guess, params, opts, pmap=pmap)
     except MapFailure as exc:
         raise CliError(f"the map is undefined at the start: {exc.outcome.reason}") from None
     return result, info.as_dict()

@@ -54,7 +54,7 @@ from typing import Mapping, Sequence
 import numpy as np
 from scipy.optimize import minimize
 
-from gaitatlas.gaits.nearest import find_nearest
+from gaitatlas.gaits.nearest import NearestOptions, find_nearest
 from gaitatlas.gaits.periodicity import (
     FD_STEP,
     free_unknowns,
@@ -545,8 +545,9 @@ def _periodic_start(pmap: PoincareMap, state: Mapping[str, float], p, tol: float
 
     def correct(st, at):
         try:
-            gait, _ = find_nearest(pmap.spec.name, pmap.pattern.name, st, free_params=(),
-                                   tol=tol, pmap=pmap.with_params(at))
+            gait, _ = find_nearest(pmap.spec.name, pmap.pattern.name, st,
+                                   options=NearestOptions(free_params=(), tol=tol),
+                                   pmap=pmap.with_params(at))
         except (MapFailure, ParameterError) as exc:
             return None, str(exc)
         if not gait.solution.converged:
@@ -590,7 +591,8 @@ def _polish(prob: FitProblem, u) -> tuple[np.ndarray, float]:
     res0 = prob.full_residual(u)
     try:
         gait, _ = find_nearest(pm.spec.name, pm.pattern.name, pm.as_dict(z),
-                               free_states=prob.free_states, free_params=(), tol=1e-10,
+                               options=NearestOptions(free_states=prob.free_states,
+                                                      free_params=(), tol=1e-10),
                                pmap=pm)
     except (MapFailure, ParameterError):
         return u, res0

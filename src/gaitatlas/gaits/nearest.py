@@ -46,6 +46,7 @@ is never changed (the gait returned carries a map at its own parameters).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -65,6 +66,7 @@ from .poincare import MapFailure, PoincareMap
 
 DEFAULT_BOX = 0.005
 DEFAULT_STATE_SCALE = 1e-4
+REDUNDANCIES = ("energy", "svd", "none")
 
 
 @dataclass
@@ -128,49 +130,101 @@ class _Problem:
         return out
 
 
+def _frozen_map(v):
+    """A read-only copy of a mapping option (options objects are frozen)."""
+    return MappingProxyType(dict(v)) if isinstance(v, Mapping) else v
+
+
+@dataclass(frozen=True)
+class NearestOptions:
+    """The knobs of :func:`find_nearest` (validated on construction).
+
+    ``free_states``: section coordinates the solver may change (None: all); the
+    others keep their given values. ``free_params``: parameters (or parameter
+    groups of the model's gait layer) freed within ``box`` (a half-width, or one
+    per parameter) around their given values. ``state_scale``: the scale of a
+    change of a given state (a number, or one per state). ``unknown_states`` (and
+    every ``timer_*`` key) are scaled by 1 instead: their given values are rough
+    guesses. ``redundancy``: ``"energy"``, ``"svd"`` or ``"none"`` (module doc).
+    ``tol``: the step (scaled) at which the iteration stops; ``max_iter``: its
+    maximum number of steps; ``fd_step``: the relative finite-difference step of
+    ∂P/∂p.
+    """
+
+    free_states: Sequence[str] | None = None
+    free_params: Sequence[str] = ()
+    box: float | Mapping[str, float] = DEFAULT_BOX
+    state_scale: float | Mapping[str, float] = DEFAULT_STATE_SCALE
+    unknown_states: Sequence[str] = ()
+    redundancy: str = "energy"
+    tol: float = 1e-9
+    max_iter: int = 100
+    fd_step: float = 1e-6
+
+    def __post_init__(self):
+        for name in ("free_params", "unknown_states") + (("free_states",) if self.free_states
+                                                          is not None else ()):
+            v = getattr(self, name)
+            if isinstance(v, str):
+                raise ParameterError(f"{name} must be a sequence of names, got the string {v!r}")
+            object.__setattr__(self, name, tuple(v))
+        object.__setattr__(self, "box", _frozen_map(self.box))
+        object.__setattr__(self, "state_scale", _frozen_map(self.state_scale))
+        boxes = self.box.items() if isinstance(self.box, Mapping) else [(None, self.box)]
+        for k, b in boxes:
+            if not (isinstance(b, (int, float, np.integer, np.floating)) and np.isfinite(b)
+                    and b > 0):
+                raise ParameterError(f"box{'' if k is None else ' for ' + k} must be a "
+                                     f"positive number, got {b!r}")
+        scales = (self.state_scale.values() if isinstance(self.state_scale, Mapping)
+                  else [self.state_scale])
+        for v in scales:
+            if not (isinstance(v, (int, float, np.integer, np.floating)) and np.isfinite(v)
+                    and v > 0):
+                raise ParameterError(f"state_scale must be positive, got {v!r}")
+        if self.redundancy not in REDUNDANCIES:
+            raise ParameterError(f"redundancy={self.redundancy!r} must be 'energy', 'svd' or "
+                                 "'none'")
+        if not self.tol > 0:
+            raise ParameterError(f"tol must be > 0, got {self.tol!r}")
+        if not (isinstance(self.max_iter, (int, np.integer)) and self.max_iter >= 1):
+            raise ParameterError(f"max_iter must be an integer >= 1, got {self.max_iter!r}")
+        if not 1e-12 < self.fd_step < 0.1:
+            raise ParameterError(f"fd_step must be in (1e-12, 0.1), got {self.fd_step!r}")
+
+
 def find_nearest(
     model: str,
     pattern: str,
     guess: Mapping[str, float],
     params: Mapping[str, float] | None = None,
+    options: NearestOptions = NearestOptions(),
     *,
-    free_states: Sequence[str] | None = None,
-    free_params: Sequence[str] = (),
-    box: float | Mapping[str, float] = DEFAULT_BOX,
-    state_scale: float | Mapping[str, float] = DEFAULT_STATE_SCALE,
-    unknown_states: Sequence[str] = (),
-    redundancy: str = "energy",
-    tol: float = 1e-9,
-    max_iter: int = 100,
-    fd_step: float = 1e-6,
     pmap: PoincareMap | None = None,
 ) -> tuple[Gait, NearestInfo]:
     """The periodic gait nearest to (``guess``, ``params``); see the module doc.
 
-    ``free_states``: section coordinates the solver may change (default: all);
-    the others keep their given values. ``free_params``: parameters freed
-    within ``box`` (a half-width, or one per parameter) around their given
-    values; a name may be a parameter group of the model's gait layer
-    (quadrupeds: ``alpha_H``, ``alpha_F`` move both legs of a pair), and in a
-    symmetric gait a leg's parameter is tied to its contralateral twin (the
-    group moves as one, so the model stays left-right symmetric). ``unknown_states`` (and every ``timer_*`` key) are scaled by 1
-    instead of ``state_scale``: their given values are rough guesses.
+    ``options`` (:class:`NearestOptions`): which states and parameters are free
+    and how far, the scales and the solver's settings. A free parameter's name
+    may be a parameter group of the model's gait layer (quadrupeds: ``alpha_H``,
+    ``alpha_F`` move both legs of a pair), and in a symmetric gait a leg's
+    parameter is tied to its contralateral twin (the group moves as one, so the
+    model stays left-right symmetric). ``pmap``: the map to use (at ``params``);
+    default: built from ``model``, ``pattern`` and ``params``.
     Returns the :class:`Gait` (its ``solution`` says whether it converged and
     why not) and a :class:`NearestInfo` with the changes.
     """
+    o = options
+    box, state_scale, unknown_states = o.box, o.state_scale, o.unknown_states
+    redundancy, tol, max_iter, fd_step = o.redundancy, o.tol, o.max_iter, o.fd_step
     if pmap is None:
         pmap = PoincareMap(model, pattern, params)
     keys = pmap.keys
     z0 = pmap.vector(guess)
     p0 = pmap.p.copy()
-    unknowns = free_unknowns(pmap, free_states, free_params)
+    unknowns = free_unknowns(pmap, o.free_states, o.free_params)
     free_states, free_params = unknowns.states, unknowns.params
     boxes = {k: float(box[k] if isinstance(box, Mapping) else box) for k in free_params}
-    for k, b in boxes.items():
-        if not (np.isfinite(b) and b > 0):
-            raise ParameterError(f"box for {k} must be a positive number, got {b:g}")
-    if not (tol > 0 and max_iter >= 1 and 1e-12 < fd_step < 0.1):
-        raise ParameterError("tol must be > 0, max_iter >= 1 and fd_step in (1e-12, 0.1)")
     si, pi = unknowns.state_idx, unknowns.param_groups
     scales = []
     for k in free_states:
@@ -226,4 +280,4 @@ def find_nearest(
     return gait, info
 
 
-__all__ = ["find_nearest", "NearestInfo", "DEFAULT_BOX", "DEFAULT_STATE_SCALE"]
+__all__ = ["find_nearest", "NearestInfo", "NearestOptions", "DEFAULT_BOX", "DEFAULT_STATE_SCALE"]
