@@ -27,8 +27,8 @@ import statistics  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from gaitatlas.fitting import load_builtin, stride_average  # noqa: E402
-from gaitatlas.fitting.fit import FIT_STARTS, fit_gait  # noqa: E402
+from gaitatlas.fitting import AveragingOptions, load_builtin, stride_average  # noqa: E402
+from gaitatlas.fitting.fit import FIT_STARTS, FitOptions, fit_gait  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -49,18 +49,20 @@ def main() -> None:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})   # one core
     except (AttributeError, OSError):
         pass
-    human = stride_average(load_builtin("human-walking"), mirror_half_stride=True)
+    human = stride_average(load_builtin("human-walking"),
+                           AveragingOptions(mirror_half_stride=True))
     ex = _trot_example()
     gait = ex.true_gait()
     rec = ex.synthetic_recording(gait, seed=2)
-    trot_data = stride_average(rec, reference_leg="LH", mass=500.0)
+    trot_data = stride_average(rec, AveragingOptions(reference_leg="LH"), mass=500.0)
     trot_params = ex.perturbed_params(FIT_STARTS["quadruped_aoa"]["trot"].params)
     cases = [
         ("biped_slip walk, human walking data",
          lambda: fit_gait("biped_slip", human, "walk")),
         ("quadruped_aoa trot, synthetic horse data, start 5 % off",
-         lambda: fit_gait("quadruped_aoa", trot_data, "trot", params=trot_params,
-                          free_params=ex.FREE_PARAMS, mass=500.0, phase_offset=True)),
+         lambda: fit_gait("quadruped_aoa", trot_data, "trot",
+                          FitOptions(params=trot_params, free_params=ex.FREE_PARAMS,
+                                     mass=500.0, phase_offset=True))),
         ("biped (swing legs) walk, human walking data",
          lambda: fit_gait("biped", human, "walk")),
     ]

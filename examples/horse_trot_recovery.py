@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitatlas.fitting import GrfRecording, stride_average
+from gaitatlas.fitting import AveragingOptions, GrfRecording, stride_average
 from gaitatlas.fitting.cost import model_legs, model_stride
-from gaitatlas.fitting.fit import FIT_STARTS, fit_gait
+from gaitatlas.fitting.fit import FIT_STARTS, FitOptions, fit_gait
 from gaitatlas.gaits.nearest import NearestOptions, find_nearest
 from gaitatlas.units import G, Scale
 
@@ -71,10 +71,11 @@ def run(*, noise: float = 0.01, n_strides: int = 30, mass: float = 500.0, seed: 
     """(true gait, data, fit result) of the recovery experiment."""
     gait = true_gait()
     rec = synthetic_recording(gait, mass=mass, n_strides=n_strides, noise=noise, seed=seed)
-    data = stride_average(rec, reference_leg="LH", mass=mass)
+    data = stride_average(rec, AveragingOptions(reference_leg="LH"), mass=mass)
     start = FIT_STARTS[MODEL][GAIT]
-    fit = fit_gait(MODEL, data, GAIT, params=perturbed_params(start.params),
-                   free_params=FREE_PARAMS, mass=mass, method=method, phase_offset=phase_offset)
+    opts = FitOptions(params=perturbed_params(start.params), free_params=FREE_PARAMS,
+                      mass=mass, method=method, phase_offset=phase_offset)
+    fit = fit_gait(MODEL, data, GAIT, opts)
     return gait, data, fit
 
 

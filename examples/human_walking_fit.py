@@ -19,8 +19,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from gaitatlas.fitting import load_builtin, stride_average
-from gaitatlas.fitting.fit import fit_gait
+from gaitatlas.fitting import AveragingOptions, load_builtin, stride_average
+from gaitatlas.fitting.fit import FitOptions, fit_gait
 from gaitatlas.fitting.report import fit_figure, sensitivity_figure
 from gaitatlas.fitting.sensitivity import sensitivity
 
@@ -37,16 +37,16 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None, help="write the figures here")
     args = ap.parse_args(argv)
-    human = stride_average(load_builtin("human-walking"), mirror_half_stride=True)
+    human = stride_average(load_builtin("human-walking"), AveragingOptions(mirror_half_stride=True))
     print(f"{human.n_strides} strides of {human.stride_time_mean:.3f} s, duty factor "
           f"{human.duty('r'):.3f}, body weight {human.body_weight:.0f} N")
     slip = fit_gait("biped_slip", human, "walk")
     _line("biped_slip walk (stride time matched)", slip)
-    shifted = fit_gait("biped_slip", human, "walk", phase_offset=True)
+    shifted = fit_gait("biped_slip", human, "walk", FitOptions(phase_offset=True))
     _line("biped_slip walk + phase offset", shifted)
-    free = fit_gait("biped_slip", human, "walk", match_stride_time=False)
+    free = fit_gait("biped_slip", human, "walk", FitOptions(match_stride_time=False))
     _line("biped_slip walk, free stride time", free)
-    biped = fit_gait("biped", human, "walk", starts=3, seed=0)
+    biped = fit_gait("biped", human, "walk", FitOptions(starts=3, seed=0))
     _line("biped walking pattern (4-beat hopping)", biped)
     sens = sensitivity(slip)
     for e in sens.entries:

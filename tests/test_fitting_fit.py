@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitatlas.fitting import GrfRecording, load_builtin, stride_average
+from gaitatlas.fitting import AveragingOptions, GrfRecording, load_builtin, stride_average
 from gaitatlas.fitting.cost import GrfCost, model_legs, model_stride, r_squared, stride_cost
-from gaitatlas.fitting.fit import FIT_STARTS, fit_gait
+from gaitatlas.fitting.fit import FIT_STARTS, FitOptions, fit_gait
 from gaitatlas.fitting.sensitivity import sensitivity
 from gaitatlas.gaits import PoincareMap
 from gaitatlas.gaits.nearest import find_nearest
@@ -33,7 +33,7 @@ def _example(name):
 
 @pytest.fixture(scope="module")
 def human():
-    return stride_average(load_builtin("human-walking"), mirror_half_stride=True)
+    return stride_average(load_builtin("human-walking"), AveragingOptions(mirror_half_stride=True))
 
 
 @pytest.fixture(scope="module")
@@ -73,12 +73,12 @@ def test_model_stride_carries_body_weight_and_is_symmetric(slip_walk, human):
 def test_cost_rejects_unnormalised_data_and_unknown_legs(slip_walk):
     from gaitatlas.fitting import GrfDataError
 
-    raw = stride_average(load_builtin("human-walking"), mirror_half_stride=True,
-                         normalise=False)
+    raw = stride_average(load_builtin("human-walking"),
+                         AveragingOptions(mirror_half_stride=True, normalise=False))
     with pytest.raises(GrfDataError, match="not normalised"):
         GrfCost(slip_walk.pmap, raw)
-    one = stride_average(load_builtin("human-walking"), mirror_half_stride=True,
-                         mirror_names={"r": "left"})
+    one = stride_average(load_builtin("human-walking"),
+                         AveragingOptions(mirror_half_stride=True, mirror_names={"r": "left"}))
     with pytest.raises(GrfDataError, match="left"):
         GrfCost(slip_walk.pmap, one)
 
@@ -90,13 +90,13 @@ def _self_data(gait, n_strides=12, rate=400.0):
     ts = np.arange(0.0, n_strides * T, 1.0 / rate)
     f = np.stack([np.interp(ts % T, t[keep], g[keep, i]) for i in range(g.shape[1])])
     rec = GrfRecording.from_arrays(ts, f, model_legs(gait.pmap), units="bw", source="<self>")
-    return stride_average(rec, reference_leg="r", min_phase=0.0)
+    return stride_average(rec, AveragingOptions(reference_leg="r", min_phase=0.0))
 
 
 def test_self_fit_recovers_the_walk_from_a_perturbed_start(slip_walk):
     data = _self_data(slip_walk)
-    res = fit_gait("biped_slip", data, "walk", params={"k_leg": 21.0, "alpha0": 0.36},
-                   match_stride_time=False)
+    res = fit_gait("biped_slip", data, "walk",
+                   FitOptions(params={"k_leg": 21.0, "alpha0": 0.36}, match_stride_time=False))
     # The optimum of noise-free data is at the noise floor of the map (cost ~1e-11,
     # periodicity ~1e-11 at rtol = 1e-10). SLSQP reports success only once the
     # constraint violation is below its ftol (1e-12), i.e. below that floor, so whether
@@ -168,12 +168,12 @@ def test_biped_slip_walk_fits_human_walking(human):
 
 
 def test_free_stride_time_and_phase_offset_variants(human):
-    free = fit_gait("biped_slip", human, "walk", match_stride_time=False)
+    free = fit_gait("biped_slip", human, "walk", FitOptions(match_stride_time=False))
     # the force shape alone prefers a slow, soft gait: R² 0.9955, stride 2.37 s at 0.9 m
     assert free.converged and free.r2_mean == pytest.approx(0.9955, abs=5e-4)
     assert free.params["k_leg"] == pytest.approx(4.38, abs=0.05)
     assert free.leg_length_from_stride_time_m == pytest.approx(0.231, abs=0.005)
-    shifted = fit_gait("biped_slip", human, "walk", phase_offset=True)
+    shifted = fit_gait("biped_slip", human, "walk", FitOptions(phase_offset=True))
     # a free start shift of -0.0178 strides: R² 0.9938, k_leg 25.3
     assert shifted.converged and shifted.r2_mean == pytest.approx(0.9938, abs=5e-4)
     assert shifted.phase_offset == pytest.approx(-0.0178, abs=1e-3)
@@ -182,7 +182,7 @@ def test_free_stride_time_and_phase_offset_variants(human):
 
 def test_trust_constr_agrees_with_slsqp(human):
     a = fit_gait("biped_slip", human, "walk")
-    b = fit_gait("biped_slip", human, "walk", method="trust-constr")
+    b = fit_gait("biped_slip", human, "walk", FitOptions(method="trust-constr"))
     assert b.converged
     assert b.cost == pytest.approx(a.cost, rel=1e-6)
     assert b.params["k_leg"] == pytest.approx(a.params["k_leg"], rel=1e-5)
@@ -191,7 +191,7 @@ def test_trust_constr_agrees_with_slsqp(human):
 def test_swing_leg_biped_walks_and_fits_the_human_data(human):
     """With grazing touch-downs passing (a foot whose leg would lengthen at once does
     not land), the swing-leg biped walks: one stance per leg and stride, double-humped."""
-    res = fit_gait("biped", human, "walk", maxiter=40)
+    res = fit_gait("biped", human, "walk", FitOptions(maxiter=40))
     assert res.converged
     assert res.r2_mean > 0.98                      # measured 0.9851
     contact = res.curves.curve("r")[:-1] > 0.02   # periodic: drop the repeated end point
@@ -246,14 +246,14 @@ def test_bad_requests(human):
     with pytest.raises(ParameterError, match="unknown gait"):
         fit_gait("biped_slip", human, "gallop")
     with pytest.raises(ParameterError, match="free parameter 'k_H'"):
-        fit_gait("biped_slip", human, "walk", free_params=["k_H"])
+        fit_gait("biped_slip", human, "walk", FitOptions(free_params=["k_H"]))
     with pytest.raises(ParameterError, match="method"):
-        fit_gait("biped_slip", human, "walk", method="newton")
+        FitOptions(method="newton")
     with pytest.raises(ParameterError, match="nothing to fit"):
-        fit_gait("biped_slip", human, "walk", free_states=[], free_params=[])
+        fit_gait("biped_slip", human, "walk", FitOptions(free_states=[], free_params=[]))
     if importlib.util.find_spec("cyipopt") is None:
         with pytest.raises(ParameterError, match="cyipopt"):
-            fit_gait("biped_slip", human, "walk", method="ipopt")
+            fit_gait("biped_slip", human, "walk", FitOptions(method="ipopt"))
 
 
 def test_dimensional_rules(human):

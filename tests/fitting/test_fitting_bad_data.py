@@ -7,9 +7,18 @@ import pickle
 import numpy as np
 import pytest
 
-from gaitatlas.fitting import GrfDataError, GrfRecording, load_grf_csv, segment_strides, stride_average
+from gaitatlas.fitting import (
+    AveragingOptions,
+    GrfDataError,
+    GrfRecording,
+    load_grf_csv,
+    segment_strides,
+    stride_average,
+)
 
 from fitting_synthetic_grf import synthetic_recording
+
+MIRROR = AveragingOptions(mirror_half_stride=True)
 
 
 def _good_rows(n_strides=5, period=1.0, rate=100.0):
@@ -25,7 +34,7 @@ def _write(tmp_path, text, name="rec.csv"):
 
 def _error(path, **kw):
     with pytest.raises(GrfDataError) as info:
-        stride_average(load_grf_csv(path, **kw), mirror_half_stride=True)
+        stride_average(load_grf_csv(path, **kw), MIRROR)
     msg = str(info.value)
     assert "\n" not in msg
     assert msg.startswith(str(path) + ": ")
@@ -34,7 +43,7 @@ def _error(path, **kw):
 
 
 def test_good_file_loads(tmp_path):
-    avg = stride_average(load_grf_csv(_write(tmp_path, "\n".join(_good_rows()))), mirror_half_stride=True)
+    avg = stride_average(load_grf_csv(_write(tmp_path, "\n".join(_good_rows()))), MIRROR)
     assert avg.n_strides == 4
 
 
@@ -69,7 +78,7 @@ def test_not_text(tmp_path):
 def test_small_negative_noise_is_accepted(tmp_path):
     rows = _good_rows()
     rows[3] = rows[3].split(",")[0] + ",-49.0"  # -4.9 % of the 1000 N peak
-    avg = stride_average(load_grf_csv(_write(tmp_path, "\n".join(rows))), mirror_half_stride=True)
+    avg = stride_average(load_grf_csv(_write(tmp_path, "\n".join(rows))), MIRROR)
     assert avg.n_strides == 4
     rows[3] = rows[3].split(",")[0] + ",-51.0"  # -5.1 %
     assert "negative force -51" in _error(_write(tmp_path, "\n".join(rows)))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.signal import find_peaks
 
-from gaitatlas.fitting import load_builtin, segment_strides, stride_average
+from gaitatlas.fitting import AveragingOptions, load_builtin, segment_strides, stride_average
 from gaitatlas.fitting.datasets import available, builtin_path
 
 SHA256 = "3bbd4796f4f2bb794b79479f6e8cff25ab2b5e04329efba23f34e315e25920ea"
@@ -22,7 +22,7 @@ def rec():
 
 @pytest.fixture(scope="module")
 def avg(rec):
-    return stride_average(rec, mirror_half_stride=True)
+    return stride_average(rec, AveragingOptions(mirror_half_stride=True))
 
 
 def _touchdowns_by_hand(t, f, thr):
@@ -110,7 +110,7 @@ def test_mirrored_total_has_mean_one(rec, avg):
 def test_one_foot_without_mirror_refuses_to_guess_body_weight(rec):
     with pytest.raises(ValueError, match="mirror_half_stride"):
         stride_average(rec)
-    raw = stride_average(rec, normalise=False)
+    raw = stride_average(rec, AveragingOptions(normalise=False))
     assert raw.units == "N" and raw.body_weight is None
     assert raw.stride_mean() == pytest.approx(959.5 / 2, abs=0.5)
     given = stride_average(rec, mass=70.0)

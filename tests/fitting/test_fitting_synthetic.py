@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitatlas.fitting import (
+    AveragingOptions,
     GrfRecording,
     average_strides,
     detect_contacts,
@@ -38,7 +39,7 @@ def test_clean_half_sine_exact_stride_and_duty():
 
 def test_noisy_jittered_two_legs_recover_stride_and_duty():
     rec = _rec(period=1.1, duty=0.65, n_strides=30, noise=8.0, jitter=0.3, legs=(("l", 0.5), ("r", 0.0)))
-    avg = stride_average(rec, reference_leg="r")
+    avg = stride_average(rec, AveragingOptions(reference_leg="r"))
     assert avg.n_strides in (28, 29)
     assert avg.stride_time_mean == pytest.approx(1.1, rel=1e-3)
     assert avg.stride_time_sd < 5e-3
@@ -60,7 +61,8 @@ def test_noisy_jittered_two_legs_recover_stride_and_duty():
 
 def test_mirror_equals_measuring_the_other_leg():
     both = stride_average(_rec(noise=2.0, legs=(("r", 0.0), ("l", 0.5))))
-    one = stride_average(_rec(noise=2.0, legs=(("r", 0.0),)), mirror_half_stride=True)
+    one = stride_average(_rec(noise=2.0, legs=(("r", 0.0),)),
+                         AveragingOptions(mirror_half_stride=True))
     assert one.legs == ("r", "l")
     np.testing.assert_allclose(one.mean, both.mean, atol=0.01)
     assert one.body_weight == pytest.approx(both.body_weight, rel=2e-3)
@@ -165,11 +167,11 @@ def test_bw_recording_is_not_rescaled():
 
 def test_n_points_grid():
     rec = _rec()
-    avg = stride_average(rec, n_points=51, mirror_half_stride=True)
+    avg = stride_average(rec, AveragingOptions(n_points=51, mirror_half_stride=True))
     assert avg.mean.shape == (2, 51) and avg.per_stride.shape == (avg.n_strides, 2, 51)
     np.testing.assert_allclose(avg.phase, np.linspace(0, 1, 51))
     with pytest.raises(ValueError, match="n_points"):
-        stride_average(rec, n_points=2)
+        AveragingOptions(n_points=2)
 
 
 @settings(max_examples=25, deadline=None)
@@ -191,7 +193,7 @@ def test_average_fields_are_consistent():
     t, f, legs = synthetic_recording(n_strides=10, noise=5.0, jitter=0.3, legs=(("r", 0.0), ("l", 0.5)))
     # stride-to-stride variation: stretch time by a slow ramp (strides 1.00 ... 1.05 s)
     t = t[0] + np.cumsum(np.r_[0.0, np.diff(t)] * np.linspace(1.0, 1.05, t.size))
-    avg = stride_average(GrfRecording.from_arrays(t, f, legs), normalise=False)
+    avg = stride_average(GrfRecording.from_arrays(t, f, legs), AveragingOptions(normalise=False))
     assert avg.n_strides == avg.stride_times.size == avg.per_stride.shape[0]
     assert avg.stride_time_mean == pytest.approx(avg.stride_times.mean())
     assert avg.stride_time_sd == pytest.approx(np.std(avg.stride_times, ddof=1)) and avg.stride_time_sd > 1e-3

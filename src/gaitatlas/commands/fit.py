@@ -29,7 +29,14 @@ def register(app: typer.Typer) -> None:
 
 def _load(data: str, legs: list[str] | None, single_leg: str | None, reference_leg,
           mirror: bool | None, mass: float | None, weight: float | None):
-    from gaitatlas.fitting import GrfDataError, available, load_builtin, load_grf_csv, stride_average
+    from gaitatlas.fitting import (
+        AveragingOptions,
+        GrfDataError,
+        available,
+        load_builtin,
+        load_grf_csv,
+        stride_average,
+    )
     from gaitatlas.fitting.recording import default_leg_names
 
     try:
@@ -49,8 +56,8 @@ def _load(data: str, legs: list[str] | None, single_leg: str | None, reference_l
             if not legs and rec.legs == tuple(default_leg_names(1)) and single_leg is not None:
                 rec = load_grf_csv(path, legs=[single_leg])
         do_mirror = (len(rec.legs) == 1) if mirror is None else mirror
-        return stride_average(rec, reference_leg=reference_leg, mirror_half_stride=do_mirror,
-                              mass=mass, weight=weight)
+        opts = AveragingOptions(reference_leg=reference_leg, mirror_half_stride=do_mirror)
+        return stride_average(rec, opts, mass=mass, weight=weight)
     except GrfDataError as exc:
         raise CliError(str(exc)) from None
     except OSError as exc:
@@ -101,7 +108,7 @@ def fit(
     """Fit a periodic gait to measured vertical ground reaction forces (docs/fitting.md)."""
 
     def go():
-        from gaitatlas.fitting.fit import METHODS, fit_gait
+        from gaitatlas.fitting.fit import METHODS, FitOptions, fit_gait
         from gaitatlas.fitting.report import fit_figure, sensitivity_figure, write_fit_json
         from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 
@@ -138,11 +145,11 @@ def fit(
                 else:
                     fp.append(n)
         try:
-            res = fit_gait(model, avg, gait, pattern=pattern, state=st or None,
-                           params=par or None, free_states=fs, free_params=fp,
-                           starts=starts, seed=seed, method=method, leg_length=leg_length,
-                           mass=mass, match_stride_time=match_stride_time,
-                           phase_offset=phase_offset)
+            opts = FitOptions(pattern=pattern, state=st or None, params=par or None,
+                              free_states=fs, free_params=fp, starts=starts, seed=seed,
+                              method=method, leg_length=leg_length, mass=mass,
+                              match_stride_time=match_stride_time, phase_offset=phase_offset)
+            res = fit_gait(model, avg, gait, opts)
         except MapFailure as exc:
             raise CliError(f"the model's map failed: {exc.outcome.reason}") from None
         out.mkdir(parents=True, exist_ok=True)

@@ -49,6 +49,8 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import partial
+from types import MappingProxyType
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -71,6 +73,7 @@ from .cost import DEFAULT_SAMPLES, GrfCost, ModelCurves
 
 __all__ = [
     "FIT_STARTS",
+    "FitOptions",
     "FitResult",
     "FitStart",
     "HUMAN_LEG_LENGTH",
@@ -616,40 +619,27 @@ def _random_starts(rng, prob: FitProblem, z0, p0, n: int) -> list[dict]:
     return out
 
 
-def fit_gait(
-    model: str,
-    data: StrideAverage,
-    gait: str | None = None,
-    *,
-    pattern: str | None = None,
-    state: Mapping[str, float] | None = None,
-    params: Mapping[str, float] | None = None,
-    free_states: Sequence[str] | None = None,
-    free_params: Sequence[str] | None = None,
-    bounds: Mapping[str, tuple[float, float]] | None = None,
-    starts: int | Sequence[Mapping[str, float]] = 0,
-    seed: int = 0,
-    method: str = "SLSQP",
-    leg_length: float | None = None,
-    mass: float | None = None,
-    leg_map: Mapping[str, str] | None = None,
-    align: str = "threshold",
-    redundancy: str = "energy",
-    n_samples: int = DEFAULT_SAMPLES,
-    maxiter: int = 200,
-    fd_step: float = FD_STEP,
-    match_stride_time: bool | None = None,
-    phase_offset: bool = False,
-) -> FitResult:
-    """Fit a periodic gait of ``model`` to the mean stride ``data`` (see the module doc).
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
 
-    ``gait``: a named start (:data:`FIT_STARTS`: ``biped_slip`` walk/run, the quadrupeds'
-    trot/pace/walk/bound/gallop/tolt, the ``biped``'s walk) or, with ``state``, a pattern
-    name. ``state``/``params`` override the start's values. ``free_states`` default: all
-    section coordinates; ``free_params`` default: the named start's (``biped_slip``: k_leg,
-    alpha0; ``biped``: k_leg, omega_swing; quadrupeds: k_H, k_F, alpha_H, alpha_F), a
-    parameter group name moves all its members. ``bounds`` {name: (lo, hi)} on free
-    states/parameters (parameters also stay inside the model's ranges).
+
+@dataclass(frozen=True)
+class FitOptions:
+    """The knobs of :func:`fit_gait` (validated on construction).
+
+    The start: ``pattern`` (with ``state``, when the gait given to :func:`fit_gait` is
+    no named start, or to change a named start's pattern), ``state``/``params`` override
+    the named start's values.
+    What is fitted: ``free_states`` (None: all section coordinates), ``free_params``
+    (None: the named start's; ``biped_slip``: k_leg, alpha0; ``biped``: k_leg,
+    omega_swing; quadrupeds: k_H, k_F, alpha_H, alpha_F; a parameter group name moves
+    all its members), ``bounds`` {name: (lo, hi)} on free states/parameters (parameters
+    also stay inside the model's ranges).
+    The search: ``starts`` (a number of random starts around the given one, drawn with
+    ``seed``, or a list of {name: value} starts), ``method`` (:data:`METHODS`),
+    ``redundancy`` (``"energy"``, ``"svd"``, ``"none"``), ``maxiter``, ``fd_step``.
+    The data side: ``leg_length`` [m] / ``mass`` [kg] (module doc), ``leg_map`` {model
+    leg: data leg}, ``align`` (``"threshold"`` or ``"touchdown"``), ``n_samples``.
     ``match_stride_time`` adds the equality constraint T_model·sqrt(l0/g) = the measured
     mean stride time (needs a leg length, see the module doc); default (None): on when
     the leg length is known. The cost alone compares force shapes on normalised time and
@@ -660,8 +650,109 @@ def fit_gait(
     start (a fraction of the stride, within ±0.25, starting at the threshold
     alignment), for data whose touch-down detection is biased (noise at the threshold).
     """
-    if method not in METHODS and method.lower() not in [m.lower() for m in METHODS]:
-        raise ParameterError(f"method {method!r} must be one of {', '.join(METHODS)}")
+
+    pattern: str | None = None
+    state: Mapping[str, float] | None = None
+    params: Mapping[str, float] | None = None
+    free_states: Sequence[str] | None = None
+    free_params: Sequence[str] | None = None
+    bounds: Mapping[str, tuple[float | None, float | None]] | None = None
+    starts: int | Sequence[Mapping[str, float]] = 0
+    seed: int = 0
+    method: str = "SLSQP"
+    leg_length: float | None = None
+    mass: float | None = None
+    leg_map: Mapping[str, str] | None = None
+    align: str = "threshold"
+    redundancy: str = "energy"
+    n_samples: int = DEFAULT_SAMPLES
+    maxiter: int = 200
+    fd_step: float = FD_STEP
+    match_stride_time: bool | None = None
+    phase_offset: bool = False
+
+    def __post_init__(self):
+        put = partial(object.__setattr__, self)
+        for name in ("state", "params", "bounds", "leg_map"):
+            v = getattr(self, name)
+            if v is not None:
+                if not isinstance(v, Mapping):
+                    raise ParameterError(f"{name} must be a mapping {{name: value}}, got {v!r}")
+                put(name, MappingProxyType(dict(v)))
+        for name in ("free_states", "free_params"):
+            v = getattr(self, name)
+            if v is not None:
+                if isinstance(v, str):
+                    raise ParameterError(f"{name} must be a sequence of names, got the "
+                                         f"string {v!r}")
+                put(name, tuple(v))
+        for k, ab in (self.bounds or {}).items():
+            a, b = ab
+            a = -np.inf if a is None else float(a)
+            b = np.inf if b is None else float(b)
+            if not a < b:
+                raise ParameterError(f"bounds for {k}: lower {a:g} must be below upper {b:g}")
+        if isinstance(self.starts, (int, np.integer)) and not isinstance(self.starts, bool):
+            if self.starts < 0:
+                raise ParameterError(f"starts={self.starts} must be an integer >= 0 or a "
+                                     "list of starts")
+        elif isinstance(self.starts, (str, Mapping)) or not isinstance(self.starts, Sequence):
+            raise ParameterError(f"starts={self.starts!r} must be an integer >= 0 or a list "
+                                 "of starts")
+        else:
+            put("starts", tuple(MappingProxyType(dict(d)) for d in self.starts))
+        if not isinstance(self.seed, (int, np.integer)):
+            raise ParameterError(f"seed={self.seed!r} must be an integer")
+        if not (isinstance(self.method, str) and self.method.lower() in
+                [m.lower() for m in METHODS]):
+            raise ParameterError(f"method {self.method!r} must be one of {', '.join(METHODS)}")
+        if self.leg_length is not None and not (_is_number(self.leg_length)
+                                                and np.isfinite(self.leg_length)
+                                                and self.leg_length > 0):
+            raise ParameterError(f"leg length {self.leg_length!r} must be a positive "
+                                 "number (m)")
+        if self.mass is not None and not (_is_number(self.mass) and np.isfinite(self.mass)
+                                          and self.mass > 0):
+            raise ParameterError(f"mass {self.mass!r} must be a positive number (kg)")
+        if self.align not in ("threshold", "touchdown"):
+            raise ParameterError(f"align={self.align!r} must be 'threshold' or 'touchdown'")
+        if self.redundancy not in ("energy", "svd", "none"):
+            raise ParameterError(f"redundancy={self.redundancy!r} must be 'energy', 'svd' or "
+                                 "'none'")
+        if not (_is_number(self.n_samples) and int(self.n_samples) == self.n_samples
+                and self.n_samples >= 100):
+            raise ParameterError(f"n_samples={self.n_samples} must be an integer >= 100")
+        if not (isinstance(self.maxiter, (int, np.integer)) and self.maxiter >= 1):
+            raise ParameterError(f"maxiter={self.maxiter!r} must be an integer >= 1")
+        if not (_is_number(self.fd_step) and 1e-12 < self.fd_step < 0.1):
+            raise ParameterError(f"fd_step={self.fd_step!r} must be in (1e-12, 0.1)")
+        if self.match_stride_time not in (None, True, False):
+            raise ParameterError(f"match_stride_time={self.match_stride_time!r} must be "
+                                 "True, False or None")
+        if self.phase_offset not in (True, False):
+            raise ParameterError(f"phase_offset={self.phase_offset!r} must be True or False")
+
+
+def fit_gait(
+    model: str,
+    data: StrideAverage,
+    gait: str | None = None,
+    options: FitOptions = FitOptions(),
+) -> FitResult:
+    """Fit a periodic gait of ``model`` to the mean stride ``data`` (see the module doc).
+
+    ``gait``: a named start (:data:`FIT_STARTS`: ``biped_slip`` walk/run, the quadrupeds'
+    trot/pace/walk/bound/gallop/tolt, the ``biped``'s walk) or, with ``options.state``, a
+    pattern name. ``options`` (:class:`FitOptions`): the start's overrides, what is
+    free, the optimiser and the data side (leg length, leg map, alignment).
+    """
+    o = options
+    pattern, state, params = o.pattern, o.state, o.params
+    free_states, free_params, bounds = o.free_states, o.free_params, o.bounds
+    starts, seed, method, redundancy = o.starts, o.seed, o.method, o.redundancy
+    leg_length, mass, leg_map, align = o.leg_length, o.mass, o.leg_map, o.align
+    n_samples, maxiter, fd_step = o.n_samples, o.maxiter, o.fd_step
+    match_stride_time, phase_offset = o.match_stride_time, o.phase_offset
     if method.lower() == "ipopt":
         try:
             import cyipopt  # noqa: F401
