@@ -1,6 +1,7 @@
 """One call from a recording to the normalised mean stride used by the fits.
 
-``stride_average(recording, AveragingOptions(...))`` = :func:`~gaitatlas.fitting.segmentation.segment_strides`
+``stride_average(recording, AveragingOptions(...))``
+= :func:`~gaitatlas.fitting.segmentation.segment_strides`
 → :func:`~gaitatlas.fitting.averaging.average_strides`
 → optionally :func:`~gaitatlas.fitting.averaging.mirror_half_stride`
 → optionally :func:`~gaitatlas.fitting.normalisation.normalise_body_weight`.
