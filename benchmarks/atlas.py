@@ -20,7 +20,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
-from gaitatlas.explore import ExploreOptions, explore  # noqa: E402
+from gaitatlas.explorer import ExploreOptions, explore  # noqa: E402
 from gaitatlas.gaits import PoincareMap  # noqa: E402
 from gaitatlas.models import get_model  # noqa: E402
 

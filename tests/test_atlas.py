@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from gaitatlas.atlas import Atlas, AtlasError
-from gaitatlas.explore import ExploreOptions, explore
+from gaitatlas.explorer import ExploreOptions, explore
 from gaitatlas.gaits.poincare import PoincareMap
 
 HOP_YD = -math.pi / (2 * math.sqrt(5))
@@ -497,7 +497,7 @@ class _MirrorWords:
 
 
 def test_branch_names_take_the_mirror_words_and_plain_classes_from_the_model():
-    from gaitatlas.explore.naming import branch_name
+    from gaitatlas.explorer.naming import branch_name
 
     m = _MirrorWords()
     split = [_rec({"front": 0.2, "back": -0.2}, "galloping in place", 0.0, 2) for _ in range(3)]
@@ -530,7 +530,7 @@ def test_the_energy_limit_of_a_starting_family_without_an_inverse_is_found_numer
     biped's bouncing in place that agrees with the closed form it declares."""
     import dataclasses
 
-    from gaitatlas.explore.seeding import key_limit
+    from gaitatlas.explorer.seeding import key_limit
     from gaitatlas.models import get_model
 
     fam = get_model("biped").starting_families()[1]

@@ -33,7 +33,7 @@ PAGES = [p for p in sorted(DOCS.glob("*.md")) if commands(p)]
 def test_documented_commands_run(page, tmp_path):
     cmds = commands(page)
     if any("atlas.sqlite" in c for c in cmds) and not any("--out atlas.sqlite" in c for c in cmds):
-        from gaitatlas.explore import ExploreOptions, explore
+        from gaitatlas.explorer import ExploreOptions, explore
 
         explore(tmp_path / "atlas.sqlite", "biped", options=ExploreOptions(
             patterns=("asymmetric-double-stance",), energy_max=1.8, max_branches=6)).close()

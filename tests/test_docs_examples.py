@@ -1,4 +1,9 @@
-"""The Python examples in the user guide run as written (in a scratch folder)."""
+"""Every Python example in the README and the docs runs as written (in a scratch folder).
+
+Pages whose examples another test runs, and checks against the numbers the
+page prints, are listed in ``RUN_ELSEWHERE``; every other page with a Python
+block is run here, so a new page's examples cannot go untested.
+"""
 
 from __future__ import annotations
 
@@ -8,24 +13,48 @@ from pathlib import Path
 
 import pytest
 
-DOCS = Path(__file__).resolve().parents[1] / "docs"
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
 FENCE = re.compile(r"```python\n(.*?)```", re.S)
-PAGES = ["guide.md", "engine.md", "atlas.md", "continuation.md", "figures.md", "atlas-views.md"]
+
+#: page -> the test that runs (or checks) its Python blocks
+RUN_ELSEWHERE = {
+    "fitting.md": "tests/test_fitting_fit.py (checks the printed numbers)",
+    "data.md": "tests/fitting/test_fitting_docs.py (checks the printed numbers)",
+    "new-model.md": "tests/test_tutorial_model.py (the blocks are the package's files)",
+}
+#: pages whose examples write a figure or a page
+DRAWING = ("guide.md", "figures.md", "atlas-views.md", "api.md")
 
 
-@pytest.mark.parametrize("page", PAGES)
+def pages_with_examples() -> list[Path]:
+    pages = [p for p in [ROOT / "README.md", *sorted(DOCS.glob("*.md"))] if FENCE.search(p.read_text())]
+    return [p for p in pages if p.name not in RUN_ELSEWHERE]
+
+
+PAGES = pages_with_examples()
+
+
+def test_the_pages_run_elsewhere_have_their_tests():
+    for page, where in RUN_ELSEWHERE.items():
+        assert FENCE.search((DOCS / page).read_text()), f"{page} has no Python example any more"
+        test_file = ROOT / where.split()[0]
+        assert page in test_file.read_text(), f"{test_file} does not read {page}"
+
+
+@pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
 def test_python_examples_run(page, tmp_path, monkeypatch):
-    blocks = FENCE.findall((DOCS / page).read_text())
-    assert blocks, f"no python examples in {page}"
+    blocks = FENCE.findall(page.read_text())
     monkeypatch.chdir(tmp_path)
-    if page == "atlas-views.md":  # its examples read an atlas called biped.sqlite
-        from gaitatlas.explore import ExploreOptions, explore
+    if page.name == "atlas-views.md":  # its examples read an atlas called biped.sqlite
+        import gaitatlas as ga
 
-        explore("biped.sqlite", "biped", options=ExploreOptions(
+        ga.explore("biped.sqlite", "biped", options=ga.ExploreOptions(
             patterns=("asymmetric-double-stance",), energy_max=1.8, max_branches=6)).close()
     ns: dict = {}
     for code in blocks:
-        exec(compile(code, page, "exec"), ns)
-    written = [f for f in os.listdir(tmp_path) if f.endswith((".png", ".gif", ".html"))]
-    if page in ("guide.md", "figures.md", "atlas-views.md"):
-        assert written, f"{page}: its examples wrote no figure"
+        exec(compile(code, page.name, "exec"), ns)
+    written = [f for f in os.listdir(tmp_path) if f.endswith((".png", ".gif", ".html"))
+               or (tmp_path / f).is_dir()]
+    if page.name in DRAWING:
+        assert written, f"{page.name}: its examples wrote no figure"

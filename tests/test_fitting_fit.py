@@ -61,7 +61,7 @@ def test_model_stride_carries_body_weight_and_is_symmetric(slip_walk, human):
     gc = GrfCost(slip_walk.pmap, human)
     c = gc.curves(slip_walk.z)
     total = np.trapezoid(c.forces.sum(axis=0), c.phase)
-    assert total == pytest.approx(1.0, abs=2e-3)          # M g on average (MODELS.md §1)
+    assert total == pytest.approx(1.0, abs=2e-3)          # M g on average (docs/models.md §1)
     # left = right half a stride later (the half-stride relabelling)
     shifted = np.interp((c.phase - 0.5) % 1.0, c.phase, c.curve("r"))
     assert np.max(np.abs(shifted - c.curve("l"))) < 0.02

@@ -19,7 +19,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gaitatlas.atlas import Atlas
-from gaitatlas.explore import ExploreOptions, explore
+from gaitatlas.explorer import ExploreOptions, explore
 from gaitatlas.models import get_model
 from gaitatlas.viz.atlas import load_atlas, point_compression
 from gaitatlas.viz.report import (

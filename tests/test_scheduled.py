@@ -11,7 +11,7 @@ import pytest
 
 from gaitatlas.atlas import Atlas
 from gaitatlas.continuation import EvaluationFailure
-from gaitatlas.explore import ExploreOptions, explore
+from gaitatlas.explorer import ExploreOptions, explore
 from gaitatlas.models.biped.scheduled_stage import (continue_beyond, flight_vanishing_gaits, scheduled_record,
                                                     trace_scheduled)
 from gaitatlas.gaits import find_periodic

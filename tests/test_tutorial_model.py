@@ -196,7 +196,7 @@ def test_the_named_gait_is_a_self_stable_forward_hop():
 
 @pytest.fixture(scope="module")
 def atlas_path(tmp_path_factory):
-    from gaitatlas.explore import ExploreOptions, explore
+    from gaitatlas.explorer import ExploreOptions, explore
 
     path = tmp_path_factory.mktemp("hopper") / "hopper.sqlite"
     opts = ExploreOptions(patterns=("hop",), energy_max=2.0, speed_max=1.0, max_points=160,

@@ -15,7 +15,7 @@ from matplotlib.colors import to_rgba
 from typer.testing import CliRunner
 
 from gaitatlas.atlas import Atlas, AtlasError
-from gaitatlas.explore import ExploreOptions, explore
+from gaitatlas.explorer import ExploreOptions, explore
 from gaitatlas.models import get_model
 from gaitatlas.viz.atlas import (
     BIFURCATION_STYLES, EXTRA_COLORS, GAIT_CLASS_COLORS, STABLE_WIDTH, UNSTABLE_WIDTH,

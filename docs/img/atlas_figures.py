@@ -29,7 +29,7 @@ ROOT = HERE.parents[1]
 def main(argv):
     path = Path(argv[1]) if len(argv) > 1 else ROOT / "out" / "biped-atlas.sqlite"
     if not path.exists():
-        from gaitatlas.explore import explore
+        from gaitatlas.explorer import explore
 
         path.parent.mkdir(parents=True, exist_ok=True)
         explore(path, "biped").close()

@@ -38,7 +38,7 @@ def explore(
     def go():
         m = check_model(model, "families")
         from gaitatlas.atlas.store import AtlasError
-        from gaitatlas.explore import ExploreOptions, explore as run_explore
+        from gaitatlas.explorer import ExploreOptions, explore as run_explore
 
         for name, v in (("--max-points", max_points), ("--max-branches", max_branches)):
             if v < 1:

@@ -51,7 +51,7 @@ def demo(
     """Explore the default model's atlas; write the atlas, its report page and figures."""
 
     def go():
-        from gaitatlas.explore import ExploreOptions, explore
+        from gaitatlas.explorer import ExploreOptions, explore
         from gaitatlas.gaits import PoincareMap, find_gait
         from gaitatlas.gaits.gait import Gait
         from gaitatlas.models import default_model, get_model

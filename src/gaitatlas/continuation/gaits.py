@@ -1,4 +1,4 @@
-"""Periodic gaits as a continuation problem (docs/models.md M5, DESIGN.md).
+"""Periodic gaits as a continuation problem (docs/models.md M5).
 
 The periodicity equations G(z) = P(z) − z of a conservative model have one
 redundant row: E(P(z)) = E(z) for every z, so the energy gradient ∇E is a left

@@ -15,7 +15,7 @@ with F̄_data the leg's stride mean (same trapezoid weights).
 
 **Model stride.** One map application from z is integrated with dense output (about
 ``n_samples`` samples per full stride plus the states just before and after every
-event). For a half-stride pattern (symmetric gaits, MODELS.md M6) the second half of the
+event). For a half-stride pattern (symmetric gaits, docs/models.md M6) the second half of the
 stride is the first half relabelled: F_leg(t) = F_twin(leg)(t − T/2) for t ∈ [T/2, T),
 with twin l↔r, LH↔RH, LF↔RF, and T = twice the half-stride time. On a periodic gait this
 is exact; off it (during an optimisation, before the periodicity constraints are met) it

@@ -4,7 +4,7 @@
 
     minimise    cost(z, p) = Σ_legs ∫₀¹ (F_model − F_data)² d(t/T)     (fitting.cost)
     over        u = (free section states z, free parameters p)
-    subject to  Qᵀ (P(z; p) − z) = 0                  (periodicity, MODELS.md M5)
+    subject to  Qᵀ (P(z; p) − z) = 0                  (periodicity, docs/models.md M5)
                 lo ≤ u ≤ hi                            (bounds)
 
 from one or more periodic starting gaits, with SLSQP (default), trust-constr or IPOPT
@@ -39,7 +39,7 @@ for the shipped human walking data; otherwise the horse rule l0 = 0.135 m·mass^
 leg length at which the model's stride time equals the measured one,
 l0 = g (T_s / T_model)², is always reported (``leg_length_from_stride_time_m``).
 
-Units of the result: states as the model's section keys (MODELS.md §0; normalised),
+Units of the result: states as the model's section keys (docs/models.md §0; normalised),
 parameters in the units of the model's parameter table (``param_units``), forces in body
 weights M g.
 """

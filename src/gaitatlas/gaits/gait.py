@@ -1,4 +1,4 @@
-"""``Gait``: a periodic gait, reproducible from what is stored (DESIGN.md).
+"""``Gait``: a periodic gait, reproducible from what is stored.
 
 A gait is fixed by the model name and version, its parameters, the footfall
 pattern (which fixes the Poincaré section) and the section state z.

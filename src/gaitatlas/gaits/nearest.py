@@ -6,7 +6,7 @@ freeing chosen parameters within a small box (e.g. ±0.005, the rounding of
 two decimals) lands on it. :func:`find_nearest` solves
 
     minimise   Σ ((u − u0) / s)²      over u = (free states, free parameters)
-    subject to P(z(u); p(u)) − z(u) = 0     (periodicity, MODELS.md M5)
+    subject to P(z(u); p(u)) − z(u) = 0     (periodicity, docs/models.md M5)
                |p − p0| ≤ box            (free parameters only)
 
 by sequential linearisation (Gauss–Newton SQP): at each iterate u_k the
@@ -22,7 +22,7 @@ bounds and changes ten times larger; the linearised subproblems have none of
 that.)
 Scales ``s``: ``state_scale`` for states given by the user (default 1e-4, the
 rounding of four decimals), ``box`` for parameters, 1 for swing timers
-(unknowns of the problem, MODELS.md Q6), so the change is measured in units of
+(unknowns of the problem, docs/models.md Q6), so the change is measured in units of
 the printed rounding.
 
 Periodicity has one redundant equation in a conservative model: energy is

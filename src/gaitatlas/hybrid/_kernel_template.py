@@ -6,7 +6,7 @@ by imports of that model's compiled functions, so that numba can inline the
 model into the integrator and cache the result on disk. The engine itself knows
 nothing about legs or gaits: a model supplies
 
-- ``rhs(t, y, z, p, dydt)``         continuous flow (MODELS.md M1),
+- ``rhs(t, y, z, p, dydt)``         continuous flow (docs/models.md M1),
 - ``events(t, y, z, p, g)``         all event functions at once (M2),
 - ``directions(z, p, d)``           firing direction of each event in the
                                     discrete state z: +1 upward, -1 downward,
@@ -70,7 +70,7 @@ from gaitatlas.hybrid.status import (  # engine status codes
 CONTRACT = {"contract"}
 
 # --- BEGIN MODEL IMPORTS ---
-from gaitatlas.models.bouncing_ball import (  # noqa: F401
+from gaitatlas.hybrid.no_model import (  # noqa: F401
     N_DISC,
     N_EVENTS,
     N_STATE,
@@ -1031,7 +1031,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
 @njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
                  ev_t, ev_k, ev_y, ev_z):
-    """The section-to-section map P(zr) (MODELS.md M4) of the section module.
+    """The section-to-section map P(zr) (docs/models.md M4) of the section module.
 
     ``zr`` are the reduced section coordinates, ``cfg`` the section's
     configuration. On return ``zr_out`` holds P(zr) and ``info`` holds

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from gaitatlas.atlas import BifurcationRecord, BranchRecord, PointRecord
 from gaitatlas.continuation import (ContinuationOptions, EvaluationFailure, Palc, RedundantSystem, Seed,
                                     StopReason, TestFunction, continuation)
-from gaitatlas.explore.options import MAX_RESIDUAL
+from gaitatlas.explorer.options import MAX_RESIDUAL
 from gaitatlas.gaits.floquet import multipliers_and_stability
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models import biped as B
@@ -219,7 +219,7 @@ def scheduled_stage(ex) -> None:
     transaction, so an interrupted stage is redone on resume. Runs only with
     ``options.scheduled``, the single-stance pattern among the explored ones,
     and when the atlas does not have it yet. ``ex``: the
-    :class:`~gaitatlas.explore.Explorer`."""
+    :class:`~gaitatlas.explorer.Explorer`."""
     if not (ex.opt.scheduled and SINGLE_STANCE in ex.opt.patterns
             and ex.atlas.meta().get(DONE_FLAG) != "1"):
         return

@@ -1,6 +1,6 @@
 """The explorer: grow a model's whole gait atlas into a SQLite file::
 
-    from gaitatlas.explore import ExploreOptions, explore
+    from gaitatlas.explorer import ExploreOptions, explore
 
     atlas = explore("atlas.sqlite", "biped", options=ExploreOptions(energy_max=2.0))
 

@@ -36,7 +36,7 @@ def _failed(ex, task: TaskRecord, note: str) -> None:
 
 def run_task(ex, task: TaskRecord) -> None:
     """Follow the branch of ``task`` and store it (or mark the task a
-    duplicate or failed). ``ex``: the :class:`~gaitatlas.explore.Explorer`."""
+    duplicate or failed). ``ex``: the :class:`~gaitatlas.explorer.Explorer`."""
     opt = ex.opt
     pattern = task.pattern
     ctx = ex.context(pattern)

@@ -58,7 +58,7 @@ class Explorer:
 
     What the parts and the model's stages use: ``atlas``, ``model`` (the
     Model), ``model_name``, ``params``, ``opt`` (the
-    :class:`~gaitatlas.explore.ExploreOptions`, patterns resolved),
+    :class:`~gaitatlas.explorer.ExploreOptions`, patterns resolved),
     :meth:`context`, :meth:`accurate_map`, :meth:`accurate_family`,
     :meth:`record`, :meth:`branch_name`, :meth:`report`.
     """

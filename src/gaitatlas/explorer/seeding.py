@@ -35,7 +35,7 @@ def key_limit(family, energy_max: float, end: float) -> float | None:
 def seed_in_place(ex, family) -> None:
     """Store the in-place branch of ``family`` up to the energy limit with its
     crossings, and queue the branches of its branch points. ``ex``: the
-    :class:`~gaitatlas.explore.Explorer`."""
+    :class:`~gaitatlas.explorer.Explorer`."""
     pattern, key, opt = family.pattern, family.key, ex.opt
     ctx = ex.context(pattern)
     pmap = ctx.pmap
