@@ -286,6 +286,22 @@ def test_report_of_the_atlas(atlas_path, tmp_path):
     assert "hopping in place" in html and "hopper" in html
 
 
+def test_the_public_api_drives_the_hopper(tmp_path):
+    import gaitatlas as ga
+
+    gait, _ = ga.find_named_gait("hopper", "stable-hop")
+    assert gait.floquet().stable
+    atlas = ga.explore(tmp_path / "hopper.sqlite", "hopper", options=ga.ExploreOptions(energy_max=1.6))
+    names = [b["name"] for b in atlas.branches()]
+    atlas.close()
+    assert names[0] == "hopping in place (hop)" and "hopping, forward, 1 swing osc." in names
+    with ga.open_atlas(tmp_path / "hopper.sqlite") as atlas:
+        ga.draw_gait(gait, tmp_path / "hop.png", ga.GaitFigure("keyframes", frames=6))
+        ga.draw_atlas(atlas, tmp_path / "atlas.png", ga.AtlasView("speed-energy"))
+        ga.write_report(atlas, tmp_path / "report", ga.ReportOptions(every=10, frames=6))
+    assert all((tmp_path / f).stat().st_size > 0 for f in ("hop.png", "atlas.png", "report/atlas.html"))
+
+
 def test_a_model_in_another_package_registers_through_its_entry_point(tmp_path, monkeypatch):
     """The tutorial's last section: the same files in another package, renamed
     and announced under the entry-point group ``gaitatlas.models``."""
