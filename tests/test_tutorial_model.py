@@ -16,6 +16,8 @@ from __future__ import annotations
 import json
 import math
 import re
+import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +48,14 @@ def tutorial_blocks() -> list[tuple[str, str, str]]:
         if m:
             out.append((m.group(1), m.group(2), rest))
     return out
+
+
+def untagged_blocks(lang: str) -> list[str]:
+    """The tutorial's fenced ``lang`` blocks that are no file of the package
+    (the test below runs or reads each of them)."""
+    text = TUTORIAL.read_text(encoding="utf-8")
+    return [b for b in re.findall(rf"^```{lang}\n(.*?)^```", text, re.S | re.M)
+            if not re.match(r"# (file|from): ", b)]
 
 
 def test_tutorial_code_is_the_package_code():
@@ -316,11 +326,15 @@ def test_a_model_in_another_package_registers_through_its_entry_point(tmp_path, 
                          ('"gaitatlas.models.hopper.dynamics"', '"my_hoppers.hopper.dynamics"')):
             text = text.replace(old, new)
         (pkg / f.name).write_text(text, encoding="utf-8")
+    # the entry point as the tutorial's pyproject.toml declares it, installed
+    declared = tomllib.loads(untagged_blocks("toml")[0])["project"]["entry-points"]
+    assert list(declared) == [registry.ENTRY_POINT_GROUP]
     dist = tmp_path / "my_hoppers-0.1.dist-info"
     dist.mkdir()
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: my-hoppers\nVersion: 0.1\n")
-    (dist / "entry_points.txt").write_text(f"[{registry.ENTRY_POINT_GROUP}]\n"
-                                           "hopper2 = my_hoppers.hopper:MODEL\n")
+    (dist / "entry_points.txt").write_text(
+        f"[{registry.ENTRY_POINT_GROUP}]\n"
+        + "".join(f"{k} = {v}\n" for k, v in declared[registry.ENTRY_POINT_GROUP].items()))
     monkeypatch.syspath_prepend(str(tmp_path))
     # a fresh look at the entry points, restored afterwards
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
@@ -331,3 +345,9 @@ def test_a_model_in_another_package_registers_through_its_entry_point(tmp_path, 
     assert m.spec.module == "my_hoppers.hopper.dynamics"
     assert m.gait_layer().section_module == "my_hoppers.hopper.section"
     assert m.gait_layer().get("hop").model == "hopper2"
+    # without packaging: the tutorial's run-time registration, as written
+    monkeypatch.setattr(registry, "_REGISTRY", {k: v for k, v in registry._REGISTRY.items()
+                                                if k != "hopper2"})
+    monkeypatch.setattr(registry, "_discovered", True)
+    exec(compile(untagged_blocks("python")[0], "docs/new-model.md", "exec"), {})
+    assert registry.get_model("hopper2") is sys.modules["my_hoppers.hopper"].MODEL
