@@ -1,4 +1,4 @@
-"""Every concrete ``gaitatlas ...`` command shown in the user guide runs as written."""
+"""Every concrete ``gaitatlas ...`` command shown in the README and the user guide runs as written."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def commands(page: Path) -> list[str]:
     return out
 
 
-PAGES = [p for p in sorted(DOCS.glob("*.md")) if commands(p)]
+PAGES = [p for p in [DOCS.parent / "README.md", *sorted(DOCS.glob("*.md"))] if commands(p)]
 
 
 @pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
