@@ -630,13 +630,14 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
         lo = (jmax - 1) / float(m)
         hi = (jmax + 1) / float(m)
     elif jmax == m:
-        if _edge_signed(1, 1.0 - eps, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok,
-                        d) > smax:
+        # slots as np.int64: one compiled _edge_signed, not one per literal
+        if _edge_signed(np.int64(1), 1.0 - eps, k, F, y_old, t, h, z, p,
+                        ybuf, gx, gx_ok, d) > smax:
             lo = (m - 1) / float(m)
             hi = 1.0
     else:
-        if _edge_signed(0, eps, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok,
-                        d) > smax:
+        if _edge_signed(np.int64(0), eps, k, F, y_old, t, h, z, p, ybuf, gx,
+                        gx_ok, d) > smax:
             lo = 0.0
             hi = 1.0 / m
     if lo < 0.0:
@@ -842,11 +843,14 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     every_step = dt_out < 0.0
 
     t = t0
-    n_events = 0
-    n_out = 0
+    # counters passed to helpers start as np.int64, not a literal 0: numba
+    # would compile each helper for the literal type first, then again for
+    # int64 once the loop's updates are typed (a compiled variant never run)
+    n_events = np.int64(0)
+    n_out = np.int64(0)
     n_steps = 0
     n_rhs = 0
-    stops = 0
+    stops = np.int64(0)
     next_out = t0
     directions(z, p, dirs)
     _rhs_inl(t, y, z, p, f)
@@ -970,7 +974,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                                             next_out, z, out_t, out_y, out_z,
                                             n_out)
         tol_sim = SIMULTANEOUS_TOL * max(1.0, abs(t_star))
-        k_first = 0
+        k_first = np.int64(0)
         for k in range(ne):
             fired[k] = roots[k] <= t_star + tol_sim
             if roots[k] == t_star:
@@ -1059,6 +1063,10 @@ def _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, zr_out, info,
         info[2] = code
         return BAD_START
     stop_event, stop_count = section_stop(cfg)
+    # as int64 (a section may return constants): the map and ``integrate``
+    # then share one compiled ``_integrate``
+    stop_event = np.int64(stop_event)
+    stop_count = np.int64(stop_count)
     out_t = work[0:0]
     out_y = work[0:0].reshape((0, N_STATE))
     out_z = work[0:0].reshape((0, N_DISC))
