@@ -1,9 +1,14 @@
 """The compiled hybrid integrator: DOP853 with dense output and event location.
 
-This file is a *template*. :mod:`gaitatlas.hybrid.compile` copies it once per
-(model, section) pair, replacing the block between the ``MODEL IMPORTS`` markers
-by imports of that model's compiled functions, so that numba can inline the
-model into the integrator and cache the result on disk. The engine itself knows
+This file is a *template* in two halves. :mod:`gaitatlas.hybrid.compile`
+copies the engine half (up to the ``SECTION HALF`` marker) once per model,
+replacing the block between the ``MODEL IMPORTS`` markers by imports of that
+model's compiled functions, so that numba can inline the model into the
+integrator and cache the result on disk; and the section half (the Poincaré
+maps) once per (model, section) pair, its ``SECTION IMPORTS`` naming the
+section module, into a module that imports the engine module's names. So
+every section of a model, and ``integrate`` without one, uses one compiled
+engine. The engine itself knows
 nothing about legs or gaits: a model supplies
 
 - ``rhs(t, y, z, p, dydt)``         continuous flow (MODELS.md M1),
@@ -79,12 +84,6 @@ from gaitatlas.models.bouncing_ball import (  # noqa: F401
     group_done,
     handle,
     rhs,
-)
-from gaitatlas.hybrid.no_section import (  # noqa: F401
-    N_REDUCED,
-    section_end,
-    section_start,
-    section_stop,
 )
 # --- END MODEL IMPORTS ---
 
@@ -1030,6 +1029,21 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                                      fired, ybuf, gbuf, surface_tol):
                 break
         h = h_next
+
+
+# --- SECTION HALF ---
+# The engine of one model ends here: compile.py writes the part above once per
+# model, so all sections of a model (and ``integrate`` without a section) share
+# its compiled code. The part below, the Poincaré maps, is written once per
+# (model, section) pair into a module that imports the engine module's names.
+# --- BEGIN SECTION IMPORTS ---
+from gaitatlas.hybrid.no_section import (  # noqa: E402, F401
+    N_REDUCED,
+    section_end,
+    section_start,
+    section_stop,
+)
+# --- END SECTION IMPORTS ---
 
 
 @njit(cache=True, error_model="numpy", fastmath=CONTRACT)

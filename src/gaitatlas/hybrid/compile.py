@@ -1,11 +1,16 @@
 """Compose a model (and a section) with the engine template and cache the result.
 
 The engine in :mod:`gaitatlas.hybrid._kernel_template` calls the model's
-functions as module globals so that numba inlines them. For each
-(model module, section module) pair we write a copy of the template whose import
-block names that pair, import it, and let numba cache its machine code on disk.
-The copy's file name carries a hash of the template and of both modules'
-sources, so editing any of them compiles afresh instead of loading stale code.
+functions as module globals so that numba inlines them. The template has two
+halves. For each model module we write a copy of the engine half (``integrate``
+and its helpers) whose import block names that model; for each (model module,
+section module) pair a copy of the section half (the Poincaré maps), whose
+import block names the section and which imports the model's engine module.
+numba caches the machine code of both on disk. So all sections of a model,
+and ``integrate`` without a section, share one compiled engine: it is compiled
+once per model, not once per pair. A copy's file name carries a hash of the
+template and of the modules' sources, so editing any of them compiles afresh
+instead of loading stale code.
 
 The cache folder is ``$GAITATLAS_CACHE`` (default ``~/.cache/gaitatlas``);
 numba's own cache goes beside the generated files unless ``NUMBA_CACHE_DIR``
@@ -27,8 +32,14 @@ from types import ModuleType
 
 from . import _kernel_template
 
-_MARK = re.compile(r"# --- BEGIN MODEL IMPORTS ---\n.*?# --- END MODEL IMPORTS ---\n", re.S)
+_MODEL_BLOCK = re.compile(
+    r"# --- BEGIN MODEL IMPORTS ---\n.*?# --- END MODEL IMPORTS ---\n", re.S)
+_SECTION_BLOCK = re.compile(
+    r"# --- BEGIN SECTION IMPORTS ---\n.*?# --- END SECTION IMPORTS ---\n", re.S)
+_HALF = "# --- SECTION HALF ---\n"
+NO_SECTION = "gaitatlas.hybrid.no_section"
 _loaded: dict[tuple[str, str], ModuleType] = {}
+_engines: dict[str, ModuleType] = {}
 
 
 def cache_dir() -> Path:
@@ -76,38 +87,65 @@ def _dependencies(module_names: tuple[str, ...]) -> list[str]:
     return sorted(order)
 
 
-def kernel_source(model_module: str, section_module: str) -> str:
+def _halves() -> tuple[str, str]:
     template = inspect.getsource(_kernel_template)
+    if (template.count(_HALF) != 1 or not _MODEL_BLOCK.search(template)
+            or not _SECTION_BLOCK.search(template)):
+        raise RuntimeError("engine template lost its MODEL IMPORTS, SECTION IMPORTS or "
+                           "SECTION HALF markers")
+    engine, section = template.split(_HALF)
+    if _SECTION_BLOCK.search(engine) or _MODEL_BLOCK.search(section):
+        raise RuntimeError("engine template's import blocks are in the wrong halves")
+    return engine, _HALF + section
+
+
+def engine_source(model_module: str) -> str:
+    """The engine half of the template for one model module."""
+    engine, _ = _halves()
     block = (
         "# --- BEGIN MODEL IMPORTS ---\n"
         f"from {model_module} import (  # noqa: F401\n"
         "    N_DISC, N_EVENTS, N_STATE, directions, events, group_done, handle,\n    rhs,\n)\n"
-        f"from {section_module} import (  # noqa: F401\n"
-        "    N_REDUCED, section_end, section_start, section_stop,\n)\n"
         "# --- END MODEL IMPORTS ---\n"
     )
-    if not _MARK.search(template):
-        raise RuntimeError("engine template lost its MODEL IMPORTS markers")
-    return _MARK.sub(lambda _m: block, template, count=1)
+    return (_MODEL_BLOCK.sub(lambda _m: block, engine, count=1)
+            + "\n# what a section module imports: all of the engine's names, private helpers too\n"
+            + '__all__ = [_name for _name in dict(globals()) if not _name.startswith("__")]\n')
 
 
-def load_kernel(model_module: str, section_module: str | None = None) -> ModuleType:
-    """The compiled engine for a model module (and optional section module).
+def section_source(model_module: str, section_module: str, engine_module: str) -> str:
+    """The section half of the template for one (model, section) pair, on top
+    of the model's engine module ``engine_module``."""
+    _, half = _halves()
+    block = (
+        "# --- BEGIN SECTION IMPORTS ---\n"
+        f"from {section_module} import (  # noqa: F401\n"
+        "    N_REDUCED, section_end, section_start, section_stop,\n)\n"
+        "# --- END SECTION IMPORTS ---\n"
+    )
+    head = (
+        f'"""Poincaré maps of {model_module}\nwith the section {section_module}: the '
+        "section half of\ngaitatlas.hybrid._kernel_template on the model's engine module "
+        '(written by\ngaitatlas.hybrid.compile)."""\n\n'
+        f"from {engine_module} import *  # noqa: F401, F403\n\n"
+    )
+    return head + _SECTION_BLOCK.sub(lambda _m: block, half, count=1)
 
-    Returns a module with ``integrate``, ``poincare_map`` and ``map_jacobian``.
-    """
-    section_module = section_module or "gaitatlas.hybrid.no_section"
-    key = (model_module, section_module)
-    if key in _loaded:
-        return _loaded[key]
-    src = kernel_source(model_module, section_module)
-    text = src + _source_of(model_module) + _source_of(section_module)
-    # sources of further gaitatlas modules the two build on (empty for a
-    # self-contained model, which keeps its hash)
-    text += "".join(_source_of(m) for m in _dependencies((model_module, section_module)))
-    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    safe = re.sub(r"\W", "_", f"{model_module}__{section_module}")
-    name = f"gaitatlas_kernel_{safe}_{digest}"
+
+def _safe(text: str) -> str:
+    return re.sub(r"\W", "_", text)
+
+
+def _digest(src: str, modules: tuple[str, ...]) -> str:
+    """Hash of a generated source and of the modules it builds on, with the
+    sources of further gaitatlas modules those import (empty for a
+    self-contained model, which keeps its hash)."""
+    text = src + "".join(_source_of(m) for m in modules)
+    text += "".join(_source_of(m) for m in _dependencies(modules))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _import_generated(name: str, src: str) -> ModuleType:
     folder = cache_dir()
     path = folder / f"{name}.py"
     if not path.exists() or path.read_text() != src:
@@ -119,5 +157,35 @@ def load_kernel(model_module: str, section_module: str | None = None) -> ModuleT
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod
     spec.loader.exec_module(mod)
-    _loaded[key] = mod
+    return mod
+
+
+def load_engine(model_module: str) -> ModuleType:
+    """The compiled engine of a model module (``integrate`` and its helpers),
+    shared by all of the model's kernels."""
+    if model_module in _engines:
+        return _engines[model_module]
+    src = engine_source(model_module)
+    name = f"gaitatlas_engine_{_safe(model_module)}_{_digest(src, (model_module,))}"
+    _engines[model_module] = mod = _import_generated(name, src)
+    return mod
+
+
+def load_kernel(model_module: str, section_module: str | None = None) -> ModuleType:
+    """The compiled engine for a model module (and optional section module).
+
+    Returns a module with ``integrate`` (the model's engine, the same for every
+    section), ``poincare_map``, ``poincare_map_packed`` and ``map_jacobian``.
+    """
+    section_module = section_module or NO_SECTION
+    key = (model_module, section_module)
+    if key in _loaded:
+        return _loaded[key]
+    engine = load_engine(model_module)
+    src = section_source(model_module, section_module, engine.__name__)
+    # the engine's name carries the model's hash; the section's sources (and
+    # the modules they build on, e.g. the model's helpers) go in here
+    digest = _digest(src, (section_module,))
+    name = f"gaitatlas_kernel_{_safe(f'{model_module}__{section_module}')}_{digest}"
+    _loaded[key] = mod = _import_generated(name, src)
     return mod
