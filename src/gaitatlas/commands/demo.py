@@ -71,6 +71,11 @@ def demo(
         figs = out / "figures"
         figs.mkdir(parents=True, exist_ok=True)
         t0 = time.perf_counter()
+        # on an empty kernel cache, compile the kernels of the atlas and the
+        # SLIP walk on both cores (no-op when cached; gaitatlas.hybrid.warmup)
+        from gaitatlas.hybrid.warmup import compile_ahead
+
+        compile_ahead(("biped", "biped_slip"))
 
         # 1. the atlas, written beside and renamed into place
         final = out / "atlas.sqlite"

@@ -1,0 +1,301 @@
+"""Compile kernels ahead of their first call, on two cores.
+
+On an empty cache the first Poincaré map of a model compiles the model's
+engine: numba types, lowers and optimises ``_integrate`` and its ~20 helpers
+one after another (about 20 s for the biped on this project's 2-core
+machines; the model's right-hand side is inlined at 17 call sites), then the
+map's entry points. :func:`compile_ahead` spreads that work over this process
+and one worker process (forked), both filling numba's on-disk cache:
+
+1. the worker compiles the largest helpers (``PART_A``: the RK step with its
+   13 inlined right-hand sides, the step to an event's root and the initial
+   step) while this process compiles the other helpers (``PART_B``), all with
+   the argument types ``_integrate`` passes (``HELPERS``);
+2. this process waits for the worker's part and returns; its first map then
+   compiles ``_integrate`` and the map's entry point, every helper loading
+   from the cache, and its first Jacobian ``map_jacobian``;
+3. meanwhile the worker compiles the helpers of the other models' engines,
+   the first kernel's ``integrate`` once the first map is cached, and then
+   the other kernels' entry points (``ENTRIES``): a second model is ready
+   when the caller reaches it.
+
+Only the engine helpers and the entry points are compiled ahead, each with
+the argument types of the real calls; the section's and the model's own
+functions compile where numba meets them. They set no fast-math flags, so
+compiled inside the engine or the map they inherit its ``contract`` flag
+(fused multiply-adds), and compiled on their own they do not; numba's cache
+key does not tell the two apart. Compiling the section functions ahead, on
+their own, changed the default atlas in the last digits; the engine's
+helpers set their flags themselves.
+
+Nothing is done for kernels whose entry points are cached already, so a warm
+start costs only the look-ups in the cache index. ``GAITATLAS_WARMUP=0``
+turns it off (each kernel then compiles on its first call, as without it).
+The compiled code is the same either way, the same functions for the same
+argument types, so results are bit-identical.
+
+``python -m gaitatlas.hybrid.warmup [MODEL ...]`` compiles the kernels of
+the named models (default: those of ``gaitatlas demo``) this way and exits.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import sys
+import time
+from typing import Iterable, Sequence
+
+from numba import types
+
+from .compile import NO_SECTION, cache_dir, load_engine, load_kernel
+
+#: argument type codes: float64, int64, C-contiguous float64 1-d and 2-d
+#: arrays, C-contiguous int64 1-d array (the only types the engine passes)
+_CODES = {
+    "f": types.float64,
+    "i": types.int64,
+    "a": types.Array(types.float64, 1, "C"),
+    "A": types.Array(types.float64, 2, "C"),
+    "n": types.Array(types.int64, 1, "C"),
+}
+
+#: the engine helpers with the argument types ``_integrate`` calls them with
+#: (tests/test_warmup.py checks these against the types of real calls)
+HELPERS = {
+    "_rk_step": "faafaaAaaaa",
+    "_step_to_root": "ifaaffaaAAaaaaaaff",
+    "_dense_coefficients": "faaaafaaAAaa",
+    "_initial_step": "faaaafffaa",
+    "_fire": "nfaaaanAAiiii",
+    "_fire_immediately": "faaaannanaaf",
+    "_error_norm": "aafAff",
+    "_inv_eighth_root": "f",
+    "_hermite_coefficients": "aaaafA",
+    "_hermite_eval": "Aafa",
+    "_near_surface": "An",
+    "_record_dense": "AaffffffaaAAi",
+    "_record_point": "faaaAAi",
+    "_dense_eval": "Aafa",
+    "_find_crossing": "iAAaffaaaaffAn",
+}
+#: the worker's share of the helpers (~8 s for the biped) ...
+PART_A = ("_rk_step", "_step_to_root", "_initial_step")
+#: ... and this process's (about the same)
+PART_B = tuple(name for name in HELPERS if name not in PART_A)
+
+#: the kernel entry points with the argument types their callers pass
+#: (``PoincareMap``, ``simulate``, ``ScheduledStride``)
+ENTRIES = {
+    "poincare_map_packed": "aaaan",
+    "map_jacobian": "aaafffifAaa",
+    "integrate": "faaaffffiianAAfaAA",
+}
+#: the kernels of ``gaitatlas demo``: the biped atlas and the SLIP walk
+DEMO_MODELS = ("biped", "biped_slip")
+
+
+def argtypes(codes: str) -> tuple:
+    """The numba argument types of a code string (see ``_CODES``)."""
+    return tuple(_CODES[c] for c in codes)
+
+
+def kernel_modules(model: str) -> tuple[str, str]:
+    """(model module, section module) of a model name, as ``PoincareMap``
+    loads them (the section of the model's gait layer, else none)."""
+    from gaitatlas.models import MODELS
+
+    from gaitatlas.gaits.patterns import gait_layer
+
+    try:
+        section = gait_layer(model).section_module
+    except Exception:  # a model without a gait layer: integrate only
+        section = NO_SECTION
+    return MODELS[model], section
+
+
+def is_cached(dispatcher, codes: str) -> bool:
+    """Whether numba's disk cache holds ``dispatcher`` for these argument
+    types (the index only; nothing is loaded). False if it cannot tell."""
+    try:
+        cache = dispatcher._cache
+        key = cache._index_key(argtypes(codes), dispatcher.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:
+        return False
+
+
+def compile_codes(dispatcher, codes: str) -> None:
+    # a tuple of types, as numba passes a call's types (the cache index is
+    # keyed by it; a signature string would make another key)
+    dispatcher.compile(argtypes(codes))
+
+
+def compile_helpers(model_module: str, names: Iterable[str]) -> None:
+    engine = load_engine(model_module)
+    for name in names:
+        compile_codes(getattr(engine, name), HELPERS[name])
+
+
+def compile_entries(model_module: str, section_module: str | None,
+                    names: Iterable[str] = tuple(ENTRIES)) -> None:
+    kernel = load_kernel(model_module, section_module)
+    for name in names:
+        compile_codes(getattr(kernel, name), ENTRIES[name])
+
+
+def _run(step: dict) -> None:
+    """One step of a plan (see :func:`compile_ahead`)."""
+    model, section = step["model"], step.get("section")
+    if step.get("after"):
+        _wait_cached(model, section, step["after"], 300.0)
+    if step.get("helpers"):
+        compile_helpers(model, step["helpers"])
+    if step.get("entries"):
+        compile_entries(model, section, step["entries"])
+
+
+def missing_entries(model_module: str, section_module: str) -> list[str]:
+    kernel = load_kernel(model_module, section_module)
+    return [name for name, codes in ENTRIES.items()
+            if not is_cached(getattr(kernel, name), codes)]
+
+
+def _wait_cached(model_module: str, section_module: str, name: str, timeout: float) -> None:
+    """Wait until entry point ``name`` of the kernel is in the cache."""
+    kernel = load_kernel(model_module, section_module)
+    end = time.monotonic() + timeout
+    while not is_cached(getattr(kernel, name), ENTRIES[name]) and time.monotonic() < end:
+        time.sleep(0.25)
+
+
+def _worker_main(conn, plan: list[dict], log: str) -> None:
+    """The worker: runs the plan, reporting each finished step on ``conn``."""
+    fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    os.dup2(fd, 1)
+    os.dup2(fd, 2)
+    t0 = time.perf_counter()
+    for step in plan:
+        t = time.perf_counter()
+        _run(step)
+        conn.send(step["label"])
+        what = [*step.get("helpers", ()), *step.get("entries", ())]
+        print(f"{time.perf_counter() - t0:7.1f} s  {step['label']}: {', '.join(what)} "
+              f"({time.perf_counter() - t:.1f} s)", flush=True)
+    conn.close()
+
+
+class _Worker:
+    """The worker process. Forked where the platform allows (it starts with
+    this process's imports done), else spawned."""
+
+    def __init__(self, plan: list[dict]):
+        import multiprocessing as mp
+
+        method = "fork" if sys.platform.startswith("linux") else "spawn"
+        ctx = mp.get_context(method)
+        self.conn, child = ctx.Pipe(duplex=False)
+        self.done: set[str] = set()
+        self.proc = ctx.Process(target=_worker_main, daemon=True,
+                                args=(child, plan, str(cache_dir() / "warmup.log")))
+        self.proc.start()
+        child.close()
+        atexit.register(self.stop)
+
+    def wait_for(self, label: str, timeout: float) -> bool:
+        """Read the worker's reports until ``label`` is done (True), or it
+        ended or the time ran out (False)."""
+        end = time.monotonic() + timeout
+        while label not in self.done:
+            left = end - time.monotonic()
+            if left <= 0 or not self.conn.poll(left):
+                return False
+            try:
+                self.done.add(self.conn.recv())
+            except EOFError:
+                return False
+        return True
+
+    def join(self) -> None:
+        self.proc.join()
+
+    def stop(self) -> None:
+        if self.proc.is_alive():
+            self.proc.terminate()
+            self.proc.join(5)
+
+
+_started: list[_Worker] = []
+
+
+def compile_ahead(models: Sequence[str] = DEMO_MODELS, *, timeout: float = 600.0) -> bool:
+    """Compile the kernels of ``models`` (model names; the first one is the
+    one needed first) on two cores, as described in the module docstring.
+
+    Returns when the first model's engine helpers are in the cache (or at
+    once if its kernel is cached or warm-up is off); the worker goes on with
+    the other kernels in the background and is stopped at exit. Returns
+    whether a worker was started.
+    """
+    if os.environ.get("GAITATLAS_WARMUP", "1") == "0" or not models:
+        return False
+    pairs = [kernel_modules(m) for m in models]
+    # write every generated module before the worker starts, so that the two
+    # processes never rewrite one (a rewritten file would make numba's cache
+    # entries of it stale)
+    cold = [(m, s, missing_entries(m, s)) for m, s in pairs]
+    cold = [c for c in cold if c[2]]
+    if not cold:
+        return False
+    first_model, first_section = pairs[0]
+    split = (cold[0][:2] == (first_model, first_section)
+             and "poincare_map_packed" in cold[0][2])
+    others = cold[1:] if split else cold
+    engine_done = {first_model} if split else set()
+    plan = []
+    if split:
+        plan.append({"label": "part-a", "model": first_model, "helpers": list(PART_A)})
+    # the other kernels' engine helpers (while this process compiles the first
+    # map), then their entry points
+    for model, section, names in others:
+        if model not in engine_done and "poincare_map_packed" in names:
+            engine_done.add(model)
+            plan.append({"label": f"helpers:{model}", "model": model, "section": section,
+                         "helpers": list(HELPERS)})
+    if split and "integrate" in cold[0][2]:
+        # the first kernel's integrate, once this process has compiled its
+        # first map (and so cached _integrate); map_jacobian that process
+        # needs at once, so it compiles that itself
+        plan.append({"label": "first-integrate", "model": first_model,
+                     "section": first_section, "after": "poincare_map_packed",
+                     "entries": ["integrate"]})
+    for model, section, names in others:
+        plan.append({"label": f"{model}:{section}", "model": model, "section": section,
+                     "entries": names})
+    try:
+        worker = _Worker(plan)
+    except OSError:  # no process to be had: each kernel compiles on first call
+        return False
+    _started.append(worker)
+    if split:
+        _run({"model": first_model, "section": first_section, "helpers": list(PART_B)})
+        worker.wait_for("part-a", timeout)
+    return True
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    models = argv or list(DEMO_MODELS)
+    t0 = time.perf_counter()
+    compile_ahead(models)
+    # this process compiles the first kernel's map entry points (the worker
+    # its integrate), then waits for the worker
+    compile_entries(*kernel_modules(models[0]), names=["poincare_map_packed", "map_jacobian"])
+    for worker in _started:
+        worker.join()
+    print(f"compiled the kernels of {', '.join(models)} in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

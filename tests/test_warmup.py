@@ -1,0 +1,95 @@
+"""Compiling ahead (``gaitatlas.hybrid.warmup``) compiles what the engine runs.
+
+The warm-up compiles the engine's helpers and the kernels' entry points with
+argument types written down in ``warmup.HELPERS`` and ``warmup.ENTRIES``; if
+one of them differed from the types of the real calls, the warm-up would
+compile a variant that nothing runs (and the real call would compile again).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+from gaitatlas.gaits import PoincareMap
+from gaitatlas.gaits.scheduled import ScheduledStride
+from gaitatlas.hybrid import simulate, warmup
+from gaitatlas.hybrid.compile import load_kernel
+
+# in a fresh cache: the warm-up's helpers and integrate, then a real run, which
+# must compile nothing more (and give the known impacts)
+_COLD_SCRIPT = r"""
+import json
+from numba.core import event
+from gaitatlas.hybrid import simulate, warmup
+from gaitatlas.hybrid.compile import load_engine
+
+model = "gaitatlas.models.bouncing_ball"
+warmup.compile_helpers(model, warmup.HELPERS)
+warmup.compile_entries(model, None, ["integrate"])
+compiled = []
+
+class Listener(event.Listener):
+    def on_start(self, ev):
+        compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+    def on_end(self, ev):
+        pass
+
+event.register("numba:compile", Listener())
+tr = simulate("bouncing_ball", [1.0, 0.0], [0.0], {"e": 1.0}, t_max=10.0, dt_out=0.01)
+engine = load_engine(model)
+print(json.dumps({
+    "compiled_by_the_run": compiled,
+    "impacts": [float(t) for t in tr.event_times("impact")],
+    "signatures": {name: len(getattr(engine, name).signatures) for name in warmup.HELPERS},
+}))
+"""
+
+
+def test_warmed_up_engine_needs_no_compile_for_a_real_run(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"),
+               GAITATLAS_CACHE=str(tmp_path / "gaitatlas"))
+    p = subprocess.run([sys.executable, "-c", _COLD_SCRIPT], env=env, capture_output=True,
+                       text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    assert out["compiled_by_the_run"] == []
+    assert set(out["signatures"].values()) == {1}
+    k = np.arange(len(out["impacts"]))
+    assert np.allclose(out["impacts"], np.sqrt(2) * (2 * k + 1), atol=1e-12)
+
+
+def test_entry_types_are_those_of_the_callers():
+    pm = PoincareMap("biped", "asymmetric-double-stance")
+    z = pm.vector({"yd": -1.0})
+    pm(z)
+    pm.jacobian(z)
+    pm.trajectory(z)
+    ScheduledStride()._run(*pm.full_state(z), 0.0, 0.3)
+    simulate("biped", *pm.full_state(z), t_max=0.3)
+    k = pm.kernel
+    for name, codes in warmup.ENTRIES.items():
+        assert getattr(k, name).signatures == [warmup.argtypes(codes)], name
+    # and the warm-up sees them in the cache: nothing left to compile ahead
+    model, section = warmup.kernel_modules("biped")
+    assert (model, section) == (pm.spec.module, pm.layer.section_module)
+    assert warmup.missing_entries(model, section) == []
+    assert warmup.compile_ahead(("biped",)) is False
+
+
+def test_sections_of_a_model_share_one_engine():
+    with_section = load_kernel("gaitatlas.models.biped", "gaitatlas.gaits.sections.biped")
+    without = load_kernel("gaitatlas.models.biped")
+    assert with_section is not without
+    assert with_section.integrate is without.integrate
+    assert with_section._integrate is without._integrate
+    assert with_section.section_start is not without.section_start
+
+
+def test_warmup_can_be_turned_off(monkeypatch):
+    monkeypatch.setenv("GAITATLAS_WARMUP", "0")
+    assert warmup.compile_ahead(("biped", "biped_slip")) is False
