@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.cache/numba
 export GAITATLAS_CACHE ?= $(CURDIR)/.cache/gaitatlas
 
-.PHONY: demo test venv bench clean
+.PHONY: demo test venv bench coldstart clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -26,6 +26,10 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/poincare_map.py
+
+# cold (empty kernel cache) vs warm `gaitatlas demo`, in temporary cache folders
+coldstart: $(STAMP)
+	$(BIN)/python benchmarks/coldstart.py
 
 clean:
 	rm -rf $(VENV) .cache build *.egg-info
