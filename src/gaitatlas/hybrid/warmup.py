@@ -1,7 +1,7 @@
 """Compile kernels ahead of their first call, on two cores.
 
 On an empty cache the first Poincaré map of a model compiles the model's
-engine: numba types, lowers and optimises ``_integrate`` and its ~20 helpers
+engine: numba types, lowers and optimises ``_integrate`` and its 15 helpers
 one after another (about 20 s for the biped on this project's 2-core
 machines; the model's right-hand side is inlined at 17 call sites), then the
 map's entry points. :func:`compile_ahead` spreads that work over this process
