@@ -64,6 +64,11 @@ def demo(
         figs.mkdir(parents=True, exist_ok=True)
         t0 = time.perf_counter()
         model = get_model(default_model())
+        # on an empty kernel cache, compile the kernels of the atlas and of the
+        # other models' demo gaits on both cores (no-op when cached; hybrid.warmup)
+        from gaitatlas.hybrid.warmup import compile_ahead, demo_models
+
+        compile_ahead(demo_models())
 
         # 1. the atlas, written beside and renamed into place
         final = out / "atlas.sqlite"
