@@ -102,3 +102,11 @@ def test_the_demo_warms_the_default_model_and_its_extras_models():
     names = warmup.demo_models()
     assert names[0] == model.name
     assert set(names[1:]) == {ex.model for ex in model.demo_extras} - {model.name}
+
+
+def test_an_integer_recording_step_compiles_no_second_engine_variant():
+    pm = PoincareMap("biped", "asymmetric-double-stance")
+    z = pm.vector({"yd": -1.0})
+    pm.trajectory(z, dt_out=-1)          # every accepted step, given as an int
+    pm.trajectory(z, dt_out=0)
+    assert pm.kernel.integrate.signatures == [warmup.argtypes(warmup.ENTRIES["integrate"])]

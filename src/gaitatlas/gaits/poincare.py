@@ -318,7 +318,7 @@ class PoincareMap:
         stop_event, stop_count = self.kernel.section_stop(self.cfg)
         status, mcode, t_end, n_ev, n_out, n_steps, n_rhs = self.kernel.integrate(
             0.0, y, d, self.p, self.t_max, self.rtol, self.atol, np.inf, stop_event, stop_count,
-            ev_t, ev_k, ev_y, ev_z, dt_out, out_t, out_y, out_z,
+            ev_t, ev_k, ev_y, ev_z, float(dt_out), out_t, out_y, out_z,
         )
         reason = self.spec.failure_reason(mcode) if status == MODEL_FAILURE else ENGINE_REASONS[status]
         names = self.spec.event_names

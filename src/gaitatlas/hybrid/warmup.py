@@ -200,7 +200,7 @@ class _Worker:
 
         method = "fork" if sys.platform.startswith("linux") else "spawn"
         ctx = mp.get_context(method)
-        self.conn, child = ctx.Pipe(duplex=False)
+        self.reports, child = ctx.Pipe(duplex=False)
         self.done: set[str] = set()
         self.proc = ctx.Process(target=_worker_main, daemon=True,
                                 args=(child, plan, str(cache_dir() / "warmup.log")))
@@ -214,10 +214,10 @@ class _Worker:
         end = time.monotonic() + timeout
         while label not in self.done:
             left = end - time.monotonic()
-            if left <= 0 or not self.conn.poll(left):
+            if left <= 0 or not self.reports.poll(left):
                 return False
             try:
-                self.done.add(self.conn.recv())
+                self.done.add(self.reports.recv())
             except EOFError:
                 return False
         return True
