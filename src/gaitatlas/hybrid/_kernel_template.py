@@ -1194,3 +1194,173 @@ def map_jacobian(zr, p, cfg, rtol, atol, t_max, max_events, step, jac,
     _poincare_map(zr, p, cfg, rtol, atol, t_max, max_events, center, info,
                   ev_t, ev_k, ev_y, ev_z, work, iwork)
     return 0
+
+
+# --- multiple shooting: fixed-mode flows between given event times ---------
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
+def _flow(t0, t1, y, z, p, rtol, atol, fr, n_fr, replay, work):
+    """Integrate the flow of the fixed discrete state z from t0 to t1 (no
+    event search); y is updated in place and the last step lands on t1.
+
+    With ``replay`` False the steps are chosen by the error control and the
+    end of each accepted step is written to ``fr`` as a fraction of
+    [t0, t1] (``n_fr`` of them fit); with ``replay`` True the fractions in
+    ``fr[:n_fr]`` are stepped to instead. Replaying the step sequence of a
+    central evaluation makes the flow a smooth function of (t0, t1, y, p),
+    so that finite differences of it are not spoilt by a step sequence that
+    changes with the perturbation.
+
+    Returns (status, number of steps); status 0, or an engine status.
+    """
+    n = N_STATE
+    K = work[0:(N_STAGES + 4) * n].reshape((N_STAGES + 4, n))
+    o = (N_STAGES + 4) * n
+    f = work[o:o + n]
+    f_new = work[o + n:o + 2 * n]
+    y_new = work[o + 2 * n:o + 3 * n]
+    ytmp = work[o + 3 * n:o + 4 * n]
+    kbuf = work[o + 4 * n:o + 5 * n]
+    span = t1 - t0
+    if span == 0.0:
+        return 0, 0
+    _rhs_inl(t0, y, z, p, f)
+    if (span < 0.0 or span <= 1e-9 * max(1.0, abs(t0))) and not replay:
+        # an interval of negative length (two event times in the opposite
+        # order to the schedule's, while Newton iterates): the smooth
+        # extension of the schedule's equations integrates it backwards, in
+        # equal steps of at most 0.02 (recorded for the replay); a tiny
+        # interval (coinciding events) is one step
+        n_back = min(int(np.ceil(-span / 0.02)), fr.shape[0])
+        t = t0
+        for j in range(n_back):
+            t_next = t1 if j == n_back - 1 else t0 + (j + 1.0) / n_back * span
+            _rk_step(t, y, f, t_next - t, z, p, K, y_new, f_new, ytmp, kbuf)
+            for i in range(n):
+                y[i] = y_new[i]
+                f[i] = f_new[i]
+            fr[j] = (j + 1.0) / n_back
+            t = t_next
+        return 0, n_back
+    if replay:
+        if n_fr == 0:
+            # an interval of zero length in the recorded pass: one step
+            _rk_step(t0, y, f, span, z, p, K, y_new, f_new, ytmp, kbuf)
+            for i in range(n):
+                y[i] = y_new[i]
+            return 0, 1
+        t = t0
+        for j in range(n_fr):
+            t_next = t1 if j == n_fr - 1 else t0 + fr[j] * span
+            _rk_step(t, y, f, t_next - t, z, p, K, y_new, f_new, ytmp, kbuf)
+            for i in range(n):
+                y[i] = y_new[i]
+                f[i] = f_new[i]
+            t = t_next
+        for i in range(n):
+            if not np.isfinite(y[i]):
+                return NON_FINITE, n_fr
+        return 0, n_fr
+    h = _initial_step(t0, y, f, z, p, rtol, atol, t1, ytmp, kbuf)
+    t = t0
+    n_steps = 0
+    rejected = False
+    while True:
+        if n_steps >= fr.shape[0] or n_steps >= MAX_STEPS:
+            return MAX_STEPS_REACHED, n_steps
+        last = t + h >= t1 or t1 - (t + h) <= 1e-12 * span
+        if last:
+            h = t1 - t
+        if h <= 0.0 or h < 10.0 * abs(np.nextafter(t, np.inf) - t):
+            return STEP_TOO_SMALL, n_steps
+        _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf)
+        err = _error_norm(y, y_new, h, K, rtol, atol)
+        if not np.isfinite(err):
+            h *= MIN_FACTOR
+            rejected = True
+            continue
+        if err > 1.0:
+            h *= max(MIN_FACTOR, SAFETY * _inv_eighth_root(err))
+            rejected = True
+            continue
+        factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * _inv_eighth_root(err))
+        if rejected:
+            factor = min(1.0, factor)
+        rejected = False
+        for i in range(n):
+            y[i] = y_new[i]
+            f[i] = f_new[i]
+        t = t1 if last else t + h
+        fr[n_steps] = (t - t0) / span
+        n_steps += 1
+        if last:
+            return 0, n_steps
+        h *= factor
+
+
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
+def shoot(zr, p, cfg, times, kinds, rtol, atol, replay, fr, fr_n, zr_out,
+          guards, ev_y, ev_z, info):
+    """One multiple-shooting pass (docs/models.md S5, every model): from the
+    section state ``zr`` integrate in fixed modes to each of the event
+    ``times`` in the order given (an interval of negative length is
+    integrated backwards: the smooth extension of one event order's
+    equations), where ``guards[i]`` receives event ``kinds[i]``'s
+    function just before its handler is applied; after the last event the
+    section packs ``zr_out``. ``ev_y``/``ev_z`` receive the state after
+    each event.
+
+    ``fr`` (fractions of each interval's steps, see :func:`_flow`) and
+    ``fr_n`` (their count per interval, one more interval than events: the
+    last is unused) are written by an adaptive pass and read by a
+    ``replay`` pass. ``info`` = [status, model code, section code, end time,
+    index of the failing interval, steps, 0, stride length]. Returns the
+    engine status (STOPPED when the pass reached the section).
+    """
+    work = np.empty(WORK_SIZE)
+    gbuf = np.empty(N_EVENTS)
+    y = np.empty(N_STATE)
+    z = np.empty(N_DISC)
+    info[:] = 0.0
+    code = section_start(zr, p, cfg, y, z)
+    if code != 0:
+        info[0] = BAD_START
+        info[2] = code
+        return BAD_START
+    m = times.shape[0]
+    per = fr.shape[0] // (m + 1)
+    t = 0.0
+    n_steps = 0
+    for i in range(m):
+        seg = fr[i * per:(i + 1) * per]
+        st, ns = _flow(t, times[i], y, z, p, rtol, atol, seg, fr_n[i], replay, work)
+        n_steps += ns
+        if not replay:
+            fr_n[i] = ns
+        if st != 0:
+            info[0] = st
+            info[4] = i
+            return st
+        t = times[i]
+        _events_inl(t, y, z, p, gbuf)
+        k = kinds[i]
+        guards[i] = gbuf[k]
+        code = handle(k, t, y, z, p)
+        if code == 0:
+            gd = group_done(t, y, z, p)
+            code = gd if gd > 0 else 0
+        for j in range(N_STATE):
+            ev_y[i, j] = y[j]
+        for j in range(N_DISC):
+            ev_z[i, j] = z[j]
+        if code != 0:
+            info[0] = MODEL_FAILURE
+            info[1] = code
+            info[4] = i
+            return MODEL_FAILURE
+    scode, stride = section_end(y, z, p, cfg, zr_out)
+    info[0] = STOPPED
+    info[2] = scode
+    info[3] = t
+    info[5] = n_steps
+    info[7] = stride
+    return STOPPED
