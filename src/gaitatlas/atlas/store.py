@@ -1,7 +1,8 @@
 """The atlas on disk: one SQLite file of branches, points and bifurcations.
 
 Readable with plain ``sqlite3`` or pandas; no pickles. The schema
-(``SCHEMA_VERSION`` 1):
+(``SCHEMA_VERSION`` 2; a version-1 file is read as it is and upgraded
+when opened for writing — version 2 added ``bifurcations.detail``):
 
 ``meta(key, value)``
     ``model``, ``model_version``, ``params`` (JSON), ``options`` (JSON),
@@ -15,8 +16,11 @@ humps, signature)``
     coordinates (docs/models.md B7), ``multipliers`` a JSON list of [re, im],
     ``footfalls`` a JSON list of {leg, touchdown, liftoff}.
 ``bifurcations(id, kind, pattern, state, energy, speed, eigenvectors,
-multipliers, branch_id, point_idx, singular_value)``
-    ``kind`` is ``branch_point``, ``period_doubling`` or ``fold``, or
+multipliers, branch_id, point_idx, singular_value, detail)``
+    ``kind`` is ``branch_point``, ``period_doubling``, ``fold`` or
+    ``footfall_change`` (two events of the stride trade places along the
+    branch; ``detail`` (JSON) names them: ``{"events": [a, b]}`` with a
+    firing before b on the branch before the point, b before a after it), or
     ``nonsmooth`` for a sign change of the branch-point test where J − I
     keeps rank m − 1 (the map's derivative jumps, e.g. where the order of two
     nearly simultaneous touch-downs flips). ``singular_value`` is the
@@ -40,6 +44,7 @@ The database runs in WAL mode.
 from __future__ import annotations
 
 import json
+import re
 import os
 import sqlite3
 from contextlib import contextmanager
@@ -49,7 +54,9 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+#: older schema versions this code reads (and upgrades when writing)
+READABLE_VERSIONS = (1, 2)
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -65,7 +72,7 @@ CREATE TABLE IF NOT EXISTS points(
 CREATE TABLE IF NOT EXISTS bifurcations(
     id INTEGER PRIMARY KEY, kind TEXT NOT NULL, pattern TEXT NOT NULL, state TEXT NOT NULL,
     energy REAL, speed REAL, eigenvectors TEXT, multipliers TEXT,
-    branch_id INTEGER, point_idx REAL, singular_value REAL);
+    branch_id INTEGER, point_idx REAL, singular_value REAL, detail TEXT);
 CREATE TABLE IF NOT EXISTS connections(
     bifurcation_id INTEGER NOT NULL REFERENCES bifurcations(id),
     branch_id INTEGER NOT NULL REFERENCES branches(id), role TEXT NOT NULL,
@@ -75,6 +82,27 @@ CREATE TABLE IF NOT EXISTS tasks(
     seed TEXT NOT NULL, tangent TEXT NOT NULL, status TEXT NOT NULL,
     branch_id INTEGER, note TEXT);
 """
+
+
+def stop_reason_class(reason: str) -> str:
+    """The kind of a branch's stop reason without its numbers and details:
+    "Newton corrector failed at step 1.9e-07 (no convergence …)" → "Newton
+    corrector failed", "energy reached its upper limit 3" → "energy reached
+    its upper limit", "rejoins branch 22 (…)" → "rejoins branch"."""
+    head = re.split(r"[(:;]", reason or "", maxsplit=1)[0]
+    head = re.sub(r"\s+at step\b.*$", "", head)
+    words = [w for w in head.split()
+             if not re.fullmatch(r"[-+]?[\d.]+(e[-+]?\d+)?|[<>=≤≥]+", w)]
+    return " ".join(words) or "unknown"
+
+
+def stop_reason_counts(reasons) -> dict[str, int]:
+    """How many branches stopped for each kind of reason (:func:`stop_reason_class`)."""
+    counts: dict[str, int] = {}
+    for r in reasons:
+        k = stop_reason_class(r)
+        counts[k] = counts.get(k, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
 def _extra_multiplier(multipliers, kind):
@@ -142,6 +170,7 @@ class BifurcationRecord:
     point_idx: float | None = None
     singular_value: float | None = None
     id: int | None = None
+    detail: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -182,10 +211,15 @@ class Atlas:
             ver = conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
         except sqlite3.DatabaseError as exc:
             raise AtlasError(f"{path} is not a gaitatlas atlas ({exc})") from None
-        if ver is None or int(ver[0]) != SCHEMA_VERSION:
+        if ver is None or int(ver[0]) not in READABLE_VERSIONS:
             raise AtlasError(f"{path}: unsupported atlas schema version {None if ver is None else ver[0]}")
         if writable:
             conn.execute("PRAGMA journal_mode=WAL")
+            if int(ver[0]) < SCHEMA_VERSION:
+                with conn:   # version 1 → 2: the bifurcations' detail column
+                    conn.execute("ALTER TABLE bifurcations ADD COLUMN detail TEXT")
+                    conn.execute("UPDATE meta SET value=? WHERE key='schema_version'",
+                                 (str(SCHEMA_VERSION),))
         return cls(path, conn)
 
     @classmethod
@@ -279,9 +313,10 @@ class Atlas:
         """Store ``bif``; its id."""
         cur = self.conn.execute(
             "INSERT INTO bifurcations(kind, pattern, state, energy, speed, eigenvectors, multipliers,"
-            " branch_id, point_idx, singular_value) VALUES (?,?,?,?,?,?,?,?,?,?)",
+            " branch_id, point_idx, singular_value, detail) VALUES (?,?,?,?,?,?,?,?,?,?,?)",
             (bif.kind, bif.pattern, json.dumps(bif.state), bif.energy, bif.speed, json.dumps(bif.eigenvectors),
-             json.dumps(bif.multipliers), bif.branch_id, bif.point_idx, bif.singular_value))
+             json.dumps(bif.multipliers), bif.branch_id, bif.point_idx, bif.singular_value,
+             json.dumps(bif.detail or {})))
         return int(cur.lastrowid)
 
     def connect(self, bifurcation_id: int, branch_id: int, role: str) -> None:
@@ -382,6 +417,7 @@ class Atlas:
                 "multipliers": json.loads(r["multipliers"] or "[]"),
                 "singular_value": r["singular_value"],
                 "extra_multiplier": _extra_multiplier(json.loads(r["multipliers"] or "[]"), r["kind"]),
+                "detail": json.loads(r["detail"] or "{}") if "detail" in r.keys() else {},
             })
         return out
 
@@ -413,4 +449,5 @@ class Atlas:
             "tasks_pending": q("SELECT COUNT(*) FROM tasks WHERE status='pending'").fetchone()[0],
             "patterns": [r[0] for r in q("SELECT DISTINCT pattern FROM branches ORDER BY pattern")],
             "gait_classes": {k: n for k, n in q("SELECT gait_class, COUNT(*) FROM points GROUP BY gait_class")},
+            "stop_reasons": stop_reason_counts(r[0] for r in q("SELECT stop_reason FROM branches")),
         }

@@ -31,6 +31,12 @@ def explore(
     scheduled: bool = typer.Option(True, "--scheduled/--no-scheduled",
                                    help="also trace scheduled-touch-down branches through gaits whose flight "
                                         "vanishes (grounded running)"),
+    workers: Optional[int] = typer.Option(None, "--workers", "-j",
+                                          help="processes computing branches (default: all cores); "
+                                               "the atlas is the same for any number"),
+    jacobian: str = typer.Option("fd", "--jacobian",
+                                 help="monodromies by central differences of the event-driven map (fd) "
+                                      "or from its multiple-shooting equations (shooting)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
 ):
     """Grow a gait atlas from the model's in-place motions: follow every branch, switch at every bifurcation."""
@@ -45,10 +51,19 @@ def explore(
                 raise CliError(f"{name} {v} must be >= 1")
         if max_swing < 0:
             raise CliError(f"--max-swing-oscillations {max_swing} must be >= 0")
+        from gaitatlas.explorer.workers import default_workers
+
+        n_workers = default_workers() if workers is None else workers
+        if n_workers < 1:
+            raise CliError(f"--workers {n_workers} must be >= 1")
+        from gaitatlas.continuation.gaits import JACOBIANS
+
+        if jacobian not in JACOBIANS:
+            raise CliError(f"--jacobian {jacobian!r} must be one of: {', '.join(JACOBIANS)}")
         pats = tuple(pattern) if pattern else tuple(m.explore_patterns)
         opts = ExploreOptions(patterns=pats, energy_max=energy_max, speed_max=speed_max,
                               max_swing_oscillations=max_swing, max_points=max_points,
-                              max_branches=max_branches, scheduled=scheduled)
+                              max_branches=max_branches, scheduled=scheduled, jacobian=jacobian)
         if resume and not out.exists():
             raise CliError(f"--resume: {out} does not exist")
         progress = None
@@ -66,7 +81,7 @@ def explore(
                             f"elapsed {p.elapsed:.1f} s  {p.message[:80]}")
         try:
             atlas = run_explore(out, model, parse_assignments(params, "--param"), opts,
-                                resume=resume, progress=progress)
+                                resume=resume, progress=progress, workers=n_workers)
         except AtlasError as exc:
             raise CliError(str(exc)) from None
         finally:
@@ -137,7 +152,7 @@ def bifurcations(file: Path = typer.Argument(..., help="atlas file"),
         if as_json:
             print_json([{k: b[k] for k in ("id", "kind", "pattern", "branches", "state", "energy",
                                            "speed", "eigenvectors", "multipliers", "singular_value",
-                                           "extra_multiplier")} for b in bs])
+                                           "extra_multiplier", "detail")} for b in bs])
         else:
             for b in bs:
                 st = ", ".join(f"{k}={v:+.4f}" for k, v in b["state"].items())

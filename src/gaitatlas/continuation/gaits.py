@@ -8,7 +8,9 @@ to :class:`RedundantSystem`, which projects the redundant direction out, and
 adds what a gait branch needs: monitors (energy, speed, each state key), a
 period-doubling test function det(J + I), and a point check that ends the
 branch when the footfall sequence changes (a missed or extra event) or the
-map fails (full leg compression, a fall). The order of the events may change
+map fails (full leg compression, a fall), and for every pair of footfall
+events the difference of their times, whose sign change marks a footfall
+change (kind ``footfall_change``). The order of the events may change
 along a branch (that is how 4-beat hopping turns into walking, or running into
 grounded running), and a leg may gain or lose a whole lift-off/touch-down pair
 (a flight phase that appears with zero length: walking turning into skipping);
@@ -23,6 +25,7 @@ import numpy as np
 
 from gaitatlas.gaits.periodicity import ENERGY_STEP, energy_gradient
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
+from gaitatlas.gaits.shooting import shooting_monodromy
 
 from .problem import EvaluationFailure, TestFunction
 from .redundant import RedundantSystem
@@ -81,15 +84,27 @@ def same_events_up_to_phases(a, b) -> bool:
     return all(v == 0 for k, v in diff.items() if not k.startswith(("liftoff_", "touchdown_")))
 
 
+#: how a GaitFamily computes the monodromy
+JACOBIANS = ("fd", "shooting")
+
+
 class GaitFamily:
     """Evaluations of one pattern's map with a one-point cache.
 
-    ``fd_step`` is the relative central-difference step of the monodromy.
+    ``fd_step`` is the relative central-difference step of the monodromy;
+    ``jacobian`` how it is computed: ``"fd"`` central differences of the
+    event-driven map, ``"shooting"`` from the multiple-shooting equations of
+    the events the map fires (:func:`gaitatlas.gaits.shooting.shooting_monodromy`:
+    the derivative of one smooth piece of the map where events coincide or
+    trade places, where central differences of the map mix two pieces).
     """
 
-    def __init__(self, pmap: PoincareMap, fd_step: float = 1e-6):
+    def __init__(self, pmap: PoincareMap, fd_step: float = 1e-6, jacobian: str = "fd"):
+        if jacobian not in JACOBIANS:
+            raise ValueError(f"jacobian={jacobian!r} must be one of {', '.join(JACOBIANS)}")
         self.pmap = pmap
         self.fd_step = fd_step
+        self.jacobian = jacobian
         self._last: MapEvaluation | None = None
         self.last_failure: str | None = None
         self.last_outcome = None  # the engine Outcome of the last failed map
@@ -102,7 +117,11 @@ class GaitFamily:
             return last
         jac = None
         try:
-            if need_jacobian:
+            if need_jacobian and self.jacobian == "shooting":
+                jac = shooting_monodromy(self.pmap, z, rtol=self.pmap.rtol, atol=self.pmap.atol,
+                                         fd_step=self.fd_step)
+                self.n_maps += 2 * z.size + 2
+            elif need_jacobian:
                 jac, _ = self.pmap.jacobian(z, self.fd_step)
                 self.n_maps += 2 * z.size + 2
             r = self.pmap(z)
@@ -221,6 +240,58 @@ class GaitFamily:
                 evs.append((evs[-1][0], f"touchdown_{other}"))
         return footfall_signature(evs)
 
+    def event_times(self, z) -> dict[str, float]:
+        """The time of each footfall event of the map at z, keyed
+        ``name#k`` for the k-th occurrence of event ``name`` (bookkeeping
+        events — arming, grazes — left out)."""
+        counts: dict[str, int] = {}
+        out: dict[str, float] = {}
+        for t, n in self.evaluate(z).events:
+            if n.startswith(_IGNORED_EVENTS):
+                continue
+            counts[n] = counts.get(n, 0) + 1
+            out[f"{n}#{counts[n]}"] = t
+        return out
+
+    def footfall_change_tests(self, z0, tie_tol: float = 1e-6) -> dict[str, TestFunction]:
+        """Test functions of footfall changes, one per pair of footfall events
+        (a, b) of the map at ``z0`` with a firing no later than b: the gap
+        t_b − t_a, whose sign change is a footfall change (kind
+        ``footfall_change``, named ``footfall_change a b``).
+
+        The gap is nan while |t_b − t_a| ≤ ``tie_tol`` (events that coincide,
+        such as both legs landing together on hopping, have no sign until
+        they part) and where only one of the two occurs; where a lift-off and
+        the next touch-down of the same leg both no longer occur, the phase
+        between them has vanished (a flight or a swing of zero length) and
+        the value is −0.0 … −1e-300, so the vanishing is a sign change too.
+        """
+        try:
+            t0 = self.event_times(z0)
+        except EvaluationFailure:
+            return {}
+        order = sorted(t0, key=t0.get)
+        tests = {}
+        for i, a in enumerate(order):
+            for b in order[i + 1:]:
+                leg_a, leg_b = a.split("#")[0].split("_", 1)[-1], b.split("#")[0].split("_", 1)[-1]
+                phase = leg_a == leg_b and a.split("_", 1)[0] != b.split("_", 1)[0]
+
+                def gap(z, a=a, b=b, phase=phase):
+                    try:
+                        t = self.event_times(z)
+                    except EvaluationFailure:
+                        return float("nan")
+                    if a in t and b in t:
+                        d = t[b] - t[a]
+                        return d if abs(d) > tie_tol else float("nan")
+                    if phase and a not in t and b not in t:
+                        return -1e-300
+                    return float("nan")
+
+                tests[f"footfall_change {a} {b}"] = TestFunction(gap, kind="footfall_change")
+        return tests
+
     def problem(self, z0, *, reference_signature=None, extra_monitors=None) -> RedundantSystem:
         """The :class:`RedundantSystem` of this family starting near ``z0``.
 
@@ -253,9 +324,10 @@ class GaitFamily:
                         + " ".join(reference_signature) + " -> " + " ".join(sig))
             return None
 
+        tests = {"period_doubling": TestFunction(period_doubling, kind="period_doubling")}
+        if reference_signature is not None:
+            tests.update(self.footfall_change_tests(z0))
         return RedundantSystem(
             self.G, z0, jacobian=self.G_jacobian, left_null=self.energy_gradient,
-            monitors=monitors,
-            test_functions={"period_doubling": TestFunction(period_doubling, kind="period_doubling")},
-            point_check=check,
+            monitors=monitors, test_functions=tests, point_check=check,
         )

@@ -30,6 +30,7 @@ from gaitatlas.models import get_model
 from gaitatlas.models.base import StartingFamily
 
 from .follow import run_task
+from .workers import check_workers, run_parallel
 from .naming import branch_name
 from .options import ACCURATE_FD_STEP, ExploreOptions
 from .records import point_record
@@ -52,37 +53,26 @@ class _PatternContext:
     branch_points: dict[int, np.ndarray] = field(default_factory=dict)  # branch id -> points
 
 
-class Explorer:
-    """One exploration of ``model`` (a name or a
-    :class:`~gaitatlas.models.base.Model`) into ``atlas``.
+class BranchComputer:
+    """What computing a branch needs and nothing of the atlas: the model
+    (a name or a :class:`~gaitatlas.models.base.Model`), the parameters,
+    the options (patterns resolved) and per pattern its map and gait family
+    (:meth:`context`, :meth:`accurate_map`, :meth:`accurate_family`,
+    :meth:`record`, :meth:`branch_name`). A worker process of a parallel
+    exploration holds one (:mod:`.workers`)."""
 
-    What the parts and the model's stages use: ``atlas``, ``model`` (the
-    Model), ``model_name``, ``params``, ``opt`` (the
-    :class:`~gaitatlas.explorer.ExploreOptions`, patterns resolved),
-    :meth:`context`, :meth:`accurate_map`, :meth:`accurate_family`,
-    :meth:`record`, :meth:`branch_name`, :meth:`report`.
-    """
-
-    def __init__(self, atlas: Atlas, model, params: Mapping[str, float] | None,
-                 options: ExploreOptions, progress: Callable[[Progress], None] | None = None):
-        self.atlas = atlas
+    def __init__(self, model, params: Mapping[str, float] | None, options: ExploreOptions):
         self.model = get_model(model)
         self.model_name = self.model.name
         self.params = dict(params or {})
         self.opt = options.for_model(self.model)
-        self.progress_cb = progress
-        self.t0 = time.perf_counter()
         self.ctx: dict = {}
-        for b in atlas.branch_records(tuple(self.model.gait_layer().patterns)):
-            pts = [list(p["state"].values()) for p in atlas.points(b.id)]
-            self.context(b.pattern).branch_points[b.id] = np.array(pts)
 
-    # -- services of the parts ------------------------------------------------
     def context(self, pattern: str) -> _PatternContext:
         """The map, gait family and stored branch points of ``pattern``."""
         if pattern not in self.ctx:
             pmap = PoincareMap(self.model_name, pattern, self.params)
-            self.ctx[pattern] = _PatternContext(pmap, GaitFamily(pmap, self.opt.fd_step))
+            self.ctx[pattern] = _PatternContext(pmap, GaitFamily(pmap, self.opt.fd_step, self.opt.jacobian))
         return self.ctx[pattern]
 
     def accurate_map(self, pattern: str) -> PoincareMap:
@@ -96,7 +86,8 @@ class Explorer:
         """The gait family of :meth:`accurate_map` (central differences of step ACCURATE_FD_STEP)."""
         key = ("accurate family", pattern)
         if key not in self.ctx:
-            self.ctx[key] = GaitFamily(self.accurate_map(pattern), ACCURATE_FD_STEP)
+            self.ctx[key] = GaitFamily(self.accurate_map(pattern), ACCURATE_FD_STEP,
+                                       self.opt.jacobian)
         return self.ctx[key]
 
     def record(self, ctx: _PatternContext, z: np.ndarray, residual: float | None = None) -> PointRecord | None:
@@ -105,6 +96,31 @@ class Explorer:
 
     def branch_name(self, recs: list[PointRecord]) -> str:
         return branch_name(self.model, recs)
+
+
+class Explorer(BranchComputer):
+    """One exploration of ``model`` (a name or a
+    :class:`~gaitatlas.models.base.Model`) into ``atlas``, with ``workers``
+    processes computing branches (1: all in this process).
+
+    What the parts and the model's stages use: ``atlas``, ``model`` (the
+    Model), ``model_name``, ``params``, ``opt`` (the
+    :class:`~gaitatlas.explorer.ExploreOptions`, patterns resolved),
+    :meth:`context`, :meth:`accurate_map`, :meth:`accurate_family`,
+    :meth:`record`, :meth:`branch_name`, :meth:`report`.
+    """
+
+    def __init__(self, atlas: Atlas, model, params: Mapping[str, float] | None,
+                 options: ExploreOptions, progress: Callable[[Progress], None] | None = None,
+                 workers: int = 1):
+        super().__init__(model, params, options)
+        self.atlas = atlas
+        self.workers = check_workers(workers)
+        self.progress_cb = progress
+        self.t0 = time.perf_counter()
+        for b in atlas.branch_records(tuple(self.model.gait_layer().patterns)):
+            pts = [list(p["state"].values()) for p in atlas.points(b.id)]
+            self.context(b.pattern).branch_points[b.id] = np.array(pts)
 
     def report(self, message: str = "") -> None:
         if self.progress_cb:
@@ -119,19 +135,27 @@ class Explorer:
                 return fam
         return StartingFamily(pattern)
 
+    def budget_reached(self) -> bool:
+        if self.atlas.n_points() >= self.opt.max_points or self.atlas.n_branches() >= self.opt.max_branches:
+            self.report("budget reached")
+            return True
+        return False
+
     # -- the whole run ---------------------------------------------------------
     def run(self) -> None:
         for pattern in self.opt.patterns:
             if not self.atlas.seeded(pattern):
                 seed_in_place(self, self.starting_family(pattern))
-        while True:
-            tasks = self.atlas.pending_tasks()
-            if not tasks:
-                break
-            if self.atlas.n_points() >= self.opt.max_points or self.atlas.n_branches() >= self.opt.max_branches:
-                self.report("budget reached")
-                break
-            run_task(self, tasks[0])
+        if self.workers > 1:
+            run_parallel(self, self.workers)
+        else:
+            while True:
+                tasks = self.atlas.pending_tasks()
+                if not tasks:
+                    break
+                if self.budget_reached():
+                    break
+                run_task(self, tasks[0])
         if not self.atlas.pending_tasks():
             for stage in self.model.explore_stages():
                 stage(self)  # each stage decides itself whether it applies
@@ -146,8 +170,15 @@ def explore(
     *,
     resume: bool = False,
     progress: Callable[[Progress], None] | None = None,
+    workers: int = 1,
 ) -> Atlas:
-    """Explore the gait atlas of ``model`` into the SQLite file ``path``."""
+    """Explore the gait atlas of ``model`` into the SQLite file ``path``.
+
+    ``workers`` processes compute branches in parallel (1: all in this
+    process); this process alone writes the atlas, storing the branches in
+    task order, so the atlas is the same for any number of workers.
+    """
+    check_workers(workers)
     m = get_model(model)
     options = (options or ExploreOptions()).for_model(m)
     spec = m.spec
@@ -165,6 +196,6 @@ def explore(
         options = ExploreOptions(**{**saved, "patterns": tuple(saved.get("patterns") or options.patterns)})
     else:
         atlas = Atlas.create(path, spec.name, spec.version, p, options.as_dict())
-    ex = Explorer(atlas, m, p, options, progress)
+    ex = Explorer(atlas, m, p, options, progress, workers)
     ex.run()
     return atlas

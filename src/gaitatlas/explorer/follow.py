@@ -5,6 +5,8 @@ it queue the branches that leave them."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from gaitatlas.atlas import BifurcationRecord, BranchRecord, PointRecord, TaskRecord
@@ -34,70 +36,229 @@ def _failed(ex, task: TaskRecord, note: str) -> None:
         ex.atlas.finish_task(task.id, "failed", None, note)
 
 
-def run_task(ex, task: TaskRecord) -> None:
-    """Follow the branch of ``task`` and store it (or mark the task a
-    duplicate or failed). ``ex``: the :class:`~gaitatlas.explorer.Explorer`."""
+# -- computing a branch: a function of the task alone -------------------------------
+@dataclass
+class SpecialResult:
+    """A special point of a computed branch, with what storing it needs:
+    its final ``kind`` (a branch-point or period-doubling candidate that
+    fails its check is "nonsmooth"), state ``u``, multipliers, energy, speed,
+    null vectors (``eig``), σ₂, and at a branch point the new branch's
+    direction ``d_new`` (None: switching failed, ``note`` says why)."""
+
+    kind: str
+    index: int
+    u: np.ndarray
+    tangent: np.ndarray
+    mu: np.ndarray
+    energy: float
+    speed: float
+    eig: list
+    sigma2: float
+    d_new: np.ndarray | None = None
+    note: str = ""
+    kind0: str = ""                 # the continuation's kind, before the checks
+    u0: np.ndarray | None = None    # the continuation's location, before refinement
+    detail: dict = field(default_factory=dict)
+
+
+@dataclass
+class BranchResult:
+    """What following one task gave, before it is checked against the stored
+    branches: ``outcome`` "branch" (``points``, their ``records``, the
+    continuation's ``stop_reason``, ``specials``), "failed" (``note``) or
+    "seed failed" (the seed's map failed: ``note``, and ``seed_outcome``
+    for the relabelled-duplicate check)."""
+
+    task_id: int
+    outcome: str
+    note: str = ""
+    points: np.ndarray | None = None
+    records: list = field(default_factory=list)
+    stop_reason: str = ""
+    specials: list[SpecialResult] = field(default_factory=list)
+    seed_outcome: object = None
+    evaluation_failure: bool = False
+
+
+def compute_task(ex, task: TaskRecord) -> BranchResult:
+    """Follow the branch of ``task`` (pseudo-arclength continuation from its
+    seed), with the records of its points and its special points located,
+    refined and switched. Depends on the task, the model, the parameters
+    and the options only, not on the atlas, so tasks can be computed in
+    parallel and stored in task order with the result of a sequential run.
+    ``ex``: an :class:`~gaitatlas.explorer.Explorer` or a worker with its
+    ``opt``, ``context``, ``accurate_family`` and ``record``."""
     opt = ex.opt
     pattern = task.pattern
     ctx = ex.context(pattern)
     pmap, fam = ctx.pmap, ctx.family
     seed = np.array(task.seed)
     tangent = np.array(task.tangent)
-    d, which = distance_to_branches(ctx.branch_points, seed)
-    if which is not None and d < opt.duplicate_tol:
-        _duplicate(ex, task, which, f"seed lies on branch {which} (distance {d:.2e})")
-        return
     try:
         sig = fam.signature(seed)
     except Exception as exc:  # noqa: BLE001
-        if isinstance(exc, EvaluationFailure):
-            # a seed whose other leg lands after the section leg's touch-down
-            # is, relabelled, a gait seen from the other leg's touch-down: if
-            # that lies on a stored branch the task is a duplicate
-            found = relabelled_on_branch(ex.model, pmap, ctx.branch_points, seed, fam.last_outcome,
-                                         opt.duplicate_tol)
-            if found is not None:
-                which, d = found
-                _duplicate(ex, task, which, f"{exc}; seen from the other leg's touch-down the seed lies on "
-                                            f"branch {which} (distance {d:.2e})")
-                return
-        _failed(ex, task, f"seed map failed: {exc}")
-        return
-    budget = min(opt.max_points_per_branch, max(2, opt.max_points - ex.atlas.n_points()))
+        return BranchResult(task.id, "seed failed", str(exc), seed_outcome=fam.last_outcome,
+                            evaluation_failure=isinstance(exc, EvaluationFailure))
     prob = fam.problem(seed, reference_signature=sig)
     copts = ContinuationOptions(
-        ds=opt.ds, ds_max=opt.ds_max, ds_min=1e-7, max_points=budget,
+        ds=opt.ds, ds_max=opt.ds_max, ds_min=1e-7, max_points=opt.max_points_per_branch,
         newton_tol=5e-10, newton_max_iter=15, detect_folds=("energy",),
         limits={"energy": (0.0, opt.energy_max), "xd": (-opt.speed_max, opt.speed_max)},
     )
     try:
         br = continuation(prob, Palc(), copts, start=Seed(seed, tangent))
     except ContinuationError as exc:
-        _failed(ex, task, f"start did not converge: {exc}")
-        return
+        return BranchResult(task.id, "failed", f"start did not converge: {exc}")
     jump = float(np.linalg.norm(br.points[0] - seed)) if len(br.points) else np.inf
     if task.bifurcation_id is not None and jump > 3 * opt.seed_amplitude:
-        _failed(ex, task, f"the seed corrected onto a point {jump:.2e} away, not onto a branch "
-                          "through the bifurcation")
-        return
-    recs: list[PointRecord] = []
+        return BranchResult(task.id, "failed",
+                            f"the seed corrected onto a point {jump:.2e} away, not onto a branch "
+                            "through the bifurcation")
     stop_reason = br.reason
     if stop_reason == "step size below minimum" and fam.last_failure:
         stop_reason = f"{stop_reason} ({fam.last_failure})"
     if br.stop_reason is StopReason.MIN_STEP and len(br.points):
         stop_reason += event_change_near(fam, br.points[-1])
-    points = br.points
+    points = np.asarray(br.points)
+    records = []
+    for u in points:
+        r = ex.record(ctx, u)
+        records.append(r)
+        if r is not None and not (r.residual <= MAX_RESIDUAL
+                                  and r.swing_oscillations <= opt.max_swing_oscillations):
+            break  # the branch is cut here when stored
+    specials = []
+    for sp in br.special_points:
+        if sp.index >= len(records):
+            continue
+        kind = {"branch_point": "branch_point", "period_doubling": "period_doubling",
+                "fold": "fold", "footfall_change": "footfall_change"}.get(sp.kind)
+        if kind is None:
+            continue
+        if task.bifurcation_id is not None and np.linalg.norm(sp.u - seed) < 3 * opt.seed_amplitude:
+            continue  # the bifurcation this branch started from
+        special = _special_point(ex, fam, pmap, prob, br, sp, kind, opt)
+        if special is not None:
+            specials.append(special)
+    return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop_reason,
+                        specials=specials)
+
+
+def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | None:
+    """Locate, check and (at a branch point) refine and switch at ``sp``;
+    None where its monodromy cannot be evaluated."""
+    kind0 = kind
+    try:
+        J = fam.monodromy(sp.u)
+        mu = np.linalg.eigvals(J)
+        e, v = pmap.energy(sp.u), fam.speed(sp.u)
+    except Exception:  # noqa: BLE001
+        return None
+    u = np.array(sp.u, float)
+    u0 = u.copy()
+    if kind == "footfall_change":
+        # sp.name is "footfall_change a#i b#j": a fired before b up to here
+        a, b = (x.split("#")[0] for x in sp.name.split()[1:3])
+        return SpecialResult(kind, int(sp.index), u, np.array(sp.tangent, float), mu, float(e),
+                             float(v), [], float("nan"), kind0=kind0, u0=u0,
+                             detail={"events": [a, b], "occurrences": sp.name.split()[1:3]})
+    eig = []
+    if sp.null_space is not None:
+        eig = [pmap.as_dict(sp.null_space[:, j]) for j in range(sp.null_space.shape[1])]
+    if kind == "branch_point":
+        # the parent's secant across the point: at a branch point
+        # the continuation's own tangent is any vector of a 2-D null space
+        k = int(sp.index)
+        secant = br.points[min(k + 1, len(br.points) - 1)] - br.points[k]
+        afam = ex.accurate_family(sp_pattern(pmap))
+        tries = ([refine_branch_point(afam, sp, opt.seed_amplitude, secant)]
+                 if np.linalg.norm(secant) > 0 else [])
+        if not tries or tries[0][2] is None or extra_multiplier_distance(tries[0][2]) > 1e-6:
+            tries.append(refine_branch_point(afam, sp, opt.seed_amplitude))
+        u_bp, sigma2, J_bp = min(
+            tries, key=lambda r: np.inf if r[2] is None else extra_multiplier_distance(r[2]))
+        if np.isfinite(sigma2):
+            u = np.array(u_bp, float)
+            sp.u[:] = u_bp
+            mu = np.linalg.eigvals(J_bp)
+            e, v = pmap.energy(u), fam.speed(u)
+    else:
+        sv = np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)
+        sigma2 = float(sv[-2]) if sv.size >= 2 else float("nan")
+    if kind == "branch_point" and not sigma2 <= BRANCH_POINT_SV:
+        kind = "nonsmooth"
+    if kind == "period_doubling" and not np.min(np.abs(mu + 1.0)) <= PERIOD_DOUBLING_TOL:
+        kind = "nonsmooth"  # det(J + I) jumped sign: no multiplier passes −1
+    out = SpecialResult(kind, int(sp.index), u, np.array(sp.tangent, float), mu, float(e), float(v),
+                        eig, float(sigma2), kind0=kind0, u0=u0)
+    if kind == "branch_point":
+        out.d_new, out.note = switch_direction(prob, sp)
+    return out
+
+
+def sp_pattern(pmap) -> str:
+    return pmap.pattern.name
+
+
+# -- storing a branch: checked against the branches stored before it -----------------
+def seed_is_duplicate(ex, task: TaskRecord) -> bool:
+    """Finish ``task`` as a duplicate if its seed lies on a stored branch
+    (True); then it need not be computed."""
+    ctx = ex.context(task.pattern)
+    d, which = distance_to_branches(ctx.branch_points, np.array(task.seed))
+    if which is not None and d < ex.opt.duplicate_tol:
+        _duplicate(ex, task, which, f"seed lies on branch {which} (distance {d:.2e})")
+        return True
+    return False
+
+
+def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
+    """Store the computed branch of ``task`` — or mark the task a duplicate
+    or failed — against the branches stored so far; queue the branches of
+    its branch points."""
+    opt = ex.opt
+    pattern = task.pattern
+    ctx = ex.context(pattern)
+    pmap = ctx.pmap
+    seed = np.array(task.seed)
+    if seed_is_duplicate(ex, task):
+        return
+    if res.outcome == "seed failed":
+        if res.evaluation_failure:
+            # a seed whose other leg lands after the section leg's touch-down
+            # is, relabelled, a gait seen from the other leg's touch-down: if
+            # that lies on a stored branch the task is a duplicate
+            found = relabelled_on_branch(ex.model, pmap, ctx.branch_points, seed, res.seed_outcome,
+                                         opt.duplicate_tol)
+            if found is not None:
+                which, d = found
+                _duplicate(ex, task, which, f"{res.note}; seen from the other leg's touch-down the seed "
+                                            f"lies on branch {which} (distance {d:.2e})")
+                return
+        _failed(ex, task, f"seed map failed: {res.note}")
+        return
+    if res.outcome == "failed":
+        _failed(ex, task, res.note)
+        return
+    budget = min(opt.max_points_per_branch, max(2, opt.max_points - ex.atlas.n_points()))
+    stop_reason = res.stop_reason
+    all_points = res.points
+    if len(all_points) > budget:
+        all_points = all_points[:budget]
+        stop_reason = "point budget reached"
     # distance of every point to the branches stored before this one
     # (neither check below changes them)
-    d_all, w_all = distances_to_branches(ctx.branch_points, np.asarray(br.points))
+    d_all, w_all = distances_to_branches(ctx.branch_points, np.asarray(all_points))
     joined = joins_stored_branch(d_all, w_all, opt.duplicate_tol)
+    points = all_points
     if joined is not None:
         k_join, which_join = joined
-        points = br.points[:k_join + 1]
+        points = all_points[:k_join + 1]
         stop_reason = f"rejoins branch {which_join} (from here on it would run along it)"
+    recs: list[PointRecord] = []
     kept = 0
-    for k, u in enumerate(points):
-        r = ex.record(ctx, u)
+    for k in range(len(points)):
+        r = res.records[k] if k < len(res.records) else None
         if r is None:
             continue
         if not r.residual <= MAX_RESIDUAL:
@@ -125,77 +286,47 @@ def run_task(ex, task: TaskRecord) -> None:
     atlas = ex.atlas
     with atlas.transaction():
         bid = atlas.add_branch(BranchRecord(pattern, name, pmap.keys, stop_reason, parent_task=task.id), recs)
-        ctx.branch_points[bid] = np.array(br.points[:kept])
+        ctx.branch_points[bid] = np.array(all_points[:kept])
         if task.bifurcation_id is not None:
             atlas.connect(task.bifurcation_id, bid, "start")
         if joined is not None:
-            junction = bifurcation_on(atlas, pmap.keys, pattern, which_join, br.points[k_join],
+            junction = bifurcation_on(atlas, pmap.keys, pattern, which_join, all_points[k_join],
                                       10 * opt.duplicate_tol)
             if junction is not None:
                 atlas.connect(junction, bid, "on")
-        for sp in br.special_points:
+        for sp in res.specials:
             if sp.index >= kept:
                 continue
-            kind = {"branch_point": "branch_point", "period_doubling": "period_doubling",
-                    "fold": "fold"}.get(sp.kind)
-            if kind is None:
-                continue
-            if task.bifurcation_id is not None and np.linalg.norm(sp.u - seed) < 3 * opt.seed_amplitude:
-                continue  # the bifurcation this branch started from
-            existing = find_bifurcation(atlas, pmap.keys, pattern, sp.u, kind, opt.duplicate_tol)
+            existing = find_bifurcation(atlas, pmap.keys, pattern, sp.u0, sp.kind0, opt.duplicate_tol)
             if existing is not None:
                 atlas.connect(existing, bid, "on")
                 continue
-            try:
-                J = fam.monodromy(sp.u)
-                mu = np.linalg.eigvals(J)
-                e, v = pmap.energy(sp.u), fam.speed(sp.u)
-            except Exception:  # noqa: BLE001
-                continue
-            eig = []
-            if sp.null_space is not None:
-                eig = [pmap.as_dict(sp.null_space[:, j]) for j in range(sp.null_space.shape[1])]
-            if kind == "branch_point":
-                # the parent's secant across the point: at a branch point
-                # the continuation's own tangent is any vector of a 2-D null space
-                k = int(sp.index)
-                secant = br.points[min(k + 1, len(br.points) - 1)] - br.points[k]
-                afam = ex.accurate_family(pattern)
-                tries = ([refine_branch_point(afam, sp, opt.seed_amplitude, secant)]
-                         if np.linalg.norm(secant) > 0 else [])
-                if not tries or tries[0][2] is None or extra_multiplier_distance(tries[0][2]) > 1e-6:
-                    tries.append(refine_branch_point(afam, sp, opt.seed_amplitude))
-                u_bp, sigma2, J_bp = min(
-                    tries, key=lambda r: np.inf if r[2] is None else extra_multiplier_distance(r[2]))
-                if np.isfinite(sigma2):
-                    sp.u[:] = u_bp
-                    mu = np.linalg.eigvals(J_bp)
-                    e, v = pmap.energy(sp.u), fam.speed(sp.u)
-            else:
-                sv = np.linalg.svd(J - np.eye(J.shape[0]), compute_uv=False)
-                sigma2 = float(sv[-2]) if sv.size >= 2 else float("nan")
-            if kind == "branch_point" and not sigma2 <= BRANCH_POINT_SV:
-                kind = "nonsmooth"
-            if kind == "period_doubling" and not np.min(np.abs(mu + 1.0)) <= PERIOD_DOUBLING_TOL:
-                kind = "nonsmooth"  # det(J + I) jumped sign: no multiplier passes −1
             bif = atlas.add_bifurcation(BifurcationRecord(
-                kind, pattern, pmap.as_dict(sp.u), e, v, eig,
-                [[float(x.real), float(x.imag)] for x in mu], bid, float(sp.index), sigma2))
+                sp.kind, pattern, pmap.as_dict(sp.u), sp.energy, sp.speed, sp.eig,
+                [[float(x.real), float(x.imag)] for x in sp.mu], bid, float(sp.index),
+                sp.sigma2, detail=sp.detail))
             atlas.connect(bif, bid, "on")
-            if kind == "branch_point":
+            if sp.kind == "branch_point":
                 # both directions of the new branch, each its own task: one
                 # side may not exist in this section (e.g. where the other
                 # leg would land after the section's touch-down)
-                d_new, note = switch_direction(prob, sp)
-                if d_new is None:
-                    atlas.add_task(pattern, bif, sp.u, sp.tangent, note=f"switching failed: {note}",
+                if sp.d_new is None:
+                    atlas.add_task(pattern, bif, sp.u, sp.tangent, note=f"switching failed: {sp.note}",
                                    status="failed")
                     continue
                 for sign in (1.0, -1.0):
-                    t_new = sign * d_new / np.linalg.norm(d_new)
-                    atlas.add_task(pattern, bif, sp.u + opt.seed_amplitude * t_new, t_new, note=note)
+                    t_new = sign * sp.d_new / np.linalg.norm(sp.d_new)
+                    atlas.add_task(pattern, bif, sp.u + opt.seed_amplitude * t_new, t_new, note=sp.note)
         atlas.finish_task(task.id, "done", bid, "")
     ex.report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
+
+
+def run_task(ex, task: TaskRecord) -> None:
+    """Follow the branch of ``task`` and store it (or mark the task a
+    duplicate or failed). ``ex``: the :class:`~gaitatlas.explorer.Explorer`."""
+    if seed_is_duplicate(ex, task):
+        return
+    store_result(ex, task, compute_task(ex, task))
 
 
 def event_change_near(fam: GaitFamily, z: np.ndarray) -> str:

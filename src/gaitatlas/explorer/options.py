@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from gaitatlas.continuation.gaits import JACOBIANS
 from gaitatlas.hybrid.model import ParameterError
 
 # a branch-point candidate is genuine when J - I has a 2-D null space: its
@@ -38,6 +39,10 @@ class ExploreOptions:
     (the biped's adds, with the single-stance pattern, the branches of
     scheduled-touch-down gaits through every gait whose flight phase
     vanishes: grounded running; :mod:`gaitatlas.models.biped.scheduled_stage`).
+    ``jacobian``: how the branches' monodromies are computed (``"fd"``:
+    central differences of the event-driven map; ``"shooting"``: from the
+    multiple-shooting equations of its events, smooth where events coincide;
+    :class:`~gaitatlas.continuation.gaits.GaitFamily`).
     """
 
     patterns: tuple[str, ...] | None = None
@@ -55,6 +60,7 @@ class ExploreOptions:
     duplicate_tol: float = 2e-3
     fd_step: float = 1e-6
     scheduled: bool = True
+    jacobian: str = "fd"
 
     def __post_init__(self):
         def bad(name, rng):
@@ -73,6 +79,8 @@ class ExploreOptions:
             bad("max_swing_oscillations", "integers >= 0")
         if not isinstance(self.scheduled, bool):
             bad("scheduled", "True or False")
+        if self.jacobian not in JACOBIANS:
+            bad("jacobian", "{" + ", ".join(JACOBIANS) + "}")
         if self.ds > self.ds_max:
             raise ParameterError(f"option ds={self.ds} must not exceed ds_max={self.ds_max}")
         if self.patterns is not None:

@@ -50,7 +50,7 @@ from typing import Sequence
 import numpy as np
 
 from gaitatlas.hybrid.model import ParameterError
-from gaitatlas.hybrid.status import ENGINE_REASONS, MODEL_FAILURE, STOPPED
+from gaitatlas.hybrid.status import ENGINE_REASONS, MODEL_FAILURE, STOPPED, Outcome
 
 from .periodicity import NewtonResult, at_params, damped_newton, family_condition
 from .poincare import MapFailure, PoincareMap
@@ -120,11 +120,8 @@ class ShootingPass:
 
 class ShootingFailure(MapFailure):
     """A shooting pass that did not reach the section (a model failure in a
-    handler, a non-finite state, a state the section rejects)."""
-
-    def __init__(self, reason: str):
-        Exception.__init__(self, reason)
-        self.outcome = type("Outcome", (), {"reason": reason, "ok": False})()
+    handler, a non-finite state, a state the section rejects); ``outcome``
+    says why."""
 
 
 @dataclass
@@ -231,7 +228,8 @@ class ShootingProblem:
         """r(u) = (P_S(z; t) − z, guards). Raises :class:`ShootingFailure`."""
         ps = self.evaluate(u, p, replay=replay)
         if not ps.ok:
-            raise ShootingFailure(f"shooting pass failed: {ps.reason}")
+            raise ShootingFailure(Outcome(ps.status, f"shooting pass failed: {ps.reason}",
+                                          0, ps.section_code))
         z, _ = self.split(u)
         return np.concatenate([ps.z_end - z, ps.guards])
 
@@ -371,6 +369,24 @@ def solve_shooting(problem: ShootingProblem, u0, *, fix: str = "energy",
     return ShootingResult(problem, nr.u, nr, mult, feas)
 
 
+def shooting_monodromy(pmap: PoincareMap, z, *, rtol: float = 1e-12, atol: float = 1e-12,
+                       fd_step: float = SHOOT_FD_STEP) -> np.ndarray:
+    """∂P/∂z (docs/models.md M7) of the event-driven map at any section state z
+    (periodic or not), from the shooting equations of the events the map fires
+    from z: u = (z, their times), and dP/dz = P_z − P_t G_t⁻¹ G_z
+    (:meth:`ShootingProblem.monodromy`).
+
+    Unlike central differences of the event-driven map it is the derivative
+    of one piece of the map where events coincide or trade places nearby (the
+    order in which the map fires them at z), and its columns come from flows
+    with a replayed step sequence. Raises :class:`MapFailure` where the map or
+    a pass fails.
+    """
+    sched = EventSchedule.from_map(pmap, z)
+    prob = ShootingProblem(pmap, sched, rtol=rtol, atol=atol, fd_step=fd_step)
+    return prob.monodromy(prob.unknowns(z))
+
+
 def shoot_gait(pmap: PoincareMap, z0, **kwargs) -> ShootingResult:
     """Multiple shooting from the event-driven map's stride at z0: its event
     schedule gives the events and starting times (see :func:`solve_shooting`
@@ -381,4 +397,4 @@ def shoot_gait(pmap: PoincareMap, z0, **kwargs) -> ShootingResult:
 
 
 __all__ = ["EventSchedule", "Feasibility", "ShootingFailure", "ShootingPass", "ShootingProblem",
-           "ShootingResult", "shoot_gait", "solve_shooting"]
+           "ShootingResult", "shoot_gait", "shooting_monodromy", "solve_shooting"]

@@ -1,0 +1,115 @@
+"""Branches computed in parallel worker processes, one writer to the atlas.
+
+Computing a branch (:func:`~gaitatlas.explorer.follow.compute_task`: the
+continuation, the records of its points, its special points refined and
+switched) depends on the task alone; storing it
+(:func:`~gaitatlas.explorer.follow.store_result`: duplicate, rejoin and
+re-trace checks against the branches stored so far, the new tasks of its
+branch points) depends on the atlas. So the workers compute the oldest
+pending tasks ahead, and this process stores their results strictly in task
+order: the atlas is the one a single process writes, for any number of
+workers, and an interrupted run resumes from its stored tasks as a
+sequential one does. A task whose seed already lies on a stored branch is
+not computed (it is a duplicate whenever it is stored: stored branches only
+accumulate).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+import time
+from concurrent.futures import Future, ProcessPoolExecutor
+
+from gaitatlas.hybrid.model import ParameterError
+
+from .follow import compute_task, seed_is_duplicate, store_result
+
+#: tasks computed ahead per worker
+AHEAD = 2
+
+_worker = None  # this process's BranchComputer, in a worker
+
+
+def check_workers(workers) -> int:
+    """``workers`` as an int ≥ 1, or a ParameterError naming the range."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError(f"workers={workers!r} must be an integer >= 1")
+    return workers
+
+
+def default_workers() -> int:
+    """All cores of this machine (those this process may run on)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _watch_parent(ppid: int) -> None:
+    """End this worker when the writer is gone (killed: nobody is left to
+    shut the pool down)."""
+    while True:
+        time.sleep(0.5)
+        if os.getppid() != ppid:
+            os._exit(0)
+
+
+def _init_worker(model: str, params: dict, options: dict) -> None:
+    global _worker
+    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
+    from .driver import BranchComputer
+    from .options import ExploreOptions
+
+    opts = ExploreOptions(**{**options, "patterns": tuple(options["patterns"])})
+    _worker = BranchComputer(model, params, opts)
+
+
+def _compute(task):
+    return compute_task(_worker, task)
+
+
+def run_parallel(ex, workers: int) -> None:
+    """Compute the pending tasks of explorer ``ex`` on ``workers`` processes
+    and store them in task order until none is left or a budget is reached."""
+    ctx = multiprocessing.get_context("spawn")  # numba and threads do not survive fork
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
+                             initargs=(ex.model_name, ex.params, ex.opt.as_dict())) as pool:
+        inflight: dict[int, tuple[object, Future | None]] = {}
+        try:
+            while True:
+                for task in ex.atlas.pending_tasks():
+                    if len(inflight) >= AHEAD * workers:
+                        break
+                    if task.id in inflight:
+                        continue
+                    fut = None if _seed_on_stored_branch(ex, task) else pool.submit(_compute, task)
+                    inflight[task.id] = (task, fut)
+                if not inflight:
+                    break
+                if ex.budget_reached():
+                    break
+                tid = min(inflight)
+                task, fut = inflight.pop(tid)
+                if fut is None:
+                    seed_is_duplicate(ex, task)
+                else:
+                    store_result(ex, task, fut.result())
+        finally:
+            for _, fut in inflight.values():
+                if fut is not None:
+                    fut.cancel()
+
+
+def _seed_on_stored_branch(ex, task) -> bool:
+    """Would :func:`seed_is_duplicate` finish ``task`` now (without finishing it)?"""
+    import numpy as np
+
+    from .geometry import distance_to_branches
+
+    d, which = distance_to_branches(ex.context(task.pattern).branch_points, np.array(task.seed))
+    return which is not None and d < ex.opt.duplicate_tol
+
+
+__all__ = ["check_workers", "default_workers", "run_parallel"]

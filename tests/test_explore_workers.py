@@ -1,0 +1,102 @@
+"""Branches computed by worker processes (explorer/workers.py): the atlas is the
+one a single process writes, an interrupted 2-worker run resumes to it, and bad
+worker counts are refused."""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+from gaitatlas.atlas import Atlas
+from gaitatlas.explorer import ExploreOptions, explore
+from gaitatlas.hybrid.model import ParameterError
+
+EXE = [sys.executable, "-m", "gaitatlas.cli"]
+ARGS = ["explore", "biped", "--pattern", "asymmetric-double-stance", "--energy-max", "2.0",
+        "--max-branches", "12", "-q"]
+
+
+def listing(path):
+    """Everything stored: branches with their points' states and stop reasons,
+    bifurcations with kinds, states and connections."""
+    with Atlas.open(path) as a:
+        brs = [(b["id"], b["pattern"], b["name"], b["stop_reason"],
+                json.dumps([p["state"] for p in a.points(b["id"])]))
+               for b in a.branches()]
+        bifs = [(b["kind"], json.dumps(b["state"]), b["energy"]) for b in a.bifurcations()]
+    return brs, bifs
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    path = tmp_path_factory.mktemp("ref") / "one.sqlite"
+    p = subprocess.run(EXE + ARGS + ["--out", str(path), "--workers", "1"], capture_output=True,
+                       text=True, timeout=900)
+    assert p.returncode == 0, p.stderr
+    return path
+
+
+def test_two_workers_write_the_atlas_one_worker_writes(reference, tmp_path):
+    path = tmp_path / "two.sqlite"
+    opts = ExploreOptions(patterns=("asymmetric-double-stance",), energy_max=2.0, max_branches=12)
+    explore(path, "biped", None, opts, workers=2).close()
+    one, two = listing(reference), listing(path)
+    assert len(one[0]) >= 8
+    assert two == one
+
+
+def test_kill_during_a_two_worker_exploration_then_resume_gives_the_same_atlas(reference, tmp_path):
+    out = tmp_path / "killed.sqlite"
+    proc = subprocess.Popen(EXE + ARGS + ["--out", str(out), "--workers", "2"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 600
+    done = 0
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        if out.exists():
+            try:
+                c = sqlite3.connect(f"file:{out}?mode=ro", uri=True, timeout=1)
+                done = c.execute("SELECT COUNT(*) FROM tasks WHERE status!='pending'").fetchone()[0]
+                c.close()
+            except sqlite3.Error:
+                continue
+            if done >= 3:
+                break
+    assert proc.poll() is None, "the exploration finished before it could be killed"
+    proc.kill()
+    proc.wait()
+    with Atlas.open(out) as a:
+        assert a.meta()["status"] != "complete"
+        assert a.pending_count() > 0
+    before = listing(out)[0]
+    assert before and len(before) < len(listing(reference)[0])
+    p = subprocess.run(EXE + ARGS + ["--out", str(out), "--resume", "--workers", "2"],
+                       capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stderr
+    after = listing(out)
+    assert after == listing(reference)
+    assert after[0][:len(before)] == before          # what was stored before the kill is untouched
+
+
+@pytest.mark.parametrize("value", ["0", "-2"])
+def test_a_worker_count_below_one_is_refused_in_one_line(tmp_path, value):
+    out = tmp_path / "bad.sqlite"
+    p = subprocess.run(EXE + ARGS + ["--out", str(out), "--workers", value], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and "--workers" in lines[0]
+    assert "Traceback" not in p.stderr
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_the_api_checks_the_worker_count(tmp_path):
+    with pytest.raises(ParameterError, match="workers"):
+        explore(tmp_path / "x.sqlite", "biped", None, ExploreOptions(energy_max=1.5), workers=0)
+    assert not os.path.exists(tmp_path / "x.sqlite")
