@@ -20,6 +20,7 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
+from typing import Optional
 
 import typer
 
@@ -47,10 +48,17 @@ def _pick_point(atlas, gait_class: str, pattern: str):
 def demo(
     out: Path = typer.Option(Path("out"), "--out", "-o", help="output folder"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
+    workers: Optional[int] = typer.Option(None, "--workers", "-j",
+                                          help="processes computing branches (default: all cores)"),
 ):
     """Explore the default model's atlas; write the atlas, its report page and figures."""
 
     def go():
+        from gaitatlas.explorer.workers import default_workers
+
+        n_workers = default_workers() if workers is None else workers
+        if n_workers < 1:
+            raise CliError(f"--workers {n_workers} must be >= 1")
         from gaitatlas.explorer import ExploreOptions, explore
         from gaitatlas.gaits import PoincareMap, find_gait
         from gaitatlas.gaits.gait import Gait
@@ -82,7 +90,8 @@ def demo(
                 typer.echo(f"  [{p.elapsed:5.1f} s] branches {p.branches_done}, queued {p.queued}, "
                            f"points {p.points}", err=True)
 
-        atlas = explore(tmp, model.name, options=ExploreOptions(), progress=progress)
+        atlas = explore(tmp, model.name, options=ExploreOptions(), progress=progress,
+                        workers=n_workers)
         s = atlas.summary()
         atlas.checkpoint()
         atlas.close()
