@@ -305,3 +305,59 @@ def test_tolt_trunk_nearly_level(gaits):
     g, _ = gaits["tolt"]
     phi = g.simulate().state("phi")
     assert np.max(np.abs(phi)) < 0.05
+
+
+# --- a gait on the edge of its pattern (the bound's paired lift-offs) -------------
+
+def test_bound_search_with_each_angle_of_attack_free_converges():
+    """LF and RF lift off together in the bound: raising α_LF alone lets LF lift
+    off after RF (the footfall sequence breaks), lowering it is fine. The
+    search takes that column one-sided and converges (it exited 2 before)."""
+    runner = CliRunner()
+    res = runner.invoke(app, ["find", MODEL, "--gait", "bound", "--free-params",
+                              "alpha_LH,alpha_RH,alpha_LF,alpha_RF", "--box", "0.005", "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["converged"] and out["residual"] <= 1e-10
+    assert set(out["nearest"]["free_params"]) == {"alpha_LH", "alpha_RH", "alpha_LF", "alpha_RF"}
+    assert all(abs(v) <= 0.005 + 1e-12 for v in out["nearest"]["param_change"].values())
+    # independent check of periodicity: the map applied to the printed state returns it
+    pmap = PoincareMap(MODEL, out["pattern"], out["params"])
+    z = pmap.vector(out["state"])
+    assert np.max(np.abs(pmap.image(z) - z)) <= 1e-10
+
+
+def test_search_starting_on_the_periodic_bound_does_not_fail(gaits):
+    """A nearest-gait search that starts on a periodic gait stays there."""
+    g, _ = gaits["bound"]
+    assert np.max(np.abs(g.pmap.image(g.z) - g.z)) <= 1e-9
+    opts = NearestOptions(free_params=("alpha_LH", "alpha_RH", "alpha_LF", "alpha_RF"))
+    g2, info = find_nearest(MODEL, g.pattern, g.state, g.params, opts)
+    assert g2.solution.converged, g2.solution.reason
+    assert max(abs(v) for v in info.param_change.values()) < 1e-6
+    assert g2.z == pytest.approx(g.z, abs=1e-6)
+
+
+def test_one_sided_columns_where_the_central_difference_fails(gaits):
+    """The fallback Jacobian: central where both sides are defined (equal to the
+    toolkit's), the one-sided difference on the defined side elsewhere (checked
+    against a backward difference by hand)."""
+    from gaitatlas.gaits.nearest import one_sided_residual_and_jacobian
+    from gaitatlas.gaits.periodicity import residual_and_jacobian
+    from gaitatlas.gaits.poincare import MapFailure
+
+    g, _ = gaits["bound"]
+    pm = g.pmap
+    names = pm.spec.parameter_names
+    groups = [np.array([names.index(n)]) for n in ("alpha_LH", "alpha_LF")]
+    with pytest.raises(MapFailure, match="footfall sequence"):
+        residual_and_jacobian(pm, g.z, None, [0, 1], groups[1:])
+    r, A = one_sided_residual_and_jacobian(pm, g.z, pm.p, [0, 1], groups, 1e-6)
+    r_c, A_c = residual_and_jacobian(pm, g.z, None, [0, 1], groups[:1])
+    assert r == pytest.approx(r_c, abs=1e-14)
+    assert A[:, :3] == pytest.approx(A_c, abs=1e-9)
+    h = 1e-6
+    pp = pm.p.copy()
+    pp[names.index("alpha_LF")] -= h
+    back = (pm.image(g.z) - pm.with_params(pp).image(g.z)) / h
+    assert A[:, 3] == pytest.approx(back, abs=1e-9)

@@ -37,7 +37,14 @@ value of the start's constraint Jacobian (for a model without an energy);
 ``"none"`` keeps all m equations.
 
 Derivatives: ∂P/∂z by the map's central differences, ∂P/∂p by central
-differences with relative step ``fd_step``. The residual, its Jacobian, ∇E,
+differences with relative step ``fd_step``. A gait can sit on the edge of its
+pattern: in the bound (docs/models.md Q6) LF and RF lift off together, so
+raising α_LF alone by 1e-6 lets LF lift off after RF and the map reports a
+broken footfall sequence, while lowering it is fine. Where a central
+difference fails, that column is taken one-sided (forward, else backward) on
+the side where the map is defined (first-order accurate; the Newton iteration
+still converges, linearly at worst), so a search that starts on a periodic
+gait never fails for its derivatives. The residual, its Jacobian, ∇E,
 the projection, the bounded nearest-point step and the damped iteration are
 the periodicity toolkit's (:mod:`gaitatlas.gaits.periodicity`); the given map
 is never changed (the gait returned carries a map at its own parameters).
@@ -123,11 +130,70 @@ class _Problem:
         if key in self._cache:
             return self._cache[key]
         z, p = self.split(u)
-        out = residual_and_jacobian(self.pmap, z, p, self.si, self.pi, self.fd_step)
+        try:
+            out = residual_and_jacobian(self.pmap, z, p, self.si, self.pi, self.fd_step)
+        except (MapFailure, ParameterError):
+            out = one_sided_residual_and_jacobian(self.pmap, z, p, self.si, self.pi,
+                                                  self.fd_step)
         if len(self._cache) > 64:
             self._cache.clear()
         self._cache[key] = out
         return out
+
+
+def one_sided_residual_and_jacobian(pmap: PoincareMap, z, p, state_idx, param_groups,
+                                    fd_step: float):
+    """(P(z; p) − z, its Jacobian in the free unknowns) as
+    :func:`~gaitatlas.gaits.periodicity.residual_and_jacobian`, column by
+    column: central differences where both perturbed maps are defined, else
+    the one-sided difference on the side where the map is defined (a gait on
+    the edge of its pattern, module doc). Raises :class:`MapFailure` (naming
+    the unknown) only when the map fails at z or on both sides of an unknown."""
+    pm = pmap.with_params(p)
+    z = np.asarray(z, float)
+    f0 = pm.image(z)
+    names = pm.spec.parameter_names
+
+    def column(evaluate, h, what):
+        vals = {}
+        for sgn in (+1, -1):
+            try:
+                vals[sgn] = evaluate(sgn * h)
+            except (MapFailure, ParameterError) as exc:
+                vals[sgn] = exc
+        ok = [sgn for sgn in (+1, -1) if isinstance(vals[sgn], np.ndarray)]
+        if len(ok) == 2:
+            return (vals[1] - vals[-1]) / (2 * h)
+        if len(ok) == 1:
+            return ok[0] * (vals[ok[0]] - f0) / h
+        exc = vals[1]
+        if isinstance(exc, MapFailure):
+            o = exc.outcome
+            raise MapFailure(type(o)(o.status, f"{o.reason} (on both sides of the perturbed "
+                                     f"{what})", o.model_code, o.section_code)) from None
+        raise exc
+
+    A = np.zeros((z.size, len(state_idx) + len(param_groups)))
+    for col, j in enumerate(state_idx):
+        h = fd_step * max(1.0, abs(z[j]))
+
+        def at_state(d, j=j):
+            zz = z.copy()
+            zz[j] += d
+            return pm.image(zz)
+
+        A[:, col] = column(at_state, h, pm.keys[j])
+        A[j, col] -= 1.0
+    for col, idx in enumerate(param_groups, start=len(state_idx)):
+        h = fd_step * max(1.0, float(np.max(np.abs(pm.p[idx]))))
+
+        def at_param(d, idx=idx):
+            pp = pm.p.copy()
+            pp[idx] += d
+            return pm.with_params(pp).image(z)
+
+        A[:, col] = column(at_param, h, "+".join(names[i] for i in idx))
+    return f0 - z, A
 
 
 def _frozen_map(v):
@@ -252,8 +318,11 @@ def find_nearest(
     prob = _Problem(pmap, z0, p0, si, pi, fd_step)
     try:
         _, A0 = prob.both(u0)
-    except (MapFailure, ParameterError):
-        raise MapFailure(pmap(z0).outcome) from None
+    except (MapFailure, ParameterError) as exc:
+        start = pmap(z0).outcome
+        if not start.ok or not isinstance(exc, MapFailure):
+            raise MapFailure(start) from None
+        raise          # the map is defined at the start, not on both sides of an unknown
     Q = redundancy_basis(pmap, z0, A0, redundancy)
 
     lo_b = np.array([b[0] if b[0] is not None else -np.inf for b in bounds])
