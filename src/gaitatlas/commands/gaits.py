@@ -21,8 +21,11 @@ must give every section coordinate); otherwise, or with ``--fix`` (a state
 key or ``energy``, the default), Newton's method with that family condition
 (:func:`gaitatlas.gaits.find_gait`; coordinates the guess leaves out start at
 0). ``--json`` prints the gait (:meth:`~gaitatlas.gaits.Gait.to_dict`) with
-``gait``, ``section_map`` and, for the nearest-gait search, ``nearest`` (what
-was freed and how much it changed).
+``gait``, ``section_map``, ``state_ranges`` (min and max of every continuous
+state over the stride; angles in rad), ``velocity_variability`` (the standard
+deviation of ẋ over the stride, :func:`gaitatlas.gaits.metrics.stride_excursions`)
+and, for the nearest-gait search, ``nearest`` (what was freed and how much it
+changed).
 """
 
 from __future__ import annotations
@@ -93,6 +96,10 @@ def find(
 
             result = find_gait(m.name, pat, g, fix=fix or "energy", params=p, tol=tol)
         out = result.to_dict()
+        if "speed" in out:   # the gait's stride evaluated: its excursions too
+            from gaitatlas.gaits.metrics import stride_excursions
+
+            out.update(stride_excursions(result.pmap, result.z).as_dict())
         out["gait"] = gait
         out["section_map"] = "half-stride" if pmap.pattern.half_stride else "full-stride"
         if nearest is not None:

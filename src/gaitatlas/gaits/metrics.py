@@ -202,3 +202,54 @@ def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int
         energy_drift=float(np.max(np.abs(energies - e0)) / abs(e0)),
         swing_reversals=reversals,
     )
+
+
+@dataclass(frozen=True)
+class StrideExcursions:
+    """How far each continuous state moves over one full stride.
+
+    ``state_ranges``: {state: (min, max)} over the dense samples of the stride
+    and the states on both sides of every event (angles in rad, lengths in l0,
+    velocities in sqrt(g l0), swing timers in sqrt(l0/g); ``x`` runs from 0 to
+    the stride length). ``velocity_variability``: the standard deviation of ẋ
+    over the stride, weighted by time, sqrt((1/T) ∫ (ẋ − v̄)² dt) with v̄ =
+    (1/T) ∫ ẋ dt (trapezoid rule on each piece between events; sqrt(g l0));
+    None for a model without a state ``xd``.
+    """
+
+    state_ranges: dict[str, tuple[float, float]]
+    velocity_variability: float | None
+    mean_forward_velocity: float | None
+
+    def as_dict(self) -> dict:
+        return {"state_ranges": {k: [lo, hi] for k, (lo, hi) in self.state_ranges.items()},
+                "velocity_variability": self.velocity_variability}
+
+
+def stride_excursions(pmap: PoincareMap, z, samples_per_stride: int = 8000) -> StrideExcursions:
+    """:class:`StrideExcursions` of the (periodic) gait through section state z."""
+    z = np.asarray(z, float)
+    r = pmap(z)
+    if not r.outcome.ok:
+        raise MapFailure(r.outcome)
+    T_est = r.time * (2 if pmap.pattern.half_stride else 1)
+    if not T_est > MIN_STRIDE_TIME:
+        raise MapFailure(Outcome(r.outcome.status, f"the stride takes no time ({T_est:.1e}): "
+                                 "not a gait", r.outcome.model_code, r.outcome.section_code))
+    traj = stride_trajectory(pmap, z, 1, dt_out=T_est / samples_per_stride)
+    if not traj.outcome.ok:
+        raise MapFailure(traj.outcome)
+    ys = [traj.y] + [np.array([e.y]) for e in traj.events]
+    allv = np.concatenate(ys)
+    ranges = {n: (float(np.min(allv[:, i])), float(np.max(allv[:, i])))
+              for i, n in enumerate(traj.state_names)}
+    sd = mean = None
+    if "xd" in traj.state_names:
+        v = traj.state("xd")
+        t = traj.t
+        T = float(t[-1] - t[0])
+        segs = _segments(t)
+        mean = sum(np.trapezoid(v[s], t[s]) for s in segs) / T
+        var = sum(np.trapezoid((v[s] - mean) ** 2, t[s]) for s in segs) / T
+        sd, mean = float(np.sqrt(max(var, 0.0))), float(mean)
+    return StrideExcursions(ranges, sd, mean)

@@ -11,7 +11,9 @@ trunk's section coordinates, the foot positions ``pos_<leg>`` of all four legs
 (a pattern uses those of its stance legs) and swing-timer guesses
 ``timer_<leg>`` (the gallop's are unknowns of the nearest-gait search). The
 same table serves ``quadruped_headed`` (its head starts at θ = θ̇ = 0).
-``ALIASES`` name the patterns of the named gaits.
+``ALIASES`` name the patterns of the named gaits. ``HORSE_GAITS`` are the
+walk, tölt and trot of the fitting study (docs/models.md Q7, read hind legs
+first; ``Q7_ROWS`` holds the rows as printed).
 """
 
 from __future__ import annotations
@@ -79,5 +81,61 @@ NAMED_GAITS: dict[str, NamedGait] = {g.name: g for g in (
               "Newton): the trot's parameters with all angles of attack 0.25; "
               "single-hump forces, pitch within ±0.04 rad, very unstable"),
 )}
+
+
+# --- the horse gaits of the fitting study (docs/models.md Q7) ---------------------------
+#: Q7's parameter rows read as (m1, l_a, j, k_H, k_F, alpha_H, alpha_F, d_COM, t_swing):
+#: stiffness and angle of attack of the hind legs first, as in the Q6 table. Checked
+#: numerically (docs/quadruped.md, "Horse gaits"): with the stiffnesses swapped no walk
+#: is periodic within the box, with the trot's angles swapped no trot.
+Q7_FREE = ("j", "k_H", "k_F", "alpha_H", "alpha_F", "d_COM", "l_a")
+
+
+def q7_params(l_a, j, k_H, k_F, alpha_H, alpha_F, d_COM, t_swing):
+    """The trunk and leg parameters of a Q7 row (hind-first reading)."""
+    return {"l_a": l_a, "j": j, "k_H": k_H, "k_F": k_F,
+            **_alphas(alpha_H, alpha_H, alpha_F, alpha_F), "d_COM": d_COM, "t_swing": t_swing}
+
+
+#: the rows of Q7 as printed (headless): section state, foot positions [LH, RH, LF, RF],
+#: parameters; ``horse_gaits`` starts from them
+Q7_ROWS = {
+    "horse-walk": ("symmetric-2123",
+                   {"xd": 0.2601, "y": 0.9670, "yd": 0.0100, "phi": -0.0208, "phid": 0.0566},
+                   (-0.6708, -1.1352, 0.6121, 0.1477),
+                   q7_params(1.06, 0.28, 18.31, 24.69, 0.28, 0.28, 0.59, 0.58)),
+    "horse-tolt": ("symmetric-2113",
+                   {"xd": 0.6818, "y": 0.9685, "yd": 0.0148, "phi": 0.0082, "phid": 0.0349},
+                   (-0.5441, -1.0850, -0.3414, 0.1995),
+                   q7_params(1.01, 0.42, 20.60, 24.88, 0.24, 0.24, 0.57, 0.41)),
+    "horse-trot": ("symmetric-3113",
+                   {"xd": 0.5701, "y": 0.9862, "yd": 0.0417, "phi": -0.0126, "phid": 0.0065},
+                   (-0.7688, -1.2293, -0.2419, 0.2304),
+                   q7_params(0.96, 0.80, 21.46, 19.83, 0.16, 0.20, 0.56, 0.50)),
+}
+
+#: the headless tölt: Q7's state (ẋ 0.6818) is on no periodic tölt at its parameters; the
+#: family of its pattern there has ẋ >= 0.816 at the section (a fold; beyond it the RH
+#: swing timer still runs at the section, pattern symmetric-2313). Found by least
+#: squares on the periodicity residual from the printed row (states and the free
+#: parameters within ±0.005), followed along the family; this is its point at ẋ = 0.8166.
+_TOLT_FOUND = {"xd": 0.8166, "y": 0.9651, "yd": 0.0130, "phi": 0.0139, "phid": 0.1666}
+_TOLT_FOUND_POS = (-0.4690, 0.0, 0.0, 0.0)
+
+HORSE_GAITS: dict[str, NamedGait] = {
+    "horse-walk": _gait("horse-walk", *Q7_ROWS["horse-walk"][:4], free_params=Q7_FREE,
+                        footfalls=("RH", "RF", "LH", "LF"),
+                        doc="lateral walk of the fitting study (docs/models.md Q7), as printed"),
+    "horse-tolt": _gait("horse-tolt", "symmetric-2113", _TOLT_FOUND, _TOLT_FOUND_POS,
+                        Q7_ROWS["horse-tolt"][3], free_params=Q7_FREE,
+                        footfalls=("LH", "LF", "RH", "RF"),
+                        doc="tölt of the fitting study (docs/models.md Q7): its parameters; "
+                            "the printed state is on no tölt, this one was found by search"),
+    "horse-trot": _gait("horse-trot", *Q7_ROWS["horse-trot"][:4], timers={"timer_LH": 0.05},
+                        free_params=Q7_FREE, footfalls=("LH+RF", "RH+LF"),
+                        doc="trot of the fitting study (docs/models.md Q7), as printed; the LH "
+                            "swing timer at the section is an unknown"),
+}
+NAMED_GAITS.update(HORSE_GAITS)
 
 ALIASES = {g.name: g.pattern for g in NAMED_GAITS.values()}
