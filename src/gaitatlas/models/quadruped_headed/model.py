@@ -1,7 +1,8 @@
 """The declaration of ``quadruped_headed`` (docs/models.md §5): the
-headless quadruped's declaration with the head's states (its gait layer and
-named gaits are those of :mod:`gaitatlas.models.quadruped_aoa`, on its own
-section module)."""
+headless quadruped's declaration with the head's states (its gait layer is
+that of :mod:`gaitatlas.models.quadruped_aoa`, on its own section module; its
+named gaits are the headed horse gaits of Q7 and the headless starting points
+of Q6, :mod:`gaitatlas.models.quadruped_headed.named`)."""
 
 from __future__ import annotations
 
@@ -16,6 +17,11 @@ class QuadrupedHeaded(QuadrupedAoa):
     key_labels = {**QuadrupedAoa.key_labels, "theta": r"$\theta$", "thetad": r"$\dot\theta$"}
     section_base_keys = QuadrupedAoa.section_base_keys + ("theta", "thetad")
     section_module = "gaitatlas.models.quadruped_headed.section"
+
+    def named_gaits(self):
+        from gaitatlas.models.quadruped_headed.named import NAMED_GAITS
+
+        return NAMED_GAITS
 
 
 MODEL = QuadrupedHeaded()
