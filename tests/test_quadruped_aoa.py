@@ -68,8 +68,7 @@ def test_trot_as_printed_speed_and_full_stride_multipliers(gaits, summaries):
     gait, info = gaits["trot"]
     out = summaries["trot"]
     assert info.free_params == ()
-    assert out["speed"] == pytest.approx(0.66, abs=0.005)
-    assert out["speed"] == pytest.approx(0.66308, abs=1e-4)
+    assert out["speed"] == pytest.approx(0.66, abs=0.005)      # published (Q6)
     assert out["map"] == "full-stride"
     mu = np.array([complex(*m) for m in out["multipliers"]])
     nontrivial = np.array([complex(*m["value"]) for m in out["trivial_multipliers"]])
@@ -82,8 +81,8 @@ def test_trot_as_printed_speed_and_full_stride_multipliers(gaits, summaries):
     # the printed state was periodic to its rounding (4 decimals)
     for k in ("xd", "y", "yd", "phi", "phid"):
         assert abs(info.state_change[k]) < 1e-4
-    # the LH swing timer, an unknown: LH lifted off 0.0076 before RF
-    assert gait.state["timer_LH"] == pytest.approx(0.0076, abs=2e-4)
+    # the LH swing timer, an unknown: LH lifted off just before RF (pinned below)
+    assert 0 < gait.state["timer_LH"] < 0.05
     whys = [m["why"] for m in out["trivial_multipliers"]]
     assert any("energy" in w for w in whys)
     assert any("timer_LH" in w for w in whys)
@@ -114,7 +113,7 @@ def test_named_gaits_footfall_sequences(summaries, name, expected):
 
 def test_walk_is_a_four_beat_walk(summaries, gaits):
     out = summaries["walk"]
-    assert out["speed"] == pytest.approx(0.2502, abs=2e-4)
+    assert 0.2 < out["speed"] < 0.3          # the row's ẋ 0.2551, within the stride's swing
     assert all(0.5 < d < 0.7 for d in out["duty_factors"].values())
     # every leg has a double-humped vertical force
     assert set(out["grf_humps"].values()) == {2}
@@ -124,26 +123,45 @@ def test_walk_is_a_four_beat_walk(summaries, gaits):
     assert max(abs(v) for v in info.state_change.values()) < 1e-4
 
 
-def test_bound_and_gallop_multipliers_and_speeds(summaries, gaits):
-    def big(out):
-        mu = np.array([complex(*m) for m in out["multipliers"]])
-        return mu[np.abs(mu) > 1e-5]
-
-    bound = big(summaries["bound"])
-    assert summaries["bound"]["speed"] == pytest.approx(0.4133, abs=2e-4)
-    assert np.abs(bound) == pytest.approx([5.656, 1.538, 1.0, 0.186], abs=0.005)
-    gallop = summaries["gallop"]
-    assert gallop["speed"] == pytest.approx(1.493, abs=1e-3)
-    mu = big(gallop)
-    assert mu[0].real == pytest.approx(3.42, abs=0.02)
-    assert mu[1] == pytest.approx(1.0, abs=1e-5)
-    assert mu[2].real == pytest.approx(0.316, abs=0.01)
-    assert abs(mu[2].imag) == pytest.approx(0.446, abs=0.01)
-    # the gallop's swing timers at the section (docs/models.md Q6: about 0.23, 0.36)
+def test_gallop_timers_are_the_published_ones(gaits, summaries):
+    """docs/models.md Q6: the gallop's swing timers at the section are about 0.23
+    (LH) and 0.36 (RH); the parameters stay in their box."""
     g, info = gaits["gallop"]
     assert g.state["timer_LH"] == pytest.approx(0.23, abs=0.01)
     assert g.state["timer_RH"] == pytest.approx(0.36, abs=0.01)
     assert max(abs(v) for v in info.param_change.values()) <= 0.005 + 1e-12
+    mu = np.array([complex(*m) for m in summaries["gallop"]["multipliers"]])
+    # conservative model: one multiplier +1 (the energy family), independent of the code
+    assert np.min(np.abs(mu - 1.0)) < 1e-5
+
+
+# --- regression pins ------------------------------------------------------------
+# Numbers MEASURED FROM THIS CODE (docs/quadruped.md tables), not published values or
+# independent checks: they catch a change of the engine, the section or the search.
+# Published facts and independent checks are asserted in the tests above.
+REGRESSION_PINS = {
+    # gait: (speed, abs tol), sorted |non-zero multipliers| (abs tol 0.005)
+    "trot": ((0.66308, 1e-4), [4.062, 1.0, 0.6225, 0.6225]),
+    "walk": ((0.2502, 2e-4), None),
+    "bound": ((0.4133, 2e-4), [5.656, 1.538, 1.0, 0.186]),
+    "gallop": ((1.4929, 1e-3), [3.418, 1.0, 0.5468, 0.5468]),
+    "tolt": ((0.6675, 2e-3), None),
+}
+
+
+@pytest.mark.parametrize("name", sorted(REGRESSION_PINS))
+def test_regression_pins_measured_from_this_code(summaries, gaits, name):
+    (speed, tol), mults = REGRESSION_PINS[name]
+    out = summaries[name]
+    assert out["speed"] == pytest.approx(speed, abs=tol)
+    if mults is not None:
+        mu = np.sort(np.abs([complex(*m) for m in out["multipliers"]]))[::-1]
+        assert mu[mu > 1e-5] == pytest.approx(mults, abs=0.005)
+    if name == "trot":   # LH lifted off 0.0076 before RF
+        assert gaits["trot"][0].state["timer_LH"] == pytest.approx(0.0076, abs=2e-4)
+    if name == "tolt":
+        mu = sorted((abs(complex(*m)) for m in out["multipliers"]), reverse=True)
+        assert mu[0] == pytest.approx(199.7, rel=0.02)
 
 
 def test_gallop_needs_its_timers_carried_over(gaits):
@@ -284,21 +302,57 @@ def test_cli_find_trot_json_and_errors():
         assert msg in res.output
 
 
-def test_tolt_found_by_search(summaries):
+def test_tolt_is_a_four_beat_very_unstable_gait(summaries):
     """docs/models.md Q6: a four-beat tölt (LH→LF→RH→RF, single-hump forces, nearly
-    level trunk, very unstable) near ẋ ≈ 0.68."""
+    level trunk, very unstable) near ẋ ≈ 0.68 (numbers pinned above)."""
     out = summaries["tolt"]
     assert cyclic_equal(sequence(out), ["LH", "LF", "RH", "RF"])
-    assert out["speed"] == pytest.approx(0.6675, abs=2e-3)
+    assert out["speed"] == pytest.approx(0.68, abs=0.02)
     assert set(out["grf_humps"].values()) == {1}
     assert all(0.3 < d < 0.4 for d in out["duty_factors"].values())
     mu = sorted((abs(complex(*m)) for m in out["multipliers"]), reverse=True)
     assert mu[0] > 100          # very unstable
-    assert mu[0] == pytest.approx(199.7, rel=0.02)
     # footfalls evenly spaced: a quarter stride apart
     T = out["stride_time"]
     tds = sorted(f["touchdown"] / T for f in out["footfalls"])
     assert np.diff(tds) == pytest.approx([0.25] * 3, abs=0.01)
+
+
+def test_tolt_found_by_search(gaits):
+    """The search that found the tölt, rerun: section states drawn at random
+    around the stored start (seeded, ±0.02 in y, ẏ, φ, φ̇ and the LH foot; ẋ
+    held), least squares on the periodicity residual, then Newton. It lands on
+    the named tölt (same section state to 1e-6)."""
+    from scipy.optimize import least_squares
+
+    from gaitatlas.gaits.periodic import find_periodic
+
+    g, _ = gaits["tolt"]
+    pm = g.pmap
+    rng = np.random.default_rng(11)
+    free = [pm.keys.index(k) for k in ("y", "yd", "phi", "phid", "pos_LH")]
+
+    def res(u):
+        z = g.z.copy()
+        z[free] = u
+        try:
+            return pm.image(z) - z
+        except Exception:          # noqa: BLE001 - the map failed: far from periodic
+            return np.full(z.size, 1.0)
+
+    found = None
+    for _ in range(4):
+        u0 = g.z[free] + rng.uniform(-0.02, 0.02, len(free))
+        ls = least_squares(res, u0, x_scale=0.01, max_nfev=200)
+        z = g.z.copy()
+        z[free] = ls.x
+        sol = find_periodic(pm, z, fix="xd")
+        if sol.converged:
+            found = sol.z
+            break
+    assert found is not None
+    assert np.max(np.abs(g.z - found)) < 1e-6
+    assert np.max(np.abs(u0 - g.z[free])) > 1e-3      # it did start away from the tölt
 
 
 def test_tolt_trunk_nearly_level(gaits):
@@ -361,3 +415,127 @@ def test_one_sided_columns_where_the_central_difference_fails(gaits):
     pp[names.index("alpha_LF")] -= h
     back = (pm.image(g.z) - pm.with_params(pp).image(g.z)) / h
     assert A[:, 3] == pytest.approx(back, abs=1e-9)
+
+
+# --- the horse gaits of the fitting study (docs/models.md Q7) -----------------------
+
+from gaitatlas.models.quadruped_aoa.named import HORSE_GAITS, Q7_ROWS  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def horse_cli():
+    """``gaitatlas find quadruped_aoa --gait horse-* --json`` for the three gaits."""
+    runner = CliRunner()
+    out = {}
+    for name in HORSE_GAITS:
+        res = runner.invoke(app, ["find", MODEL, "--gait", name, "--json"])
+        assert res.exit_code == 0, res.output
+        out[name] = json.loads(res.output)
+    return out
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("horse-walk", ["RH", "RF", "LH", "LF"]),     # lateral four-beat walk
+    ("horse-tolt", ["LH", "LF", "RH", "RF"]),     # four-beat tölt
+    ("horse-trot", ["LH+RF", "RH+LF"]),           # diagonal pairs
+])
+def test_horse_gaits_converge_with_their_excursions(horse_cli, name, expected):
+    out = horse_cli[name]
+    assert out["converged"] and out["residual"] <= 1e-10
+    for key in ("speed", "multipliers", "state_ranges", "velocity_variability", "footfalls"):
+        assert key in out
+    # independent checks: the printed state is periodic under a fresh map, the mean
+    # vertical force is the weight, one multiplier is +1 (conservative model)
+    pm = PoincareMap(MODEL, out["pattern"], out["params"])
+    z = pm.vector(out["state"])
+    assert np.max(np.abs(pm.image(z) - z)) <= 1e-10
+    assert out["mean_vertical_grf"] == pytest.approx(1.0, abs=1e-5)
+    mu = np.array([complex(*m) for m in out["multipliers"]])
+    assert np.min(np.abs(mu - 1.0)) < 1e-5
+    assert cyclic_equal(sequence(out), expected), sequence(out)
+    # the parameters stay within the box around the printed row
+    _, _, _, printed = Q7_ROWS[name]
+    for k, v in printed.items():
+        assert abs(out["params"][k] - v) <= 0.005 + 1e-12, k
+
+
+def test_horse_walk_and_trot_are_nearest_to_the_printed_rows(horse_cli):
+    """Walk and trot: the printed states are periodic to their rounding (the
+    trot's d_COM at the box bound); the LH timer of the trot is an unknown."""
+    for name, tol in (("horse-walk", 5e-5), ("horse-trot", 5e-4)):
+        near = horse_cli[name]["nearest"]
+        moved = {k: v for k, v in near["state_change"].items() if not k.startswith("timer_")}
+        assert max(abs(v) for v in moved.values()) <= tol, (name, moved)
+    assert horse_cli["horse-trot"]["nearest"]["params_at_box_bound"] == ["d_COM"]
+
+
+def test_horse_tolt_printed_state_is_on_no_tolt():
+    """Q7's tölt state (ẋ 0.6818): the map from it breaks the footfall sequence
+    (LH still swings at LF's lift-off), and the tölt family at these parameters
+    has ẋ > 0.81 at the section: the named tölt was found by search."""
+    pattern, state, pos, params = Q7_ROWS["horse-tolt"]
+    pm = PoincareMap(MODEL, pattern, params)
+    guess = {**state, "pos_LH": pos[0]}
+    assert "footfall sequence broken" in pm(pm.vector(guess)).outcome.reason
+    assert HORSE_GAITS["horse-tolt"].state["xd"] > 0.81
+
+
+def test_excursions_against_a_separate_simulation(horse_cli):
+    """state_ranges and velocity_variability against a simulation of the printed
+    state (fresh map, 4000 uniform samples over the stride)."""
+    from gaitatlas.gaits.stride import stride_trajectory
+
+    out = horse_cli["horse-walk"]
+    pm = PoincareMap(MODEL, out["pattern"], out["params"])
+    tr = stride_trajectory(pm, pm.vector(out["state"]), 1, dt_out=out["stride_time"] / 4000)
+    keep = np.concatenate([np.diff(tr.t) > 0, [True]])
+    tu = np.linspace(tr.t[0], tr.t[-1], 4001)[:-1]
+    for key in ("phi", "y", "xd"):
+        v = tr.state(key)
+        assert out["state_ranges"][key] == pytest.approx([v.min(), v.max()], abs=1e-6)
+    xd = np.interp(tu, tr.t[keep], tr.state("xd")[keep])
+    assert out["velocity_variability"] == pytest.approx(np.std(xd), rel=2e-3)
+    assert out["state_ranges"]["x"][0] == 0.0
+    assert out["state_ranges"]["x"][1] == pytest.approx(out["stride_length"], abs=1e-9)
+
+
+def test_q7_reading_hind_legs_first():
+    """The column reading of Q7 (docs/quadruped.md): with the walk's stiffnesses or
+    the trot's angles of attack swapped (fore first), no gait within the box."""
+    from gaitatlas.models.quadruped_aoa.named import Q7_FREE
+
+    for name, a, b in (("horse-walk", "k_H", "k_F"), ("horse-trot", "alpha_LH", "alpha_LF")):
+        pattern, state, pos, params = Q7_ROWS[name]
+        swapped = dict(params)
+        if a == "k_H":
+            swapped["k_H"], swapped["k_F"] = params["k_F"], params["k_H"]
+        else:
+            for h, f in (("alpha_LH", "alpha_LF"), ("alpha_RH", "alpha_RF")):
+                swapped[h], swapped[f] = params[f], params[h]
+        g = HORSE_GAITS[name]
+        pm = PoincareMap(MODEL, pattern, swapped)
+        opts = NearestOptions(free_params=Q7_FREE, unknown_states=g.unknown_states)
+        try:
+            gait, _ = find_nearest(MODEL, pattern, g.guess(pm.keys), swapped, opts, pmap=pm)
+            ok = gait.solution.converged
+        except Exception:           # noqa: BLE001 - the map is undefined there: no gait
+            ok = False
+        assert not ok, name
+        # ... and with the hind-first reading it does converge (the named gait)
+        pm = PoincareMap(MODEL, pattern, params)
+        gait, _ = find_nearest(MODEL, pattern, g.guess(pm.keys), params, opts, pmap=pm)
+        assert gait.solution.converged
+
+
+#: regression pins of the horse gaits (measured from this code, docs/quadruped.md):
+#: speed, largest |multiplier|
+HORSE_PINS = {"horse-walk": (0.2551, 4.612), "horse-tolt": (0.8130, 73.45),
+              "horse-trot": (0.5590, 6.050)}
+
+
+@pytest.mark.parametrize("name", sorted(HORSE_PINS))
+def test_horse_regression_pins(horse_cli, name):
+    speed, mu_max = HORSE_PINS[name]
+    out = horse_cli[name]
+    assert out["speed"] == pytest.approx(speed, abs=2e-4)
+    assert max(abs(complex(*m)) for m in out["multipliers"]) == pytest.approx(mu_max, rel=0.01)
