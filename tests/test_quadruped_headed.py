@@ -189,6 +189,130 @@ def test_the_gait_layer_is_the_headless_one_on_its_own_section():
     assert pat.model == "quadruped_headed" and pat.name == "asymmetric-3323"
     assert pat.keys == aoa.gait_layer().get("gallop").keys[:5] + ("theta", "thetad") + (
         "timer_LH", "timer_RH", "pos_LF")
-    assert headed.named_gaits() is aoa.named_gaits()
-    # the head starts level and at rest from a named gait
+    # its named gaits: Q6's starting points (shared) and its own horse gaits (Q7)
+    named = headed.named_gaits()
+    assert all(named[n] is g for n, g in aoa.named_gaits().items() if not n.startswith("horse-"))
+    assert named["horse-walk"] is not aoa.named_gaits()["horse-walk"]
+    assert "theta" in named["horse-walk"].state
+    # the head starts level and at rest from a Q6 starting point
     assert NAMED_GAITS["trot"].guess(pat.keys)["theta"] == 0.0
+
+
+# --- the headed horse gaits of the fitting study (docs/models.md Q7) ------------------
+
+import json  # noqa: E402
+
+from typer.testing import CliRunner  # noqa: E402
+
+from gaitatlas.cli import app  # noqa: E402
+from gaitatlas.models.quadruped_headed.named import HORSE_GAITS, Q7_HEADED_ROWS  # noqa: E402
+
+MODEL = "quadruped_headed"
+
+
+@pytest.fixture(scope="module")
+def horse_cli():
+    """``gaitatlas find quadruped_headed --gait horse-* --json`` for the three gaits."""
+    runner = CliRunner()
+    out = {}
+    for name in HORSE_GAITS:
+        res = runner.invoke(app, ["find", MODEL, "--gait", name, "--json"])
+        assert res.exit_code == 0, res.output
+        out[name] = json.loads(res.output)
+    return out
+
+
+@pytest.fixture(scope="module")
+def horse_gaits(horse_cli):
+    from gaitatlas.gaits.gait import Gait
+
+    gaits = {}
+    for name, out in horse_cli.items():
+        pm = PoincareMap(MODEL, out["pattern"], out["params"])
+        g = Gait(MODEL, pm.params, pm.pattern.name, pm.vector(out["state"]), pm.spec.version)
+        g.__dict__["pmap"] = pm
+        gaits[name] = g
+    return gaits
+
+
+@pytest.mark.parametrize("name", ["horse-walk", "horse-tolt", "horse-trot"])
+def test_headed_horse_gaits_converge(horse_cli, name):
+    out = horse_cli[name]
+    assert out["converged"] and out["residual"] <= 1e-10
+    for key in ("speed", "multipliers", "state_ranges", "velocity_variability", "footfalls"):
+        assert key in out
+    assert "theta" in out["state_ranges"] and "thetad" in out["state_ranges"]
+    # independent checks: periodic under a fresh map; the weight is carried; +1 is a
+    # multiplier; the parameters are the printed ones within the box
+    pm = PoincareMap(MODEL, out["pattern"], out["params"])
+    z = pm.vector(out["state"])
+    assert np.max(np.abs(pm.image(z) - z)) <= 1e-10
+    assert out["mean_vertical_grf"] == pytest.approx(1.0, abs=1e-5)
+    mu = np.array([complex(*m) for m in out["multipliers"]])
+    assert np.min(np.abs(mu - 1.0)) < 1e-5
+    printed = Q7_HEADED_ROWS[name][3]
+    for k, v in printed.items():
+        assert abs(out["params"][k] - v) <= 0.005 + 1e-12, k
+    assert out["params"]["m_head"] == pytest.approx(printed["m_head"], abs=1e-12)
+
+
+def test_headed_horse_gait_conserves_energy(horse_gaits):
+    g = horse_gaits["horse-walk"]
+    tight = PoincareMap(MODEL, g.pattern, g.params, rtol=1e-12, atol=1e-12)
+    tr = tight.trajectory(g.z, dt_out=0.002)
+    assert tr.outcome.ok and len(tr.events) >= 5
+    e = np.array([h.energy(tr.y[i], tr.z[i], tight.p) for i in range(tr.t.size)])
+    assert np.max(np.abs(e - e[0])) <= 1e-9
+
+
+def test_printed_headed_rows_are_not_periodic():
+    """Why the gaits were reached by a path (named module doc): from the printed
+    rows the map returns far from the start, or breaks the footfall sequence."""
+    for name, (pattern, state, pos, params) in Q7_HEADED_ROWS.items():
+        pm = PoincareMap(MODEL, pattern, params)
+        guess = {**state, **{f"pos_{leg}": x for leg, x in zip(q.LEG_NAMES, pos)},
+                 "timer_LH": HORSE_GAITS[name].state.get("timer_LH", 0.0)}
+        r = pm(pm.vector({k: guess[k] for k in pm.keys}))
+        assert not r.outcome.ok or np.max(np.abs(r.z - pm.vector(
+            {k: guess[k] for k in pm.keys}))) > 0.02, name
+
+
+def test_neck_phase_of_a_known_signal():
+    """The lag is the Fourier phase difference: −sin against sin is 180°, a
+    quarter-period delay is −90°."""
+    from gaitatlas.models.quadruped_headed.horse import _coefficient
+
+    ph = np.arange(1000) / 1000
+    a = np.sin(4 * np.pi * ph)
+    lag = np.angle(_coefficient(-a, ph, 2) / _coefficient(a, ph, 2), deg=True)
+    assert abs(lag) == pytest.approx(180.0, abs=1e-9)
+    b = np.sin(4 * np.pi * (ph - 0.125))
+    assert np.angle(_coefficient(b, ph, 2) / _coefficient(a, ph, 2), deg=True) == \
+        pytest.approx(-90.0, abs=1e-9)
+
+
+def test_head_and_trunk_over_the_stride(horse_gaits, horse_cli):
+    """The neck swings most at the walk, least at the trot; the neck works against
+    the trunk's pitch (out of phase), so the head pitches less than the neck
+    moves at walk and tölt. Numbers are regression pins (docs/quadruped.md)."""
+    from gaitatlas.models.quadruped_headed.horse import head_trunk_motion
+
+    m = {n: head_trunk_motion(g) for n, g in horse_gaits.items()}
+    walk, tolt, trot = m["horse-walk"], m["horse-tolt"], m["horse-trot"]
+    assert walk.neck_range > tolt.neck_range > trot.neck_range
+    for mo in m.values():
+        assert abs(mo.neck_lag_deg) > 150 and mo.correlation < -0.9
+    assert walk.head_pitch_range < walk.neck_range and tolt.head_pitch_range < tolt.neck_range
+    # regression pins (measured from this code)
+    assert walk.neck_range == pytest.approx(0.1243, abs=2e-3)
+    assert tolt.neck_range == pytest.approx(0.0899, abs=2e-3)
+    assert trot.neck_range == pytest.approx(0.0395, abs=2e-3)
+    # the ranges agree with the find command's state_ranges (an independent sampling)
+    # and the mean neck angle is the rest angle minus the static sag
+    for name, mo in m.items():
+        lo, hi = horse_cli[name]["state_ranges"]["theta"]
+        assert mo.neck_range == pytest.approx(hi - lo, abs=1e-4), name
+        g = horse_gaits[name]
+        p = g.params
+        sag = p["m_head"] * p["l_head"] * np.cos(np.mean(mo.head_pitch)) / p["k_head"]
+        assert np.mean(mo.theta) == pytest.approx(p["theta_rest"] - sag, abs=0.01), name

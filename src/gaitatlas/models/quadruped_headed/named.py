@@ -4,9 +4,11 @@ points of ``quadruped_aoa`` (Q6; their head starts level and at rest, θ = θ̇ 
 
 Q7's headed rows are read like the headless ones (hind legs first, see
 :mod:`gaitatlas.models.quadruped_aoa.named`) with the head's parameters in the
-printed order (m2 = 1 − m1, l2, j2, k_head, θ_rest): the printed θ lie within
-0.06 rad of θ_rest minus the neck's sag under the head's weight, m2 l2 cos θ /
-k_head, for all three gaits, which no other order of the last four gives.
+printed order (m2 = 1 − m1, l2, j2, k_head, θ_rest): of the last four values
+only the last lies near the printed neck angle θ in all three rows (within
+0.06 rad; the others are 0.23–2.5 rad away), so it is the rest angle; the
+mean neck angle of each gait found is θ_rest minus the static sag under the
+head's weight, m2 l2 cos(φ + θ) / k_head, to within 0.01 rad (tested).
 
 The printed states are on no periodic gait of this model at the printed
 parameters (the map from them returns the neck speed off by up to 0.8 rad per
