@@ -316,3 +316,89 @@ def test_head_and_trunk_over_the_stride(horse_gaits, horse_cli):
         p = g.params
         sag = p["m_head"] * p["l_head"] * np.cos(np.mean(mo.head_pitch)) / p["k_head"]
         assert np.mean(mo.theta) == pytest.approx(p["theta_rest"] - sag, abs=0.01), name
+
+
+# --- the paths to the headed gaits (models.quadruped_headed.paths) --------------------
+
+def _headless(name):
+    from gaitatlas.gaits.nearest import NearestOptions, find_nearest
+    from gaitatlas.models.quadruped_aoa.named import HORSE_GAITS as AOA
+
+    g = AOA[name]
+    pm = PoincareMap("quadruped_aoa", g.pattern, g.params)
+    gait, _ = find_nearest("quadruped_aoa", g.pattern, g.guess(pm.keys), g.params,
+                           NearestOptions(free_params=g.free_params,
+                                          unknown_states=g.unknown_states))
+    assert gait.solution.converged
+    return gait
+
+
+def test_headed_tolt_by_continuation_in_head_mass():
+    """From the headless tölt, the head's mass (with its inertia and neck stiffness)
+    scaled from 0 to its printed value and the trunk's parameters moved to the
+    headed row's, φ̇ held: it reaches the printed parameters, on the named gait."""
+    from gaitatlas.models.quadruped_headed.paths import head_mass_path
+
+    g = _headless("horse-tolt")
+    target = Q7_HEADED_ROWS["horse-tolt"][3]
+    res = head_mass_path(g.pattern, g.state, g.params, target, hold="phid")
+    assert res.reached and res.s == 1.0
+    for k, v in target.items():
+        assert res.params[k] == pytest.approx(v, abs=1e-12), k
+    pm = PoincareMap(MODEL, g.pattern, res.params)
+    assert np.max(np.abs(pm.image(res.z) - res.z)) <= 1e-9
+    named = HORSE_GAITS["horse-tolt"].state
+    assert all(abs(res.state[k] - named[k]) <= 6e-5 for k in named)
+    # the head's mass grew along the path from (nearly) zero
+    assert res.points[0][0] < 0.01 and len(res.points) > 5
+
+
+def test_headed_walk_head_mass_path_folds_back_at_once():
+    """The same continuation from the headless walk turns back before s = 0.01,
+    whichever coordinate is held (docs/quadruped.md: the neck near resonance with
+    the step)."""
+    from gaitatlas.models.quadruped_headed.paths import head_mass_path
+
+    g = _headless("horse-walk")
+    for hold in ("energy", "xd", "phid"):
+        res = head_mass_path(g.pattern, g.state, g.params, Q7_HEADED_ROWS["horse-walk"][3],
+                             hold=hold)
+        assert not res.reached and max(s for s, _ in res.points) < 0.01, hold
+
+
+#: the walk found by least squares from the printed row with the parameters within
+#: ±0.01 (``least_squares_gait(..., box=0.01, trials=16, seed=7)``, 12th start; six
+#: decimals), the start of the parameter continuation to the printed parameters
+WALK_LS = ({"xd": 0.424612, "y": 0.954994, "yd": -0.042949, "phi": -0.030625,
+            "phid": 0.198143, "theta": 0.341321, "thetad": -0.34203, "pos_LH": -0.610686,
+            "pos_LF": 0.628487},
+           {"l_a": 0.94974, "j": 0.250892, "k_F": 15.500435, "k_H": 14.259314,
+            "alpha_LH": 0.325991, "alpha_RH": 0.325991, "alpha_LF": 0.330817,
+            "alpha_RF": 0.330817, "d_COM": 0.519557, "t_swing": 0.55, "m_head": 0.128556,
+            "j_head": 0.075083, "l_head": 0.68891, "k_head": 1.299747, "theta_rest": 0.381937})
+
+
+def test_headed_walk_by_continuation_in_the_parameters():
+    from gaitatlas.gaits.periodic import find_periodic
+    from gaitatlas.models.quadruped_headed.paths import parameter_path
+
+    state, params = WALK_LS
+    pattern = Q7_HEADED_ROWS["horse-walk"][0]
+    start = find_periodic(PoincareMap(MODEL, pattern, params), state, fix="xd", tol=1e-11)
+    assert start.converged
+    z0 = dict(zip(PoincareMap(MODEL, pattern, params).keys, start.z))
+    res = parameter_path(pattern, z0, params, Q7_HEADED_ROWS["horse-walk"][3], hold="xd")
+    assert res.reached
+    named = HORSE_GAITS["horse-walk"].state
+    assert all(abs(res.state[k] - named[k]) <= 6e-5 for k in named), res.state
+
+
+def test_headed_trot_by_least_squares_from_the_printed_row():
+    from gaitatlas.models.quadruped_headed.paths import least_squares_gait
+
+    pattern, state, pos, params = Q7_HEADED_ROWS["horse-trot"]
+    res = least_squares_gait(pattern, {**state, "timer_LH": 0.05}, params, box=0.005)
+    assert res is not None
+    assert all(abs(res.params[k] - v) <= 0.005 + 1e-12 for k, v in params.items())
+    named = HORSE_GAITS["horse-trot"].state
+    assert all(abs(res.state[k] - named[k]) <= 6e-5 for k in named), res.state
