@@ -75,3 +75,30 @@ def test_headed_trot_recovery_within_the_predicted_tolerance():
     # the start was 5 % off: every parameter is now within 1.5 % of the truth
     for name in FREE:
         assert abs(got[name] / truth[name] - 1) < 0.015, name
+
+
+def test_fit_command_takes_the_headed_model(tmp_path):
+    """``gaitatlas fit quadruped_headed`` on a four-leg CSV recording (the synthetic
+    headed trot, forces in N): converged, R² per leg, the neck in the state."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from gaitatlas.cli import app
+
+    st = FIT_STARTS[MODEL][GAIT]
+    gait, _ = find_nearest(MODEL, st.pattern, st.state, st.params, NearestOptions())
+    rec = synthetic_recording(gait, n_strides=12)
+    csv = tmp_path / "trot.csv"
+    rows = ["time," + ",".join(rec.legs)]
+    rows += [f"{rec.time[i]:.4f}," + ",".join(f"{v:.2f}" for v in rec.forces[:, i])
+             for i in range(rec.time.size)]
+    csv.write_text("\n".join(rows) + "\n")
+    res = CliRunner().invoke(app, ["fit", MODEL, "--data", str(csv), "--gait", GAIT,
+                                   "--mass", "500", "--reference-leg", "LH",
+                                   "--no-sensitivity", "--out", str(tmp_path / "out")])
+    assert res.exit_code == 0, res.output
+    out = json.loads((tmp_path / "out" / "fit.json").read_text())
+    assert out["converged"] and out["model"] == MODEL
+    assert set(out["r2"]) == {"LH", "RH", "LF", "RF"} and out["r2_mean"] > 0.999
+    assert {"theta", "thetad"} <= set(out["state"])
