@@ -402,3 +402,21 @@ def test_headed_trot_by_least_squares_from_the_printed_row():
     assert all(abs(res.params[k] - v) <= 0.005 + 1e-12 for k, v in params.items())
     named = HORSE_GAITS["horse-trot"].state
     assert all(abs(res.state[k] - named[k]) <= 6e-5 for k in named), res.state
+
+
+def test_horse_gaits_example_prints_the_numbers_and_draws_the_figures(tmp_path, capsys):
+    """examples/horse_gaits.py (the numbers and figures of docs/quadruped.md)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "horse_gaits.py"
+    spec = importlib.util.spec_from_file_location("horse_gaits", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.main(["--out", str(tmp_path)])
+    text = capsys.readouterr().out
+    assert text.count("residual") == 6 and text.count("neck range") == 3
+    for name in ("horse-head-trunk.png", "horse-headed-walk-footfall.png",
+                 "horse-headed-tolt-footfall.png", "horse-headed-trot-footfall.png",
+                 "horse-headed-walk-frames.png"):
+        assert (tmp_path / name).stat().st_size > 10_000, name
