@@ -31,8 +31,9 @@ class CliError(Exception):
     """Bad input from the command line: one line, exit code 2."""
 
 
-def parse_assignments(text: str | None, what: str) -> dict[str, float]:
-    """Parse ``a=1,b=-2.5`` into a dict of floats."""
+def parse_assignments(text: str | None, what: str, *, allow_infinite: bool = False) -> dict[str, float]:
+    """Parse ``a=1,b=-2.5`` into a dict of floats (with ``allow_infinite``,
+    ``inf`` is a value too: model parameters, whose own range check decides)."""
     out: dict[str, float] = {}
     if not text:
         return out
@@ -48,7 +49,7 @@ def parse_assignments(text: str | None, what: str) -> dict[str, float]:
             val = float(v)
         except ValueError:
             raise CliError(f"{what}: {k}={v!r} is not a number") from None
-        if not math.isfinite(val):
+        if math.isnan(val) or (math.isinf(val) and not allow_infinite):
             raise CliError(f"{what}: {k}={v!r} is not a finite number")
         if k in out:
             raise CliError(f"{what}: {k} given twice")

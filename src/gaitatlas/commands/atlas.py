@@ -80,7 +80,7 @@ def explore(
                 live.update(f"branches done {p.branches_done}  queued {p.queued}  points {p.points}  "
                             f"elapsed {p.elapsed:.1f} s  {p.message[:80]}")
         try:
-            atlas = run_explore(out, model, parse_assignments(params, "--param"), opts,
+            atlas = run_explore(out, model, parse_assignments(params, "--param", allow_infinite=True), opts,
                                 resume=resume, progress=progress, workers=n_workers)
         except AtlasError as exc:
             raise CliError(str(exc)) from None

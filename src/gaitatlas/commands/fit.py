@@ -127,7 +127,7 @@ def fit(
         if out.exists() and not out.is_dir():
             raise CliError(f"--out {out} exists and is not a directory")
         st = parse_assignments(state, "--state")
-        par = parse_assignments(params, "--param")
+        par = parse_assignments(params, "--param", allow_infinite=True)
         avg = _load(data, parse_names(legs), m.fit_single_leg, reference_leg, mirror, mass, None)
         free_names = parse_names(free)
         fs = fp = None

@@ -73,7 +73,7 @@ def find(
         if not (box > 0 and box < 1):
             raise CliError(f"--box {box:g} must be in (0, 1)")
         pat, g, p, free, unknown = _start(m, gait, pattern, parse_assignments(guess, "--guess"),
-                                          parse_assignments(params, "--param"),
+                                          parse_assignments(params, "--param", allow_infinite=True),
                                           parse_names(free_params))
         if fix is not None and free:
             raise CliError("--fix runs Newton on the states only; it cannot be combined with "
@@ -193,15 +193,16 @@ def scan(
 
         if points < 10:
             raise CliError(f"--points {points} must be >= 10")
-        res = scan_in_place(m.name, pattern, parse_assignments(params, "--param"), points=points)
+        res = scan_in_place(m.name, pattern, parse_assignments(params, "--param", allow_infinite=True), points=points)
         out = res.as_dict()
         if as_json:
             print_json(out)
         else:
-            typer.echo(f"{res.pattern}: in-place family ends at yd0 = {res.end_yd0:.6f} ({res.end_reason})")
+            at = f"{res.key}0"
+            typer.echo(f"{res.pattern}: in-place family ends at {at} = {res.end_yd0:.6f} ({res.end_reason})")
             for c in res.crossings:
                 vec = ", ".join(f"{k}={v:+.3f}" for k, v in c.eigenvector.items())
-                typer.echo(f"  yd0 = {c.yd0:+.6f}  multiplier {c.multiplier:+d}  eigenvector ({vec})")
+                typer.echo(f"  {at} = {c.yd0:+.6f}  multiplier {c.multiplier:+d}  eigenvector ({vec})")
 
     run(go)
 

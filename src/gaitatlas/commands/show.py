@@ -104,7 +104,7 @@ def gait(
         guess = parse_assignments(state, "--state")
         if not guess:
             raise CliError("--state: give at least one key=value")
-        par = parse_assignments(params, "--param")
+        par = parse_assignments(params, "--param", allow_infinite=True)
 
         from gaitatlas.gaits import MapFailure, find_gait
 

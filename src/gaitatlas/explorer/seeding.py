@@ -40,7 +40,7 @@ def seed_in_place(ex, family) -> None:
     ctx = ex.context(pattern)
     pmap = ctx.pmap
     scan = scan_in_place(ex.model_name, pattern, ex.params, points=opt.scan_points, yd_start=family.start,
-                         fd_step=opt.fd_step)
+                         key=key, direction=family.direction, fd_step=opt.fd_step)
     # the in-place branch, up to the energy limit
     end = scan.end_yd0
     side = np.sign(end - family.start)  # the direction of the family from its start

@@ -79,7 +79,11 @@ class GaitLayer:
     left-right relabelled half stride of a model that is not symmetric);
     ``zeros(pmap, z, J)`` (optional) the reasons of the structural zero
     multipliers of the monodromy matrix J at z (default:
-    :func:`gaitatlas.gaits.gait.structural_zeros`).
+    :func:`gaitatlas.gaits.gait.structural_zeros`);
+    ``specialize(pattern, params)`` (optional) the pattern at given
+    parameters, for a model whose section coordinates depend on them (e.g.
+    pitch coordinates that an infinite inertia removes); a
+    :class:`~gaitatlas.gaits.PoincareMap` uses it once its parameters are known.
     """
 
     model: str
@@ -95,6 +99,11 @@ class GaitLayer:
     check: Callable[[Pattern, Mapping[str, float]], None] | None = None
     zeros: Callable | None = None
     options: Callable[[dict], dict] | None = None
+    specialize: Callable[[Pattern, Mapping[str, float]], Pattern] | None = None
+
+    def at_params(self, pattern: Pattern, params: Mapping[str, float]) -> Pattern:
+        """``pattern`` as it is at ``params`` (see ``specialize``)."""
+        return pattern if self.specialize is None else self.specialize(pattern, params)
 
     def get(self, name: str | Pattern | None) -> Pattern:
         if name is None:

@@ -84,6 +84,7 @@ class PoincareMap:
         self.pattern = self.layer.get(pattern)
         self.model_module = importlib.import_module(self.spec.module)
         self.p = self.spec.params(params)
+        self.pattern = self.layer.at_params(self.pattern, self.spec.params_dict(self.p))
         if self.layer.check is not None:
             self.layer.check(self.pattern, self.spec.params_dict(self.p))
         check_tolerances(rtol, atol)
@@ -218,6 +219,9 @@ class PoincareMap:
             if other.p.shape != self.p.shape:
                 raise ParameterError(f"p has {other.p.size} values; model {self.spec.name} "
                                      f"has {self.p.size} parameters")
+        if self.layer.specialize is not None and self.layer.at_params(self.pattern, other.params).keys != self.keys:
+            raise ParameterError(f"the section coordinates of pattern {self.pattern.name} change "
+                                 f"between these parameters; make a new map")
         return other
 
     # -- evaluation -------------------------------------------------------

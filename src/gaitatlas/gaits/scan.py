@@ -1,12 +1,20 @@
 """Scans along bouncing in place: where Floquet multipliers cross ±1.
 
 Bouncing in place of a footfall pattern (all legs vertical, ẋ = 0) is a
-periodic orbit for every touch-down speed ẏ0 < 0 (docs/models.md B8). By the
-fore–aft mirror symmetry the monodromy matrix splits into the ẏ row/column
-(the family direction, multiplier +1) and an odd block in the other
-coordinates; a bifurcation is where an eigenvalue of the odd block crosses +1
-(a new branch, e.g. forward hopping) or −1 (period doubling). The scan tracks
-det(J_odd ∓ I) on a grid of ẏ0 and refines every sign change by Brent's method.
+periodic orbit for every value of one section coordinate, the family's key:
+the touch-down speed ẏ0 < 0 at a touch-down section (docs/models.md B8), the
+apex height at an apex section. The model's
+:class:`~gaitatlas.models.base.StartingFamily` of the pattern names the key,
+where the family starts and in which direction it runs (without one: ``yd``
+from −0.02 downward). Moving along the family maps the section state onto
+itself, so the key's column of the monodromy matrix is its unit vector
+(multiplier +1, the family direction) and the other multipliers are those of
+the block without the key's row and column (by the fore–aft mirror symmetry
+it splits further into the odd and even directions); a bifurcation is where
+one of them crosses +1 (a new branch, e.g. forward hopping) or −1 (period
+doubling). The scan tracks det(J_odd ∓ I) on a grid of the key and refines
+every sign change by Brent's method. (Field names ``yd0`` hold the key's
+value whatever the key is.)
 """
 
 from __future__ import annotations
@@ -38,10 +46,12 @@ class ScanResult:
     crossings: list[Crossing] = field(default_factory=list)
     grid: np.ndarray | None = None
     fd_step: float = 1e-6
+    key: str = "yd"
 
     def as_dict(self) -> dict:
         return {
             "pattern": self.pattern,
+            "key": self.key,
             "end": {"yd0": self.end_yd0, "reason": self.end_reason},
             "crossings": [
                 {"yd0": c.yd0, "multiplier": c.multiplier, "eigenvector": c.eigenvector}
@@ -51,33 +61,52 @@ class ScanResult:
         }
 
 
-def in_place_state(pmap: PoincareMap, yd0: float) -> np.ndarray:
-    return pmap.vector({"yd": yd0})
+def in_place_state(pmap: PoincareMap, yd0: float, key: str = "yd") -> np.ndarray:
+    """The in-place section state with the family coordinate ``key`` at ``yd0``."""
+    return pmap.vector({key: yd0})
 
 
-def _odd_block(pmap: PoincareMap, yd0: float, step: float) -> np.ndarray:
-    jac, _ = pmap.jacobian(in_place_state(pmap, yd0), step)
-    keep = [i for i, k in enumerate(pmap.keys) if k != "yd"]
+def _odd_block(pmap: PoincareMap, yd0: float, step: float, key: str = "yd") -> np.ndarray:
+    jac, _ = pmap.jacobian(in_place_state(pmap, yd0, key), step)
+    keep = [i for i, k in enumerate(pmap.keys) if k != key]
     return jac[np.ix_(keep, keep)]
 
 
-def find_in_place_end(pmap: PoincareMap, tol: float = 1e-10) -> tuple[float, str]:
-    """The touch-down speed ẏ0 < 0 where bouncing in place stops existing, and why."""
-    ok = -1e-3
-    bad = -1.0
+def family_of(pmap: PoincareMap):
+    """The model's starting family of the map's pattern (key, start,
+    direction), or the default one (``yd`` from −0.02 downward)."""
+    from gaitatlas.models import get_model
+    from gaitatlas.models.base import StartingFamily
+
+    for fam in get_model(pmap.spec.name).starting_families():
+        if fam.pattern == pmap.pattern.name:
+            return fam
+    return StartingFamily(pmap.pattern.name)
+
+
+def find_in_place_end(pmap: PoincareMap, tol: float = 1e-10, *, key: str = "yd", start: float = -1e-3,
+                      direction: int = -1) -> tuple[float, str]:
+    """The value of the family coordinate ``key`` (from ``start`` in
+    ``direction``) where bouncing in place stops existing, and why; by
+    default the touch-down speed ẏ0 < 0."""
+    d = 1.0 if direction > 0 else -1.0
+    ok = start
+    step = 1.0
+    bad = start + d * step
     reason = ""
     while True:
-        r = pmap(in_place_state(pmap, bad))
+        r = pmap(in_place_state(pmap, bad, key))
         if not r.outcome.ok:
             reason = r.outcome.reason
             break
         ok = bad
-        bad *= 2.0
-        if bad < -1e4:
+        step *= 2.0
+        bad = start + d * step
+        if step > 1e4:
             raise MapFailure(r.outcome)
-    while ok - bad > tol:
+    while abs(ok - bad) > tol:
         mid = 0.5 * (ok + bad)
-        r = pmap(in_place_state(pmap, mid))
+        r = pmap(in_place_state(pmap, mid, key))
         if r.outcome.ok:
             ok = mid
         else:
@@ -116,16 +145,22 @@ def scan_in_place(
     params: Mapping[str, float] | None = None,
     *,
     points: int = 400,
-    yd_start: float = -0.02,
+    yd_start: float | None = None,
+    key: str | None = None,
+    direction: int | None = None,
     xtol: float = 1e-8,
     fd_step: float = 1e-6,
     rtol: float = 1e-12,
     atol: float = 1e-12,
 ) -> ScanResult:
-    """Every ẏ0 in [end, yd_start] where a multiplier of the odd block crosses ±1.
+    """Every value of the family coordinate between ``yd_start`` and the
+    family's end where a multiplier of the odd block crosses ±1.
 
     ``model`` None is the default model; ``pattern`` one of its footfall
-    patterns (for the biped e.g. ``"asymmetric-double-stance"``).
+    patterns (for the biped e.g. ``"asymmetric-double-stance"``). The family
+    coordinate ``key``, its start ``yd_start`` and ``direction`` default to
+    the model's starting family of the pattern (the biped's: ẏ0 from −0.02
+    downward).
 
     ``points`` grid points (uniform in ẏ0) bracket the sign changes, each
     refined by Brent's method to ``xtol``. Two crossings between neighbouring
@@ -143,21 +178,33 @@ def scan_in_place(
     """
     if points < 10:
         raise ParameterError(f"points={points} must be >= 10")
-    if not yd_start < 0:
-        raise ParameterError(f"yd_start={yd_start:g} must be negative (a downward touch-down)")
     pmap = PoincareMap(model, pattern, params, rtol=rtol, atol=atol)
-    end, reason = find_in_place_end(pmap)
-    if end > yd_start:
+    fam = family_of(pmap)
+    key = fam.key if key is None else key
+    direction = fam.direction if direction is None else direction
+    yd_start = fam.start if yd_start is None else yd_start
+    if key not in pmap.keys:
+        raise ParameterError(f"key {key!r} is not a section coordinate of pattern {pmap.pattern.name}; "
+                             f"allowed: {', '.join(pmap.keys)}")
+    d = 1 if direction > 0 else -1
+    if key == "yd" and d < 0 and not yd_start < 0:
+        raise ParameterError(f"yd_start={yd_start:g} must be negative (a downward touch-down)")
+    r0 = pmap(in_place_state(pmap, yd_start, key))
+    if not r0.outcome.ok:
+        raise ParameterError(f"{key}={yd_start:g} is no in-place motion of pattern {pmap.pattern.name}: "
+                             f"{r0.outcome.reason}")
+    end, reason = find_in_place_end(pmap, key=key, start=yd_start, direction=d)
+    if (end - yd_start) * d < 0:
         raise ParameterError(f"yd_start={yd_start:g} lies beyond the family's end at {end:g}")
     margin = 1e-5 * abs(end)
-    grid = np.linspace(yd_start, end + margin, points)
+    grid = np.linspace(yd_start, end - d * margin, points)
     m = len(pmap.keys) - 1
     eye = np.eye(m)
 
     def evaluate(yd):
         """det(J_odd − I), det(J_odd + I) and the numbers of real multipliers
         beyond +1 and beyond −1."""
-        J = _odd_block(pmap, yd, fd_step)
+        J = _odd_block(pmap, yd, fd_step, key)
         w = np.linalg.eigvals(J)
         real = w[np.abs(w.imag) <= 1e-9 * np.maximum(1.0, np.abs(w))].real
         return (np.linalg.det(J - eye), np.linalg.det(J + eye)), (int(np.sum(real > 1)), int(np.sum(real < -1)))
@@ -185,15 +232,15 @@ def scan_in_place(
                                         MAX_SPLIT_DEPTH)
         for a, b in brackets:
             root = brentq(lambda yd: evaluate(yd)[0][col], a, b, xtol=xtol, rtol=1e-15)
-            J = _odd_block(pmap, root, fd_step)
+            J = _odd_block(pmap, root, fd_step, key)
             w, V = np.linalg.eig(J)
             j = int(np.argmin(np.abs(w - mult)))
             v = np.real(V[:, j])
             v /= np.linalg.norm(v)
             if v[np.argmax(np.abs(v))] < 0:
                 v = -v
-            keys = [k for k in pmap.keys if k != "yd"]
+            keys = [k for k in pmap.keys if k != key]
             crossings.append(Crossing(float(root), mult, {k: float(x) for k, x in zip(keys, v)},
                                       complex(w[j])))
-    crossings.sort(key=lambda c: -c.yd0)
-    return ScanResult(pmap.pattern.name, float(end), reason, crossings, grid, fd_step)
+    crossings.sort(key=lambda c: d * c.yd0)  # from the start outward
+    return ScanResult(pmap.pattern.name, float(end), reason, crossings, grid, fd_step, key)

@@ -38,7 +38,12 @@ class ParameterError(ValueError):
 
 @dataclass(frozen=True)
 class Parameter:
-    """One model parameter with its default and allowed open/closed range."""
+    """One model parameter with its default and allowed open/closed range.
+
+    Values must be finite unless ``allow_infinite`` (then an infinite bound
+    that is ``high_inclusive``/``low_inclusive`` is an allowed value, e.g. an
+    infinite pitch inertia; the model's compiled code handles it exactly).
+    """
 
     name: str
     default: float
@@ -48,6 +53,7 @@ class Parameter:
     doc: str = ""
     low_inclusive: bool = False
     high_inclusive: bool = False
+    allow_infinite: bool = False
 
     def check(self, value: float) -> float:
         try:
@@ -56,7 +62,8 @@ class Parameter:
             raise ParameterError(f"parameter {self.name}={value!r} is not a number") from None
         lo_ok = v >= self.low if self.low_inclusive else v > self.low
         hi_ok = v <= self.high if self.high_inclusive else v < self.high
-        if not (math.isfinite(v) and lo_ok and hi_ok):
+        finite_ok = math.isfinite(v) or (self.allow_infinite and not math.isnan(v))
+        if not (finite_ok and lo_ok and hi_ok):
             raise ParameterError(
                 f"parameter {self.name}={v:g} is outside its allowed range {self.range_text()}"
             )

@@ -44,7 +44,9 @@ class StartingFamily:
     energy limit can be turned into a limit on ``key``; ``at_energy``
     (optional) is its inverse, the ``key`` value at a given energy on the
     family's side of ``start`` (without it the explorer inverts ``energy``
-    numerically).
+    numerically); ``direction`` the sign of the change of ``key`` from
+    ``start`` towards the family's end (−1: a touch-down speed growing in
+    size; +1: e.g. an apex height growing).
     """
 
     pattern: str
@@ -53,6 +55,7 @@ class StartingFamily:
     energy: Callable[[float], float] | None = None
     doc: str = ""
     at_energy: Callable[[float], float] | None = None
+    direction: int = -1
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,78 @@
+"""The declaration of ``quadruped_pairs`` (docs/models.md §6): its apex
+patterns, starting families (pronking and bounding in place), gait classes
+and naming, drawing."""
+
+from __future__ import annotations
+
+from gaitatlas.models.base import DemoGait, Model, StartingFamily
+
+#: the apex height (l0) where the in-place scans start: a short flight (E = y0)
+IN_PLACE_START = 1.02
+
+
+def _apex_energy(y0: float) -> float:
+    """Energy (M g l0) of an in-place motion with its apex at height y0 (at rest there)."""
+    return float(y0)
+
+
+class QuadrupedPairs(Model):
+    name = "quadruped_pairs"
+    dynamics = "gaitatlas.models.quadruped_pairs.dynamics"
+    summary = "pitching trunk with two passive swing-leg pairs (hind, fore): pronking, bounding"
+    doc_section = "§6"
+    legs = ("F", "H")
+    leg_colors = {"F": "#1f77b4", "H": "#d62728"}
+    contralateral = {}
+    gait_classes = {
+        "pronking in place": "#9edae5",
+        "pronking": "#1f77b4",
+        "bounding in place": "#ff9896",
+        "bounding with gathered suspension": "#9467bd",
+        "bounding with extended suspension": "#2ca02c",
+        "bounding with two suspensions": "#d62728",
+    }
+    key_labels = {"y": r"$y_0$", "phi": r"$\varphi$", "phid": r"$\dot\varphi$",
+                  "alpha_H": r"$\alpha_H$", "alpha_F": r"$\alpha_F$",
+                  "alphad_H": r"$\dot\alpha_H$", "alphad_F": r"$\dot\alpha_F$"}
+    default_view_3d = ("y", "xd", "alpha_F")
+    demo_gaits = (DemoGait("pronking", "pronking", "pronking"),
+                  DemoGait("bounding", "bounding with two suspensions", "bounding"))
+    explore_patterns = ("pronking", "bounding")
+
+    def gait_layer(self):
+        from .patterns import LAYER
+
+        return LAYER
+
+    def classify(self, pattern, metrics, state=None):
+        from .classes import classify
+
+        return classify(pattern, metrics, state)
+
+    def starting_families(self):
+        return (
+            StartingFamily("pronking", "y", IN_PLACE_START, _apex_energy,
+                           "pronking in place: both pairs vertical at rest at the apex height y",
+                           at_energy=_apex_energy, direction=1),
+            StartingFamily("bounding", "y", IN_PLACE_START, _apex_energy,
+                           "bounding in place (J = inf): the hind pair, then the fore pair; "
+                           "legs vertical at rest at the apex height y",
+                           at_energy=_apex_energy, direction=1),
+        )
+
+    def in_place_side(self, state):
+        return float(state.get("alpha_F", 0.0) - state.get("alpha_H", 0.0))
+
+    def in_place_side_names(self):
+        return ("with extended suspension", "with gathered suspension")
+
+    def plain_classes(self):
+        return ("pronking in place", "bounding in place")
+
+    def skeleton(self, y, z, p):
+        from .skeleton import pairs_skeleton
+
+        return pairs_skeleton(y, z, self.spec, p)
+
+
+MODEL = QuadrupedPairs()
