@@ -377,3 +377,36 @@ def test_stride_map_agrees_with_the_scipy_oracle(pattern, params, state):
         names = [pm.spec.event_names[k] for _, k in log]
         assert names.count("touchdown_H") >= 1 and names.count("touchdown_F") >= 1
         z = r.z
+
+
+# --- the atlas (S6 names) ----------------------------------------------------------
+
+@pytest.mark.slow
+def test_a_small_atlas_has_the_models_names(tmp_path):
+    """The explorer grows the J = inf atlas from pronking and bounding in place
+    (the scan runs along the apex height y, the family's key): below E 1.72 it
+    holds pronking in place with its pitchforks at 1.247, 1.614 (pronking
+    forward and backward) and 1.704 (pronking in place with extended and with
+    gathered suspension), and bounding in place with its branches."""
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    opts = ExploreOptions(energy_max=1.72, speed_max=1.0, max_points=400, max_points_per_branch=15,
+                          max_branches=14, scan_points=120, in_place_points=8, scheduled=False)
+    atlas = explore(tmp_path / "pairs.sqlite", MODEL, {"J": math.inf}, options=opts)
+    try:
+        branches = atlas.branches()
+        bifs = atlas.bifurcations()
+    finally:
+        atlas.close()
+    names = [b["name"] for b in branches]
+    assert names[:2] == ["pronking in place (pronking)", "bounding in place (bounding)"]
+    for name in ("pronking, forward, 1 swing osc.", "pronking, backward, 1 swing osc.",
+                 "pronking in place, with extended suspension", "pronking in place, with gathered suspension"):
+        assert name in names, names
+    assert any(n.startswith("bounding with two suspensions, forward") for n in names), names
+    first = branches[0]
+    assert first["stop_reason"] == "energy limit 1.72"
+    ys = [b["state"]["y"] for b in bifs if b["kind"] == "branch_point" and b["pattern"] == "pronking"
+          and abs(b["state"]["xd"]) < 1e-9 and abs(b["state"]["alpha_H"]) < 1e-9]
+    for y0 in (1 + math.pi ** 2 / 40, 1.614433, 1.704193):
+        assert min(abs(y - y0) for y in ys) < 1e-5, ys
