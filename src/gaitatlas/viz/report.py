@@ -219,7 +219,10 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
     return {
         "version": 1,
         "meta": {
-            "model": data.model, "params": data.params,
+            # an infinite parameter (a rigid trunk's J) as the string "inf": the page's JSON has no Infinity
+            "model": data.model,
+            "params": {k: (v if not isinstance(v, float) or math.isfinite(v) else str(v))
+                       for k, v in data.params.items()},
             "file": data.path.name if data.path else "", "status": data.meta.get("status"),
             "created": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
             "points": total, "animated": n_anim, "failed": failed, "every": every,
