@@ -346,6 +346,23 @@ def test_pronking_in_place_pitchforks_are_the_bipeds_hopping_branch_points(pronk
     assert min(abs(c.yd0 - (1 + math.pi ** 2 / 40)) for c in plus.values()) < 1e-5
 
 
+def test_bounding_in_place_branch_points_are_the_bipeds_running_in_place_ones():
+    """J = inf: bounding in place (hind, flight, fore, flight) is the biped's
+    running in place with the legs' roles alternating, one bound two half
+    strides of running. So the bound's full-stride map has a multiplier +1
+    wherever running's half-stride map has +1 or −1 (μ² = 1), at E = y0 =
+    1 + ẏ0²/2: the same crossings below E = 3.5."""
+    from gaitatlas.gaits import scan_in_place
+
+    bound = scan_in_place(MODEL, "bounding", points=200)
+    assert bound.end_yd0 == pytest.approx(10.0, abs=1e-4) and "compressed" in bound.end_reason
+    run = scan_in_place("biped", "symmetric-single-stance", points=200)
+    want = [1 + 0.5 * c.yd0 ** 2 for c in run.crossings if 1 + 0.5 * c.yd0 ** 2 < 3.5]
+    got = [c.yd0 for c in bound.crossings if c.multiplier == 1 and c.yd0 < 3.5]
+    assert len(want) >= 10 and len(got) == len(want), (got, want)
+    np.testing.assert_allclose(got, want, atol=1e-5)
+
+
 # --- the engine against the solve_ivp oracle --------------------------------------
 
 @pytest.mark.parametrize("pattern,params,state", [
