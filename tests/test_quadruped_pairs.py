@@ -133,6 +133,13 @@ def test_swing_equation_is_the_derived_pendulum(symbolic):
             psid = y[8 + swinging] + y[7]
             psidd = swing[sign](d[5], d[6], d[7], y[7], y[2], psi, psid, lb, w, zeta)
             assert d[8 + swinging] == pytest.approx(psidd - d[7], abs=1e-11)
+        # in flight (the trunk in free fall, turning at φ̇): both pairs
+        d = np.zeros(10)
+        mod.rhs(0.0, y, _pair_disc(1, 0), p, d)
+        assert d[5] == 0.0 and d[6] == -1.0 and d[7] == 0.0
+        for i, sign in ((0, -1), (1, 1)):
+            psidd = swing[sign](0.0, -1.0, 0.0, y[7], y[2], y[3 + i] + y[2], y[8 + i] + y[7], lb, w, zeta)
+            assert d[8 + i] == pytest.approx(psidd, abs=1e-11)
 
 
 def test_at_J_inf_the_swing_and_stance_equations_are_the_bipeds():

@@ -101,12 +101,25 @@ def offset(i, p):
 
 
 @model_function
+def trunk_axis(y):
+    """cos φ, sin φ (exactly 1, 0 for φ = 0: a rigid trunk costs no trigonometry)."""
+    if y[PHI] == 0.0:
+        return 1.0, 0.0
+    return np.cos(y[PHI]), np.sin(y[PHI])
+
+
+@model_function
+def joint_at(i, y, p, c, s):
+    """Position and velocity of joint i (S1) for cos φ = c, sin φ = s."""
+    lb = offset(i, p)
+    return (y[X] + lb * c, y[Y] + lb * s, y[XD] - lb * s * y[PHID], y[YD] + lb * c * y[PHID])
+
+
+@model_function
 def joint(i, y, p):
     """Position and velocity of joint i (S1): x_j, y_j, ẋ_j, ẏ_j."""
-    lb = offset(i, p)
-    c = np.cos(y[PHI])
-    s = np.sin(y[PHI])
-    return (y[X] + lb * c, y[Y] + lb * s, y[XD] - lb * s * y[PHID], y[YD] + lb * c * y[PHID])
+    c, s = trunk_axis(y)
+    return joint_at(i, y, p, c, s)
 
 
 @model_function
@@ -134,15 +147,16 @@ def inverse_inertia(p):
 @model_function
 def rhs(t, y, z, p, dydt):
     k = p[K_LEG]
-    c = np.cos(y[PHI])
-    s = np.sin(y[PHI])
+    c, s = trunk_axis(y)
     fx = 0.0
     fy = 0.0
     tau = 0.0
     for i in range(2):
         if z[PHASE + i] == STANCE:                               # S2
             lb = offset(i, p)
-            u, yj, l = stance_geometry(i, y, z, p)
+            xj, yj, xjd, yjd = joint_at(i, y, p, c, s)
+            u = z[FOOT + i] - xj
+            l = np.sqrt(u * u + yj * yj)
             f = k * (1.0 - l) / l                                # F / l
             fx -= f * u
             fy += f * yj
@@ -159,13 +173,14 @@ def rhs(t, y, z, p, dydt):
     w = p[OMEGA]
     w2 = w * w
     pd2 = y[PHID] * y[PHID]
+    flight = z[PHASE] != STANCE and z[PHASE + 1] != STANCE
     for i in range(2):
         lb = offset(i, p)
         # acceleration of joint i: the second derivative of S1's joint position
         ax = xdd - lb * (phidd * s + pd2 * c)
         ay = ydd + lb * (phidd * c - pd2 * s)
         if z[PHASE + i] == STANCE:
-            xj, yj, xjd, yjd = joint(i, y, p)
+            xj, yj, xjd, yjd = joint_at(i, y, p, c, s)
             u = z[FOOT + i] - xj
             l2 = u * u + yj * yj
             num = -xjd * yj - u * yjd
@@ -175,6 +190,16 @@ def rhs(t, y, z, p, dydt):
             psidd = (dnum - psid * dl2) / l2
             dydt[ANG + i] = psid - y[PHID]
             dydt[RATE + i] = psidd - phidd
+        elif flight:
+            # S3 in flight: a = (−l_b φ̇² cos φ, −1 − l_b φ̇² sin φ), so the joint's
+            # pull is l_b φ̇² cos(ψ − φ) = l_b φ̇² cos α (nothing for a trunk that does not turn)
+            a = y[ANG + i]
+            ad = y[RATE + i]
+            psidd = -w2 * a - 2.0 * p[ZETA] * w * ad
+            if pd2 != 0.0:
+                psidd += lb * pd2 * np.cos(a)
+            dydt[ANG + i] = ad
+            dydt[RATE + i] = psidd
         else:                                                    # S3
             a = y[ANG + i]
             ad = y[RATE + i]
@@ -193,10 +218,12 @@ def foot_height(i, y, p):
 
 @model_function
 def events(t, y, z, p, g):
+    c, s = trunk_axis(y)
     for i in range(2):
-        xj, yj, xjd, yjd = joint(i, y, p)
+        xj, yj, xjd, yjd = joint_at(i, y, p, c, s)
         if z[PHASE + i] == STANCE:
-            u, yj, l = stance_geometry(i, y, z, p)
+            u = z[FOOT + i] - xj
+            l = np.sqrt(u * u + yj * yj)
             g[LIFTOFF_H + i] = l - 1.0
             g[COMPRESSED_H + i] = l - L_MIN
             g[TOUCHDOWN_H + i] = 0.0
