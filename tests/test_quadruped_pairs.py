@@ -207,7 +207,7 @@ def test_at_J_inf_the_motion_is_the_bipeds_with_shifted_feet(lb):
                 assert za[i_pair] == zb[i_bip]
                 if za[i_pair] == 2:
                     err = max(err, abs(za[2 + i_pair] - (zb[2 + i_bip] + shift)))
-        assert err < 1e-9, err
+        assert err < 1e-10, err
         np.testing.assert_allclose(pr.y[-1][[0, 1, 5, 6, 4, 3, 9, 8]], bi.y[-1], atol=1e-9)
 
 
@@ -434,3 +434,79 @@ def test_a_small_atlas_has_the_models_names(tmp_path):
           and abs(b["state"]["xd"]) < 1e-9 and abs(b["state"]["alpha_H"]) < 1e-9]
     for y0 in (1 + math.pi ** 2 / 40, 1.614433, 1.704193):
         assert min(abs(y - y0) for y in ys) < 1e-5, ys
+
+
+# --- gaits through the J = inf correspondence, both ways ---------------------------
+
+def _biped_touchdown_to_pairs_apex(zb, right, lb=0.5):
+    """The biped gait of section state ``zb`` (asymmetric-double-stance: the
+    right touch-down, the left leg in stance) followed with the pairs model at
+    J = inf (the pair ``right`` plays the right leg, the other the left one;
+    feet shifted by the joints' offsets) to its next flight apex: the pairs'
+    apex section state of the same motion."""
+    bm = PoincareMap("biped", "asymmetric-double-stance", rtol=1e-12, atol=1e-12)
+    y, d = bm.full_state(zb)                  # x, y, ẋ, ẏ, α_l, α_r, α̇_l, α̇_r
+    r, l = (0, 1) if right == "H" else (1, 0)  # pair index of the right / left leg
+    yp = np.zeros(10)
+    yp[[0, 1, 5, 6]] = y[[0, 1, 2, 3]]
+    yp[3 + r], yp[3 + l], yp[8 + r], yp[8 + l] = y[5], y[4], y[7], y[6]
+    zp = _pair_disc(0, 0)
+    zp[r], zp[l] = d[1], d[0]
+    zp[2 + r] = d[3] + (2 * r - 1) * lb
+    zp[2 + l] = d[2] + (2 * l - 1) * lb
+    zp[6] = zp[7] = 1.0                       # both have landed: the next flight apex ends the run
+    zp[8], zp[10], zp[11] = 1.0, 1e-6, 1.0
+    tr = simulate(MODEL, yp, zp, {"J": math.inf, "l_b": lb}, t_max=20.0, dt_out=0.0, rtol=1e-12,
+                  atol=1e-12, section=SECTION)
+    assert tr.outcome.ok and tr.events[-1].name == "apex", tr.outcome.reason
+    e = tr.y[-1]
+    return {"xd": e[5], "y": e[1], "alpha_H": e[3], "alphad_H": e[8], "alpha_F": e[4], "alphad_F": e[9]}
+
+
+def _pairs_apex_to_biped_touchdown(pm, z, right, lb=0.5):
+    """The pairs gait (J = inf) from its apex to the touch-down of the pair
+    ``right``, as the biped's asymmetric-double-stance section state."""
+    y, d = pm.full_state(z)
+    tr = simulate(MODEL, y, d, pm.p, t_max=20.0, dt_out=0.0, rtol=1e-12, atol=1e-12, section=SECTION,
+                  stop_event=f"touchdown_{right}")
+    e = tr.events[-1]
+    r, l = (0, 1) if right == "H" else (1, 0)
+    x, h = e.y[0], e.y[1]
+    angle = {}
+    for i, leg in ((r, "alpha_r"), (l, "alpha_l")):
+        joint_x = x + (2 * i - 1) * lb
+        angle[leg] = math.atan2(e.z[2 + i] - joint_x, h) if e.z[i] == 2 else e.y[3 + i]
+    return {"xd": e.y[5], "yd": e.y[6], **angle}
+
+
+@pytest.mark.parametrize("name,guess,right", [
+    # pronking forward ↔ forward hopping (the branch from y0 = 1.614)
+    ("pronking", {"xd": 0.3, "y": 1.6128, "alphad_H": 0.2735, "alphad_F": 0.2735}, "H"),
+    # bounding with gathered suspension ↔ bipedal galloping (a point of the J = inf atlas)
+    ("gathered bound", {"xd": 0.6718, "y": 1.4318, "alpha_H": 0.8773, "alphad_H": 0.2058,
+                        "alpha_F": -0.8773, "alphad_F": 0.2058}, "F"),
+])
+def test_gaits_map_through_the_J_inf_correspondence_both_ways(name, guess, right):
+    """S6: a pairs gait at J = inf, followed to a touch-down and read as a biped
+    section state, is a biped gait (Newton does not move it), and that biped
+    gait followed to its flight apex is the pairs gait again: both to 1e-8."""
+    from gaitatlas.gaits.periodic import find_periodic
+
+    pm = PoincareMap(MODEL, "pronking", {"J": math.inf}, rtol=1e-12, atol=1e-12)
+    gait = find_periodic(pm, guess, fix="xd", tol=1e-11)
+    assert gait.converged, gait.reason
+    bm = PoincareMap("biped", "asymmetric-double-stance", rtol=1e-12, atol=1e-12)
+    zb = bm.vector(_pairs_apex_to_biped_touchdown(pm, gait.z, right))
+    assert np.max(np.abs(bm.image(zb) - zb)) < 1e-8
+    biped = find_periodic(bm, zb, fix="xd", tol=1e-11)
+    assert biped.converged and np.max(np.abs(biped.z - zb)) < 1e-8
+    back = pm.vector(_biped_touchdown_to_pairs_apex(biped.z, right))
+    np.testing.assert_allclose(back, gait.z, atol=1e-8)
+    again = find_periodic(pm, back, fix="xd", tol=1e-11)
+    assert np.max(np.abs(again.z - back)) < 1e-8
+    m = Gait(MODEL, pm.params, "pronking", gait.z).metrics()
+    expected = "pronking" if name == "pronking" else "bounding with gathered suspension"
+    assert get_model(MODEL).classify("pronking", m, pm.as_dict(gait.z)) == expected
+    assert get_model("biped").classify("asymmetric-double-stance", Gait(
+        "biped", bm.params, "asymmetric-double-stance", biped.z).metrics(), bm.as_dict(biped.z)) == (
+        "hopping" if name == "pronking" else "bipedal galloping (leaping)")
