@@ -320,6 +320,34 @@ def test_in_place_gaits_are_periodic_and_named():
             "massless swing leg (fore pair)", "massless swing leg (hind pair)"]
 
 
+def test_the_held_pair_makes_bounding_in_place_an_orbit_of_its_own():
+    """With vertical legs both feet are at the same height: pronking lands both
+    pairs together; bounding holds the second pair until the first has landed
+    (it passes the ground unarmed, S4/B6 with the passing rule) and the first
+    after its lift-off until the second has landed; ``bounding-fore-first``
+    the other way round. The event sequences, and that both are periodic."""
+    seqs = {
+        "pronking": ["touchdown_H", "touchdown_F", "liftoff_H", "liftoff_F", "apex"],
+        "bounding": ["touchdown_H", "liftoff_H", "arm_F", "apex", "touchdown_F", "liftoff_F", "arm_H", "apex"],
+        "bounding-fore-first": ["touchdown_F", "liftoff_F", "arm_H", "apex", "touchdown_H", "liftoff_H",
+                                "arm_F", "apex"],
+    }
+    for pattern, want in seqs.items():
+        pm = PoincareMap(MODEL, pattern)
+        z = pm.vector({"y": 1.4})
+        tr = pm.trajectory(z, 0.0)
+        assert [e.name for e in tr.events] == want, pattern
+        np.testing.assert_allclose(pm.image(z), z, atol=1e-9)
+        # flights of 2 sqrt(2 · 0.4) and stances of a vertical spring (k = 20 per pair,
+        # 40 for both pairs pronking) landing at speed sqrt(0.8)
+        n = 2 if pattern == "pronking" else 1
+        w, u = math.sqrt(20.0 * n), 1 / (20.0 * n)
+        v = math.sqrt(0.8)
+        stance = (math.pi + 2 * math.asin(u / math.hypot(u, v / w))) / w
+        flights = 1 if pattern == "pronking" else 2
+        assert pm(z).time == pytest.approx(flights * (2 * v + stance), abs=1e-9)
+
+
 @pytest.fixture(scope="module")
 def pronking_scan():
     from gaitatlas.gaits import scan_in_place
