@@ -115,6 +115,10 @@ def find_in_place_end(pmap: PoincareMap, tol: float = 1e-10, *, key: str = "yd",
     return ok, reason
 
 
+#: the largest |P(z) − z| of the scan's in-place start (a family that is not
+#: one-coordinate at the given parameters is refused)
+IN_PLACE_RESIDUAL = 1e-6
+
 #: halvings of a grid interval in which two multipliers pass ±1 (or a complex
 #: pair meets on the real axis beyond it): crossings closer than the grid
 #: spacing / 2**MAX_SPLIT_DEPTH stay unresolved
@@ -189,10 +193,15 @@ def scan_in_place(
     d = 1 if direction > 0 else -1
     if key == "yd" and d < 0 and not yd_start < 0:
         raise ParameterError(f"yd_start={yd_start:g} must be negative (a downward touch-down)")
-    r0 = pmap(in_place_state(pmap, yd_start, key))
+    z0 = in_place_state(pmap, yd_start, key)
+    r0 = pmap(z0)
     if not r0.outcome.ok:
         raise ParameterError(f"{key}={yd_start:g} is no in-place motion of pattern {pmap.pattern.name}: "
                              f"{r0.outcome.reason}")
+    if not np.max(np.abs(r0.z - z0)) <= IN_PLACE_RESIDUAL:
+        raise ParameterError(f"the in-place start {key}={yd_start:g} of pattern {pmap.pattern.name} is not "
+                             f"periodic at these parameters (|P(z) - z| = {np.max(np.abs(r0.z - z0)):.1e}): "
+                             f"the family is not the one-coordinate in-place family here")
     end, reason = find_in_place_end(pmap, key=key, start=yd_start, direction=d)
     if (end - yd_start) * d < 0:
         raise ParameterError(f"yd_start={yd_start:g} lies beyond the family's end at {end:g}")
