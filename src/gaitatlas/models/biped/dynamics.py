@@ -36,6 +36,9 @@ N_EVENTS = 9
 X, Y, XD, YD, AL, AR, ALD, ARD = range(8)
 PHASE, FOOT, LOCK = 0, 2, 4
 STOP_RULE, TOUCHED, CONTACT_TOL = 6, 7, 8
+#: entries of z that are real functions of the continuous state at events (the
+#: feet, set at touch-down from x and α, B4): sensitivity coordinates w = (y, zc)
+CONTINUOUS_DISC = (FOOT, FOOT + 1)
 UNARMED, ARMED, STANCE, LOCKED = 0, 1, 2, 3
 
 TOUCHDOWN_L, TOUCHDOWN_R, LIFTOFF_L, LIFTOFF_R = 0, 1, 2, 3

@@ -48,6 +48,10 @@ L_MIN = 1e-6
 K_LEG, ALPHA0, DALPHA_L = 0, 1, 2
 LEG_NAMES = ("l", "r")
 
+#: entries of z that are real functions of the continuous state at events
+#: (the foot positions): sensitivity coordinates w = (y, zc) of the exact Jacobians
+CONTINUOUS_DISC = (FOOT, FOOT + 1)
+
 SPEC = ModelSpec(
     name="biped_slip",
     version="1",

@@ -16,6 +16,10 @@ N_EVENTS = 2
 IMPACT = 0
 APEX = 1
 
+#: entries of z that are real functions of the continuous state at events
+#: (none): sensitivity coordinates w = (y, zc) of the exact Jacobians
+CONTINUOUS_DISC = ()
+
 SPEC = ModelSpec(
     name="bouncing_ball",
     version="1",

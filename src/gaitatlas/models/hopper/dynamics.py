@@ -39,6 +39,10 @@ TOUCHDOWN, LIFTOFF, ARM, COMPRESSED, FALL = range(5)
 FULL_COMPRESSION, FELL = 1, 2
 L_MIN = 1e-6  # leg length (l0) at which the leg counts as fully compressed
 
+#: entries of z that are real functions of the continuous state at events
+#: (the foot position): sensitivity coordinates w = (y, zc) of the exact Jacobians
+CONTINUOUS_DISC = (FOOT,)
+
 SPEC = ModelSpec(
     name="hopper",
     version="1",

@@ -93,6 +93,10 @@ def quadruped_event_names():
             + _leg_names("compressed") + ("fall_hip", "fall_shoulder"))
 
 
+#: entries of z that are real functions of the continuous state at events
+#: (the foot positions): sensitivity coordinates w = (y, zc) of the exact Jacobians
+CONTINUOUS_DISC = tuple(POS + i for i in range(4))
+
 SPEC = ModelSpec(
     name="quadruped_aoa",
     version="1",

@@ -42,7 +42,7 @@ import numpy as np
 
 from gaitatlas.hybrid.model import ModelSpec, Parameter, model_function
 from gaitatlas.models.quadruped_aoa.dynamics import (
-    D_COM, FELL, FULL_COMPRESSION, J, L_A, PHI, PHID, X, XD, Y, YD,
+    CONTINUOUS_DISC, D_COM, FELL, FULL_COMPRESSION, J, L_A, PHI, PHID, X, XD, Y, YD,
     leg_directions, leg_events, leg_handle, leg_loads, leg_vertical_grf,
     quadruped_event_names, quadruped_parameters, spring_energy, timer_rates,
 )

@@ -1,0 +1,137 @@
+"""The models' exact Jacobians (``models/<name>/jacobians.py``, generated from
+the compiled dynamics by :mod:`gaitatlas.hybrid.jacobian_codegen`) against
+central finite differences of the compiled rhs, events and handlers, in every
+mode the model declares, at random states."""
+
+import importlib
+
+import numpy as np
+import pytest
+
+from gaitatlas.models import get_model
+
+MODELS = ["biped", "hopper", "biped_slip", "bouncing_ball", "quadruped_aoa", "quadruped_headed"]
+H = 1e-6
+TOL = 1e-7
+
+
+def _jac_module(name):
+    model = get_model(name)
+    pkg = model.dynamics.rsplit(".", 1)[0]
+    try:
+        return model.module, importlib.import_module(pkg + ".jacobians")
+    except ImportError:
+        pytest.skip(f"model {name} has no jacobians module yet")
+
+
+def _states(mod, jac, rng, n=4):
+    """Random continuous states near standing height, zc near the trunk."""
+    names = mod.SPEC.state_names
+    for _ in range(n):
+        y = 0.3 * rng.standard_normal(mod.N_STATE)
+        if "y" in names:
+            y[names.index("y")] = 0.85 + 0.1 * rng.random()
+        c = y[0] + 0.3 * rng.standard_normal(jac.N_ZC)
+        yield y, c
+
+
+def _fd(fun, w, h=H):
+    """Central differences of fun(w) -> vector, columns per w_j."""
+    cols = []
+    for j in range(w.size):
+        wp, wm = w.copy(), w.copy()
+        wp[j] += h
+        wm[j] -= h
+        cols.append((fun(wp) - fun(wm)) / (2 * h))
+    return np.array(cols).T
+
+
+def _close(a, b):
+    scale = max(1.0, float(np.max(np.abs(b))))
+    assert np.max(np.abs(a - b)) <= TOL * scale, (a, b)
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_model_jacobians_against_finite_differences(name):
+    mod, jac = _jac_module(name)
+    rng = np.random.default_rng(7)
+    p = mod.SPEC.params()
+    n, nw, npar = mod.N_STATE, jac.N_W, jac.N_PARAM
+    zc = np.asarray(jac.ZC)
+    checked_handlers = 0
+    for zs in jac.MODE_SAMPLES:
+        for y0, c0 in _states(mod, jac, rng):
+            z0 = np.array(zs, float)
+            z0[zc] = c0
+            w0 = np.concatenate([y0, c0])
+
+            def split(w):
+                y = w[:n].copy()
+                z = z0.copy()
+                z[zc] = w[n:]
+                return y, z
+
+            def f_of(w):
+                y, z = split(w)
+                out = np.zeros(n)
+                mod.rhs(0.0, y, z, p, out)
+                return out
+
+            def f_of_p(q):
+                out = np.zeros(n)
+                mod.rhs(0.0, y0, z0, q, out)
+                return out
+
+            A = np.zeros((n, nw))
+            jac.rhs_jacobian(0.0, y0, z0, p, A)
+            _close(A, _fd(f_of, w0))
+            B = np.zeros((n, npar))
+            jac.rhs_param_jacobian(0.0, y0, z0, p, B)
+            _close(B, _fd(f_of_p, p.copy()))
+
+            def g_of(w):
+                y, z = split(w)
+                g = np.zeros(mod.N_EVENTS)
+                mod.events(0.0, y, z, p, g)
+                return g
+
+            def g_of_p(q):
+                g = np.zeros(mod.N_EVENTS)
+                mod.events(0.0, y0, z0, q, g)
+                return g
+
+            G = _fd(g_of, w0)
+            Gp = _fd(g_of_p, p.copy())
+            d = np.zeros(mod.N_EVENTS, np.int64)
+            mod.directions(z0, p, d)
+            for k in range(mod.N_EVENTS):
+                if d[k] == 0:
+                    continue
+                y, z = y0.copy(), z0.copy()
+                if mod.handle(k, 0.0, y, z, p) != 0:
+                    continue     # a failure event ends the run: no derivative
+                dg = np.zeros(nw)
+                jac.event_gradient(k, 0.0, y0, z0, p, dg)
+                _close(dg, G[k])
+                dgp = np.zeros(npar)
+                jac.event_param_gradient(k, 0.0, y0, z0, p, dgp)
+                _close(dgp, Gp[k])
+
+                def h_of(w, k=k):
+                    y, z = split(w)
+                    mod.handle(k, 0.0, y, z, p)
+                    return np.concatenate([y, z[zc]])
+
+                def h_of_p(q, k=k):
+                    y, z = y0.copy(), z0.copy()
+                    mod.handle(k, 0.0, y, z, q)
+                    return np.concatenate([y, z[zc]])
+
+                R = np.zeros((nw, nw))
+                jac.handle_jacobian(k, 0.0, y0, z0, p, R)
+                _close(R, _fd(h_of, w0))
+                Rp = np.zeros((nw, npar))
+                jac.handle_param_jacobian(k, 0.0, y0, z0, p, Rp)
+                _close(Rp, _fd(h_of_p, p.copy()))
+                checked_handlers += 1
+    assert checked_handlers > 0
