@@ -30,7 +30,7 @@ import tempfile
 from pathlib import Path
 from types import ModuleType
 
-from . import _kernel_template
+from . import _kernel_template, _variational_template
 
 _MODEL_BLOCK = re.compile(
     r"# --- BEGIN MODEL IMPORTS ---\n.*?# --- END MODEL IMPORTS ---\n", re.S)
@@ -188,4 +188,50 @@ def load_kernel(model_module: str, section_module: str | None = None) -> ModuleT
     digest = _digest(src, (section_module,))
     name = f"gaitatlas_kernel_{_safe(f'{model_module}__{section_module}')}_{digest}"
     _loaded[key] = mod = _import_generated(name, src)
+    return mod
+
+
+# -- exact derivatives: the variational flow (docs/engine.md, "Exact derivatives") --
+_VAR_BLOCK = _MODEL_BLOCK
+_variational: dict[str, ModuleType] = {}
+
+
+def jacobians_module(model_module: str) -> str:
+    """Dotted name of a model's exact Jacobians: the dynamics module's
+    ``JACOBIANS`` if it names one, else ``jacobians`` beside it in its package."""
+    mod = importlib.import_module(model_module)
+    given = getattr(mod, "JACOBIANS", None)
+    if given:
+        return str(given)
+    return model_module.rsplit(".", 1)[0] + ".jacobians"
+
+
+def variational_source(model_module: str, jac_module: str) -> str:
+    """:mod:`gaitatlas.hybrid._variational_template` for one model."""
+    template = inspect.getsource(_variational_template)
+    if not _VAR_BLOCK.search(template):
+        raise RuntimeError("variational template lost its MODEL IMPORTS markers")
+    block = (
+        "# --- BEGIN MODEL IMPORTS ---\n"
+        f"from {model_module} import (  # noqa: F401\n"
+        "    N_DISC, N_EVENTS, N_STATE, group_done, handle, rhs,\n)\n"
+        f"from {jac_module} import (  # noqa: F401\n"
+        "    N_PARAM, N_W, N_ZC, ZC, event_gradient, event_param_gradient,\n"
+        "    handle_jacobian, handle_param_jacobian, rhs_jacobian, rhs_param_jacobian,\n)\n"
+        "# --- END MODEL IMPORTS ---\n"
+    )
+    return _VAR_BLOCK.sub(lambda _m: block, template, count=1)
+
+
+def load_variational(model_module: str) -> ModuleType:
+    """The compiled variational flow of a model module (``flow_stm``,
+    ``flow_tangent``, ``stride_tangent``); raises ImportError when the model
+    has no Jacobians module."""
+    if model_module in _variational:
+        return _variational[model_module]
+    jac = jacobians_module(model_module)
+    importlib.import_module(jac)
+    src = variational_source(model_module, jac)
+    name = f"gaitatlas_variational_{_safe(model_module)}_{_digest(src, (model_module, jac))}"
+    _variational[model_module] = mod = _import_generated(name, src)
     return mod
