@@ -371,8 +371,11 @@ def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
     at the end the terminal event's time shift T += f_end δT.
 
     The terminal event is the last occurrence of ``stop_event`` if it is ≥ 0,
-    else the first event at the final instant that moves w or the vector
-    field. On return y, z are the final state (after the model's group_done
+    else the first event at the final instant after which the model's
+    ``group_done`` (called on a copy, as if the group ended there) stops the
+    run — the event the model's own stop rule ends the run with; events the
+    engine fired after it at the same instant are composed after it (their
+    saltation matrices commute with its own when they act on other legs). On return y, z are the final state (after the model's group_done
     at each instant, as in the engine), T the derivative of the final w along
     T's columns, and dT (length m) the end time's derivative. Returns
     (code, end time, total steps); code 0 is ok.
@@ -388,6 +391,9 @@ def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
     fp = np.empty(n)
     RT = np.empty((N_W, m))
     dtrow = np.empty(m)
+    ycopy = np.empty(n)
+    zcopy = np.empty(N_DISC)
+    dT_fb = np.zeros(m)
     for c in range(m):
         dT[c] = 0.0
     t = 0.0
@@ -398,6 +404,7 @@ def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
             if ev_k[e] == stop_event:
                 last_stop = e
     chosen = False
+    fallback = -1
     total = 0
     h = 0.0
     e = 0
@@ -421,14 +428,26 @@ def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
             is_terminal = False
             if last_stop >= 0:
                 is_terminal = e == last_stop
-            elif te == t_end and not chosen and moved:
-                is_terminal = True
+            elif te == t_end and not chosen:
+                for i in range(n):
+                    ycopy[i] = y[i]
+                for i in range(N_DISC):
+                    zcopy[i] = z[i]
+                is_terminal = group_done(te, ycopy, zcopy, p) < 0
+                if moved and fallback < 0:
+                    fallback = e
+                    for c in range(m):
+                        dT_fb[c] = dtrow[c]
             if is_terminal:
                 chosen = True
                 for c in range(m):
                     dT[c] = dtrow[c]
             e += 1
         group_done(te, y, z, p)
+    if not chosen and fallback >= 0:
+        # no stop rule fired on a copy: the first event at the end that acts
+        for c in range(m):
+            dT[c] = dT_fb[c]
     rhs(t, y, z, p, fp)
     for i in range(n):
         for c in range(m):
@@ -437,3 +456,200 @@ def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
         if not np.isfinite(y[i]):
             return NON_FINITE, t, total
     return OK, t, total
+
+
+# --- SECTION HALF ---
+# compile.load_variational_section writes the part below once per (model,
+# section) pair into a module that imports the model's variational module.
+# --- BEGIN SECTION IMPORTS ---
+from gaitatlas.hybrid.no_section import (  # noqa: E402, F401
+    section_end, section_start, section_stop,
+)
+# --- END SECTION IMPORTS ---
+
+SECTION_STEP = 1e-4   # fourth-order differences of the algebraic section maps
+SECTION_STEP_2 = 1e-7  # second order, where a larger step changes the mode
+
+
+@njit(**_OPTS)
+def _start_w(zr, p, cfg, y, z, w, zref, check):
+    """w = (y, zc) of the section start at zr; False where the start fails
+    or (``check``) its discrete state differs from ``zref`` outside zc."""
+    if section_start(zr, p, cfg, y, z) != 0:
+        return False
+    if check:
+        for i in range(N_DISC):
+            if z[i] != zref[i] and not _is_zc(i):
+                return False
+    for i in range(N_STATE):
+        w[i] = y[i]
+    for j in range(N_ZC):
+        w[N_STATE + j] = z[ZC[j]]
+    return True
+
+
+@njit(**_OPTS)
+def _start_jacobian(zr, p, cfg, S, y, z, zref, wa, wb, wc, wd, col, on_p):
+    """Columns of ∂w0/∂zr (or ∂w0/∂p with ``on_p``) into S (N_W × len)."""
+    nx = p.shape[0] if on_p else zr.shape[0]
+    for j in range(nx):
+        x0 = p[j] if on_p else zr[j]
+        ok = True
+        h = SECTION_STEP * max(1.0, abs(x0))
+        for s, buf in ((2.0, wa), (1.0, wb), (-1.0, wc), (-2.0, wd)):
+            if on_p:
+                p[j] = x0 + s * h
+            else:
+                zr[j] = x0 + s * h
+            ok = ok and _start_w(zr, p, cfg, y, z, buf, zref, True)
+        if ok:
+            for i in range(N_W):
+                S[i, col + j] = (-wa[i] + 8.0 * wb[i] - 8.0 * wc[i] + wd[i]) / (12.0 * h)
+        else:
+            h = SECTION_STEP_2 * max(1.0, abs(x0))
+            for s, buf in ((1.0, wa), (-1.0, wb)):
+                if on_p:
+                    p[j] = x0 + s * h
+                else:
+                    zr[j] = x0 + s * h
+                ok2 = _start_w(zr, p, cfg, y, z, buf, zref, True)
+                if not ok2:
+                    if on_p:
+                        p[j] = x0
+                    else:
+                        zr[j] = x0
+                    return False
+            for i in range(N_W):
+                S[i, col + j] = (wa[i] - wb[i]) / (2.0 * h)
+        if on_p:
+            p[j] = x0
+        else:
+            zr[j] = x0
+    return True
+
+
+@njit(**_OPTS)
+def _end_p(w, z0, p, cfg, y, z, out):
+    for i in range(N_STATE):
+        y[i] = w[i]
+    for i in range(N_DISC):
+        z[i] = z0[i]
+    for j in range(N_ZC):
+        z[ZC[j]] = w[N_STATE + j]
+    code, _ = section_end(y, z, p, cfg, out)
+    return code == 0
+
+
+@njit(**_OPTS)
+def _end_jacobian(w, z0, p, cfg, E, y, z, oa, ob, oc, od, on_p):
+    """∂P/∂w (or ∂P/∂p with ``on_p``) of the section end at (w, z0) into E."""
+    nx = p.shape[0] if on_p else w.shape[0]
+    for j in range(nx):
+        x0 = p[j] if on_p else w[j]
+        ok = True
+        h = SECTION_STEP * max(1.0, abs(x0))
+        for s, buf in ((2.0, oa), (1.0, ob), (-1.0, oc), (-2.0, od)):
+            if on_p:
+                p[j] = x0 + s * h
+            else:
+                w[j] = x0 + s * h
+            ok = ok and _end_p(w, z0, p, cfg, y, z, buf)
+        if ok:
+            for i in range(E.shape[0]):
+                E[i, j] = (-oa[i] + 8.0 * ob[i] - 8.0 * oc[i] + od[i]) / (12.0 * h)
+        else:
+            h = SECTION_STEP_2 * max(1.0, abs(x0))
+            for s, buf in ((1.0, oa), (-1.0, ob)):
+                if on_p:
+                    p[j] = x0 + s * h
+                else:
+                    w[j] = x0 + s * h
+                if not _end_p(w, z0, p, cfg, y, z, buf):
+                    if on_p:
+                        p[j] = x0
+                    else:
+                        w[j] = x0
+                    return False
+            for i in range(E.shape[0]):
+                E[i, j] = (oa[i] - ob[i]) / (2.0 * h)
+        if on_p:
+            p[j] = x0
+        else:
+            w[j] = x0
+    return True
+
+
+# exact_monodromy's codes beyond stride_tangent's
+START_NOT_DIFFERENTIABLE = 10
+END_NOT_DIFFERENTIABLE = 11
+BAD_START_STATE = 12
+
+
+@njit(cache=True, error_model="numpy")
+def exact_monodromy(zr, p, cfg, rtol, atol, err_all, with_p, ev_t, ev_k, ev_z, n_ev,
+                    jac, jac_p, dT, image):
+    """The exact monodromy ∂P/∂zr (M7) of the section's map at zr from the
+    logged run of that map (``ev_t``, ``ev_k``, ``ev_z``, ``n_ev``: its event
+    log), with ∂P/∂p (``with_p``) and the end time's derivative dT (length
+    m + N_PARAM). The section's start and end maps are differentiated by
+    fourth-order central differences (compiled, steps 1e-4; second order
+    with 1e-7 where a step changes the start's mode). ``image`` receives P
+    as replayed. Returns (code, end time, steps); code 0 is ok."""
+    m = zr.shape[0]
+    npar = p.shape[0]
+    nf = npar if with_p else 0
+    x = zr.copy()
+    q = p.copy()
+    y = np.empty(N_STATE)
+    z = np.zeros(N_DISC)
+    y0 = np.empty(N_STATE)
+    z0 = np.zeros(N_DISC)
+    wa = np.empty(N_W)
+    wb = np.empty(N_W)
+    wc = np.empty(N_W)
+    wd = np.empty(N_W)
+    if section_start(x, q, cfg, y0, z0) != 0:
+        return BAD_START_STATE, 0.0, 0
+    T = np.zeros((N_W, m + nf))
+    if not _start_jacobian(x, q, cfg, T, y, z, z0, wa, wb, wc, wd, 0, False):
+        return START_NOT_DIFFERENTIABLE, 0.0, 0
+    if with_p:
+        if not _start_jacobian(x, q, cfg, T, y, z, z0, wa, wb, wc, wd, m, True):
+            return START_NOT_DIFFERENTIABLE, 0.0, 0
+    stop_event, _ = section_stop(cfg)
+    code, t_end, steps = stride_tangent(y0, z0, p, T, nf, rtol, atol, err_all, ev_t, ev_k,
+                                        ev_z, n_ev, np.int64(stop_event), dT)
+    if code != 0:
+        return code, t_end, steps
+    w = np.empty(N_W)
+    for i in range(N_STATE):
+        w[i] = y0[i]
+    for j in range(N_ZC):
+        w[N_STATE + j] = z0[ZC[j]]
+    mo = jac.shape[0]
+    E = np.zeros((mo, N_W))
+    oa = np.empty(mo)
+    ob = np.empty(mo)
+    oc = np.empty(mo)
+    od = np.empty(mo)
+    if not _end_p(w, z0, p, cfg, y, z, image):
+        return END_NOT_DIFFERENTIABLE, t_end, steps
+    if not _end_jacobian(w, z0, q, cfg, E, y, z, oa, ob, oc, od, False):
+        return END_NOT_DIFFERENTIABLE, t_end, steps
+    for i in range(mo):
+        for j in range(m):
+            acc = 0.0
+            for k in range(N_W):
+                acc += E[i, k] * T[k, j]
+            jac[i, j] = acc
+    if with_p:
+        Ep = np.zeros((mo, npar))
+        if not _end_jacobian(w, z0, q, cfg, Ep, y, z, oa, ob, oc, od, True):
+            return END_NOT_DIFFERENTIABLE, t_end, steps
+        for i in range(mo):
+            for j in range(npar):
+                acc = Ep[i, j]
+                for k in range(N_W):
+                    acc += E[i, k] * T[k, m + j]
+                jac_p[i, j] = acc
+    return 0, t_end, steps

@@ -206,11 +206,19 @@ def jacobians_module(model_module: str) -> str:
     return model_module.rsplit(".", 1)[0] + ".jacobians"
 
 
-def variational_source(model_module: str, jac_module: str) -> str:
-    """:mod:`gaitatlas.hybrid._variational_template` for one model."""
+def _variational_halves() -> tuple[str, str]:
     template = inspect.getsource(_variational_template)
-    if not _VAR_BLOCK.search(template):
-        raise RuntimeError("variational template lost its MODEL IMPORTS markers")
+    if (template.count(_HALF) != 1 or not _VAR_BLOCK.search(template)
+            or not _SECTION_BLOCK.search(template)):
+        raise RuntimeError("variational template lost its MODEL IMPORTS, SECTION IMPORTS "
+                           "or SECTION HALF markers")
+    engine, section = template.split(_HALF)
+    return engine, _HALF + section
+
+
+def variational_source(model_module: str, jac_module: str) -> str:
+    """The model half of :mod:`gaitatlas.hybrid._variational_template`."""
+    template, _ = _variational_halves()
     block = (
         "# --- BEGIN MODEL IMPORTS ---\n"
         f"from {model_module} import (  # noqa: F401\n"
@@ -220,7 +228,8 @@ def variational_source(model_module: str, jac_module: str) -> str:
         "    handle_jacobian, handle_param_jacobian, rhs_jacobian, rhs_param_jacobian,\n)\n"
         "# --- END MODEL IMPORTS ---\n"
     )
-    return _VAR_BLOCK.sub(lambda _m: block, template, count=1)
+    return (_VAR_BLOCK.sub(lambda _m: block, template, count=1)
+            + '\n__all__ = [_name for _name in dict(globals()) if not _name.startswith("__")]\n')
 
 
 def load_variational(model_module: str) -> ModuleType:
@@ -234,4 +243,32 @@ def load_variational(model_module: str) -> ModuleType:
     src = variational_source(model_module, jac)
     name = f"gaitatlas_variational_{_safe(model_module)}_{_digest(src, (model_module, jac))}"
     _variational[model_module] = mod = _import_generated(name, src)
+    return mod
+
+
+_variational_sections: dict[tuple[str, str], ModuleType] = {}
+
+
+def load_variational_section(model_module: str, section_module: str) -> ModuleType:
+    """The compiled exact monodromy (``exact_monodromy``) of one (model,
+    section) pair: the section half of the variational template on top of
+    the model's variational module."""
+    key = (model_module, section_module)
+    if key in _variational_sections:
+        return _variational_sections[key]
+    var = load_variational(model_module)
+    _, half = _variational_halves()
+    block = (
+        "# --- BEGIN SECTION IMPORTS ---\n"
+        f"from {section_module} import (  # noqa: F401\n"
+        "    section_end, section_start, section_stop,\n)\n"
+        "# --- END SECTION IMPORTS ---\n"
+    )
+    head = (f'"""Exact monodromy of {model_module} with the section {section_module} '
+            '(written by\ngaitatlas.hybrid.compile)."""\n\n'
+            f"from {var.__name__} import *  # noqa: F401, F403\n\n")
+    src = head + _SECTION_BLOCK.sub(lambda _m: block, half, count=1)
+    name = (f"gaitatlas_varsection_{_safe(f'{model_module}__{section_module}')}_"
+            f"{_digest(src, (section_module,))}")
+    _variational_sections[key] = mod = _import_generated(name, src)
     return mod

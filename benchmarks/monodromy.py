@@ -1,0 +1,91 @@
+"""Median time of the exact monodromy matrix vs one map and vs finite differences.
+
+For the biped's representative periodic gaits (those of
+``benchmarks/poincare_map.py``: forward running, hopping, skipping) plus
+walking and two in-place orbits, at rtol = atol = 1e-10, prints per point the
+median wall time of
+
+- one map ``P(z)`` (``PoincareMap.__call__``),
+- the exact monodromy (:func:`gaitatlas.gaits.monodromy.exact_jacobian`: one
+  map for the event log, the variational replay, the section maps' Jacobians),
+- the central finite-difference monodromy (``PoincareMap.jacobian``, 2m + 2 maps),
+
+measured in the same run, with the ratios exact / map and fd / exact, and the
+largest difference between the two matrices. The last line,
+``exact_over_map=<float> fd_over_exact=<float>``, gives the medians over the
+points.
+
+Run: ``.venv/bin/python benchmarks/monodromy.py [--repeats N]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from gaitatlas.gaits import PoincareMap, find_gait
+from gaitatlas.gaits.monodromy import exact_jacobian
+
+GAITS = [
+    ("forward running", "symmetric-single-stance",
+     {"xd": 0.9409372919, "yd": -0.3319767181, "alpha_r": 0.3345536499,
+      "alpha_l": -0.3762148401, "alphad_l": 0.6782155427}),
+    ("forward hopping", "asymmetric-double-stance",
+     {"xd": 1.1497378982, "yd": -0.7024814732, "alpha_l": 0.2707956644,
+      "alpha_r": 0.2707956645}),
+    ("forward skipping", "symmetric-double-stance",
+     {"xd": 0.5495676907, "yd": -0.3195480498, "alpha_l": -0.2619914197,
+      "alpha_r": 0.2620060897}),
+    ("walking", "symmetric-single-double-stance",
+     {"xd": 0.3284, "yd": -0.0587, "alpha_l": -0.2183, "alpha_r": 0.3814}),
+]
+IN_PLACE = [
+    ("running in place", "symmetric-single-stance", {"yd": -1.5}),
+    ("hopping in place", "asymmetric-double-stance", {"yd": -1.5}),
+]
+
+
+def _median(fn, repeats, inner):
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        times.append((time.perf_counter() - t0) / inner)
+    return statistics.median(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    args = ap.parse_args()
+    points = []
+    for name, pattern, guess in GAITS:
+        g = find_gait("biped", pattern, guess, fix="xd")
+        assert g.solution.converged, (name, g.solution.reason)
+        points.append((name, pattern, g.state))
+    points += IN_PLACE
+    r_map, r_fd = [], []
+    print(f"{'point':18s} {'map us':>8s} {'exact us':>9s} {'fd us':>8s} "
+          f"{'exact/map':>9s} {'fd/exact':>8s} {'max|diff|':>9s}")
+    for name, pattern, state in points:
+        pm = PoincareMap("biped", pattern, rtol=1e-10, atol=1e-10)
+        z = pm.vector(state)
+        t_map = _median(lambda: pm(z), args.repeats, 50)
+        t_ex = _median(lambda: exact_jacobian(pm, z), args.repeats, 10)
+        t_fd = _median(lambda: pm.jacobian(z), args.repeats, 10)
+        diff = float(np.max(np.abs(exact_jacobian(pm, z).jac - pm.jacobian(z)[0])))
+        r_map.append(t_ex / t_map)
+        r_fd.append(t_fd / t_ex)
+        print(f"{name:18s} {t_map * 1e6:8.1f} {t_ex * 1e6:9.1f} {t_fd * 1e6:8.1f} "
+              f"{t_ex / t_map:9.2f} {t_fd / t_ex:8.2f} {diff:9.1e}")
+    print(f"exact_over_map={statistics.median(r_map):.2f} "
+          f"fd_over_exact={statistics.median(r_fd):.2f}")
+
+
+if __name__ == "__main__":
+    main()
