@@ -65,16 +65,29 @@ HANDLER_FAILED = 4
 _OPTS = dict(cache=True, error_model="numpy", _nrt=False)
 
 
+def _inline(fn):
+    """The model function recompiled to be inlined (numba IR level) where
+    the flow calls it, as the engine does (a call passes each array as a
+    struct of ~7 machine words, and LLVM does not inline the model's large
+    functions on its own)."""
+    return njit(inline="always", error_model="numpy", _nrt=False)(getattr(fn, "py_func", fn))
+
+
+_rhs_inl = _inline(rhs)
+_jac_inl = _inline(rhs_jacobian)
+_jacp_inl = _inline(rhs_param_jacobian)
+
+
 @njit(**_OPTS)
 def _aug_rhs(t, U, z, p, C, m, nf, A, B, out):
     """Derivative of the augmented state U = (y, T_y row-major) (T's zc rows C
     are constant): f, then A·T (+ B in the last nf columns)."""
     n = N_STATE
     y = U[:n]
-    rhs(t, y, z, p, out[:n])
-    rhs_jacobian(t, y, z, p, A)
+    _rhs_inl(t, y, z, p, out[:n])
+    _jac_inl(t, y, z, p, A)
     if nf > 0:
-        rhs_param_jacobian(t, y, z, p, B)
+        _jacp_inl(t, y, z, p, B)
     for i in range(n):
         base = n + i * m
         for c in range(m):
@@ -307,7 +320,7 @@ def _tangent_jump(k, t, y, z, p, T, nf, R, Rp, dg, dgp, fm, fp, RT, dtrow):
     """Apply event k's handler to (y, z) (in place) and its saltation update
     to T (in place). Returns (handler code, whether the event moved w or the
     vector field: R ≠ I or f⁺ ≠ R f⁻); dtrow receives the event time's
-    derivative along T's columns (0 where the event changes nothing)."""
+    derivative along T's columns."""
     n = N_STATE
     m = T.shape[1]
     rhs(t, y, z, p, fm)
@@ -351,7 +364,10 @@ def _tangent_jump(k, t, y, z, p, T, nf, R, Rp, dg, dgp, fm, fp, RT, dtrow):
             num += dg[j] * T[j, c]
         if c >= m - nf:
             num += dgp[c - (m - nf)]
-        dtrow[c] = -num / den if (jump or nontrivial) else 0.0
+        # the event time's derivative: needed for the update where the
+        # event acts, and for the end time where it ends the run (a trivial
+        # event, e.g. a section crossing, may do that)
+        dtrow[c] = -num / den if (den != 0.0 or jump or nontrivial) else 0.0
     for i in range(N_W):
         ji = dg[N_W + i]
         for c in range(m):
