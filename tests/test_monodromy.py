@@ -258,3 +258,14 @@ def test_exact_monodromy_of_other_models(model, gait, tol):
     ex = exact_jacobian(pm, z)
     F = fd4(pm, z, 3e-5)
     assert np.max(np.abs(ex.jac - F)) <= tol * max(1.0, float(np.max(np.abs(F))))
+
+
+def test_poincare_map_jacobian_method():
+    pm = PoincareMap("biped", "asymmetric-double-stance")
+    z = pm.vector({"xd": 0.1, "yd": -1.3, "alpha_r": 0.1, "alpha_l": 0.05})
+    Je, pe = pm.jacobian(z, method="exact")
+    Jf, pf = pm.jacobian(z)
+    np.testing.assert_allclose(pe, pf, atol=1e-9)
+    np.testing.assert_allclose(Je, Jf, atol=1e-5)   # fd at rtol = atol = 1e-10, step 1e-6
+    with pytest.raises(ValueError, match="method"):
+        pm.jacobian(z, method="complex")

@@ -252,14 +252,26 @@ class PoincareMap:
             raise MapFailure(r.outcome)
         return r.z
 
-    def jacobian(self, z, step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-        """Central finite-difference Jacobian ∂P/∂z (M7) and P(z).
+    def jacobian(self, z, step: float = 1e-6, method: str = "fd") -> tuple[np.ndarray, np.ndarray]:
+        """The Jacobian ∂P/∂z (M7) and P(z).
 
-        Step h_j = step * max(1, |z_j|); truncation error O(h²), rounding error
-        O(tol / h): with rtol = atol = 1e-10 the default 1e-6 balances the two
-        near 1e-4 … 1e-5 absolute accuracy of the entries at worst, typically
-        far better. Raises :class:`MapFailure` when a perturbed map fails.
+        ``method="fd"``: central finite differences, step h_j = step *
+        max(1, |z_j|); truncation error O(h²), rounding error O(tol / h):
+        with rtol = atol = 1e-10 the default 1e-6 balances the two near
+        1e-4 … 1e-5 absolute accuracy of the entries at worst, typically far
+        better. ``method="exact"``: the variational equations through the
+        map's events (:func:`gaitatlas.gaits.monodromy.exact_jacobian`;
+        ``step`` unused), accurate to the integration tolerance; needs the
+        model's exact Jacobians. Raises :class:`MapFailure` when a
+        (perturbed) map fails.
         """
+        if method == "exact":
+            from .monodromy import exact_jacobian
+
+            ex = exact_jacobian(self, z)
+            return ex.jac, ex.image
+        if method != "fd":
+            raise ParameterError(f"method={method!r} is not one of: fd, exact")
         if not (1e-12 < step < 1e-1):
             raise ParameterError(f"step={step:g} is outside its allowed range (1e-12, 0.1)")
         z = np.ascontiguousarray(z, dtype=float)
