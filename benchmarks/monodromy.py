@@ -48,20 +48,28 @@ IN_PLACE = [
 ]
 
 
-def _median(fn, repeats, inner):
-    fn()
-    times = []
+def _timed(fn, inner):
+    t0 = time.perf_counter()
+    for _ in range(inner):
+        fn()
+    return (time.perf_counter() - t0) / inner
+
+
+def _medians(fns, repeats, inner):
+    """Median time per call of each function, the functions interleaved in
+    every repeat (the machine's load then falls on all alike)."""
+    for fn in fns:
+        fn()
+    times = [[] for _ in fns]
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(inner):
-            fn()
-        times.append((time.perf_counter() - t0) / inner)
-    return statistics.median(times)
+        for i, fn in enumerate(fns):
+            times[i].append(_timed(fn, inner))
+    return [statistics.median(t) for t in times]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--repeats", type=int, default=15)
     args = ap.parse_args()
     points = []
     for name, pattern, guess in GAITS:
@@ -75,9 +83,8 @@ def main() -> None:
     for name, pattern, state in points:
         pm = PoincareMap("biped", pattern, rtol=1e-10, atol=1e-10)
         z = pm.vector(state)
-        t_map = _median(lambda: pm(z), args.repeats, 50)
-        t_ex = _median(lambda: exact_jacobian(pm, z), args.repeats, 10)
-        t_fd = _median(lambda: pm.jacobian(z), args.repeats, 10)
+        t_map, t_ex, t_fd = _medians([lambda: pm(z), lambda: exact_jacobian(pm, z),
+                                      lambda: pm.jacobian(z)], args.repeats, 20)
         diff = float(np.max(np.abs(exact_jacobian(pm, z).jac - pm.jacobian(z)[0])))
         r_map.append(t_ex / t_map)
         r_fd.append(t_fd / t_ex)

@@ -80,24 +80,25 @@ def exact_jacobian(pmap: PoincareMap, zr, *, params: bool = False,
     """
     kern = exact_kernel(pmap)
     zr = np.ascontiguousarray(zr, dtype=float)
-    r = pmap(zr)
-    if not r.outcome.ok:
-        raise MapFailure(r.outcome)
-    n_ev = r.n_events
+    if zr.shape != (pmap.dim,):
+        pmap(zr)   # raises the map's error for a state of the wrong size
     m = pmap.dim
     npar = pmap.p.size
     jac = np.zeros((m, m))
     jac_p = np.zeros((m, npar))
     dT = np.zeros(m + (npar if params else 0))
     image = np.zeros(m)
-    code, t_end, steps = kern.exact_monodromy(
-        zr, pmap.p, pmap.cfg, pmap.rtol, pmap.atol, bool(err_all), bool(params),
-        pmap._ev_t, pmap._ev_k, pmap._ev_z, n_ev, jac, jac_p, dT, image)
+    st, code, steps = kern.map_and_monodromy_packed(zr, pmap.p, image, pmap._buf, pmap._ibuf,
+                                                    bool(err_all), bool(params), jac, jac_p, dT)
+    outcome = pmap._outcome()
+    if not outcome.ok:
+        raise MapFailure(outcome)
     if code != 0:
-        raise MapFailure(Outcome(r.outcome.status, REPLAY_REASONS.get(code, f"code {code}"),
-                                 0, 0))
-    return ExactJacobian(jac, r.z.copy(), jac_p if params else None, float(r.time),
-                         dT[:m].copy(), dT[m:].copy() if params else None, n_ev, int(steps))
+        raise MapFailure(Outcome(outcome.status, REPLAY_REASONS.get(code, f"code {code}"), 0, 0))
+    info = pmap._info
+    return ExactJacobian(jac, image, jac_p if params else None, float(info[3]),
+                         dT[:m].copy(), dT[m:].copy() if params else None, int(info[4]),
+                         int(steps))
 
 
 __all__ = ["ExactJacobian", "exact_jacobian", "exact_kernel"]

@@ -482,6 +482,12 @@ from gaitatlas.hybrid.no_section import (  # noqa: E402, F401
     section_end, section_start, section_stop,
 )
 # --- END SECTION IMPORTS ---
+# --- BEGIN MAP IMPORTS ---
+from gaitatlas.hybrid._kernel_template import (  # noqa: E402, F401
+    IWORK_SIZE as MAP_IWORK_SIZE, STOPPED as MAP_STOPPED, WORK_SIZE as MAP_WORK_SIZE,
+    _poincare_map as _section_map,
+)
+# --- END MAP IMPORTS ---
 
 SECTION_STEP = 1e-4   # fourth-order differences of the algebraic section maps
 SECTION_STEP_2 = 1e-7  # second order, where a larger step changes the mode
@@ -669,3 +675,38 @@ def exact_monodromy(zr, p, cfg, rtol, atol, err_all, with_p, ev_t, ev_k, ev_z, n
                     acc += E[i, k] * T[k, m + j]
                 jac_p[i, j] = acc
     return 0, t_end, steps
+
+
+@njit(cache=True, error_model="numpy")
+def map_and_monodromy_packed(zr, p, zr_out, buf, ibuf, err_all, with_p, jac, jac_p, dT):
+    """The Poincaré map with its setup in the two buffers of the map's packed
+    call (``packed_layout`` of the engine module: tolerances, cfg, info,
+    event log, workspace) followed by :func:`exact_monodromy` on its event
+    log, in one call. ``zr_out`` receives P(zr) and the buffers' info
+    describes the map as after ``poincare_map_packed``. Returns (map status,
+    replay code, steps); the replay runs only when the map reached its
+    section (status STOPPED, section code 0)."""
+    nc = ibuf[0]
+    cap = ibuf[1]
+    o = 3
+    cfg = buf[o:o + nc]
+    o += nc
+    info = buf[o:o + 8]
+    o += 8
+    ev_t = buf[o:o + cap]
+    o += cap
+    ev_y = buf[o:o + cap * N_STATE].reshape((cap, N_STATE))
+    o += cap * N_STATE
+    ev_z = buf[o:o + cap * N_DISC].reshape((cap, N_DISC))
+    o += cap * N_DISC
+    work = buf[o:o + MAP_WORK_SIZE]
+    ev_k = ibuf[3:3 + cap]
+    iwork = ibuf[3 + cap:3 + cap + MAP_IWORK_SIZE]
+    st = _section_map(zr, p, cfg, buf[0], buf[1], buf[2], ibuf[2], zr_out, info, ev_t, ev_k,
+                      ev_y, ev_z, work, iwork)
+    if st != MAP_STOPPED or info[2] != 0.0:
+        return st, -1, 0
+    image = np.empty(zr_out.shape[0])
+    code, t_end, steps = exact_monodromy(zr, p, cfg, buf[0], buf[1], err_all, with_p, ev_t,
+                                         ev_k, ev_z, np.int64(info[4]), jac, jac_p, dT, image)
+    return st, code, steps

@@ -247,16 +247,19 @@ def load_variational(model_module: str) -> ModuleType:
 
 
 _variational_sections: dict[tuple[str, str], ModuleType] = {}
+_MAP_BLOCK = re.compile(r"# --- BEGIN MAP IMPORTS ---\n.*?# --- END MAP IMPORTS ---\n", re.S)
 
 
 def load_variational_section(model_module: str, section_module: str) -> ModuleType:
-    """The compiled exact monodromy (``exact_monodromy``) of one (model,
-    section) pair: the section half of the variational template on top of
-    the model's variational module."""
+    """The compiled exact monodromy (``exact_monodromy``,
+    ``map_and_monodromy_packed``) of one (model, section) pair: the section
+    half of the variational template on top of the model's variational
+    module, calling the pair's Poincaré map kernel (:func:`load_kernel`)."""
     key = (model_module, section_module)
     if key in _variational_sections:
         return _variational_sections[key]
     var = load_variational(model_module)
+    kernel = load_kernel(model_module, section_module)
     _, half = _variational_halves()
     block = (
         "# --- BEGIN SECTION IMPORTS ---\n"
@@ -267,7 +270,17 @@ def load_variational_section(model_module: str, section_module: str) -> ModuleTy
     head = (f'"""Exact monodromy of {model_module} with the section {section_module} '
             '(written by\ngaitatlas.hybrid.compile)."""\n\n'
             f"from {var.__name__} import *  # noqa: F401, F403\n\n")
-    src = head + _SECTION_BLOCK.sub(lambda _m: block, half, count=1)
+    map_block = (
+        "# --- BEGIN MAP IMPORTS ---\n"
+        f"from {kernel.__name__} import (  # noqa: F401\n"
+        "    IWORK_SIZE as MAP_IWORK_SIZE, STOPPED as MAP_STOPPED, WORK_SIZE as MAP_WORK_SIZE,\n"
+        "    _poincare_map as _section_map,\n)\n"
+        "# --- END MAP IMPORTS ---\n"
+    )
+    if not _MAP_BLOCK.search(half):
+        raise RuntimeError("variational template lost its MAP IMPORTS markers")
+    src = head + _MAP_BLOCK.sub(lambda _m: map_block, _SECTION_BLOCK.sub(
+        lambda _m: block, half, count=1), count=1)
     name = (f"gaitatlas_varsection_{_safe(f'{model_module}__{section_module}')}_"
             f"{_digest(src, (section_module,))}")
     _variational_sections[key] = mod = _import_generated(name, src)
