@@ -10,8 +10,12 @@ median wall time of
   map for the event log, the variational replay, the section maps' Jacobians),
 - the central finite-difference monodromy (``PoincareMap.jacobian``, 2m + 2 maps),
 
-measured in the same run, with the ratios exact / map and fd / exact, and the
-largest difference between the two matrices. The last line,
+measured in the same run (CPU time of the process, the three interleaved in
+every repeat), with the ratios exact / map and fd / exact, and the largest
+difference between the two matrices (the finite differences' own error at
+these tolerances is ~1e-5; hopping and skipping land both legs at the
+section, where the map is only piecewise smooth and central differences
+give the mean of its pieces). The last line,
 ``exact_over_map=<float> fd_over_exact=<float>``, gives the medians over the
 points.
 
@@ -49,10 +53,12 @@ IN_PLACE = [
 
 
 def _timed(fn, inner):
-    t0 = time.perf_counter()
+    # CPU time of this process: on a machine shared with other jobs the wall
+    # time mostly measures their load
+    t0 = time.process_time()
     for _ in range(inner):
         fn()
-    return (time.perf_counter() - t0) / inner
+    return (time.process_time() - t0) / inner
 
 
 def _medians(fns, repeats, inner):

@@ -248,16 +248,23 @@ def test_parameter_derivatives_and_stride_time(forward_states):
     np.testing.assert_allclose(ex.time_grad, v, atol=1e-7)
 
 
-@pytest.mark.parametrize("model, gait, tol", [("biped_slip", "run", 1e-7),
-                                              ("biped_slip", "walk", 1e-7),
-                                              ("hopper", "stable-hop", 1e-7)])
-def test_exact_monodromy_of_other_models(model, gait, tol):
+@pytest.mark.parametrize("model, gait", [("biped_slip", "run"), ("biped_slip", "walk"),
+                                         ("hopper", "stable-hop"), ("quadruped_aoa", "trot"),
+                                         ("quadruped_aoa", "bound"),
+                                         ("quadruped_aoa", "gallop")])
+def test_exact_monodromy_of_other_models(model, gait):
+    """The same machinery on the other models' named gaits: SLIP running and
+    walking (a section at mid-stance, an event that changes nothing ends the
+    map), the hopper, the quadruped's half-stride trot (relabelled, swing
+    timers) and full-stride bound and gallop. These maps bend strongly
+    (walking, trotting): the differences need steps ~1e-5 (at 3e-4 their
+    truncation error is 1e-6 … 1e-4, shrinking as h⁴ towards the exact value)."""
     ng = get_model(model).named_gaits()[gait]
     pm = PoincareMap(model, ng.pattern, ng.params, rtol=TOL, atol=TOL)
     z = pm.vector(ng.guess(pm.keys))
     ex = exact_jacobian(pm, z)
-    F = fd4(pm, z, 3e-5)
-    assert np.max(np.abs(ex.jac - F)) <= tol * max(1.0, float(np.max(np.abs(F))))
+    F = fd4(pm, z, 1e-5)
+    assert np.max(np.abs(ex.jac - F)) <= 1e-7 * max(1.0, float(np.max(np.abs(F))))
 
 
 def test_poincare_map_jacobian_method():
@@ -269,3 +276,20 @@ def test_poincare_map_jacobian_method():
     np.testing.assert_allclose(Je, Jf, atol=1e-5)   # fd at rtol = atol = 1e-10, step 1e-6
     with pytest.raises(ValueError, match="method"):
         pm.jacobian(z, method="complex")
+
+
+def test_newton_with_the_exact_jacobian_converges_quadratically():
+    """find_periodic with jacobian="exact" reaches the gait central differences
+    find, with a residual that squares from step to step near the solution."""
+    from gaitatlas.gaits.periodic import find_periodic
+
+    pm = PoincareMap("biped", "asymmetric-double-stance", rtol=1e-12, atol=1e-12)
+    guess = {"xd": 0.05, "yd": -0.70, "alpha_l": 0.013, "alpha_r": 0.013}
+    ex = find_periodic(pm, guess, fix="xd", jacobian="exact", tol=1e-12)
+    fd = find_periodic(pm, guess, fix="xd", tol=1e-12)
+    assert ex.converged and fd.converged
+    np.testing.assert_allclose(ex.z, fd.z, atol=1e-9)
+    h = [r for r in ex.history if r > 1e-11]
+    assert len(h) >= 3
+    for a, b in zip(h[-3:], h[-2:]):
+        assert b < 50 * a * a, ex.history      # quadratic: r_{k+1} = O(r_k²)

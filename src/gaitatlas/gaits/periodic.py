@@ -44,6 +44,7 @@ def find_periodic(
     tol: float = 1e-9,
     max_iter: int = 30,
     fd_step: float = FD_STEP,
+    jacobian: str = "fd",
 ) -> PeriodicSolution:
     """Newton (Gauss–Newton) for a periodic gait near ``guess``.
 
@@ -55,7 +56,9 @@ def find_periodic(
     residual still falls by half (down to the map's rounding floor, about
     1e-11 at rtol = atol = 1e-10). The iteration is the toolkit's
     :func:`~gaitatlas.gaits.periodicity.damped_newton` with least-squares
-    steps on [P(z) − z; c(z)].
+    steps on [P(z) − z; c(z)]. ``jacobian="exact"`` takes the monodromy from
+    the variational equations (:func:`gaitatlas.gaits.monodromy.exact_jacobian`)
+    instead of central differences with ``fd_step``.
     """
     if isinstance(guess, Mapping):
         z = pmap.vector(guess)
@@ -67,7 +70,8 @@ def find_periodic(
         raise ParameterError("tol must be > 0 and max_iter >= 1")
     pmap.full_state(z)   # a guess outside the section raises ParameterError here
     cond = family_condition(pmap, z, fix, energy)
-    out = damped_newton(lambda u: residual_and_jacobian(pmap, u, fd_step=fd_step), z,
+    out = damped_newton(lambda u: residual_and_jacobian(pmap, u, fd_step=fd_step,
+                                                        method=jacobian), z,
                         residual=lambda u: residual(pmap, u), condition=cond,
                         tol=tol, max_iter=max_iter, stop="residual")
     return PeriodicSolution(out.u, out.converged, out.residual, out.iterations, out.reason,

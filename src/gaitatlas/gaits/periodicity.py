@@ -103,7 +103,8 @@ def residual(pmap: PoincareMap, z, p=None) -> np.ndarray:
 
 
 def residual_and_jacobian(pmap: PoincareMap, z, p=None, state_idx=None,
-                          param_groups: Sequence = (), fd_step: float = FD_STEP):
+                          param_groups: Sequence = (), fd_step: float = FD_STEP,
+                          method: str = "fd"):
     """(P(z; p) − z, its Jacobian with respect to the free unknowns).
 
     The unknowns are the state coordinates ``z[state_idx]`` (default: all)
@@ -113,12 +114,26 @@ def residual_and_jacobian(pmap: PoincareMap, z, p=None, state_idx=None,
     relative step ``fd_step``, :meth:`PoincareMap.jacobian`), then central
     differences of P in each parameter group (step
     ``fd_step * max(1, max |p_group|)``). ``pmap`` is not changed.
+    ``method="exact"``: both from the variational equations instead
+    (:func:`gaitatlas.gaits.monodromy.exact_jacobian`; a group's column is
+    the sum of its parameters' columns).
     Raises :class:`MapFailure` or :class:`ParameterError` where a map fails.
     """
     z = np.asarray(z, float)
     pm = at_params(pmap, p)
     p = pm.p
     idx_s = np.arange(z.size) if state_idx is None else state_idx
+    if method == "exact":
+        from .monodromy import exact_jacobian
+
+        ex = exact_jacobian(pm, z, params=len(param_groups) > 0)
+        A = np.zeros((z.size, len(idx_s) + len(param_groups)))
+        A[:, :len(idx_s)] = (ex.jac - np.eye(z.size))[:, idx_s]
+        for col, idx in enumerate(param_groups, start=len(idx_s)):
+            A[:, col] = ex.jac_p[:, np.asarray(idx)].sum(axis=1)
+        return ex.image - z, A
+    if method != "fd":
+        raise ParameterError(f"method={method!r} is not one of: fd, exact")
     J, pz = pm.jacobian(z, fd_step)
     A = np.zeros((z.size, len(idx_s) + len(param_groups)))
     A[:, :len(idx_s)] = (J - np.eye(z.size))[:, idx_s]
