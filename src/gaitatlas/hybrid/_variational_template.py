@@ -384,7 +384,10 @@ def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
     (N_W × m, parameter columns last ``nf``) along: :func:`flow_tangent`
     between events, the saltation update at each event (events at one
     instant one after the other, each from the state the previous left), and
-    at the end the terminal event's time shift T += f_end δT.
+    at the end the terminal event's time shift T += f_end δT. The log does
+    not mark where the engine closed a group (``group_done``) and opened a
+    follow-up group at the same instant: where the replayed mode differs from
+    the logged one, the event is replayed again after ``group_done``.
 
     The terminal event is the last occurrence of ``stop_event`` if it is ≥ 0,
     else the first event at the final instant after which the model's
@@ -410,6 +413,9 @@ def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
     ycopy = np.empty(n)
     zcopy = np.empty(N_DISC)
     dT_fb = np.zeros(m)
+    ysave = np.empty(n)
+    zsave = np.empty(N_DISC)
+    Tsave = np.empty((N_W, m))
     for c in range(m):
         dT[c] = 0.0
     t = 0.0
@@ -432,15 +438,46 @@ def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
             if st != OK:
                 return st, t, total
             t = te
+        first = e
         while e < n_ev and ev_t[e] == te:
             k = ev_k[e]
+            if e > first:
+                # keep the state: the engine may have closed a group here
+                # (a follow-up group at the same instant, after group_done)
+                for i in range(n):
+                    ysave[i] = y[i]
+                for i in range(N_DISC):
+                    zsave[i] = z[i]
+                for i in range(N_W):
+                    for c in range(m):
+                        Tsave[i, c] = T[i, c]
             code, moved = _tangent_jump(k, te, y, z, p, T, nf, R, Rp, dg, dgp, fm, fp, RT,
                                         dtrow)
             if code != 0:
                 return HANDLER_FAILED, t, total
+            same = True
             for i in range(N_DISC):
                 if z[i] != ev_z[e, i] and not _is_zc(i):
-                    return MODE_MISMATCH, t, total
+                    same = False
+            if not same and e > first:
+                for i in range(n):
+                    y[i] = ysave[i]
+                for i in range(N_DISC):
+                    z[i] = zsave[i]
+                for i in range(N_W):
+                    for c in range(m):
+                        T[i, c] = Tsave[i, c]
+                group_done(te, y, z, p)
+                code, moved = _tangent_jump(k, te, y, z, p, T, nf, R, Rp, dg, dgp, fm, fp, RT,
+                                            dtrow)
+                if code != 0:
+                    return HANDLER_FAILED, t, total
+                same = True
+                for i in range(N_DISC):
+                    if z[i] != ev_z[e, i] and not _is_zc(i):
+                        same = False
+            if not same:
+                return MODE_MISMATCH, t, total
             is_terminal = False
             if last_stop >= 0:
                 is_terminal = e == last_stop
