@@ -10,7 +10,12 @@ import pytest
 
 from gaitatlas.models import get_model
 
-MODELS = ["biped", "hopper", "biped_slip", "bouncing_ball", "quadruped_aoa", "quadruped_headed"]
+# one xdist group per model, beside the model's other tests; the head-and-neck
+# quadruped's generated Jacobians (8000 lines) take minutes to compile
+MODELS = [pytest.param(name, marks=[pytest.mark.xdist_group(name)]
+                       + ([pytest.mark.slow] if name == "quadruped_headed" else []))
+          for name in ("biped", "hopper", "biped_slip", "bouncing_ball", "quadruped_aoa",
+                       "quadruped_headed")]
 H = 1e-6
 TOL = 1e-7
 

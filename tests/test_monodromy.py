@@ -32,6 +32,7 @@ FORWARD = {
     "walking": ("symmetric-single-double-stance",
                 {"xd": 0.3284, "yd": -0.0587, "alpha_l": -0.2183, "alpha_r": 0.3814}),
 }
+pytestmark = pytest.mark.xdist_group("monodromy")   # one worker compiles the variational kernels
 TOL = 1e-12   # map tolerances for the comparisons (finite differences need them)
 
 
