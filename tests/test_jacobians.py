@@ -140,3 +140,19 @@ def test_model_jacobians_against_finite_differences(name):
                 _close(Rp, _fd(h_of_p, p.copy()))
                 checked_handlers += 1
     assert checked_handlers > 0
+
+
+def test_models_declare_their_sensitivity_coordinates():
+    """Every registered model has generated Jacobians whose zc are the
+    model's CONTINUOUS_DISC, named by the model (Model.continuous_disc)."""
+    from gaitatlas.models import get_model
+
+    for name in ("biped", "hopper", "biped_slip", "bouncing_ball", "quadruped_aoa",
+                 "quadruped_headed"):
+        model = get_model(name)
+        jac = importlib.import_module(model.jacobians)
+        assert tuple(jac.ZC) == model.continuous_disc
+        assert jac.N_W == model.module.N_STATE + len(model.continuous_disc)
+        assert jac.N_PARAM == len(model.spec.parameters)
+    feet = get_model("biped").spec.discrete_names
+    assert [feet[i] for i in get_model("biped").continuous_disc] == ["foot_l", "foot_r"]

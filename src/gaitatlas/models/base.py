@@ -128,6 +128,26 @@ class Model:
         """The compiled dynamics module."""
         return importlib.import_module(self.dynamics)
 
+    @property
+    def continuous_disc(self) -> tuple[int, ...]:
+        """Indices of the discrete state that are real functions of the
+        continuous state at events (feet set at touch-down): with y the
+        sensitivity coordinates of the exact derivatives (docs/models.md M8);
+        the dynamics module's ``CONTINUOUS_DISC``, default none."""
+        return tuple(int(i) for i in getattr(self.module, "CONTINUOUS_DISC", ()))
+
+    @property
+    def jacobians(self) -> str | None:
+        """Dotted name of the model's exact Jacobians (M8; ``jacobians`` beside
+        the dynamics module, or the dynamics module's ``JACOBIANS``), or None
+        when it has none (exact derivatives unavailable)."""
+        import importlib.util
+
+        from gaitatlas.hybrid.compile import jacobians_module
+
+        name = jacobians_module(self.dynamics)
+        return name if importlib.util.find_spec(name) is not None else None
+
     # -- gaits -------------------------------------------------------------------
     def gait_layer(self) -> "GaitLayer | None":
         """Poincaré sections and footfall patterns, or None (no section)."""
