@@ -156,3 +156,19 @@ def test_models_declare_their_sensitivity_coordinates():
         assert jac.N_PARAM == len(model.spec.parameters)
     feet = get_model("biped").spec.discrete_names
     assert [feet[i] for i in get_model("biped").continuous_disc] == ["foot_l", "foot_r"]
+
+
+@pytest.mark.parametrize("name", ["biped", "hopper", "biped_slip", "bouncing_ball"])
+def test_checked_in_jacobians_are_what_the_generator_writes(name, monkeypatch):
+    """The generated files are current: the generator, run on today's
+    dynamics, writes the checked-in jacobians.py byte for byte (the
+    quadrupeds' take minutes of sympy and are left to their FD tests)."""
+    from pathlib import Path
+
+    gen = importlib.import_module(f"gaitatlas.models.{name}._generate_jacobians")
+    written = {}
+    monkeypatch.setattr(Path, "write_text", lambda self, text, *a, **k: written.update(
+        {self.name: text}))
+    gen.main()
+    target = Path(gen.__file__).with_name("jacobians.py")
+    assert written["jacobians.py"] == target.read_text(encoding="utf-8")

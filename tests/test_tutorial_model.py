@@ -66,9 +66,11 @@ def test_tutorial_code_is_the_package_code():
         assert code in source, f"a block of {path} in docs/new-model.md differs from the file"
         if tag == "file":
             files.setdefault(path, []).append(code)
-    # every file of the package is shown in full, in order
+    # every file of the package is shown in full, in order, but the generated
+    # Jacobians (their generator is shown)
     package = sorted(str(p.relative_to(ROOT)) for p in
-                     (ROOT / "src/gaitatlas/models/hopper").glob("*.py"))
+                     (ROOT / "src/gaitatlas/models/hopper").glob("*.py")
+                     if p.name != "jacobians.py")
     assert sorted(files) == package
     for path, parts in files.items():
         assert "".join(parts) == (ROOT / path).read_text(encoding="utf-8"), path
