@@ -294,3 +294,25 @@ def test_newton_with_the_exact_jacobian_converges_quadratically():
     assert len(h) >= 3
     for a, b in zip(h[-3:], h[-2:]):
         assert b < 50 * a * a, ex.history      # quadratic: r_{k+1} = O(r_k²)
+
+
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_exact_monodromy_at_random_states_near_bouncing_in_place(pattern):
+    """Random states around bouncing in place (off every orbit, so no event
+    coincides): exact and central differences agree to the differences' own
+    accuracy (~1e-8 relative at rtol = atol = 1e-11, step 1e-6)."""
+    pm = PoincareMap("biped", pattern, rtol=1e-11, atol=1e-11)
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(8):
+        z = pm.vector({"yd": rng.uniform(-2.5, -0.3)}) + rng.uniform(-0.05, 0.05, pm.dim)
+        if pattern == "symmetric-single-stance":   # keep the swing foot below the ground
+            z[3] = np.sign(z[3]) * min(abs(z[3]), 0.9 * abs(z[2]))
+        try:
+            J, _ = pm.jacobian(z, 1e-6)
+        except MapFailure:
+            continue          # the footfall sequence breaks there: no map
+        ex = exact_jacobian(pm, z)
+        assert np.max(np.abs(ex.jac - J)) <= 1e-6 * max(1.0, float(np.max(np.abs(J))))
+        checked += 1
+    assert checked >= 5
