@@ -316,3 +316,17 @@ def test_exact_monodromy_at_random_states_near_bouncing_in_place(pattern):
         assert np.max(np.abs(ex.jac - J)) <= 1e-6 * max(1.0, float(np.max(np.abs(J))))
         checked += 1
     assert checked >= 5
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("quadruped_headed")
+def test_exact_monodromy_of_the_headed_quadruped():
+    """The head-and-neck quadruped's trot (the state of
+    tests/test_quadruped_headed.py): its generated Jacobians (through the
+    mass matrix's Schur complement) are large and take minutes to compile."""
+    pm = PoincareMap("quadruped_headed", "trot", rtol=TOL, atol=TOL)
+    z = pm.vector({"xd": 0.6742, "y": 0.9805, "yd": 0.1011, "phi": 0.0013, "phid": 0.0052,
+                   "theta": 0.5, "thetad": 0.3, "timer_LH": 0.0})
+    ex = exact_jacobian(pm, z)
+    F = fd4(pm, z, 1e-5)
+    assert np.max(np.abs(ex.jac - F)) <= 1e-7 * max(1.0, float(np.max(np.abs(F))))
