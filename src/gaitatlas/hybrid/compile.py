@@ -30,7 +30,7 @@ import tempfile
 from pathlib import Path
 from types import ModuleType
 
-from . import _kernel_template
+from . import _kernel_template, _variational_template
 
 _MODEL_BLOCK = re.compile(
     r"# --- BEGIN MODEL IMPORTS ---\n.*?# --- END MODEL IMPORTS ---\n", re.S)
@@ -188,4 +188,100 @@ def load_kernel(model_module: str, section_module: str | None = None) -> ModuleT
     digest = _digest(src, (section_module,))
     name = f"gaitatlas_kernel_{_safe(f'{model_module}__{section_module}')}_{digest}"
     _loaded[key] = mod = _import_generated(name, src)
+    return mod
+
+
+# -- exact derivatives: the variational flow (docs/engine.md, "Exact derivatives") --
+_VAR_BLOCK = _MODEL_BLOCK
+_variational: dict[str, ModuleType] = {}
+
+
+def jacobians_module(model_module: str) -> str:
+    """Dotted name of a model's exact Jacobians: the dynamics module's
+    ``JACOBIANS`` if it names one, else ``jacobians`` beside it in its package."""
+    mod = importlib.import_module(model_module)
+    given = getattr(mod, "JACOBIANS", None)
+    if given:
+        return str(given)
+    return model_module.rsplit(".", 1)[0] + ".jacobians"
+
+
+def _variational_halves() -> tuple[str, str]:
+    template = inspect.getsource(_variational_template)
+    if (template.count(_HALF) != 1 or not _VAR_BLOCK.search(template)
+            or not _SECTION_BLOCK.search(template)):
+        raise RuntimeError("variational template lost its MODEL IMPORTS, SECTION IMPORTS "
+                           "or SECTION HALF markers")
+    engine, section = template.split(_HALF)
+    return engine, _HALF + section
+
+
+def variational_source(model_module: str, jac_module: str) -> str:
+    """The model half of :mod:`gaitatlas.hybrid._variational_template`."""
+    template, _ = _variational_halves()
+    block = (
+        "# --- BEGIN MODEL IMPORTS ---\n"
+        f"from {model_module} import (  # noqa: F401\n"
+        "    N_DISC, N_EVENTS, N_STATE, group_done, handle, rhs,\n)\n"
+        f"from {jac_module} import (  # noqa: F401\n"
+        "    N_PARAM, N_W, N_ZC, ZC, event_gradient, event_param_gradient,\n"
+        "    handle_jacobian, handle_param_jacobian, rhs_jacobian, rhs_param_jacobian,\n)\n"
+        "# --- END MODEL IMPORTS ---\n"
+    )
+    return (_VAR_BLOCK.sub(lambda _m: block, template, count=1)
+            + '\n__all__ = [_name for _name in dict(globals()) if not _name.startswith("__")]\n')
+
+
+def load_variational(model_module: str) -> ModuleType:
+    """The compiled variational flow of a model module (``flow_stm``,
+    ``flow_tangent``, ``stride_tangent``); raises ImportError when the model
+    has no Jacobians module."""
+    if model_module in _variational:
+        return _variational[model_module]
+    jac = jacobians_module(model_module)
+    importlib.import_module(jac)
+    src = variational_source(model_module, jac)
+    name = f"gaitatlas_variational_{_safe(model_module)}_{_digest(src, (model_module, jac))}"
+    _variational[model_module] = mod = _import_generated(name, src)
+    return mod
+
+
+_variational_sections: dict[tuple[str, str], ModuleType] = {}
+_MAP_BLOCK = re.compile(r"# --- BEGIN MAP IMPORTS ---\n.*?# --- END MAP IMPORTS ---\n", re.S)
+
+
+def load_variational_section(model_module: str, section_module: str) -> ModuleType:
+    """The compiled exact monodromy (``exact_monodromy``,
+    ``map_and_monodromy_packed``) of one (model, section) pair: the section
+    half of the variational template on top of the model's variational
+    module, calling the pair's Poincaré map kernel (:func:`load_kernel`)."""
+    key = (model_module, section_module)
+    if key in _variational_sections:
+        return _variational_sections[key]
+    var = load_variational(model_module)
+    kernel = load_kernel(model_module, section_module)
+    _, half = _variational_halves()
+    block = (
+        "# --- BEGIN SECTION IMPORTS ---\n"
+        f"from {section_module} import (  # noqa: F401\n"
+        "    section_end, section_start, section_stop,\n)\n"
+        "# --- END SECTION IMPORTS ---\n"
+    )
+    head = (f'"""Exact monodromy of {model_module} with the section {section_module} '
+            '(written by\ngaitatlas.hybrid.compile)."""\n\n'
+            f"from {var.__name__} import *  # noqa: F401, F403\n\n")
+    map_block = (
+        "# --- BEGIN MAP IMPORTS ---\n"
+        f"from {kernel.__name__} import (  # noqa: F401\n"
+        "    IWORK_SIZE as MAP_IWORK_SIZE, STOPPED as MAP_STOPPED, WORK_SIZE as MAP_WORK_SIZE,\n"
+        "    _poincare_map as _section_map,\n)\n"
+        "# --- END MAP IMPORTS ---\n"
+    )
+    if not _MAP_BLOCK.search(half):
+        raise RuntimeError("variational template lost its MAP IMPORTS markers")
+    src = head + _MAP_BLOCK.sub(lambda _m: map_block, _SECTION_BLOCK.sub(
+        lambda _m: block, half, count=1), count=1)
+    name = (f"gaitatlas_varsection_{_safe(f'{model_module}__{section_module}')}_"
+            f"{_digest(src, (section_module,))}")
+    _variational_sections[key] = mod = _import_generated(name, src)
     return mod

@@ -1,0 +1,104 @@
+"""Exact derivatives of a Poincaré map (docs/models.md M7; docs/engine.md,
+"Exact derivatives"): the monodromy matrix ∂P/∂z from the variational
+equations and saltation matrices, with ∂P/∂p and the derivative of the
+stride time.
+
+One evaluation runs the event-driven map once (its event log gives the event
+times and indices), then replays the stride in the compiled exact monodromy
+of the (model, section) pair
+(:func:`gaitatlas.hybrid.compile.load_variational_section`): the fixed-mode
+flow with its tangent between events, the saltation update at each event,
+the terminal event's time shift at the end. The section's start map
+zr → w = (y, zc) and end map w → P are algebraic; their derivatives are
+fourth-order central differences (compiled, steps 1e-4: truncation
+~1e-16 × the fifth derivative, rounding ~1e-12), second order with step 1e-7
+where a larger step would change the start's discrete decisions.
+
+Needs the model's exact Jacobians (``models/<name>/jacobians.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitatlas.hybrid.compile import load_variational_section
+from gaitatlas.hybrid.status import Outcome
+
+from .poincare import MapFailure, PoincareMap
+
+#: exact_monodromy's failure codes (besides the map's own)
+REPLAY_REASONS = {
+    1: "variational flow: too many steps",
+    2: "variational flow: non-finite state",
+    3: "variational replay left the logged footfall sequence",
+    4: "a handler failed in the variational replay",
+    10: "section start not differentiable here",
+    11: "section end not differentiable here",
+    12: "section rejected the start",
+}
+
+
+@dataclass(frozen=True)
+class ExactJacobian:
+    """∂P/∂z (``jac``, M7), P(z) (``image``), ∂P/∂p (``jac_p``, in the
+    model's parameter order, or None), the stride (or half-stride) time and
+    its derivatives ∂T/∂z (``time_grad``) and ∂T/∂p (``time_grad_p``)."""
+
+    jac: np.ndarray
+    image: np.ndarray
+    jac_p: np.ndarray | None
+    time: float
+    time_grad: np.ndarray
+    time_grad_p: np.ndarray | None
+    n_events: int
+    n_steps: int
+
+
+def exact_kernel(pmap: PoincareMap):
+    """The compiled exact monodromy of the map's model and section (cached)."""
+    return load_variational_section(pmap.spec.module, pmap.layer.section_module)
+
+
+def exact_jacobian(pmap: PoincareMap, zr, *, params: bool = False,
+                   err_all: bool = True) -> ExactJacobian:
+    """The exact monodromy matrix ∂P/∂z of ``pmap`` at section state ``zr``
+    (M7), with ∂P/∂p when ``params`` (model parameter order).
+
+    Error control of the variational flow on the state and its
+    sensitivities (``err_all``; False: on the state alone, which is not
+    enough where the state is simpler than its perturbations — on an
+    in-place orbit x and the leg angles stay 0 and the steps grow as if the
+    motion were vertical); tolerances are the map's. Raises
+    :class:`MapFailure` where the map fails (or its replay does).
+
+    Where events coincide the map may be only piecewise smooth (two legs
+    landing together: which lands first decides the end's placement); the
+    result is then the derivative of the piece the engine's run took
+    (docs/engine.md, "Simultaneous events").
+    """
+    kern = exact_kernel(pmap)
+    zr = np.ascontiguousarray(zr, dtype=float)
+    if zr.shape != (pmap.dim,):
+        pmap(zr)   # raises the map's error for a state of the wrong size
+    m = pmap.dim
+    npar = pmap.p.size
+    jac = np.zeros((m, m))
+    jac_p = np.zeros((m, npar))
+    dT = np.zeros(m + (npar if params else 0))
+    image = np.zeros(m)
+    st, code, steps = kern.map_and_monodromy_packed(zr, pmap.p, image, pmap._buf, pmap._ibuf,
+                                                    bool(err_all), bool(params), jac, jac_p, dT)
+    outcome = pmap._outcome()
+    if not outcome.ok:
+        raise MapFailure(outcome)
+    if code != 0:
+        raise MapFailure(Outcome(outcome.status, REPLAY_REASONS.get(code, f"code {code}"), 0, 0))
+    info = pmap._info
+    return ExactJacobian(jac, image, jac_p if params else None, float(info[3]),
+                         dT[:m].copy(), dT[m:].copy() if params else None, int(info[4]),
+                         int(steps))
+
+
+__all__ = ["ExactJacobian", "exact_jacobian", "exact_kernel"]
