@@ -35,8 +35,9 @@ def explore(
                                           help="processes computing branches (default: all cores); "
                                                "the atlas is the same for any number"),
     jacobian: str = typer.Option("fd", "--jacobian",
-                                 help="monodromies by central differences of the event-driven map (fd) "
-                                      "or from its multiple-shooting equations (shooting)"),
+                                 help="monodromies by central differences of the event-driven map (fd), "
+                                      "from its multiple-shooting equations (shooting) or exact, from the "
+                                      "variational equations (exact)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
 ):
     """Grow a gait atlas from the model's in-place motions: follow every branch, switch at every bifurcation."""

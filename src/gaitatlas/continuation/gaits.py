@@ -85,7 +85,7 @@ def same_events_up_to_phases(a, b) -> bool:
 
 
 #: how a GaitFamily computes the monodromy
-JACOBIANS = ("fd", "shooting")
+JACOBIANS = ("fd", "shooting", "exact")
 
 
 class GaitFamily:
@@ -96,7 +96,10 @@ class GaitFamily:
     event-driven map, ``"shooting"`` from the multiple-shooting equations of
     the events the map fires (:func:`gaitatlas.gaits.shooting.shooting_monodromy`:
     the derivative of one smooth piece of the map where events coincide or
-    trade places, where central differences of the map mix two pieces).
+    trade places, where central differences of the map mix two pieces),
+    ``"exact"`` from the variational equations and saltation matrices
+    (:func:`gaitatlas.gaits.monodromy.exact_jacobian`; the model must supply
+    its Jacobians).
     """
 
     def __init__(self, pmap: PoincareMap, fd_step: float = 1e-6, jacobian: str = "fd"):
@@ -121,6 +124,9 @@ class GaitFamily:
                 jac = shooting_monodromy(self.pmap, z, rtol=self.pmap.rtol, atol=self.pmap.atol,
                                          fd_step=self.fd_step)
                 self.n_maps += 2 * z.size + 2
+            elif need_jacobian and self.jacobian == "exact":
+                jac, _ = self.pmap.jacobian(z, method="exact")
+                self.n_maps += 5
             elif need_jacobian:
                 jac, _ = self.pmap.jacobian(z, self.fd_step)
                 self.n_maps += 2 * z.size + 2

@@ -42,6 +42,7 @@ class ExploreOptions:
     ``jacobian``: how the branches' monodromies are computed (``"fd"``:
     central differences of the event-driven map; ``"shooting"``: from the
     multiple-shooting equations of its events, smooth where events coincide;
+    ``"exact"``: variational equations and saltation matrices;
     :class:`~gaitatlas.continuation.gaits.GaitFamily`).
     """
 
