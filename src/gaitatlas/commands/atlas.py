@@ -53,11 +53,12 @@ def explore(
             raise CliError(f"--resume: {out} does not exist")
         progress = None
         live = None
-        if not quiet:
-            from rich.console import Console
+        from rich.console import Console
+
+        con = Console(stderr=True)
+        if not quiet and con.is_terminal:  # a log file gets no progress display, only the result
             from rich.live import Live
 
-            con = Console(stderr=True)
             live = Live(console=con, refresh_per_second=4, transient=False)
             live.start()
 

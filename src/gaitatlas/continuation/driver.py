@@ -131,7 +131,10 @@ class _Run:
             return self._branch(fin.reason, fin.message, fin.point)
         except ContinuationStop as stop:
             return self._branch(StopReason.STOPPED, stop.reason, stop.u)
-        except NewtonFailure as exc:  # an evaluation failed at an already converged point
+        except (NewtonFailure, EvaluationFailure) as exc:  # an evaluation (Jacobian, monitor, test
+            # function) failed at an already converged point: the branch ends there with the reason
+            if not self.points:
+                raise ContinuationError(f"the start point could not be evaluated: {exc}") from exc
             return self._branch(StopReason.MIN_STEP, f"evaluation failed at a converged point: {exc}", None)
         raise AssertionError("unreachable")  # pragma: no cover
 

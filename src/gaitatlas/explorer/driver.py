@@ -24,8 +24,11 @@ from typing import Callable, Mapping
 import numpy as np
 
 from gaitatlas.atlas import Atlas, AtlasError, PointRecord
+from gaitatlas.continuation import ContinuationError, EvaluationFailure
+from gaitatlas.continuation.corrector import NewtonFailure
 from gaitatlas.continuation.gaits import GaitFamily
-from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.gaits.poincare import MapFailure, PoincareMap
+from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models import get_model
 from gaitatlas.models.base import StartingFamily
 
@@ -131,11 +134,56 @@ class Explorer:
             if self.atlas.n_points() >= self.opt.max_points or self.atlas.n_branches() >= self.opt.max_branches:
                 self.report("budget reached")
                 break
-            run_task(self, tasks[0])
+            self._run_task(tasks[0])
         if not self.atlas.pending_tasks():
             for stage in self.model.explore_stages():
-                stage(self)  # each stage decides itself whether it applies
+                self._run_stage(stage)
             self.atlas.set_status("complete")
+
+    # -- failures end a branch (or a stage), never the exploration -------------
+    def _forget_unstored(self) -> None:
+        """Drop the in-memory points of branches a rolled-back transaction did not store."""
+        stored = {b.id for b in self.atlas.branch_records()}
+        for ctx in self.ctx.values():
+            if isinstance(ctx, _PatternContext):
+                for bid in [b for b in ctx.branch_points if b not in stored]:
+                    del ctx.branch_points[bid]
+
+    def _run_task(self, task) -> None:
+        """:func:`~.follow.run_task`; an evaluation that fails anywhere in it
+        (its transaction rolled back) marks the task failed with the reason."""
+        try:
+            run_task(self, task)
+        except EVALUATION_FAILURES as exc:
+            self._forget_unstored()
+            with self.atlas.transaction():
+                self.atlas.finish_task(task.id, "failed", None, f"evaluation failed: {_describe(exc)}")
+            self.report(f"task {task.id} failed: {_describe(exc)}")
+
+    def _run_stage(self, stage) -> None:
+        """One of the model's stages (each decides itself whether it applies);
+        if an evaluation fails in it, its transaction is rolled back and the
+        reason is kept in ``meta`` (``stage_failed:<name>``); a resumed run
+        tries the stage again."""
+        try:
+            stage(self)
+        except EVALUATION_FAILURES as exc:
+            self._forget_unstored()
+            name = getattr(stage, "__name__", type(stage).__name__)
+            with self.atlas.transaction():
+                self.atlas.set_meta(f"stage_failed:{name}", _describe(exc))
+            self.report(f"stage {name} failed: {_describe(exc)}")
+
+
+#: the exceptions of a failed evaluation (a stride that cannot be integrated, a
+#: Newton or continuation start that does not converge, a singular matrix)
+EVALUATION_FAILURES = (EvaluationFailure, MapFailure, ContinuationError, NewtonFailure, ParameterError,
+                       np.linalg.LinAlgError)
+
+
+def _describe(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def explore(

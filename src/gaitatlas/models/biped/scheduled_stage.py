@@ -23,8 +23,8 @@ from scipy.optimize import least_squares
 from dataclasses import dataclass
 
 from gaitatlas.atlas import BifurcationRecord, BranchRecord, PointRecord
-from gaitatlas.continuation import (ContinuationOptions, EvaluationFailure, Palc, RedundantSystem, Seed,
-                                    StopReason, TestFunction, continuation)
+from gaitatlas.continuation import (ContinuationError, ContinuationOptions, EvaluationFailure, Palc,
+                                    RedundantSystem, Seed, StopReason, TestFunction, continuation)
 from gaitatlas.explorer.options import MAX_RESIDUAL
 from gaitatlas.gaits.floquet import multipliers_and_stability
 from gaitatlas.hybrid.model import ParameterError
@@ -128,9 +128,15 @@ def _follow(stride, u0, ds, *, energy_max, speed_max, max_points, ds_max, newton
     pds = []
     for sp in br.special_points:
         if sp.kind == "period_doubling":
-            mu = np.linalg.eigvals(monodromy(stride, sp.u))
+            # a candidate whose finite-difference monodromy or metrics cannot
+            # be evaluated (a perturbed stride falls) is not confirmed: dropped
+            try:
+                mu = np.linalg.eigvals(monodromy(stride, sp.u))
+                speed = stride.metrics(sp.u).speed
+            except EvaluationFailure:
+                continue
             if np.min(np.abs(mu + 1.0)) <= 1e-4:
-                pds.append((sp, mu))
+                pds.append((sp, mu, speed))
     return br, pds
 
 
@@ -151,18 +157,18 @@ def trace_scheduled(stride: ScheduledStride, u0, *, energy_max: float = 3.0, spe
                       f"{stride.loading_margin(last):.1e} at the last point)")
         halves.append(br.points)
         reasons.append(reason)
-        pds += [(sign, sp, mu) for sp, mu in found]
+        pds += [(sign, sp, mu, speed) for sp, mu, speed in found]
     n0 = len(halves[0])
     pts = np.concatenate([halves[0][::-1], halves[1][1:]])
     out = []
-    for sign, sp, mu in pds:
+    for sign, sp, mu, speed in pds:
         idx = (n0 - 1 - sp.index) if sign < 0 else (n0 - 1 + sp.index)
-        out.append([sp.u.copy(), mu, idx])
+        out.append([sp.u.copy(), mu, speed, idx])
     if abs(pts[0, 0]) > abs(pts[-1, 0]):
         pts, reasons = pts[::-1], reasons[::-1]
         for o in out:
-            o[2] = len(pts) - 1 - o[2]
-    period_doublings = [ScheduledPD(u, mu, stride.metrics(u).speed, float(i)) for u, mu, i in out]
+            o[3] = len(pts) - 1 - o[3]
+    period_doublings = [ScheduledPD(u, mu, speed, float(i)) for u, mu, speed, i in out]
     return ScheduledTrace(pts, reasons, period_doublings)
 
 
@@ -184,7 +190,7 @@ def continue_beyond(stride: ScheduledStride, u_end, u_before, *, energy_max: flo
         raise ValueError("continue_beyond: u_end and u_before must differ")
     br, found = _follow(stride, u_end, ds, energy_max=energy_max, speed_max=speed_max, max_points=max_points,
                         ds_max=ds_max, newton_tol=newton_tol, start=Seed(u_end, t0 / np.linalg.norm(t0)))
-    pds = [ScheduledPD(sp.u.copy(), mu, stride.metrics(sp.u).speed, float(sp.index)) for sp, mu in found]
+    pds = [ScheduledPD(sp.u.copy(), mu, speed, float(sp.index)) for sp, mu, speed in found]
     return ScheduledTrace(br.points, ["the event-driven branch's landing graze", br.stop_message], pds)
 
 
@@ -232,13 +238,30 @@ def scheduled_stage(ex) -> None:
                 continue
             if ex.atlas.n_branches() >= ex.opt.max_branches:
                 break
-            trace = trace_scheduled(stride, u0, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
-                                    max_points=budget)
+            try:
+                trace = trace_scheduled(stride, u0, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
+                                        max_points=budget)
+            except STAGE_FAILURES as exc:
+                _failed_branch(ex, u0, f"scheduled branch through the flight-vanishing gait failed: {exc}")
+                continue
             stop = f"low-speed end: {trace.reasons[0]}; high-speed end: {trace.reasons[1]}"
             if _store_scheduled(ex, stride, trace, "", stop, min_points=1) is not None:
                 stored.append(trace.points)
         _beyond_landing_grazes(ex, stride, budget)
         ex.atlas.set_meta(DONE_FLAG, "1")
+
+
+#: what ends one branch of the stage (with its reason) instead of the exploration:
+#: a stride that cannot be integrated, a start that does not converge
+STAGE_FAILURES = (EvaluationFailure, ContinuationError, np.linalg.LinAlgError)
+
+
+def _failed_branch(ex, u, note: str) -> None:
+    """Record a stage branch that failed: a ``failed`` task of the scheduled
+    pattern at ``u`` with the reason (inside the stage's transaction)."""
+    u = np.asarray(u, float)
+    ex.atlas.add_task(SCHEDULED_PATTERN, None, u, np.zeros_like(u), note=note, status="failed")
+    ex.report(note)
 
 
 def _store_scheduled(ex, stride, trace, name_suffix: str, stop: str, min_points: int):
@@ -280,8 +303,15 @@ def _beyond_landing_grazes(ex, stride, budget: int) -> None:
             continue
         if not abs(rate) < GRAZE_RATE:
             continue
-        trace = continue_beyond(stride, u_end, u_before, energy_max=ex.opt.energy_max,
-                                speed_max=ex.opt.speed_max, max_points=budget)
+        try:
+            trace = continue_beyond(stride, u_end, u_before, energy_max=ex.opt.energy_max,
+                                    speed_max=ex.opt.speed_max, max_points=budget)
+        except STAGE_FAILURES as exc:
+            note = f"the scheduled continuation past the landing graze failed: {exc}"
+            _failed_branch(ex, u_end, f"{note} (branch {b.id})")
+            ex.atlas.append_stop_reason(b.id, f"; there the landing becomes tangential (landing foot height "
+                                              f"rate {rate:+.1e}); {note}")
+            continue
         stop = f"start: {trace.reasons[0]} (branch {b.id}); end: {trace.reasons[1]}"
         stored = _store_scheduled(ex, stride, trace, ", past a landing graze", stop, min_points=2)
         if stored is None:

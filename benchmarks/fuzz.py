@@ -1,0 +1,325 @@
+"""Fuzzed strides: random states and parameters through the compiled engine,
+each checked for its invariants, a subset against the ``solve_ivp`` oracle.
+
+    python benchmarks/fuzz.py [--strides 2000] [--oracle 200] [--seed 0] [--models biped hopper ...]
+
+Per model (every registered model with a gait layer) each stride is one
+application of a Poincaré map of one of the model's patterns, from a random
+section state at random parameters:
+
+- parameters: each one, with probability 1/2, at its default (or at the
+  named gait's value the state was taken from), otherwise drawn within its
+  declared range (uniformly inside a finite range, log-uniformly within a
+  factor 2 of the default towards an infinite bound);
+- state: a base state of the section (a member of the model's in-place
+  starting family at a random energy, or one of its named gaits), every
+  coordinate perturbed by ``s * U(-1, 1)`` with ``s`` log-uniform in
+  [1e-4, 1].
+
+Invariants of every stride that ends at its section (checked on the
+engine's own trajectory, resampled every T/400):
+
+- energy: |E(t) - E(0)| <= 1e-7 (M g l0) at every sample; passive models
+  with a section conserve energy (docs/models.md M5);
+- guard at its event: every fired event's guard is 0 (|g| <= 1e-8) at the
+  state just before (or, for an event switched on by its group, just after)
+  the handler;
+- no missed crossing: between two consecutive samples with the same
+  discrete state and no event, no active guard goes from below -1e-9 to
+  above +1e-9 in its firing direction.
+
+The oracle subset integrates the same stride with
+:func:`gaitatlas.hybrid.reference.reference_integrate` at
+rtol = atol = 1e-12 (the engine too): the same status, model failure code
+and section code (the same failure reason), the same event sequence, event
+times within 1e-8 and section end states within 1e-8.
+
+Prints the counts per model and outcome, every mismatch (state and
+parameters, to turn into a regression test), and ends with the line
+``strides=<int> crashes=<int> mismatches=<int>`` (mismatches: oracle
+disagreements plus invariant violations; crashes: Python exceptions out of
+the engine, or a stride reported as reaching its section with a non-finite
+state).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+import traceback
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.hybrid.model import ParameterError
+from gaitatlas.hybrid.reference import reference_integrate
+from gaitatlas.hybrid.status import STOPPED
+from gaitatlas.models import get_model, model_names
+
+ENERGY_TOL = 1e-7
+GUARD_TOL = 1e-8
+CROSS_TOL = 1e-9
+ORACLE_RTOL = 1e-12
+STATE_TOL = 1e-8
+TIME_TOL = 1e-8
+SAMPLES = 400
+
+
+@dataclass
+class Base:
+    """A base state of the section: pattern, state, parameters it belongs to."""
+
+    pattern: str
+    state: dict
+    params: dict
+
+
+@dataclass
+class Report:
+    model: str
+    strides: int = 0
+    oracle: int = 0
+    crashes: int = 0
+    outcomes: Counter = field(default_factory=Counter)
+    violations: list = field(default_factory=list)   # (kind, text, case)
+    worst: dict = field(default_factory=lambda: {"energy": 0.0, "guard": 0.0, "oracle_dz": 0.0,
+                                                 "oracle_dt": 0.0})
+    mismatches: list = field(default_factory=list)   # (text, case)
+
+
+def bases(model) -> list[Base]:
+    """The base states of ``model``'s sections: in-place family members and named gaits."""
+    out = []
+    for fam in model.starting_families():
+        for v in np.linspace(-2.5, -0.05, 8) if fam.start < 0 else np.linspace(0.05, 2.5, 8):
+            out.append(Base(fam.pattern, {fam.key: float(v)}, {}))
+    for name, g in model.named_gaits().items():
+        out.append(Base(g.pattern, dict(g.state), dict(g.params)))
+    return out
+
+
+def random_params(spec, near: dict, rng) -> dict:
+    out = {}
+    for q in spec.parameters:
+        v0 = float(near.get(q.name, q.default))
+        if rng.random() < 0.5:
+            out[q.name] = v0
+            continue
+        lo, hi = q.low, q.high
+        if math.isfinite(lo) and math.isfinite(hi):
+            v = lo + (hi - lo) * rng.uniform(0.02, 0.98)
+        else:
+            v = v0 * math.exp(rng.uniform(-math.log(2), math.log(2))) if v0 != 0 else rng.uniform(-1, 1)
+            v = min(max(v, lo + 1e-6 * max(1.0, abs(lo)) if math.isfinite(lo) else v),
+                    hi - 1e-6 * max(1.0, abs(hi)) if math.isfinite(hi) else v)
+        out[q.name] = float(v)
+    return out
+
+
+class Fuzzer:
+    """The strides of one model; ``maps`` are cached per pattern and tolerance."""
+
+    def __init__(self, model_name: str, seed: int = 0):
+        self.model = get_model(model_name)
+        self.spec = self.model.spec
+        self.mod = self.model.module
+        self.bases = bases(self.model)
+        if not self.bases:
+            raise ValueError(f"model {model_name} has no starting family and no named gait to fuzz from")
+        self.rng = np.random.default_rng(seed)
+        self.maps: dict = {}
+        self.report = Report(model_name)
+
+    def pmap(self, pattern: str, rtol: float) -> PoincareMap:
+        key = (pattern, rtol)
+        if key not in self.maps:
+            self.maps[key] = PoincareMap(self.spec.name, pattern, rtol=rtol, atol=rtol)
+        return self.maps[key]
+
+    def case(self):
+        """A random (pattern, section state, parameters)."""
+        b = self.bases[self.rng.integers(len(self.bases))]
+        m = self.pmap(b.pattern, 1e-10)
+        z = m.vector({k: v for k, v in b.state.items() if k in m.keys})
+        s = 10 ** self.rng.uniform(-4, 0)
+        z = z + s * self.rng.uniform(-1, 1, z.size)
+        return b.pattern, z, random_params(self.spec, b.params, self.rng)
+
+    # -- one stride ---------------------------------------------------------
+    def stride(self, pattern, z, params, oracle: bool):
+        rep = self.report
+        rep.strides += 1
+        case = {"model": self.spec.name, "pattern": pattern, "z": [float(v) for v in z], "params": params}
+        try:
+            m = self.pmap(pattern, ORACLE_RTOL if oracle else 1e-10).with_params(params)
+        except ParameterError as exc:  # a parameter set the pattern does not allow
+            rep.outcomes[f"parameters refused: {_short(exc)}"] += 1
+            return
+        try:
+            m.full_state(z)
+        except ParameterError as exc:
+            rep.outcomes[f"bad start: {_short(exc)}"] += 1
+            return
+        try:
+            r = m(z)
+            tr = None
+            if r.outcome.ok:
+                if not np.all(np.isfinite(r.z)):
+                    rep.crashes += 1
+                    rep.violations.append(("non-finite end", "ok outcome with a non-finite state", case))
+                    return
+                tr = m.trajectory(z, dt_out=max(r.time / SAMPLES, m.t_max / 2e5))
+        except Exception as exc:  # noqa: BLE001 - a crash is what we count
+            rep.crashes += 1
+            rep.violations.append(("crash", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}", case))
+            return
+        rep.outcomes["ok" if r.outcome.ok else r.outcome.reason] += 1
+        if tr is not None:
+            for kind, text in self.invariants(m, tr):
+                rep.violations.append((kind, text, case))
+        if oracle:
+            rep.oracle += 1
+            text = self.against_oracle(m, z, r)
+            if text:
+                rep.mismatches.append((text, case))
+
+    # -- invariants -------------------------------------------------------------
+    def invariants(self, m, tr):
+        mod, p = self.mod, m.p
+        out = []
+        e = np.array([mod.energy(y, d, p) for y, d in zip(tr.y, tr.z)])
+        de = float(np.max(np.abs(e - e[0])))
+        self.report.worst["energy"] = max(self.report.worst["energy"], de)
+        if de > ENERGY_TOL * max(1.0, abs(e[0])):
+            out.append(("energy", f"energy drifts by {de:.2e}"))
+        ne = mod.N_EVENTS
+        g = np.empty(ne)
+        G = np.empty((len(tr.t), ne))
+        for i, (t, y, d) in enumerate(zip(tr.t, tr.y, tr.z)):
+            mod.events(t, y, d, p, g)
+            G[i] = g
+        # every guard at its event (the samples at the event time hold the
+        # states before and after each handler of the group)
+        for ev in tr.events:
+            at = np.flatnonzero(tr.t == ev.t)
+            if at.size == 0:
+                out.append(("guard", f"no sample at event {ev.name} t={ev.t!r}"))
+                continue
+            gmin = float(abs(G[at[0], ev.index]))  # the state before the group's handlers
+            self.report.worst["guard"] = max(self.report.worst["guard"], gmin)
+            if gmin > GUARD_TOL:
+                out.append(("guard", f"event {ev.name} at t={ev.t:.12g}: |guard| = {gmin:.2e}"))
+        # no sign change of an active guard left between events
+        ev_times = np.array([ev.t for ev in tr.events])
+        dirs = np.zeros(ne, np.int64)
+        for i in range(len(tr.t) - 1):
+            ta, tb = tr.t[i], tr.t[i + 1]
+            if not tb > ta or not np.array_equal(tr.z[i], tr.z[i + 1]):
+                continue
+            if np.any((ev_times > ta) & (ev_times <= tb)):
+                continue
+            mod.directions(tr.z[i], p, dirs)
+            for k in range(ne):
+                if dirs[k] != 0 and dirs[k] * G[i, k] < -CROSS_TOL and dirs[k] * G[i + 1, k] > CROSS_TOL:
+                    out.append(("missed", f"guard {self.spec.event_names[k]} changes sign between "
+                                          f"t={ta:.12g} and {tb:.12g} without its event"))
+        return out
+
+    # -- the oracle -----------------------------------------------------------------
+    def against_oracle(self, m, z, r) -> str:
+        y, d = m.full_state(z)
+        stop_event, stop_count = m.kernel.section_stop(m.cfg)
+        try:
+            status, code, t, y1, d1, log = reference_integrate(
+                m.spec, y, d, m.p, t_max=m.t_max, rtol=m.rtol, atol=m.atol, stop_event=stop_event,
+                stop_count=stop_count, max_events=m.max_events)
+        except Exception as exc:  # noqa: BLE001
+            return f"the oracle raised {type(exc).__name__}: {exc}"
+        scode = 0
+        z_ref = None
+        if status == STOPPED:
+            z_ref = np.zeros(m.dim)
+            scode, _ = m.kernel.section_end(y1, d1, m.p, m.cfg, z_ref)
+            scode = int(scode)
+        o = r.outcome
+        same_code = o.model_code == code or status != 5
+        if (o.status, o.section_code) != (status, scode) or not same_code:
+            return (f"outcome differs: engine ({o.status}, model code {o.model_code}, section {o.section_code}: "
+                    f"{o.reason}) vs oracle ({status}, model code {code}, section {scode})")
+        names = self.spec.event_names
+        tr = m.trajectory(z, dt_out=0)
+        ev_engine = [e.name for e in tr.events]
+        ev_ref = [names[k] for _, k in log]
+        if ev_engine != ev_ref:
+            return f"event sequences differ: engine {ev_engine} vs oracle {ev_ref}"
+        dt = max((abs(e.t - tt) for e, (tt, _) in zip(tr.events, log)), default=0.0)
+        self.report.worst["oracle_dt"] = max(self.report.worst["oracle_dt"], dt)
+        if dt > TIME_TOL:
+            return f"event times differ by {dt:.2e}"
+        if o.ok:
+            dz = float(np.max(np.abs(r.z - z_ref)))
+            self.report.worst["oracle_dz"] = max(self.report.worst["oracle_dz"], dz)
+            if dz > STATE_TOL * max(1.0, float(np.max(np.abs(z_ref)))):
+                return f"end states differ by {dz:.2e}"
+        return ""
+
+    def run(self, n: int, n_oracle: int) -> Report:
+        every = max(1, n // max(1, n_oracle)) if n_oracle else 0
+        for i in range(n):
+            pattern, z, params = self.case()
+            self.stride(pattern, z, params, oracle=bool(every) and i % every == 0
+                        and self.report.oracle < n_oracle)
+        return self.report
+
+
+def _short(exc) -> str:
+    return " ".join(str(exc).split())[:90]
+
+
+def fuzz_models(names=None) -> list[str]:
+    """The models fuzzed by default: every registered one with a gait layer."""
+    out = []
+    for n in names or model_names():
+        m = get_model(n)
+        if m.gait_layer() is not None and bases(m):
+            out.append(n)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--strides", type=int, default=2000, help="strides per model")
+    ap.add_argument("--oracle", type=int, default=200, help="of them against the oracle, per model")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--models", nargs="*", default=None)
+    a = ap.parse_args(argv)
+    total = crashes = mismatches = 0
+    for i, name in enumerate(fuzz_models(a.models)):
+        t0 = time.perf_counter()
+        rep = Fuzzer(name, seed=a.seed + 1000 * i).run(a.strides, a.oracle)
+        wall = time.perf_counter() - t0
+        total += rep.strides
+        crashes += rep.crashes
+        bad = len(rep.mismatches) + len([v for v in rep.violations if v[0] != "crash"])
+        mismatches += bad
+        print(f"== {name}: {rep.strides} strides ({rep.oracle} against the oracle) in {wall:.1f} s, "
+              f"{rep.crashes} crashes, {len(rep.violations)} invariant violations, "
+              f"{len(rep.mismatches)} oracle mismatches")
+        print("   largest: " + ", ".join(f"{k} {v:.1e}" for k, v in rep.worst.items()))
+        for reason, k in rep.outcomes.most_common():
+            print(f"   {k:7d}  {reason}")
+        for kind, text, case in rep.violations[:20]:
+            print(f"   VIOLATION {kind}: {text.splitlines()[0]}\n      case {case}")
+        for text, case in rep.mismatches[:20]:
+            print(f"   MISMATCH {text}\n      case {case}")
+        sys.stdout.flush()
+    print(f"strides={total} crashes={crashes} mismatches={mismatches}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
