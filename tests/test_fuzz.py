@@ -1,0 +1,73 @@
+"""``benchmarks/fuzz.py`` with a small count (issue 18, item 1): random strides
+through the engine, their invariants, a subset against the ``solve_ivp``
+oracle; and the checks themselves can fail (a dropped event is reported as a
+missed crossing, a wrong parameter as an oracle mismatch)."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def fuzz():
+    spec = importlib.util.spec_from_file_location("gaitatlas_bench_fuzz", ROOT / "benchmarks" / "fuzz.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("model, n, n_oracle", [("hopper", 40, 8), ("biped", 40, 8)])
+def test_random_strides_keep_their_invariants_and_agree_with_the_oracle(fuzz, model, n, n_oracle):
+    rep = fuzz.Fuzzer(model, seed=7).run(n, n_oracle)
+    assert rep.strides == n and rep.oracle == n_oracle
+    assert rep.crashes == 0, rep.violations
+    assert rep.violations == [], rep.violations[:3]
+    assert rep.mismatches == [], rep.mismatches[:3]
+    # the strides reached their section mostly, and were checked
+    assert rep.outcomes["ok"] >= n // 2, rep.outcomes
+    assert 0 < rep.worst["guard"] <= fuzz.GUARD_TOL and rep.worst["energy"] <= fuzz.ENERGY_TOL
+    assert rep.worst["oracle_dz"] <= fuzz.STATE_TOL
+
+
+def test_a_dropped_event_is_a_missed_crossing_and_a_guard_off_its_surface(fuzz):
+    f = fuzz.Fuzzer("hopper", seed=1)
+    m = f.pmap("hop", 1e-10)
+    z = m.vector({"yd": -1.0, "xd": 0.3, "alpha_leg": 0.1})
+    tr = m.trajectory(z, dt_out=0.005)
+    assert f.invariants(m, tr) == []
+    # without its first event the guard's sign change is left between samples
+    t_e, t_next = tr.events[0].t, tr.events[1].t
+    keep = tr.t != t_e
+    cut = dataclasses.replace(tr, t=tr.t[keep], y=tr.y[keep], z=tr.z[keep].copy(), events=tr.events[1:])
+    # the discrete state as if the event never fired, up to the next event
+    cut.z[cut.t < t_next] = tr.z[np.flatnonzero(tr.t < t_e)[-1]]
+    kinds = {k for k, _ in f.invariants(m, cut)}
+    assert "missed" in kinds
+    # an event logged at a time where its guard is not zero
+    shifted = dataclasses.replace(tr, events=[dataclasses.replace(tr.events[0], t=float(tr.t[3]))] + tr.events[1:])
+    assert "guard" in {k for k, _ in f.invariants(m, shifted)}
+
+
+def test_the_oracle_comparison_sees_a_different_stride(fuzz):
+    f = fuzz.Fuzzer("hopper", seed=1)
+    m = f.pmap("hop", fuzz.ORACLE_RTOL)
+    z = m.vector({"yd": -1.0, "xd": 0.3, "alpha_leg": 0.1})
+    r = m(z)
+    assert f.against_oracle(m, z, r) == ""
+    other = m.with_params({"k_leg": 21.0})
+    assert "end states differ" in f.against_oracle(other, z, r) or "event times" in f.against_oracle(other, z, r)
+
+
+def test_the_script_ends_with_its_counts(fuzz, capsys):
+    assert fuzz.main(["--strides", "5", "--oracle", "1", "--models", "hopper"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last == "strides=5 crashes=0 mismatches=0"
