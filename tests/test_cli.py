@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import assert_bad_input, assert_bad_result, snapshot
 
 EXE = [sys.executable, "-m", "gaitatlas.cli"]
 HOP_YD = -math.pi / (2 * math.sqrt(5))
@@ -65,12 +66,10 @@ def test_scan_json_reports_the_published_hopping_facts():
     (["scan", "biped", "--pattern", "symmetric-single-stance", "--points", "3"], "--points"),
     (["find", "nosuchmodel", "--pattern", "x", "--guess", "yd=-1"], "unknown model"),
 ])
-def test_bad_input_gets_one_clear_line_and_exit_2(args, needle):
-    p = gaitatlas(*args, check=2)
-    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, p.stderr
-    assert lines[0].startswith("error: ") and needle in lines[0]
-    assert "Traceback" not in p.stderr
+def test_bad_input_gets_one_clear_line_and_exit_2(args, needle, tmp_path):
+    before = snapshot(tmp_path)
+    p = subprocess.run(EXE + list(args), capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert_bad_input(p.returncode, p.stderr, needle, before=before, root=tmp_path)
 
 
 def test_a_failing_gait_is_a_result_with_a_reason_not_a_crash():
@@ -127,12 +126,12 @@ def test_commands_ask_the_model_what_it_has():
     from gaitatlas.models import model_names
 
     res = _invoke("find", "nosuchmodel", "--pattern", "x", "--guess", "yd=-1")
-    assert res.exit_code == 2 and ", ".join(model_names()) in res.output
+    assert_bad_result(res, ", ".join(model_names()))
     # biped_slip has a section but no in-place family to grow an atlas from
     res = _invoke("explore", "biped_slip", "--out", "never-written.sqlite")
-    assert res.exit_code == 2
-    assert "in-place starting family" in res.output and "biped" in res.output
+    line = assert_bad_result(res, "in-place starting family")
+    assert "biped" in line and not os.path.exists("never-written.sqlite")
     res = _invoke("find", "biped", "--gait", "walk")
-    assert res.exit_code == 2 and "unknown gait 'walk' for model biped; known: none" in res.output
+    assert_bad_result(res, "unknown gait 'walk' for model biped; known: none")
     help_text = _invoke("find", "--help").output
     assert all(name in help_text for name in model_names())

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import assert_bad_result, snapshot
 from typer.testing import CliRunner
 
 from gaitatlas.cli import app
@@ -72,12 +73,10 @@ def test_bad_data_is_one_line_and_exit_2(tmp_path, case):
     text, words = BAD[case]
     f = tmp_path / f"{case}.csv"
     f.write_text(text)
+    before = snapshot(tmp_path)
     r = _invoke("biped_slip", "--data", f, "--gait", "walk", "--out", tmp_path / "o")
-    assert r.exit_code == 2
-    lines = r.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: ") and words in lines[0]
-    assert str(f) in lines[0]
-    assert not (tmp_path / "o").exists()
+    line = assert_bad_result(r, words, before=before, root=tmp_path)
+    assert str(f) in line
 
 
 def _walk_like(tmp_path, name, force):
@@ -90,8 +89,7 @@ def _walk_like(tmp_path, name, force):
 def test_no_stride_and_negative_forces(tmp_path):
     one = _walk_like(tmp_path, "one.csv", lambda t: np.where((t > 2) & (t < 2.7), 800.0, 0.0))
     r = _invoke("biped_slip", "--data", one, "--gait", "walk", "--out", tmp_path / "o")
-    assert r.exit_code == 2 and "no complete stride" in r.output
-    assert len(r.output.strip().splitlines()) == 1
+    assert_bad_result(r, "no complete stride")
 
     def neg(t):
         f = np.where((t % 1.2) < 0.75, 800 * np.sin(np.pi * (t % 1.2) / 0.75), 0.0)
@@ -99,9 +97,9 @@ def test_no_stride_and_negative_forces(tmp_path):
         return f
 
     bad = _walk_like(tmp_path, "neg.csv", neg)
+    before = snapshot(tmp_path)
     r = _invoke("biped_slip", "--data", bad, "--gait", "walk", "--out", tmp_path / "o")
-    assert r.exit_code == 2 and "negative force" in r.output
-    assert len(r.output.strip().splitlines()) == 1
+    assert_bad_result(r, "negative force", before=before, root=tmp_path)
 
 
 @pytest.mark.parametrize("args, words", [
@@ -117,9 +115,9 @@ def test_no_stride_and_negative_forces(tmp_path):
      "--leg-length"),
 ])
 def test_bad_options_exit_2(tmp_path, args, words):
+    before = snapshot(tmp_path)
     r = runner.invoke(app, ["fit", *args, "--out", str(tmp_path / "o")])
-    assert r.exit_code == 2, r.output
-    assert words in r.output and len(r.output.strip().splitlines()) == 1
+    assert_bad_result(r, words, before=before, root=tmp_path)
 
 
 def test_fit_quadruped_csv_with_mass(tmp_path):

@@ -2,7 +2,8 @@
 
 The page's embedded data is checked against the atlas in Python; Playwright
 then drives Debian's Chromium (``/usr/bin/chromium``; these tests are skipped
-only where it is absent) over the page opened from a ``file://`` URL: a
+where it is absent, except in CI, ``GAITATLAS_REQUIRE_BROWSER=1``, where they
+fail) over the page opened from a ``file://`` URL: a
 click on a point of a known branch, the URL fragment, the panel's values
 against the atlas, the animation advancing, the filters, and no network
 request. Screenshots go to the tests' tmp output.
@@ -11,15 +12,16 @@ request. Screenshots go to the tests' tmp output.
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_bad_result, snapshot
 from typer.testing import CliRunner
 
 from gaitatlas.atlas import Atlas
-from gaitatlas.explorer import ExploreOptions, explore
 from gaitatlas.models import get_model
 from gaitatlas.viz.atlas import load_atlas, point_compression
 from gaitatlas.viz.report import (
@@ -34,17 +36,16 @@ HOP = "asymmetric-double-stance"
 pytestmark = pytest.mark.xdist_group("report_browser")
 EVERY = 3
 
-browser_only = pytest.mark.skipif(not CHROMIUM.exists(),
-                                  reason=f"{CHROMIUM} is absent (apt-get install chromium); "
-                                         "the report page is not driven in a browser")
+#: CI sets this (``.ci/run``): there a missing Chromium fails the browser tests
+#: instead of skipping them
+REQUIRE_BROWSER = os.environ.get("GAITATLAS_REQUIRE_BROWSER") == "1"
+ABSENT = f"{CHROMIUM} is absent (apt-get install chromium); the report page is not driven in a browser"
+browser_only = pytest.mark.skipif(not CHROMIUM.exists() and not REQUIRE_BROWSER, reason=ABSENT)
 
 
 @pytest.fixture(scope="module")
-def atlas_path(tmp_path_factory):
-    path = tmp_path_factory.mktemp("atlas") / "hop.sqlite"
-    explore(path, "biped", options=ExploreOptions(patterns=(HOP,), energy_max=2.0,
-                                                  max_branches=10)).close()
-    return path
+def atlas_path(hopping_atlas_path):
+    return hopping_atlas_path  # conftest: HOP up to E 2.0, at most 10 branches
 
 
 @pytest.fixture(scope="module")
@@ -183,11 +184,9 @@ def test_cli_report_bad_input(tmp_path, atlas_path, what):
         out.write_text("x")
     else:
         extra = ["--every", "0"]
+    before = snapshot(tmp_path)
     r = CliRunner().invoke(_app(), ["report", str(src), "--out", str(out), "-q", *extra])
-    assert r.exit_code == 2, r.output
-    lines = [ln for ln in r.output.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:"), r.output
-    assert not (tmp_path / "rep").exists()
+    assert_bad_result(r, before=before, root=tmp_path)
 
 
 # --- in the browser --------------------------------------------------------------
@@ -195,7 +194,9 @@ def test_cli_report_bad_input(tmp_path, atlas_path, what):
 @pytest.fixture(scope="module")
 def browser():
     if not CHROMIUM.exists():
-        pytest.skip(f"{CHROMIUM} is absent (apt-get install chromium)")
+        if REQUIRE_BROWSER:
+            pytest.fail(f"{ABSENT} (GAITATLAS_REQUIRE_BROWSER=1)")
+        pytest.skip(ABSENT)
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:

@@ -11,11 +11,11 @@ matplotlib.use("Agg")
 
 import numpy as np
 import pytest
+from conftest import assert_bad_result, snapshot
 from matplotlib.colors import to_rgba
 from typer.testing import CliRunner
 
 from gaitatlas.atlas import Atlas, AtlasError
-from gaitatlas.explorer import ExploreOptions, explore
 from gaitatlas.models import get_model
 from gaitatlas.viz.atlas import (
     BIFURCATION_STYLES, EXTRA_COLORS, GAIT_CLASS_COLORS, STABLE_WIDTH, UNSTABLE_WIDTH,
@@ -29,12 +29,8 @@ pytestmark = pytest.mark.xdist_group("viz_atlas")
 
 
 @pytest.fixture(scope="module")
-def atlas_path(tmp_path_factory):
-    path = tmp_path_factory.mktemp("atlas") / "hop.sqlite"
-    a = explore(path, "biped", options=ExploreOptions(patterns=(HOP,), energy_max=2.0,
-                                                       max_branches=10))
-    a.close()
-    return path
+def atlas_path(hopping_atlas_path):
+    return hopping_atlas_path  # conftest: HOP up to E 2.0, at most 10 branches
 
 
 @pytest.fixture(scope="module")
@@ -258,8 +254,6 @@ def test_cli_show_atlas_bad_input(atlas_path, tmp_path, args, msg):
     junk = tmp_path / "junk.sqlite"
     junk.write_text("x")
     fill = dict(missing=tmp_path / "missing.sqlite", junk=junk, atlas=atlas_path, out=tmp_path)
+    before = snapshot(tmp_path)
     r = CliRunner().invoke(_app(), ["show", "atlas", *[a.format(**fill) for a in args]])
-    assert r.exit_code == 2, r.output
-    lines = [ln for ln in r.output.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:") and msg in lines[0], r.output
-    assert not (tmp_path / "a.png").exists()
+    assert_bad_result(r, msg, before=before, root=tmp_path)

@@ -9,6 +9,7 @@ matplotlib.use("Agg")
 
 import numpy as np
 import pytest
+from conftest import assert_bad_result
 from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
@@ -462,8 +463,7 @@ def test_cli_show_gait_animation_and_frames(tmp_path):
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, monkeypatch, extra, msg):
     monkeypatch.chdir(tmp_path)
     r = _cli(*HOP_ARGS, *extra)
-    assert r.exit_code == 2
-    assert r.stderr.count("\n") == 1 and r.stderr.startswith("error: ") and msg in r.stderr
+    assert_bad_result(r, msg)
     assert list(tmp_path.iterdir()) == []
 
 

@@ -1,0 +1,105 @@
+"""Shared pieces of the test suite.
+
+Session fixtures: the small atlases several test files read (each built once
+per test process; a test that writes copies it first with
+:func:`copy_atlas`):
+
+- ``hopping_atlas_path``: the biped's asymmetric double-stance pattern
+  (in-place hopping, forward hopping, galloping) up to E = 2.0 with at most
+  10 branches;
+- ``hopping_atlas14_path``: the same with at most 14 branches;
+- ``docs_atlas_path``: the atlas the documentation's examples read (E ≤ 1.8,
+  at most 6 branches).
+
+Helpers: :func:`assert_bad_input` (the one check of every bad-input test:
+exit 2, exactly one ``error:`` line, no traceback, the files left as they
+were) and :func:`snapshot` (what a directory holds, to compare before and
+after).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import shutil
+from pathlib import Path
+
+import pytest
+
+HOP = "asymmetric-double-stance"
+
+
+def _build(path: Path, **options) -> Path:
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    explore(path, "biped", options=ExploreOptions(**options)).close()
+    return path
+
+
+@pytest.fixture(scope="session")
+def hopping_atlas_path(tmp_path_factory) -> Path:
+    return _build(tmp_path_factory.mktemp("atlas10") / "hop.sqlite", patterns=(HOP,), energy_max=2.0,
+                  max_branches=10)
+
+
+@pytest.fixture(scope="session")
+def hopping_atlas14_path(tmp_path_factory) -> Path:
+    return _build(tmp_path_factory.mktemp("atlas14") / "hop.sqlite", patterns=(HOP,), energy_max=2.0,
+                  max_branches=14)
+
+
+@pytest.fixture(scope="session")
+def docs_atlas_path(tmp_path_factory) -> Path:
+    return _build(tmp_path_factory.mktemp("docs-atlas") / "biped.sqlite", patterns=(HOP,), energy_max=1.8,
+                  max_branches=6)
+
+
+def copy_atlas(src: Path, dst: Path) -> Path:
+    """Copy the (closed, checkpointed) atlas ``src`` to ``dst``."""
+    shutil.copyfile(src, dst)
+    return dst
+
+
+def snapshot(root: Path) -> dict[str, str]:
+    """{relative path: sha256} of every file under ``root`` (directories as '<dir>')."""
+    root = Path(root)
+    out = {}
+    for p in sorted(root.rglob("*")):
+        rel = str(p.relative_to(root))
+        out[rel] = "<dir>" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
+def assert_bad_input(code: int, stderr: str, needle: str | None = None, *, before: dict | None = None,
+                     root: Path | None = None) -> str:
+    """The promise of every bad input (docs/reliability.md): exit code 2,
+    exactly one line on stderr, ``error: ...``, containing ``needle``, no
+    traceback; with ``before`` (a :func:`snapshot` of ``root``) nothing
+    under ``root`` was created or changed. Returns the line."""
+    assert code == 2, (code, stderr[-2000:])
+    assert "Traceback" not in stderr, stderr[-2000:]
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, stderr[-2000:]
+    assert lines[0].startswith("error: "), lines[0]
+    if needle is not None:
+        assert needle in lines[0], (needle, lines[0])
+    if before is not None:
+        assert snapshot(root) == before, "a bad input created or changed files"
+    return lines[0]
+
+
+def assert_bad_result(result, needle: str | None = None, *, before: dict | None = None,
+                      root: Path | None = None) -> str:
+    """:func:`assert_bad_input` for a ``typer.testing.CliRunner`` result (and no
+    exception escaped the command)."""
+    assert result.exception is None or isinstance(result.exception, SystemExit), repr(result.exception)
+    return assert_bad_input(result.exit_code, result.stderr, needle, before=before, root=root)
+
+
+@pytest.fixture(scope="session")
+def default_atlas_path(tmp_path_factory) -> Path:
+    """``gaitatlas explore biped`` with the default options (slow: minutes)."""
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    path = tmp_path_factory.mktemp("default-atlas") / "biped.sqlite"
+    explore(path, "biped", options=ExploreOptions()).close()
+    return path
