@@ -34,7 +34,10 @@ multipliers, branch_id, point_idx, singular_value)``
     interrupted exploration resumes at the first pending task and a crash
     never leaves half a branch.
 
-The database runs in WAL mode.
+The database runs in WAL mode while an exploration writes it (readers see
+whole committed branches, :meth:`Atlas.snapshot`); the writer holds an
+exclusive ``flock`` on the file, and when it closes the atlas it leaves a
+plain file again (journal mode DELETE, no ``-wal``/``-shm`` beside it).
 """
 
 from __future__ import annotations
@@ -87,6 +90,27 @@ def _extra_multiplier(multipliers, kind):
     if kind == "period_doubling":
         return float(np.min(np.abs(mu + 1.0)))
     return float(np.sort(np.abs(mu - 1.0))[1])
+
+
+def _remove_stale_creations(path: Path) -> None:
+    """Remove the half-created files ``<name>.creating-<pid>[-journal]`` that
+    a process killed inside :meth:`Atlas.create` left (its pid is gone)."""
+    for p in path.parent.glob(f"{path.name}.creating-*"):
+        pid = p.name[len(path.name) + len(".creating-"):].split("-")[0]
+        if not pid.isdigit():
+            continue
+        if int(pid) != os.getpid():
+            try:
+                os.kill(int(pid), 0)
+                continue  # that process still runs
+            except ProcessLookupError:
+                pass
+            except PermissionError:
+                continue
+        try:
+            p.unlink()
+        except OSError:
+            pass
 
 
 class AtlasError(ValueError):
@@ -166,13 +190,29 @@ class Atlas:
     def __init__(self, path: str | os.PathLike, conn: sqlite3.Connection):
         self.path = Path(path)
         self.conn = conn
+        self._lock_fd = None
 
     # -- opening ----------------------------------------------------------
     @classmethod
     def open(cls, path: str | os.PathLike, writable: bool = False) -> "Atlas":
+        """Open the atlas file ``path`` (read-only unless ``writable``).
+
+        Refused with an :class:`AtlasError` (and the file left as it was): a
+        missing file, a file that is not an atlas, a damaged one (truncated or
+        corrupted: SQLite's ``quick_check``), one of another schema version
+        (a newer gaitatlas wrote it), and for writing a read-only file or one
+        another process is writing (an exclusive ``flock`` on the file, held
+        until :meth:`close` or the writer's end, kill -9 included).
+        """
         path = Path(path)
         if not path.exists():
             raise AtlasError(f"atlas file {path} does not exist")
+        if path.is_dir():
+            raise AtlasError(f"{path} is a directory, not an atlas file")
+        if writable and not (os.access(path, os.W_OK) and os.access(path.parent, os.W_OK)):
+            raise AtlasError(f"{path} is read-only (or its folder is); an exploration cannot continue it")
+        lock = cls._lock(path) if writable else None
+        conn = None
         try:
             if writable:
                 conn = sqlite3.connect(path, timeout=30)
@@ -180,13 +220,70 @@ class Atlas:
                 conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30)
             conn.row_factory = sqlite3.Row
             ver = conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+            if ver is not None and str(ver[0]) == str(SCHEMA_VERSION):
+                check = conn.execute("PRAGMA quick_check(1)").fetchone()[0]
+                if check != "ok":
+                    first = [ln for ln in check.splitlines() if ln.strip() and not ln.startswith("***")][:1]
+                    raise AtlasError(f"{path} is damaged (truncated or corrupted: "
+                                     f"{(first or [check])[0][:120]}); it was not changed")
         except sqlite3.DatabaseError as exc:
-            raise AtlasError(f"{path} is not a gaitatlas atlas ({exc})") from None
-        if ver is None or int(ver[0]) != SCHEMA_VERSION:
+            cls._release(conn, lock)
+            text = str(exc)
+            if "malformed" in text or "disk image" in text:
+                raise AtlasError(f"{path} is damaged (truncated or corrupted: {text}); it was not changed") from None
+            raise AtlasError(f"{path} is not a gaitatlas atlas ({text})") from None
+        except AtlasError:
+            cls._release(conn, lock)
+            raise
+        if ver is None or str(ver[0]) != str(SCHEMA_VERSION):
+            cls._release(conn, lock)
+            if ver is not None and str(ver[0]).isdigit() and int(ver[0]) > SCHEMA_VERSION:
+                raise AtlasError(f"{path} has atlas schema version {ver[0]}, newer than this gaitatlas "
+                                 f"reads ({SCHEMA_VERSION}): update gaitatlas to read it")
             raise AtlasError(f"{path}: unsupported atlas schema version {None if ver is None else ver[0]}")
         if writable:
             conn.execute("PRAGMA journal_mode=WAL")
-        return cls(path, conn)
+        atlas = cls(path, conn)
+        atlas._lock_fd = lock
+        return atlas
+
+    @staticmethod
+    def _lock(path: Path):
+        """An exclusive, non-blocking ``flock`` on ``path`` (SQLite's own locks
+        are POSIX record locks, which flock does not touch): the fd, or an
+        AtlasError if another process holds it."""
+        import fcntl
+
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise AtlasError(f"{path} is being written by another process (an exploration running on it); "
+                             "wait for it to end or stop it, then use --resume") from None
+        return fd
+
+    @staticmethod
+    def _release(conn, lock) -> None:
+        if conn is not None:
+            conn.close()
+        if lock is not None:
+            os.close(lock)
+
+    @contextmanager
+    def snapshot(self) -> Iterator["Atlas"]:
+        """Read inside the block from one consistent snapshot of the file (one
+        read transaction): an exploration writing at the same time commits
+        whole branches, and none of them appears half-way through the reads."""
+        if self.conn.in_transaction:
+            yield self
+            return
+        self.conn.execute("BEGIN")
+        try:
+            yield self
+        finally:
+            if self.conn.in_transaction:
+                self.conn.execute("COMMIT")
 
     @classmethod
     def create(cls, path: str | os.PathLike, model: str, model_version: str,
@@ -195,22 +292,47 @@ class Atlas:
         if path.exists():
             raise AtlasError(f"{path} exists; use --resume to continue it or remove it")
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".creating")
-        if tmp.exists():
-            tmp.unlink()
-        conn = sqlite3.connect(tmp)
-        conn.executescript(_SCHEMA)
-        with conn:
-            conn.executemany("INSERT INTO meta VALUES (?, ?)", [
-                ("schema_version", str(SCHEMA_VERSION)), ("model", model),
-                ("model_version", model_version), ("params", json.dumps(params)),
-                ("options", json.dumps(options)), ("status", "running")])
-        conn.close()
-        os.replace(tmp, path)
+        # written under a name of this process, then linked into place: the
+        # path appears complete or not at all, and never replaces a file
+        # another process created meanwhile
+        tmp = path.with_name(f"{path.name}.creating-{os.getpid()}")
+        _remove_stale_creations(path)
+        try:
+            conn = sqlite3.connect(tmp)
+            try:
+                conn.executescript(_SCHEMA)
+                with conn:
+                    conn.executemany("INSERT INTO meta VALUES (?, ?)", [
+                        ("schema_version", str(SCHEMA_VERSION)), ("model", model),
+                        ("model_version", model_version), ("params", json.dumps(params)),
+                        ("options", json.dumps(options)), ("status", "running")])
+            finally:
+                conn.close()
+            os.link(tmp, path)
+        except FileExistsError:
+            raise AtlasError(f"{path} exists (another process created it just now)") from None
+        except (OSError, sqlite3.Error) as exc:
+            raise AtlasError(f"cannot create {path}: {getattr(exc, 'strerror', None) or exc}") from None
+        finally:
+            if tmp.exists():
+                tmp.unlink()
         return cls.open(path, writable=True)
 
     def close(self) -> None:
+        fd = getattr(self, "_lock_fd", None)
+        if fd is not None:
+            # the writer leaves a plain file (no -wal, -shm): a reader then
+            # opens it without creating anything next to it; with readers
+            # still on it, the switch waits for none and is left for later
+            try:
+                self.conn.execute("PRAGMA busy_timeout = 0")
+                self.conn.execute("PRAGMA journal_mode=DELETE")
+            except sqlite3.Error:
+                pass
         self.conn.close()
+        if fd is not None:
+            os.close(fd)
+            self._lock_fd = None
 
     def __enter__(self):
         return self
@@ -348,6 +470,10 @@ class Atlas:
 
     # -- reading ----------------------------------------------------------
     def branches(self) -> list[dict[str, Any]]:
+        with self.snapshot():
+            return self._branches()
+
+    def _branches(self) -> list[dict[str, Any]]:
         out = []
         for b in self.conn.execute("SELECT * FROM branches ORDER BY id"):
             stats = self.conn.execute(
@@ -371,6 +497,10 @@ class Atlas:
         return out
 
     def bifurcations(self) -> list[dict[str, Any]]:
+        with self.snapshot():
+            return self._bifurcations()
+
+    def _bifurcations(self) -> list[dict[str, Any]]:
         out = []
         for r in self.conn.execute("SELECT * FROM bifurcations ORDER BY id"):
             brs = [x[0] for x in self.conn.execute(
@@ -401,6 +531,10 @@ class Atlas:
         return out
 
     def summary(self) -> dict[str, Any]:
+        with self.snapshot():
+            return self._summary()
+
+    def _summary(self) -> dict[str, Any]:
         m = self.meta()
         q = self.conn.execute
         return {

@@ -36,6 +36,8 @@ def explore(
     """Grow a gait atlas from the model's in-place motions: follow every branch, switch at every bifurcation."""
 
     def go():
+        import sqlite3
+
         m = check_model(model, "families")
         from gaitatlas.atlas.store import AtlasError
         from gaitatlas.explorer import ExploreOptions, explore as run_explore
@@ -70,6 +72,9 @@ def explore(
                                 resume=resume, progress=progress)
         except AtlasError as exc:
             raise CliError(str(exc)) from None
+        except sqlite3.OperationalError as exc:  # e.g. the disk filled up while writing
+            raise CliError(f"{out}: {exc}; every branch stored before is kept, continue with --resume "
+                           "once the cause is removed") from None
         finally:
             if live is not None:
                 live.stop()

@@ -201,14 +201,13 @@ def explore(
     spec = m.spec
     p = spec.params_dict(spec.params(params))
     if resume:
-        atlas = Atlas.open(path, writable=True)
-        meta = atlas.meta()
+        with Atlas.open(path) as reader:  # checked read-only: a refused resume leaves the file as it was
+            meta = reader.meta()
         if meta.get("model") != spec.name:
-            atlas.close()
             raise AtlasError(f"{path} is an atlas of model {meta.get('model')!r}, not {spec.name!r}")
         if meta.get("params") != p:
-            atlas.close()
             raise AtlasError(f"{path} was explored with parameters {meta.get('params')}, not {p}")
+        atlas = Atlas.open(path, writable=True)
         saved = meta.get("options") or {}
         options = ExploreOptions(**{**saved, "patterns": tuple(saved.get("patterns") or options.patterns)})
     else:

@@ -203,14 +203,15 @@ def load_atlas(source) -> AtlasData:
 def _read(atlas: Atlas) -> AtlasData:
     import sqlite3
 
-    meta = atlas.meta()
     try:
-        branches = atlas.branches()
-        for b in branches:
-            b["n_points"] = b["points"]
-            b["points"] = atlas.points(b["id"])
-        bifs = atlas.bifurcations()
-        where = atlas.bifurcation_places()
+        with atlas.snapshot():  # one consistent state, even while an exploration writes
+            meta = atlas.meta()
+            branches = atlas.branches()
+            for b in branches:
+                b["n_points"] = b["points"]
+                b["points"] = atlas.points(b["id"])
+            bifs = atlas.bifurcations()
+            where = atlas.bifurcation_places()
     except sqlite3.DatabaseError as exc:
         raise AtlasError(f"{atlas.path} is not a readable gaitatlas atlas ({exc})") from None
     by_id = {b["id"]: b for b in branches}
