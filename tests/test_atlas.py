@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import assert_bad_input, snapshot
 
 from gaitatlas.atlas import Atlas, AtlasError
 from gaitatlas.explorer import ExploreOptions, explore
@@ -23,9 +24,8 @@ EXE = [sys.executable, "-m", "gaitatlas.cli"]
 
 
 @pytest.fixture(scope="module")
-def hopping_atlas(tmp_path_factory):
-    path = tmp_path_factory.mktemp("atlas") / "hop.sqlite"
-    a = explore(path, "biped", options=ExploreOptions(**SMALL))
+def hopping_atlas(hopping_atlas14_path):
+    a = Atlas.open(hopping_atlas14_path)  # conftest: SMALL, built once per session
     yield a
     a.close()
 
@@ -135,7 +135,9 @@ def test_atlas_is_plain_sqlite_with_the_documented_tables(hopping_atlas):
     conn = sqlite3.connect(hopping_atlas.path)
     tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
     assert {"meta", "branches", "points", "bifurcations", "connections", "tasks"} <= tables
-    assert conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    # WAL while an exploration writes it; closed, a plain file (nothing beside it)
+    assert conn.execute("PRAGMA journal_mode").fetchone()[0] == "delete"
+    assert not os.path.exists(f"{hopping_atlas.path}-wal")
     n = conn.execute("SELECT COUNT(*) FROM points").fetchone()[0]
     assert n == sum(b["points"] for b in hopping_atlas.branches())
     state = json.loads(conn.execute("SELECT state FROM points LIMIT 1").fetchone()[0])
@@ -171,14 +173,29 @@ def test_resume_after_a_kill_gives_the_same_atlas(tmp_path):
                 continue
             if done >= 2:
                 break
-    killed = proc.poll() is None
-    proc.kill()
+    # the kill must happen, mid-run (a run that ended on its own tests nothing)
+    assert proc.poll() is None, "the exploration ended before it could be killed"
+    proc.kill()  # SIGKILL: no clean-up of any kind
     proc.wait()
+    with Atlas.open(out) as a:  # what the killed run left: incomplete, but whole branches
+        before = {b["id"]: (b, a.points(b["id"])) for b in a.branches()}
+        status, pending = a.meta()["status"], a.summary()["tasks_pending"]
+    assert status == "running" and pending > 0
+    assert 0 < len(before) < len(_atlas_fingerprint(ref)[0])
+    assert all(b["points"] == len(pts) for b, pts in before.values())
     p = subprocess.run(EXE + args + ["--out", str(out), "--resume"], capture_output=True, text=True,
                        timeout=600)
     assert p.returncode == 0, p.stderr
     assert _atlas_fingerprint(out) == _atlas_fingerprint(ref)
-    assert killed or done >= 2
+    with Atlas.open(ref) as a:
+        ref_status = a.meta()["status"]  # 'running' if the branch budget left tasks queued
+    with Atlas.open(out) as a:  # resuming, not restarting: what was stored is untouched
+        assert a.meta()["status"] == ref_status
+        after = {b["id"]: b for b in a.branches()}
+        for bid, (b, pts) in before.items():
+            assert {k: after[bid][k] for k in ("name", "pattern", "points", "stop_reason")} == \
+                {k: b[k] for k in ("name", "pattern", "points", "stop_reason")}
+            assert a.points(bid) == pts
 
 
 @pytest.mark.parametrize("extra, needle", [
@@ -188,12 +205,10 @@ def test_resume_after_a_kill_gives_the_same_atlas(tmp_path):
 ])
 def test_bad_explore_options_get_one_line_and_nothing_is_written(tmp_path, extra, needle):
     out = tmp_path / "bad.sqlite"
+    before = snapshot(tmp_path)
     p = subprocess.run(EXE + ["explore", "biped", "--out", str(out), "-q"] + extra,
                        capture_output=True, text=True, timeout=120)
-    assert p.returncode == 2
-    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and needle in lines[0]
-    assert not out.exists()
+    assert_bad_input(p.returncode, p.stderr, needle, before=before, root=tmp_path)
 
 
 def test_existing_atlas_of_another_model_is_refused(tmp_path):

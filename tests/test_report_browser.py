@@ -401,3 +401,69 @@ def test_bifurcation_click_and_3d_view_and_no_network(page, report, atlas, tmp_p
     # only the file itself was requested (no CDN, no fonts)
     assert all(u.startswith(("file:", "data:", "blob:")) for u in page.requests), page.requests
     assert not page.errors
+
+
+# --- the page's Content-Security-Policy, and an atlas with no branch (issue 18, item 4) ---
+
+def test_the_page_declares_a_policy_that_forbids_the_network(report):
+    from gaitatlas.viz.report import content_security_policy
+
+    text = report["path"].read_text(encoding="utf-8")
+    m = re.search(r'<meta http-equiv="Content-Security-Policy" content="([^"]+)">', text)
+    assert m and text.index(m.group(0)) < text.index("<script")  # before any script
+    csp = dict(d.strip().split(" ", 1) for d in m.group(1).replace("&#x27;", "'").split(";"))
+    assert csp["default-src"] == "'none'" and csp["connect-src"] == "'none'"
+    assert "unsafe-inline" not in csp["script-src"] and "unsafe-eval" not in csp["script-src"]
+    assert csp["script-src"].count("'sha256-") == 2  # the page's own two scripts, nothing else
+    assert all("http" not in v for v in csp.values())
+    assert "'sha256-" in content_security_policy(["x"])
+
+
+@browser_only
+def test_under_its_policy_the_page_works_and_nothing_reaches_the_network(browser, report):
+    pg = browser.new_page()
+    errors, violations, requests = [], [], []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.on("console", lambda m: violations.append(m.text) if "Content Security Policy" in m.text else None)
+    pg.on("request", lambda r: requests.append(r.url))
+    pg.goto(report["path"].resolve().as_uri())
+    pg.wait_for_selector("body[data-ready='1']", timeout=45_000)
+    assert errors == [] and violations == []  # the page itself needs nothing the policy forbids
+    # what a script on the page might try: all refused
+    tried = pg.evaluate("""async () => {
+        const out = {};
+        try { await fetch('https://example.com/a'); out.fetch = 'sent'; } catch (e) { out.fetch = 'refused'; }
+        out.img = await new Promise(r => { const i = new Image(); i.onload = () => r('loaded');
+                                           i.onerror = () => r('refused'); i.src = 'https://example.com/b.png'; });
+        const s = document.createElement('script'); s.textContent = 'window.__injected = 1';
+        document.body.appendChild(s); out.script = window.__injected ? 'ran' : 'refused';
+        return out;
+    }""")
+    assert tried == {"fetch": "refused", "img": "refused", "script": "refused"}, tried
+    assert len(violations) >= 3
+    assert all(u.startswith(("file:", "data:", "blob:")) for u in requests), requests
+    pg.close()
+
+
+def test_an_atlas_with_no_branch_gives_a_page(tmp_path):
+    path = tmp_path / "empty.sqlite"
+    Atlas.create(path, "hopper", "1", {}, {}).close()
+    res = write_report(path, tmp_path / "rep")
+    assert res["branches"] == 0 and res["points"] == 0 and res["path"].stat().st_size > 100_000
+    r = CliRunner().invoke(_app(), ["report", str(path), "--out", str(tmp_path / "rep2"), "-q"])
+    assert r.exit_code == 0, r.output
+
+
+@browser_only
+def test_an_atlas_with_no_branch_opens_without_errors(browser, tmp_path):
+    path = tmp_path / "empty.sqlite"
+    Atlas.create(path, "hopper", "1", {}, {}).close()
+    html = write_report(path, tmp_path / "rep")["path"]
+    pg = browser.new_page()
+    errors = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.goto(html.resolve().as_uri())
+    pg.wait_for_selector("body[data-ready='1']", timeout=45_000)
+    assert errors == []
+    assert "0 branches" in pg.inner_text("#summary") or "no branch" in pg.inner_text("#summary").lower()
+    pg.close()

@@ -32,7 +32,7 @@ import math
 import re
 from importlib import resources
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -144,8 +144,8 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
     if not 8 <= grf_samples <= 1000:
         raise ValueError(f"grf_samples={grf_samples} must be between 8 and 1000")
     data = load_atlas(source)
-    if not data.branches:
-        raise AtlasError(f"{data.path}: the atlas has no branches")
+    # an atlas without branches (an exploration that found none, or one just
+    # started) gives a page that says so
     classes = class_colors(data.gait_classes, data.model)
     patterns = list(dict.fromkeys(b["pattern"] for b in data.branches))
     sk = data.state_keys
@@ -345,9 +345,30 @@ def render_report(payload: dict, title: str | None = None) -> str:
     title = title or f"gaitatlas — {meta['model']} atlas {meta['file']}".strip()
     parts = {"TITLE": html.escape(title), "CSS": _asset("report.css"), "PLOTLY": _plotly_js(),
              "DATA": _json_for_script(payload), "APP": _asset("report.js")}
+    template = _asset("report.html")
+    # the two executable scripts, exactly as the template encloses them
+    scripts = [f"\n{parts['PLOTLY']}\n", f"\n{parts['APP']}\n"]
+    parts["CSP"] = html.escape(content_security_policy(scripts), quote=True)
     # one pass over the template: inserted text is never searched again
-    return re.sub(r"\{\{(TITLE|CSS|PLOTLY|DATA|APP)\}\}", lambda m: parts[m.group(1)],
-                  _asset("report.html"))
+    return re.sub(r"\{\{(TITLE|CSS|PLOTLY|DATA|APP|CSP)\}\}", lambda m: parts[m.group(1)], template)
+
+
+def content_security_policy(scripts: Sequence[str]) -> str:
+    """The page's Content-Security-Policy: nothing from the network (no
+    fetch, XHR, WebSocket, image, font, frame, form or base URL), only the
+    page's own two inline scripts (by their SHA-256: no other inline or
+    injected script runs), inline styles (plotly styles its SVG inline),
+    and data:/blob: images and workers (plotly's WebGL and image export)."""
+    import base64
+    import hashlib
+
+    hashes = " ".join(f"'sha256-{base64.b64encode(hashlib.sha256(s.encode('utf-8')).digest()).decode()}'"
+                      for s in scripts)
+    return ("default-src 'none'; "
+            f"script-src {hashes}; "
+            "style-src 'unsafe-inline'; img-src data: blob:; font-src data:; worker-src blob:; "
+            "connect-src 'none'; media-src 'none'; object-src 'none'; frame-src 'none'; "
+            "base-uri 'none'; form-action 'none'")
 
 
 def write_report(source, out_dir, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRAMES,
