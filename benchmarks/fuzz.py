@@ -268,11 +268,11 @@ class Fuzzer:
         return ""
 
     def run(self, n: int, n_oracle: int) -> Report:
-        every = max(1, n // max(1, n_oracle)) if n_oracle else 0
         for i in range(n):
             pattern, z, params = self.case()
-            self.stride(pattern, z, params, oracle=bool(every) and i % every == 0
-                        and self.report.oracle < n_oracle)
+            # spread over the run; a stride that does not start does not use up its turn
+            due = self.report.oracle < n_oracle and self.report.oracle * n <= i * n_oracle
+            self.stride(pattern, z, params, oracle=due)
         return self.report
 
 

@@ -112,10 +112,13 @@ def test_energy_constant_on_forward_gaits(maps, forward_hopping, forward_running
 
 def test_single_stance_map_conserves_section_energy(maps):
     m = maps[RUN]
+    checked = 0
     for z in perturbed_states(m, 10, seed=3):
         r = m(z)
         if r.outcome.ok:
             assert abs(m.energy(r.z) - m.energy(z)) <= 1e-9 * m.energy(z)
+            checked += 1
+    assert checked >= 5  # the check ran on most of the states, not on none
 
 
 @pytest.mark.parametrize("pattern,yd", [(HOP, -0.5), (HOP, -1.0), (HOP, -2.0),
