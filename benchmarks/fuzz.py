@@ -14,7 +14,8 @@ section state at random parameters:
 - state: a base state of the section (a member of the model's in-place
   starting family at a random energy, or one of its named gaits), every
   coordinate perturbed by ``s * U(-1, 1)`` with ``s`` log-uniform in
-  [1e-4, 1].
+  [1e-5, 0.3] (a
+  scale of 1 left most quadruped states without a start).
 
 Invariants of every stride that ends at its section (checked on the
 engine's own trajectory, resampled every T/400):
@@ -31,8 +32,10 @@ engine's own trajectory, resampled every T/400):
 The oracle subset integrates the same stride with
 :func:`gaitatlas.hybrid.reference.reference_integrate` at
 rtol = atol = 1e-12 (the engine too): the same status, model failure code
-and section code (the same failure reason), the same event sequence, event
-times within 1e-8 and section end states within 1e-8.
+and section code (the same failure reason), the same event sequence (events
+within 2e-9 of each other compared as a group: the two list such near-ties
+in different orders), event times within 1e-8 and section end states within
+1e-8.
 
 Prints the counts per model and outcome, every mismatch (state and
 parameters, to turn into a regression test), and ends with the line
@@ -145,7 +148,7 @@ class Fuzzer:
         b = self.bases[self.rng.integers(len(self.bases))]
         m = self.pmap(b.pattern, 1e-10)
         z = m.vector({k: v for k, v in b.state.items() if k in m.keys})
-        s = 10 ** self.rng.uniform(-4, 0)
+        s = 10 ** self.rng.uniform(-5, math.log10(0.3))
         z = z + s * self.rng.uniform(-1, 1, z.size)
         return b.pattern, z, random_params(self.spec, b.params, self.rng)
 
@@ -252,11 +255,12 @@ class Fuzzer:
                     f"{o.reason}) vs oracle ({status}, model code {code}, section {scode})")
         names = self.spec.event_names
         tr = m.trajectory(z, dt_out=0)
-        ev_engine = [e.name for e in tr.events]
-        ev_ref = [names[k] for _, k in log]
-        if ev_engine != ev_ref:
-            return f"event sequences differ: engine {ev_engine} vs oracle {ev_ref}"
-        dt = max((abs(e.t - tt) for e, (tt, _) in zip(tr.events, log)), default=0.0)
+        ev_engine = clusters([(e.t, e.name) for e in tr.events])
+        ev_ref = clusters([(tt, names[k]) for tt, k in log])
+        if not same_sequence(ev_engine, ev_ref, stopped=status == STOPPED):
+            return (f"event sequences differ: engine {[c[1] for c in ev_engine]} vs oracle "
+                    f"{[c[1] for c in ev_ref]}")
+        dt = max((abs(a[0] - b[0]) for a, b in zip(ev_engine, ev_ref)), default=0.0)
         self.report.worst["oracle_dt"] = max(self.report.worst["oracle_dt"], dt)
         if dt > TIME_TOL:
             return f"event times differ by {dt:.2e}"
@@ -274,6 +278,40 @@ class Fuzzer:
             due = self.report.oracle < n_oracle and self.report.oracle * n <= i * n_oracle
             self.stride(pattern, z, params, oracle=due)
         return self.report
+
+
+#: events closer in time than this are one group: the two integrators may
+#: list them in different orders (the engine by time, the oracle by index
+#: within its simultaneity tolerance 1e-9)
+CLUSTER_DT = 2e-9
+
+
+def clusters(events):
+    """[(time of the first, sorted names)] of runs of events each within
+    CLUSTER_DT of the one before."""
+    out = []
+    for t, name in sorted(events, key=lambda e: e[0]):
+        if out and t - out[-1][2] <= CLUSTER_DT:
+            out[-1][1].append(name)
+            out[-1][2] = t
+        else:
+            out.append([t, [name], t])
+    return [(t0, tuple(sorted(names))) for t0, names, _ in out]
+
+
+def same_sequence(engine, oracle, stopped: bool) -> bool:
+    """The same groups of events in the same order; where the stride ended
+    at its section (``stopped``) the engine may end its last group before a
+    simultaneous event that the oracle still logs (it lies outside the
+    stride)."""
+    if len(engine) != len(oracle):
+        return False
+    if [c[1] for c in engine[:-1]] != [c[1] for c in oracle[:-1]]:
+        return False
+    if not engine:
+        return True
+    a, b = set(engine[-1][1]), set(oracle[-1][1])
+    return a == b or (stopped and bool(a) and a <= b)
 
 
 def _short(exc) -> str:

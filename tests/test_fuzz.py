@@ -71,3 +71,56 @@ def test_the_script_ends_with_its_counts(fuzz, capsys):
     assert fuzz.main(["--strides", "5", "--oracle", "1", "--models", "hopper"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last == "strides=5 crashes=0 mismatches=0"
+
+
+# --- regressions: every mismatch the fuzzing found ---------------------------------
+
+#: (pattern, z, params) of strides on which engine and oracle once disagreed
+FOUND = {
+    # the swing foot rises 1e-3 above the ground for 0.09 inside one long
+    # ballistic step: scipy saw no sign change and missed arm_l and the
+    # touch-down (scipy #9228), reporting a fall; the oracle now samples each
+    # step's dense output (the engine was right)
+    "double crossing within one oracle step": (
+        "symmetric-single-stance",
+        [-0.02098441048920171, -0.128764756022002, -0.08497938933104371, -0.03891508931371848,
+         0.061339181744429844],
+        {"k_leg": 29.367135865993866, "omega_swing": 1.5792167253350422}),
+    # arm_l and liftoff_r 2e-10 apart: the oracle groups them (simultaneous
+    # within 1e-9, listed by index), the engine lists them by time
+    "near-simultaneous events listed in another order": (
+        "symmetric-single-stance",
+        [-2.060462082113321e-05, -0.7500123617623472, -1.5797067978136708e-05, 1.2784496189081391e-05,
+         -1.5126503112296906e-05], {}),
+    "near-simultaneous lift-offs 1e-9 apart": (
+        "asymmetric-double-stance",
+        [2.347294114146453e-05, -0.7500234266093363, 1.2733332892972245e-05, -1.9249826771393726e-05], {}),
+    # the oracle logs touchdown_r simultaneous with the terminal touchdown_l
+    "a simultaneous event after the terminal one": (
+        "symmetric-single-double-stance",
+        [-0.0003634458305166847, -0.04994386160680067, -0.000273089381229067, -0.0003087051682066772], {}),
+}
+
+
+@pytest.mark.parametrize("case", sorted(FOUND))
+def test_strides_the_fuzzing_found_agree_with_the_oracle(fuzz, case):
+    pattern, z, params = FOUND[case]
+    f = fuzz.Fuzzer("biped")
+    m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
+    z = np.array(z)
+    r = m(z)
+    assert r.outcome.ok, r.outcome.reason
+    assert f.against_oracle(m, z, r) == ""
+
+
+def test_the_oracle_finds_a_crossing_that_comes_back_within_one_step():
+    from gaitatlas.hybrid.reference import reference_poincare_map
+    from gaitatlas.gaits.poincare import PoincareMap
+
+    pattern, z, params = FOUND["double crossing within one oracle step"]
+    m = PoincareMap("biped", pattern, params, rtol=1e-12, atol=1e-12)
+    z_ref, t_ref, status, scode, log = reference_poincare_map(m, np.array(z))
+    names = [m.spec.event_names[k] for _, k in log]
+    assert names == ["liftoff_r", "arm_l", "touchdown_l"], names
+    r = m(np.array(z))
+    assert np.max(np.abs(r.z - z_ref)) <= 1e-9 and abs(r.time - t_ref) <= 1e-9

@@ -78,14 +78,21 @@ def reference_integrate(
             funcs.append(ev)
         sol = solve_ivp(f, (t, t_max), y, method="DOP853", rtol=rtol, atol=atol, events=funcs,
                         dense_output=True)
-        if sol.status == 0:
-            return T_MAX, 0, sol.t[-1], sol.y[:, -1].copy(), z, log
         if sol.status < 0:
             raise RuntimeError(sol.message)
         roots = {}
         for j, k in enumerate(active):
             if len(sol.t_events[j]):
                 roots[k] = float(sol.t_events[j][0])
+        # scipy looks for sign changes at step ends only: a guard that crosses
+        # and comes back within one step (a swing foot that rises briefly
+        # above the ground in a long ballistic step) is missed (scipy #9228)
+        hidden = _hidden_crossings(sol, active, dirs, funcs, t_start,
+                                   min(roots.values()) if roots else float(sol.t[-1]))
+        if hidden:
+            roots = hidden
+        elif sol.status == 0:
+            return T_MAX, 0, sol.t[-1], sol.y[:, -1].copy(), z, log
         t_star = min(roots.values())
         group = sorted(k for k, r in roots.items() if r <= t_star + simultaneous_tol)
         # events that the terminal stop cut off: at their surface at t_star,
@@ -134,6 +141,40 @@ def reference_integrate(
             group = [k for k in cand if dirs[k] * (g[k] - g0[k]) > 1e-3 * dt]
             if not group:
                 break
+
+
+def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, samples: int = 24):
+    """{event: root} of the guards that cross in their firing direction inside
+    an integration step of ``sol`` before ``t_until`` (and come back before
+    the step's end, so scipy saw no sign change), the earliest one and those
+    within 1e-9 of it; {} if there is none. Each step's dense output is
+    sampled ``samples`` times and a sign change is located by Brent's method
+    on it (the caller integrates again to the root for the state)."""
+    from scipy.optimize import brentq
+
+    found: dict[int, float] = {}
+    ts = sol.t
+    for i in range(len(ts) - 1):
+        a, b = float(ts[i]), min(float(ts[i + 1]), t_until)
+        if not b > a:
+            break
+        grid = np.linspace(a, b, samples + 1)
+        ys = sol.sol(grid)
+        for j, k in enumerate(active):
+            d = int(dirs[k])
+            fn = funcs[j]
+            vals = np.array([d * fn(tt, ys[:, q]) for q, tt in enumerate(grid)])
+            for q in range(samples):
+                if vals[q] < 0.0 <= vals[q + 1] and grid[q + 1] < t_until:
+                    root = brentq(lambda tt: d * fn(tt, sol.sol(tt)), grid[q], grid[q + 1], xtol=1e-14,
+                                  rtol=4 * np.finfo(float).eps)
+                    if root < t_until and (k not in found or root < found[k]):
+                        found[k] = float(root)
+                    break
+        if found:
+            first = min(found.values())
+            return {k: r for k, r in found.items() if r <= first + 1e-9}
+    return {}
 
 
 def reference_poincare_map(pmap, zr, **kw):
