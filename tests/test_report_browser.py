@@ -425,7 +425,7 @@ def test_under_its_policy_the_page_works_and_nothing_reaches_the_network(browser
     errors, violations, requests = [], [], []
     pg.on("pageerror", lambda e: errors.append(str(e)))
     pg.on("console", lambda m: violations.append(m.text) if "Content Security Policy" in m.text else None)
-    pg.on("request", lambda r: requests.append(r.url))
+    pg.on("requestfinished", lambda r: requests.append(r.url))  # a refused request never finishes
     pg.goto(report["path"].resolve().as_uri())
     pg.wait_for_selector("body[data-ready='1']", timeout=45_000)
     assert errors == [] and violations == []  # the page itself needs nothing the policy forbids

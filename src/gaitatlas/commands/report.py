@@ -47,9 +47,6 @@ def report(
             data = load_atlas(file)
         except AtlasError as exc:
             raise CliError(str(exc)) from None
-        if not data.branches:
-            raise CliError(f"{file}: the atlas has no branches (nothing to show)")
-
         progress = None
         if not quiet:
             def progress(done, total):
