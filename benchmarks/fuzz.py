@@ -159,6 +159,8 @@ class Fuzzer:
         case = {"model": self.spec.name, "pattern": pattern, "z": [float(v) for v in z], "params": params}
         try:
             m = self.pmap(pattern, ORACLE_RTOL if oracle else 1e-10).with_params(params)
+            if m.layer.check is not None:  # what the pattern allows (with_params does not ask)
+                m.layer.check(m.pattern, m.spec.params_dict(m.p))
         except ParameterError as exc:  # a parameter set the pattern does not allow
             rep.outcomes[f"parameters refused: {_short(exc)}"] += 1
             return

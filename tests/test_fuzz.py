@@ -124,3 +124,20 @@ def test_the_oracle_finds_a_crossing_that_comes_back_within_one_step():
     assert names == ["liftoff_r", "arm_l", "touchdown_l"], names
     r = m(np.array(z))
     assert np.max(np.abs(r.z - z_ref)) <= 1e-9 and abs(r.time - t_ref) <= 1e-9
+
+
+def test_an_event_8e_9_after_the_terminal_one_is_not_cut_off_by_the_oracle(fuzz):
+    """arm_l crosses 8.2e-9 after liftoff_r (an independent integration: its
+    guard is -4.1e-10 at the lift-off and 0 at the engine's arm_l time); the
+    oracle used to fire it with the lift-off (|g| <= 1e-9 then), the engine
+    fires it on its own. Now both do."""
+    pattern = "symmetric-single-stance"
+    z = np.array([4.005479168355816e-06, -0.05002204314270684, -9.756565427693791e-06,
+                  1.5060167734796377e-05, -2.1910343984714775e-05])
+    f = fuzz.Fuzzer("biped")
+    m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params({"omega_swing": 3.316924235798748})
+    r = m(z)
+    assert f.against_oracle(m, z, r) == ""
+    tr = m.trajectory(z, dt_out=0)
+    assert [e.name for e in tr.events] == ["liftoff_r", "arm_l", "touchdown_l"]
+    assert 5e-9 < tr.events[1].t - tr.events[0].t < 1.2e-8

@@ -96,13 +96,19 @@ def reference_integrate(
         t_star = min(roots.values())
         group = sorted(k for k, r in roots.items() if r <= t_star + simultaneous_tol)
         # events that the terminal stop cut off: at their surface at t_star,
-        # coming from the pre-crossing side
+        # coming from the pre-crossing side, and (at the rate they move) due
+        # within simultaneous_tol of it; one 8e-9 later is not cut off, it
+        # fires on its own
         mod.events(t_star, sol.sol(t_star), z, p, g)
         g_here = g.copy()
-        mod.events(t_star, sol.sol(max(t_start, t_star - 1e-7)), z, p, g)
+        t_prev = max(t_start, t_star - 1e-7)
+        mod.events(t_star, sol.sol(t_prev), z, p, g)
         for k in active:
             if k not in group and abs(g_here[k]) <= 1e-9 and dirs[k] * g[k] < 0:
-                group.append(k)
+                rate = (g_here[k] - g[k]) / (t_star - t_prev) if t_star > t_prev else 0.0
+                due = abs(g_here[k] / rate) if rate != 0.0 else 0.0
+                if due <= simultaneous_tol:
+                    group.append(k)
         group.sort()
         # reach the event time exactly (full step accuracy)
         if t_star > t_start:
