@@ -97,9 +97,15 @@ def assert_bad_result(result, needle: str | None = None, *, before: dict | None 
 
 @pytest.fixture(scope="session")
 def default_atlas_path(tmp_path_factory) -> Path:
-    """``gaitatlas explore biped`` with the default options (slow: minutes)."""
+    """``gaitatlas explore biped`` with the default options (slow: minutes;
+    ``GAITATLAS_DEFAULT_ATLAS`` names one built before, to reuse)."""
+    import os
+
     from gaitatlas.explorer import ExploreOptions, explore
 
+    given = os.environ.get("GAITATLAS_DEFAULT_ATLAS")
+    if given:
+        return Path(given)
     path = tmp_path_factory.mktemp("default-atlas") / "biped.sqlite"
     explore(path, "biped", options=ExploreOptions()).close()
     return path
