@@ -62,7 +62,7 @@ def load_times(html: Path, rounds: int) -> tuple[float, int, int]:
             pg.on("pageerror", lambda e: errs.append(str(e)))
             pg.on("console", lambda m: csp.append(m.text) if "Content Security Policy" in m.text else None)
             t0 = time.perf_counter()
-            pg.goto(html.resolve().as_uri())
+            pg.goto(html.resolve().as_uri(), timeout=600_000)
             pg.wait_for_selector("body[data-ready='1']", timeout=600_000)
             times.append(time.perf_counter() - t0)
             errors += len(errs)
