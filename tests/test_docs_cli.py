@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import copy_atlas, snapshot
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 PLACEHOLDER = re.compile(r"\[|\||\bFILE\b|\bDIR\b|\.\.\.")
@@ -30,16 +31,32 @@ PAGES = [p for p in [DOCS.parent / "README.md", *sorted(DOCS.glob("*.md"))] if c
 
 
 @pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
-def test_documented_commands_run(page, tmp_path):
+def test_documented_commands_run(page, tmp_path, request):
     cmds = commands(page)
     if any("atlas.sqlite" in c for c in cmds) and not any("--out atlas.sqlite" in c for c in cmds):
-        from gaitatlas.explorer import ExploreOptions, explore
-
-        explore(tmp_path / "atlas.sqlite", "biped", options=ExploreOptions(
-            patterns=("asymmetric-double-stance",), energy_max=1.8, max_branches=6)).close()
+        copy_atlas(request.getfixturevalue("docs_atlas_path"), tmp_path / "atlas.sqlite")
     for cmd in cmds:
         args = shlex.split(cmd)[1:]
+        before = snapshot(tmp_path)
         p = subprocess.run([sys.executable, "-m", "gaitatlas.cli", *args], cwd=tmp_path,
                            capture_output=True, text=True, timeout=600)
         assert p.returncode == 0, (page.name, cmd, p.stderr[-2000:])
-        assert p.stdout.strip() or any(tmp_path.iterdir()), (page.name, cmd)
+        out = _out_option(args)
+        if out is not None:
+            # the command wrote what it was asked to write (new or changed)
+            target = tmp_path / out
+            assert target.exists(), (page.name, cmd, "wrote no", out)
+            changed = {k for k, v in snapshot(tmp_path).items() if before.get(k) != v}
+            assert any(k == out or k.startswith(out.rstrip("/") + "/") for k in changed), (page.name, cmd)
+        else:
+            assert p.stdout.strip(), (page.name, cmd, "printed nothing")
+
+
+def _out_option(args):
+    """The value of ``--out``/``-o`` in ``args`` (None if absent)."""
+    for i, a in enumerate(args):
+        if a in ("--out", "-o") and i + 1 < len(args):
+            return args[i + 1]
+        if a.startswith("--out="):
+            return a.split("=", 1)[1]
+    return None

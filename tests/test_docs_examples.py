@@ -12,6 +12,7 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import copy_atlas
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -43,18 +44,36 @@ def test_the_pages_run_elsewhere_have_their_tests():
 
 
 @pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
-def test_python_examples_run(page, tmp_path, monkeypatch):
+def test_python_examples_run(page, tmp_path, monkeypatch, request, capsys):
     blocks = FENCE.findall(page.read_text())
     monkeypatch.chdir(tmp_path)
     if page.name == "atlas-views.md":  # its examples read an atlas called biped.sqlite
-        import gaitatlas as ga
-
-        ga.explore("biped.sqlite", "biped", options=ga.ExploreOptions(
-            patterns=("asymmetric-double-stance",), energy_max=1.8, max_branches=6)).close()
+        copy_atlas(request.getfixturevalue("docs_atlas_path"), tmp_path / "biped.sqlite")
     ns: dict = {}
+    capsys.readouterr()
     for code in blocks:
         exec(compile(code, page.name, "exec"), ns)
+    printed = capsys.readouterr().out
     written = [f for f in os.listdir(tmp_path) if f.endswith((".png", ".gif", ".html"))
                or (tmp_path / f).is_dir()]
     if page.name in DRAWING:
         assert written, f"{page.name}: its examples wrote no figure"
+        for f in written:
+            p = tmp_path / f
+            size = sum(q.stat().st_size for q in p.rglob("*")) if p.is_dir() else p.stat().st_size
+            assert size > 1000, f"{page.name}: {f} is (nearly) empty"
+    check_printed(page.name, "\n".join(blocks), printed)
+
+
+def check_printed(page: str, code: str, printed: str) -> None:
+    """What the examples print is checked, not only that they run: a page
+    that prints prints something; a printed line that starts with a flag
+    (``converged``, ``ok``, ``stable`` first in the examples' prints) does
+    not start with False; no printed number is NaN."""
+    if "print(" not in code:
+        return
+    assert printed.strip(), f"{page}: the examples print nothing"
+    for line in printed.splitlines():
+        words = line.replace(",", " ").split()
+        assert not (words and words[0] == "False"), f"{page}: printed {line!r}"
+        assert "nan" not in [w.strip("()[]{}'\"").lower() for w in words], f"{page}: printed {line!r}"
