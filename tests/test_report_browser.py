@@ -2,7 +2,8 @@
 
 The page's embedded data is checked against the atlas in Python; Playwright
 then drives Debian's Chromium (``/usr/bin/chromium``; these tests are skipped
-only where it is absent) over the page opened from a ``file://`` URL: a
+where it is absent, except in CI, ``GAITATLAS_REQUIRE_BROWSER=1``, where they
+fail) over the page opened from a ``file://`` URL: a
 click on a point of a known branch, the URL fragment, the panel's values
 against the atlas, the animation advancing, the filters, and no network
 request. Screenshots go to the tests' tmp output.
@@ -11,15 +12,16 @@ request. Screenshots go to the tests' tmp output.
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_bad_result, snapshot
 from typer.testing import CliRunner
 
 from gaitatlas.atlas import Atlas
-from gaitatlas.explorer import ExploreOptions, explore
 from gaitatlas.models import get_model
 from gaitatlas.viz.atlas import load_atlas, point_compression
 from gaitatlas.viz.report import (
@@ -34,17 +36,16 @@ HOP = "asymmetric-double-stance"
 pytestmark = pytest.mark.xdist_group("report_browser")
 EVERY = 3
 
-browser_only = pytest.mark.skipif(not CHROMIUM.exists(),
-                                  reason=f"{CHROMIUM} is absent (apt-get install chromium); "
-                                         "the report page is not driven in a browser")
+#: CI sets this (``.ci/run``): there a missing Chromium fails the browser tests
+#: instead of skipping them
+REQUIRE_BROWSER = os.environ.get("GAITATLAS_REQUIRE_BROWSER") == "1"
+ABSENT = f"{CHROMIUM} is absent (apt-get install chromium); the report page is not driven in a browser"
+browser_only = pytest.mark.skipif(not CHROMIUM.exists() and not REQUIRE_BROWSER, reason=ABSENT)
 
 
 @pytest.fixture(scope="module")
-def atlas_path(tmp_path_factory):
-    path = tmp_path_factory.mktemp("atlas") / "hop.sqlite"
-    explore(path, "biped", options=ExploreOptions(patterns=(HOP,), energy_max=2.0,
-                                                  max_branches=10)).close()
-    return path
+def atlas_path(hopping_atlas_path):
+    return hopping_atlas_path  # conftest: HOP up to E 2.0, at most 10 branches
 
 
 @pytest.fixture(scope="module")
@@ -183,11 +184,9 @@ def test_cli_report_bad_input(tmp_path, atlas_path, what):
         out.write_text("x")
     else:
         extra = ["--every", "0"]
+    before = snapshot(tmp_path)
     r = CliRunner().invoke(_app(), ["report", str(src), "--out", str(out), "-q", *extra])
-    assert r.exit_code == 2, r.output
-    lines = [ln for ln in r.output.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:"), r.output
-    assert not (tmp_path / "rep").exists()
+    assert_bad_result(r, before=before, root=tmp_path)
 
 
 # --- in the browser --------------------------------------------------------------
@@ -195,7 +194,9 @@ def test_cli_report_bad_input(tmp_path, atlas_path, what):
 @pytest.fixture(scope="module")
 def browser():
     if not CHROMIUM.exists():
-        pytest.skip(f"{CHROMIUM} is absent (apt-get install chromium)")
+        if REQUIRE_BROWSER:
+            pytest.fail(f"{ABSENT} (GAITATLAS_REQUIRE_BROWSER=1)")
+        pytest.skip(ABSENT)
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
@@ -400,3 +401,69 @@ def test_bifurcation_click_and_3d_view_and_no_network(page, report, atlas, tmp_p
     # only the file itself was requested (no CDN, no fonts)
     assert all(u.startswith(("file:", "data:", "blob:")) for u in page.requests), page.requests
     assert not page.errors
+
+
+# --- the page's Content-Security-Policy, and an atlas with no branch (issue 18, item 4) ---
+
+def test_the_page_declares_a_policy_that_forbids_the_network(report):
+    from gaitatlas.viz.report import content_security_policy
+
+    text = report["path"].read_text(encoding="utf-8")
+    m = re.search(r'<meta http-equiv="Content-Security-Policy" content="([^"]+)">', text)
+    assert m and text.index(m.group(0)) < text.index("<script")  # before any script
+    csp = dict(d.strip().split(" ", 1) for d in m.group(1).replace("&#x27;", "'").split(";"))
+    assert csp["default-src"] == "'none'" and csp["connect-src"] == "'none'"
+    assert "unsafe-inline" not in csp["script-src"] and "unsafe-eval" not in csp["script-src"]
+    assert csp["script-src"].count("'sha256-") == 2  # the page's own two scripts, nothing else
+    assert all("http" not in v for v in csp.values())
+    assert "'sha256-" in content_security_policy(["x"])
+
+
+@browser_only
+def test_under_its_policy_the_page_works_and_nothing_reaches_the_network(browser, report):
+    pg = browser.new_page()
+    errors, violations, requests = [], [], []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.on("console", lambda m: violations.append(m.text) if "Content Security Policy" in m.text else None)
+    pg.on("requestfinished", lambda r: requests.append(r.url))  # a refused request never finishes
+    pg.goto(report["path"].resolve().as_uri())
+    pg.wait_for_selector("body[data-ready='1']", timeout=45_000)
+    assert errors == [] and violations == []  # the page itself needs nothing the policy forbids
+    # what a script on the page might try: all refused
+    tried = pg.evaluate("""async () => {
+        const out = {};
+        try { await fetch('https://example.com/a'); out.fetch = 'sent'; } catch (e) { out.fetch = 'refused'; }
+        out.img = await new Promise(r => { const i = new Image(); i.onload = () => r('loaded');
+                                           i.onerror = () => r('refused'); i.src = 'https://example.com/b.png'; });
+        const s = document.createElement('script'); s.textContent = 'window.__injected = 1';
+        document.body.appendChild(s); out.script = window.__injected ? 'ran' : 'refused';
+        return out;
+    }""")
+    assert tried == {"fetch": "refused", "img": "refused", "script": "refused"}, tried
+    assert len(violations) >= 3
+    assert all(u.startswith(("file:", "data:", "blob:")) for u in requests), requests
+    pg.close()
+
+
+def test_an_atlas_with_no_branch_gives_a_page(tmp_path):
+    path = tmp_path / "empty.sqlite"
+    Atlas.create(path, "hopper", "1", {}, {}).close()
+    res = write_report(path, tmp_path / "rep")
+    assert res["branches"] == 0 and res["points"] == 0 and res["path"].stat().st_size > 100_000
+    r = CliRunner().invoke(_app(), ["report", str(path), "--out", str(tmp_path / "rep2"), "-q"])
+    assert r.exit_code == 0, r.output
+
+
+@browser_only
+def test_an_atlas_with_no_branch_opens_without_errors(browser, tmp_path):
+    path = tmp_path / "empty.sqlite"
+    Atlas.create(path, "hopper", "1", {}, {}).close()
+    html = write_report(path, tmp_path / "rep")["path"]
+    pg = browser.new_page()
+    errors = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.goto(html.resolve().as_uri())
+    pg.wait_for_selector("body[data-ready='1']", timeout=45_000)
+    assert errors == []
+    assert "0 branches" in pg.inner_text("#summary") or "no branch" in pg.inner_text("#summary").lower()
+    pg.close()

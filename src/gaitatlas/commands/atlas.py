@@ -43,6 +43,8 @@ def explore(
     """Grow a gait atlas from the model's in-place motions: follow every branch, switch at every bifurcation."""
 
     def go():
+        import sqlite3
+
         m = check_model(model, "families")
         from gaitatlas.atlas.store import AtlasError
         from gaitatlas.explorer import ExploreOptions, explore as run_explore
@@ -69,11 +71,12 @@ def explore(
             raise CliError(f"--resume: {out} does not exist")
         progress = None
         live = None
-        if not quiet:
-            from rich.console import Console
+        from rich.console import Console
+
+        con = Console(stderr=True)
+        if not quiet and con.is_terminal:  # a log file gets no progress display, only the result
             from rich.live import Live
 
-            con = Console(stderr=True)
             live = Live(console=con, refresh_per_second=4, transient=False)
             live.start()
 
@@ -85,6 +88,9 @@ def explore(
                                 resume=resume, progress=progress, workers=n_workers)
         except AtlasError as exc:
             raise CliError(str(exc)) from None
+        except sqlite3.OperationalError as exc:  # e.g. the disk filled up while writing
+            raise CliError(f"{out}: {exc}; every branch stored before is kept, continue with --resume "
+                           "once the cause is removed") from None
         finally:
             if live is not None:
                 live.stop()

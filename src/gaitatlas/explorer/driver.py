@@ -29,7 +29,7 @@ from gaitatlas.gaits.poincare import PoincareMap
 from gaitatlas.models import get_model
 from gaitatlas.models.base import StartingFamily
 
-from .follow import run_task
+from .follow import EVALUATION_FAILURES, describe_failure, run_task
 from .workers import check_workers, run_parallel
 from .naming import branch_name
 from .options import ACCURATE_FD_STEP, ExploreOptions
@@ -155,11 +155,51 @@ class Explorer(BranchComputer):
                     break
                 if self.budget_reached():
                     break
-                run_task(self, tasks[0])
+                self._run_task(tasks[0])
         if not self.atlas.pending_tasks():
             for stage in self.model.explore_stages():
-                stage(self)  # each stage decides itself whether it applies
+                self._run_stage(stage)
             self.atlas.set_status("complete")
+
+    # -- failures end a branch (or a stage), never the exploration -------------
+    def _forget_unstored(self) -> None:
+        """Drop the in-memory points of branches a rolled-back transaction did not store."""
+        stored = {b.id for b in self.atlas.branch_records()}
+        for ctx in self.ctx.values():
+            if isinstance(ctx, _PatternContext):
+                for bid in [b for b in ctx.branch_points if b not in stored]:
+                    del ctx.branch_points[bid]
+
+    def _run_task(self, task) -> None:
+        """:func:`~.follow.run_task`; an evaluation that fails anywhere in it
+        (its transaction rolled back) marks the task failed with the reason."""
+        try:
+            run_task(self, task)
+        except EVALUATION_FAILURES as exc:
+            self.task_failed(task, exc)
+
+    def task_failed(self, task, exc: BaseException) -> None:
+        """Mark ``task`` failed by the evaluation failure ``exc`` (after a
+        rolled-back transaction: the in-memory points of what it did not
+        store are dropped)."""
+        self._forget_unstored()
+        with self.atlas.transaction():
+            self.atlas.finish_task(task.id, "failed", None, f"evaluation failed: {describe_failure(exc)}")
+        self.report(f"task {task.id} failed: {describe_failure(exc)}")
+
+    def _run_stage(self, stage) -> None:
+        """One of the model's stages (each decides itself whether it applies);
+        if an evaluation fails in it, its transaction is rolled back and the
+        reason is kept in ``meta`` (``stage_failed:<name>``); a resumed run
+        tries the stage again."""
+        try:
+            stage(self)
+        except EVALUATION_FAILURES as exc:
+            self._forget_unstored()
+            name = getattr(stage, "__name__", type(stage).__name__)
+            with self.atlas.transaction():
+                self.atlas.set_meta(f"stage_failed:{name}", describe_failure(exc))
+            self.report(f"stage {name} failed: {describe_failure(exc)}")
 
 
 def explore(
@@ -184,14 +224,13 @@ def explore(
     spec = m.spec
     p = spec.params_dict(spec.params(params))
     if resume:
-        atlas = Atlas.open(path, writable=True)
-        meta = atlas.meta()
+        with Atlas.open(path) as reader:  # checked read-only: a refused resume leaves the file as it was
+            meta = reader.meta()
         if meta.get("model") != spec.name:
-            atlas.close()
             raise AtlasError(f"{path} is an atlas of model {meta.get('model')!r}, not {spec.name!r}")
         if meta.get("params") != p:
-            atlas.close()
             raise AtlasError(f"{path} was explored with parameters {meta.get('params')}, not {p}")
+        atlas = Atlas.open(path, writable=True)
         saved = meta.get("options") or {}
         options = ExploreOptions(**{**saved, "patterns": tuple(saved.get("patterns") or options.patterns)})
     else:

@@ -14,12 +14,25 @@ from gaitatlas.continuation import (BranchSwitchError, ContinuationError, Contin
                                     EvaluationFailure, Palc, Seed, StopReason, bifurcation_directions,
                                     continuation)
 from gaitatlas.continuation.gaits import GaitFamily
+from gaitatlas.continuation.corrector import NewtonFailure
 from gaitatlas.gaits.poincare import MapFailure
+from gaitatlas.hybrid.model import ParameterError
 
 from .geometry import (bifurcation_on, distance_to_branches, distances_to_branches, find_bifurcation,
                        joins_stored_branch, relabelled_on_branch, retraces_stored_branch)
 from .options import BRANCH_POINT_SV, MAX_RESIDUAL, PERIOD_DOUBLING_TOL
 from .refine import extra_multiplier_distance, refine_branch_point
+
+
+#: the exceptions of a failed evaluation (a stride that cannot be integrated, a
+#: Newton or continuation start that does not converge, a singular matrix)
+EVALUATION_FAILURES = (EvaluationFailure, MapFailure, ContinuationError, NewtonFailure, ParameterError,
+                       np.linalg.LinAlgError)
+
+
+def describe_failure(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def _duplicate(ex, task: TaskRecord, which: int, note: str) -> None:
@@ -65,9 +78,11 @@ class SpecialResult:
 class BranchResult:
     """What following one task gave, before it is checked against the stored
     branches: ``outcome`` "branch" (``points``, their ``records``, the
-    continuation's ``stop_reason``, ``specials``), "failed" (``note``) or
-    "seed failed" (the seed's map failed: ``note``, and ``seed_outcome``
-    for the relabelled-duplicate check)."""
+    continuation's ``stop_reason``, ``specials``), "failed" (``note``),
+    "evaluation failed" (an evaluation raised in a worker: ``note``, as the
+    explorer notes it when it raises in this process) or "seed failed" (the
+    seed's map failed: ``note``, and ``seed_outcome`` for the
+    relabelled-duplicate check)."""
 
     task_id: int
     outcome: str
@@ -237,7 +252,7 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
                 return
         _failed(ex, task, f"seed map failed: {res.note}")
         return
-    if res.outcome == "failed":
+    if res.outcome in ("failed", "evaluation failed"):
         _failed(ex, task, res.note)
         return
     budget = min(opt.max_points_per_branch, max(2, opt.max_points - ex.atlas.n_points()))

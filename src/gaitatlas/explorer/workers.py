@@ -24,7 +24,8 @@ from concurrent.futures import Future, ProcessPoolExecutor
 
 from gaitatlas.hybrid.model import ParameterError
 
-from .follow import compute_task, seed_is_duplicate, store_result
+from .follow import (EVALUATION_FAILURES, BranchResult, compute_task, describe_failure,
+                     seed_is_duplicate, store_result)
 
 #: tasks computed ahead per worker
 AHEAD = 2
@@ -67,7 +68,10 @@ def _init_worker(model: str, params: dict, options: dict) -> None:
 
 
 def _compute(task):
-    return compute_task(_worker, task)
+    try:
+        return compute_task(_worker, task)
+    except EVALUATION_FAILURES as exc:  # noted as the explorer notes it in-process
+        return BranchResult(task.id, "evaluation failed", f"evaluation failed: {describe_failure(exc)}")
 
 
 def run_parallel(ex, workers: int) -> None:
@@ -92,10 +96,13 @@ def run_parallel(ex, workers: int) -> None:
                     break
                 tid = min(inflight)
                 task, fut = inflight.pop(tid)
-                if fut is None:
-                    seed_is_duplicate(ex, task)
-                else:
-                    store_result(ex, task, fut.result())
+                try:
+                    if fut is None:
+                        seed_is_duplicate(ex, task)
+                    else:
+                        store_result(ex, task, fut.result())
+                except EVALUATION_FAILURES as exc:
+                    ex.task_failed(task, exc)
         finally:
             for _, fut in inflight.values():
                 if fut is not None:

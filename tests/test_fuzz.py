@@ -1,0 +1,143 @@
+"""``benchmarks/fuzz.py`` with a small count (issue 18, item 1): random strides
+through the engine, their invariants, a subset against the ``solve_ivp``
+oracle; and the checks themselves can fail (a dropped event is reported as a
+missed crossing, a wrong parameter as an oracle mismatch)."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def fuzz():
+    spec = importlib.util.spec_from_file_location("gaitatlas_bench_fuzz", ROOT / "benchmarks" / "fuzz.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("model, n, n_oracle", [("hopper", 40, 8), ("biped", 40, 8)])
+def test_random_strides_keep_their_invariants_and_agree_with_the_oracle(fuzz, model, n, n_oracle):
+    rep = fuzz.Fuzzer(model, seed=7).run(n, n_oracle)
+    assert rep.strides == n and rep.oracle == n_oracle
+    assert rep.crashes == 0, rep.violations
+    assert rep.violations == [], rep.violations[:3]
+    assert rep.mismatches == [], rep.mismatches[:3]
+    # the strides reached their section mostly, and were checked
+    assert rep.outcomes["ok"] >= n // 2, rep.outcomes
+    assert 0 < rep.worst["guard"] <= fuzz.GUARD_TOL and rep.worst["energy"] <= fuzz.ENERGY_TOL
+    assert rep.worst["oracle_dz"] <= fuzz.STATE_TOL
+
+
+def test_a_dropped_event_is_a_missed_crossing_and_a_guard_off_its_surface(fuzz):
+    f = fuzz.Fuzzer("hopper", seed=1)
+    m = f.pmap("hop", 1e-10)
+    z = m.vector({"yd": -1.0, "xd": 0.3, "alpha_leg": 0.1})
+    tr = m.trajectory(z, dt_out=0.005)
+    assert f.invariants(m, tr) == []
+    # without its first event the guard's sign change is left between samples
+    t_e, t_next = tr.events[0].t, tr.events[1].t
+    keep = tr.t != t_e
+    cut = dataclasses.replace(tr, t=tr.t[keep], y=tr.y[keep], z=tr.z[keep].copy(), events=tr.events[1:])
+    # the discrete state as if the event never fired, up to the next event
+    cut.z[cut.t < t_next] = tr.z[np.flatnonzero(tr.t < t_e)[-1]]
+    kinds = {k for k, _ in f.invariants(m, cut)}
+    assert "missed" in kinds
+    # an event logged at a time where its guard is not zero
+    shifted = dataclasses.replace(tr, events=[dataclasses.replace(tr.events[0], t=float(tr.t[3]))] + tr.events[1:])
+    assert "guard" in {k for k, _ in f.invariants(m, shifted)}
+
+
+def test_the_oracle_comparison_sees_a_different_stride(fuzz):
+    f = fuzz.Fuzzer("hopper", seed=1)
+    m = f.pmap("hop", fuzz.ORACLE_RTOL)
+    z = m.vector({"yd": -1.0, "xd": 0.3, "alpha_leg": 0.1})
+    r = m(z)
+    assert f.against_oracle(m, z, r) == ""
+    other = m.with_params({"k_leg": 21.0})
+    assert "end states differ" in f.against_oracle(other, z, r) or "event times" in f.against_oracle(other, z, r)
+
+
+def test_the_script_ends_with_its_counts(fuzz, capsys):
+    assert fuzz.main(["--strides", "5", "--oracle", "1", "--models", "hopper"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last == "strides=5 crashes=0 mismatches=0"
+
+
+# --- regressions: every mismatch the fuzzing found ---------------------------------
+
+#: (pattern, z, params) of strides on which engine and oracle once disagreed
+FOUND = {
+    # the swing foot rises 1e-3 above the ground for 0.09 inside one long
+    # ballistic step: scipy saw no sign change and missed arm_l and the
+    # touch-down (scipy #9228), reporting a fall; the oracle now samples each
+    # step's dense output (the engine was right)
+    "double crossing within one oracle step": (
+        "symmetric-single-stance",
+        [-0.02098441048920171, -0.128764756022002, -0.08497938933104371, -0.03891508931371848,
+         0.061339181744429844],
+        {"k_leg": 29.367135865993866, "omega_swing": 1.5792167253350422}),
+    # arm_l and liftoff_r 2e-10 apart: the oracle groups them (simultaneous
+    # within 1e-9, listed by index), the engine lists them by time
+    "near-simultaneous events listed in another order": (
+        "symmetric-single-stance",
+        [-2.060462082113321e-05, -0.7500123617623472, -1.5797067978136708e-05, 1.2784496189081391e-05,
+         -1.5126503112296906e-05], {}),
+    "near-simultaneous lift-offs 1e-9 apart": (
+        "asymmetric-double-stance",
+        [2.347294114146453e-05, -0.7500234266093363, 1.2733332892972245e-05, -1.9249826771393726e-05], {}),
+    # the oracle logs touchdown_r simultaneous with the terminal touchdown_l
+    "a simultaneous event after the terminal one": (
+        "symmetric-single-double-stance",
+        [-0.0003634458305166847, -0.04994386160680067, -0.000273089381229067, -0.0003087051682066772], {}),
+}
+
+
+@pytest.mark.parametrize("case", sorted(FOUND))
+def test_strides_the_fuzzing_found_agree_with_the_oracle(fuzz, case):
+    pattern, z, params = FOUND[case]
+    f = fuzz.Fuzzer("biped")
+    m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
+    z = np.array(z)
+    r = m(z)
+    assert r.outcome.ok, r.outcome.reason
+    assert f.against_oracle(m, z, r) == ""
+
+
+def test_the_oracle_finds_a_crossing_that_comes_back_within_one_step():
+    from gaitatlas.hybrid.reference import reference_poincare_map
+    from gaitatlas.gaits.poincare import PoincareMap
+
+    pattern, z, params = FOUND["double crossing within one oracle step"]
+    m = PoincareMap("biped", pattern, params, rtol=1e-12, atol=1e-12)
+    z_ref, t_ref, status, scode, log = reference_poincare_map(m, np.array(z))
+    names = [m.spec.event_names[k] for _, k in log]
+    assert names == ["liftoff_r", "arm_l", "touchdown_l"], names
+    r = m(np.array(z))
+    assert np.max(np.abs(r.z - z_ref)) <= 1e-9 and abs(r.time - t_ref) <= 1e-9
+
+
+def test_an_event_8e_9_after_the_terminal_one_is_not_cut_off_by_the_oracle(fuzz):
+    """arm_l crosses 8.2e-9 after liftoff_r (an independent integration: its
+    guard is -4.1e-10 at the lift-off and 0 at the engine's arm_l time); the
+    oracle used to fire it with the lift-off (|g| <= 1e-9 then), the engine
+    fires it on its own. Now both do."""
+    pattern = "symmetric-single-stance"
+    z = np.array([4.005479168355816e-06, -0.05002204314270684, -9.756565427693791e-06,
+                  1.5060167734796377e-05, -2.1910343984714775e-05])
+    f = fuzz.Fuzzer("biped")
+    m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params({"omega_swing": 3.316924235798748})
+    r = m(z)
+    assert f.against_oracle(m, z, r) == ""
+    tr = m.trajectory(z, dt_out=0)
+    assert [e.name for e in tr.events] == ["liftoff_r", "arm_l", "touchdown_l"]
+    assert 5e-9 < tr.events[1].t - tr.events[0].t < 1.2e-8
