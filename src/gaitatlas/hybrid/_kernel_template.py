@@ -3,7 +3,7 @@
 This file is a *template* in two halves. :mod:`gaitatlas.hybrid.compile`
 copies the engine half (up to the ``SECTION HALF`` marker) once per model,
 replacing the block between the ``MODEL IMPORTS`` markers by imports of that
-model's compiled functions, so that numba can inline the model into the
+model's compiled functions, so that LLVM can inline the model into the
 integrator and cache the result on disk; and the section half (the Poincaré
 maps) once per (model, section) pair, its ``SECTION IMPORTS`` naming the
 section module, into a module that imports the engine module's names. So
@@ -89,20 +89,31 @@ from gaitatlas.hybrid.no_model import (  # noqa: F401
 
 
 def _inline(fn):
-    """The model function ``fn`` recompiled to be inlined (at numba IR
-    level) where the engine calls it: LLVM does not inline a model's
-    right-hand side on its own (too large for its threshold at 13 call
-    sites), and a call passes each array as a struct of ~7 machine words.
-    Inlining itself changes no arithmetic; the copies are compiled with the
-    engine's flags (``CONTRACT``)."""
-    return njit(inline="always", error_model="numpy", _nrt=False, fastmath=CONTRACT)(
+    """The model function ``fn`` compiled for the engine: with the engine's
+    flags (``CONTRACT``) and marked for LLVM to inline it wherever the engine
+    calls it (``forceinline``: LLVM does not inline a model's right-hand
+    side on its own, too large for its threshold at 13 call sites, and a call
+    passes each array as a struct of ~7 machine words). numba compiles the
+    copy once and LLVM inlines the optimised code at every call site
+    (inlining numba's IR instead, ``inline="always"``, made numba type and
+    lower the model's code once per call site: 19 right-hand sides and 11
+    event functions, about half of an engine's compile time). Inlining
+    changes no arithmetic. The copy is not cached on its own (its code is
+    part of every cached engine function that calls it)."""
+    return njit(forceinline=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)(
         getattr(fn, "py_func", fn))
 
 
-# inlined copies, compiled with the engine's flags; every call in the engine
-# goes through them, so each function rounds the same way at every call
+# the engine's copies of the model's rhs and events; every call in the
+# engine goes through them, so each function rounds the same way at every call
 _rhs_inl = _inline(rhs)
 _events_inl = _inline(events)
+# in the RK step the right-hand side is inlined in numba's IR, as before: with
+# the LLVM-inlined copy the RK step compiled on its own rounded differently
+# from its copies inside the kernels that call it, so a map's last digits
+# depended on which of them the process had loaded first
+_rhs_ir = njit(inline="always", error_model="numpy", _nrt=False, fastmath=CONTRACT)(
+    getattr(rhs, "py_func", rhs))
 
 N_STAGES = 12
 A = np.ascontiguousarray(_dc.A[:N_STAGES, :N_STAGES])
@@ -138,33 +149,33 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
         K[0, i] = f[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.05260015195876773 * K[0, i])
-    _rhs_inl(t + 0.05260015195876773 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.05260015195876773 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[1, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.0197250569845379 * K[0, i] +
                                0.0591751709536137 * K[1, i])
-    _rhs_inl(t + 0.0789002279381516 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.0789002279381516 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[2, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.02958758547680685 * K[0, i] +
                                0.08876275643042054 * K[2, i])
-    _rhs_inl(t + 0.1183503419072274 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.1183503419072274 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[3, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.2413651341592667 * K[0, i] +
                                -0.8845494793282861 * K[2, i] +
                                0.924834003261792 * K[3, i])
-    _rhs_inl(t + 0.2816496580927726 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.2816496580927726 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[4, i] = kbuf[i]
     for i in range(N_STATE):
         ytmp[i] = y[i] + h * (0.037037037037037035 * K[0, i] +
                                0.17082860872947386 * K[3, i] +
                                0.12546768756682242 * K[4, i])
-    _rhs_inl(t + 0.3333333333333333 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.3333333333333333 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[5, i] = kbuf[i]
     for i in range(N_STATE):
@@ -172,7 +183,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                0.17025221101954405 * K[3, i] +
                                0.06021653898045596 * K[4, i] +
                                -0.017578125 * K[5, i])
-    _rhs_inl(t + 0.25 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.25 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[6, i] = kbuf[i]
     for i in range(N_STATE):
@@ -181,7 +192,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                0.10726203044637328 * K[4, i] +
                                -0.015319437748624402 * K[5, i] +
                                0.008273789163814023 * K[6, i])
-    _rhs_inl(t + 0.3076923076923077 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.3076923076923077 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[7, i] = kbuf[i]
     for i in range(N_STATE):
@@ -191,7 +202,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                27.59209969944671 * K[5, i] +
                                20.154067550477894 * K[6, i] +
                                -43.48988418106996 * K[7, i])
-    _rhs_inl(t + 0.6512820512820513 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.6512820512820513 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[8, i] = kbuf[i]
     for i in range(N_STATE):
@@ -202,7 +213,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                15.279233632882423 * K[6, i] +
                                -33.28821096898486 * K[7, i] +
                                -0.020331201708508627 * K[8, i])
-    _rhs_inl(t + 0.6 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.6 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[9, i] = kbuf[i]
     for i in range(N_STATE):
@@ -214,7 +225,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                22.739487099350505 * K[7, i] +
                                2.4936055526796523 * K[8, i] +
                                -3.0467644718982196 * K[9, i])
-    _rhs_inl(t + 0.8571428571428571 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 0.8571428571428571 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[10, i] = kbuf[i]
     for i in range(N_STATE):
@@ -227,7 +238,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                -8.87285693353063 * K[8, i] +
                                12.360567175794303 * K[9, i] +
                                0.6433927460157636 * K[10, i])
-    _rhs_inl(t + 1.0 * h, ytmp, z, p, kbuf)
+    _rhs_ir(t + 1.0 * h, ytmp, z, p, kbuf)
     for i in range(N_STATE):
         K[11, i] = kbuf[i]
     for i in range(N_STATE):
@@ -239,7 +250,7 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
                                -0.1521609496625161 * K[9, i] +
                                0.20136540080403034 * K[10, i] +
                                0.04471061572777259 * K[11, i])
-    _rhs_inl(t + h, y_new, z, p, f_new)
+    _rhs_ir(t + h, y_new, z, p, f_new)
     for i in range(N_STATE):
         K[12, i] = f_new[i]
 

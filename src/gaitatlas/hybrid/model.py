@@ -15,6 +15,31 @@ from typing import Mapping
 
 import numpy as np
 from numba import njit
+from numba.core.caching import FunctionCache
+
+#: numba's fast-math flags of the engine and of every model function:
+#: fused multiply-adds only (the engine template's ``CONTRACT``)
+ENGINE_FASTMATH = frozenset({"contract"})
+
+#: what :func:`model_function` sets unless told otherwise. Every flag that
+#: numba would otherwise take from the function that first calls it
+#: (fast-math, inlining, error model, reference counting) is set, so a
+#: function compiles to the same code whoever compiles it first
+MODEL_FUNCTION_OPTIONS = {"cache": True, "error_model": "numpy", "_nrt": False,
+                          "fastmath": set(ENGINE_FASTMATH), "forceinline": False}
+
+
+class _OptionsKeyedCache(FunctionCache):
+    """numba's disk cache of one function, its index keyed by the compile
+    options too: numba's own key (argument types, machine, bytecode) would
+    hand out code compiled with other flags, e.g. by an older version."""
+
+    def __init__(self, py_func, options: str):
+        super().__init__(py_func)
+        self._options = options
+
+    def _index_key(self, sig, codegen):
+        return (*super()._index_key(sig, codegen), self._options)
 
 
 def model_function(fn=None, **options):
@@ -24,12 +49,32 @@ def model_function(fn=None, **options):
     inf/nan, which the engine reports as a non-finite state) and without
     numba's reference counting, so passing arrays costs nothing. Such a
     function must not allocate arrays; pass ``_nrt=True`` if it must.
+
+    It rounds like the engine: fused multiply-adds (``fastmath=
+    ENGINE_FASTMATH``), set here rather than inherited. numba compiles a
+    callee that sets no flags with the flags of the function that first
+    calls it and caches that code for every caller, so a helper called both
+    by the engine and from Python (a section's start, the stance geometry)
+    rounded one way or the other depending on which came first. A function
+    only ever evaluated from Python, such as ``energy`` and ``vertical_grf``,
+    may ask for plain IEEE arithmetic with ``fastmath=False`` (every
+    model's do, and their helpers that only they call: that is how they
+    always computed). The options are part of the disk cache's key.
     """
-    opts = {"cache": True, "error_model": "numpy", "_nrt": False}
+    opts = dict(MODEL_FUNCTION_OPTIONS)
     opts.update(options)
+
+    def wrap(f):
+        disp = njit(**opts)(f)
+        if opts.get("cache"):
+            disp._cache = _OptionsKeyedCache(disp.py_func, repr(sorted(
+                (k, sorted(v) if isinstance(v, (set, frozenset)) else v)
+                for k, v in opts.items())))
+        return disp
+
     if fn is None:
-        return lambda f: njit(**opts)(f)
-    return njit(**opts)(fn)
+        return wrap
+    return wrap(fn)
 
 
 class ParameterError(ValueError):

@@ -157,7 +157,7 @@ def group_done(t, y, z, p):
     return 0
 
 
-@model_function
+@model_function(fastmath=False)
 def energy(y, z, p):
     """Total energy (M g l0): kinetic + gravitational + leg springs."""
     e = 0.5 * (y[XD] * y[XD] + y[YD] * y[YD]) + y[Y]
@@ -167,7 +167,7 @@ def energy(y, z, p):
     return e
 
 
-@model_function
+@model_function(fastmath=False)
 def vertical_grf(y, z, p, out):
     """Vertical ground reaction force of each leg (M g): F_i cos α_i."""
     for i in range(2):

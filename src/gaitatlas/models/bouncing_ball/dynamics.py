@@ -61,6 +61,6 @@ def group_done(t, y, z, p):
     return 0
 
 
-@model_function
+@model_function(fastmath=False)
 def energy(y, z, p):
     return 0.5 * y[1] * y[1] + y[0]

@@ -161,7 +161,7 @@ def group_done(t, y, z, p):
     return 0
 
 
-@model_function
+@model_function(fastmath=False)
 def energy(y, z, p):
     """Total energy (M g l0): kinetic + gravitational + leg spring (P7)."""
     e = 0.5 * (y[XD] * y[XD] + y[YD] * y[YD]) + y[Y]
@@ -171,7 +171,7 @@ def energy(y, z, p):
     return e
 
 
-@model_function
+@model_function(fastmath=False)
 def vertical_grf(y, z, p, out):
     """Vertical ground reaction force of the leg (M g): F cos α (P7)."""
     out[0] = 0.0

@@ -217,7 +217,7 @@ def leg_handle(k, t, y, z, p):
     return 0
 
 
-@model_function
+@model_function(fastmath=False)
 def spring_energy(y, z, p):
     e = 0.0
     for i in range(4):
@@ -227,7 +227,7 @@ def spring_energy(y, z, p):
     return e
 
 
-@model_function
+@model_function(fastmath=False)
 def leg_vertical_grf(y, z, p, out):
     """Vertical ground reaction force of each leg (M g): F_i cos γ_i."""
     for i in range(4):
@@ -271,13 +271,13 @@ def group_done(t, y, z, p):
     return 0
 
 
-@model_function
+@model_function(fastmath=False)
 def energy(y, z, p):
     """Total energy (M g l0): kinetic + gravitational + leg springs (docs/models.md §1)."""
     return (0.5 * (y[XD] * y[XD] + y[YD] * y[YD]) + 0.5 * p[J] * y[PHID] * y[PHID]
             + y[Y] + spring_energy(y, z, p))
 
 
-@model_function
+@model_function(fastmath=False)
 def vertical_grf(y, z, p, out):
     leg_vertical_grf(y, z, p, out)

@@ -188,7 +188,7 @@ def group_done(t, y, z, p):
     return 0
 
 
-@model_function
+@model_function(fastmath=False)
 def head_position(y, p):
     """Head-neck COM (x2, y2)."""
     lf = p[L_A] * (1.0 - p[D_COM])
@@ -197,7 +197,7 @@ def head_position(y, p):
             y[Y] + lf * np.sin(y[PHI]) + p[L_HEAD] * np.sin(a))
 
 
-@model_function
+@model_function(fastmath=False)
 def energy(y, z, p):
     """Total energy (M g l0): both bodies' kinetic and gravitational energy,
     the neck spring and the leg springs."""
@@ -218,7 +218,7 @@ def energy(y, z, p):
             + m1 * y[Y] + m2 * y2 + 0.5 * p[K_HEAD] * dth * dth + spring_energy(y, z, p))
 
 
-@model_function
+@model_function(fastmath=False)
 def vertical_grf(y, z, p, out):
     leg_vertical_grf(y, z, p, out)
 
