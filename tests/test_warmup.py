@@ -71,15 +71,9 @@ def test_entry_types_are_those_of_the_callers():
     pm.trajectory(z)
     ScheduledStride()._run(*pm.full_state(z), 0.0, 0.3)
     simulate("biped", *pm.full_state(z), t_max=0.3)
-    pm.energy(z)
     k = pm.kernel
     for name, codes in warmup.ENTRIES.items():
         assert getattr(k, name).signatures == [warmup.argtypes(codes)], name
-    # the section's and the model's functions the warm-up compiles: with the
-    # types of the map's and PoincareMap's calls
-    for name, codes in warmup.FIRST_CALLS.items():
-        fn = getattr(k, name) if name.startswith("section_") else getattr(pm.model_module, name)
-        assert warmup.argtypes(codes) in fn.signatures, name
     # and the warm-up sees them in the cache: nothing left to compile ahead
     model, section = warmup.kernel_modules("biped")
     assert (model, section) == (pm.spec.module, pm.layer.section_module)

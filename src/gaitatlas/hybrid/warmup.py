@@ -9,9 +9,7 @@ worker process (forked), both filling numba's on-disk cache:
 
 1. the worker compiles the RK step and the step to an event's root
    (``PART_A``) while this process compiles the other helpers (``PART_B``),
-   all with the argument types ``_integrate`` passes (``HELPERS``), and the
-   section's and the model's functions that the first map and the explorer
-   call from Python (``FIRST_CALLS``);
+   all with the argument types ``_integrate`` passes (``HELPERS``);
 2. this process waits for the worker's part and returns; its first map then
    compiles ``_integrate`` and the map's entry point, every helper loading
    from the cache, and its first Jacobian ``map_jacobian``;
@@ -20,12 +18,16 @@ worker process (forked), both filling numba's on-disk cache:
    the other kernels' entry points (``ENTRIES``): a second model is ready
    when the caller reaches it.
 
-Every compiled function sets its numba flags itself (the engine's in the
-template, the model's and the section's through
-:func:`gaitatlas.hybrid.model.model_function`), so a function compiled
-ahead, alone or in another process, is the same code as one compiled where
-the engine first calls it: results do not depend on what was compiled
-first.
+Only the engine helpers and the entry points are compiled ahead, each with
+the argument types of the real calls; the section's and the model's own
+functions compile where numba meets them. Every function sets its numba
+flags itself now (the engine's in the template, the model's and the
+section's through :func:`gaitatlas.hybrid.model.model_function`), but what
+LLVM makes of a kernel still depends a little on which of its callees were
+compiled before it (compiling the model's ``energy`` and its stance
+geometry before the first map changed maps in the last digits), so the
+warm-up leaves them to the engine's helpers that call them, as in the first
+map.
 
 Nothing is done for kernels whose entry points are cached already, so a warm
 start costs only the look-ups in the cache index. ``GAITATLAS_WARMUP=0``
@@ -40,7 +42,6 @@ the named models (default: those of ``gaitatlas demo``) this way and exits.
 from __future__ import annotations
 
 import atexit
-import importlib
 import os
 import sys
 import time
@@ -82,20 +83,8 @@ HELPERS = {
 #: the worker's share of the helpers (the RK step, ~6 CPU s for the biped,
 #: and the step to a root, which calls it) ...
 PART_A = ("_rk_step", "_step_to_root")
-#: ... and this process's (the 13 others, ~4.5 CPU s, and ``FIRST_CALLS``)
+#: ... and this process's (the 13 others, ~4.5 CPU s)
 PART_B = tuple(name for name in HELPERS if name not in PART_A)
-
-#: the section's functions (looked up on the kernel module) and the model's
-#: (on the model module) that a map and the explorer call, with the argument
-#: types of those calls: the map calls the section's, and ``PoincareMap``
-#: calls ``section_stop``, ``section_start`` and the model's ``energy`` from
-#: Python
-FIRST_CALLS = {
-    "section_start": "aaaaa",
-    "section_end": "aaaaa",
-    "section_stop": "a",
-    "energy": "aaa",
-}
 
 #: the kernel entry points with the argument types their callers pass
 #: (``PoincareMap``, ``simulate``, ``ScheduledStride``)
@@ -156,17 +145,6 @@ def compile_helpers(model_module: str, names: Iterable[str]) -> None:
         compile_codes(getattr(engine, name), HELPERS[name])
 
 
-def compile_first_calls(model_module: str, section_module: str | None) -> None:
-    """Compile ``FIRST_CALLS`` of a (model, section) pair."""
-    kernel = load_kernel(model_module, section_module)
-    model = importlib.import_module(model_module)
-    for name, codes in FIRST_CALLS.items():
-        fn = getattr(kernel, name, None) if name.startswith("section_") else getattr(
-            model, name, None)
-        if fn is not None and hasattr(fn, "compile"):
-            compile_codes(fn, codes)
-
-
 def compile_entries(model_module: str, section_module: str | None,
                     names: Iterable[str] = tuple(ENTRIES)) -> None:
     kernel = load_kernel(model_module, section_module)
@@ -181,8 +159,6 @@ def _run(step: dict) -> None:
         _wait_cached(model, section, step["after"], 300.0)
     if step.get("helpers"):
         compile_helpers(model, step["helpers"])
-    if step.get("first_calls"):
-        compile_first_calls(model, section)
     if step.get("entries"):
         compile_entries(model, section, step["entries"])
 
@@ -295,7 +271,7 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
         if model not in engine_done and "poincare_map_packed" in names:
             engine_done.add(model)
             plan.append({"label": f"helpers:{model}", "model": model, "section": section,
-                         "helpers": list(HELPERS), "first_calls": True})
+                         "helpers": list(HELPERS)})
     if split and "integrate" in cold[0][2]:
         # the first kernel's integrate, once this process has compiled its
         # first map (and so cached _integrate); map_jacobian that process
@@ -312,8 +288,7 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
         return False
     _started.append(worker)
     if split:
-        _run({"model": first_model, "section": first_section, "helpers": list(PART_B),
-              "first_calls": True})
+        _run({"model": first_model, "section": first_section, "helpers": list(PART_B)})
         worker.wait_for("part-a", timeout)
     return True
 
