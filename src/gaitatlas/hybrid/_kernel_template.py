@@ -95,9 +95,9 @@ def _inline(fn):
     side on its own, too large for its threshold at 13 call sites, and a call
     passes each array as a struct of ~7 machine words). numba compiles the
     copy once and LLVM inlines the optimised code at every call site
-    (inlining numba's IR instead, ``inline="always"``, made numba type and
-    lower the model's code once per call site: 19 right-hand sides and 11
-    event functions, about half of an engine's compile time). Inlining
+    (inlining numba's IR instead, ``inline="always"``, makes numba type and
+    lower the model's code once per call site; the engine has 6 such
+    right-hand sides and 11 event functions outside the RK step). Inlining
     changes no arithmetic. The copy is not cached on its own (its code is
     part of every cached engine function that calls it)."""
     return njit(forceinline=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)(
@@ -108,10 +108,12 @@ def _inline(fn):
 # engine goes through them, so each function rounds the same way at every call
 _rhs_inl = _inline(rhs)
 _events_inl = _inline(events)
-# in the RK step the right-hand side is inlined in numba's IR, as before: with
-# the LLVM-inlined copy the RK step compiled on its own rounded differently
-# from its copies inside the kernels that call it, so a map's last digits
-# depended on which of them the process had loaded first
+# in the RK step (12 calls, the largest part of an engine's compile time) the
+# right-hand side is inlined in numba's IR, as before: with the LLVM-inlined
+# copy the RK step compiled on its own rounded differently from its copies
+# inside the kernels that call it (each kernel's machine code holds its own
+# copies of its callees), so a map's last digits depended on which of them
+# the process had loaded first (tests/test_compile_order.py)
 _rhs_ir = njit(inline="always", error_model="numpy", _nrt=False, fastmath=CONTRACT)(
     getattr(rhs, "py_func", rhs))
 
