@@ -2,15 +2,14 @@
 
 On an empty cache the first Poincaré map of a model compiles the model's
 engine: numba types, lowers and optimises ``_integrate`` and its 15 helpers
-one after another (about 20 s for the biped on this project's 2-core
-machines; the model's right-hand side is inlined at 17 call sites), then the
-map's entry points. :func:`compile_ahead` spreads that work over this process
-and one worker process (forked), both filling numba's on-disk cache:
+one after another (the RK step, with the model's right-hand side inlined
+in numba's IR at 12 call sites, is the largest), then the map's entry
+points. :func:`compile_ahead` spreads that work over this process and one
+worker process (forked), both filling numba's on-disk cache:
 
-1. the worker compiles the largest helpers (``PART_A``: the RK step with its
-   13 inlined right-hand sides, the step to an event's root and the initial
-   step) while this process compiles the other helpers (``PART_B``), all with
-   the argument types ``_integrate`` passes (``HELPERS``);
+1. the worker compiles the RK step and the step to an event's root
+   (``PART_A``) while this process compiles the other helpers (``PART_B``),
+   all with the argument types ``_integrate`` passes (``HELPERS``);
 2. this process waits for the worker's part and returns; its first map then
    compiles ``_integrate`` and the map's entry point, every helper loading
    from the cache, and its first Jacobian ``map_jacobian``;
@@ -21,12 +20,14 @@ and one worker process (forked), both filling numba's on-disk cache:
 
 Only the engine helpers and the entry points are compiled ahead, each with
 the argument types of the real calls; the section's and the model's own
-functions compile where numba meets them. They set no fast-math flags, so
-compiled inside the engine or the map they inherit its ``contract`` flag
-(fused multiply-adds), and compiled on their own they do not; numba's cache
-key does not tell the two apart. Compiling the section functions ahead, on
-their own, changed the default atlas in the last digits; the engine's
-helpers set their flags themselves.
+functions compile where numba meets them. Every function sets its numba
+flags itself now (the engine's in the template, the model's and the
+section's through :func:`gaitatlas.hybrid.model.model_function`), but what
+LLVM makes of a kernel still depends a little on which of its callees were
+compiled before it (compiling the model's ``energy`` and its stance
+geometry before the first map changed maps in the last digits), so the
+warm-up leaves them to the engine's helpers that call them, as in the first
+map.
 
 Nothing is done for kernels whose entry points are cached already, so a warm
 start costs only the look-ups in the cache index. ``GAITATLAS_WARMUP=0``
@@ -79,9 +80,10 @@ HELPERS = {
     "_dense_eval": "Aafa",
     "_find_crossing": "iAAaffaaaaffAn",
 }
-#: the worker's share of the helpers (~8 s for the biped) ...
-PART_A = ("_rk_step", "_step_to_root", "_initial_step")
-#: ... and this process's (about the same)
+#: the worker's share of the helpers (the RK step, ~6 CPU s for the biped,
+#: and the step to a root, which calls it) ...
+PART_A = ("_rk_step", "_step_to_root")
+#: ... and this process's (the 13 others, ~4.5 CPU s)
 PART_B = tuple(name for name in HELPERS if name not in PART_A)
 
 #: the kernel entry points with the argument types their callers pass
