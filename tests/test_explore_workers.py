@@ -43,9 +43,12 @@ def reference(tmp_path_factory):
 
 
 def test_two_workers_write_the_atlas_one_worker_writes(reference, tmp_path):
+    # both from a fresh process: compiled kernels can round differently in the
+    # last digit depending on what a process compiled first (docs/engine.md)
     path = tmp_path / "two.sqlite"
-    opts = ExploreOptions(patterns=("asymmetric-double-stance",), energy_max=2.0, max_branches=12)
-    explore(path, "biped", None, opts, workers=2).close()
+    p = subprocess.run(EXE + ARGS + ["--out", str(path), "--workers", "2"], capture_output=True,
+                       text=True, timeout=900)
+    assert p.returncode == 0, p.stderr
     one, two = listing(reference), listing(path)
     assert len(one[0]) >= 8
     assert two == one

@@ -23,6 +23,7 @@ import pytest
 from conftest import assert_bad_input, snapshot
 
 from gaitatlas.atlas import Atlas, AtlasError, BranchRecord
+from gaitatlas.atlas.store import SCHEMA_VERSION
 from gaitatlas.explorer import ExploreOptions, explore
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,7 +64,7 @@ def _damage(src: Path, dst: Path, how: str) -> None:
     elif how == "newer schema":
         c = sqlite3.connect(dst)
         with c:
-            c.execute("UPDATE meta SET value='2' WHERE key='schema_version'")
+            c.execute("UPDATE meta SET value=? WHERE key='schema_version'", (str(SCHEMA_VERSION + 1),))
         c.close()
     elif how == "not an atlas":
         dst.write_bytes(b"hello, I am a text file\n" * 400)
