@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.cache/numba
 export GAITATLAS_CACHE ?= $(CURDIR)/.cache/gaitatlas
 
-.PHONY: demo test venv bench coldstart clean
+.PHONY: demo test test-heavy venv bench coldstart clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -23,6 +23,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
+
+# the tests that compile for minutes (outside CI's 30 minutes)
+test-heavy: $(STAMP)
+	$(BIN)/python -m pytest -q -m heavy
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/poincare_map.py

@@ -11,9 +11,10 @@ import pytest
 from gaitatlas.models import get_model
 
 # one xdist group per model, beside the model's other tests; the head-and-neck
-# quadruped's generated Jacobians (8000 lines) take minutes to compile
+# quadruped's generated Jacobians (8000 lines) take minutes to compile: a heavy
+# test, run by `make test-heavy`, not by `make test` (CI's 30 minutes)
 MODELS = [pytest.param(name, marks=[pytest.mark.xdist_group(name)]
-                       + ([pytest.mark.slow] if name == "quadruped_headed" else []))
+                       + ([pytest.mark.heavy] if name == "quadruped_headed" else []))
           for name in ("biped", "hopper", "biped_slip", "bouncing_ball", "quadruped_aoa",
                        "quadruped_headed")]
 H = 1e-6

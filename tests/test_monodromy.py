@@ -318,7 +318,7 @@ def test_exact_monodromy_at_random_states_near_bouncing_in_place(pattern):
     assert checked >= 5
 
 
-@pytest.mark.slow
+@pytest.mark.heavy   # minutes of compiling: `make test-heavy`
 @pytest.mark.xdist_group("quadruped_headed")
 def test_exact_monodromy_of_the_headed_quadruped():
     """The head-and-neck quadruped's trot (the state of
