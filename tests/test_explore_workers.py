@@ -103,3 +103,17 @@ def test_the_api_checks_the_worker_count(tmp_path):
     with pytest.raises(ParameterError, match="workers"):
         explore(tmp_path / "x.sqlite", "biped", None, ExploreOptions(energy_max=1.5), workers=0)
     assert not os.path.exists(tmp_path / "x.sqlite")
+
+
+def test_an_exploration_that_cannot_seed_leaves_no_file(tmp_path):
+    """The leg pairs at finite J: bounding in place is not a one-coordinate
+    family there, so seeding it is refused — in one line, and the new atlas
+    file is removed again."""
+    out = tmp_path / "pairs.sqlite"
+    p = subprocess.run(EXE + ["explore", "quadruped_pairs", "--param", "J=1.5", "--energy-max", "1.3",
+                              "--out", str(out), "-q", "--workers", "1"],
+                       capture_output=True, text=True, timeout=900)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:")
+    assert list(tmp_path.iterdir()) == []

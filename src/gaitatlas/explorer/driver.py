@@ -18,6 +18,7 @@ The parts: :mod:`.options`, :mod:`.seeding`, :mod:`.follow`,
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
@@ -97,6 +98,14 @@ class BranchComputer:
     def branch_name(self, recs: list[PointRecord]) -> str:
         return branch_name(self.model, recs)
 
+    def starting_family(self, pattern: str) -> StartingFamily:
+        """The model's starting family of ``pattern`` (the default one, bouncing
+        in place along ẏ, if the model declares none for it)."""
+        for fam in self.model.starting_families():
+            if fam.pattern == pattern:
+                return fam
+        return StartingFamily(pattern)
+
 
 class Explorer(BranchComputer):
     """One exploration of ``model`` (a name or a
@@ -126,14 +135,6 @@ class Explorer(BranchComputer):
         if self.progress_cb:
             self.progress_cb(Progress(self.atlas.n_branches(), self.atlas.pending_count(), self.atlas.n_points(),
                                       time.perf_counter() - self.t0, message))
-
-    def starting_family(self, pattern: str) -> StartingFamily:
-        """The model's starting family of ``pattern`` (the default one, bouncing
-        in place along ẏ, if the model declares none for it)."""
-        for fam in self.model.starting_families():
-            if fam.pattern == pattern:
-                return fam
-        return StartingFamily(pattern)
 
     def budget_reached(self) -> bool:
         if self.atlas.n_points() >= self.opt.max_points or self.atlas.n_branches() >= self.opt.max_branches:
@@ -202,6 +203,17 @@ class Explorer(BranchComputer):
             self.report(f"stage {name} failed: {describe_failure(exc)}")
 
 
+def _check_starts(model, params, options: ExploreOptions) -> None:
+    """Every pattern's starting family is an in-place motion at ``params``
+    (ParameterError otherwise), checked before a new atlas file is created."""
+    from gaitatlas.gaits.scan import check_in_place_start
+
+    ex = BranchComputer(model, params, options)
+    for pattern in ex.opt.patterns:
+        fam = ex.starting_family(pattern)
+        check_in_place_start(ex.context(pattern).pmap, fam.key, fam.start)
+
+
 def explore(
     path,
     model: str,
@@ -234,7 +246,17 @@ def explore(
         saved = meta.get("options") or {}
         options = ExploreOptions(**{**saved, "patterns": tuple(saved.get("patterns") or options.patterns)})
     else:
+        _check_starts(m, p, options)
         atlas = Atlas.create(path, spec.name, spec.version, p, options.as_dict())
-    ex = Explorer(atlas, m, p, options, progress, workers)
-    ex.run()
+    try:
+        ex = Explorer(atlas, m, p, options, progress, workers)
+        ex.run()
+    except BaseException:
+        # a new atlas whose first family could not even be seeded (bad
+        # parameters for the model's starting families) is not left behind
+        if not resume and atlas.n_branches() == 0:
+            atlas.close()
+            for f in (Path(path), Path(f"{path}-wal"), Path(f"{path}-shm")):
+                f.unlink(missing_ok=True)
+        raise
     return atlas

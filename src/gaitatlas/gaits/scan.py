@@ -143,6 +143,21 @@ def _split_brackets(evaluate, col, a, va, b, vb, depth):
             + _split_brackets(evaluate, col, mid, vm, b, vb, depth - 1))
 
 
+def check_in_place_start(pmap: PoincareMap, key: str, start: float) -> None:
+    """Raise ParameterError unless the in-place state with ``key`` = ``start``
+    is a periodic motion of ``pmap`` (within IN_PLACE_RESIDUAL): a family that
+    is not the one-coordinate in-place family at these parameters."""
+    z0 = in_place_state(pmap, start, key)
+    r0 = pmap(z0)
+    if not r0.outcome.ok:
+        raise ParameterError(f"{key}={start:g} is no in-place motion of pattern {pmap.pattern.name}: "
+                             f"{r0.outcome.reason}")
+    if not np.max(np.abs(r0.z - z0)) <= IN_PLACE_RESIDUAL:
+        raise ParameterError(f"the in-place start {key}={start:g} of pattern {pmap.pattern.name} is not "
+                             f"periodic at these parameters (|P(z) - z| = {np.max(np.abs(r0.z - z0)):.1e}): "
+                             f"the family is not the one-coordinate in-place family here")
+
+
 def scan_in_place(
     model: str | None,
     pattern: str,
@@ -193,15 +208,7 @@ def scan_in_place(
     d = 1 if direction > 0 else -1
     if key == "yd" and d < 0 and not yd_start < 0:
         raise ParameterError(f"yd_start={yd_start:g} must be negative (a downward touch-down)")
-    z0 = in_place_state(pmap, yd_start, key)
-    r0 = pmap(z0)
-    if not r0.outcome.ok:
-        raise ParameterError(f"{key}={yd_start:g} is no in-place motion of pattern {pmap.pattern.name}: "
-                             f"{r0.outcome.reason}")
-    if not np.max(np.abs(r0.z - z0)) <= IN_PLACE_RESIDUAL:
-        raise ParameterError(f"the in-place start {key}={yd_start:g} of pattern {pmap.pattern.name} is not "
-                             f"periodic at these parameters (|P(z) - z| = {np.max(np.abs(r0.z - z0)):.1e}): "
-                             f"the family is not the one-coordinate in-place family here")
+    check_in_place_start(pmap, key, yd_start)
     end, reason = find_in_place_end(pmap, key=key, start=yd_start, direction=d)
     if (end - yd_start) * d < 0:
         raise ParameterError(f"yd_start={yd_start:g} lies beyond the family's end at {end:g}")
