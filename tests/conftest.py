@@ -109,3 +109,28 @@ def default_atlas_path(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("default-atlas") / "biped.sqlite"
     explore(path, "biped", options=ExploreOptions()).close()
     return path
+
+
+def kill_after_tasks(proc, path: Path, n_done: int, timeout: float = 600.0) -> None:
+    """Wait until the exploration ``proc`` writing ``path`` has finished
+    ``n_done`` tasks, then kill it with SIGKILL (no clean-up of any kind). The
+    kill must happen mid-run: a run that ends on its own tests nothing."""
+    import sqlite3
+    import time
+
+    deadline = time.time() + timeout
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        if not path.exists():
+            continue
+        try:
+            c = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1)
+            done = c.execute("SELECT COUNT(*) FROM tasks WHERE status!='pending'").fetchone()[0]
+            c.close()
+        except sqlite3.Error:
+            continue
+        if done >= n_done:
+            break
+    assert proc.poll() is None, "the exploration ended before it could be killed"
+    proc.kill()
+    proc.wait()

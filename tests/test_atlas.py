@@ -8,11 +8,10 @@ import os
 import sqlite3
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
-from conftest import assert_bad_input, snapshot
+from conftest import assert_bad_input, kill_after_tasks, snapshot
 
 from gaitatlas.atlas import Atlas, AtlasError
 from gaitatlas.explorer import ExploreOptions, explore
@@ -160,23 +159,7 @@ def test_resume_after_a_kill_gives_the_same_atlas(tmp_path):
     out = tmp_path / "killed.sqlite"
     proc = subprocess.Popen(EXE + args + ["--out", str(out)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
-    done = 0
-    while time.time() < deadline and proc.poll() is None:
-        time.sleep(0.05)
-        if out.exists():
-            try:
-                c = sqlite3.connect(f"file:{out}?mode=ro", uri=True, timeout=1)
-                done = c.execute("SELECT COUNT(*) FROM tasks WHERE status!='pending'").fetchone()[0]
-                c.close()
-            except sqlite3.Error:
-                continue
-            if done >= 2:
-                break
-    # the kill must happen, mid-run (a run that ended on its own tests nothing)
-    assert proc.poll() is None, "the exploration ended before it could be killed"
-    proc.kill()  # SIGKILL: no clean-up of any kind
-    proc.wait()
+    kill_after_tasks(proc, out, 2, timeout=300)
     with Atlas.open(out) as a:  # what the killed run left: incomplete, but whole branches
         before = {b["id"]: (b, a.points(b["id"])) for b in a.branches()}
         status, pending = a.meta()["status"], a.summary()["tasks_pending"]

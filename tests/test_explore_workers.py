@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import json
 import os
-import sqlite3
 import subprocess
 import sys
-import time
 
 import pytest
+from conftest import kill_after_tasks
 
 from gaitatlas.atlas import Atlas
 from gaitatlas.explorer import ExploreOptions, explore
@@ -58,22 +57,7 @@ def test_kill_during_a_two_worker_exploration_then_resume_gives_the_same_atlas(r
     out = tmp_path / "killed.sqlite"
     proc = subprocess.Popen(EXE + ARGS + ["--out", str(out), "--workers", "2"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 600
-    done = 0
-    while time.time() < deadline and proc.poll() is None:
-        time.sleep(0.05)
-        if out.exists():
-            try:
-                c = sqlite3.connect(f"file:{out}?mode=ro", uri=True, timeout=1)
-                done = c.execute("SELECT COUNT(*) FROM tasks WHERE status!='pending'").fetchone()[0]
-                c.close()
-            except sqlite3.Error:
-                continue
-            if done >= 3:
-                break
-    assert proc.poll() is None, "the exploration finished before it could be killed"
-    proc.kill()
-    proc.wait()
+    kill_after_tasks(proc, out, 3)
     with Atlas.open(out) as a:
         assert a.meta()["status"] != "complete"
         assert a.pending_count() > 0
