@@ -20,10 +20,15 @@ after).
 from __future__ import annotations
 
 import hashlib
+import os
 import shutil
 from pathlib import Path
 
 import pytest
+
+# explorations in the tests are small: one process each (worker processes are
+# tested where a test asks for them with --workers / workers=)
+os.environ.setdefault("GAITATLAS_WORKERS", "1")
 
 HOP = "asymmetric-double-stance"
 

@@ -41,7 +41,19 @@ def check_workers(workers) -> int:
 
 
 def default_workers() -> int:
-    """All cores of this machine (those this process may run on)."""
+    """``$GAITATLAS_WORKERS`` if set (an integer ≥ 1), else all cores of this
+    machine (those this process may run on). The test-suite sets it to 1:
+    starting worker processes costs seconds, which small explorations do not
+    win back."""
+    env = os.environ.get("GAITATLAS_WORKERS")
+    if env:
+        try:
+            n = int(env)
+        except ValueError:
+            n = 0
+        if n < 1:
+            raise ParameterError(f"GAITATLAS_WORKERS={env!r} must be an integer >= 1")
+        return n
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not on Linux
