@@ -185,7 +185,7 @@ def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | No
         # the continuation's own tangent is any vector of a 2-D null space
         k = int(sp.index)
         secant = br.points[min(k + 1, len(br.points) - 1)] - br.points[k]
-        afam = ex.accurate_family(sp_pattern(pmap))
+        afam = ex.accurate_family(pmap.pattern.name)
         tries = ([refine_branch_point(afam, sp, opt.seed_amplitude, secant)]
                  if np.linalg.norm(secant) > 0 else [])
         if not tries or tries[0][2] is None or extra_multiplier_distance(tries[0][2]) > 1e-6:
@@ -211,17 +211,20 @@ def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | No
     return out
 
 
-def sp_pattern(pmap) -> str:
-    return pmap.pattern.name
-
-
 # -- storing a branch: checked against the branches stored before it -----------------
+def branch_under_seed(ex, task: TaskRecord) -> tuple[float, int] | None:
+    """(distance, branch id) of the stored branch the seed of ``task`` lies
+    on (closer than the duplicate tolerance), or None."""
+    d, which = distance_to_branches(ex.context(task.pattern).branch_points, np.array(task.seed))
+    return (d, which) if which is not None and d < ex.opt.duplicate_tol else None
+
+
 def seed_is_duplicate(ex, task: TaskRecord) -> bool:
     """Finish ``task`` as a duplicate if its seed lies on a stored branch
     (True); then it need not be computed."""
-    ctx = ex.context(task.pattern)
-    d, which = distance_to_branches(ctx.branch_points, np.array(task.seed))
-    if which is not None and d < ex.opt.duplicate_tol:
+    found = branch_under_seed(ex, task)
+    if found is not None:
+        d, which = found
         _duplicate(ex, task, which, f"seed lies on branch {which} (distance {d:.2e})")
         return True
     return False

@@ -24,8 +24,8 @@ from concurrent.futures import Future, ProcessPoolExecutor
 
 from gaitatlas.hybrid.model import ParameterError
 
-from .follow import (EVALUATION_FAILURES, BranchResult, compute_task, describe_failure,
-                     seed_is_duplicate, store_result)
+from .follow import (EVALUATION_FAILURES, BranchResult, branch_under_seed, compute_task,
+                     describe_failure, seed_is_duplicate, store_result)
 
 #: tasks computed ahead per worker
 AHEAD = 2
@@ -100,7 +100,7 @@ def run_parallel(ex, workers: int) -> None:
                         break
                     if task.id in inflight:
                         continue
-                    fut = None if _seed_on_stored_branch(ex, task) else pool.submit(_compute, task)
+                    fut = None if branch_under_seed(ex, task) is not None else pool.submit(_compute, task)
                     inflight[task.id] = (task, fut)
                 if not inflight:
                     break
@@ -119,16 +119,6 @@ def run_parallel(ex, workers: int) -> None:
             for _, fut in inflight.values():
                 if fut is not None:
                     fut.cancel()
-
-
-def _seed_on_stored_branch(ex, task) -> bool:
-    """Would :func:`seed_is_duplicate` finish ``task`` now (without finishing it)?"""
-    import numpy as np
-
-    from .geometry import distance_to_branches
-
-    d, which = distance_to_branches(ex.context(task.pattern).branch_points, np.array(task.seed))
-    return which is not None and d < ex.opt.duplicate_tol
 
 
 __all__ = ["check_workers", "default_workers", "run_parallel"]

@@ -219,8 +219,7 @@ class ShootingProblem:
             reason = pm.spec.failure_reason(int(info[1]))
         else:
             reason = ENGINE_REASONS.get(int(status), f"engine status {int(status)}")
-            if status in (MODEL_FAILURE,) or info[4] > 0:
-                reason += f" (interval {int(info[4])})"
+            reason += f" (interval {int(info[4])})"
         return ShootingPass(int(status), reason, z_end, guards, order, ev_y, ev_z,
                             float(info[3]), float(info[7]), int(info[2]))
 
