@@ -18,6 +18,7 @@ from gaitatlas.continuation.corrector import NewtonFailure
 from gaitatlas.gaits.poincare import MapFailure
 from gaitatlas.hybrid.model import ParameterError
 
+from .crossing import Crossing, cross_footfall_change
 from .geometry import (bifurcation_on, distance_to_branches, distances_to_branches, find_bifurcation,
                        joins_stored_branch, relabelled_on_branch, retraces_stored_branch)
 from .options import BRANCH_POINT_SV, MAX_RESIDUAL, PERIOD_DOUBLING_TOL
@@ -93,6 +94,7 @@ class BranchResult:
     specials: list[SpecialResult] = field(default_factory=list)
     seed_outcome: object = None
     evaluation_failure: bool = False
+    crossing: Crossing | None = None
 
 
 def compute_task(ex, task: TaskRecord) -> BranchResult:
@@ -155,8 +157,12 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
         special = _special_point(ex, fam, pmap, prob, br, sp, kind, opt)
         if special is not None:
             specials.append(special)
+    crossing = None
+    if (opt.cross_footfall_changes and br.stop_reason in (StopReason.MIN_STEP, StopReason.POINT_CHECK)
+            and len(records) == len(points) and all(r is not None for r in records[-2:])):
+        crossing = cross_footfall_change(ex, pattern, points)
     return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop_reason,
-                        specials=specials)
+                        specials=specials, crossing=crossing)
 
 
 def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | None:
@@ -335,8 +341,26 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
                 for sign in (1.0, -1.0):
                     t_new = sign * sp.d_new / np.linalg.norm(sp.d_new)
                     atlas.add_task(pattern, bif, sp.u + opt.seed_amplitude * t_new, t_new, note=sp.note)
+        if res.crossing is not None and joined is None and kept == len(res.points):
+            _store_crossing(ex, task, bid, res, recs[-1])
         atlas.finish_task(task.id, "done", bid, "")
     ex.report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
+
+
+def _store_crossing(ex, task: TaskRecord, bid: int, res: BranchResult, last: PointRecord) -> None:
+    """The footfall change at the end of branch ``bid`` (a bifurcation of
+    kind ``footfall_change`` at its last point, with ``detail`` naming the
+    events and the pattern it goes on in) and the task of the branch past
+    it; the branch's stop reason says so."""
+    cr = res.crossing
+    atlas = ex.atlas
+    bif = atlas.add_bifurcation(BifurcationRecord(
+        "footfall_change", task.pattern, last.state, last.energy, last.speed, [], last.multipliers,
+        bid, float(len(res.points) - 1), None, detail=cr.detail()))
+    atlas.connect(bif, bid, "on")
+    atlas.add_task(cr.pattern, bif, cr.seed, cr.tangent, note="past a footfall change")
+    where = "" if cr.pattern == task.pattern else f" as {cr.pattern}"
+    atlas.append_stop_reason(bid, f"; goes on past a footfall change ({', '.join(cr.events)}){where}")
 
 
 def run_task(ex, task: TaskRecord) -> None:

@@ -44,6 +44,11 @@ class ExploreOptions:
     multiple-shooting equations of its events, smooth where events coincide;
     ``"exact"``: variational equations and saltation matrices;
     :class:`~gaitatlas.continuation.gaits.GaitFamily`).
+    ``cross_footfall_changes``: where a branch ends because its footfall
+    sequence changes (the map is not smooth there, or the gait no longer
+    fits the section), leap past the change and go on, in the same pattern
+    or another one whose section the gait now fits
+    (:mod:`gaitatlas.explorer.crossing`).
     """
 
     patterns: tuple[str, ...] | None = None
@@ -62,6 +67,7 @@ class ExploreOptions:
     fd_step: float = 1e-6
     scheduled: bool = True
     jacobian: str = "fd"
+    cross_footfall_changes: bool = True
 
     def __post_init__(self):
         def bad(name, rng):
@@ -78,8 +84,9 @@ class ExploreOptions:
                 bad(name, "integers >= 1")
         if self.max_swing_oscillations < 0:
             bad("max_swing_oscillations", "integers >= 0")
-        if not isinstance(self.scheduled, bool):
-            bad("scheduled", "True or False")
+        for name in ("scheduled", "cross_footfall_changes"):
+            if not isinstance(getattr(self, name), bool):
+                bad(name, "True or False")
         if self.jacobian not in JACOBIANS:
             bad("jacobian", "{" + ", ".join(JACOBIANS) + "}")
         if self.ds > self.ds_max:

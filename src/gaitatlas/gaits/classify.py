@@ -40,6 +40,36 @@ def has_flight(footfalls, T) -> bool:
     return not _union_covers([(f.touchdown, f.liftoff) for f in footfalls], T, 1e-9 * max(T, 1.0))
 
 
+def flight_phases(footfalls, T) -> int:
+    """How many flight phases (no leg on the ground) the stride has."""
+    iv = sorted(((f.touchdown % T, (f.touchdown % T) + f.duration(T)) for f in footfalls))
+    if not iv:
+        return 1
+    gaps, end = 0, iv[0][1]
+    for a, b in iv[1:]:
+        if a > end + 1e-9 * max(T, 1.0):
+            gaps += 1
+        end = max(end, b)
+    # the gap that wraps round the stride's end
+    if iv[0][0] + T > end + 1e-9 * max(T, 1.0):
+        gaps += 1
+    return gaps
+
+
+def half_stride_shifted(footfalls, T, tol=1e-6) -> bool:
+    """True if the legs' footfalls are the same half a stride apart (a
+    symmetric gait seen over a full stride): two legs, each the other
+    shifted by T/2."""
+    legs = sorted({f.leg for f in footfalls})
+    if len(legs) != 2:
+        return False
+    shifted = [type(f)(f.leg, (f.touchdown + 0.5 * T) % T, (f.liftoff + 0.5 * T) % T)
+               for f in footfalls if f.leg == legs[0]]
+    other = [f for f in footfalls if f.leg == legs[1]]
+    return legs_together([type(f)(legs[1], f.touchdown, f.liftoff) for f in shifted] +
+                         [type(f)(legs[0], f.touchdown, f.liftoff) for f in other], T, tol)
+
+
 def legs_together(footfalls, T, tol=1e-6) -> bool:
     by_leg: dict[str, list] = {}
     for f in footfalls:

@@ -15,6 +15,10 @@ and the literature on its passive gaits). The rules, per footfall pattern:
   place for the same reason; without a flight phase the section holds
   walks too (the half stride of walking starts and ends as this pattern's),
   named as below;
+- asymmetric-single-stance (full strides from a single-stance touch-down):
+  running in place, running where the two half strides mirror each other,
+  otherwise bipedal galloping with two flight phases (the galloping
+  branches reach it where their double stance vanishes);
 - symmetric-single-double-stance: hopping in place on the in-place orbit,
   skipping in place on the split in-place orbits; with a flight phase and
   two contacts of each leg per stride 4-beat hopping where the legs share
@@ -36,7 +40,8 @@ The footfall and force helpers are generic (:mod:`gaitatlas.gaits.classify`);
 
 from __future__ import annotations
 
-from gaitatlas.gaits.classify import has_flight, legs_together, mid_single_support_force, support_fractions
+from gaitatlas.gaits.classify import (flight_phases, half_stride_shifted, has_flight, legs_together,
+                                     mid_single_support_force, support_fractions)
 
 IN_PLACE_SPEED = 1e-6
 #: legs whose section angles differ by more than this (rad) are split
@@ -88,6 +93,13 @@ def classify(pattern: str, metrics, state=None) -> str:
         if together:
             return "hopping in place" if in_place else "hopping"
         return "galloping in place" if in_place else "bipedal galloping (leaping)"
+    if pattern == "asymmetric-single-stance":
+        if in_place:
+            return "running in place"
+        if half_stride_shifted(feet, T):
+            return "running" if flight else "grounded running"
+        return ("bipedal galloping (two flight phases)" if flight_phases(feet, T) >= 2
+                else "bipedal galloping (leaping)")
     if pattern == "symmetric-double-stance":
         if together:
             return "hopping in place" if in_place else "hopping"

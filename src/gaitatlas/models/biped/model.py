@@ -39,6 +39,7 @@ class Biped(Model):
         "hopping": "#1f77b4",
         "galloping in place": "#c5b0d5",
         "bipedal galloping (leaping)": "#9467bd",
+        "bipedal galloping (two flight phases)": "#5b3a8a",
         "skipping in place": "#98df8a",
         "skipping": "#2ca02c",
         "4-beat hopping": "#ff7f0e",

@@ -28,7 +28,7 @@ def _pattern(name: str, code: int, keys: tuple[str, ...], half_stride: bool, doc
     # the section is the right leg's touch-down: its stance starts at t = 0; a
     # single-stance start carries the massless swing leg's multiplier 0
     return Pattern(name, code, keys, half_stride, doc, model="biped", section_touchdown_leg="r",
-                   swing_zero=code == _sec.SYMMETRIC_SINGLE_STANCE)
+                   swing_zero=code in (_sec.SYMMETRIC_SINGLE_STANCE, _sec.ASYMMETRIC_SINGLE_STANCE))
 
 
 PATTERNS: dict[str, Pattern] = {
@@ -48,6 +48,9 @@ PATTERNS: dict[str, Pattern] = {
                  "4-beat hopping, walking: half stride to the first left touch-down that "
                  "begins a double-stance phase (r in stance); left touch-downs while r is "
                  "in the air do not end it"),
+        _pattern("asymmetric-single-stance", _sec.ASYMMETRIC_SINGLE_STANCE, _SINGLE, False,
+                 "galloping with two flight phases: r touches down alone; full stride to the "
+                 "next right touch-down, which must find l in the air"),
     )
 }
 
@@ -58,6 +61,8 @@ SECTION_REASONS = {
     _sec.RIGHT_NOT_IN_STANCE: "footfall sequence broken: the right leg is in the air at the left touch-down",
     _sec.BAD_LEG_ANGLE: "leg angle out of range (|alpha_l| must be < pi/2 in stance, finite in swing)",
     _sec.BAD_LENGTH: "wrong number of section coordinates",
+    _sec.LEFT_NOT_IN_AIR: "footfall sequence broken: the left leg is in stance at the right touch-down",
+    _sec.LEFT_NOT_IN_AIR: "footfall sequence broken: the left leg is in stance at the right touch-down",
 }
 
 

@@ -21,6 +21,9 @@ and, for a double-stance start, the left foot at s_l = y tan α_l.
                             begins a double-stance phase (right in stance),
                             relabel; left touch-downs while the right leg is in
                             the air do not end it.
+4 asymmetric-single-stance  full stride to the next right touch-down, which must
+                            find the left leg in the air (galloping with two
+                            flight phases); no relabelling, no leg locked.
 
 A swing leg that starts with its foot at or below the ground is unarmed (B6);
 "at" means within ``arm_tolerance`` (default 1e-6 l0). The tolerance makes the
@@ -72,6 +75,7 @@ SYMMETRIC_SINGLE_STANCE = 0
 ASYMMETRIC_DOUBLE_STANCE = 1
 SYMMETRIC_DOUBLE_STANCE = 2
 SYMMETRIC_SINGLE_DOUBLE_STANCE = 3
+ASYMMETRIC_SINGLE_STANCE = 4
 
 # section codes (> 0: the start or the end does not fit the section)
 BELOW_GROUND = 1
@@ -80,11 +84,12 @@ LEFT_NOT_IN_STANCE = 3
 RIGHT_NOT_IN_STANCE = 4
 BAD_LEG_ANGLE = 5
 BAD_LENGTH = 6
+LEFT_NOT_IN_AIR = 7
 
 
 @model_function
 def is_single_stance(pattern):
-    return pattern == SYMMETRIC_SINGLE_STANCE
+    return pattern == SYMMETRIC_SINGLE_STANCE or pattern == ASYMMETRIC_SINGLE_STANCE
 
 
 @model_function
@@ -127,8 +132,11 @@ def section_start(zr, p, cfg, y, z):
         rate = yd + np.sin(al) * ald
         passing = cfg.shape[0] > 3 and cfg[3] != 0.0 and rate < 0.0
         z[PHASE] = UNARMED if (height <= cfg[1] or passing) else ARMED
-        z[LOCK + 1] = 1.0
-        z[STOP_RULE] = STOP_LEFT_TD
+        if pattern == SYMMETRIC_SINGLE_STANCE:
+            z[LOCK + 1] = 1.0
+            z[STOP_RULE] = STOP_LEFT_TD
+        else:
+            z[STOP_RULE] = STOP_RIGHT_TD
     else:
         if not (abs(al) < 0.5 * np.pi):
             return BAD_LEG_ANGLE
@@ -170,6 +178,13 @@ def section_end(y, z, p, cfg, zr_out):
         zr_out[2] = _wrap(y[AL])
         zr_out[3] = _wrap(y[AR])
         zr_out[4] = y[ARD]
+        return 0, stride
+    if pattern == ASYMMETRIC_SINGLE_STANCE:
+        if z[PHASE] == STANCE:
+            return LEFT_NOT_IN_AIR, stride
+        zr_out[2] = _wrap(y[AR])
+        zr_out[3] = _wrap(y[AL])
+        zr_out[4] = y[ALD]
         return 0, stride
     if pattern == ASYMMETRIC_DOUBLE_STANCE:
         other, code = 0, LEFT_NOT_IN_STANCE
