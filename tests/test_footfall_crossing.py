@@ -121,6 +121,15 @@ def test_galloping_goes_on_with_two_flight_phases_where_its_double_stance_vanish
     e_q = [q.energy(cr.seed), q.energy(beyond.z)]
     g_q = [_left_liftoff_gap(q, cr.seed), _left_liftoff_gap(q, beyond.z)]
     assert g_p[-1] > 0 > g_q[0] > g_q[1]
+    # the gait beyond solves the literature's boundary-value problem, all event
+    # times unknowns, integrated by scipy (an oracle independent of the engine)
+    from gaitatlas.models.biped import bvp
+
+    for z in (cr.seed, beyond.z):
+        ev = {e.name: e.t for e in q.trajectory(z, dt_out=0.0).events}
+        u = np.array([*z, ev["touchdown_l"], ev["liftoff_l"], ev["liftoff_r"], ev["touchdown_r"]])
+        assert np.max(np.abs(bvp.residual(u))) < 1e-8
+        assert bvp.energy(u) == pytest.approx(q.energy(z), abs=1e-12)
     zero_p = e_p[1] - g_p[1] * (e_p[1] - e_p[0]) / (g_p[1] - g_p[0])
     zero_q = e_q[0] - g_q[0] * (e_q[1] - e_q[0]) / (g_q[1] - g_q[0])
     assert zero_p == pytest.approx(zero_q, abs=2e-3)

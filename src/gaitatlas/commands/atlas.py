@@ -31,6 +31,10 @@ def explore(
     scheduled: bool = typer.Option(True, "--scheduled/--no-scheduled",
                                    help="also trace scheduled-touch-down branches through gaits whose flight "
                                         "vanishes (grounded running)"),
+    cross: bool = typer.Option(True, "--cross/--no-cross",
+                               help="go on past footfall changes where a branch's map stops being smooth "
+                                    "(a graze becomes a touch-down, an event crosses the section), in the same "
+                                    "or another pattern"),
     workers: Optional[int] = typer.Option(None, "--workers", "-j",
                                           help="processes computing branches (default: all cores); "
                                                "the atlas is the same for any number"),
@@ -66,7 +70,8 @@ def explore(
         pats = tuple(pattern) if pattern else tuple(m.explore_patterns)
         opts = ExploreOptions(patterns=pats, energy_max=energy_max, speed_max=speed_max,
                               max_swing_oscillations=max_swing, max_points=max_points,
-                              max_branches=max_branches, scheduled=scheduled, jacobian=jacobian)
+                              max_branches=max_branches, scheduled=scheduled, jacobian=jacobian,
+                              cross_footfall_changes=cross)
         if resume and not out.exists():
             raise CliError(f"--resume: {out} does not exist")
         progress = None

@@ -6,12 +6,14 @@ doublings), starts a branch in both directions of every branch point's new
 null vector (the mirror-image forward and backward gaits), follows each
 branch by pseudo-arclength continuation, switches at every branch point it
 meets, queues the new branches, recognises a branch reached a second time
-(from another bifurcation) and stores it once with both connections; then it
-runs the model's own stages (``explore_stages()``). Everything goes into an
+(from another bifurcation) and stores it once with both connections; where a
+branch ends because its footfall sequence changes it goes on past the change,
+in the same pattern or another one (:mod:`.crossing`, docs/models.md M10);
+then it runs the model's own stages (``explore_stages()``). Everything goes into an
 :class:`~gaitatlas.atlas.Atlas` file, one transaction per branch, so
 ``resume=True`` continues an interrupted run exactly where it stopped.
 
-The parts: :mod:`.options`, :mod:`.seeding`, :mod:`.follow`,
+The parts: :mod:`.options`, :mod:`.seeding`, :mod:`.follow`, :mod:`.crossing`,
 :mod:`.geometry`, :mod:`.refine`, :mod:`.naming`, :mod:`.records`.
 """
 
