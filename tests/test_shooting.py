@@ -191,3 +191,40 @@ def test_shooting_works_for_every_model_through_its_section(model, name):
     J, _ = pm.jacobian(z, 1e-5)
     np.testing.assert_allclose(np.sort_complex(res.multipliers),
                                np.sort_complex(np.linalg.eigvals(J)), atol=2e-6)
+
+
+def _matched_gap(a, b) -> float:
+    """Largest distance between two multiplier sets, matched one to one."""
+    from scipy.optimize import linear_sum_assignment
+
+    cost = np.abs(np.asarray(a)[:, None] - np.asarray(b)[None, :])
+    r, c = linear_sum_assignment(cost)
+    return float(cost[r, c].max())
+
+
+#: a guess on bipedal galloping with two flight phases (ẋ ≈ 3.29), just past
+#: the footfall change where its double stance vanished (test_footfall_crossing)
+TWO_FLIGHT_GALLOP = [3.2870, -1.47e-4, 0.78963, -0.79031, -2.31311]
+
+
+@pytest.mark.parametrize("case", sorted(BIPED_GAITS) + ["two-flight gallop"])
+def test_shooting_multipliers_equal_the_exact_event_driven_ones(case):
+    """Two formulations, two derivatives: the multiple-shooting equations'
+    implicit-function monodromy (replayed differences) and the event-driven
+    map's variational equations with saltation matrices (docs/models.md M8, M9)
+    give the same multipliers to 1e-7 on forward gaits of four patterns, also
+    where both legs lift off and land at one instant (hopping). (Not yet in
+    place: on hopping in place the two differ by 3.4e-3 in the rows of the
+    leg angles — the event-driven map's exact and central-difference
+    derivatives agree with each other there, to 4e-7; docs/models.md M9.)"""
+    if case == "two-flight gallop":
+        pm = PoincareMap("biped", "asymmetric-single-stance", rtol=1e-12, atol=1e-12)
+        sol = find_periodic(pm, TWO_FLIGHT_GALLOP, fix="xd", tol=1e-11)
+        assert sol.converged, sol.reason
+        z = sol.z
+    else:
+        pm, z = event_driven_gait(case)
+    res = shoot_gait(pm, z, energy=pm.energy(z))
+    assert res.converged and res.feasibility.ok, res.feasibility.reason
+    J, _ = pm.jacobian(z, method="exact")
+    assert _matched_gap(res.multipliers, np.linalg.eigvals(J)) <= 1e-7

@@ -274,8 +274,10 @@ class ShootingProblem:
         """Is the solution u a gait of the event-driven map? (see :class:`Feasibility`)."""
         z, t = self.split(u)
         names = self.schedule.names
+        # events that coincide (hopping: both legs at one instant) may come
+        # out in either order at the rounding level: not a trade
         swapped = [(names[i], names[j]) for i in range(self.m) for j in range(i + 1, self.m)
-                   if t[j] < t[i]]
+                   if t[j] < t[i] - time_tol]
         if swapped:
             return Feasibility(False, "events traded places: " + ", ".join(
                 f"{a} after {b}" for a, b in swapped), swapped)
