@@ -16,6 +16,8 @@ from gaitatlas.atlas.store import stop_reason_class, stop_reason_counts
     ("rejoins branch 22 (from here on it would run along it)", "rejoins branch"),
     ("periodicity residual 1.3e-09 > 1e-09 (the section's placement)", "periodicity residual"),
     ("footfall sequence broken (a missed or extra event): a -> b", "footfall sequence broken"),
+    ("Newton corrector failed at step 1.8e-07 (…); goes on past a footfall change (liftoff_l, "
+     "touchdown_r) as asymmetric-single-stance", "goes on past a footfall change"),
     ("", "unknown"),
 ])
 def test_a_stop_reason_loses_its_numbers_and_details(reason, kind):

@@ -91,7 +91,11 @@ def stop_reason_class(reason: str) -> str:
     """The kind of a branch's stop reason without its numbers and details:
     "Newton corrector failed at step 1.9e-07 (no convergence …)" → "Newton
     corrector failed", "energy reached its upper limit 3" → "energy reached
-    its upper limit", "rejoins branch 22 (…)" → "rejoins branch"."""
+    its upper limit", "rejoins branch 22 (…)" → "rejoins branch"; a branch
+    that goes on past a footfall change (its map stopped being smooth there,
+    the explorer went on beyond) counts as "goes on past a footfall change"."""
+    if "goes on past a footfall change" in (reason or ""):
+        return "goes on past a footfall change"
     head = re.split(r"[(:;]", reason or "", maxsplit=1)[0]
     head = re.sub(r"\s+at step\b.*$", "", head)
     words = [w for w in head.split()
