@@ -337,3 +337,126 @@ class GaitFamily:
             self.G, z0, jacobian=self.G_jacobian, left_null=self.energy_gradient,
             monitors=monitors, test_functions=tests, point_check=check,
         )
+
+
+class GaitParameterFamily:
+    """The gait families of one pattern's map at every value of one model
+    parameter, as a :class:`~gaitatlas.continuation.codim2.ParameterFamily`
+    (``.family``) for the two-parameter continuation of folds, branch points
+    and period doublings in (energy, parameter) (docs/models.md M10).
+
+    ``param`` names a model parameter (or a parameter group of the gait
+    layer, all members set to the value); the continuation variable is
+    ``q`` with the model's value ``to_model(q)`` (default the identity; e.g.
+    ``lambda q: 1 / q`` to continue in 1/J), and records give the model's
+    value under ``param``. ``u = z`` are the section coordinates; the
+    equations are ``Q^T (P(z; q) - z)`` with ``Q`` an orthonormal basis of the
+    complement of the energy gradient (the redundant periodicity equation,
+    :class:`RedundantSystem`), re-chosen at an accepted point when the
+    gradient has turned (``|grad E . n0| < rechoose_below``) with the
+    orientation kept. The monodromy is that of :class:`GaitFamily`
+    (``jacobian`` "fd" with relative step ``fd_step``, "shooting" or
+    "exact"); ∂P/∂q by central differences of relative step ``fd_step``.
+    With ``reference_signature`` a curve ends where the footfall events
+    differ from it (as a one-parameter gait branch does).
+    """
+
+    def __init__(self, pmap: PoincareMap, param: str, *, to_model=None, name: str | None = None,
+                 fd_step: float = 1e-6, jacobian: str = "fd", g_step: float = 1e-4,
+                 reference_signature=None, rechoose_below: float = 0.7):
+        from gaitatlas.gaits.periodicity import free_unknowns
+
+        from .codim2 import ParameterFamily
+        from .redundant import _complement
+
+        self.pmap = pmap
+        self.param = param
+        unk = free_unknowns(pmap, None, (param,))
+        self.group = unk.param_groups[0] if unk.params else np.array([pmap.spec.parameter_names.index(param)])
+        self.to_model = to_model if to_model is not None else (lambda q: q)
+        self.fd_step = fd_step
+        self.jacobian = jacobian
+        self.rechoose_below = rechoose_below
+        self._fams: dict[float, GaitFamily] = {}
+        self._complement = _complement
+        self.Q = None
+        self._normal = None
+        ref_counts = None if reference_signature is None else event_counts(reference_signature)
+        self.reference_signature = reference_signature
+        self._ref_counts = ref_counts
+        self.family = ParameterFamily(
+            self._F, energy=self._energy, jacobian=self._jacobians, energy_gradient=self._energy_gradient,
+            map_jacobian=self._monodromy, state=lambda z, q: self.pmap.as_dict(z),
+            params_of=lambda q: {param: float(self.to_model(q))}, point_check=self._check,
+            update=self._update, param=name or param, fd_step=fd_step, g_step=g_step,
+        )
+
+    # -- the map at q ----------------------------------------------------------
+    def at(self, q) -> GaitFamily:
+        """The :class:`GaitFamily` of the map at parameter value q (cached)."""
+        q = float(q)
+        fam = self._fams.get(q)
+        if fam is None:
+            p = self.pmap.p.copy()
+            try:
+                p[self.group] = float(self.to_model(q))
+                pm = self.pmap.with_params(self.pmap.spec.params_dict(p))
+            except (ValueError, ZeroDivisionError) as exc:
+                raise EvaluationFailure(f"{self.param} = {self.to_model(q)!r}: {exc}") from None
+            fam = GaitFamily(pm, self.fd_step, self.jacobian)
+            if len(self._fams) > 64:
+                self._fams.clear()
+            self._fams[q] = fam
+        return fam
+
+    def _projection(self, z, q):
+        if self.Q is None:
+            g = self.at(q).energy_gradient(z)
+            n = g / np.linalg.norm(g)
+            self.Q, self._normal = self._complement(n), n
+        return self.Q
+
+    def _F(self, z, q):
+        return self._projection(z, q).T @ self.at(q).G(z)
+
+    def _jacobians(self, z, q):
+        Q = self._projection(z, q)
+        Fu = Q.T @ self.at(q).G_jacobian(z)
+        h = self.fd_step * max(1.0, abs(float(q)))
+        Fp = Q.T @ (self.at(q + h).evaluate(z).image - self.at(q - h).evaluate(z).image) / (2 * h)
+        return Fu, Fp
+
+    def _energy(self, z, q):
+        return self.at(q).energy(z)
+
+    def _energy_gradient(self, z, q):
+        return self.at(q).energy_gradient(z)
+
+    def _monodromy(self, z, q):
+        return self.at(q).monodromy(z)
+
+    def _check(self, z, q):
+        if self._ref_counts is None:
+            return None
+        try:
+            sig = self.at(q).signature(z)
+        except EvaluationFailure as exc:
+            return str(exc)
+        if not same_events_up_to_phases(event_counts(sig), self._ref_counts):
+            return ("footfall sequence broken (a missed or extra event): "
+                    + " ".join(self.reference_signature) + " -> " + " ".join(sig))
+        return None
+
+    def _update(self, z, q) -> bool:
+        from .redundant import _polar
+
+        g = self.at(q).energy_gradient(z)
+        n = g / np.linalg.norm(g)
+        if self.Q is None or abs(float(n @ self._normal)) >= self.rechoose_below:
+            return False
+        B = self._complement(n)
+        P = B @ _polar(B.T @ self.Q)
+        if np.sign(np.linalg.det(P.T @ B)) != np.sign(np.linalg.det(self.Q.T @ B)):
+            P[:, 0] = -P[:, 0]
+        self.Q, self._normal = P, n
+        return True
