@@ -10,10 +10,23 @@ Problem, algorithm and options are separate (as in BifurcationKit.jl)::
     seed_up, seed_down = switch_branch(prob, branch, bp)
     other = continuation(prob, Palc(), ContinuationOptions(limits={"lambda": (-1.0, 1.0)}), start=seed_up)
 
+Two-parameter continuation of folds, branch points and period doublings:
+`ParameterFamily`, `follow_codim2`, `follow_special_point`, `write_critical`
+(module `codim2`).
+
 See docs/continuation.md.
 """
 
 from .branch import Branch, Seed, SpecialPoint, StopReason
+from .codim2 import (
+    Codim2Curve,
+    Codim2Problem,
+    ParameterFamily,
+    follow_codim2,
+    follow_special_point,
+    read_critical,
+    write_critical,
+)
 from .corrector import NewtonFailure, bordered_determinant, newton_correct, null_space, unit_tangent
 from .driver import continuation
 from .options import ContinuationOptions
@@ -32,6 +45,13 @@ from .redundant import RedundantSystem
 from .switching import FD2_STEP, BranchSwitchError, bifurcation_directions, second_derivative, switch_branch
 
 __all__ = [
+    "write_critical",
+    "read_critical",
+    "follow_special_point",
+    "follow_codim2",
+    "ParameterFamily",
+    "Codim2Problem",
+    "Codim2Curve",
     "Branch",
     "BranchSwitchError",
     "ContinuationError",
