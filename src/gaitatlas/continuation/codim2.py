@@ -252,6 +252,23 @@ def _det_plus(M: np.ndarray) -> float:
     return float(np.linalg.det(M + np.eye(M.shape[0])))
 
 
+def _det_plus_normalised(M: np.ndarray) -> float:
+    """det(M + I) divided by the product of its row norms (Hadamard: in [-1, 1])."""
+    A = M + np.eye(M.shape[0])
+    norms = np.linalg.norm(A, axis=1)
+    if np.any(norms == 0.0):
+        return 0.0
+    sign, logdet = np.linalg.slogdet(A)
+    return 0.0 if sign == 0.0 else float(sign * np.exp(logdet - np.sum(np.log(norms))))
+
+
+#: a meeting test whose largest |value| along a whole curve is below this is
+#: identically zero there (the two conditions hold all along, e.g. a branch
+#: point that is a period doubling too at every p): its sign changes are noise
+#: and are not reported
+IDENTICALLY_ZERO = 1e-9
+
+
 def _smallest_singular(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     U, _, Vt = np.linalg.svd(A)
     return U[:, -1].copy(), Vt[-1].copy()
@@ -386,7 +403,7 @@ class Codim2Problem(ContinuationProblem):
             u, _, p = self.split(U)
             try:
                 if other == "period_doubling":
-                    return _det_plus(fam.map_jacobian(u, p))
+                    return _det_plus_normalised(fam.map_jacobian(u, p))
                 Fu = fam.jacobians(u, p)[0]
                 t = self.one_parameter_tangent(u, p, Fu)
                 if other == "fold":
@@ -521,11 +538,32 @@ def _records_of(problem: Codim2Problem, branch: Branch) -> list[dict]:
             kind = TURNING_KIND[problem.kind]
         else:
             kind = sp.kind
+            values = branch.test_values.get(sp.name)
+            if values is not None and not np.nanmax(np.abs(values), initial=0.0) > IDENTICALLY_ZERO:
+                continue
         out.append(_record(problem, sp.u, kind, sp.refined, s=float(sp.s)))
     if branch.stop_reason == StopReason.LIMIT:
         out.append(_record(problem, branch.points[-1], "limit", True, s=float(branch.arclength[-1]),
                            reason=branch.reason))
     return out
+
+
+def _correct_at_fixed_param(problem: Codim2Problem, options: ContinuationOptions) -> None:
+    """Newton on the augmented system with p held at its start value (the
+    start of a curve is often a codimension-one point of a nearby problem,
+    e.g. J = inf's state at a large finite J); on success the problem starts
+    from there (borders re-chosen), otherwise it is left as it was."""
+    from .corrector import NewtonFailure, newton_correct
+
+    e = np.zeros(problem.dim)
+    e[problem.ip] = 1.0
+    try:
+        U, _ = newton_correct(problem, problem.u0, e, problem.u0, 0.0, options.newton_tol,
+                              max(options.newton_max_iter, 20))
+    except (NewtonFailure, EvaluationFailure, np.linalg.LinAlgError):
+        return
+    problem.u0 = U
+    problem.update(U, None)
 
 
 def follow_codim2(
@@ -549,7 +587,9 @@ def follow_codim2(
     directions unless ``both_directions`` is False (then in the direction of
     ``options.ds``, which by default increases p).
 
-    Folds of the options other than the parameter's are ignored in the
+    The start is first corrected at fixed ``p0`` (Newton on the augmented
+    system; the start may be a point of a nearby problem, such as the state
+    at J = inf used at a large finite J), then the curve is traced. Folds of the options other than the parameter's are ignored in the
     records (a curve turning in energy is no codimension-two point).
     Raises `ContinuationError` if the start cannot be corrected.
     """
@@ -560,6 +600,7 @@ def follow_codim2(
     directions = (-1.0, 1.0) if both_directions else (1.0,)
     for sign in directions:
         problem = Codim2Problem(family, kind, u0, p0, tangent=tangent, null_space=null_space, beta_tol=beta_tol)
+        _correct_at_fixed_param(problem, options)
         opts = options
         if sign < 0:
             from dataclasses import replace
@@ -606,6 +647,38 @@ def follow_special_point(family: ParameterFamily, sp: SpecialPoint, p0: float, a
         raise ValueError(f"special point kind {kind!r} cannot be continued (kinds: {', '.join(KINDS)})")
     return follow_codim2(family, kind, sp.u, p0, algorithm, options, tangent=sp.tangent,
                          null_space=sp.null_space, **kwargs)
+
+
+def merge_records(records: Sequence[Mapping], tol: float = 1e-6, loose: float = 1e-2) -> list[dict]:
+    """One record per codimension-two point: the same point is met by every
+    curve through it (a branch point crossing a period doubling is found on
+    both curves). Records of one kind whose parameters agree to ``tol``
+    (relative to max(1, |p|)) and energies to ``tol`` are one point (the
+    first refined one is kept); an unrefined record (a secant estimate) within
+    ``loose`` of a refined one of its kind is dropped. ``limit`` records are
+    kept as they are (each is the end of its own curve). Order: by kind, then
+    parameters, then energy."""
+    def close(a, b, t):
+        if a["kind"] != b["kind"] or set(a["params"]) != set(b["params"]):
+            return False
+        for k, v in a["params"].items():
+            w = b["params"][k]
+            if not abs(v - w) <= t * max(1.0, abs(v)):
+                return False
+        return abs(a["energy"] - b["energy"]) <= t * max(1.0, abs(a["energy"]))
+
+    recs = sorted((dict(r) for r in records), key=lambda r: not r.get("refined", True))
+    out: list[dict] = []
+    for r in recs:
+        if r["kind"] == "limit":
+            out.append(r)
+            continue
+        if any(close(r, o, tol) for o in out):
+            continue
+        if not r.get("refined", True) and any(o.get("refined", True) and close(r, o, loose) for o in out):
+            continue
+        out.append(r)
+    return sorted(out, key=lambda r: (r["kind"], tuple(sorted(r["params"].items())), r["energy"]))
 
 
 # -----------------------------------------------------------------------------
@@ -674,5 +747,5 @@ def read_critical(path) -> list[dict]:
 
 __all__ = [
     "Codim2Curve", "Codim2Problem", "G_STEP", "KINDS", "MEETING_KIND", "ParameterFamily", "TURNING_KIND",
-    "bordered_test", "follow_codim2", "follow_special_point", "read_critical", "write_critical",
+    "bordered_test", "follow_codim2", "follow_special_point", "merge_records", "read_critical", "write_critical",
 ]

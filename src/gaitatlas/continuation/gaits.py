@@ -460,3 +460,70 @@ class GaitParameterFamily:
             P[:, 0] = -P[:, 0]
         self.Q, self._normal = P, n
         return True
+
+
+def gait_critical_points(pmap: PoincareMap, param: str, z0, *, q0: float | None = None, to_model=None,
+                         name: str | None = None, param_range: tuple[float, float],
+                         energy_range: tuple[float, float], kinds=("fold", "branch_point", "period_doubling"),
+                         skip=None, one_parameter_options=None,
+                         options=None, fd_step: float = 1e-6, jacobian: str = "fd", beta_tol: float = 1e-5,
+                         both_directions: bool = True):
+    """The codimension-two points of the gait branch through ``z0``: the
+    branch is followed at the map's parameters (a :class:`GaitFamily`
+    one-parameter continuation, energies in ``energy_range``) and each of its
+    folds in energy, branch points and period doublings (``kinds``) is
+    followed in (energy, q) within ``param_range`` of q
+    (:class:`GaitParameterFamily`,
+    :func:`gaitatlas.continuation.codim2.follow_special_point`) unless
+    ``skip(kind, energy)`` is true (e.g. a point on a curve already followed).
+
+    ``q0`` is the start value of q (default: the map's value of ``param``,
+    for ``to_model`` None). Returns ``(records, curves)``: the merged
+    records (:func:`~gaitatlas.continuation.codim2.merge_records`, ready for
+    :func:`~gaitatlas.continuation.codim2.write_critical`) and one
+    :class:`~gaitatlas.continuation.codim2.Codim2Curve` per followed point
+    (its ``start`` attribute: kind and energy of the one-parameter point).
+    A curve whose start cannot be corrected is left out (``curves`` then
+    lacks it; its reason is in the ``failed`` list of the third value).
+    """
+    from .codim2 import follow_special_point, merge_records
+    from .driver import continuation
+    from .options import ContinuationOptions
+    from .palc import Palc
+    from .problem import ContinuationError
+
+    if q0 is None:
+        if to_model is not None:
+            raise ValueError("q0 is needed with to_model")
+        q0 = float(pmap.params[param])
+    fam = GaitFamily(pmap, fd_step, jacobian)
+    z0 = np.asarray(z0, float)
+    sig = fam.signature(z0)
+    one = one_parameter_options or ContinuationOptions(
+        ds=0.02, ds_max=0.05, newton_tol=5e-10, newton_max_iter=15, detect_folds=("energy",),
+        limits={"energy": tuple(energy_range)})
+    branch = continuation(fam.problem(z0, reference_signature=sig), Palc(), one)
+    label = name or param
+    opts = options or ContinuationOptions(
+        ds=0.02, ds_max=0.2, newton_tol=1e-9, newton_max_iter=12, detect_folds=(label,),
+        detect_branch_points=False, limits={label: tuple(param_range), "energy": tuple(energy_range)},
+        max_points=300)
+    records, curves, failed = [], [], []
+    for sp in branch.special_points:
+        if sp.kind not in kinds or (sp.kind == "fold" and sp.name != "energy"):
+            continue
+        e = sp.monitors["energy"]
+        if skip is not None and skip(sp.kind, e):
+            continue
+        gp = GaitParameterFamily(pmap, param, to_model=to_model, name=name, fd_step=fd_step, jacobian=jacobian,
+                                 reference_signature=sig)
+        try:
+            curve = follow_special_point(gp.family, sp, q0, options=opts, both_directions=both_directions,
+                                         beta_tol=beta_tol)
+        except ContinuationError as exc:
+            failed.append((sp.kind, e, str(exc)))
+            continue
+        curve.start = (sp.kind, e)
+        curves.append(curve)
+        records += curve.records
+    return merge_records(records), curves, failed
