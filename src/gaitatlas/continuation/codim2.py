@@ -1,4 +1,4 @@
-"""Two-parameter continuation of codimension-one points (docs/models.md M10).
+"""Two-parameter continuation of codimension-one points (docs/models.md M11).
 
 A :class:`ParameterFamily` is a family of solution curves ``F(u; p) = 0``,
 ``F: R^n x R -> R^(n-1)``: at each value of the parameter ``p`` the points ``u``

@@ -343,7 +343,7 @@ class GaitParameterFamily:
     """The gait families of one pattern's map at every value of one model
     parameter, as a :class:`~gaitatlas.continuation.codim2.ParameterFamily`
     (``.family``) for the two-parameter continuation of folds, branch points
-    and period doublings in (energy, parameter) (docs/models.md M10).
+    and period doublings in (energy, parameter) (docs/models.md M11).
 
     ``param`` names a model parameter (or a parameter group of the gait
     layer, all members set to the value); the continuation variable is
