@@ -63,7 +63,7 @@ import json
 import math
 import os
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Mapping, Optional, Sequence
 
@@ -529,9 +529,35 @@ def _record(problem: Codim2Problem, U, kind: str, refined: bool = True, **extra)
     return rec
 
 
-def _records_of(problem: Codim2Problem, branch: Branch) -> list[dict]:
+def _relocate(problem: Codim2Problem, branch: Branch, sp: SpecialPoint, algorithm, options) -> SpecialPoint:
+    """A special point whose location failed (a secant estimate), located
+    again by a short run with steps an eighth of the one that bracketed it,
+    from the point before it; ``sp`` itself if that does not refine it."""
+    from dataclasses import replace
+
+    i = sp.index
+    if not 0 <= i < len(branch) - 1:
+        return sp
+    step = float(branch.steps[i + 1]) if branch.steps[i + 1] > 0 else abs(options.ds)
+    h = max(options.ds_min, step / 8.0)
+    local = replace(options, ds=h, ds_max=max(h, step / 4.0), ds_min=min(options.ds_min, h), max_points=24,
+                    detect_loop=False)
+    try:
+        problem.update(branch.points[i], branch.tangents[i])
+        again = continuation(problem, algorithm, local, start=(branch.points[i], branch.tangents[i]))
+    except (ContinuationError, EvaluationFailure, np.linalg.LinAlgError, ValueError):
+        return sp
+    for other in again.special_points:
+        if other.name == sp.name and other.refined:
+            return replace(other, index=i, s=float(branch.arclength[i]) + other.s)
+    return sp
+
+
+def _records_of(problem: Codim2Problem, branch: Branch, algorithm=None, options=None) -> list[dict]:
     out = []
     for sp in branch.special_points:
+        if not sp.refined and algorithm is not None and sp.kind != "fold":
+            sp = _relocate(problem, branch, sp, algorithm, options)
         if sp.kind == "fold":
             if sp.name != problem.family.param:
                 continue
@@ -601,16 +627,13 @@ def follow_codim2(
     for sign in directions:
         problem = Codim2Problem(family, kind, u0, p0, tangent=tangent, null_space=null_space, beta_tol=beta_tol)
         _correct_at_fixed_param(problem, options)
-        opts = options
-        if sign < 0:
-            from dataclasses import replace
-            opts = replace(options, ds=-options.ds)
+        opts = options if sign > 0 else replace(options, ds=-options.ds)
         branch = continuation(problem, algorithm, opts)
         halves.append((problem, branch))
     pts, recs, stops = [], [], []
     for i, (problem, branch) in enumerate(halves):
         P = branch.points
-        r = _records_of(problem, branch)
+        r = _records_of(problem, branch, algorithm, options)
         if i == 0 and len(halves) == 2:
             P = P[::-1]
             r = r[::-1]
