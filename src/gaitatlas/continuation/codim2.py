@@ -512,6 +512,8 @@ class Codim2Curve:
     records: list[dict]
     stop: tuple[str, ...]
     branches: tuple[Branch, ...] = field(repr=False, default=())
+    #: set by callers that know it, e.g. (kind, energy) of the one-parameter point it started from
+    start: tuple = ()
 
 
 def _record(problem: Codim2Problem, U, kind: str, refined: bool = True, **extra) -> dict:
