@@ -337,3 +337,193 @@ class GaitFamily:
             self.G, z0, jacobian=self.G_jacobian, left_null=self.energy_gradient,
             monitors=monitors, test_functions=tests, point_check=check,
         )
+
+
+class GaitParameterFamily:
+    """The gait families of one pattern's map at every value of one model
+    parameter, as a :class:`~gaitatlas.continuation.codim2.ParameterFamily`
+    (``.family``) for the two-parameter continuation of folds, branch points
+    and period doublings in (energy, parameter) (docs/models.md M11).
+
+    ``param`` names a model parameter (or a parameter group of the gait
+    layer, all members set to the value); the continuation variable is
+    ``q`` with the model's value ``to_model(q)`` (default the identity; e.g.
+    ``lambda q: 1 / q`` to continue in 1/J), and records give the model's
+    value under ``param``. ``u = z`` are the section coordinates; the
+    equations are ``Q^T (P(z; q) - z)`` with ``Q`` an orthonormal basis of the
+    complement of the energy gradient (the redundant periodicity equation,
+    :class:`RedundantSystem`), re-chosen at an accepted point when the
+    gradient has turned (``|grad E . n0| < rechoose_below``) with the
+    orientation kept. The monodromy is that of :class:`GaitFamily`
+    (``jacobian`` "fd" with relative step ``fd_step``, "shooting" or
+    "exact"); ∂P/∂q by central differences of relative step ``fd_step``.
+    With ``reference_signature`` a curve ends where the footfall events
+    differ from it (as a one-parameter gait branch does).
+    """
+
+    def __init__(self, pmap: PoincareMap, param: str, *, to_model=None, name: str | None = None,
+                 fd_step: float = 1e-6, jacobian: str = "fd", g_step: float = 1e-4,
+                 reference_signature=None, rechoose_below: float = 0.7):
+        from gaitatlas.gaits.periodicity import free_unknowns
+
+        from .codim2 import ParameterFamily
+        from .redundant import _complement
+
+        self.pmap = pmap
+        self.param = param
+        unk = free_unknowns(pmap, None, (param,))
+        self.group = unk.param_groups[0] if unk.params else np.array([pmap.spec.parameter_names.index(param)])
+        self.to_model = to_model if to_model is not None else (lambda q: q)
+        self.fd_step = fd_step
+        self.jacobian = jacobian
+        self.rechoose_below = rechoose_below
+        self._fams: dict[float, GaitFamily] = {}
+        self._complement = _complement
+        self.Q = None
+        self._normal = None
+        ref_counts = None if reference_signature is None else event_counts(reference_signature)
+        self.reference_signature = reference_signature
+        self._ref_counts = ref_counts
+        self.family = ParameterFamily(
+            self._F, energy=self._energy, jacobian=self._jacobians, energy_gradient=self._energy_gradient,
+            map_jacobian=self._monodromy, state=lambda z, q: self.pmap.as_dict(z),
+            params_of=lambda q: {param: float(self.to_model(q))}, point_check=self._check,
+            update=self._update, param=name or param, fd_step=fd_step, g_step=g_step,
+        )
+
+    # -- the map at q ----------------------------------------------------------
+    def at(self, q) -> GaitFamily:
+        """The :class:`GaitFamily` of the map at parameter value q (cached)."""
+        q = float(q)
+        fam = self._fams.get(q)
+        if fam is None:
+            p = self.pmap.p.copy()
+            try:
+                p[self.group] = float(self.to_model(q))
+                pm = self.pmap.with_params(self.pmap.spec.params_dict(p))
+            except (ValueError, ZeroDivisionError) as exc:
+                raise EvaluationFailure(f"{self.param} = {self.to_model(q)!r}: {exc}") from None
+            fam = GaitFamily(pm, self.fd_step, self.jacobian)
+            if len(self._fams) > 64:
+                self._fams.clear()
+            self._fams[q] = fam
+        return fam
+
+    def _projection(self, z, q):
+        if self.Q is None:
+            g = self.at(q).energy_gradient(z)
+            n = g / np.linalg.norm(g)
+            self.Q, self._normal = self._complement(n), n
+        return self.Q
+
+    def _F(self, z, q):
+        return self._projection(z, q).T @ self.at(q).G(z)
+
+    def _jacobians(self, z, q):
+        Q = self._projection(z, q)
+        Fu = Q.T @ self.at(q).G_jacobian(z)
+        h = self.fd_step * max(1.0, abs(float(q)))
+        Fp = Q.T @ (self.at(q + h).evaluate(z).image - self.at(q - h).evaluate(z).image) / (2 * h)
+        return Fu, Fp
+
+    def _energy(self, z, q):
+        return self.at(q).energy(z)
+
+    def _energy_gradient(self, z, q):
+        return self.at(q).energy_gradient(z)
+
+    def _monodromy(self, z, q):
+        return self.at(q).monodromy(z)
+
+    def _check(self, z, q):
+        if self._ref_counts is None:
+            return None
+        try:
+            sig = self.at(q).signature(z)
+        except EvaluationFailure as exc:
+            return str(exc)
+        if not same_events_up_to_phases(event_counts(sig), self._ref_counts):
+            return ("footfall sequence broken (a missed or extra event): "
+                    + " ".join(self.reference_signature) + " -> " + " ".join(sig))
+        return None
+
+    def _update(self, z, q) -> bool:
+        from .redundant import _polar
+
+        g = self.at(q).energy_gradient(z)
+        n = g / np.linalg.norm(g)
+        if self.Q is None or abs(float(n @ self._normal)) >= self.rechoose_below:
+            return False
+        B = self._complement(n)
+        P = B @ _polar(B.T @ self.Q)
+        if np.sign(np.linalg.det(P.T @ B)) != np.sign(np.linalg.det(self.Q.T @ B)):
+            P[:, 0] = -P[:, 0]
+        self.Q, self._normal = P, n
+        return True
+
+
+def gait_critical_points(pmap: PoincareMap, param: str, z0, *, q0: float | None = None, to_model=None,
+                         name: str | None = None, param_range: tuple[float, float],
+                         energy_range: tuple[float, float], kinds=("fold", "branch_point", "period_doubling"),
+                         skip=None, one_parameter_options=None,
+                         options=None, fd_step: float = 1e-6, jacobian: str = "fd", beta_tol: float = 1e-5,
+                         both_directions: bool = True):
+    """The codimension-two points of the gait branch through ``z0``: the
+    branch is followed at the map's parameters (a :class:`GaitFamily`
+    one-parameter continuation, energies in ``energy_range``) and each of its
+    folds in energy, branch points and period doublings (``kinds``) is
+    followed in (energy, q) within ``param_range`` of q
+    (:class:`GaitParameterFamily`,
+    :func:`gaitatlas.continuation.codim2.follow_special_point`) unless
+    ``skip(kind, energy)`` is true (e.g. a point on a curve already followed).
+
+    ``q0`` is the start value of q (default: the map's value of ``param``,
+    for ``to_model`` None). Returns ``(records, curves)``: the merged
+    records (:func:`~gaitatlas.continuation.codim2.merge_records`, ready for
+    :func:`~gaitatlas.continuation.codim2.write_critical`) and one
+    :class:`~gaitatlas.continuation.codim2.Codim2Curve` per followed point
+    (its ``start`` attribute: kind and energy of the one-parameter point).
+    A curve whose start cannot be corrected is left out (``curves`` then
+    lacks it; its reason is in the ``failed`` list of the third value).
+    """
+    from .codim2 import follow_special_point, merge_records
+    from .driver import continuation
+    from .options import ContinuationOptions
+    from .palc import Palc
+    from .problem import ContinuationError
+
+    if q0 is None:
+        if to_model is not None:
+            raise ValueError("q0 is needed with to_model")
+        q0 = float(pmap.params[param])
+    fam = GaitFamily(pmap, fd_step, jacobian)
+    z0 = np.asarray(z0, float)
+    sig = fam.signature(z0)
+    one = one_parameter_options or ContinuationOptions(
+        ds=0.02, ds_max=0.05, newton_tol=5e-10, newton_max_iter=15, detect_folds=("energy",),
+        limits={"energy": tuple(energy_range)})
+    branch = continuation(fam.problem(z0, reference_signature=sig), Palc(), one)
+    label = name or param
+    opts = options or ContinuationOptions(
+        ds=0.02, ds_max=0.2, newton_tol=1e-9, newton_max_iter=12, detect_folds=(label,),
+        detect_branch_points=False, limits={label: tuple(param_range), "energy": tuple(energy_range)},
+        max_points=300)
+    records, curves, failed = [], [], []
+    for sp in branch.special_points:
+        if sp.kind not in kinds or (sp.kind == "fold" and sp.name != "energy"):
+            continue
+        e = sp.monitors["energy"]
+        if skip is not None and skip(sp.kind, e):
+            continue
+        gp = GaitParameterFamily(pmap, param, to_model=to_model, name=name, fd_step=fd_step, jacobian=jacobian,
+                                 reference_signature=sig)
+        try:
+            curve = follow_special_point(gp.family, sp, q0, options=opts, both_directions=both_directions,
+                                         beta_tol=beta_tol)
+        except ContinuationError as exc:
+            failed.append((sp.kind, e, str(exc)))
+            continue
+        curve.start = (sp.kind, e)
+        curves.append(curve)
+        records += curve.records
+    return merge_records(records), curves, failed
