@@ -47,6 +47,8 @@ SECANT_LENGTH = 2e-3
 #: lengths: the branch may turn where its footfalls change (a kink in the
 #: section coordinates), so the prediction's direction is only a guess
 ACCEPT_LEAPS = 2.0
+#: the note of a task that starts a branch past a footfall change
+CROSSING_NOTE = "past a footfall change"
 #: events that are bookkeeping, not footfalls
 _IGNORED = ("arm_", "graze_")
 

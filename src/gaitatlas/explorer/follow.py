@@ -18,7 +18,7 @@ from gaitatlas.continuation.corrector import NewtonFailure
 from gaitatlas.gaits.poincare import MapFailure
 from gaitatlas.hybrid.model import ParameterError
 
-from .crossing import Crossing, cross_footfall_change
+from .crossing import CROSSING_NOTE, Crossing, cross_footfall_change
 from .geometry import (bifurcation_on, distance_to_branches, distances_to_branches, find_bifurcation,
                        joins_stored_branch, relabelled_on_branch, retraces_stored_branch)
 from .options import BRANCH_POINT_SV, MAX_RESIDUAL, PERIOD_DOUBLING_TOL
@@ -297,6 +297,10 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
     if not recs:
         _failed(ex, task, f"no valid points ({stop_reason})")
         return
+    if task.note == CROSSING_NOTE and len(recs) < 2:
+        # the gait past the change is a single point: no branch goes on there
+        _failed(ex, task, f"no branch beyond the footfall change: {stop_reason}")
+        return
     # a branch met a second time from its other end is one branch
     # a seed whose correction fell back onto a stored branch (the switching
     # direction was poor) re-traces it: store only the connection
@@ -358,7 +362,7 @@ def _store_crossing(ex, task: TaskRecord, bid: int, res: BranchResult, last: Poi
         "footfall_change", task.pattern, last.state, last.energy, last.speed, [], last.multipliers,
         bid, float(len(res.points) - 1), None, detail=cr.detail()))
     atlas.connect(bif, bid, "on")
-    atlas.add_task(cr.pattern, bif, cr.seed, cr.tangent, note="past a footfall change")
+    atlas.add_task(cr.pattern, bif, cr.seed, cr.tangent, note=CROSSING_NOTE)
     where = "" if cr.pattern == task.pattern else f" as {cr.pattern}"
     atlas.append_stop_reason(bid, f"; goes on past a footfall change ({', '.join(cr.events)}){where}")
 
