@@ -1,0 +1,304 @@
+"""Run a study on Dask: one task per atlas, on a local cluster or a real one.
+
+:func:`run_study` checks everything first (the plan, the folder, the
+scheduler), so that bad input leaves nothing behind; then it writes the
+index (``DIR/study.sqlite``) with every atlas pending, submits one Dask task
+per atlas still to do (:func:`~gaitatlas.studies.task.explore_atlas`) and,
+as each one finishes, writes its file under a temporary name in
+``DIR/atlases/``, renames it into place, marks it complete in the index and
+rewrites ``DIR/study.json`` (temporary file + rename). So a killed study
+leaves complete atlases, an index that says which, and at most temporary
+files; ``resume=True`` keeps every complete atlas untouched and redoes the
+others (missing, damaged, failed, or of other parameters).
+
+A worker that dies mid-task (killed, its machine gone) costs that task
+only: the scheduler gives it to another worker (Dask's
+``distributed.scheduler.allowed-failures``, 3 by default, then the atlas is
+marked failed). This process alone writes the study folder, and each atlas
+once: nothing is duplicated, whatever the workers do.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Mapping
+
+from gaitatlas.atlas import Atlas, AtlasError
+from gaitatlas.atlas.study_index import INDEX_NAME, AtlasEntry, StudyIndex, StudyIndexError
+from gaitatlas.explorer.options import ExploreOptions
+
+from .options import StudyOptions
+from .plan import ATLAS_DIR, StudyPlan
+from .study import JSON_NAME, Study, StudyError, write_study_json
+from .task import explore_atlas
+
+#: environment variables a local cluster's workers get from this process: the on-disk kernel caches
+CACHE_ENV = ("GAITATLAS_CACHE", "NUMBA_CACHE_DIR")
+
+
+@dataclass
+class StudyProgress:
+    """Where a running study is: atlases ``done`` (complete or failed, the
+    skipped ones of a resumed study included) of ``total``, ``failed``,
+    ``skipped`` (complete before this run), ``elapsed`` (s), ``message``."""
+
+    done: int
+    total: int
+    failed: int
+    skipped: int
+    elapsed: float
+    message: str = ""
+
+
+# -- the folder ----------------------------------------------------------------
+def _stale(p: Path) -> bool:
+    return p.name.startswith(".") and (".creating-" in p.name or ".partial-" in p.name or ".tmp-" in p.name)
+
+
+def check_folder(root: Path, plan: StudyPlan, resume: bool) -> bool:
+    """Whether ``root`` holds this study already (to resume); a StudyError
+    if it cannot be used: a file, a folder of other things, another study,
+    this study without ``resume``, ``resume`` without a study."""
+    if root.exists() and not root.is_dir():
+        raise StudyError(f"{root} is a file, not a study folder")
+    index = root / INDEX_NAME
+    if not index.exists():
+        if resume:
+            raise StudyError(f"--resume: {root} holds no study ({INDEX_NAME} is missing)")
+        if root.exists() and any(not _stale(p) for p in root.iterdir()):
+            raise StudyError(f"{root} exists and holds other files, not a study; give a new or empty folder")
+        return False
+    try:
+        with StudyIndex.open(index) as ix:
+            meta = ix.meta()
+    except StudyIndexError as exc:
+        raise StudyError(str(exc)) from None
+    diff = plan.differences(meta)
+    if diff:
+        raise StudyError(f"{root} holds another study (model {meta.get('model')}, {meta.get('param')}"
+                         f"{'' if not meta.get('param2') else ' x ' + str(meta.get('param2'))}); it differs in "
+                         + "; ".join(diff) + ". Give another folder")
+    if not resume:
+        raise StudyError(f"{root} holds this study already ({meta.get('status')}); use --resume to continue "
+                         "it or remove the folder")
+    return True
+
+
+def _remove_stale(folder: Path) -> None:
+    if folder.is_dir():
+        for p in folder.iterdir():
+            if _stale(p):
+                p.unlink(missing_ok=True)
+
+
+def complete_atlas_summary(path: Path, model: str, params: dict, options: dict) -> dict | None:
+    """The summary of the atlas file ``path`` if it is a whole, complete
+    atlas of ``model`` at ``params`` with ``options``; None otherwise
+    (missing, damaged, incomplete, of other parameters)."""
+    if not path.is_file():
+        return None
+    try:
+        with Atlas.open(path) as a:
+            meta = a.meta()
+            summary = a.summary()
+    except (AtlasError, OSError):
+        return None
+    if meta.get("model") != model or meta.get("params") != params or meta.get("options") != options \
+            or meta.get("status") != "complete":
+        return None
+    return summary
+
+
+def _write_atlas(final: Path, data: bytes) -> None:
+    """The atlas bytes under a temporary name beside ``final``, flushed, then renamed to ``final``."""
+    tmp = final.with_name(f".{final.name}.partial-{os.getpid()}")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, final)
+
+
+# -- the cluster -------------------------------------------------------------------
+@contextlib.contextmanager
+def _quiet(level=logging.CRITICAL):
+    """Dask's loggers quieter inside the block (a failed connection is told in one line, by us)."""
+    loggers = [logging.getLogger(n) for n in ("distributed", "tornado", "asyncio")]
+    old = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(level)
+    try:
+        yield
+    finally:
+        for lg, lv in zip(loggers, old):
+            lg.setLevel(lv)
+
+
+def connect(options: StudyOptions):
+    """(client, local cluster or None): a client of ``options.scheduler``
+    (StudyError if it does not answer within ``options.timeout``), else of a
+    new local cluster of ``options.workers`` processes, one thread each,
+    whose workers share this process's kernel caches (:data:`CACHE_ENV`)."""
+    from distributed import Client, LocalCluster
+
+    from gaitatlas.explorer.workers import default_workers
+
+    if options.scheduler is not None:
+        try:
+            with _quiet():
+                client = Client(options.scheduler, timeout=options.timeout)
+        except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ValueError of a bad address
+            why = " ".join(str(exc).split())[:160] or type(exc).__name__
+            raise StudyError(f"cannot reach the Dask scheduler {options.scheduler} within "
+                             f"{options.timeout:g} s ({why})") from None
+        return client, None
+    n = options.workers or default_workers()
+    env = {k: os.environ[k] for k in CACHE_ENV if os.environ.get(k)}
+    with _quiet(logging.ERROR):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR, env=env)
+        client = Client(cluster)
+    return client, cluster
+
+
+def _close(client, cluster) -> None:
+    with _quiet():
+        try:
+            client.close()
+        finally:
+            if cluster is not None:
+                cluster.close()
+
+
+def _describe(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}"[:500] if text else type(exc).__name__
+
+
+# -- the run -----------------------------------------------------------------------
+def run_study(out, model, param: str, values, *, param2: str | None = None, values2=None,
+              params: Mapping[str, float] | None = None, options: StudyOptions | None = None,
+              resume: bool = False, progress: Callable[[StudyProgress], None] | None = None) -> Study:
+    """Explore one atlas of ``model`` per value of the parameter ``param``
+    (or per pair of values of ``param`` and ``param2``) into the folder
+    ``out``, each a Dask task; return the :class:`Study` (read-only).
+
+    ``values`` (and ``values2``): a string ``a:b:n`` or ``v1,v2,…``, or a
+    sequence of numbers, in the units of the parameter (docs/models.md);
+    ``params``: the other model parameters that differ from their defaults;
+    ``options``: :class:`StudyOptions` (the explorer's options, the
+    scheduler, the local workers); ``resume``: continue the study in
+    ``out``, keeping its complete atlases; ``progress``: called with a
+    :class:`StudyProgress` after every atlas. Bad input (ParameterError,
+    StudyError) is refused before anything is written.
+    """
+    opts = options or StudyOptions()
+    plan = StudyPlan.make(model, param, values, param2=param2, values2=values2, params=params,
+                          options=opts.explore)
+    root = Path(out)
+    existing = check_folder(root, plan, resume)
+    index = None
+    if existing:
+        try:
+            index = StudyIndex.open(root / INDEX_NAME, writable=True)
+        except StudyIndexError as exc:
+            raise StudyError(str(exc)) from None
+    try:
+        client, cluster = connect(opts)
+    except BaseException:
+        if index is not None:
+            index.close()
+        raise
+    try:
+        if index is None:
+            root.mkdir(parents=True, exist_ok=True)
+            _remove_stale(root)
+            index = StudyIndex.create(root / INDEX_NAME, plan.meta(),
+                                      [(a.value, a.value2, a.params, a.path) for a in plan.atlases()])
+        _run(root, index, plan, client, progress)
+    finally:
+        try:
+            if index is not None:
+                index.close()
+        finally:
+            _close(client, cluster)
+    return Study(root)
+
+
+def _run(root: Path, index: StudyIndex, plan: StudyPlan, client, progress) -> None:
+    from distributed import as_completed
+
+    t0 = time.perf_counter()
+    folder = root / ATLAS_DIR
+    folder.mkdir(exist_ok=True)
+    _remove_stale(folder)
+    _remove_stale(root)
+    opt = plan.options.as_dict()
+    todo: list[AtlasEntry] = []
+    skipped = 0
+    for e in index.entries():
+        summary = complete_atlas_summary(root / e.path, plan.model, e.params, opt)
+        if summary is not None:
+            skipped += 1
+            if e.status != "complete":  # written, but killed before the index said so
+                index.atlas_complete(e.id, summary, None, None)
+            continue
+        (root / e.path).unlink(missing_ok=True)
+        todo.append(e)
+    index.atlas_pending([e.id for e in todo if e.status != "pending"])
+    index.set_status("running")
+    write_study_json(root, index)
+    total = skipped + len(todo)
+    failed = 0
+    done = skipped
+    if progress is not None:
+        progress(StudyProgress(done, total, failed, skipped, time.perf_counter() - t0,
+                               f"{skipped} atlases complete before, {len(todo)} to do"))
+    run_id = uuid.uuid4().hex[:8]
+    futures = {}
+    for e in todo:
+        fut = client.submit(explore_atlas, plan.model, e.params, opt, Path(e.path).name,
+                            key=f"gaitatlas-atlas-{e.id:04d}-{run_id}", pure=False)
+        futures[fut] = e
+    for fut in as_completed(list(futures)):
+        e = futures.pop(fut)
+        label = _label(plan, e)
+        if fut.status == "error":
+            exc = fut.exception()
+            index.atlas_failed(e.id, _describe(exc))
+            failed += 1
+            msg = f"{label}: failed ({_describe(exc)[:120]})"
+        elif fut.status == "finished":
+            res = fut.result()
+            _write_atlas(root / e.path, res["data"])
+            index.atlas_complete(e.id, res["summary"], res["seconds"], res["worker"])
+            s = res["summary"]
+            msg = (f"{label}: {s['branches']} branches, {s['points']} points, {s['bifurcations']} "
+                   f"bifurcations ({res['seconds']:.1f} s on {res['worker']})")
+        else:  # cancelled: the scheduler or the connection is gone
+            raise StudyError(f"the Dask scheduler dropped the atlas {label} ({fut.status}); the complete "
+                             f"atlases are kept, continue with --resume")
+        fut.release()
+        done += 1
+        write_study_json(root, index)
+        if progress is not None:
+            progress(StudyProgress(done, total, failed, skipped, time.perf_counter() - t0, msg))
+    status = "complete" if all(e.status == "complete" for e in index.entries()) else "incomplete"
+    index.set_status(status)
+    write_study_json(root, index)
+
+
+def _label(plan: StudyPlan, e: AtlasEntry) -> str:
+    s = f"{plan.param}={e.value:g}"
+    if plan.param2 is not None:
+        s += f", {plan.param2}={e.value2:g}"
+    return s
+
+
+__all__ = ["CACHE_ENV", "StudyProgress", "check_folder", "complete_atlas_summary", "connect", "run_study"]
