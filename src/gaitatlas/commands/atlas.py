@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 import typer
 
 from ._common import MODEL_HELP, CliError, check_model, parse_assignments, print_json, run
+from ._explore_options import ExploreArgs, explore_options
 
 atlas_app = typer.Typer(no_args_is_help=True, help="Read a gait atlas (SQLite file).")
 
@@ -17,32 +18,17 @@ def register(app: typer.Typer) -> None:
     app.add_typer(atlas_app, name="atlas")
 
 
+@explore_options
 def explore(
     model: str = typer.Argument(..., help=MODEL_HELP),
     out: Path = typer.Option(..., "--out", "-o", help="atlas file to write (SQLite)"),
-    pattern: Optional[List[str]] = typer.Option(None, "--pattern", "-p", help="footfall pattern(s) to start from (default: the model's explore patterns)"),
     resume: bool = typer.Option(False, "--resume", help="continue an interrupted exploration of OUT"),
     params: Optional[str] = typer.Option(None, "--param", help="model parameters, e.g. k_leg=20"),
-    energy_max: float = typer.Option(3.0, "--energy-max", help="upper energy limit (M g l0)"),
-    speed_max: float = typer.Option(3.0, "--speed-max", help="limit on |xd| at the section (sqrt(g l0))"),
-    max_swing: int = typer.Option(3, "--max-swing-oscillations", help="swing-leg oscillations per swing phase"),
-    max_points: int = typer.Option(20000, "--max-points", help="total point budget"),
-    max_branches: int = typer.Option(150, "--max-branches", help="branch budget"),
-    scheduled: bool = typer.Option(True, "--scheduled/--no-scheduled",
-                                   help="also trace scheduled-touch-down branches through gaits whose flight "
-                                        "vanishes (grounded running)"),
-    cross: bool = typer.Option(True, "--cross/--no-cross",
-                               help="go on past footfall changes where a branch's map stops being smooth "
-                                    "(a graze becomes a touch-down, an event crosses the section), in the same "
-                                    "or another pattern"),
     workers: Optional[int] = typer.Option(None, "--workers", "-j",
                                           help="processes computing branches (default: all cores); "
                                                "the atlas is the same for any number"),
-    jacobian: str = typer.Option("fd", "--jacobian",
-                                 help="monodromies by central differences of the event-driven map (fd), "
-                                      "from its multiple-shooting equations (shooting) or exact, from the "
-                                      "variational equations (exact)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
+    explore_args: ExploreArgs = None,
 ):
     """Grow a gait atlas from the model's in-place motions: follow every branch, switch at every bifurcation."""
 
@@ -51,27 +37,14 @@ def explore(
 
         m = check_model(model, "families")
         from gaitatlas.atlas.store import AtlasError
-        from gaitatlas.explorer import ExploreOptions, explore as run_explore
+        from gaitatlas.explorer import explore as run_explore
 
-        for name, v in (("--max-points", max_points), ("--max-branches", max_branches)):
-            if v < 1:
-                raise CliError(f"{name} {v} must be >= 1")
-        if max_swing < 0:
-            raise CliError(f"--max-swing-oscillations {max_swing} must be >= 0")
+        opts = explore_args.options(m)
         from gaitatlas.explorer.workers import default_workers
 
         n_workers = default_workers() if workers is None else workers
         if n_workers < 1:
             raise CliError(f"--workers {n_workers} must be >= 1")
-        from gaitatlas.continuation.gaits import JACOBIANS
-
-        if jacobian not in JACOBIANS:
-            raise CliError(f"--jacobian {jacobian!r} must be one of: {', '.join(JACOBIANS)}")
-        pats = tuple(pattern) if pattern else tuple(m.explore_patterns)
-        opts = ExploreOptions(patterns=pats, energy_max=energy_max, speed_max=speed_max,
-                              max_swing_oscillations=max_swing, max_points=max_points,
-                              max_branches=max_branches, scheduled=scheduled, jacobian=jacobian,
-                              cross_footfall_changes=cross)
         if resume and not out.exists():
             raise CliError(f"--resume: {out} does not exist")
         progress = None

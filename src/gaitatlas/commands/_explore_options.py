@@ -1,0 +1,102 @@
+"""The explorer's options on the command line, declared once: the
+``explore`` command and every command that explores (``study``) take them
+with :func:`explore_options`, which adds them to the command's signature
+and hands the command one :class:`ExploreArgs`."""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import typing
+from dataclasses import dataclass
+from typing import List, Optional
+
+import typer
+
+from ._common import CliError
+
+
+@dataclass(frozen=True)
+class ExploreArgs:
+    """The explorer's options as given on the command line."""
+
+    pattern: Optional[List[str]]
+    energy_max: float
+    speed_max: float
+    max_swing: int
+    max_points: int
+    max_branches: int
+    scheduled: bool
+    cross: bool
+    jacobian: str
+
+    def options(self, model):
+        """The :class:`~gaitatlas.explorer.ExploreOptions` for ``model`` (a
+        Model), or a CliError naming the bad option."""
+        from gaitatlas.continuation.gaits import JACOBIANS
+        from gaitatlas.explorer import ExploreOptions
+
+        for name, v in (("--max-points", self.max_points), ("--max-branches", self.max_branches)):
+            if v < 1:
+                raise CliError(f"{name} {v} must be >= 1")
+        if self.max_swing < 0:
+            raise CliError(f"--max-swing-oscillations {self.max_swing} must be >= 0")
+        if self.jacobian not in JACOBIANS:
+            raise CliError(f"--jacobian {self.jacobian!r} must be one of: {', '.join(JACOBIANS)}")
+        pats = tuple(self.pattern) if self.pattern else tuple(model.explore_patterns)
+        return ExploreOptions(patterns=pats, energy_max=self.energy_max, speed_max=self.speed_max,
+                              max_swing_oscillations=self.max_swing, max_points=self.max_points,
+                              max_branches=self.max_branches, scheduled=self.scheduled,
+                              jacobian=self.jacobian, cross_footfall_changes=self.cross)
+
+
+#: (name, type, typer option) of every explorer option, in the order of the help
+_OPTIONS = (
+    ("pattern", Optional[List[str]],
+     typer.Option(None, "--pattern", "-p", help="footfall pattern(s) to start from (default: the model's "
+                                                "explore patterns)")),
+    ("energy_max", float, typer.Option(3.0, "--energy-max", help="upper energy limit (M g l0)")),
+    ("speed_max", float, typer.Option(3.0, "--speed-max", help="limit on |xd| at the section (sqrt(g l0))")),
+    ("max_swing", int, typer.Option(3, "--max-swing-oscillations",
+                                    help="swing-leg oscillations per swing phase")),
+    ("max_points", int, typer.Option(20000, "--max-points", help="total point budget")),
+    ("max_branches", int, typer.Option(150, "--max-branches", help="branch budget")),
+    ("scheduled", bool, typer.Option(True, "--scheduled/--no-scheduled",
+                                     help="also trace scheduled-touch-down branches through gaits whose flight "
+                                          "vanishes (grounded running)")),
+    ("cross", bool, typer.Option(True, "--cross/--no-cross",
+                                 help="go on past footfall changes where a branch's map stops being smooth "
+                                      "(a graze becomes a touch-down, an event crosses the section), in the "
+                                      "same or another pattern")),
+    ("jacobian", str, typer.Option("fd", "--jacobian",
+                                   help="monodromies by central differences of the event-driven map (fd), "
+                                        "from its multiple-shooting equations (shooting) or exact, from the "
+                                        "variational equations (exact)")),
+)
+
+
+def explore_options(fn):
+    """Give the command ``fn`` the explorer's options: ``fn`` takes a
+    keyword argument ``explore_args`` (an :class:`ExploreArgs`) in their
+    place."""
+    sig = inspect.signature(fn)
+    hints = typing.get_type_hints(fn)
+    own = [p.replace(annotation=hints.get(p.name, p.annotation))
+           for p in sig.parameters.values() if p.name != "explore_args"]
+    added = [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=opt, annotation=tp)
+             for name, tp, opt in _OPTIONS]
+    names = [name for name, _, _ in _OPTIONS]
+
+    @functools.wraps(fn)
+    def command(**kw):
+        args = ExploreArgs(**{n: kw.pop(n) for n in names})
+        return fn(**kw, explore_args=args)
+
+    params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in own] + added
+    command.__signature__ = sig.replace(parameters=params)
+    command.__annotations__ = {p.name: p.annotation for p in params}
+    del command.__wrapped__  # typer reads the signature above, not fn's
+    return command
+
+
+__all__ = ["ExploreArgs", "explore_options"]
