@@ -10,6 +10,7 @@ The main jobs, each in a few lines (docs/api.md has them all, run by the tests):
     gait.floquet(), gait.metrics()                     # multipliers, speed, footfalls
     atlas = ga.explore("atlas.sqlite", "biped", options=ga.ExploreOptions(energy_max=1.8))
     atlas = ga.open_atlas("atlas.sqlite")              # branches(), points(id), bifurcations()
+    study = ga.run_study("study/", "hopper", "omega_swing", "2:3:5")  # one atlas per value, on Dask
     ga.draw_gait(gait, "hop.png", ga.GaitFigure("keyframes"))
     ga.draw_atlas(atlas, "atlas.png", ga.AtlasView("speed-energy"))
     ga.write_report(atlas, "report/")
@@ -17,7 +18,7 @@ The main jobs, each in a few lines (docs/api.md has them all, run by the tests):
                              ga.AveragingOptions(mirror_half_stride=True))
     fit = ga.fit_gait("biped_slip", data, "walk", ga.FitOptions(free_params=("k_leg", "alpha0")))
 
-Options are objects (:class:`ExploreOptions`, :class:`NearestOptions`,
+Options are objects (:class:`ExploreOptions`, :class:`StudyOptions`, :class:`NearestOptions`,
 :class:`GaitFigure`, :class:`AtlasView`, :class:`ReportOptions`,
 :class:`AveragingOptions`, :class:`FitOptions`). A model is a plug-in
 (:class:`Model`, :func:`get_model`; docs/new-model.md adds one).
@@ -60,6 +61,12 @@ _EXPORTS = {
     "Atlas": "gaitatlas.atlas",
     "AtlasError": "gaitatlas.atlas",
     "open_atlas": "gaitatlas.api",
+    # parameter studies
+    "run_study": "gaitatlas.studies",
+    "StudyOptions": "gaitatlas.studies",
+    "Study": "gaitatlas.studies",
+    "StudyError": "gaitatlas.studies",
+    "open_study": "gaitatlas.studies",
     # figures and the report
     "GaitFigure": "gaitatlas.api",
     "AtlasView": "gaitatlas.api",

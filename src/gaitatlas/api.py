@@ -4,7 +4,8 @@ write the report (docs/api.md).
 The other main jobs live where their layer is and are re-exported by
 :mod:`gaitatlas`: :func:`~gaitatlas.gaits.find_gait`,
 :func:`~gaitatlas.explorer.explore` with
-:class:`~gaitatlas.explorer.ExploreOptions`, :func:`~gaitatlas.fitting.fit.fit_gait`
+:class:`~gaitatlas.explorer.ExploreOptions`, :func:`~gaitatlas.studies.run_study` with
+:class:`~gaitatlas.studies.StudyOptions`, :func:`~gaitatlas.fitting.fit.fit_gait`
 with :class:`~gaitatlas.fitting.fit.FitOptions`. Options are objects, as
 there: an algorithm's knobs travel together and are checked once.
 """
