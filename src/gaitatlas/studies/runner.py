@@ -98,9 +98,12 @@ def _remove_stale(folder: Path) -> None:
 
 
 def complete_atlas_summary(path: Path, model: str, params: dict, options: dict) -> dict | None:
-    """The summary of the atlas file ``path`` if it is a whole, complete
-    atlas of ``model`` at ``params`` with ``options``; None otherwise
-    (missing, damaged, incomplete, of other parameters)."""
+    """The summary of the atlas file ``path`` if it is a whole atlas of
+    ``model`` at ``params`` with ``options``; None otherwise (missing,
+    damaged, of other parameters or options). A study renames an atlas into
+    place only when its exploration has ended, so a whole file is a finished
+    one (its own ``status`` is ``complete``, or ``running`` where a budget
+    such as ``max_branches`` ended it with tasks left)."""
     if not path.is_file():
         return None
     try:
@@ -109,8 +112,7 @@ def complete_atlas_summary(path: Path, model: str, params: dict, options: dict) 
             summary = a.summary()
     except (AtlasError, OSError):
         return None
-    if meta.get("model") != model or meta.get("params") != params or meta.get("options") != options \
-            or meta.get("status") != "complete":
+    if meta.get("model") != model or meta.get("params") != params or meta.get("options") != options:
         return None
     return summary
 
