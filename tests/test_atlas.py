@@ -541,9 +541,10 @@ def test_the_energy_limit_of_a_starting_family_without_an_inverse_is_found_numer
 
 
 def test_no_sql_outside_the_atlas_package():
-    """Every SQL statement of gaitatlas is in gaitatlas.atlas: no other module
-    calls ``execute``/``executemany``/``executescript`` or reaches for an
-    atlas's connection."""
+    """Every SQL statement of gaitatlas is in gaitatlas.atlas (the atlas in
+    store.py, a study's index in study_index.py): no other module calls
+    ``execute``/``executemany``/``executescript``, reaches for a
+    connection or opens a database with ``sqlite3.connect``."""
     import ast
     from pathlib import Path
 
@@ -557,4 +558,10 @@ def test_no_sql_outside_the_atlas_package():
         for node in ast.walk(ast.parse(f.read_text())):
             if isinstance(node, ast.Attribute) and node.attr in ("execute", "executemany", "executescript", "conn"):
                 hits.append(f"{f.relative_to(root)}:{node.lineno} .{node.attr}")
+            if isinstance(node, ast.Attribute) and node.attr == "connect" and isinstance(node.value, ast.Name) \
+                    and node.value.id == "sqlite3":
+                hits.append(f"{f.relative_to(root)}:{node.lineno} sqlite3.connect")
     assert not hits, hits
+    planted = ast.parse("import sqlite3\nc = sqlite3.connect('x')\n")
+    assert any(isinstance(n, ast.Attribute) and n.attr == "connect" for n in ast.walk(planted))
+    assert (root / "atlas" / "study_index.py").exists()
