@@ -179,6 +179,14 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path):
     StudyIndex.create(other / "study.sqlite", {"model": MODEL, "model_version": "1", "param": "k_leg",
                                                "values": [20.0, 21.0], "param2": None, "values2": None,
                                                "params": {}, "options": {}}, []).close()
+    # this study, begun (every atlas pending), to resume
+    from gaitatlas.studies import StudyPlan
+
+    plan = StudyPlan.make(MODEL, PARAM, "2,3", options=explore_options())
+    begun = tmp_path / "begun"
+    begun.mkdir()
+    StudyIndex.create(begun / "study.sqlite", plan.meta(),
+                      [(a.value, a.value2, a.params, a.path) for a in plan.atlases()]).close()
     (tmp_path / "afile").write_text("x")
     (tmp_path / "busy").mkdir()
     (tmp_path / "busy" / "notes.txt").write_text("mine")
@@ -200,6 +208,9 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path):
         (["--param", PARAM, "--values", "2,3", "--out", out, "--scheduler", "nowhere"], "tcp://HOST:PORT"),
         (["--param", PARAM, "--values", "2,3", "--out", out, "--scheduler", f"tcp://127.0.0.1:{_free_port()}",
           "--timeout", "1"], "cannot reach the Dask scheduler"),
+        (["--param", PARAM, "--values", "2,3", "--out", str(begun), "--resume", "--scheduler",
+          f"tcp://127.0.0.1:{_free_port()}", "--timeout", "1"], "cannot reach the Dask scheduler"),
+        (["--param", PARAM, "--values", "2,3", "--out", str(begun)], "holds this study already (running)"),
     ]
     for args, needle in cases:
         before = snapshot(tmp_path)
@@ -223,9 +234,15 @@ def test_a_local_study_equals_single_process_explorations(tmp_path, reference):
         assert study.critical() == []
     check_study(tmp_path / "s", reference, values)
     assert [p.done for p in seen] == [0, 1, 2, 3] and seen[-1].total == 3
-    # the same folder again is this study: refused without --resume, a no-op with it
+    # the same folder again is this study: refused without --resume; resumed, there is nothing
+    # left to do: no scheduler is asked (this one does not exist), no atlas is touched
     with pytest.raises(ga.StudyError, match="holds this study already"):
         ga.run_study(tmp_path / "s", MODEL, PARAM, list(values), options=ga.StudyOptions(explore=explore_options()))
+    atlases = snapshot(tmp_path / "s" / "atlases")
+    nowhere = ga.StudyOptions(explore=explore_options(), scheduler=f"tcp://127.0.0.1:{_free_port()}", timeout=1)
+    ga.run_study(tmp_path / "s", MODEL, PARAM, "2.2,2.5,2.8", options=nowhere, resume=True).close()
+    assert snapshot(tmp_path / "s" / "atlases") == atlases
+    check_study(tmp_path / "s", reference, values)
 
 
 def test_two_parameters_give_one_atlas_per_pair(tmp_path):

@@ -11,11 +11,12 @@ with ``sqlite3`` or pandas; no pickles. The schema (``STUDY_SCHEMA_VERSION`` 1):
     lists), ``params`` (JSON: the other, fixed model parameters),
     ``options`` (JSON: the explorer's options), ``status`` (``running``,
     ``complete``: every atlas complete, or ``incomplete``: some failed).
-``atlases(id, value, value2, params, path, status, summary, error, seconds, worker)``
+``atlases(id, value, value2, params, path, status, summary, error, seconds, cpu_seconds, worker)``
     one row per atlas, written when the study is created (``status``
     ``pending``) and updated once when its atlas is complete
     (``complete``; ``summary`` is :meth:`Atlas.summary` as JSON, ``seconds``
-    its wall time, ``worker`` the Dask worker that computed it) or failed
+    its wall time and ``cpu_seconds`` its CPU time in the worker (s),
+    ``worker`` the Dask worker that computed it, host:pid) or failed
     (``failed``, ``error``). ``params`` (JSON) holds every model parameter
     of the atlas; ``path`` is relative to DIR.
 ``critical(id, params, kind, energy, state)``
@@ -47,7 +48,7 @@ CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS atlases(
     id INTEGER PRIMARY KEY, value REAL NOT NULL, value2 REAL, params TEXT NOT NULL,
     path TEXT NOT NULL UNIQUE, status TEXT NOT NULL, summary TEXT, error TEXT,
-    seconds REAL, worker TEXT);
+    seconds REAL, cpu_seconds REAL, worker TEXT);
 CREATE TABLE IF NOT EXISTS critical(
     id INTEGER PRIMARY KEY, params TEXT NOT NULL, kind TEXT NOT NULL, energy REAL,
     state TEXT NOT NULL);
@@ -73,6 +74,7 @@ class AtlasEntry:
     summary: dict | None
     error: str | None
     seconds: float | None
+    cpu_seconds: float | None
     worker: str | None
 
 
@@ -193,7 +195,7 @@ class StudyIndex:
         for r in self.conn.execute("SELECT * FROM atlases ORDER BY id"):
             out.append(AtlasEntry(r["id"], r["value"], r["value2"], json.loads(r["params"]), r["path"],
                                   r["status"], None if r["summary"] is None else json.loads(r["summary"]),
-                                  r["error"], r["seconds"], r["worker"]))
+                                  r["error"], r["seconds"], r["cpu_seconds"], r["worker"]))
         return out
 
     def critical(self) -> list[dict[str, Any]]:
@@ -207,22 +209,24 @@ class StudyIndex:
         with self.conn:
             self.conn.execute("UPDATE meta SET value=? WHERE key='status'", (status,))
 
-    def atlas_complete(self, entry_id: int, summary: dict, seconds: float | None, worker: str | None) -> None:
+    def atlas_complete(self, entry_id: int, summary: dict, seconds: float | None = None,
+                       cpu_seconds: float | None = None, worker: str | None = None) -> None:
         """Mark atlas ``entry_id`` complete with its summary (one transaction)."""
         with self.conn:
-            self.conn.execute("UPDATE atlases SET status='complete', summary=?, error=NULL, seconds=?, worker=? "
-                              "WHERE id=?", (json.dumps(summary), seconds, worker, entry_id))
+            self.conn.execute("UPDATE atlases SET status='complete', summary=?, error=NULL, seconds=?, "
+                              "cpu_seconds=?, worker=? WHERE id=?",
+                              (json.dumps(summary), seconds, cpu_seconds, worker, entry_id))
 
     def atlas_failed(self, entry_id: int, error: str) -> None:
         with self.conn:
             self.conn.execute("UPDATE atlases SET status='failed', summary=NULL, error=?, seconds=NULL, "
-                              "worker=NULL WHERE id=?", (error, entry_id))
+                              "cpu_seconds=NULL, worker=NULL WHERE id=?", (error, entry_id))
 
     def atlas_pending(self, entry_ids: Iterable[int]) -> None:
         """Mark these atlases pending again (to be redone)."""
         with self.conn:
             self.conn.executemany("UPDATE atlases SET status='pending', summary=NULL, error=NULL, seconds=NULL, "
-                                  "worker=NULL WHERE id=?", [(i,) for i in entry_ids])
+                                  "cpu_seconds=NULL, worker=NULL WHERE id=?", [(i,) for i in entry_ids])
 
     def replace_critical(self, rows: Iterable[dict[str, Any]]) -> None:
         """Replace the rows of ``critical`` (for the two-parameter

@@ -20,6 +20,7 @@ once: nothing is duplicated, whatever the workers do.
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import logging
 import os
@@ -211,29 +212,47 @@ def run_study(out, model, param: str, values, *, param2: str | None = None, valu
             index = StudyIndex.open(root / INDEX_NAME, writable=True)
         except StudyIndexError as exc:
             raise StudyError(str(exc)) from None
+    client = cluster = None
     try:
-        client, cluster = connect(opts)
-    except BaseException:
-        if index is not None:
-            index.close()
-        raise
-    try:
+        todo, kept = _todo(root, index, plan) if index is not None else (None, {})
+        if todo is None or todo:  # a resumed study with nothing left to do needs no cluster
+            client, cluster = connect(opts)
+        # from here on the folder is written
         if index is None:
             root.mkdir(parents=True, exist_ok=True)
             _remove_stale(root)
             index = StudyIndex.create(root / INDEX_NAME, plan.meta(),
                                       [(a.value, a.value2, a.params, a.path) for a in plan.atlases()])
-        _run(root, index, plan, client, progress)
+            todo = index.entries()
+        _run(root, index, plan, client, todo, kept, progress)
     finally:
         try:
             if index is not None:
                 index.close()
         finally:
-            _close(client, cluster)
+            if client is not None:
+                _close(client, cluster)
     return Study(root)
 
 
-def _run(root: Path, index: StudyIndex, plan: StudyPlan, client, progress) -> None:
+def _todo(root: Path, index: StudyIndex, plan: StudyPlan) -> tuple[list[AtlasEntry], dict[int, dict]]:
+    """(the atlases to compute, {id: summary} of the whole ones kept) of a
+    resumed study; nothing is changed yet."""
+    opt = plan.options.as_dict()
+    todo, kept = [], {}
+    for e in index.entries():
+        summary = complete_atlas_summary(root / e.path, plan.model, e.params, opt)
+        if summary is None:
+            todo.append(e)
+        else:
+            kept[e.id] = summary
+    return todo, kept
+
+
+def _run(root: Path, index: StudyIndex, plan: StudyPlan, client, todo: list[AtlasEntry],
+         kept: dict[int, dict], progress) -> None:
+    import asyncio
+
     from distributed import as_completed
 
     t0 = time.perf_counter()
@@ -241,27 +260,22 @@ def _run(root: Path, index: StudyIndex, plan: StudyPlan, client, progress) -> No
     folder.mkdir(exist_ok=True)
     _remove_stale(folder)
     _remove_stale(root)
-    opt = plan.options.as_dict()
-    todo: list[AtlasEntry] = []
-    skipped = 0
     for e in index.entries():
-        summary = complete_atlas_summary(root / e.path, plan.model, e.params, opt)
-        if summary is not None:
-            skipped += 1
-            if e.status != "complete":  # written, but killed before the index said so
-                index.atlas_complete(e.id, summary, None, None)
-            continue
+        if e.id in kept and e.status != "complete":  # renamed into place, killed before the index said so
+            index.atlas_complete(e.id, kept[e.id])
+    for e in todo:  # missing, damaged, of other parameters, failed: computed again
         (root / e.path).unlink(missing_ok=True)
-        todo.append(e)
     index.atlas_pending([e.id for e in todo if e.status != "pending"])
     index.set_status("running")
     write_study_json(root, index)
+    skipped = len(kept)
     total = skipped + len(todo)
     failed = 0
     done = skipped
     if progress is not None:
         progress(StudyProgress(done, total, failed, skipped, time.perf_counter() - t0,
                                f"{skipped} atlases complete before, {len(todo)} to do"))
+    opt = plan.options.as_dict()
     run_id = uuid.uuid4().hex[:8]
     futures = {}
     for e in todo:
@@ -271,21 +285,24 @@ def _run(root: Path, index: StudyIndex, plan: StudyPlan, client, progress) -> No
     for fut in as_completed(list(futures)):
         e = futures.pop(fut)
         label = _label(plan, e)
-        if fut.status == "error":
-            exc = fut.exception()
+        lost = StudyError(f"the Dask scheduler dropped the atlas {label}; the complete atlases are kept, "
+                          "continue with --resume")
+        if fut.cancelled():
+            raise lost
+        try:
+            res = fut.result()
+        except (asyncio.CancelledError, concurrent.futures.CancelledError):
+            raise lost from None
+        except Exception as exc:  # noqa: BLE001 - the task raised, or killed allowed-failures workers
             index.atlas_failed(e.id, _describe(exc))
             failed += 1
             msg = f"{label}: failed ({_describe(exc)[:120]})"
-        elif fut.status == "finished":
-            res = fut.result()
+        else:
             _write_atlas(root / e.path, res["data"])
-            index.atlas_complete(e.id, res["summary"], res["seconds"], res["worker"])
+            index.atlas_complete(e.id, res["summary"], res["seconds"], res["cpu_seconds"], res["worker"])
             s = res["summary"]
             msg = (f"{label}: {s['branches']} branches, {s['points']} points, {s['bifurcations']} "
                    f"bifurcations ({res['seconds']:.1f} s on {res['worker']})")
-        else:  # cancelled: the scheduler or the connection is gone
-            raise StudyError(f"the Dask scheduler dropped the atlas {label} ({fut.status}); the complete "
-                             f"atlases are kept, continue with --resume")
         fut.release()
         done += 1
         write_study_json(root, index)

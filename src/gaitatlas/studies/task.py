@@ -22,11 +22,12 @@ def explore_atlas(model: str, params: dict, options: dict, name: str) -> dict:
     """Explore the atlas of ``model`` at ``params`` with the explorer's
     ``options`` (a dict of :class:`~gaitatlas.explorer.ExploreOptions`) and
     return ``{"data": the atlas file's bytes, "summary": its summary,
-    "seconds": wall time (s), "worker": host:pid}``."""
+    "seconds": wall time (s), "cpu_seconds": CPU time of this process (s),
+    "worker": host:pid}``."""
     from gaitatlas.explorer import ExploreOptions, explore
 
     opts = ExploreOptions(**{**options, "patterns": tuple(options["patterns"])})
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix="gaitatlas-study-") as tmp:
         path = Path(tmp) / name
         atlas = explore(path, model, params, opts, workers=1)
@@ -36,6 +37,7 @@ def explore_atlas(model: str, params: dict, options: dict, name: str) -> dict:
             atlas.close()
         data = path.read_bytes()
     return {"data": data, "summary": summary, "seconds": time.perf_counter() - t0,
+            "cpu_seconds": time.process_time() - c0,
             "worker": f"{socket.gethostname()}:{os.getpid()}"}
 
 
