@@ -282,7 +282,7 @@ def _run(root: Path, index: StudyIndex, plan: StudyPlan, client, todo: list[Atla
         fut = client.submit(explore_atlas, plan.model, e.params, opt, Path(e.path).name,
                             key=f"gaitatlas-atlas-{e.id:04d}-{run_id}", pure=False)
         futures[fut] = e
-    for fut in as_completed(list(futures)):
+    for fut in (as_completed(list(futures)) if futures else ()):
         e = futures.pop(fut)
         label = _label(plan, e)
         lost = StudyError(f"the Dask scheduler dropped the atlas {label}; the complete atlases are kept, "
