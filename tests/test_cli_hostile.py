@@ -158,6 +158,8 @@ def test_every_command_with_hostile_options_exits_cleanly(hostile_dir, monkeypat
     ["report", "junk.sqlite", "-o", "dir"],
     ["find", "biped", "--guess", "xd=1e400"],
     ["nosuchcommand"],
+    ["study", "hopper", "--param", "k_leg", "--values", "nan", "--out", "dir"],
+    ["study", "hopper", "--param", "k_leg", "--values", "1:2:3", "--out", "small.sqlite"],
 ])
 def test_the_entry_point_gives_one_line_and_no_traceback(hostile_dir, argv):
     p = subprocess.run([sys.executable, "-m", "gaitatlas.cli", *argv], cwd=hostile_dir,
