@@ -360,3 +360,44 @@ def test_a_study_on_a_real_cluster_survives_a_killed_worker(tmp_path, reference)
             study.wait()
         for p in reversed(procs):
             _kill_group(p)
+
+
+# --- options ----------------------------------------------------------------------
+
+@pytest.mark.parametrize("kw, message", [
+    ({"workers": 0}, "option workers=0 must be an integer >= 1 or None"),
+    ({"workers": True}, "option workers=True must be an integer"),
+    ({"timeout": 0.0}, r"option timeout=0.0 is outside its allowed range \(0, inf\) s"),
+    ({"timeout": float("nan")}, "option timeout=nan"),
+    ({"scheduler": "127.0.0.1:8786"}, "must be an address like tcp://HOST:PORT"),
+    ({"explore": {"energy_max": 2}}, "must be an ExploreOptions"),
+])
+def test_study_options_are_checked_when_made(kw, message):
+    import dataclasses
+
+    from gaitatlas.hybrid.model import ParameterError
+    from gaitatlas.studies import StudyOptions
+
+    with pytest.raises(ParameterError, match=message):
+        StudyOptions(**kw)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        StudyOptions().workers = 2
+
+
+def test_explore_and_study_take_the_same_explorer_options():
+    import typer
+
+    from gaitatlas.cli import app
+
+    cmds = typer.main.get_command(app).commands
+
+    def opts(name):
+        return {p.name: (tuple(p.opts), p.default, p.help) for p in cmds[name].params}
+
+    explore, study = opts("explore"), opts("study")
+    shared = ["pattern", "energy_max", "speed_max", "max_swing", "max_points", "max_branches", "scheduled",
+              "jacobian"]
+    for name in shared:
+        assert explore[name] == study[name], name
+    assert explore["energy_max"][1] == 3.0 and explore["max_branches"][1] == 150
+    assert "explore_args" not in explore and "explore_args" not in study
