@@ -396,7 +396,7 @@ def test_explore_and_study_take_the_same_explorer_options():
 
     explore, study = opts("explore"), opts("study")
     shared = ["pattern", "energy_max", "speed_max", "max_swing", "max_points", "max_branches", "scheduled",
-              "jacobian"]
+              "cross", "jacobian"]
     for name in shared:
         assert explore[name] == study[name], name
     assert explore["energy_max"][1] == 3.0 and explore["max_branches"][1] == 150
