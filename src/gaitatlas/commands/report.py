@@ -47,8 +47,10 @@ def report(
             data = load_atlas(file)
         except AtlasError as exc:
             raise CliError(str(exc)) from None
+        import sys
+
         progress = None
-        if not quiet:
+        if not quiet and sys.stderr.isatty():  # a log file gets no progress display (as explore)
             def progress(done, total):
                 typer.echo(f"\rregenerating strides: {done}/{total}", nl=False, err=True)
                 if done == total:
