@@ -89,11 +89,11 @@ class _Bar:
         if self.bar is None:
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-            self.bar = Progress(TextColumn("atlases"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                                TextColumn("{task.description}"), console=self.con)
+            self.bar = Progress(TextColumn("atlases"), BarColumn(bar_width=20), MofNCompleteColumn(),
+                                TimeElapsedColumn(), TextColumn("{task.description}"), console=self.con)
             self.bar.start()
             self.task = self.bar.add_task("", total=p.total)
-        self.bar.update(self.task, completed=p.done, description=p.message[:70])
+        self.bar.update(self.task, completed=p.done, description=p.message.split(" (")[0][:40])
 
     def stop(self) -> None:
         if self.bar is not None:
