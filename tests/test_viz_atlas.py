@@ -148,9 +148,8 @@ def test_palette_is_fixed_and_covers_the_classifier():
     src = inspect.getsource(classify.classify) + inspect.getsource(classify.walking_class)
     import re
 
-    names = set(re.findall(r'"([a-z0-9][a-z0-9 ()\-]+)"', src)) - {
-        "symmetric-single-stance", "asymmetric-double-stance", "symmetric-double-stance",
-        "symmetric-single-double-stance", "unclassified"}
+    names = set(re.findall(r'"([a-z0-9][a-z0-9 ()\-]+)"', src)) - set(
+        get_model("biped").gait_layer().patterns) - {"unclassified"}
     declared = get_model("biped").gait_classes
     # the model declares a colour for exactly the classes its classifier names
     assert names and names == set(declared), names ^ set(declared)
