@@ -472,9 +472,14 @@ class Atlas:
 
     def seeded(self, pattern: str) -> bool:
         """True if a branch of ``pattern`` that no task started (an in-place
-        family) is stored."""
-        return self.conn.execute("SELECT 1 FROM branches WHERE pattern=? AND parent_task IS NULL",
-                                 (pattern,)).fetchone() is not None
+        family) is stored, or the task of an in-place family that is not
+        one-coordinate (note ``in place``, no bifurcation) queued."""
+        if self.conn.execute("SELECT 1 FROM branches WHERE pattern=? AND parent_task IS NULL",
+                             (pattern,)).fetchone() is not None:
+            return True
+        # a family that is not one-coordinate is seeded as a task (explorer.seeding)
+        return self.conn.execute("SELECT 1 FROM tasks WHERE pattern=? AND bifurcation_id IS NULL "
+                                 "AND note='in place'", (pattern,)).fetchone() is not None
 
     def branch_records(self, patterns: Sequence[str] | None = None) -> list[BranchRecord]:
         """The stored branches (of ``patterns`` only, if given), by id."""

@@ -213,7 +213,7 @@ def _check_starts(model, params, options: ExploreOptions) -> None:
     ex = BranchComputer(model, params, options)
     for pattern in ex.opt.patterns:
         fam = ex.starting_family(pattern)
-        check_in_place_start(ex.context(pattern).pmap, fam.key, fam.start)
+        check_in_place_start(ex.context(pattern).pmap, fam.key, fam.start, fam)
 
 
 def explore(

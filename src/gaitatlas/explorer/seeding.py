@@ -32,11 +32,42 @@ def key_limit(family, energy_max: float, end: float) -> float | None:
     return brentq(excess, family.start, end, xtol=1e-14, rtol=4 * np.finfo(float).eps)
 
 
+def moving_start(family, params):
+    """The section state of ``family`` at its start when it is not the
+    one-coordinate state there (``StartingFamily.state``), else None;
+    raises :class:`~gaitatlas.models.base.FamilyNotFound`."""
+    if family.state is None:
+        return None
+    return family.state(family.start, params)
+
+
+def seed_moving_family(ex, family, start_state) -> None:
+    """A family that is not one-coordinate at these parameters (e.g. an
+    in-place motion that pitches) may fold in its key, so it is not scanned:
+    its start becomes a task (no bifurcation, note ``in place``) that the
+    branch follower continues by arclength, locating its branch points and
+    folds like any other branch."""
+    pattern = family.pattern
+    pmap = ex.context(pattern).pmap
+    z0 = pmap.vector(start_state)
+    h = 1e-3 * (1 if family.direction > 0 else -1)
+    z1 = pmap.vector(family.state(family.start + h, ex.params))
+    tangent = (z1 - z0) / np.linalg.norm(z1 - z0)
+    with ex.atlas.transaction():
+        ex.atlas.add_task(pattern, None, z0, tangent, note="in place")
+    ex.report(f"queued the in-place family of {pattern} (not one-coordinate here)")
+
+
 def seed_in_place(ex, family) -> None:
     """Store the in-place branch of ``family`` up to the energy limit with its
-    crossings, and queue the branches of its branch points. ``ex``: the
-    :class:`~gaitatlas.explorer.Explorer`."""
+    crossings, and queue the branches of its branch points (a family that is
+    not one-coordinate at these parameters: :func:`seed_moving_family`).
+    ``ex``: the :class:`~gaitatlas.explorer.Explorer`."""
     pattern, key, opt = family.pattern, family.key, ex.opt
+    moving = moving_start(family, ex.params)
+    if moving is not None:
+        seed_moving_family(ex, family, moving)
+        return
     ctx = ex.context(pattern)
     pmap = ctx.pmap
     scan = scan_in_place(ex.model_name, pattern, ex.params, points=opt.scan_points, yd_start=family.start,

@@ -143,11 +143,22 @@ def _split_brackets(evaluate, col, a, va, b, vb, depth):
             + _split_brackets(evaluate, col, mid, vm, b, vb, depth - 1))
 
 
-def check_in_place_start(pmap: PoincareMap, key: str, start: float) -> None:
+def check_in_place_start(pmap: PoincareMap, key: str, start: float, family=None) -> None:
     """Raise ParameterError unless the in-place state with ``key`` = ``start``
     is a periodic motion of ``pmap`` (within IN_PLACE_RESIDUAL): a family that
-    is not the one-coordinate in-place family at these parameters."""
+    is not the one-coordinate in-place family at these parameters. A
+    ``family`` (:class:`~gaitatlas.models.base.StartingFamily`) with a
+    ``state`` gives the state instead where it is not one-coordinate."""
+    from gaitatlas.models.base import FamilyNotFound
+
     z0 = in_place_state(pmap, start, key)
+    if family is not None and family.state is not None:
+        try:
+            st = family.state(start, pmap.params)
+        except FamilyNotFound as exc:
+            raise ParameterError(f"pattern {pmap.pattern.name}: {exc}") from None
+        if st is not None:
+            z0 = pmap.vector(st)
     r0 = pmap(z0)
     if not r0.outcome.ok:
         raise ParameterError(f"{key}={start:g} is no in-place motion of pattern {pmap.pattern.name}: "

@@ -56,6 +56,12 @@ class StartingFamily:
     doc: str = ""
     at_energy: Callable[[float], float] | None = None
     direction: int = -1
+    state: Callable[[float, Mapping[str, float]], Mapping[str, float] | None] | None = None
+
+
+class FamilyNotFound(RuntimeError):
+    """A :class:`StartingFamily`'s ``state`` found no family member at the
+    value asked for (the message says why)."""
 
 
 @dataclass(frozen=True)

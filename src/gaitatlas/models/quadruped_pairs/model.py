@@ -15,6 +15,13 @@ def _apex_energy(y0: float) -> float:
     return float(y0)
 
 
+def _bounding_state(y0: float, params):
+    """Bounding in place at finite J (None at J = inf: the one-coordinate state)."""
+    from .families import bounding_in_place
+
+    return bounding_in_place(y0, params)
+
+
 class QuadrupedPairs(Model):
     name = "quadruped_pairs"
     dynamics = "gaitatlas.models.quadruped_pairs.dynamics"
@@ -55,13 +62,21 @@ class QuadrupedPairs(Model):
                            "pronking in place: both pairs vertical at rest at the apex height y",
                            at_energy=_apex_energy, direction=1),
             StartingFamily("bounding", "y", IN_PLACE_START, _apex_energy,
-                           "bounding in place (J = inf): the hind pair, then the fore pair; "
-                           "legs vertical at rest at the apex height y",
-                           at_energy=_apex_energy, direction=1),
+                           "bounding in place: the hind pair, then the fore pair; at J = inf "
+                           "legs vertical at rest at the apex height y, at finite J pitching "
+                           "(families.bounding_in_place)",
+                           at_energy=_apex_energy, direction=1, state=_bounding_state),
         )
 
     def in_place_side(self, state):
-        return float(state.get("alpha_F", 0.0) - state.get("alpha_H", 0.0))
+        """α_F − α_H; 0 on the pitching bounding in place of finite J, whose
+        apex is symmetric under the fore–aft mirror with time reversal
+        (φ = 0, α_F = −α_H, α̇_F = α̇_H, φ̇ ≠ 0: its own mirror image)."""
+        g = state.get
+        if ("phid" in state and abs(g("phid")) > 1e-6 and abs(g("phi")) < 1e-6
+                and abs(g("alpha_F") + g("alpha_H")) < 1e-6 and abs(g("alphad_F") - g("alphad_H")) < 1e-6):
+            return 0.0
+        return float(g("alpha_F", 0.0) - g("alpha_H", 0.0))
 
     def in_place_side_names(self):
         return ("with extended suspension", "with gathered suspension")
