@@ -532,11 +532,15 @@ class Atlas:
             to = [r[0] for r in self.conn.execute(
                 "SELECT bifurcation_id FROM connections WHERE branch_id=? AND role='on' ORDER BY bifurcation_id",
                 (b["id"],))]
+            folds = [{"energy": r[0], "speed": r[1], "state": json.loads(r[2])} for r in self.conn.execute(
+                "SELECT b.energy, b.speed, b.state FROM bifurcations b JOIN connections c ON "
+                "c.bifurcation_id = b.id WHERE c.branch_id=? AND c.role='on' AND b.kind='fold' "
+                "ORDER BY b.id", (b["id"],))]
             out.append({
                 "id": b["id"], "name": b["name"], "pattern": b["pattern"], "points": b["n_points"],
                 "status": b["status"], "stop_reason": b["stop_reason"],
                 "gait_classes": classes, "speed_range": [stats[0], stats[1]],
-                "energy_range": [stats[2], stats[3]], "from": frm, "to": to,
+                "energy_range": [stats[2], stats[3]], "folds": folds, "from": frm, "to": to,
             })
         return out
 

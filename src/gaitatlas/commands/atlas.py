@@ -153,18 +153,62 @@ def branches(file: Path = typer.Argument(..., help="atlas file"),
     run(go)
 
 
+def _event_times(a, bs):
+    """Each bifurcation's event times (:class:`gaitatlas.atlas.events.EventTimes`)."""
+    from gaitatlas.atlas.events import EventTimes
+
+    m = a.meta()
+    ev = EventTimes(m["model"], m.get("params") or {})
+    return [ev(b["pattern"], b["state"]) for b in bs]
+
+
+def bifurcation_table(bs, times) -> list[str]:
+    """The lines of the table of bifurcation points: id, kind, energy, speed,
+    branches, the section state and the event times (one column per key)."""
+    skeys: list[str] = []
+    tkeys: list[str] = []
+    for b, t in zip(bs, times):
+        skeys += [k for k in b["state"] if k not in skeys]
+        tkeys += [k for k in t if k not in tkeys]
+    head = (f"{'id':>4} {'kind':16s} {'E':>9} {'speed':>9} {'branches':14s} "
+            + " ".join(f"{k:>10s}" for k in skeys + tkeys))
+    lines = [head]
+    for b, t in zip(bs, times):
+        cells = [f"{b['state'][k]:+10.6f}" if k in b["state"] else f"{'':>10}" for k in skeys]
+        cells += [f"{t[k]:10.6f}" if k in t else f"{'-':>10}" for k in tkeys]
+        brs = ",".join(str(x) for x in b["branches"])
+        lines.append(f"{b['id']:4d} {b['kind']:16s} {b['energy']:9.6f} {b['speed']:+9.6f} {brs:14s} "
+                     + " ".join(cells))
+    return lines
+
+
 @atlas_app.command("bifurcations")
 def bifurcations(file: Path = typer.Argument(..., help="atlas file"),
-                 as_json: bool = typer.Option(False, "--json")):
-    """Every bifurcation point: kind, location, connected branches."""
+                 as_json: bool = typer.Option(False, "--json", help="as JSON, with each point's event times"),
+                 table: bool = typer.Option(False, "--table",
+                                            help="a table: state and event times of every bifurcation point"),
+                 kind: Optional[str] = typer.Option(None, "--kind",
+                                                    help="only these kinds (comma-separated, e.g. branch_point,fold)")):
+    """Every bifurcation point: kind, location, connected branches (event
+    times of the stride from the section with --json and --table)."""
 
     def go():
+        if as_json and table:
+            raise CliError("--json and --table exclude each other")
         with _open(file) as a:
             bs = a.bifurcations()
+            if kind is not None:
+                kinds = {k.strip() for k in kind.split(",") if k.strip()}
+                bs = [b for b in bs if b["kind"] in kinds]
+            times = _event_times(a, bs) if (as_json or table) else None
         if as_json:
-            print_json([{k: b[k] for k in ("id", "kind", "pattern", "branches", "state", "energy",
-                                           "speed", "eigenvectors", "multipliers", "singular_value",
-                                           "extra_multiplier", "detail")} for b in bs])
+            print_json([{**{k: b[k] for k in ("id", "kind", "pattern", "branches", "state", "energy",
+                                              "speed", "eigenvectors", "multipliers", "singular_value",
+                                              "extra_multiplier", "detail")}, "event_times": t}
+                        for b, t in zip(bs, times)])
+        elif table:
+            for line in bifurcation_table(bs, times):
+                typer.echo(line)
         else:
             for b in bs:
                 st = ", ".join(f"{k}={v:+.4f}" for k, v in b["state"].items())

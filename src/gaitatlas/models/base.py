@@ -125,6 +125,18 @@ class Model:
     explore_patterns: tuple[str, ...] = ()
     #: True for models only the engine tests use (hidden from the CLI's lists)
     engine_only: bool = False
+    #: the key of the section event's time (the stride time) in event-time tables
+    section_time_key: str = "t_section"
+
+    def event_time_keys(self) -> dict[str, str]:
+        """Event name → key of its time in the table of a gait's event
+        times (``atlas bifurcations``): by default each leg's touch-down and
+        lift-off, ``t_<leg>td`` and ``t_<leg>lo``."""
+        out = {}
+        for leg in self.legs:
+            out[f"touchdown_{leg}"] = f"t_{leg}td"
+            out[f"liftoff_{leg}"] = f"t_{leg}lo"
+        return out
 
     # -- engine ----------------------------------------------------------------
     @property

@@ -45,6 +45,7 @@ class QuadrupedPairs(Model):
     demo_gaits = (DemoGait("pronking", "pronking", "pronking"),
                   DemoGait("bounding", "bounding with two suspensions", "bounding"))
     explore_patterns = ("pronking", "bounding")
+    section_time_key = "t_apex"
 
     def gait_layer(self):
         from .patterns import LAYER
