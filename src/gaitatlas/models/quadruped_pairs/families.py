@@ -9,7 +9,8 @@ fore–aft mirror symmetry combined with time reversal the start apex has
 
 :func:`bounding_in_place` finds it by Gauss–Newton on these symmetric
 states (unknowns ẋ, φ̇, α_H, α̇_H at the given y; all eight equations
-P(z) = z), continued
+P(z) = z and a zero stride length, which keeps it off the moving branches
+with the same mirror symmetry), continued
 
 1. in s = 1/J from 0 (the J = ∞ state) to the asked J at the family's start
    height ``IN_PLACE_START``, then
@@ -71,17 +72,30 @@ def _newton(pm, z0: np.ndarray, yi: int) -> np.ndarray:
             J, pz = pm.jacobian(z, 1e-7)
         except MapFailure as exc:
             raise FamilyNotFound(str(exc)) from None
-        F = pz - z
+        # the stride length (0: in place) is the ninth equation: without it the
+        # iteration may slide onto a moving branch with the same mirror symmetry
+        length = pm(z).length
+        F = np.append(pz - z, length)
         if np.max(np.abs(F)) <= TOL:
             return z
-        A = ((J - np.eye(n)) @ E)[:, free]
+        dl = np.zeros(len(free))
+        for c, j in enumerate(free):
+            h = 1e-7 * max(1.0, abs(u[j]))
+            up, um = u.copy(), u.copy()
+            up[j] += h
+            um[j] -= h
+            rp, rm = pm(E @ up), pm(E @ um)
+            if not (rp.outcome.ok and rm.outcome.ok):
+                raise FamilyNotFound(rp.outcome.reason if not rp.outcome.ok else rm.outcome.reason)
+            dl[c] = (rp.length - rm.length) / (2 * h)
+        A = np.vstack([((J - np.eye(n)) @ E)[:, free], dl])
         du = np.linalg.lstsq(A, -F, rcond=None)[0]
         if not np.all(np.isfinite(du)) or np.max(np.abs(du)) > 0.3:
             raise FamilyNotFound("Newton step too large")
         u[free] += du
     z = E @ u
     r = pm(z)
-    if r.outcome.ok and np.max(np.abs(r.z - z)) <= TOL:
+    if r.outcome.ok and max(np.max(np.abs(r.z - z)), abs(r.length)) <= TOL:
         return z
     raise FamilyNotFound("Newton did not converge")
 

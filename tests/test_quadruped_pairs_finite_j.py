@@ -1,0 +1,173 @@
+"""quadruped_pairs at finite J (docs/models.md §6 Decisions 5, 7, 8):
+bounding in place pitches, the J = inf mirror images part, and the atlas
+commands' JSON (event times, folds, J = inf as "inf")."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from gaitatlas.gaits import PoincareMap
+from gaitatlas.hybrid.model import ParameterError
+from gaitatlas.models import get_model
+
+MODEL = "quadruped_pairs"
+
+
+@pytest.mark.parametrize("y0", [1.02, 1.06])
+def test_bounding_in_place_at_finite_J_pitches_is_periodic_and_stays_in_place(y0):
+    """The family member at J = 2 solves all eight periodicity equations of a
+    fresh map (only four symmetric unknowns were solved for), its stride
+    length is 0 (not imposed: time-reversal symmetry), the trunk pitches, and
+    energy is conserved over the stride to 1e-10."""
+    from gaitatlas.models.quadruped_pairs.families import bounding_in_place
+
+    st = bounding_in_place(y0, {"J": 2.0})
+    pm = PoincareMap(MODEL, "bounding", {"J": 2.0}, rtol=1e-12, atol=1e-12)
+    z = pm.vector(st)
+    r = pm(z)
+    assert r.outcome.ok
+    assert np.max(np.abs(r.z - z)) < 1e-10
+    assert abs(r.length) < 1e-9   # imposed (the ninth equation); not by the scan below
+    assert st["y"] == y0 and abs(st["phid"]) > 0.1 and abs(st["alpha_H"]) > 1e-3
+    tr = pm.trajectory(z, dt_out=0.002)
+    mod = pm.model_module
+    e = [mod.energy(tr.y[i], tr.z[i], pm.p) for i in range(tr.t.size)]
+    assert np.ptp(e) < 1e-10
+    names = [ev.name for ev in tr.events]
+    assert names.index("touchdown_H") < names.index("liftoff_H") < names.index("touchdown_F")
+    m = __import__("gaitatlas").Gait(MODEL, pm.params, "bounding", z).metrics()
+    assert get_model(MODEL).classify("bounding", m, st) == "bounding in place"
+    assert get_model(MODEL).in_place_side(st) == 0.0
+
+
+def test_bounding_in_place_tends_to_the_rigid_one_as_J_grows():
+    """At J = 1e4 the pitching family member is within 1e-3 of the J = inf one
+    (legs vertical, at rest); at J = inf the family is the one-coordinate one."""
+    from gaitatlas.models.quadruped_pairs.families import bounding_in_place
+
+    st = bounding_in_place(1.02, {"J": 1e4})
+    assert max(abs(v) for k, v in st.items() if k != "y") < 1e-3
+    assert bounding_in_place(1.02, {"J": math.inf}) is None
+
+
+def test_where_bounding_in_place_is_not_reached_explore_is_refused(tmp_path):
+    """At J = 1 continuation in 1/J from J = inf at y0 = 1.02 does not reach
+    bounding in place (it leaves the two-flight footfalls near J = 1.25):
+    one ParameterError, no file."""
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    with pytest.raises(ParameterError, match="not reached from J = inf"):
+        explore(tmp_path / "j1.sqlite", MODEL, {"J": 1.0}, ExploreOptions(patterns=("bounding",)))
+    assert not (tmp_path / "j1.sqlite").exists()
+
+
+def _mirror(pm, z):
+    """The J = inf mirror image (fore–aft reflection with time reversal, no
+    relabelling): α → −α, α̇ → α̇ (φ → −φ, φ̇ → φ̇)."""
+    d = pm.as_dict(z)
+    out = dict(d)
+    for k in ("alpha_H", "alpha_F", "phi"):
+        if k in d:
+            out[k] = -d[k]
+    return pm.vector(out)
+
+
+def test_gathered_and_extended_bounds_are_mirror_images_only_at_J_inf():
+    """At J = inf the mirror image of a bound with gathered suspension is a
+    gait (1e-9) with extended suspension; at J = 4 the gathered bound (found
+    from the J = inf one) has a mirror image that is no gait (residual > 1e-3):
+    the two branches part."""
+    from gaitatlas.gaits.periodic import find_periodic
+
+    model = get_model(MODEL)
+    guess = {"xd": 0.6718, "y": 1.4318, "alpha_H": 0.8773, "alphad_H": 0.2058,
+             "alpha_F": -0.8773, "alphad_F": 0.2058}
+    rigid = PoincareMap(MODEL, "pronking", {"J": math.inf}, rtol=1e-12, atol=1e-12)
+    g = find_periodic(rigid, guess, fix="xd", tol=1e-11)
+    assert g.converged
+    zm = _mirror(rigid, g.z)
+    assert np.max(np.abs(rigid.image(zm) - zm)) < 1e-9
+    from gaitatlas import Gait
+
+    assert model.classify("pronking", Gait(MODEL, rigid.params, "pronking", zm).metrics(),
+                          rigid.as_dict(zm)) == "bounding with extended suspension"
+    z = g.z
+    pm = None
+    for J in (100.0, 20.0, 8.0, 4.0):
+        pm = PoincareMap(MODEL, "pronking", {"J": J}, rtol=1e-12, atol=1e-12)
+        st = {**rigid.as_dict(z), "phi": 0.0, "phid": 0.0} if z.size == 6 else pm.as_dict(z)
+        gj = find_periodic(pm, st, fix="xd", tol=1e-11)
+        assert gj.converged, (J, gj.reason)
+        z = gj.z
+    assert model.classify("pronking", Gait(MODEL, pm.params, "pronking", z).metrics(),
+                          pm.as_dict(z)) == "bounding with gathered suspension"
+    zm = _mirror(pm, z)
+    r = pm(zm)
+    assert not r.outcome.ok or np.max(np.abs(r.z - zm)) > 1e-3
+
+
+@pytest.fixture(scope="module")
+def small_rigid_atlas(tmp_path_factory):
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    path = tmp_path_factory.mktemp("pairs") / "inf.sqlite"
+    opts = ExploreOptions(patterns=("pronking",), energy_max=1.3, speed_max=1.0, max_points=200,
+                          max_points_per_branch=10, max_branches=4, scan_points=60, in_place_points=8,
+                          scheduled=False)
+    explore(path, MODEL, {"J": math.inf}, options=opts).close()
+    return path
+
+
+def _cli(*args):
+    from typer.testing import CliRunner
+
+    from gaitatlas.cli import app
+
+    res = CliRunner().invoke(app, list(args))
+    assert res.exit_code == 0, res.output
+    return res.output
+
+
+def test_json_output_is_strict_json_with_J_inf_as_a_string(small_rigid_atlas):
+    out = _cli("atlas", "summary", str(small_rigid_atlas), "--json")
+    s = json.loads(out, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+    assert s["params"]["J"] == "inf"
+
+
+def test_bifurcations_json_has_event_times_of_the_model(small_rigid_atlas):
+    """The first branch point of pronking in place (y0 = 1 + π²/40): the event
+    times against the vertical spring–mass hop by hand (both pairs, 2 k_leg):
+    touch-down after the fall from y0, stance (π + 2 atan(1/(ω v)))/ω."""
+    out = _cli("atlas", "bifurcations", str(small_rigid_atlas), "--json")
+    bifs = json.loads(out, parse_constant=lambda c: pytest.fail(c))
+    b = min((b for b in bifs if b["kind"] == "branch_point"),
+            key=lambda b: abs(b["state"]["y"] - (1 + math.pi ** 2 / 40)))
+    assert set(b) >= {"kind", "state", "energy", "event_times", "branches"}
+    assert list(b["state"]) == ["xd", "y", "alpha_H", "alphad_H", "alpha_F", "alphad_F"]
+    t = b["event_times"]
+    assert set(t) == {"t_Htd", "t_Hlo", "t_Ftd", "t_Flo", "t_apex"}
+    y0 = b["state"]["y"]
+    v = math.sqrt(2 * (y0 - 1))
+    w = math.sqrt(2 * 20.0)
+    ts = (math.pi + 2 * math.atan(1 / (w * v))) / w
+    assert abs(t["t_Htd"] - v) < 1e-8 and abs(t["t_Ftd"] - v) < 1e-8
+    assert abs(t["t_Hlo"] - (v + ts)) < 1e-8 and abs(t["t_Flo"] - (v + ts)) < 1e-8
+    assert abs(t["t_apex"] - (2 * v + ts)) < 1e-8
+    table = _cli("atlas", "bifurcations", str(small_rigid_atlas), "--table", "--kind", "branch_point")
+    head, *rows = table.strip().splitlines()
+    assert head.split()[-5:] == ["t_Htd", "t_Ftd", "t_Hlo", "t_Flo", "t_apex"]
+    row = next(r for r in rows if r.split()[0] == str(b["id"]))
+    assert abs(float(row.split()[-1]) - (2 * v + ts)) < 1e-6
+
+
+def test_branches_json_has_folds_and_stop_reasons(small_rigid_atlas):
+    bs = json.loads(_cli("atlas", "branches", str(small_rigid_atlas), "--json"))
+    assert bs[0]["name"] == "pronking in place (pronking)"
+    for b in bs:
+        assert {"name", "gait_classes", "speed_range", "energy_range", "folds", "stop_reason"} <= set(b)
+        for f in b["folds"]:
+            assert set(f) == {"energy", "speed", "state"}
