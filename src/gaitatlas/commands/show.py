@@ -161,6 +161,9 @@ def atlas(
                                      help="grey isolines of maximal leg compression (in place)"),
     labels: bool = typer.Option(True, "--labels/--no-labels", help="label bifurcations with kind and id"),
     dpi: float = typer.Option(120.0, "--dpi", help="resolution in dots per inch"),
+    under: Optional[Path] = typer.Option(None, "--under",
+                                         help="a second atlas drawn faded underneath (e.g. the same "
+                                              "model at other parameters)"),
 ):
     """Draw the bifurcation diagram of an atlas (docs/atlas-views.md)."""
 
@@ -199,8 +202,17 @@ def atlas(
         for c in gait_class or ():
             if c not in data.gait_classes:
                 raise CliError(f"--class {c!r}: not in this atlas; it has: {', '.join(data.gait_classes)}")
+        under_data = None
+        if under is not None:
+            try:
+                under_data = load_atlas(under)
+            except AtlasError as exc:
+                raise CliError(f"--under: {exc}") from None
+            if under_data.model != data.model:
+                raise CliError(f"--under {under}: an atlas of model {under_data.model}, not {data.model}")
         fig = atlas_figure(data, view, compression=compression, labels=labels,
-                           patterns=pattern or None, classes=gait_class or None, dpi=dpi)
+                           patterns=pattern or None, classes=gait_class or None, dpi=dpi,
+                           under=under_data)
         save_figure(fig, out, dpi=dpi)
         typer.echo(f"wrote {out} ({'-'.join(keys)} view of {len(data.branches)} branches, "
                    f"{len(data.bifurcations)} bifurcations)")

@@ -475,6 +475,10 @@ def _label(key: str, model=None) -> str:
     return own.get(key, LABELS.get(key, key))
 
 
+#: opacity of the branches of a second atlas drawn underneath (``under=``)
+UNDER_ALPHA = 0.25
+
+
 def _selected(data: AtlasData, patterns, classes, branches) -> list[dict]:
     out = []
     for b in data.branches:
@@ -493,7 +497,8 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True,
                  legend: bool = True, patterns: Iterable[str] | None = None,
                  classes: Iterable[str] | None = None, branches: Iterable[int] | None = None,
                  figsize=None, dpi: float = 100, title: str | None = None,
-                 elev: float = 22.0, azim: float = -58.0, label_size: float = 5.5):
+                 elev: float = 22.0, azim: float = -58.0, label_size: float = 5.5,
+                 under=None, under_alpha: float = UNDER_ALPHA):
     """The bifurcation diagram of an atlas (a path, an :class:`Atlas` or an
     :class:`AtlasData`) as a matplotlib Figure on the Agg canvas.
 
@@ -505,6 +510,10 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True,
     maximal leg compression, ``labels`` the bifurcation labels (kind and id,
     e.g. ``BP12``; True: all, False: none, or the kinds to label, e.g.
     ``("branch_point",)``), ``legend`` the colour key. ``elev``/``azim`` orient a 3-D view.
+    ``under``: a second atlas (e.g. the same model at other parameters)
+    drawn faded underneath (opacity ``under_alpha``, thin, no markers; gids
+    ``under_branch_<id>``), with the same selection; its branches that lack
+    a key of the view are left out.
     """
     from matplotlib.collections import LineCollection
     from matplotlib.lines import Line2D
@@ -533,6 +542,31 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True,
     hi = np.full(len(keys), -np.inf)
     used_classes: list[str] = []
     n_drawn = 0
+    under_data = None if under is None else load_atlas(under)
+    if under_data is not None:
+        ucolors = class_colors(under_data.gait_classes, under_data.model)
+        for b in _selected(under_data, patterns, classes, branches):
+            pts = b["points"]
+            if not pts:
+                continue
+            xyz = np.array([[point_value(under_data, b, p, k) for k in keys] for p in pts])
+            if not np.all(np.isfinite(xyz)):
+                continue
+            segs = _half_segments(xyz)
+            cols = [ucolors[c] for c, _, _ in segment_styles(pts)]
+            kw = dict(colors=cols, linewidths=UNSTABLE_WIDTH + 0.6, alpha=under_alpha,
+                      gid=f"under_branch_{b['id']}", zorder=0.8)
+            if three:
+                from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+                coll = Line3DCollection(segs, **kw)
+                ax.add_collection3d(coll)
+            else:
+                coll = LineCollection(segs, capstyle="round", **kw)
+                ax.add_collection(coll)
+            coll.set_label(f"_under branch {b['id']}")
+            lo = np.minimum(lo, xyz.min(axis=0))
+            hi = np.maximum(hi, xyz.max(axis=0))
     for b in drawn:
         pts = b["points"]
         if not pts:
@@ -655,6 +689,11 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True,
             marker, short, name = BIFURCATION_STYLES.get(kind, _OTHER_BIF)
             handles.append(Line2D([], [], ls="none", marker=marker, mfc="white", mec="black",
                                   label=f"{short}: {name}"))
+        if under_data is not None:
+            upar = ", ".join(f"{k} = {v:.4g}" for k, v in under_data.params.items()
+                             if data.params.get(k) != v)
+            handles.append(Line2D([], [], color="0.5", lw=UNSTABLE_WIDTH + 0.6, alpha=under_alpha,
+                                  label=f"faded: {upar or 'second atlas'}"))
         for n in sorted(iso_used):
             handles.append(Line2D([], [], color=COMPRESSION_GREY, lw=0.8, ls="-" if n == 1 else ":",
                                   label=f"max. compression, {n} leg{'s' if n > 1 else ''}\n(in place, level in l0)"))

@@ -42,6 +42,8 @@ class QuadrupedPairs(Model):
                   "alpha_H": r"$\alpha_H$", "alpha_F": r"$\alpha_F$",
                   "alphad_H": r"$\dot\alpha_H$", "alphad_F": r"$\dot\alpha_F$"}
     default_view_3d = ("y", "xd", "alpha_F")
+    #: the literature's diagrams: apex height, forward speed and front-leg angle against energy
+    atlas_views = ("energy-y", "energy-xd", "energy-alpha_F", "speed-energy")
     demo_gaits = (DemoGait("pronking", "pronking", "pronking"),
                   DemoGait("bounding", "bounding with two suspensions", "bounding"))
     explore_patterns = ("pronking", "bounding")

@@ -1,0 +1,111 @@
+"""Wall time of ``gaitatlas explore quadruped_pairs --param J=inf`` (issue 14's
+target: 60 s on this machine), defaults otherwise.
+
+Each repeat runs the command in a subprocess (warm kernel cache: a first,
+untimed ``--max-branches 1`` run fills it) and prints its wall time, its CPU
+time (user + system of the command and its workers, from
+``getrusage(RUSAGE_CHILDREN)``: on a shared machine the wall time also
+counts the other jobs) and the atlas's branches and points; then the
+medians and their ratio to the 60 s target. ``--param`` replaces J=inf
+(e.g. ``--param J=2``), ``--workers`` sets ``$GAITATLAS_WORKERS`` (default:
+the command's own default, all cores), ``--profile`` runs one exploration
+in this process under cProfile instead and prints where the time goes.
+
+Measured (session 8, loaded 2-core machine, one worker, ``--profile``): 70
+branches, 3879 points; 715 s exploring (after 209 s compiling, cold cache),
+of which 685 s following branches: 52 421 finite-difference Jacobians of the
+map (12 maps each, 375 s in the compiled kernel, about 11 per stored point:
+the corrector's Newton iterations and the bifurcation tests) and 107 701
+single maps (294 s). Four branches account for 947 points: two split
+bounding-in-place branches that end at the 250-point budget (E 1.094–1.230)
+and two bounds with two suspensions (235 and 212 points).
+
+Run: ``.venv/bin/python benchmarks/atlas_pairs.py [--repeats N] [--param J=inf] [--workers N] [--profile]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import sqlite3
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+TARGET_S = 60.0
+BIN = Path(sys.executable).with_name("gaitatlas")
+
+
+def _run(out: Path, param: str, extra=(), env=None) -> tuple[float, float]:
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run([str(BIN), "explore", "quadruped_pairs", "--param", param, "--out", str(out), "-q", *extra],
+                   check=True, env=env, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def _counts(path: Path) -> tuple[int, int]:
+    con = sqlite3.connect(path)
+    try:
+        return (con.execute("SELECT COUNT(*) FROM branches").fetchone()[0],
+                con.execute("SELECT COUNT(*) FROM points").fetchone()[0])
+    finally:
+        con.close()
+
+
+def _profile(param: str) -> None:
+    import cProfile
+    import pstats
+
+    from gaitatlas.commands._common import parse_assignments
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    with tempfile.TemporaryDirectory() as d:
+        prof = cProfile.Profile()
+        t0 = time.perf_counter()
+        prof.enable()
+        a = explore(Path(d) / "p.sqlite", "quadruped_pairs", parse_assignments(param, "--param", allow_infinite=True),
+                    ExploreOptions(), workers=1)
+        prof.disable()
+        s = a.summary()
+        a.close()
+        print(f"wall_s={time.perf_counter() - t0:.1f} branches={s['branches']} points={s['points']}")
+        pstats.Stats(prof).sort_stats("cumulative").print_stats(30)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--param", default="J=inf")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--profile", action="store_true")
+    args = ap.parse_args()
+    if args.profile:
+        _profile(args.param)
+        return
+    env = dict(os.environ)
+    if args.workers is not None:
+        env["GAITATLAS_WORKERS"] = str(args.workers)
+    walls, cpus = [], []
+    with tempfile.TemporaryDirectory() as d:
+        _run(Path(d) / "warm.sqlite", args.param, ("--max-branches", "1"), env)
+        for i in range(args.repeats):
+            out = Path(d) / f"a{i}.sqlite"
+            wall, cpu = _run(out, args.param, (), env)
+            nb, npts = _counts(out)
+            walls.append(wall)
+            cpus.append(cpu)
+            print(f"run {i + 1}: wall {wall:.1f} s  cpu {cpu:.1f} s  {nb} branches  {npts} points", flush=True)
+    w, c = statistics.median(walls), statistics.median(cpus)
+    print(f"wall_s={w:.1f} cpu_s={c:.1f} target_s={TARGET_S:g} ratio={w / TARGET_S:.2f}")
+
+
+if __name__ == "__main__":
+    main()
