@@ -171,3 +171,66 @@ def test_branches_json_has_folds_and_stop_reasons(small_rigid_atlas):
         assert {"name", "gait_classes", "speed_range", "energy_range", "folds", "stop_reason"} <= set(b)
         for f in b["folds"]:
             assert set(f) == {"energy", "speed", "state"}
+
+
+@pytest.fixture(scope="module")
+def small_j2_atlas(tmp_path_factory):
+    """Bounding in place at J = 2 alone (the arclength task of its pitching family)."""
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    path = tmp_path_factory.mktemp("pairs") / "j2.sqlite"
+    opts = ExploreOptions(patterns=("bounding",), energy_max=1.3, speed_max=1.0, max_points=200,
+                          max_points_per_branch=30, max_branches=1, scheduled=False)
+    explore(path, MODEL, {"J": 2.0}, options=opts).close()
+    return path
+
+
+def test_the_j2_atlas_starts_from_pitching_bounding_in_place(small_j2_atlas):
+    from gaitatlas.atlas.store import Atlas
+
+    with Atlas.open(small_j2_atlas) as a:
+        b = a.branches()[0]
+        pts = a.points(b["id"])
+    assert b["name"] == "bounding in place"
+    assert pts[0]["state"]["y"] == pytest.approx(1.02, abs=1e-12)
+    assert all(abs(p["speed"]) < 1e-9 for p in pts)
+    assert all(abs(p["state"]["phid"]) > 0.1 for p in pts)
+    # E = y + ½ ẋ² + ½ J φ̇² at the apex (no spring energy in flight)
+    for p in pts:
+        s = p["state"]
+        assert p["energy"] == pytest.approx(s["y"] + 0.5 * s["xd"] ** 2 + s["phid"] ** 2, abs=1e-12)
+
+
+def test_atlas_figure_draws_a_second_atlas_faded_underneath(small_j2_atlas, small_rigid_atlas):
+    """The literature's diagram y0 against energy at J = 2 with the J = inf
+    branches faded under it: the faded collections hold exactly the J = inf
+    points' (energy, y), the J = 2 ones the J = 2 points', opaque."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from gaitatlas.atlas.store import Atlas
+    from gaitatlas.viz.atlas import UNDER_ALPHA, atlas_figure
+
+    fig = atlas_figure(small_j2_atlas, "energy-y", under=small_rigid_atlas, compression=False)
+    ax = fig.axes[0]
+    colls = {c.get_gid(): c for c in ax.collections if c.get_gid()}
+    for path, prefix, alpha in ((small_rigid_atlas, "under_branch_", UNDER_ALPHA), (small_j2_atlas, "branch_", None)):
+        with Atlas.open(path) as a:
+            for b in a.branches():
+                c = colls[f"{prefix}{b['id']}"]
+                assert c.get_alpha() == alpha
+                pts = a.points(b["id"])
+                ends = np.array([seg[0] for seg in c.get_segments()[::2]] + [c.get_segments()[-1][-1]])
+                want = np.array([[p["energy"], p["state"]["y"]] for p in pts])
+                np.testing.assert_allclose(ends, want, atol=1e-12)
+
+
+def test_show_atlas_under_refuses_another_model(small_j2_atlas, tmp_path):
+    from typer.testing import CliRunner
+
+    from gaitatlas.cli import app
+
+    res = CliRunner().invoke(app, ["show", "atlas", str(small_j2_atlas), "--view", "energy-y", "--under",
+                                   str(tmp_path / "missing.sqlite"), "--out", str(tmp_path / "f.png")])
+    assert res.exit_code == 2 and res.output.strip().startswith("error: --under")
+    assert not (tmp_path / "f.png").exists()
