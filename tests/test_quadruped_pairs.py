@@ -457,7 +457,10 @@ def test_a_small_atlas_has_the_models_names(tmp_path):
         assert name in names, names
     assert any(n.startswith("bounding with two suspensions, forward") for n in names), names
     first = branches[0]
-    assert first["stop_reason"] == "energy limit 1.72"
+    # the family itself ends at full compression: y0 = 20 (both pairs), 10 (one)
+    assert first["stop_reason"] == "energy limit 1.72; the family ends at y = 19.99996 (leg fully compressed)"
+    assert branches[1]["stop_reason"] == ("energy limit 1.72; the family ends at y = 9.999981 "
+                                          "(leg fully compressed)")
     ys = [b["state"]["y"] for b in bifs if b["kind"] == "branch_point" and b["pattern"] == "pronking"
           and abs(b["state"]["xd"]) < 1e-9 and abs(b["state"]["alpha_H"]) < 1e-9]
     for y0 in (1 + math.pi ** 2 / 40, 1.614433, 1.704193):

@@ -90,6 +90,8 @@ def seed_in_place(ex, family) -> None:
         if r is not None:
             recs.append(r)
     stop = f"energy limit {opt.energy_max:g}" if limit is not None and lo == limit else scan.end_reason
+    if family.report_end and stop != scan.end_reason:
+        stop += f"; the family ends at {key} = {end:.7g} ({scan.end_reason})"
     with ex.atlas.transaction():
         bid = ex.atlas.add_branch(
             BranchRecord(pattern, f"{recs[0].gait_class if recs else 'in place'} ({pattern})", pmap.keys, stop),

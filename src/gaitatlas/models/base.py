@@ -57,6 +57,7 @@ class StartingFamily:
     at_energy: Callable[[float], float] | None = None
     direction: int = -1
     state: Callable[[float, Mapping[str, float]], Mapping[str, float] | None] | None = None
+    report_end: bool = False
 
 
 class FamilyNotFound(RuntimeError):

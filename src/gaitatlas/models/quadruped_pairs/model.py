@@ -63,12 +63,12 @@ class QuadrupedPairs(Model):
         return (
             StartingFamily("pronking", "y", IN_PLACE_START, _apex_energy,
                            "pronking in place: both pairs vertical at rest at the apex height y",
-                           at_energy=_apex_energy, direction=1),
+                           at_energy=_apex_energy, direction=1, report_end=True),
             StartingFamily("bounding", "y", IN_PLACE_START, _apex_energy,
                            "bounding in place: the hind pair, then the fore pair; at J = inf "
                            "legs vertical at rest at the apex height y, at finite J pitching "
                            "(families.bounding_in_place)",
-                           at_energy=_apex_energy, direction=1, state=_bounding_state),
+                           at_energy=_apex_energy, direction=1, state=_bounding_state, report_end=True),
         )
 
     def in_place_side(self, state):
