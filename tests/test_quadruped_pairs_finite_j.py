@@ -107,7 +107,7 @@ def test_gathered_and_extended_bounds_are_mirror_images_only_at_J_inf():
                           pm.as_dict(z)) == "bounding with gathered suspension"
     zm = _mirror(pm, z)
     r = pm(zm)
-    assert not r.outcome.ok or np.max(np.abs(r.z - zm)) > 1e-3
+    assert not r.outcome.ok or np.max(np.abs(r.z - zm)) > 0.5   # measured 1.52 (J = 100: 0.039)
 
 
 @pytest.fixture(scope="module")
