@@ -234,3 +234,22 @@ def test_show_atlas_under_refuses_another_model(small_j2_atlas, tmp_path):
                                    str(tmp_path / "missing.sqlite"), "--out", str(tmp_path / "f.png")])
     assert res.exit_code == 2 and res.output.strip().startswith("error: --under")
     assert not (tmp_path / "f.png").exists()
+
+
+def test_report_page_data_draws_the_pitching_trunk(small_j2_atlas):
+    """The interactive page's data of the J = 2 atlas: the branch named
+    bounding in place, and its animation frames' trunk from hip to shoulder,
+    of length 2 l_b = 1, tilted (hip and shoulder at different heights)."""
+    from gaitatlas.viz.report import render_report, report_data
+
+    d = report_data(small_j2_atlas, every=10, frames=8)
+    assert d["meta"]["params"]["J"] == 2.0
+    b = d["branches"][0]
+    assert b["name"] == "bounding in place"
+    tilt = 0.0
+    for a in d["anims"].values():
+        for hx, hy, sx, sy in a["trunk"]:
+            assert math.hypot(sx - hx, sy - hy) == pytest.approx(1.0, abs=2e-3)
+            tilt = max(tilt, abs(sy - hy))
+    assert tilt > 0.02
+    assert "bounding in place" in render_report(d)
