@@ -90,11 +90,11 @@ def test_the_api_checks_the_worker_count(tmp_path):
 
 
 def test_an_exploration_that_cannot_seed_leaves_no_file(tmp_path):
-    """The leg pairs at finite J: bounding in place is not a one-coordinate
-    family there, so seeding it is refused — in one line, and the new atlas
-    file is removed again."""
+    """The leg pairs at J = 1: bounding in place is not reached from J = inf
+    there (docs/models.md §6 Decision 5), so seeding it is refused — in one
+    line, and the new atlas file is removed again."""
     out = tmp_path / "pairs.sqlite"
-    p = subprocess.run(EXE + ["explore", "quadruped_pairs", "--param", "J=1.5", "--energy-max", "1.3",
+    p = subprocess.run(EXE + ["explore", "quadruped_pairs", "--param", "J=1", "--energy-max", "1.3",
                               "--out", str(out), "-q", "--workers", "1"],
                        capture_output=True, text=True, timeout=900)
     assert p.returncode == 2, p.stderr
