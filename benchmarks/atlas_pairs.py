@@ -11,14 +11,19 @@ medians and their ratio to the 60 s target. ``--param`` replaces J=inf
 the command's own default, all cores), ``--profile`` runs one exploration
 in this process under cProfile instead and prints where the time goes.
 
-Measured (session 8, loaded 2-core machine, one worker, ``--profile``): 70
-branches, 3879 points; 715 s exploring (after 209 s compiling, cold cache),
-of which 685 s following branches: 52 421 finite-difference Jacobians of the
-map (12 maps each, 375 s in the compiled kernel, about 11 per stored point:
-the corrector's Newton iterations and the bifurcation tests) and 107 701
-single maps (294 s). Four branches account for 947 points: two split
-bounding-in-place branches that end at the 250-point budget (E 1.094–1.230)
-and two bounds with two suspensions (235 and 212 points).
+Measured (session 8, 2-core machine shared by five jobs, load 6–9):
+``benchmarks/atlas_pairs.py`` (two workers): 70 branches, 3879 points, wall
+626 s, CPU 165 s (ratio 10.4 to the target; the CPU time alone is 2.8 times
+it). ``--profile`` (one worker, cold cache; cProfile counts wall time, so on
+this machine about four times the CPU time): 715 s exploring after 209 s
+compiling, 685 s of it following branches: 52 421 finite-difference
+Jacobians of the map (12 maps each, 375 s in the compiled kernel: about 13
+per stored point, from the corrector's full Newton iterations — 8 793
+corrections, 44 551 Jacobians — and the bifurcation tests) and 107 701
+single maps (294 s). Four branches hold 947 of the points: two split
+bounding-in-place branches ending at the 250-point budget (E 1.094–1.230)
+and two bounds with two suspensions (235 and 212 points). The in-place
+scans and seeding take 24 s.
 
 Run: ``.venv/bin/python benchmarks/atlas_pairs.py [--repeats N] [--param J=inf] [--workers N] [--profile]``
 """
