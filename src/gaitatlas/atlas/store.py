@@ -472,9 +472,14 @@ class Atlas:
 
     def seeded(self, pattern: str) -> bool:
         """True if a branch of ``pattern`` that no task started (an in-place
-        family) is stored."""
-        return self.conn.execute("SELECT 1 FROM branches WHERE pattern=? AND parent_task IS NULL",
-                                 (pattern,)).fetchone() is not None
+        family) is stored, or the task of an in-place family that is not
+        one-coordinate (note ``in place``, no bifurcation) queued."""
+        if self.conn.execute("SELECT 1 FROM branches WHERE pattern=? AND parent_task IS NULL",
+                             (pattern,)).fetchone() is not None:
+            return True
+        # a family that is not one-coordinate is seeded as a task (explorer.seeding)
+        return self.conn.execute("SELECT 1 FROM tasks WHERE pattern=? AND bifurcation_id IS NULL "
+                                 "AND note='in place'", (pattern,)).fetchone() is not None
 
     def branch_records(self, patterns: Sequence[str] | None = None) -> list[BranchRecord]:
         """The stored branches (of ``patterns`` only, if given), by id."""
@@ -527,11 +532,15 @@ class Atlas:
             to = [r[0] for r in self.conn.execute(
                 "SELECT bifurcation_id FROM connections WHERE branch_id=? AND role='on' ORDER BY bifurcation_id",
                 (b["id"],))]
+            folds = [{"energy": r[0], "speed": r[1], "state": json.loads(r[2])} for r in self.conn.execute(
+                "SELECT b.energy, b.speed, b.state FROM bifurcations b JOIN connections c ON "
+                "c.bifurcation_id = b.id WHERE c.branch_id=? AND c.role='on' AND b.kind='fold' "
+                "ORDER BY b.id", (b["id"],))]
             out.append({
                 "id": b["id"], "name": b["name"], "pattern": b["pattern"], "points": b["n_points"],
                 "status": b["status"], "stop_reason": b["stop_reason"],
                 "gait_classes": classes, "speed_range": [stats[0], stats[1]],
-                "energy_range": [stats[2], stats[3]], "from": frm, "to": to,
+                "energy_range": [stats[2], stats[3]], "folds": folds, "from": frm, "to": to,
             })
         return out
 
