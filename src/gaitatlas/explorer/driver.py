@@ -216,6 +216,16 @@ def _check_starts(model, params, options: ExploreOptions) -> None:
         check_in_place_start(ex.context(pattern).pmap, fam.key, fam.start, fam)
 
 
+def _completed(spec, stored):
+    """An atlas's stored parameters with the model's defaults for parameters
+    added since it was written (a model's new parameters come last and default
+    to the model as it was); stored as they are if they do not fit the model."""
+    try:
+        return spec.params_dict(spec.params(dict(stored or {})))
+    except (ValueError, TypeError):
+        return stored
+
+
 def explore(
     path,
     model: str,
@@ -242,7 +252,7 @@ def explore(
             meta = reader.meta()
         if meta.get("model") != spec.name:
             raise AtlasError(f"{path} is an atlas of model {meta.get('model')!r}, not {spec.name!r}")
-        if meta.get("params") != p:
+        if _completed(spec, meta.get("params")) != p:
             raise AtlasError(f"{path} was explored with parameters {meta.get('params')}, not {p}")
         atlas = Atlas.open(path, writable=True)
         saved = meta.get("options") or {}

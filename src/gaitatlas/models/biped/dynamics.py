@@ -2,7 +2,9 @@
 
 A point-mass trunk with two massless spring legs hinged at the COM, each with a
 hip torsional spring in the limit of vanishing foot mass (ω_swing fixed), so
-touch-down costs no energy and the model is conservative.
+touch-down costs no energy and the model is conservative. An optional damper
+in parallel with each hip spring (``zeta_swing``, B9) damps the swing legs
+only: the feet are massless, so the body's energy is still conserved.
 
 Continuous state y (units: l0, sqrt(g l0), rad, rad per sqrt(l0/g)):
     x, y, ẋ, ẏ, α_l, α_r, α̇_l, α̇_r
@@ -50,7 +52,9 @@ FULL_COMPRESSION = 1
 FELL = 2
 L_MIN = 1e-6  # leg length (l0) at which a leg counts as fully compressed
 
-K_LEG, OMEGA = 0, 1
+K_LEG, OMEGA, ZETA = 0, 1, 2
+#: the allowed swing damping ratios ζ (B9): from a driven swing (ζ < 0) to critical damping
+ZETA_RANGE = (-1.0, 1.0)
 
 SPEC = ModelSpec(
     name="biped",
@@ -67,6 +71,9 @@ SPEC = ModelSpec(
         Parameter("omega_swing", float(np.sqrt(5.0)), 0.0, float("inf"),
                   unit="sqrt(g / l0)", doc="swing-leg natural frequency",
                   low_inclusive=True),
+        Parameter("zeta_swing", 0.0, ZETA_RANGE[0], ZETA_RANGE[1], unit="1",
+                  doc="swing damping ratio (B9; < 0: a driven swing)",
+                  low_inclusive=True, high_inclusive=True),
     ),
     failure_reasons={FULL_COMPRESSION: "leg fully compressed", FELL: "fell (COM hit the ground)"},
     doc=__doc__,
@@ -108,6 +115,7 @@ def rhs(t, y, z, p, dydt):
     dydt[XD] = xdd
     dydt[YD] = ydd
     w2 = p[OMEGA] * p[OMEGA]
+    c = 2.0 * p[ZETA] * p[OMEGA]                            # B9: c/m of the hip damper
     for i in range(2):
         if (st0 if i == 0 else st1):
             dx = dx0 if i == 0 else dx1
@@ -123,9 +131,11 @@ def rhs(t, y, z, p, dydt):
             a = y[AL + i]
             dydt[AL + i] = y[ALD + i]
             if st0 or st1:
-                dydt[ALD + i] = -(np.cos(a) * fx + np.sin(a) * fy) - w2 * a  # B3
+                dydt[ALD + i] = (-(np.cos(a) * fx + np.sin(a) * fy) - w2 * a
+                                 - c * y[ALD + i])                   # B3, B9
             else:
-                dydt[ALD + i] = -w2 * a  # in the air: a harmonic oscillator
+                # in the air: a (damped, B9) harmonic oscillator
+                dydt[ALD + i] = -w2 * a - c * y[ALD + i]
 
 
 @model_function
