@@ -19,12 +19,19 @@ Discrete state z:
     lock_l, lock_r     1: the leg enters phase 3 instead of 1 at lift-off
     stop_rule          0 none, 1 first left touch-down, 2 first right
                        touch-down, 3 first left touch-down while the right
-                       leg is in stance (set by the Poincaré sections)
+                       leg is in stance, 4 first flight apex after both legs
+                       have touched down (B10), 5 and 6 the same with a
+                       locked leg released at the other leg's touch-down
+                       (5: with the passing rule, 6: by B6 alone) (set by
+                       the Poincaré sections)
     touched            bit flags of touch-downs in the current event group
-                       (1 left, 2 right), cleared after each group
+                       (1 left, 2 right), cleared after each group; under
+                       stop rule 4 they accumulate over the map, and 4 marks
+                       the apex
     contact_tol        for stop rule 3: a right foot within this height
                        (l0) of the ground counts as in stance (it lands at
-                       the same instant up to rounding)
+                       the same instant up to rounding); for stop rules 5, 6
+                       the arm tolerance of a released leg (B6)
 """
 
 import numpy as np
@@ -33,7 +40,7 @@ from gaitatlas.hybrid.model import ModelSpec, Parameter, model_function
 
 N_STATE = 8
 N_DISC = 9
-N_EVENTS = 9
+N_EVENTS = 10
 
 X, Y, XD, YD, AL, AR, ALD, ARD = range(8)
 PHASE, FOOT, LOCK = 0, 2, 4
@@ -44,9 +51,12 @@ CONTINUOUS_DISC = (FOOT, FOOT + 1)
 UNARMED, ARMED, STANCE, LOCKED = 0, 1, 2, 3
 
 TOUCHDOWN_L, TOUCHDOWN_R, LIFTOFF_L, LIFTOFF_R = 0, 1, 2, 3
-ARM_L, ARM_R, COMPRESSED_L, COMPRESSED_R, FALL = 4, 5, 6, 7, 8
+ARM_L, ARM_R, COMPRESSED_L, COMPRESSED_R, FALL, APEX = 4, 5, 6, 7, 8, 9
 
-STOP_NONE, STOP_LEFT_TD, STOP_RIGHT_TD, STOP_LEFT_TD_RIGHT_STANCE = 0, 1, 2, 3
+STOP_NONE, STOP_LEFT_TD, STOP_RIGHT_TD, STOP_LEFT_TD_RIGHT_STANCE, STOP_APEX = 0, 1, 2, 3, 4
+STOP_APEX_RELEASE_PASSING, STOP_APEX_RELEASE_B6 = 5, 6
+#: touched flag of the apex (stop rule 4)
+APEX_SEEN = 4
 
 FULL_COMPRESSION = 1
 FELL = 2
@@ -64,7 +74,7 @@ SPEC = ModelSpec(
     discrete_names=("phase_l", "phase_r", "foot_l", "foot_r", "lock_l", "lock_r",
                     "stop_rule", "touched", "contact_tol"),
     event_names=("touchdown_l", "touchdown_r", "liftoff_l", "liftoff_r", "arm_l",
-                 "arm_r", "compressed_l", "compressed_r", "fall"),
+                 "arm_r", "compressed_l", "compressed_r", "fall", "apex"),
     parameters=(
         Parameter("k_leg", 20.0, 0.0, float("inf"), unit="M g / l0",
                   doc="leg spring stiffness"),
@@ -154,6 +164,7 @@ def events(t, y, z, p, g):
             g[LIFTOFF_L + i] = 0.0
             g[COMPRESSED_L + i] = 0.0
     g[FALL] = y[Y]
+    g[APEX] = y[YD]                                                  # B10
 
 
 @model_function
@@ -165,6 +176,9 @@ def directions(z, p, d):
         d[LIFTOFF_L + i] = 1 if ph == STANCE else 0
         d[COMPRESSED_L + i] = -1 if ph == STANCE else 0
     d[FALL] = -1
+    # B10: the apex (ẏ crossing 0 downward) in flight, once both legs have landed
+    d[APEX] = -1 if (z[STOP_RULE] >= STOP_APEX and (int(z[TOUCHED]) & 3) == 3
+                     and z[PHASE] != STANCE and z[PHASE + 1] != STANCE) else 0
 
 
 @model_function
@@ -172,6 +186,18 @@ def stance_rate(i, y, z):
     """α̇ of stance leg i from the foot kinematics (B4)."""
     dx, l = _stance_geometry(i, y, z)
     return (-y[XD] * y[Y] - dx * y[YD]) / (l * l)
+
+
+@model_function
+def release(j, y, z):
+    """B10, stop rules 5 and 6: the locked swing leg j is released at the other
+    leg's touch-down, as a touch-down section starts it (B6; with rule 5 also
+    the passing rule: a foot above the ground moving down is unarmed)."""
+    a = y[AL + j]
+    height = y[Y] - np.cos(a)
+    rate = y[YD] + np.sin(a) * y[ALD + j]
+    passing = z[STOP_RULE] == STOP_APEX_RELEASE_PASSING and rate < 0.0
+    z[PHASE + j] = UNARMED if (height <= z[CONTACT_TOL] or passing) else ARMED
 
 
 @model_function
@@ -189,6 +215,8 @@ def handle(k, t, y, z, p):
         z[PHASE + i] = STANCE
         y[ALD + i] = stance_rate(i, y, z)
         z[TOUCHED] = float(int(z[TOUCHED]) | (1 << i))
+        if z[STOP_RULE] > STOP_APEX and z[PHASE + 1 - i] == LOCKED:
+            release(1 - i, y, z)
     elif k == LIFTOFF_L or k == LIFTOFF_R:                           # B5
         i = k - LIFTOFF_L
         dx, l = _stance_geometry(i, y, z)
@@ -201,14 +229,18 @@ def handle(k, t, y, z, p):
         return FULL_COMPRESSION
     elif k == FALL:
         return FELL
+    elif k == APEX:                                                  # B10
+        z[TOUCHED] = float(int(z[TOUCHED]) | APEX_SEEN)
     return 0
 
 
 @model_function
 def group_done(t, y, z, p):
     touched = int(z[TOUCHED])
-    z[TOUCHED] = 0.0
     rule = int(z[STOP_RULE])
+    if rule >= STOP_APEX:                # B10: touch-downs accumulate over the map
+        return -1 if touched & APEX_SEEN else 0
+    z[TOUCHED] = 0.0
     if rule == STOP_LEFT_TD and touched & 1:
         return -1
     if rule == STOP_RIGHT_TD and touched & 2:

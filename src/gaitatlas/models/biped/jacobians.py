@@ -15,7 +15,7 @@ from gaitatlas.hybrid.model import model_function
 
 N_STATE = 8
 N_DISC = 9
-N_EVENTS = 9
+N_EVENTS = 10
 N_PARAM = 3
 ZC = np.array([2, 3], dtype=np.int64)
 N_ZC = 2
@@ -417,6 +417,9 @@ def event_gradient(k, t, y, z, p, dg):
     if k == 8:
         if True:
             dg[1] = 1.0
+    if k == 9:
+        if True:
+            dg[3] = 1.0
 
 
 @model_function

@@ -1,4 +1,4 @@
-"""The biped's gait layer: its footfall patterns (docs/models.md B7, B8), the
+"""The biped's gait layer: its footfall patterns (docs/models.md B7, B8, B10), the
 reasons its section (:mod:`.section`) gives for a state that does not fit,
 and its section options (arming and placement tolerances, the arming rule).
 
@@ -22,6 +22,9 @@ DEFAULT_PLACEMENT_TOLERANCE = 1e-3
 
 _SINGLE = ("xd", "yd", "alpha_r", "alpha_l", "alphad_l")
 _DOUBLE = ("xd", "yd", "alpha_l", "alpha_r")
+_APEX = ("xd", "y", "alpha_l", "alphad_l", "alpha_r", "alphad_r")
+#: the patterns on the apex section (B10)
+APEX, APEX_ALTERNATING = "apex", "apex-alternating"
 
 
 def _pattern(name: str, code: int, keys: tuple[str, ...], half_stride: bool, doc: str) -> Pattern:
@@ -51,6 +54,18 @@ PATTERNS: dict[str, Pattern] = {
         _pattern("asymmetric-single-stance", _sec.ASYMMETRIC_SINGLE_STANCE, _SINGLE, False,
                  "galloping with two flight phases: r touches down alone; full stride to the "
                  "next right touch-down, which must find l in the air"),
+        # both legs swing at the apex: two massless-swing-leg multipliers 0
+        # (``swing_zero`` and :func:`zeros`); no leg's touch-down is the section
+        Pattern(APEX, _sec.APEX_STRIDE, _APEX, False,
+                "the apex section (B10), for gaits with a flight: a full stride from a flight "
+                "apex to the first flight apex after both legs have touched down",
+                model="biped", section_touchdown_leg=None, swing_zero=True),
+        Pattern(APEX_ALTERNATING, _sec.APEX_ALTERNATING, _APEX, False,
+                "running on the apex section (B10): a full stride from a flight apex, the left "
+                "leg landing first; each leg after its lift-off (the right one from the start) "
+                "may not land before the other one has landed, and is released then as a "
+                "touch-down section starts its swing leg (B6, arming rule)",
+                model="biped", section_touchdown_leg=None, swing_zero=True),
     )
 }
 
@@ -62,8 +77,21 @@ SECTION_REASONS = {
     _sec.BAD_LEG_ANGLE: "leg angle out of range (|alpha_l| must be < pi/2 in stance, finite in swing)",
     _sec.BAD_LENGTH: "wrong number of section coordinates",
     _sec.LEFT_NOT_IN_AIR: "footfall sequence broken: the left leg is in stance at the right touch-down",
-    _sec.LEFT_NOT_IN_AIR: "footfall sequence broken: the left leg is in stance at the right touch-down",
+    _sec.STANCE_AT_APEX: "a leg is in stance at the final apex",
+    _sec.NOT_AN_APEX: "the map did not end at a flight apex",
 }
+
+SWING_ZERO = ("massless swing leg (the second one, {leg}): its state at the apex acts only through its "
+              "touch-down time")
+
+
+def zeros(pmap, z, J) -> tuple[str, ...]:
+    """The apex section's second structural zero (both legs swing there; the
+    first is the pattern's ``swing_zero``); other patterns: the generic ones."""
+    from gaitatlas.gaits.gait import structural_zeros
+
+    extra = (SWING_ZERO.format(leg="l"),) if pmap.pattern.name in (APEX, APEX_ALTERNATING) else ()
+    return extra + tuple(structural_zeros(pmap, z, J))
 
 
 def section_options(options: dict) -> dict:
@@ -91,4 +119,5 @@ def section_config(pattern: Pattern, options: dict) -> np.ndarray:
 
 
 LAYER = GaitLayer("biped", "gaitatlas.models.biped.section", PATTERNS, SECTION_REASONS,
-                  "symmetric-single-stance", config=section_config, options=section_options)
+                  "symmetric-single-stance", config=section_config, options=section_options,
+                  zeros=zeros)

@@ -1,4 +1,5 @@
-"""Poincaré sections of the ``biped`` (docs/models.md B7, B8): right touch-down, x = 0.
+"""Poincaré sections of the ``biped`` (docs/models.md B7, B8, B10): right
+touch-down, x = 0; or the apex of a flight, x = 0.
 
 The reduced coordinates at the section are
 
@@ -24,6 +25,23 @@ and, for a double-stance start, the left foot at s_l = y tan α_l.
 4 asymmetric-single-stance  full stride to the next right touch-down, which must
                             find the left leg in the air (galloping with two
                             flight phases); no relabelling, no leg locked.
+5 apex                      the apex section (B10): starts at a flight apex
+                            (ẏ = 0, both legs in the air) with
+                            zr = (ẋ, y, α_l, α̇_l, α_r, α̇_r); full stride to the
+                            first flight apex after both legs have touched
+                            down (stop rule 4 of the dynamics); no relabelling,
+                            no leg locked. A foot at or below the ground
+                            (within ``arm_tolerance``) is unarmed (B6); the
+                            passing rule does not apply (in flight the feet are
+                            well above the ground). Hopping, galloping.
+6 apex-alternating          the same section and end for running: the legs
+                            alternate as in pattern 0. The right leg is locked
+                            (phase 3) until the left one touches down, and each
+                            leg after its lift-off until the other one touches
+                            down; a release applies B6 and the passing rule
+                            (``arming``) at that instant, as pattern 0's
+                            section start does for its swing leg (stop rules 5,
+                            6 of the dynamics).
 
 A swing leg that starts with its foot at or below the ground is unarmed (B6);
 "at" means within ``arm_tolerance`` (default 1e-6 l0). The tolerance makes the
@@ -64,18 +82,21 @@ import numpy as np
 from gaitatlas.hybrid.model import model_function
 
 from .dynamics import (
-    AL, ALD, AR, ARD, ARMED, CONTACT_TOL, FOOT, LOCK, PHASE, STANCE,
-    STOP_LEFT_TD, STOP_LEFT_TD_RIGHT_STANCE, STOP_RIGHT_TD, STOP_RULE,
+    AL, ALD, APEX_SEEN, AR, ARD, ARMED, CONTACT_TOL, FOOT, LOCK, PHASE, STANCE,
+    LOCKED, STOP_APEX, STOP_APEX_RELEASE_B6, STOP_APEX_RELEASE_PASSING, STOP_LEFT_TD, STOP_LEFT_TD_RIGHT_STANCE, STOP_RIGHT_TD, STOP_RULE,
     TOUCHED, UNARMED, X, XD, Y, YD,
 )
 
-N_REDUCED = 5
+N_REDUCED = 6
 
 SYMMETRIC_SINGLE_STANCE = 0
 ASYMMETRIC_DOUBLE_STANCE = 1
 SYMMETRIC_DOUBLE_STANCE = 2
 SYMMETRIC_SINGLE_DOUBLE_STANCE = 3
 ASYMMETRIC_SINGLE_STANCE = 4
+APEX_STRIDE = 5
+APEX_ALTERNATING = 6
+N_APEX = 6
 
 # section codes (> 0: the start or the end does not fit the section)
 BELOW_GROUND = 1
@@ -85,6 +106,8 @@ RIGHT_NOT_IN_STANCE = 4
 BAD_LEG_ANGLE = 5
 BAD_LENGTH = 6
 LEFT_NOT_IN_AIR = 7
+STANCE_AT_APEX = 8
+NOT_AN_APEX = 9
 
 
 @model_function
@@ -98,8 +121,41 @@ def section_stop(cfg):
 
 
 @model_function
+def apex_start(zr, cfg, y, z):
+    """The apex section's start (patterns 5, 6, B10): a flight apex at x = 0."""
+    if zr.shape[0] != N_APEX:
+        return BAD_LENGTH
+    for i in range(N_APEX):
+        if not np.isfinite(zr[i]):
+            return BAD_LEG_ANGLE
+    if not zr[1] > 0.0:
+        return BELOW_GROUND
+    y[X] = 0.0
+    y[Y] = zr[1]
+    y[XD] = zr[0]
+    y[YD] = 0.0
+    y[AL] = zr[2]
+    y[ALD] = zr[3]
+    y[AR] = zr[4]
+    y[ARD] = zr[5]
+    z[:] = 0.0
+    for i in range(2):
+        z[PHASE + i] = ARMED if zr[1] - np.cos(y[AL + i]) > cfg[1] else UNARMED
+    z[STOP_RULE] = STOP_APEX
+    if int(cfg[0]) == APEX_ALTERNATING:
+        z[PHASE + 1] = LOCKED
+        z[LOCK] = z[LOCK + 1] = 1.0
+        z[CONTACT_TOL] = cfg[1]
+        passing = cfg.shape[0] > 3 and cfg[3] != 0.0
+        z[STOP_RULE] = STOP_APEX_RELEASE_PASSING if passing else STOP_APEX_RELEASE_B6
+    return 0
+
+
+@model_function
 def section_start(zr, p, cfg, y, z):
     pattern = int(cfg[0])
+    if pattern == APEX_STRIDE or pattern == APEX_ALTERNATING:
+        return apex_start(zr, cfg, y, z)
     single = is_single_stance(pattern)
     if single:
         if zr.shape[0] != 5:
@@ -163,13 +219,26 @@ def _wrap(a):
 
 @model_function
 def section_end(y, z, p, cfg, zr_out):
-    """Pack the state at the terminal touch-down (relabelled for half strides).
+    """Pack the state at the terminal touch-down (relabelled for half strides),
+    or at the terminal apex (pattern 5).
 
     Returns (section code, stride length); the stride length is x at the end
     (half the stride for the symmetric patterns).
     """
     pattern = int(cfg[0])
     stride = y[X]
+    if pattern == APEX_STRIDE or pattern == APEX_ALTERNATING:
+        if z[PHASE] == STANCE or z[PHASE + 1] == STANCE:
+            return STANCE_AT_APEX, stride
+        if not int(z[TOUCHED]) & APEX_SEEN:
+            return NOT_AN_APEX, stride
+        zr_out[0] = y[XD]
+        zr_out[1] = y[Y]
+        zr_out[2] = _wrap(y[AL])
+        zr_out[3] = y[ALD]
+        zr_out[4] = _wrap(y[AR])
+        zr_out[5] = y[ARD]
+        return 0, stride
     zr_out[0] = y[XD]
     zr_out[1] = y[YD]
     if pattern == SYMMETRIC_SINGLE_STANCE:
