@@ -21,6 +21,7 @@ from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.simulate import simulate
 from gaitatlas.hybrid.status import T_MAX
 from gaitatlas.models import biped as B
+from gaitatlas.models import get_model
 
 pytestmark = pytest.mark.xdist_group("biped")
 
@@ -108,6 +109,9 @@ def test_running_gait_read_at_its_apex_is_a_fixed_point_with_the_same_multiplier
     assert np.max(np.abs(ga.z - za)) <= 1e-8
     fl = ga.floquet()
     assert len(fl.trivial) == 3, [t.why for t in fl.trivial]
+    m = ga.metrics()
+    assert get_model("biped").classify("apex-alternating", m, ga.state) == "running"
+    assert m.speed == pytest.approx(g.metrics().speed, abs=1e-8)
 
 
 def test_apex_map_exact_jacobian_matches_finite_differences(running):
@@ -136,3 +140,6 @@ def test_hopping_gait_read_at_its_apex_is_a_fixed_point_of_the_free_apex_map():
           f"apex {np.round(ma, 8)}, max difference {err:.1e}")
     assert res <= 1e-8
     assert err <= 1e-7
+    gh = find_gait("biped", "apex", dict(zip(APEX_KEYS, za)), fix="energy", tol=1e-11)
+    assert np.max(np.abs(gh.z - za)) <= 1e-8
+    assert get_model("biped").classify("apex", gh.metrics(), gh.state) == "hopping"

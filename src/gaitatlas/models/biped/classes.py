@@ -33,6 +33,10 @@ and the literature on its passive gaits). The rules, per footfall pattern:
   COM is at its lowest there, it bounces instead of vaulting): grounded
   running. (A level walk between double- and triple-humped walking passes
   1.1 there, hence the margin.)
+- apex, apex-alternating (the apex section, B10, a full stride that has a
+  flight): legs landing together hopping (in place), two half strides
+  mirroring each other running (in place), otherwise galloping in place or
+  bipedal galloping with one or two flight phases.
 
 The footfall and force helpers are generic (:mod:`gaitatlas.gaits.classify`);
 ``MODEL.classify`` is :func:`classify`.
@@ -118,4 +122,13 @@ def classify(pattern: str, metrics, state=None) -> str:
         if flight:  # one contact per leg, overlapping at the touch-downs
             return "running"
         return walking_class(humps, mid_single_support_force(metrics))
+    if pattern in ("apex", "apex-alternating"):     # B10: a full stride with a flight
+        if together:
+            return "hopping in place" if in_place else "hopping"
+        if half_stride_shifted(feet, T):
+            return "running in place" if in_place else "running"
+        if in_place:
+            return "galloping in place"
+        return ("bipedal galloping (two flight phases)" if flight_phases(feet, T) >= 2
+                else "bipedal galloping (leaping)")
     return "unclassified"
