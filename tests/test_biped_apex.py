@@ -143,3 +143,31 @@ def test_hopping_gait_read_at_its_apex_is_a_fixed_point_of_the_free_apex_map():
     gh = find_gait("biped", "apex", dict(zip(APEX_KEYS, za)), fix="energy", tol=1e-11)
     assert np.max(np.abs(gh.z - za)) <= 1e-8
     assert get_model("biped").classify("apex", gh.metrics(), gh.state) == "hopping"
+
+
+def _bifurcation_energies(path, pattern, energy_max):
+    from gaitatlas import ExploreOptions, explore
+
+    atlas = explore(path, "biped", options=ExploreOptions(patterns=(pattern,), energy_max=energy_max,
+                                                          max_branches=1))
+    try:
+        return sorted(float(b["energy"]) for b in atlas.bifurcations()), atlas.branches()[0]
+    finally:
+        atlas.close()
+
+
+def test_the_apex_families_start_from_the_in_place_orbits_with_the_known_bifurcations(tmp_path):
+    """Hopping in place on ``apex`` (E = y at the apex) has its first branch
+    point where the flight lasts half a swing period, E = 1 + π²/40 (docs/models.md
+    §2, known facts); running in place on ``apex-alternating`` has the same
+    bifurcation energies as on the touch-down section."""
+    hop, first = _bifurcation_energies(tmp_path / "hop.sqlite", "apex", 1.3)
+    assert first["pattern"] == "apex"
+    bp = [e for e in hop if abs(e - 1.2467) < 1e-3]
+    print("apex hopping in place: bifurcations at E =", hop)
+    assert bp and abs(bp[0] - (1 + np.pi ** 2 / 40)) <= 1e-6
+    run_apex, _ = _bifurcation_energies(tmp_path / "ra.sqlite", "apex-alternating", 1.6)
+    run_td, _ = _bifurcation_energies(tmp_path / "rt.sqlite", RUN, 1.6)
+    print("running in place: apex", np.round(run_apex, 7), "touch-down", np.round(run_td, 7))
+    assert len(run_apex) == len(run_td) >= 5
+    assert np.max(np.abs(np.array(run_apex) - np.array(run_td))) <= 1e-5

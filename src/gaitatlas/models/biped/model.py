@@ -22,6 +22,15 @@ def _in_place_touchdown_speed(energy: float) -> float:
     return -np.sqrt(max(2 * (energy - 1.0), 1e-6))
 
 
+#: the apex height (l0) the apex section's in-place families start from (B10)
+APEX_IN_PLACE_START = 1.0002
+
+
+def _apex_energy(y: float) -> float:
+    """Energy (M g l0) of an in-place apex at height y, legs vertical at rest (its own inverse)."""
+    return float(y)
+
+
 class Biped(Model):
     name = "biped"
     dynamics = "gaitatlas.models.biped.dynamics"
@@ -73,10 +82,19 @@ class Biped(Model):
         return classify(pattern, metrics, state)
 
     def starting_families(self):
-        return tuple(StartingFamily(p, "yd", -0.02, _in_place_energy,
-                                    "bouncing in place: all legs vertical, touch-down at y = 1",
-                                    at_energy=_in_place_touchdown_speed)
-                     for p in PATTERN_NAMES)
+        touchdown = tuple(StartingFamily(p, "yd", -0.02, _in_place_energy,
+                                         "bouncing in place: all legs vertical, touch-down at y = 1",
+                                         at_energy=_in_place_touchdown_speed)
+                          for p in PATTERN_NAMES)
+        # the apex section (B10): the same in-place orbits seen at their apex,
+        # both legs vertical at rest; E = y there
+        apex = tuple(StartingFamily(p, "y", APEX_IN_PLACE_START, _apex_energy, doc,
+                                    at_energy=_apex_energy, direction=1)
+                     for p, doc in (("apex", "hopping in place: both legs vertical at rest at the "
+                                             "apex height y"),
+                                    ("apex-alternating", "running in place: both legs vertical at "
+                                                         "rest at the apex height y")))
+        return touchdown + apex
 
     def in_place_side(self, state):
         return float(state.get("alpha_l", 0.0) - state.get("alpha_r", 0.0))
