@@ -23,6 +23,8 @@ import sys
 import numpy as np
 import pytest
 
+from test_jacobians import _fd as central_differences
+
 from conftest import assert_bad_input, snapshot
 from gaitatlas.gaits import PoincareMap
 from gaitatlas.gaits.gait import find_gait
@@ -193,16 +195,6 @@ def test_exact_map_jacobian_matches_finite_differences_at_nonzero_zeta(damped_ru
     assert err <= 1e-7 * max(1.0, float(np.max(np.abs(Je))))
 
 
-def _fd(fun, w, h=1e-6):
-    cols = []
-    for j in range(w.size):
-        wp, wm = w.copy(), w.copy()
-        wp[j] += h
-        wm[j] -= h
-        cols.append((fun(wp) - fun(wm)) / (2 * h))
-    return np.array(cols).T
-
-
 @pytest.mark.parametrize("zeta", [0.3, -0.2])
 def test_generated_rhs_jacobians_match_finite_differences_at_nonzero_zeta(zeta):
     rng = np.random.default_rng(3)
@@ -232,7 +224,7 @@ def test_generated_rhs_jacobians_match_finite_differences_at_nonzero_zeta(zeta):
             bj.rhs_jacobian(0.0, y0, z0, p, A)
             B = np.zeros((n, bj.N_PARAM))
             bj.rhs_param_jacobian(0.0, y0, z0, p, B)
-            for exact, fd in ((A, _fd(f_of, w0)), (B, _fd(f_of_p, p.copy()))):
+            for exact, fd in ((A, central_differences(f_of, w0)), (B, central_differences(f_of_p, p.copy()))):
                 assert np.max(np.abs(exact - fd)) <= 1e-7 * max(1.0, float(np.max(np.abs(fd))))
 
 

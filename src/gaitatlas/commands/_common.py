@@ -14,6 +14,8 @@ import math
 
 import typer
 
+from gaitatlas.jsonsafe import json_safe  # noqa: F401  (re-exported for the commands)
+
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models import Model, get_model, model_names
 
@@ -102,28 +104,6 @@ def json_default(o):
     if isinstance(o, complex):
         return [o.real, o.imag]
     raise TypeError(type(o))
-
-
-def json_safe(obj):
-    """``obj`` with every non-finite float replaced so that the text is valid
-    JSON: +∞ and −∞ by the strings ``"inf"`` and ``"-inf"`` (a parameter
-    J = inf), NaN by null. The one representation of every JSON output."""
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_safe(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return json_safe(obj.tolist())
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        if math.isnan(v):
-            return None
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return v
-    return obj
 
 
 def print_json(obj) -> None:

@@ -60,7 +60,6 @@ Problem, algorithm and options are kept apart as in the one-parameter layer::
 from __future__ import annotations
 
 import json
-import math
 import os
 import tempfile
 from dataclasses import dataclass, field, replace
@@ -68,6 +67,8 @@ from pathlib import Path
 from typing import Callable, Mapping, Optional, Sequence
 
 import numpy as np
+
+from gaitatlas.jsonsafe import json_safe
 
 from .branch import Branch, SpecialPoint, StopReason
 from .corrector import bordered_determinant, null_space, unit_tangent
@@ -709,25 +710,6 @@ def merge_records(records: Sequence[Mapping], tol: float = 1e-6, loose: float = 
 # -----------------------------------------------------------------------------
 # critical.json
 # -----------------------------------------------------------------------------
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        if math.isnan(v):
-            return None
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return v
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    return x
-
-
 REQUIRED_KEYS = ("params", "kind", "energy", "state")
 
 
@@ -743,7 +725,7 @@ def write_critical(path, records: Sequence[Mapping]) -> Path:
         missing = [k for k in REQUIRED_KEYS if k not in rec]
         if missing:
             raise ValueError(f"record {i} lacks {', '.join(missing)} (each needs {', '.join(REQUIRED_KEYS)})")
-        out.append(_jsonable(dict(rec)))
+        out.append(json_safe(dict(rec)))
     text = json.dumps(out, indent=1, sort_keys=True) + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent))
