@@ -1,22 +1,32 @@
 """The atlas on disk: one SQLite file of branches, points and bifurcations.
 
 Readable with plain ``sqlite3`` or pandas; no pickles. The schema
-(``SCHEMA_VERSION`` 2; a version-1 file is read as it is and upgraded
-when opened for writing — version 2 added ``bifurcations.detail``):
+(``SCHEMA_VERSION`` 3; a version-1 or -2 file is read as it is and upgraded
+when opened for writing — version 2 added ``bifurcations.detail``, version 3
+the ``period`` of branches, points, bifurcations and tasks):
 
 ``meta(key, value)``
     ``model``, ``model_version``, ``params`` (JSON), ``options`` (JSON),
     ``schema_version``, ``status`` (``running`` or ``complete``).
-``branches(id, pattern, name, keys, status, stop_reason, n_points, parent_task)``
-    one row per branch; ``keys`` is the JSON list of section-state keys.
+``branches(id, pattern, name, keys, status, stop_reason, n_points, parent_task, period)``
+    one row per branch; ``keys`` is the JSON list of section-state keys;
+    ``period`` the number of applications n of the pattern's section map
+    after which its gaits repeat (1, 2, 4, …: strides for a full-stride
+    pattern, half strides for a half-stride one; docs/models.md M5): the
+    branch's points are fixed points of the n-fold map, and a branch of
+    period 2n starts at a period doubling of one of period n.
 ``points(branch_id, idx, state, energy, speed, stride_time, stride_length,
 residual, multipliers, stable, footfalls, gait_class, swing_oscillations,
-humps, signature)``
+humps, signature, period)``
     ordered solution points; ``state`` is a JSON object of section
     coordinates (docs/models.md B7), ``multipliers`` a JSON list of [re, im],
-    ``footfalls`` a JSON list of {leg, touchdown, liftoff}.
+    ``footfalls`` a JSON list of {leg, touchdown, liftoff}. A point of
+    period n: ``state`` is the first of its n section states, the
+    multipliers are those of the n-fold map, ``stride_time`` and
+    ``stride_length`` are summed over the whole period, ``speed`` is their
+    ratio and the footfalls are every stance in it (times from its start).
 ``bifurcations(id, kind, pattern, state, energy, speed, eigenvectors,
-multipliers, branch_id, point_idx, singular_value, detail)``
+multipliers, branch_id, point_idx, singular_value, detail, period)``
     ``kind`` is ``branch_point``, ``period_doubling``, ``fold`` or
     ``footfall_change`` (two events of the stride trade places along the
     branch; ``detail`` (JSON) names them: ``{"events": [a, b]}`` with a
@@ -27,13 +37,14 @@ multipliers, branch_id, point_idx, singular_value, detail)``
     second-smallest singular value of J − I (0 at a branch point, where the
     extra Floquet multiplier is +1; for a period doubling the smallest of
     J + I), and ``multipliers`` the eigenvalues of J, both from maps
-    integrated at rtol = atol = 1e-12.
+    integrated at rtol = atol = 1e-12; on a branch of period n (``period``) of
+    the n-fold map.
 ``connections(bifurcation_id, branch_id, role)``
     which branches meet at a bifurcation (``on``: the point lies on the
     branch; ``start``: the branch was started there).
-``tasks(id, pattern, bifurcation_id, seed, tangent, status, branch_id, note)``
+``tasks(id, pattern, bifurcation_id, seed, tangent, status, branch_id, note, period)``
     the explorer's queue; ``status`` ``pending``, ``done``, ``duplicate`` or
-    ``failed``. A branch, its points, its bifurcations and the tasks it
+    ``failed``; ``period`` that of the branch to follow. A branch, its points, its bifurcations and the tasks it
     spawns are written in one transaction with its task marked done, so an
     interrupted exploration resumes at the first pending task and a crash
     never leaves half a branch.
@@ -57,25 +68,27 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 #: older schema versions this code reads (and upgrades when writing)
-READABLE_VERSIONS = (1, 2)
+READABLE_VERSIONS = (1, 2, 3)
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS branches(
     id INTEGER PRIMARY KEY, pattern TEXT NOT NULL, name TEXT NOT NULL, keys TEXT NOT NULL,
-    status TEXT NOT NULL, stop_reason TEXT, n_points INTEGER NOT NULL, parent_task INTEGER);
+    status TEXT NOT NULL, stop_reason TEXT, n_points INTEGER NOT NULL, parent_task INTEGER,
+    period INTEGER NOT NULL DEFAULT 1);
 CREATE TABLE IF NOT EXISTS points(
     branch_id INTEGER NOT NULL REFERENCES branches(id), idx INTEGER NOT NULL,
     state TEXT NOT NULL, energy REAL, speed REAL, stride_time REAL, stride_length REAL,
     residual REAL, multipliers TEXT, stable INTEGER, footfalls TEXT, gait_class TEXT,
-    swing_oscillations INTEGER, humps TEXT, signature TEXT,
+    swing_oscillations INTEGER, humps TEXT, signature TEXT, period INTEGER NOT NULL DEFAULT 1,
     PRIMARY KEY(branch_id, idx));
 CREATE TABLE IF NOT EXISTS bifurcations(
     id INTEGER PRIMARY KEY, kind TEXT NOT NULL, pattern TEXT NOT NULL, state TEXT NOT NULL,
     energy REAL, speed REAL, eigenvectors TEXT, multipliers TEXT,
-    branch_id INTEGER, point_idx REAL, singular_value REAL, detail TEXT);
+    branch_id INTEGER, point_idx REAL, singular_value REAL, detail TEXT,
+    period INTEGER NOT NULL DEFAULT 1);
 CREATE TABLE IF NOT EXISTS connections(
     bifurcation_id INTEGER NOT NULL REFERENCES bifurcations(id),
     branch_id INTEGER NOT NULL REFERENCES branches(id), role TEXT NOT NULL,
@@ -83,8 +96,16 @@ CREATE TABLE IF NOT EXISTS connections(
 CREATE TABLE IF NOT EXISTS tasks(
     id INTEGER PRIMARY KEY, pattern TEXT NOT NULL, bifurcation_id INTEGER,
     seed TEXT NOT NULL, tangent TEXT NOT NULL, status TEXT NOT NULL,
-    branch_id INTEGER, note TEXT);
+    branch_id INTEGER, note TEXT, period INTEGER NOT NULL DEFAULT 1);
 """
+
+#: the tables that gained a ``period`` column in schema version 3
+_PERIOD_TABLES = ("branches", "points", "bifurcations", "tasks")
+
+
+def _period(row) -> int:
+    """The ``period`` of a row (1 in a file of schema version 1 or 2, read as it is)."""
+    return int(row["period"]) if "period" in row.keys() else 1
 
 
 def stop_reason_class(reason: str) -> str:
@@ -166,6 +187,7 @@ class PointRecord:
     swing_oscillations: int
     humps: dict[str, int]
     signature: str
+    period: int = 1
 
 
 @dataclass
@@ -181,6 +203,7 @@ class BranchRecord:
     parent_task: int | None = None
     id: int | None = None
     n_points: int = 0
+    period: int = 1
 
 
 @dataclass
@@ -199,12 +222,14 @@ class BifurcationRecord:
     singular_value: float | None = None
     id: int | None = None
     detail: dict = field(default_factory=dict)
+    period: int = 1
 
 
 @dataclass
 class TaskRecord:
     """A row of ``tasks``, the explorer's queue: start a branch at ``seed``
-    along ``tangent`` (section vectors), from bifurcation ``bifurcation_id``."""
+    along ``tangent`` (section vectors), from bifurcation ``bifurcation_id``;
+    the branch's gaits have ``period`` (fixed points of the n-fold map)."""
 
     id: int
     pattern: str
@@ -214,6 +239,7 @@ class TaskRecord:
     status: str
     branch_id: int | None
     note: str
+    period: int = 1
 
 
 class Atlas:
@@ -277,8 +303,11 @@ class Atlas:
         if writable:
             conn.execute("PRAGMA journal_mode=WAL")
             if int(ver[0]) < SCHEMA_VERSION:
-                with conn:   # version 1 → 2: the bifurcations' detail column
-                    conn.execute("ALTER TABLE bifurcations ADD COLUMN detail TEXT")
+                with conn:
+                    if int(ver[0]) < 2:   # version 1 → 2: the bifurcations' detail column
+                        conn.execute("ALTER TABLE bifurcations ADD COLUMN detail TEXT")
+                    for table in _PERIOD_TABLES:   # → 3: every row so far has period 1
+                        conn.execute(f"ALTER TABLE {table} ADD COLUMN period INTEGER NOT NULL DEFAULT 1")
                     conn.execute("UPDATE meta SET value=? WHERE key='schema_version'",
                                  (str(SCHEMA_VERSION),))
         atlas = cls(path, conn)
@@ -404,11 +433,12 @@ class Atlas:
         self.conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
 
     def add_task(self, pattern: str, bifurcation_id: int | None, seed, tangent, note: str = "",
-                 status: str = "pending") -> int:
+                 status: str = "pending", period: int = 1) -> int:
         cur = self.conn.execute(
-            "INSERT INTO tasks(pattern, bifurcation_id, seed, tangent, status, note) VALUES (?,?,?,?,?,?)",
+            "INSERT INTO tasks(pattern, bifurcation_id, seed, tangent, status, note, period)"
+            " VALUES (?,?,?,?,?,?,?)",
             (pattern, bifurcation_id, json.dumps(list(map(float, seed))),
-             json.dumps(list(map(float, tangent))), status, note))
+             json.dumps(list(map(float, tangent))), status, note, int(period)))
         return int(cur.lastrowid)
 
     def finish_task(self, task_id: int, status: str, branch_id: int | None = None, note: str = "") -> None:
@@ -418,16 +448,18 @@ class Atlas:
     def add_branch(self, branch: BranchRecord, points: list[PointRecord]) -> int:
         """Store ``branch`` with its ``points``; its id."""
         cur = self.conn.execute(
-            "INSERT INTO branches(pattern, name, keys, status, stop_reason, n_points, parent_task)"
-            " VALUES (?,?,?,?,?,?,?)",
+            "INSERT INTO branches(pattern, name, keys, status, stop_reason, n_points, parent_task, period)"
+            " VALUES (?,?,?,?,?,?,?,?)",
             (branch.pattern, branch.name, json.dumps(list(branch.keys)), branch.status, branch.stop_reason,
-             len(points), branch.parent_task))
+             len(points), branch.parent_task, int(branch.period)))
         bid = int(cur.lastrowid)
         self.conn.executemany(
-            "INSERT INTO points VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+            "INSERT INTO points(branch_id, idx, state, energy, speed, stride_time, stride_length,"
+            " residual, multipliers, stable, footfalls, gait_class, swing_oscillations, humps,"
+            " signature, period) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
             [(bid, i, json.dumps(p.state), p.energy, p.speed, p.stride_time, p.stride_length,
               p.residual, json.dumps(p.multipliers), int(p.stable), json.dumps(p.footfalls),
-              p.gait_class, p.swing_oscillations, json.dumps(p.humps), p.signature)
+              p.gait_class, p.swing_oscillations, json.dumps(p.humps), p.signature, int(p.period))
              for i, p in enumerate(points)])
         return bid
 
@@ -439,10 +471,10 @@ class Atlas:
         """Store ``bif``; its id."""
         cur = self.conn.execute(
             "INSERT INTO bifurcations(kind, pattern, state, energy, speed, eigenvectors, multipliers,"
-            " branch_id, point_idx, singular_value, detail) VALUES (?,?,?,?,?,?,?,?,?,?,?)",
+            " branch_id, point_idx, singular_value, detail, period) VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
             (bif.kind, bif.pattern, json.dumps(bif.state), bif.energy, bif.speed, json.dumps(bif.eigenvectors),
              json.dumps(bif.multipliers), bif.branch_id, bif.point_idx, bif.singular_value,
-             json.dumps(bif.detail or {})))
+             json.dumps(bif.detail or {}), int(bif.period)))
         return int(cur.lastrowid)
 
     def connect(self, bifurcation_id: int, branch_id: int, role: str) -> None:
@@ -465,10 +497,16 @@ class Atlas:
         return self.conn.execute("SELECT COUNT(*) FROM tasks WHERE status='pending'").fetchone()[0]
 
     def pending_tasks(self) -> list[TaskRecord]:
-        """The pending tasks, oldest first."""
+        """The pending tasks in the order the explorer runs them: shortest
+        period first (every branch of period 1 before those of period 2, …:
+        the budgets cut the longer periods), oldest first within a period."""
+        order = "period, id" if "period" in self._columns("tasks") else "id"
         return [TaskRecord(r["id"], r["pattern"], r["bifurcation_id"], json.loads(r["seed"]),
-                           json.loads(r["tangent"]), r["status"], r["branch_id"], r["note"])
-                for r in self.conn.execute("SELECT * FROM tasks WHERE status='pending' ORDER BY id")]
+                           json.loads(r["tangent"]), r["status"], r["branch_id"], r["note"], _period(r))
+                for r in self.conn.execute(f"SELECT * FROM tasks WHERE status='pending' ORDER BY {order}")]
+
+    def _columns(self, table: str) -> list[str]:
+        return [r[1] for r in self.conn.execute(f"PRAGMA table_info({table})")]
 
     def seeded(self, pattern: str) -> bool:
         """True if a branch of ``pattern`` that no task started (an in-place
@@ -490,18 +528,19 @@ class Atlas:
             rows = self.conn.execute("SELECT * FROM branches WHERE pattern IN (%s) ORDER BY id"
                                      % ",".join("?" * len(patterns)), patterns)
         return [BranchRecord(r["pattern"], r["name"], json.loads(r["keys"]), r["stop_reason"], r["status"],
-                             r["parent_task"], r["id"], r["n_points"]) for r in rows]
+                             r["parent_task"], r["id"], r["n_points"], _period(r)) for r in rows]
 
     def bifurcation_states(self, pattern: str, kinds: Sequence[str],
-                           branch_id: int | None = None) -> list[tuple[int, dict[str, float]]]:
+                           branch_id: int | None = None, period: int = 1) -> list[tuple[int, dict[str, float]]]:
         """(id, state) of every stored bifurcation of one of ``kinds`` in
-        ``pattern``, or, if ``branch_id`` is given, of those connected to that
-        branch."""
+        ``pattern`` on branches of ``period``, or, if ``branch_id`` is given,
+        of those connected to that branch."""
         kinds = tuple(kinds)
         marks = ",".join("?" * len(kinds))
         if branch_id is None:
             rows = self.conn.execute(
-                f"SELECT id, state FROM bifurcations WHERE pattern=? AND kind IN ({marks})", (pattern, *kinds))
+                f"SELECT id, state FROM bifurcations WHERE pattern=? AND period=? AND kind IN ({marks})",
+                (pattern, int(period), *kinds))
         else:
             rows = self.conn.execute(
                 "SELECT b.id, b.state FROM bifurcations b JOIN connections c ON c.bifurcation_id = b.id "
@@ -537,7 +576,8 @@ class Atlas:
                 "c.bifurcation_id = b.id WHERE c.branch_id=? AND c.role='on' AND b.kind='fold' "
                 "ORDER BY b.id", (b["id"],))]
             out.append({
-                "id": b["id"], "name": b["name"], "pattern": b["pattern"], "points": b["n_points"],
+                "id": b["id"], "name": b["name"], "pattern": b["pattern"], "period": _period(b),
+                "points": b["n_points"],
                 "status": b["status"], "stop_reason": b["stop_reason"],
                 "gait_classes": classes, "speed_range": [stats[0], stats[1]],
                 "energy_range": [stats[2], stats[3]], "folds": folds, "from": frm, "to": to,
@@ -554,7 +594,8 @@ class Atlas:
             brs = [x[0] for x in self.conn.execute(
                 "SELECT branch_id FROM connections WHERE bifurcation_id=? ORDER BY branch_id", (r["id"],))]
             out.append({
-                "id": r["id"], "kind": r["kind"], "pattern": r["pattern"], "branches": brs,
+                "id": r["id"], "kind": r["kind"], "pattern": r["pattern"], "period": _period(r),
+                "branches": brs,
                 "state": json.loads(r["state"]), "energy": r["energy"], "speed": r["speed"],
                 "eigenvectors": json.loads(r["eigenvectors"] or "[]"),
                 "multipliers": json.loads(r["multipliers"] or "[]"),
@@ -576,12 +617,20 @@ class Atlas:
                 "multipliers": json.loads(r["multipliers"]), "stable": bool(r["stable"]),
                 "footfalls": json.loads(r["footfalls"]), "gait_class": r["gait_class"],
                 "swing_oscillations": r["swing_oscillations"], "humps": json.loads(r["humps"]),
+                "period": _period(r),
             })
         return out
 
     def summary(self) -> dict[str, Any]:
         with self.snapshot():
             return self._summary()
+
+    def _branches_by_period(self) -> dict[str, int]:
+        """How many branches have each period (keys: the period as text, for JSON)."""
+        if "period" not in self._columns("branches"):   # a version-1 or -2 file read as it is
+            return {"1": self.n_branches()} if self.n_branches() else {}
+        return {str(k): n for k, n in self.conn.execute(
+            "SELECT period, COUNT(*) FROM branches GROUP BY period ORDER BY period")}
 
     def _summary(self) -> dict[str, Any]:
         m = self.meta()
@@ -597,4 +646,5 @@ class Atlas:
             "patterns": [r[0] for r in q("SELECT DISTINCT pattern FROM branches ORDER BY pattern")],
             "gait_classes": {k: n for k, n in q("SELECT gait_class, COUNT(*) FROM points GROUP BY gait_class")},
             "stop_reasons": stop_reason_counts(r[0] for r in q("SELECT stop_reason FROM branches")),
+            "branches_by_period": self._branches_by_period(),
         }

@@ -29,6 +29,7 @@ class ExploreArgs:
     scheduled: bool
     cross: bool
     jacobian: str
+    max_period: int = 4
 
     def options(self, model):
         """The :class:`~gaitatlas.explorer.ExploreOptions` for ``model`` (a
@@ -41,13 +42,16 @@ class ExploreArgs:
                 raise CliError(f"{name} {v} must be >= 1")
         if self.max_swing < 0:
             raise CliError(f"--max-swing-oscillations {self.max_swing} must be >= 0")
+        if self.max_period < 1:
+            raise CliError(f"--max-period {self.max_period} must be >= 1")
         if self.jacobian not in JACOBIANS:
             raise CliError(f"--jacobian {self.jacobian!r} must be one of: {', '.join(JACOBIANS)}")
         pats = tuple(self.pattern) if self.pattern else tuple(model.explore_patterns)
         return ExploreOptions(patterns=pats, energy_max=self.energy_max, speed_max=self.speed_max,
                               max_swing_oscillations=self.max_swing, max_points=self.max_points,
                               max_branches=self.max_branches, scheduled=self.scheduled,
-                              jacobian=self.jacobian, cross_footfall_changes=self.cross)
+                              jacobian=self.jacobian, cross_footfall_changes=self.cross,
+                              max_period=self.max_period)
 
 
 #: (name, type, typer option) of every explorer option, in the order of the help
@@ -72,6 +76,9 @@ _OPTIONS = (
                                    help="monodromies by central differences of the event-driven map (fd), "
                                         "from its multiple-shooting equations (shooting) or exact, from the "
                                         "variational equations (exact)")),
+    ("max_period", int, typer.Option(4, "--max-period",
+                                     help="longest period (maps of the pattern) of the branches followed "
+                                          "from period doublings (1: none)")),
 )
 
 

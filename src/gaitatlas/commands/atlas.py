@@ -175,7 +175,7 @@ def bifurcations(file: Path = typer.Argument(..., help="atlas file"),
                 bs = [b for b in bs if b["kind"] in kinds]
             times = _event_times(a, bs) if (as_json or table) else None
         if as_json:
-            print_json([{**{k: b[k] for k in ("id", "kind", "pattern", "branches", "state", "energy",
+            print_json([{**{k: b[k] for k in ("id", "kind", "pattern", "period", "branches", "state", "energy",
                                               "speed", "eigenvectors", "multipliers", "singular_value",
                                               "extra_multiplier", "detail")}, "event_times": t}
                         for b, t in zip(bs, times)])

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitatlas.gaits.iterated import period_of
 from gaitatlas.gaits.periodicity import ENERGY_STEP, energy_gradient
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.shooting import shooting_monodromy
@@ -42,6 +43,8 @@ class MapEvaluation:
     time: float
     length: float
     events: tuple[tuple[float, str], ...]
+    #: the number of events of each map (one entry; n for a gait of period n)
+    events_per_map: tuple[int, ...] = ()
 
 
 def footfall_signature(events, tol: float = 1e-7) -> tuple[str, ...]:
@@ -120,7 +123,11 @@ class GaitFamily:
             return last
         jac = None
         try:
-            if need_jacobian and self.jacobian == "shooting":
+            if need_jacobian and period_of(self.pmap) > 1:
+                # the product rule over the n maps (IteratedMap.jacobian)
+                jac, _ = self.pmap.jacobian(z, self.fd_step, method=self.jacobian)
+                self.n_maps += period_of(self.pmap) * (2 * z.size + 2)
+            elif need_jacobian and self.jacobian == "shooting":
                 jac = shooting_monodromy(self.pmap, z, rtol=self.pmap.rtol, atol=self.pmap.atol,
                                          fd_step=self.fd_step)
                 self.n_maps += 2 * z.size + 2
@@ -149,7 +156,8 @@ class GaitFamily:
                     name = f"graze_{leg}"  # touched without loading the leg
             evs.append((float(self.pmap._ev_t[i]), name))
         evs = tuple(evs)
-        self._last = MapEvaluation(z.copy(), r.z.copy(), jac, r.time, r.length, evs)
+        per_map = tuple(getattr(self.pmap, "stride_events", ())) or (len(evs),)
+        self._last = MapEvaluation(z.copy(), r.z.copy(), jac, r.time, r.length, evs, per_map)
         return self._last
 
     # -- the square system and its parts -------------------------------------
@@ -237,13 +245,19 @@ class GaitFamily:
         other leg may still be in the air, about to land, at the terminal
         touch-down (the section places it, docs/models.md B7): it is counted as
         landing with the terminal group."""
-        evs = list(self.evaluate(z).events)
+        e = self.evaluate(z)
         pat = self.pmap.pattern
-        if not pat.single_stance and evs:
-            other = "l" if not pat.half_stride else "r"
-            last_other = [n for _, n in evs if n.endswith("_" + other) and not n.startswith("arm_")]
-            if last_other and last_other[-1] == f"liftoff_{other}":
-                evs.append((evs[-1][0], f"touchdown_{other}"))
+        evs = []
+        start = 0
+        for count in e.events_per_map or (len(e.events),):   # each map of a gait of period n
+            part = list(e.events[start:start + count])
+            start += count
+            if not pat.single_stance and part:
+                other = "l" if not pat.half_stride else "r"
+                last_other = [n for _, n in part if n.endswith("_" + other) and not n.startswith("arm_")]
+                if last_other and last_other[-1] == f"liftoff_{other}":
+                    part.append((part[-1][0], f"touchdown_{other}"))
+            evs += part
         return footfall_signature(evs)
 
     def event_times(self, z) -> dict[str, float]:

@@ -28,11 +28,13 @@ import numpy as np
 
 from gaitatlas.atlas import Atlas, AtlasError, PointRecord
 from gaitatlas.continuation.gaits import GaitFamily
+from gaitatlas.gaits.iterated import IteratedMap, iterate
 from gaitatlas.gaits.poincare import PoincareMap
 from gaitatlas.models import get_model
 from gaitatlas.models.base import StartingFamily
 
 from .follow import EVALUATION_FAILURES, describe_failure, run_task
+from .geometry import OrbitPolylines, orbit_images
 from .workers import check_workers, run_parallel
 from .naming import branch_name
 from .options import ACCURATE_FD_STEP, ExploreOptions
@@ -71,25 +73,37 @@ class BranchComputer:
         self.opt = options.for_model(self.model)
         self.ctx: dict = {}
 
-    def context(self, pattern: str) -> _PatternContext:
-        """The map, gait family and stored branch points of ``pattern``."""
+    def context(self, pattern: str, period: int = 1) -> _PatternContext:
+        """The map, gait family and stored branch points of ``pattern``; for
+        gaits of ``period`` n > 1 those of the n-fold map
+        (:class:`~gaitatlas.gaits.iterated.IteratedMap`), whose stored
+        branches are compared as orbits (:class:`~.geometry.OrbitPolylines`)."""
+        if period != 1:
+            key = (pattern, int(period))
+            if key not in self.ctx:
+                base = self.context(pattern).pmap
+                pmap = IteratedMap(base, int(period))
+                self.ctx[key] = _PatternContext(pmap, GaitFamily(pmap, self.opt.fd_step, self.opt.jacobian),
+                                                OrbitPolylines(orbit_images(base, int(period))))
+            return self.ctx[key]
         if pattern not in self.ctx:
             pmap = PoincareMap(self.model_name, pattern, self.params)
             self.ctx[pattern] = _PatternContext(pmap, GaitFamily(pmap, self.opt.fd_step, self.opt.jacobian))
         return self.ctx[pattern]
 
-    def accurate_map(self, pattern: str) -> PoincareMap:
-        """The map of ``pattern`` integrated at rtol = atol = 1e-12."""
+    def accurate_map(self, pattern: str, period: int = 1) -> PoincareMap:
+        """The map of ``pattern`` integrated at rtol = atol = 1e-12 (its
+        n-fold iterate for ``period`` n)."""
         key = ("accurate", pattern)
         if key not in self.ctx:
             self.ctx[key] = PoincareMap(self.model_name, pattern, self.params, rtol=1e-12, atol=1e-12)
-        return self.ctx[key]
+        return iterate(self.ctx[key], int(period))
 
-    def accurate_family(self, pattern: str) -> GaitFamily:
+    def accurate_family(self, pattern: str, period: int = 1) -> GaitFamily:
         """The gait family of :meth:`accurate_map` (central differences of step ACCURATE_FD_STEP)."""
-        key = ("accurate family", pattern)
+        key = ("accurate family", pattern) if period == 1 else ("accurate family", pattern, int(period))
         if key not in self.ctx:
-            self.ctx[key] = GaitFamily(self.accurate_map(pattern), ACCURATE_FD_STEP,
+            self.ctx[key] = GaitFamily(self.accurate_map(pattern, period), ACCURATE_FD_STEP,
                                        self.opt.jacobian)
         return self.ctx[key]
 
@@ -131,7 +145,7 @@ class Explorer(BranchComputer):
         self.t0 = time.perf_counter()
         for b in atlas.branch_records(tuple(self.model.gait_layer().patterns)):
             pts = [list(p["state"].values()) for p in atlas.points(b.id)]
-            self.context(b.pattern).branch_points[b.id] = np.array(pts)
+            self.context(b.pattern, b.period).branch_points[b.id] = np.array(pts)
 
     def report(self, message: str = "") -> None:
         if self.progress_cb:

@@ -15,6 +15,7 @@ from gaitatlas.continuation import (BranchSwitchError, ContinuationError, Contin
                                     continuation)
 from gaitatlas.continuation.gaits import GaitFamily
 from gaitatlas.continuation.corrector import NewtonFailure
+from gaitatlas.gaits.iterated import IteratedMap, base_of, period_of
 from gaitatlas.gaits.poincare import MapFailure
 from gaitatlas.hybrid.model import ParameterError
 
@@ -22,7 +23,7 @@ from .crossing import CROSSING_NOTE, Crossing, cross_footfall_change
 from .geometry import (bifurcation_on, distance_to_branches, distances_to_branches, find_bifurcation,
                        joins_stored_branch, relabelled_on_branch, retraces_stored_branch)
 from .options import BRANCH_POINT_SV, MAX_RESIDUAL, PERIOD_DOUBLING_TOL
-from .refine import extra_multiplier_distance, refine_branch_point
+from .refine import extra_multiplier_distance, refine_branch_point, refine_period_doubling
 
 
 #: the exceptions of a failed evaluation (a stride that cannot be integrated, a
@@ -107,15 +108,18 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
     ``opt``, ``context``, ``accurate_family`` and ``record``."""
     opt = ex.opt
     pattern = task.pattern
-    ctx = ex.context(pattern)
+    ctx = ex.context(pattern, task.period)
     pmap, fam = ctx.pmap, ctx.family
     seed = np.array(task.seed)
     tangent = np.array(task.tangent)
     try:
         sig = fam.signature(seed)
     except Exception as exc:  # noqa: BLE001
-        return BranchResult(task.id, "seed failed", str(exc), seed_outcome=fam.last_outcome,
-                            evaluation_failure=isinstance(exc, EvaluationFailure))
+        other = other_stride_seed(fam, task, period_doubling_amplitude(opt, task.period))
+        if other is None:
+            return BranchResult(task.id, "seed failed", str(exc), seed_outcome=fam.last_outcome,
+                                evaluation_failure=isinstance(exc, EvaluationFailure))
+        seed, tangent, sig = other
     prob = fam.problem(seed, reference_signature=sig)
     copts = ContinuationOptions(
         ds=opt.ds, ds_max=opt.ds_max, ds_min=1e-7, max_points=opt.max_points_per_branch,
@@ -137,6 +141,14 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
     if br.stop_reason is StopReason.MIN_STEP and len(br.points):
         stop_reason += event_change_near(fam, br.points[-1])
     points = np.asarray(br.points)
+    cut = False
+    if task.period > 1:
+        k_end, note = halves_meet(pmap, points, period_doubling_amplitude(opt, task.period))
+        if k_end == 0:
+            return BranchResult(task.id, "failed", note)
+        if k_end < len(points):
+            points, cut = points[:k_end], True
+            stop_reason = note or stop_reason
     records = []
     for u in points:
         r = ex.record(ctx, u)
@@ -146,19 +158,24 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
             break  # the branch is cut here when stored
     specials = []
     for sp in br.special_points:
-        if sp.index >= len(records):
+        if sp.index >= len(records) or (cut and sp.index >= len(points) - 1):
             continue
         kind = {"branch_point": "branch_point", "period_doubling": "period_doubling",
                 "fold": "fold", "footfall_change": "footfall_change"}.get(sp.kind)
         if kind is None:
             continue
-        if task.bifurcation_id is not None and np.linalg.norm(sp.u - seed) < 3 * opt.seed_amplitude:
-            continue  # the bifurcation this branch started from
+        if (task.bifurcation_id is not None and np.linalg.norm(sp.u - seed) < 3 * opt.seed_amplitude
+                and (task.period == 1 or kind == "branch_point")):
+            # the bifurcation this branch started from (a branch of period 2n
+            # starts at a branch point of the 2n-fold map; its own period
+            # doubling may follow close by: the spacings of a cascade shrink)
+            continue
         special = _special_point(ex, fam, pmap, prob, br, sp, kind, opt)
         if special is not None:
             specials.append(special)
     crossing = None
     if (opt.cross_footfall_changes and br.stop_reason in (StopReason.MIN_STEP, StopReason.POINT_CHECK)
+            and task.period == 1 and not cut   # (the leap re-reads one map's gait: period 1 only)
             and len(records) == len(points) and all(r is not None for r in records[-2:])):
         crossing = cross_footfall_change(ex, pattern, points)
     return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop_reason,
@@ -191,7 +208,7 @@ def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | No
         # the continuation's own tangent is any vector of a 2-D null space
         k = int(sp.index)
         secant = br.points[min(k + 1, len(br.points) - 1)] - br.points[k]
-        afam = ex.accurate_family(pmap.pattern.name)
+        afam = ex.accurate_family(pmap.pattern.name, period_of(pmap))
         tries = ([refine_branch_point(afam, sp, opt.seed_amplitude, secant)]
                  if np.linalg.norm(secant) > 0 else [])
         if not tries or tries[0][2] is None or extra_multiplier_distance(tries[0][2]) > 1e-6:
@@ -208,12 +225,25 @@ def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | No
         sigma2 = float(sv[-2]) if sv.size >= 2 else float("nan")
     if kind == "branch_point" and not sigma2 <= BRANCH_POINT_SV:
         kind = "nonsmooth"
+    d_pd = None
+    if kind == "period_doubling":
+        # checked (and located) with the accurate map: a multiplier at −1
+        try:
+            u_pd, J_pd, d_pd, sigma2 = refine_period_doubling(
+                ex.accurate_family(pmap.pattern.name, period_of(pmap)), sp)
+            u, mu = np.array(u_pd, float), np.linalg.eigvals(J_pd)
+            e, v = pmap.energy(u), fam.speed(u)
+            eig = [pmap.as_dict(d_pd)]
+        except EVALUATION_FAILURES:
+            pass
     if kind == "period_doubling" and not np.min(np.abs(mu + 1.0)) <= PERIOD_DOUBLING_TOL:
         kind = "nonsmooth"  # det(J + I) jumped sign: no multiplier passes −1
     out = SpecialResult(kind, int(sp.index), u, np.array(sp.tangent, float), mu, float(e), float(v),
                         eig, float(sigma2), kind0=kind0, u0=u0)
     if kind == "branch_point":
         out.d_new, out.note = switch_direction(prob, sp)
+    if kind == "period_doubling" and d_pd is not None:
+        out.d_new = d_pd
     return out
 
 
@@ -221,7 +251,7 @@ def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | No
 def branch_under_seed(ex, task: TaskRecord) -> tuple[float, int] | None:
     """(distance, branch id) of the stored branch the seed of ``task`` lies
     on (closer than the duplicate tolerance), or None."""
-    d, which = distance_to_branches(ex.context(task.pattern).branch_points, np.array(task.seed))
+    d, which = distance_to_branches(ex.context(task.pattern, task.period).branch_points, np.array(task.seed))
     return (d, which) if which is not None and d < ex.opt.duplicate_tol else None
 
 
@@ -242,7 +272,7 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
     its branch points."""
     opt = ex.opt
     pattern = task.pattern
-    ctx = ex.context(pattern)
+    ctx = ex.context(pattern, task.period)
     pmap = ctx.pmap
     seed = np.array(task.seed)
     if seed_is_duplicate(ex, task):
@@ -252,8 +282,8 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
             # a seed whose other leg lands after the section leg's touch-down
             # is, relabelled, a gait seen from the other leg's touch-down: if
             # that lies on a stored branch the task is a duplicate
-            found = relabelled_on_branch(ex.model, pmap, ctx.branch_points, seed, res.seed_outcome,
-                                         opt.duplicate_tol)
+            found = relabelled_on_branch(ex.model, base_of(pmap), ctx.branch_points, seed,
+                                         res.seed_outcome, opt.duplicate_tol)
             if found is not None:
                 which, d = found
                 _duplicate(ex, task, which, f"{res.note}; seen from the other leg's touch-down the seed "
@@ -313,7 +343,8 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
     name = ex.branch_name(recs)
     atlas = ex.atlas
     with atlas.transaction():
-        bid = atlas.add_branch(BranchRecord(pattern, name, pmap.keys, stop_reason, parent_task=task.id), recs)
+        bid = atlas.add_branch(BranchRecord(pattern, name, pmap.keys, stop_reason, parent_task=task.id,
+                                            period=task.period), recs)
         ctx.branch_points[bid] = np.array(all_points[:kept])
         if task.bifurcation_id is not None:
             atlas.connect(task.bifurcation_id, bid, "start")
@@ -325,26 +356,31 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
         for sp in res.specials:
             if sp.index >= kept:
                 continue
-            existing = find_bifurcation(atlas, pmap.keys, pattern, sp.u0, sp.kind0, opt.duplicate_tol)
+            existing = find_bifurcation(atlas, pmap.keys, pattern, sp.u0, sp.kind0, opt.duplicate_tol,
+                                        period=task.period)
             if existing is not None:
                 atlas.connect(existing, bid, "on")
                 continue
             bif = atlas.add_bifurcation(BifurcationRecord(
                 sp.kind, pattern, pmap.as_dict(sp.u), sp.energy, sp.speed, sp.eig,
                 [[float(x.real), float(x.imag)] for x in sp.mu], bid, float(sp.index),
-                sp.sigma2, detail=sp.detail))
+                sp.sigma2, detail=sp.detail, period=task.period))
             atlas.connect(bif, bid, "on")
+            if sp.kind == "period_doubling":
+                queue_period_doubling(ex, pattern, bif, sp.u, sp.d_new, task.period)
+                continue
             if sp.kind == "branch_point":
                 # both directions of the new branch, each its own task: one
                 # side may not exist in this section (e.g. where the other
                 # leg would land after the section's touch-down)
                 if sp.d_new is None:
                     atlas.add_task(pattern, bif, sp.u, sp.tangent, note=f"switching failed: {sp.note}",
-                                   status="failed")
+                                   status="failed", period=task.period)
                     continue
                 for sign in (1.0, -1.0):
                     t_new = sign * sp.d_new / np.linalg.norm(sp.d_new)
-                    atlas.add_task(pattern, bif, sp.u + opt.seed_amplitude * t_new, t_new, note=sp.note)
+                    atlas.add_task(pattern, bif, sp.u + opt.seed_amplitude * t_new, t_new, note=sp.note,
+                                   period=task.period)
         if res.crossing is not None and joined is None and kept == len(res.points):
             _store_crossing(ex, task, bid, res, recs[-1])
         atlas.finish_task(task.id, "done", bid, "")
@@ -422,3 +458,95 @@ def switch_direction(prob, sp):
         return d_new, "switched (orthogonal: the map has a kink here)"
     except (BranchSwitchError, ContinuationError, MapFailure, EvaluationFailure) as exc:
         return None, f"{first}; orthogonal: {exc}"
+
+
+# -- period doubling: branches of period 2n from the period doublings of period n ------
+#: the seed amplitude of a period-2n branch shrinks by this factor per doubling
+#: (n = 1: the option seed_amplitude): the spacing of successive doublings of a
+#: cascade shrinks by δ ≈ 4.7 … 8.7 and the amplitude as its square root, so a
+#: seed that starts a period-8 branch with the period-2 amplitude may already
+#: lie past that branch's own doubling
+PD_AMPLITUDE_RATIO = 3.0
+
+
+def period_doubling_amplitude(opt, period: int) -> float:
+    """The seed amplitude of a task of ``period`` 2n from a period doubling:
+    ``seed_amplitude`` / PD_AMPLITUDE_RATIO^(log2(2n) − 1)."""
+    k = max(0, int(round(np.log2(max(1, period)))) - 1)
+    return float(opt.seed_amplitude / PD_AMPLITUDE_RATIO ** k)
+
+
+def queue_period_doubling(ex, pattern: str, bif: int, u, direction, period: int) -> None:
+    """Queue the branch of period 2 ``period`` at the period doubling ``bif``
+    (point ``u`` on a branch of ``period``) if 2 ``period`` ≤ the option
+    ``max_period``: one task, seed u + a·v along the unit −1 eigenvector v
+    (a: :func:`period_doubling_amplitude`). Near the doubling the new
+    branch's fixed points of the 2n-fold map are u ± a v + O(a²), the two
+    signs the same orbit shifted by n maps, so one task follows the whole
+    branch. Inside the caller's transaction."""
+    if 2 * period > ex.opt.max_period:
+        return
+    if direction is None:
+        ex.atlas.add_task(pattern, bif, u, np.zeros_like(np.asarray(u, float)), status="failed",
+                          note="period doubling: no −1 eigenvector", period=2 * period)
+        return
+    v = np.asarray(direction, float)
+    v = v / np.linalg.norm(v)
+    a = period_doubling_amplitude(ex.opt, 2 * period)
+    ex.atlas.add_task(pattern, bif, np.asarray(u, float) + a * v, v,
+                      note=f"period doubling of a period-{period} branch", period=2 * period)
+
+
+def other_stride_seed(fam, task: TaskRecord, amplitude: float):
+    """(seed, tangent, signature) of the other sign u − a·v of a period-doubling
+    task's seed u + a·v (``task.tangent`` = v), where that one's map fails:
+    both start the same orbit of period 2n, n maps apart, but only one of
+    them may be a state of the section (e.g. a double-stance section whose
+    other leg is in the air at the touch-down on one side of the doubling).
+    None for other tasks or where the other sign fails too."""
+    if task.period == 1 or task.bifurcation_id is None:
+        return None
+    v = np.asarray(task.tangent, float)
+    if not np.linalg.norm(v) > 0:
+        return None
+    v = v / np.linalg.norm(v)
+    seed = np.asarray(task.seed, float) - 2 * amplitude * v
+    try:
+        return seed, -v, fam.signature(seed)
+    except Exception:  # noqa: BLE001 - the task fails with the first sign's reason
+        return None
+
+
+def halves_meet(pmap, points: np.ndarray, amplitude: float) -> tuple[int, str]:
+    """Where a branch of period n (``pmap`` the n-fold map, n even) meets the
+    gaits of period n/2: the half-orbit difference D(z) = P^{n/2}(z) − z
+    (P the one map) vanishes there. Returns (k, note): the branch keeps its
+    points [0, k) — k = 0 if its first point is already of period n/2 (|D| <
+    ``amplitude``/10: the seed collapsed back onto the branch it doubled from,
+    the orbit is one of period n/2 traversed twice: the task fails), k <
+    len(points) where D turns by more than 90° between two points (it passed
+    through 0: the branch crossed a period doubling of a period-n/2 branch,
+    beyond which it runs along its own image shifted by n/2 maps) or |D|
+    falls below that tolerance; len(points) otherwise."""
+    n = period_of(pmap)
+    half = n // 2
+    base = base_of(pmap)
+    tol = 0.1 * amplitude
+    prev = None
+    for k, z in enumerate(points):
+        try:
+            D = IteratedMap(base, half).image(z) - z
+        except MapFailure:
+            return k, ""
+        size = float(np.linalg.norm(D))
+        if size < tol:
+            if k == 0:
+                return 0, (f"the seed collapsed onto a gait of period {half} (its two halves agree "
+                           f"to {size:.1e}): not a branch of period {n}")
+            return k, (f"meets a period doubling of a period-{half} branch (the orbit's halves "
+                       f"agree to {size:.1e})")
+        if prev is not None and float(D @ prev) < 0:
+            return k, (f"meets a period doubling of a period-{half} branch (the orbit's halves "
+                       f"trade places between points {k - 1} and {k})")
+        prev = D
+    return len(points), ""

@@ -97,10 +97,11 @@ def relabelled_on_branch(model, pmap, branch_points, seed: np.ndarray, outcome,
     return which, d
 
 
-def _states(atlas, keys, pattern: str, kind: str, branch_id: int | None = None):
+def _states(atlas, keys, pattern: str, kind: str, branch_id: int | None = None, period: int = 1):
     """(id, section vector) of every stored bifurcation of ``kind`` or
-    ``nonsmooth`` in the pattern (only those on ``branch_id`` if given)."""
-    for bid, s in atlas.bifurcation_states(pattern, (kind, "nonsmooth"), branch_id):
+    ``nonsmooth`` in the pattern on branches of ``period`` (only those on
+    ``branch_id`` if given)."""
+    for bid, s in atlas.bifurcation_states(pattern, (kind, "nonsmooth"), branch_id, period=period):
         yield bid, np.array([s[k] for k in keys])
 
 
@@ -113,9 +114,63 @@ def bifurcation_on(atlas, keys, pattern: str, branch_id: int, state: np.ndarray,
     return bid if d < radius else None
 
 
-def find_bifurcation(atlas, keys, pattern: str, state: np.ndarray, kind: str, tol: float) -> int | None:
-    """A stored bifurcation of ``kind`` (or nonsmooth) of the pattern within ``tol`` of ``state``."""
-    for bid, v in _states(atlas, keys, pattern, kind):
+def find_bifurcation(atlas, keys, pattern: str, state: np.ndarray, kind: str, tol: float,
+                     period: int = 1) -> int | None:
+    """A stored bifurcation of ``kind`` (or nonsmooth) of the pattern on a
+    branch of ``period`` within ``tol`` of ``state``."""
+    for bid, v in _states(atlas, keys, pattern, kind, period=period):
         if np.linalg.norm(v - state) < tol:
             return bid
     return None
+
+
+class OrbitPolylines(dict):
+    """The stored branches of one pattern and period n > 1 (branch id -> its
+    points, as ``_PatternContext.branch_points``), seen as sets of orbits:
+    :meth:`items` yields each branch once per section state of its orbits —
+    its points z₁ and their images z₂ = P(z₁), …, zₙ (``images(points)``
+    gives the list of the n − 1 image polylines) — so every distance of
+    this module is the distance to the nearest state of a stored orbit. A
+    gait of period n has n section states, each the start of the same
+    orbit: a branch found from another of them (a seed that is another
+    stride's start, or a branch reached from its other end) is recognised
+    as the stored one."""
+
+    def __init__(self, images):
+        super().__init__()
+        self._images_of = images
+        self.images: dict[int, list[np.ndarray]] = {}
+
+    def __setitem__(self, bid, pts) -> None:
+        pts = np.asarray(pts, float)
+        super().__setitem__(bid, pts)
+        self.images[bid] = self._images_of(pts) if len(pts) else []
+
+    def __delitem__(self, bid) -> None:
+        super().__delitem__(bid)
+        self.images.pop(bid, None)
+
+    def items(self):
+        for bid, pts in super().items():
+            yield bid, pts
+            for img in self.images.get(bid, ()):
+                yield bid, img
+
+
+def orbit_images(pmap, period: int):
+    """The function (points z₁ -> the ``period`` − 1 polylines of their images
+    z₂ … zₙ under the one-map ``pmap``) of :class:`OrbitPolylines`; a point
+    whose map fails is left out of the image polylines."""
+    def images(pts: np.ndarray) -> list[np.ndarray]:
+        out: list[list[np.ndarray]] = [[] for _ in range(period - 1)]
+        for z in pts:
+            zk = np.asarray(z, float)
+            for k in range(period - 1):
+                r = pmap(zk)
+                if not r.outcome.ok:
+                    break
+                zk = r.z.copy()
+                out[k].append(zk)
+        return [np.array(o).reshape(-1, pts.shape[1]) for o in out]
+
+    return images

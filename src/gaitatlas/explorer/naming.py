@@ -1,5 +1,6 @@
 """Branch names: the gait classes along a branch, its direction and its swing
-oscillations, with the words the model gives for its mirror images."""
+oscillations, with the words the model gives for its mirror images, and the
+period of gaits that repeat only after n > 1 maps ("… (period 2)")."""
 
 from __future__ import annotations
 
@@ -34,4 +35,7 @@ def branch_name(model, recs: list[PointRecord]) -> str:
     label = ", ".join(x for x in (" → ".join(order), direction) if x)
     if osc and main not in model.plain_classes():
         label += f", {osc[len(osc) // 2]} swing osc."
+    period = getattr(recs[0], "period", 1) if recs else 1
+    if period > 1:
+        label += f" (period {period})"
     return label

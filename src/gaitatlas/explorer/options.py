@@ -49,6 +49,15 @@ class ExploreOptions:
     fits the section), leap past the change and go on, in the same pattern
     or another one whose section the gait now fits
     (:mod:`gaitatlas.explorer.crossing`).
+    ``max_period``: the longest period (in maps of the pattern) whose
+    branches are followed: every period doubling of a branch of period n
+    queues the branch of period 2n if 2n ≤ ``max_period`` (1: none). The
+    default 4 follows the period-2 branches and their period doublings'
+    period-4 branches; the period doublings of those are still located and
+    stored (the third energy of a cascade, enough for one ratio of its
+    spacings), while each further doubling doubles the cost of every map
+    evaluation and adds branches whose energy range before their own
+    doubling is 1e-3 and less (docs/atlas.md, "Period doubling").
     """
 
     patterns: tuple[str, ...] | None = None
@@ -68,6 +77,7 @@ class ExploreOptions:
     scheduled: bool = True
     jacobian: str = "fd"
     cross_footfall_changes: bool = True
+    max_period: int = 4
 
     def __post_init__(self):
         def bad(name, rng):
@@ -82,6 +92,9 @@ class ExploreOptions:
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 bad(name, "integers >= 1")
+        if not (isinstance(self.max_period, int) and not isinstance(self.max_period, bool)
+                and self.max_period >= 1):
+            bad("max_period", "integers >= 1")
         if self.max_swing_oscillations < 0:
             bad("max_swing_oscillations", "integers >= 0")
         for name in ("scheduled", "cross_footfall_changes"):

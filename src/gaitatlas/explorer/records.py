@@ -9,6 +9,7 @@ from gaitatlas.atlas import PointRecord
 from gaitatlas.continuation import EvaluationFailure
 from gaitatlas.gaits.classify import swing_oscillations
 from gaitatlas.gaits.floquet import multipliers_and_stability
+from gaitatlas.gaits.iterated import period_of
 from gaitatlas.gaits.metrics import gait_metrics
 from gaitatlas.gaits.poincare import MapFailure
 
@@ -18,7 +19,9 @@ def point_record(model, pmap, fam, z: np.ndarray, residual: float | None = None)
     :class:`~gaitatlas.continuation.gaits.GaitFamily`; ``model``: the
     :class:`~gaitatlas.models.base.Model` that classifies it), with the
     periodicity residual (computed if not given); None if it cannot be
-    evaluated."""
+    evaluated. For a gait of period n (``pmap`` the n-fold map) the metrics
+    cover the whole period (:func:`~gaitatlas.gaits.metrics.gait_metrics`)
+    and the multipliers are those of the n-fold map."""
     try:
         m = gait_metrics(pmap, z, samples_per_stride=240)
         J = fam.monodromy(z)
@@ -35,5 +38,5 @@ def point_record(model, pmap, fam, z: np.ndarray, residual: float | None = None)
         footfalls=[{"leg": f.leg, "touchdown": f.touchdown, "liftoff": f.liftoff} for f in m.footfalls],
         gait_class=model.classify(pmap.pattern.name, m, pmap.as_dict(z)),
         swing_oscillations=swing_oscillations(m.swing_reversals), humps=m.humps,
-        signature=" ".join(fam.signature(z)),
+        signature=" ".join(fam.signature(z)), period=period_of(pmap),
     )

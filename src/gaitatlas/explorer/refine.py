@@ -143,3 +143,57 @@ def tau_roots(afam, point, t, widths, monodromies, failures):
         if out:
             return out
     return []
+
+
+def period_doubling_direction(J: np.ndarray) -> tuple[np.ndarray, float]:
+    """The unit null vector of J + I (the eigenvector of the multiplier −1,
+    the right singular vector of J + I's smallest singular value) and that
+    singular value."""
+    m = J.shape[0]
+    _, sv, vt = np.linalg.svd(J + np.eye(m))
+    v = vt[-1]
+    k = int(np.argmax(np.abs(v)))
+    return v * np.sign(v[k]), float(sv[-1])
+
+
+def refine_period_doubling(afam, sp, widths=(2e-3, 1e-2)):
+    """The period doubling near the located point ``sp``, with tightly
+    integrated maps (``afam``: the accurate gait family, rtol = atol =
+    1e-12): the root of det(J + I) along the branch (the branch corrected at
+    pseudo-arclength σ from ``sp.u`` along its tangent, Brent's method on
+    σ ∈ [−w, w] for the first width w that brackets a sign change). Returns
+    (point, monodromy there, the unit −1 eigenvector v of the monodromy
+    (:func:`period_doubling_direction`), σ_min(J + I)); where no width
+    brackets a root, the point is ``sp.u`` itself. Raises what the maps
+    raise at ``sp.u``."""
+    aprob = afam.problem(sp.u)
+    t = np.asarray(sp.tangent, float)
+    t = t / np.linalg.norm(t)
+    failures = (NewtonFailure, MapFailure, EvaluationFailure, ContinuationError, np.linalg.LinAlgError)
+    cache: dict[float, np.ndarray] = {}
+
+    def point(sg):
+        sg = float(sg)
+        if sg not in cache:
+            cache[sg] = newton_correct(aprob, sp.u + sg * t, t, sp.u, sg, 5e-11, 30)[0]
+        return cache[sg]
+
+    def g(sg):
+        J = afam.monodromy(point(sg))
+        return float(np.linalg.det(J + np.eye(J.shape[0])))
+
+    u = np.array(sp.u, float)
+    for w in widths:
+        try:
+            a, b = g(-w), g(w)
+            if a * b < 0:
+                root = brentq(g, -w, w, xtol=1e-12, rtol=4 * np.finfo(float).eps, maxiter=60)
+                cand = point(root)
+                if float(np.max(np.abs(afam.G(cand)))) <= MAX_RESIDUAL:
+                    u = cand
+                break
+        except failures + (ValueError, RuntimeError):
+            continue
+    J = afam.monodromy(u)
+    v, sigma = period_doubling_direction(J)
+    return u, J, v, sigma

@@ -1,7 +1,7 @@
 """Seeding: a model's in-place family (:class:`~gaitatlas.models.base.StartingFamily`)
 becomes the first branch of its pattern, its multiplier crossings become
-bifurcations, and each branch point two tasks (both directions of the new
-branch)."""
+bifurcations, each branch point two tasks (both directions of the new
+branch) and each period doubling one task of period 2."""
 
 from __future__ import annotations
 
@@ -11,7 +11,14 @@ from scipy.optimize import brentq
 from gaitatlas.atlas import BifurcationRecord, BranchRecord
 from gaitatlas.gaits.scan import scan_in_place
 
+from .follow import queue_period_doubling
 from .options import ACCURATE_FD_STEP
+from .refine import period_doubling_direction
+
+#: a period doubling of the in-place family queues its period-2 branch when
+#: σ_min(J + I) of the accurate map is this small (the crossings are located
+#: on the family's coordinate to ~1e-12: σ_min is 1e-9 … 1e-12 there)
+PERIOD_DOUBLING_SV = 1e-6
 
 
 def key_limit(family, energy_max: float, end: float) -> float | None:
@@ -116,4 +123,7 @@ def seed_in_place(ex, family) -> None:
                     tangent = sign * v / np.linalg.norm(v)
                     seed = z + opt.seed_amplitude * tangent
                     ex.atlas.add_task(pattern, bif, seed, tangent, note="forward" if sign > 0 else "backward")
+            elif sv[-1] <= PERIOD_DOUBLING_SV:
+                # the gaits of period 2 that leave the in-place family here
+                queue_period_doubling(ex, pattern, bif, z, period_doubling_direction(J)[0], 1)
     ex.report(f"scanned {pattern}: {len(crossings)} crossings")

@@ -5,9 +5,9 @@ continuation, the records of its points, its special points refined and
 switched) depends on the task alone; storing it
 (:func:`~gaitatlas.explorer.follow.store_result`: duplicate, rejoin and
 re-trace checks against the branches stored so far, the new tasks of its
-branch points) depends on the atlas. So the workers compute the oldest
-pending tasks ahead, and this process stores their results strictly in task
-order: the atlas is the one a single process writes, for any number of
+branch points) depends on the atlas. So the workers compute the first
+pending tasks ahead, and this process stores their results strictly in the
+queue's order (:meth:`~gaitatlas.atlas.Atlas.pending_tasks`): the atlas is the one a single process writes, for any number of
 workers, and an interrupted run resumes from its stored tasks as a
 sequential one does. A task whose seed already lies on a stored branch is
 not computed (it is a duplicate whenever it is stored: stored branches only
@@ -95,8 +95,10 @@ def run_parallel(ex, workers: int) -> None:
         inflight: dict[int, tuple[object, Future | None]] = {}
         try:
             while True:
-                for task in ex.atlas.pending_tasks():
-                    if len(inflight) >= AHEAD * workers:
+                pending = ex.atlas.pending_tasks()
+                for i, task in enumerate(pending):
+                    # the head of the queue is always computed (it is stored next)
+                    if len(inflight) >= AHEAD * workers and i > 0:
                         break
                     if task.id in inflight:
                         continue
@@ -106,8 +108,9 @@ def run_parallel(ex, workers: int) -> None:
                     break
                 if ex.budget_reached():
                     break
-                tid = min(inflight)
-                task, fut = inflight.pop(tid)
+                # stored in the order a single process runs them: the queue's head
+                # (pending_tasks: shortest period first, then oldest)
+                task, fut = inflight.pop(pending[0].id)
                 try:
                     if fut is None:
                         seed_is_duplicate(ex, task)

@@ -16,6 +16,7 @@ from scipy.signal import find_peaks
 from gaitatlas.hybrid.status import Outcome
 
 from .classify import periodic_runs
+from .iterated import base_of, maps_per_period, period_of
 from .poincare import MapFailure, PoincareMap
 from .stride import stride_trajectory
 
@@ -151,19 +152,33 @@ def _count_humps(t, g, stances) -> int:
 MIN_STRIDE_TIME = 1e-6
 
 
+def _strides(pmap: PoincareMap, n_maps: int) -> float:
+    """The number of full strides of ``n_maps`` applications of the one-map ``pmap``."""
+    return n_maps / (2 if pmap.pattern.half_stride else 1)
+
+
 def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int = 8000) -> GaitMetrics:
-    """Metrics of the (periodic) gait through section state z over one full stride."""
+    """Metrics of the (periodic) gait through section state z over one full stride.
+
+    For a gait of period n (``pmap`` an :class:`~gaitatlas.gaits.iterated.IteratedMap`)
+    the "stride" is its whole period, :func:`~gaitatlas.gaits.iterated.maps_per_period`
+    maps: stride time and length are summed over it, the speed is their
+    ratio and the footfalls (every stance of each leg) are times in [0, T)
+    of that period, T = ``stride_time``."""
     z = np.asarray(z, float)
     r = pmap(z)
     if not r.outcome.ok:
         raise MapFailure(r.outcome)
-    T_est = r.time * (2 if pmap.pattern.half_stride else 1)
+    n_maps = maps_per_period(pmap)
+    T_est = r.time * n_maps / period_of(pmap)
+    pmap = base_of(pmap)
     if not T_est > MIN_STRIDE_TIME:
         # a fixed point of the map that takes no time (e.g. a leg lifting off and
         # landing again at once) is not a gait
         raise MapFailure(Outcome(r.outcome.status, f"the stride takes no time ({T_est:.1e}): not a gait",
                                  r.outcome.model_code, r.outcome.section_code))
-    traj = stride_trajectory(pmap, z, 1, dt_out=T_est / samples_per_stride)
+    traj = stride_trajectory(pmap, z, dt_out=T_est / (samples_per_stride * _strides(pmap, n_maps)),
+                              maps=n_maps)
     if not traj.outcome.ok:
         raise MapFailure(traj.outcome)
     T = traj.t_end
@@ -232,11 +247,14 @@ def stride_excursions(pmap: PoincareMap, z, samples_per_stride: int = 8000) -> S
     r = pmap(z)
     if not r.outcome.ok:
         raise MapFailure(r.outcome)
-    T_est = r.time * (2 if pmap.pattern.half_stride else 1)
+    n_maps = maps_per_period(pmap)
+    T_est = r.time * n_maps / period_of(pmap)
+    pmap = base_of(pmap)
     if not T_est > MIN_STRIDE_TIME:
         raise MapFailure(Outcome(r.outcome.status, f"the stride takes no time ({T_est:.1e}): "
                                  "not a gait", r.outcome.model_code, r.outcome.section_code))
-    traj = stride_trajectory(pmap, z, 1, dt_out=T_est / samples_per_stride)
+    traj = stride_trajectory(pmap, z, dt_out=T_est / (samples_per_stride * _strides(pmap, n_maps)),
+                              maps=n_maps)
     if not traj.outcome.ok:
         raise MapFailure(traj.outcome)
     ys = [traj.y] + [np.array([e.y]) for e in traj.events]

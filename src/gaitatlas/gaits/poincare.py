@@ -63,7 +63,12 @@ class PoincareMap:
     options (the biped's: :mod:`gaitatlas.models.biped.section`); None takes
     the section's default. The model's gait layer checks them
     (``GaitLayer.options``); ``section_options`` holds them as used.
+
+    ``period`` is 1: one application of the map (its n-fold iterate, for
+    gaits of period n, is :class:`~gaitatlas.gaits.iterated.IteratedMap`).
     """
+
+    period = 1
 
     def __init__(
         self,

@@ -75,11 +75,14 @@ def concatenate(parts: list[Trajectory]) -> Trajectory:
                       sum(p.n_steps for p in parts), sum(p.n_rhs for p in parts))
 
 
-def stride_trajectory(pmap: PoincareMap, z, strides: int = 1, dt_out: float = 0.005) -> Trajectory:
+def stride_trajectory(pmap: PoincareMap, z, strides: int = 1, dt_out: float = 0.005, *,
+                      maps: int | None = None) -> Trajectory:
     """``strides`` full strides from section state z, as one trajectory.
 
     A half-stride pattern chains two maps per stride, the second relabelled.
-    Ends early (with the failing map's outcome) if a map fails.
+    ``maps`` (instead of ``strides``): that many applications of the map
+    (a gait of period n, :mod:`gaitatlas.gaits.iterated`). Ends early (with
+    the failing map's outcome) if a map fails.
     """
     z = np.asarray(z, float)
     maps_per_stride = 2 if pmap.pattern.half_stride else 1
@@ -88,7 +91,7 @@ def stride_trajectory(pmap: PoincareMap, z, strides: int = 1, dt_out: float = 0.
     t0 = 0.0
     x0 = 0.0
     mirrored = False
-    for _ in range(strides * maps_per_stride):
+    for _ in range(strides * maps_per_stride if maps is None else int(maps)):
         tr = pmap.trajectory(z, dt_out)
         r = pmap(z)
         tr = relabel(tr, t0, x0, pmap.spec.event_names, swap=mirror if mirrored else None)

@@ -290,8 +290,8 @@ def _beyond_landing_grazes(ex, stride, budget: int) -> None:
     continue, with scheduled landings, past it (landing from below); the
     junction is stored as a ``landing_graze`` bifurcation of both."""
     for b in ex.atlas.branch_records():
-        if b.pattern != SINGLE_STANCE or b.n_points < 2:
-            continue
+        if b.pattern != SINGLE_STANCE or b.n_points < 2 or b.period != 1:
+            continue  # (the scheduled stride is one map: gaits of period 1 only)
         if "limit" in (b.stop_reason or "") or ex.atlas.n_branches() >= ex.opt.max_branches:
             continue
         pts = ex.atlas.points(b.id)
