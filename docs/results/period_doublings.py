@@ -48,6 +48,17 @@ def main(path: str) -> None:
             started = ["—"]
         print(f"| F{b['id']} | {b['period']} | {b['pattern']} | {', '.join(f'B{x}' for x in on)} | "
               f"{b['energy']:.5f} | {b['speed']:+.4f} | {b['extra_multiplier']:.0e} | {'; '.join(started)} |")
+    # what the doublings' tasks gave
+    outcome: dict[str, int] = {}
+    for fid, status, bid, note, period in tasks:
+        if status == "failed":
+            key = "failed: " + stop_reason_class((note or "").replace("seed map failed: ", "seed map failed "))
+        else:
+            key = status
+        outcome[key] = outcome.get(key, 0) + 1
+    print("\nTasks of period > 1 by outcome:\n")
+    for k, n in sorted(outcome.items(), key=lambda kv: -kv[1]):
+        print(f"- {k}: {n}")
     # cascades
     started_by = {}
     for fid, status, bid, note, period in tasks:

@@ -496,14 +496,21 @@ class Atlas:
         """The number of pending tasks."""
         return self.conn.execute("SELECT COUNT(*) FROM tasks WHERE status='pending'").fetchone()[0]
 
-    def pending_tasks(self) -> list[TaskRecord]:
-        """The pending tasks in the order the explorer runs them: shortest
-        period first (every branch of period 1 before those of period 2, …:
-        the budgets cut the longer periods), oldest first within a period."""
-        order = "period, id" if "period" in self._columns("tasks") else "id"
+    def pending_tasks(self, max_period: int | None = None) -> list[TaskRecord]:
+        """The pending tasks (of period ≤ ``max_period`` only, if given) in the
+        order the explorer runs them: shortest period first (every branch of
+        period 1 before those of period 2, …: the budgets cut the longer
+        periods), oldest first within a period."""
+        has_period = "period" in self._columns("tasks")
+        order = "period, id" if has_period else "id"
+        where = "status='pending'"
+        args: tuple = ()
+        if max_period is not None and has_period:
+            where += " AND period <= ?"
+            args = (int(max_period),)
         return [TaskRecord(r["id"], r["pattern"], r["bifurcation_id"], json.loads(r["seed"]),
                            json.loads(r["tangent"]), r["status"], r["branch_id"], r["note"], _period(r))
-                for r in self.conn.execute(f"SELECT * FROM tasks WHERE status='pending' ORDER BY {order}")]
+                for r in self.conn.execute(f"SELECT * FROM tasks WHERE {where} ORDER BY {order}", args)]
 
     def _columns(self, table: str) -> list[str]:
         return [r[1] for r in self.conn.execute(f"PRAGMA table_info({table})")]

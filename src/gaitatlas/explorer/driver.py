@@ -9,7 +9,9 @@ meets, queues the new branches, recognises a branch reached a second time
 (from another bifurcation) and stores it once with both connections; where a
 branch ends because its footfall sequence changes it goes on past the change,
 in the same pattern or another one (:mod:`.crossing`, docs/models.md M10);
-then it runs the model's own stages (``explore_stages()``). Everything goes into an
+then it runs the model's own stages (``explore_stages()``), and then the
+branches of period 2, 4, … that its period doublings queued (docs/models.md
+M12, :mod:`gaitatlas.gaits.iterated`). Everything goes into an
 :class:`~gaitatlas.atlas.Atlas` file, one transaction per branch, so
 ``resume=True`` continues an interrupted run exactly where it stopped.
 
@@ -163,20 +165,30 @@ class Explorer(BranchComputer):
         for pattern in self.opt.patterns:
             if not self.atlas.seeded(pattern):
                 seed_in_place(self, self.starting_family(pattern))
-        if self.workers > 1:
-            run_parallel(self, self.workers)
-        else:
-            while True:
-                tasks = self.atlas.pending_tasks()
-                if not tasks:
-                    break
-                if self.budget_reached():
-                    break
-                self._run_task(tasks[0])
-        if not self.atlas.pending_tasks():
+        # the gaits of period 1 first, then the model's stages (gaits of period 1
+        # too), then the branches of the period doublings (budgets cut those)
+        self._run_queue(max_period=1)
+        if not self.atlas.pending_tasks(max_period=1):
             for stage in self.model.explore_stages():
                 self._run_stage(stage)
-            self.atlas.set_status("complete")
+            if self.atlas.pending_tasks():
+                self._run_queue()
+            if not self.atlas.pending_tasks():
+                self.atlas.set_status("complete")
+
+    def _run_queue(self, max_period: int | None = None) -> None:
+        """Run the pending tasks (of period ≤ ``max_period`` only, if given)
+        until none is left or a budget is reached."""
+        if self.workers > 1:
+            run_parallel(self, self.workers, max_period)
+            return
+        while True:
+            tasks = self.atlas.pending_tasks(max_period)
+            if not tasks:
+                break
+            if self.budget_reached():
+                break
+            self._run_task(tasks[0])
 
     # -- failures end a branch (or a stage), never the exploration -------------
     def _forget_unstored(self) -> None:

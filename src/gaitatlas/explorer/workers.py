@@ -86,16 +86,17 @@ def _compute(task):
         return BranchResult(task.id, "evaluation failed", f"evaluation failed: {describe_failure(exc)}")
 
 
-def run_parallel(ex, workers: int) -> None:
-    """Compute the pending tasks of explorer ``ex`` on ``workers`` processes
-    and store them in task order until none is left or a budget is reached."""
+def run_parallel(ex, workers: int, max_period: int | None = None) -> None:
+    """Compute the pending tasks of explorer ``ex`` (of period ≤ ``max_period``
+    only, if given) on ``workers`` processes and store them in the queue's
+    order until none is left or a budget is reached."""
     ctx = multiprocessing.get_context("spawn")  # numba and threads do not survive fork
     with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
                              initargs=(ex.model_name, ex.params, ex.opt.as_dict())) as pool:
         inflight: dict[int, tuple[object, Future | None]] = {}
         try:
             while True:
-                pending = ex.atlas.pending_tasks()
+                pending = ex.atlas.pending_tasks(max_period)
                 for i, task in enumerate(pending):
                     # the head of the queue is always computed (it is stored next)
                     if len(inflight) >= AHEAD * workers and i > 0:
