@@ -1,4 +1,4 @@
-"""Gaits of period 2 from period doublings (docs/models.md M5, "Period doubling").
+"""Gaits of period 2 from period doublings (docs/models.md M12).
 
 The small atlas: the biped's symmetric single-stance pattern (running in
 place and forward running) up to E = 1.2. Its in-place family has two period

@@ -12,7 +12,7 @@ the ``period`` of branches, points, bifurcations and tasks):
     one row per branch; ``keys`` is the JSON list of section-state keys;
     ``period`` the number of applications n of the pattern's section map
     after which its gaits repeat (1, 2, 4, …: strides for a full-stride
-    pattern, half strides for a half-stride one; docs/models.md M5): the
+    pattern, half strides for a half-stride one; docs/models.md M12): the
     branch's points are fixed points of the n-fold map, and a branch of
     period 2n starts at a period doubling of one of period n.
 ``points(branch_id, idx, state, energy, speed, stride_time, stride_length,

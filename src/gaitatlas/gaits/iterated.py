@@ -1,5 +1,5 @@
-"""The n-fold iterate of a Poincaré map: periodic gaits of period n (docs/models.md M5,
-"Period doubling").
+"""The n-fold iterate of a Poincaré map: periodic gaits of period n (docs/models.md
+M12).
 
 A gait of period n repeats after n applications of its pattern's section map
 P: its section state z₁ is a fixed point of Pⁿ, and z₁ → z₂ = P(z₁) → … → zₙ →
