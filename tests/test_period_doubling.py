@@ -35,7 +35,7 @@ def pd_atlas(tmp_path_factory):
     from gaitatlas.explorer import ExploreOptions, explore
 
     path = tmp_path_factory.mktemp("pd") / "pd.sqlite"
-    explore(path, "biped", options=ExploreOptions(patterns=(PATTERN,), energy_max=1.2,
+    explore(path, "biped", options=ExploreOptions(patterns=(PATTERN,), energy_max=1.2, max_period=4,
                                                    scheduled=False)).close()
     return path
 
@@ -158,7 +158,7 @@ def test_a_seed_that_collapses_onto_the_period_one_orbit_is_rejected(pd_atlas, a
     z = accurate.vector({"yd": -0.35})   # running in place, between the branch point and the doublings
     k, note = halves_meet(IteratedMap(accurate, 2), z[None, :], 0.01)
     assert k == 0 and "collapsed" in note
-    ex = BranchComputer("biped", None, ExploreOptions(patterns=(PATTERN,), energy_max=1.2))
+    ex = BranchComputer("biped", None, ExploreOptions(patterns=(PATTERN,), energy_max=1.2, max_period=4))
     t = np.zeros(z.size)
     t[list(accurate.keys).index("yd")] = -1.0
     res = compute_task(ex, TaskRecord(1, PATTERN, None, list(z), list(t), "pending", None, "", 2))
@@ -178,7 +178,7 @@ def test_a_period_two_branch_is_recognised_from_its_other_stride(pd_atlas, accur
     path = tmp_path / "copy.sqlite"
     shutil.copy(pd_atlas, path)
     with Atlas.open(path, writable=True) as a:
-        ex = Explorer(a, "biped", None, ExploreOptions(patterns=(PATTERN,), energy_max=1.2, scheduled=False))
+        ex = Explorer(a, "biped", None, ExploreOptions(patterns=(PATTERN,), energy_max=1.2, max_period=4, scheduled=False))
         b = _period2(a)[0]
         p = a.points(b["id"])[6]
         z1 = accurate.vector(p["state"])

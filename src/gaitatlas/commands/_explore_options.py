@@ -29,7 +29,7 @@ class ExploreArgs:
     scheduled: bool
     cross: bool
     jacobian: str
-    max_period: int = 4
+    max_period: int = 1
 
     def options(self, model):
         """The :class:`~gaitatlas.explorer.ExploreOptions` for ``model`` (a
@@ -76,7 +76,7 @@ _OPTIONS = (
                                    help="monodromies by central differences of the event-driven map (fd), "
                                         "from its multiple-shooting equations (shooting) or exact, from the "
                                         "variational equations (exact)")),
-    ("max_period", int, typer.Option(4, "--max-period",
+    ("max_period", int, typer.Option(1, "--max-period",
                                      help="longest period (maps of the pattern) of the branches followed "
                                           "from period doublings (1: none)")),
 )

@@ -51,13 +51,15 @@ class ExploreOptions:
     (:mod:`gaitatlas.explorer.crossing`).
     ``max_period``: the longest period (in maps of the pattern) whose
     branches are followed: every period doubling of a branch of period n
-    queues the branch of period 2n if 2n ≤ ``max_period`` (1: none). The
-    default 4 follows the period-2 branches and their period doublings'
-    period-4 branches; the period doublings of those are still located and
-    stored (the third energy of a cascade, enough for one ratio of its
-    spacings), while each further doubling doubles the cost of every map
-    evaluation and adds branches whose energy range before their own
-    doubling is 1e-3 and less (docs/atlas.md, "Period doubling").
+    queues the branch of period 2n if 2n ≤ ``max_period`` (1, the default:
+    none — the period doublings are still located and stored; following
+    them makes the default biped exploration about four times longer).
+    4 follows the period-2 branches and their period doublings' period-4
+    branches; the period doublings of those are still located and stored
+    (the third energy of a cascade, enough for one ratio of its spacings),
+    while each further doubling doubles the cost of every map evaluation
+    and adds branches whose energy range before their own doubling is 1e-3
+    and less (docs/atlas.md, "Period doubling").
     """
 
     patterns: tuple[str, ...] | None = None
@@ -77,7 +79,7 @@ class ExploreOptions:
     scheduled: bool = True
     jacobian: str = "fd"
     cross_footfall_changes: bool = True
-    max_period: int = 4
+    max_period: int = 1
 
     def __post_init__(self):
         def bad(name, rng):
