@@ -68,6 +68,8 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
+from ._files import SqliteFile, connect, create_by_link, exclusive_lock, release, schema_version
+
 SCHEMA_VERSION = 3
 #: older schema versions this code reads (and upgrades when writing)
 READABLE_VERSIONS = (1, 2, 3)
@@ -242,9 +244,11 @@ class TaskRecord:
     period: int = 1
 
 
-class Atlas:
+class Atlas(SqliteFile):
     """An atlas file. ``Atlas.open(path)`` for reading; the explorer uses
     ``Atlas.create``/``Atlas.open(path, writable=True)``."""
+
+    JSON_META = ("params", "options")
 
     def __init__(self, path: str | os.PathLike, conn: sqlite3.Connection):
         self.path = Path(path)
@@ -273,12 +277,8 @@ class Atlas:
         lock = cls._lock(path) if writable else None
         conn = None
         try:
-            if writable:
-                conn = sqlite3.connect(path, timeout=30)
-            else:
-                conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30)
-            conn.row_factory = sqlite3.Row
-            ver = conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+            conn = connect(path, writable)
+            ver = schema_version(conn)
             if ver is not None and str(ver[0]).isdigit() and int(ver[0]) in READABLE_VERSIONS:
                 check = conn.execute("PRAGMA quick_check(1)").fetchone()[0]
                 if check != "ok":
@@ -316,26 +316,12 @@ class Atlas:
 
     @staticmethod
     def _lock(path: Path):
-        """An exclusive, non-blocking ``flock`` on ``path`` (SQLite's own locks
-        are POSIX record locks, which flock does not touch): the fd, or an
-        AtlasError if another process holds it."""
-        import fcntl
+        """The writer's exclusive ``flock`` on ``path`` (the fd), or an AtlasError."""
+        return exclusive_lock(path, AtlasError(
+            f"{path} is being written by another process (an exploration running on it); "
+            "wait for it to end or stop it, then use --resume"))
 
-        fd = os.open(path, os.O_RDONLY)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            raise AtlasError(f"{path} is being written by another process (an exploration running on it); "
-                             "wait for it to end or stop it, then use --resume") from None
-        return fd
-
-    @staticmethod
-    def _release(conn, lock) -> None:
-        if conn is not None:
-            conn.close()
-        if lock is not None:
-            os.close(lock)
+    _release = staticmethod(release)
 
     @contextmanager
     def snapshot(self) -> Iterator["Atlas"]:
@@ -364,25 +350,14 @@ class Atlas:
         # another process created meanwhile
         tmp = path.with_name(f"{path.name}.creating-{os.getpid()}")
         _remove_stale_creations(path)
-        try:
-            conn = sqlite3.connect(tmp)
-            try:
-                conn.executescript(_SCHEMA)
-                with conn:
-                    conn.executemany("INSERT INTO meta VALUES (?, ?)", [
-                        ("schema_version", str(SCHEMA_VERSION)), ("model", model),
-                        ("model_version", model_version), ("params", json.dumps(params)),
-                        ("options", json.dumps(options)), ("status", "running")])
-            finally:
-                conn.close()
-            os.link(tmp, path)
-        except FileExistsError:
-            raise AtlasError(f"{path} exists (another process created it just now)") from None
-        except (OSError, sqlite3.Error) as exc:
-            raise AtlasError(f"cannot create {path}: {getattr(exc, 'strerror', None) or exc}") from None
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+
+        def fill(conn):
+            conn.executemany("INSERT INTO meta VALUES (?, ?)", [
+                ("schema_version", str(SCHEMA_VERSION)), ("model", model),
+                ("model_version", model_version), ("params", json.dumps(params)),
+                ("options", json.dumps(options)), ("status", "running")])
+
+        create_by_link(path, tmp, _SCHEMA, fill, AtlasError)
         return cls.open(path, writable=True)
 
     def close(self) -> None:
@@ -401,18 +376,7 @@ class Atlas:
             os.close(fd)
             self._lock_fd = None
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
     # -- metadata ---------------------------------------------------------
-    def meta(self) -> dict[str, Any]:
-        out = {}
-        for k, v in self.conn.execute("SELECT key, value FROM meta"):
-            out[k] = json.loads(v) if k in ("params", "options") else v
-        return out
 
     def set_status(self, status: str) -> None:
         with self.conn:

@@ -39,6 +39,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
+from ._files import SqliteFile, connect, create_by_link, exclusive_lock, release, schema_version
+
 STUDY_SCHEMA_VERSION = 1
 #: the index's file name inside the study folder
 INDEX_NAME = "study.sqlite"
@@ -78,9 +80,11 @@ class AtlasEntry:
     worker: str | None
 
 
-class StudyIndex:
+class StudyIndex(SqliteFile):
     """The index file of one study (:func:`StudyIndex.create`,
     :func:`StudyIndex.open`)."""
+
+    JSON_META = tuple(_JSON_META)
 
     def __init__(self, path: Path, conn: sqlite3.Connection, lock_fd: int | None):
         self.path = Path(path)
@@ -90,16 +94,9 @@ class StudyIndex:
     # -- opening ------------------------------------------------------------
     @staticmethod
     def _lock(path: Path) -> int:
-        import fcntl
-
-        fd = os.open(path, os.O_RDONLY)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            raise StudyIndexError(f"{path.parent} is being run by another process (a study running on it); "
-                                  "wait for it to end or stop it, then use --resume") from None
-        return fd
+        return exclusive_lock(path, StudyIndexError(
+            f"{path.parent} is being run by another process (a study running on it); "
+            "wait for it to end or stop it, then use --resume"))
 
     @classmethod
     def open(cls, path: str | os.PathLike, writable: bool = False) -> "StudyIndex":
@@ -111,12 +108,8 @@ class StudyIndex:
         lock = cls._lock(path) if writable else None
         conn = None
         try:
-            if writable:
-                conn = sqlite3.connect(path, timeout=30)
-            else:
-                conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30)
-            conn.row_factory = sqlite3.Row
-            ver = conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+            conn = connect(path, writable)
+            ver = schema_version(conn)
             if conn.execute("PRAGMA quick_check(1)").fetchone()[0] != "ok":
                 raise StudyIndexError(f"{path} is damaged (truncated or corrupted); it was not changed")
         except sqlite3.DatabaseError as exc:
@@ -141,53 +134,26 @@ class StudyIndex:
         if path.exists():
             raise StudyIndexError(f"{path} exists")
         tmp = path.with_name(f".{path.name}.creating-{os.getpid()}")
-        try:
-            conn = sqlite3.connect(tmp)
-            try:
-                conn.executescript(_SCHEMA)
-                with conn:
-                    rows = [("schema_version", str(STUDY_SCHEMA_VERSION)), ("status", "running")]
-                    for k, v in meta.items():
-                        rows.append((k, json.dumps(v) if k in _JSON_META else str(v)))
-                    conn.executemany("INSERT INTO meta VALUES (?, ?)", rows)
-                    conn.executemany(
-                        "INSERT INTO atlases(id, value, value2, params, path, status) VALUES (?, ?, ?, ?, ?, 'pending')",
-                        [(i, v, v2, json.dumps(p), rel) for i, (v, v2, p, rel) in enumerate(entries)])
-            finally:
-                conn.close()
-            os.link(tmp, path)
-        except FileExistsError:
-            raise StudyIndexError(f"{path} exists (another process created it just now)") from None
-        except (OSError, sqlite3.Error) as exc:
-            raise StudyIndexError(f"cannot create {path}: {getattr(exc, 'strerror', None) or exc}") from None
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+
+        def fill(conn):
+            rows = [("schema_version", str(STUDY_SCHEMA_VERSION)), ("status", "running")]
+            for k, v in meta.items():
+                rows.append((k, json.dumps(v) if k in _JSON_META else str(v)))
+            conn.executemany("INSERT INTO meta VALUES (?, ?)", rows)
+            conn.executemany(
+                "INSERT INTO atlases(id, value, value2, params, path, status) VALUES (?, ?, ?, ?, ?, 'pending')",
+                [(i, v, v2, json.dumps(p), rel) for i, (v, v2, p, rel) in enumerate(entries)])
+
+        create_by_link(path, tmp, _SCHEMA, fill, StudyIndexError)
         return cls.open(path, writable=True)
 
-    @staticmethod
-    def _close(conn, lock) -> None:
-        if conn is not None:
-            conn.close()
-        if lock is not None:
-            os.close(lock)
+    _close = staticmethod(release)
 
     def close(self) -> None:
         self._close(self.conn, self._lock_fd)
         self._lock_fd = None
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
     # -- reading ------------------------------------------------------------
-    def meta(self) -> dict[str, Any]:
-        out = {}
-        for k, v in self.conn.execute("SELECT key, value FROM meta"):
-            out[k] = json.loads(v) if k in _JSON_META else v
-        return out
 
     def entries(self) -> list[AtlasEntry]:
         """Every atlas of the study, in ``id`` order."""
