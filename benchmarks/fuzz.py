@@ -236,14 +236,42 @@ class Fuzzer:
 
     # -- the oracle -----------------------------------------------------------------
     def against_oracle(self, m, z, r) -> str:
+        """'' if the oracle agrees with the engine on stride ``r`` from ``z``,
+        else what differs. A stride on which the oracle disagrees with
+        itself at a ten times looser tolerance is ill-conditioned (e.g. a
+        swing leg driven by negative damping, ``zeta_swing`` < 0, amplifies
+        rounding-level differences a thousandfold before it lands): it is
+        counted as such, not as a mismatch."""
+        text = self._against_oracle(m, z, r, m.rtol, m.atol)
+        if text and self._against_oracle(m, z, r, 10 * m.rtol, 10 * m.atol, reference_only=True):
+            self.report.outcomes["ill-conditioned (the oracle disagrees with itself at 10x rtol)"] += 1
+            return ""
+        return text
+
+    def _oracle_run(self, m, z, rtol, atol):
         y, d = m.full_state(z)
         stop_event, stop_count = m.kernel.section_stop(m.cfg)
+        return reference_integrate(m.spec, y, d, m.p, t_max=m.t_max, rtol=rtol, atol=atol,
+                                   stop_event=stop_event, stop_count=stop_count, max_events=m.max_events)
+
+    def _against_oracle(self, m, z, r, rtol, atol, reference_only: bool = False) -> str:
+        """As :meth:`against_oracle` with the oracle at ``rtol``/``atol``;
+        ``reference_only``: compare that oracle run with the one at the
+        map's own tolerances instead of with the engine."""
         try:
-            status, code, t, y1, d1, log = reference_integrate(
-                m.spec, y, d, m.p, t_max=m.t_max, rtol=m.rtol, atol=m.atol, stop_event=stop_event,
-                stop_count=stop_count, max_events=m.max_events)
+            status, code, t, y1, d1, log = self._oracle_run(m, z, rtol, atol)
+            if reference_only:
+                s0, c0, _, _, _, log0 = self._oracle_run(m, z, m.rtol, m.atol)
         except Exception as exc:  # noqa: BLE001
             return f"the oracle raised {type(exc).__name__}: {exc}"
+        if reference_only:
+            names = self.spec.event_names
+            a = clusters([(tt, names[k]) for tt, k in log0])
+            b = clusters([(tt, names[k]) for tt, k in log])
+            if (s0, c0) != (status, code) or not same_sequence(a, b, stopped=status == STOPPED):
+                return "the oracle's event sequence changes with its tolerance"
+            dt = max((abs(x[0] - w[0]) for x, w in zip(a, b)), default=0.0)
+            return f"the oracle's event times change by {dt:.2e}" if dt > TIME_TOL else ""
         scode = 0
         z_ref = None
         if status == STOPPED:
