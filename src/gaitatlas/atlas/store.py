@@ -30,7 +30,12 @@ multipliers, branch_id, point_idx, singular_value, detail, period)``
     ``kind`` is ``branch_point``, ``period_doubling``, ``fold`` or
     ``footfall_change`` (two events of the stride trade places along the
     branch; ``detail`` (JSON) names them: ``{"events": [a, b]}`` with a
-    firing before b on the branch before the point, b before a after it), or
+    firing before b on the branch before the point, b before a after it;
+    where the explorer went on past a change the map could not pass
+    smoothly, docs/models.md M10, ``detail`` also has ``to_pattern``,
+    ``before`` and ``after`` (the footfall sequences) and ``leap``, and
+    ``events`` names the events that appeared or vanished, or the one that
+    moved and the one it crossed), or
     ``nonsmooth`` for a sign change of the branch-point test where J − I
     keeps rank m − 1 (the map's derivative jumps, e.g. where the order of two
     nearly simultaneous touch-downs flips). ``singular_value`` is the
