@@ -242,10 +242,19 @@ class Fuzzer:
         swing leg driven by negative damping, ``zeta_swing`` < 0, amplifies
         rounding-level differences a thousandfold before it lands): it is
         counted as such, not as a mismatch."""
-        text = self._against_oracle(m, z, r, m.rtol, m.atol)
-        if text and self._against_oracle(m, z, r, 10 * m.rtol, 10 * m.atol, reference_only=True):
-            self.report.outcomes["ill-conditioned (the oracle disagrees with itself at 10x rtol)"] += 1
-            return ""
+        try:
+            run = self._oracle_run(m, z, m.rtol, m.atol)
+        except Exception as exc:  # noqa: BLE001
+            return f"the oracle raised {type(exc).__name__}: {exc}"
+        text = self._compare(m, z, r, run)
+        if text:
+            try:
+                loose = self._oracle_run(m, z, 10 * m.rtol, 10 * m.atol)
+            except Exception:  # noqa: BLE001 - no second opinion: the mismatch stands
+                return text
+            if self._oracle_moves(run, loose):
+                self.report.outcomes["ill-conditioned (the oracle disagrees with itself at 10x rtol)"] += 1
+                return ""
         return text
 
     def _oracle_run(self, m, z, rtol, atol):
@@ -254,24 +263,21 @@ class Fuzzer:
         return reference_integrate(m.spec, y, d, m.p, t_max=m.t_max, rtol=rtol, atol=atol,
                                    stop_event=stop_event, stop_count=stop_count, max_events=m.max_events)
 
-    def _against_oracle(self, m, z, r, rtol, atol, reference_only: bool = False) -> str:
-        """As :meth:`against_oracle` with the oracle at ``rtol``/``atol``;
-        ``reference_only``: compare that oracle run with the one at the
-        map's own tolerances instead of with the engine."""
-        try:
-            status, code, t, y1, d1, log = self._oracle_run(m, z, rtol, atol)
-            if reference_only:
-                s0, c0, _, _, _, log0 = self._oracle_run(m, z, m.rtol, m.atol)
-        except Exception as exc:  # noqa: BLE001
-            return f"the oracle raised {type(exc).__name__}: {exc}"
-        if reference_only:
-            names = self.spec.event_names
-            a = clusters([(tt, names[k]) for tt, k in log0])
-            b = clusters([(tt, names[k]) for tt, k in log])
-            if (s0, c0) != (status, code) or not same_sequence(a, b, stopped=status == STOPPED):
-                return "the oracle's event sequence changes with its tolerance"
-            dt = max((abs(x[0] - w[0]) for x, w in zip(a, b)), default=0.0)
-            return f"the oracle's event times change by {dt:.2e}" if dt > TIME_TOL else ""
+    def _log_clusters(self, log):
+        names = self.spec.event_names
+        return clusters([(tt, names[k]) for tt, k in log])
+
+    def _oracle_moves(self, run, other) -> bool:
+        """Whether two oracle runs of one stride differ in outcome, event
+        sequence or event times (beyond TIME_TOL)."""
+        a, b = self._log_clusters(run[5]), self._log_clusters(other[5])
+        if run[:2] != other[:2] or not same_sequence(a, b, stopped=other[0] == STOPPED):
+            return True
+        return max((abs(x[0] - w[0]) for x, w in zip(a, b)), default=0.0) > TIME_TOL
+
+    def _compare(self, m, z, r, run) -> str:
+        """What differs between the engine's stride ``r`` and the oracle's ``run`` ('' if nothing)."""
+        status, code, t, y1, d1, log = run
         scode = 0
         z_ref = None
         if status == STOPPED:
@@ -283,10 +289,9 @@ class Fuzzer:
         if (o.status, o.section_code) != (status, scode) or not same_code:
             return (f"outcome differs: engine ({o.status}, model code {o.model_code}, section {o.section_code}: "
                     f"{o.reason}) vs oracle ({status}, model code {code}, section {scode})")
-        names = self.spec.event_names
         tr = m.trajectory(z, dt_out=0)
         ev_engine = clusters([(e.t, e.name) for e in tr.events])
-        ev_ref = clusters([(tt, names[k]) for tt, k in log])
+        ev_ref = self._log_clusters(log)
         if not same_sequence(ev_engine, ev_ref, stopped=status == STOPPED):
             return (f"event sequences differ: engine {[c[1] for c in ev_engine]} vs oracle "
                     f"{[c[1] for c in ev_ref]}")
