@@ -33,6 +33,22 @@ os.environ.setdefault("GAITATLAS_WORKERS", "1")
 HOP = "asymmetric-double-stance"
 
 
+def load_script(relpath: str, name: str | None = None):
+    """The repository's script ``relpath`` (``benchmarks/…``, ``examples/…``)
+    imported as a module named ``name`` (default: from its path), registered
+    in ``sys.modules`` so that its dataclasses work."""
+    import importlib.util
+    import sys
+
+    path = Path(__file__).resolve().parents[1] / relpath
+    name = name or "gaitatlas_script_" + path.stem
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def _build(path: Path, **options) -> Path:
     from gaitatlas.explorer import ExploreOptions, explore
 

@@ -7,7 +7,6 @@ atlas of an uninterrupted run (``benchmarks/faults.py``; 3 kills here,
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import resource
@@ -20,7 +19,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import assert_bad_input, snapshot
+from conftest import assert_bad_input, load_script, snapshot
 
 from gaitatlas.atlas import Atlas, AtlasError, BranchRecord
 from gaitatlas.atlas.store import SCHEMA_VERSION
@@ -33,11 +32,7 @@ HOP = dict(patterns=("hop",), energy_max=1.6, max_branches=6)
 
 @pytest.fixture(scope="module")
 def faults():
-    spec = importlib.util.spec_from_file_location("gaitatlas_bench_faults", ROOT / "benchmarks" / "faults.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("benchmarks/faults.py", "gaitatlas_bench_faults")
 
 
 @pytest.fixture(scope="module")

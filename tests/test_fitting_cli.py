@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import assert_bad_result, snapshot
+from conftest import assert_bad_result, load_script, snapshot
 from typer.testing import CliRunner
 
 from gaitatlas.cli import app
@@ -122,14 +122,7 @@ def test_bad_options_exit_2(tmp_path, args, words):
 
 def test_fit_quadruped_csv_with_mass(tmp_path):
     """A synthetic horse trot written as a CSV with a header, fitted from a start 5 % off."""
-    import importlib.util
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1]
-    spec = importlib.util.spec_from_file_location("horse_trot_recovery",
-                                                  root / "examples" / "horse_trot_recovery.py")
-    ex = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ex)
+    ex = load_script("examples/horse_trot_recovery.py", "horse_trot_recovery")
     rec = ex.synthetic_recording(ex.true_gait(), seed=3)
     f = tmp_path / "horse.csv"
     np.savetxt(f, np.column_stack([rec.time, rec.forces.T]), delimiter=",",

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import load_script
 from gaitatlas.fitting import AveragingOptions, GrfRecording, load_builtin, stride_average
 from gaitatlas.fitting.cost import GrfCost, model_legs, model_stride, r_squared, stride_cost
 from gaitatlas.fitting.fit import FIT_STARTS, FitOptions, fit_gait
@@ -25,10 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _example(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(f"examples/{name}.py", name)
 
 
 @pytest.fixture(scope="module")

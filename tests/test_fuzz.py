@@ -6,23 +6,16 @@ missed crossing, a wrong parameter as an oracle mismatch)."""
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from conftest import load_script
 
 
 @pytest.fixture(scope="module")
 def fuzz():
-    spec = importlib.util.spec_from_file_location("gaitatlas_bench_fuzz", ROOT / "benchmarks" / "fuzz.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("benchmarks/fuzz.py", "gaitatlas_bench_fuzz")
 
 
 @pytest.mark.parametrize("model, n, n_oracle", [("hopper", 40, 8), ("biped", 40, 8)])

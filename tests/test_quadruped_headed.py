@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import load_script
 from gaitatlas.gaits.poincare import PoincareMap
 from gaitatlas.models.quadruped_aoa.named import NAMED_GAITS
 from gaitatlas.hybrid.model import ParameterError
@@ -406,13 +407,7 @@ def test_headed_trot_by_least_squares_from_the_printed_row():
 
 def test_horse_gaits_example_prints_the_numbers_and_draws_the_figures(tmp_path, capsys):
     """examples/horse_gaits.py (the numbers and figures of docs/quadruped.md)."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[1] / "examples" / "horse_gaits.py"
-    spec = importlib.util.spec_from_file_location("horse_gaits", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_script("examples/horse_gaits.py", "horse_gaits")
     mod.main(["--out", str(tmp_path)])
     text = capsys.readouterr().out
     assert text.count("residual") == 6 and text.count("neck range") == 3
