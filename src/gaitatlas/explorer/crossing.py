@@ -117,14 +117,15 @@ def _section_states(pmap: PoincareMap, z) -> list[tuple[np.ndarray, np.ndarray]]
     return out
 
 
-def reread(source: PoincareMap, target: PoincareMap, z) -> list[np.ndarray]:
+def reread(source: PoincareMap, target: PoincareMap, z, states=None) -> list[np.ndarray]:
     """The gait of ``source`` at ``z`` as section states of ``target``
     (every reading its ``section_end`` accepts; ``z`` itself if they are
-    the same pattern)."""
+    the same pattern). ``states``: ``_section_states(source, z)`` if
+    already at hand."""
     if target.pattern.name == source.pattern.name:
         return [np.asarray(z, float)]
     out = []
-    for y, d in _section_states(source, z):
+    for y, d in (_section_states(source, z) if states is None else states):
         zr = np.zeros(target.dim)
         code, _ = target.kernel.section_end(y, d, target.p, target.cfg, zr)
         if code == 0 and np.all(np.isfinite(zr)):
@@ -183,15 +184,19 @@ def cross_footfall_change(ex, pattern: str, points: np.ndarray, log: list | None
     try:
         sig_n = fam.signature(z_n)
         e_n, e_back = pmap.energy(z_n), pmap.energy(back)
-    except (MapFailure, ParameterError, Exception):  # noqa: BLE001
+    except Exception:  # noqa: BLE001 - the last point cannot be evaluated: no leap
         return None
     de = (e_n - e_back) / length
     layer = ex.model.gait_layer()
+    states: dict[int, list] = {}   # the full states near the section event, per point, once
     for name in compatible_patterns(layer, pattern):
         qctx = ex.context(name)
         qmap, qfam = qctx.pmap, qctx.family
         try:
-            c_n, c_back = reread(pmap, qmap, z_n), reread(pmap, qmap, back)
+            if name != pattern and not states:
+                states = {0: _section_states(pmap, z_n), 1: _section_states(pmap, back)}
+            c_n = reread(pmap, qmap, z_n, states.get(0))
+            c_back = reread(pmap, qmap, back, states.get(1))
         except (MapFailure, ParameterError) as exc:
             note(f"{name}: cannot re-read the gait ({exc})")
             continue

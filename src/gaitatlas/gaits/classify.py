@@ -14,6 +14,8 @@ half the number of reversals of α̇ in swing, rounded up.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import math
 
 import numpy as np
@@ -63,11 +65,9 @@ def half_stride_shifted(footfalls, T, tol=1e-6) -> bool:
     legs = sorted({f.leg for f in footfalls})
     if len(legs) != 2:
         return False
-    shifted = [type(f)(f.leg, (f.touchdown + 0.5 * T) % T, (f.liftoff + 0.5 * T) % T)
+    shifted = [replace(f, touchdown=(f.touchdown + 0.5 * T) % T, liftoff=(f.liftoff + 0.5 * T) % T)
                for f in footfalls if f.leg == legs[0]]
-    other = [f for f in footfalls if f.leg == legs[1]]
-    return legs_together([type(f)(legs[1], f.touchdown, f.liftoff) for f in shifted] +
-                         [type(f)(legs[0], f.touchdown, f.liftoff) for f in other], T, tol)
+    return legs_together(shifted + [f for f in footfalls if f.leg == legs[1]], T, tol)
 
 
 def legs_together(footfalls, T, tol=1e-6) -> bool:
