@@ -134,3 +134,39 @@ def test_galloping_goes_on_with_two_flight_phases_where_its_double_stance_vanish
     zero_q = e_q[0] - g_q[0] * (e_q[1] - e_q[0]) / (g_q[1] - g_q[0])
     assert zero_p == pytest.approx(zero_q, abs=2e-3)
     assert e_p[1] < zero_p < e_q[0]
+
+
+# -- the option, in the explorer and on the command line ---------------------------
+def _crossings(cross: bool, path):
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    a = explore(path, "biped", options=ExploreOptions(patterns=("symmetric-double-stance",), energy_max=1.2,
+                                                      cross_footfall_changes=cross))
+    try:
+        return [b for b in a.bifurcations() if b["kind"] == "footfall_change" and "to_pattern" in (b["detail"] or {})]
+    finally:
+        a.close()
+
+
+def test_skipping_in_place_is_handed_over_only_with_crossing_on(tmp_path):
+    """Skipping in place (symmetric-double-stance) ends where its right leg's
+    second landing vanishes (E 0.913): with crossing on, the explorer stores
+    the change towards the walking pattern; with it off, nothing of the kind."""
+    on = _crossings(True, tmp_path / "on.sqlite")
+    assert on and {b["detail"]["to_pattern"] for b in on} == {"symmetric-single-double-stance"}
+    assert all(b["detail"]["events"] == ["touchdown_r"] and abs(b["energy"] - 0.9133) < 1e-3 for b in on)
+    assert _crossings(False, tmp_path / "off.sqlite") == []
+
+
+@pytest.mark.parametrize("args, needle", [(["--max-period", "0"], "--max-period"),
+                                          (["--cross", "--no-cross", "--max-period", "-1"], "--max-period")])
+def test_bad_explore_options_are_one_line(tmp_path, args, needle):
+    import subprocess
+    import sys
+
+    from conftest import assert_bad_input, snapshot
+
+    before = snapshot(tmp_path)
+    p = subprocess.run([sys.executable, "-m", "gaitatlas.cli", "explore", "biped", "--out",
+                        str(tmp_path / "x.sqlite"), *args], capture_output=True, text=True, timeout=120)
+    assert_bad_input(p.returncode, p.stderr, needle, before=before, root=tmp_path)
