@@ -110,3 +110,19 @@ def test_an_integer_recording_step_compiles_no_second_engine_variant():
     pm.trajectory(z, dt_out=-1)          # every accepted step, given as an int
     pm.trajectory(z, dt_out=0)
     assert pm.kernel.integrate.signatures == [warmup.argtypes(warmup.ENTRIES["integrate"])]
+
+
+def test_a_model_package_and_its_dynamics_module_share_one_engine():
+    # the biped package re-exports its dynamics module; under the package's
+    # name the whole engine was compiled a second time (the scheduled stage's
+    # strides asked for it so: 23 CPU s of every cold demo)
+    from gaitatlas.hybrid.compile import defining_module, load_engine
+
+    assert defining_module("gaitatlas.models.biped") == "gaitatlas.models.biped.dynamics"
+    assert load_engine("gaitatlas.models.biped") is load_engine("gaitatlas.models.biped.dynamics")
+    assert load_kernel("gaitatlas.models.biped") is load_kernel("gaitatlas.models.biped.dynamics")
+    pm = PoincareMap("biped", "asymmetric-double-stance")
+    assert ScheduledStride().kernel.integrate is pm.kernel.integrate
+    # a module that defines its own functions is its own engine's key
+    assert defining_module("gaitatlas.models.quadruped_headed.dynamics") == \
+        "gaitatlas.models.quadruped_headed.dynamics"

@@ -147,115 +147,117 @@ def _rk_step(t, y, f, h, z, p, K, y_new, f_new, ytmp, kbuf):
     the tableau's non-zero coefficients (generated from scipy's
     ``dop853_coefficients``, checked against them in the tests), so the
     compiler sees straight-line vector loops; stages go through the
-    buffer kbuf because a row view of K would cost a reference count."""
+    buffer kbuf because a row view of K would cost a reference count.
+
+    The stages are one loop with a single call of the right-hand side
+    (inlined in numba's IR): numba types and lowers the model's code once
+    here instead of once per stage, the largest part of an engine's compile
+    time before (docs/engine.md, "Cold start"); the arithmetic of every
+    stage is the same as written out stage by stage."""
     for i in range(N_STATE):
         K[0, i] = f[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (0.05260015195876773 * K[0, i])
-    _rhs_ir(t + 0.05260015195876773 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[1, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (0.0197250569845379 * K[0, i] +
-                               0.0591751709536137 * K[1, i])
-    _rhs_ir(t + 0.0789002279381516 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[2, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (0.02958758547680685 * K[0, i] +
-                               0.08876275643042054 * K[2, i])
-    _rhs_ir(t + 0.1183503419072274 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[3, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (0.2413651341592667 * K[0, i] +
-                               -0.8845494793282861 * K[2, i] +
-                               0.924834003261792 * K[3, i])
-    _rhs_ir(t + 0.2816496580927726 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[4, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (0.037037037037037035 * K[0, i] +
-                               0.17082860872947386 * K[3, i] +
-                               0.12546768756682242 * K[4, i])
-    _rhs_ir(t + 0.3333333333333333 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[5, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (0.037109375 * K[0, i] +
-                               0.17025221101954405 * K[3, i] +
-                               0.06021653898045596 * K[4, i] +
-                               -0.017578125 * K[5, i])
-    _rhs_ir(t + 0.25 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[6, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (0.03709200011850479 * K[0, i] +
-                               0.17038392571223998 * K[3, i] +
-                               0.10726203044637328 * K[4, i] +
-                               -0.015319437748624402 * K[5, i] +
-                               0.008273789163814023 * K[6, i])
-    _rhs_ir(t + 0.3076923076923077 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[7, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (0.6241109587160757 * K[0, i] +
-                               -3.3608926294469414 * K[3, i] +
-                               -0.868219346841726 * K[4, i] +
-                               27.59209969944671 * K[5, i] +
-                               20.154067550477894 * K[6, i] +
-                               -43.48988418106996 * K[7, i])
-    _rhs_ir(t + 0.6512820512820513 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[8, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (0.47766253643826434 * K[0, i] +
-                               -2.4881146199716677 * K[3, i] +
-                               -0.590290826836843 * K[4, i] +
-                               21.230051448181193 * K[5, i] +
-                               15.279233632882423 * K[6, i] +
-                               -33.28821096898486 * K[7, i] +
-                               -0.020331201708508627 * K[8, i])
-    _rhs_ir(t + 0.6 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[9, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (-0.9371424300859873 * K[0, i] +
-                               5.186372428844064 * K[3, i] +
-                               1.0914373489967295 * K[4, i] +
-                               -8.149787010746927 * K[5, i] +
-                               -18.52006565999696 * K[6, i] +
-                               22.739487099350505 * K[7, i] +
-                               2.4936055526796523 * K[8, i] +
-                               -3.0467644718982196 * K[9, i])
-    _rhs_ir(t + 0.8571428571428571 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[10, i] = kbuf[i]
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (2.273310147516538 * K[0, i] +
-                               -10.53449546673725 * K[3, i] +
-                               -2.0008720582248625 * K[4, i] +
-                               -17.9589318631188 * K[5, i] +
-                               27.94888452941996 * K[6, i] +
-                               -2.8589982771350235 * K[7, i] +
-                               -8.87285693353063 * K[8, i] +
-                               12.360567175794303 * K[9, i] +
-                               0.6433927460157636 * K[10, i])
-    _rhs_ir(t + 1.0 * h, ytmp, z, p, kbuf)
-    for i in range(N_STATE):
-        K[11, i] = kbuf[i]
-    for i in range(N_STATE):
-        y_new[i] = y[i] + h * (0.054293734116568765 * K[0, i] +
-                               4.450312892752409 * K[5, i] +
-                               1.8915178993145003 * K[6, i] +
-                               -5.801203960010585 * K[7, i] +
-                               0.3111643669578199 * K[8, i] +
-                               -0.1521609496625161 * K[9, i] +
-                               0.20136540080403034 * K[10, i] +
-                               0.04471061572777259 * K[11, i])
-    _rhs_ir(t + h, y_new, z, p, f_new)
-    for i in range(N_STATE):
-        K[12, i] = f_new[i]
+    for s in range(1, N_STAGES + 1):
+        src = ytmp
+        dst = kbuf
+        c = 1.0
+        if s == 1:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (0.05260015195876773 * K[0, i])
+            c = 0.05260015195876773
+        elif s == 2:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (0.0197250569845379 * K[0, i] +
+                                       0.0591751709536137 * K[1, i])
+            c = 0.0789002279381516
+        elif s == 3:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (0.02958758547680685 * K[0, i] +
+                                       0.08876275643042054 * K[2, i])
+            c = 0.1183503419072274
+        elif s == 4:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (0.2413651341592667 * K[0, i] +
+                                       -0.8845494793282861 * K[2, i] +
+                                       0.924834003261792 * K[3, i])
+            c = 0.2816496580927726
+        elif s == 5:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (0.037037037037037035 * K[0, i] +
+                                       0.17082860872947386 * K[3, i] +
+                                       0.12546768756682242 * K[4, i])
+            c = 0.3333333333333333
+        elif s == 6:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (0.037109375 * K[0, i] +
+                                       0.17025221101954405 * K[3, i] +
+                                       0.06021653898045596 * K[4, i] +
+                                       -0.017578125 * K[5, i])
+            c = 0.25
+        elif s == 7:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (0.03709200011850479 * K[0, i] +
+                                       0.17038392571223998 * K[3, i] +
+                                       0.10726203044637328 * K[4, i] +
+                                       -0.015319437748624402 * K[5, i] +
+                                       0.008273789163814023 * K[6, i])
+            c = 0.3076923076923077
+        elif s == 8:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (0.6241109587160757 * K[0, i] +
+                                       -3.3608926294469414 * K[3, i] +
+                                       -0.868219346841726 * K[4, i] +
+                                       27.59209969944671 * K[5, i] +
+                                       20.154067550477894 * K[6, i] +
+                                       -43.48988418106996 * K[7, i])
+            c = 0.6512820512820513
+        elif s == 9:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (0.47766253643826434 * K[0, i] +
+                                       -2.4881146199716677 * K[3, i] +
+                                       -0.590290826836843 * K[4, i] +
+                                       21.230051448181193 * K[5, i] +
+                                       15.279233632882423 * K[6, i] +
+                                       -33.28821096898486 * K[7, i] +
+                                       -0.020331201708508627 * K[8, i])
+            c = 0.6
+        elif s == 10:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (-0.9371424300859873 * K[0, i] +
+                                       5.186372428844064 * K[3, i] +
+                                       1.0914373489967295 * K[4, i] +
+                                       -8.149787010746927 * K[5, i] +
+                                       -18.52006565999696 * K[6, i] +
+                                       22.739487099350505 * K[7, i] +
+                                       2.4936055526796523 * K[8, i] +
+                                       -3.0467644718982196 * K[9, i])
+            c = 0.8571428571428571
+        elif s == 11:
+            for i in range(N_STATE):
+                ytmp[i] = y[i] + h * (2.273310147516538 * K[0, i] +
+                                       -10.53449546673725 * K[3, i] +
+                                       -2.0008720582248625 * K[4, i] +
+                                       -17.9589318631188 * K[5, i] +
+                                       27.94888452941996 * K[6, i] +
+                                       -2.8589982771350235 * K[7, i] +
+                                       -8.87285693353063 * K[8, i] +
+                                       12.360567175794303 * K[9, i] +
+                                       0.6433927460157636 * K[10, i])
+            c = 1.0
+        else:
+            for i in range(N_STATE):
+                y_new[i] = y[i] + h * (0.054293734116568765 * K[0, i] +
+                                       4.450312892752409 * K[5, i] +
+                                       1.8915178993145003 * K[6, i] +
+                                       -5.801203960010585 * K[7, i] +
+                                       0.3111643669578199 * K[8, i] +
+                                       -0.1521609496625161 * K[9, i] +
+                                       0.20136540080403034 * K[10, i] +
+                                       0.04471061572777259 * K[11, i])
+            src = y_new
+            dst = f_new
+        _rhs_ir(t + c * h, src, z, p, dst)
+        for i in range(N_STATE):
+            K[s, i] = dst[i]
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)

@@ -161,9 +161,34 @@ def _import_generated(name: str, src: str) -> ModuleType:
     return mod
 
 
+#: what the engine imports from a model module
+_ENGINE_NAMES = ("N_DISC", "N_EVENTS", "N_STATE", "directions", "events", "group_done", "handle",
+                 "rhs")
+
+
+def defining_module(model_module: str) -> str:
+    """The module that defines the model's ``rhs``, if it also holds every
+    other name the engine imports from ``model_module`` (a model package
+    that re-exports its dynamics module); else ``model_module`` itself.
+    Kernels are keyed by it, so that one model's engine is not compiled
+    twice under two module names."""
+    mod = importlib.import_module(model_module)
+    rhs = getattr(mod, "rhs", None)
+    defined = getattr(getattr(rhs, "py_func", rhs), "__module__", None)
+    if not isinstance(defined, str) or defined == model_module:
+        return model_module
+    try:
+        other = importlib.import_module(defined)
+    except ImportError:
+        return model_module
+    same = all(getattr(other, n, None) is getattr(mod, n, object()) for n in _ENGINE_NAMES)
+    return defined if same else model_module
+
+
 def load_engine(model_module: str) -> ModuleType:
     """The compiled engine of a model module (``integrate`` and its helpers),
     shared by all of the model's kernels."""
+    model_module = defining_module(model_module)
     if model_module in _engines:
         return _engines[model_module]
     src = engine_source(model_module)
@@ -179,6 +204,7 @@ def load_kernel(model_module: str, section_module: str | None = None) -> ModuleT
     section), ``poincare_map``, ``poincare_map_packed`` and ``map_jacobian``.
     """
     section_module = section_module or NO_SECTION
+    model_module = defining_module(model_module)
     key = (model_module, section_module)
     if key in _loaded:
         return _loaded[key]
@@ -237,6 +263,7 @@ def load_variational(model_module: str) -> ModuleType:
     """The compiled variational flow of a model module (``flow_stm``,
     ``flow_tangent``, ``stride_tangent``); raises ImportError when the model
     has no Jacobians module."""
+    model_module = defining_module(model_module)
     if model_module in _variational:
         return _variational[model_module]
     jac = jacobians_module(model_module)
@@ -256,6 +283,7 @@ def load_variational_section(model_module: str, section_module: str) -> ModuleTy
     ``map_and_monodromy_packed``) of one (model, section) pair: the section
     half of the variational template on top of the model's variational
     module, calling the pair's Poincaré map kernel (:func:`load_kernel`)."""
+    model_module = defining_module(model_module)
     key = (model_module, section_module)
     if key in _variational_sections:
         return _variational_sections[key]

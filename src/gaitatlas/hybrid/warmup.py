@@ -80,10 +80,10 @@ HELPERS = {
     "_dense_eval": "Aafa",
     "_find_crossing": "iAAaffaaaaffAn",
 }
-#: the worker's share of the helpers (the RK step, ~6 CPU s for the biped,
-#: and the step to a root, which calls it) ...
-PART_A = ("_rk_step", "_step_to_root")
-#: ... and this process's (the 13 others, ~4.5 CPU s)
+#: the worker's share of the helpers (the RK step, the step to a root, which
+#: calls it, and the dense-output coefficients: ~5 CPU s for the biped) ...
+PART_A = ("_rk_step", "_step_to_root", "_dense_coefficients")
+#: ... and this process's (the 12 others, ~4.5 CPU s)
 PART_B = tuple(name for name in HELPERS if name not in PART_A)
 
 #: the kernel entry points with the argument types their callers pass

@@ -100,7 +100,10 @@ class ScheduledStride:
         self.p = B.SPEC.params(params)
         self.k = float(self.p[B.K_LEG])
         self.rtol, self.atol = float(rtol), float(atol)
-        self.kernel = load_kernel(B.__name__, None)
+        # the engine of the model's dynamics module, the one its Poincaré maps
+        # run (the package re-exports it, but under the package's name a
+        # second copy of the whole engine would be compiled)
+        self.kernel = load_kernel(B.SPEC.module, None)
         cap = 64
         self._ev = (np.empty(cap), np.empty(cap, np.int64), np.empty((cap, B.N_STATE)),
                     np.empty((cap, B.N_DISC)))
