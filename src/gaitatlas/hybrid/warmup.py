@@ -2,21 +2,22 @@
 
 On an empty cache the first Poincaré map of a model compiles the model's
 engine: numba types, lowers and optimises ``_integrate`` and its 15 helpers
-one after another (the RK step, with the model's right-hand side inlined
-in numba's IR at 12 call sites, is the largest), then the map's entry
-points. :func:`compile_ahead` spreads that work over this process and one
-worker process (forked), both filling numba's on-disk cache:
+one after another (the RK step, with the model's right-hand side inlined in
+numba's IR once, in its loop over the stages, is the largest), then the
+map's entry points. :func:`compile_ahead` spreads that work over this
+process and one worker process (forked), both filling numba's on-disk cache:
 
-1. the worker compiles the RK step and the step to an event's root
-   (``PART_A``) while this process compiles the other helpers (``PART_B``),
-   all with the argument types ``_integrate`` passes (``HELPERS``);
+1. the worker compiles the RK step, the step to an event's root and the
+   dense-output coefficients (``PART_A``) while this process compiles the
+   other helpers (``PART_B``), all with the argument types ``_integrate``
+   passes (``HELPERS``);
 2. this process waits for the worker's part and returns; its first map then
    compiles ``_integrate`` and the map's entry point, every helper loading
    from the cache, and its first Jacobian ``map_jacobian``;
-3. meanwhile the worker compiles the helpers of the other models' engines,
-   the first kernel's ``integrate`` once the first map is cached, and then
-   the other kernels' entry points (``ENTRIES``): a second model is ready
-   when the caller reaches it.
+3. meanwhile the worker compiles the helpers of the other models' engines
+   and their maps, then the first kernel's ``integrate`` once the first map
+   is cached, and then the other kernels' remaining entry points
+   (``ENTRIES``): a second model is ready when the caller reaches it.
 
 Only the engine helpers and the entry points are compiled ahead, each with
 the argument types of the real calls; the section's and the model's own
@@ -272,16 +273,25 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
             engine_done.add(model)
             plan.append({"label": f"helpers:{model}", "model": model, "section": section,
                          "helpers": list(HELPERS)})
+    # while this process compiles its first map, the other kernels' maps ...
+    rest = []
+    for model, section, names in others:
+        first = [n for n in names if n == "poincare_map_packed"]
+        if first:
+            plan.append({"label": f"{model}:{section}:map", "model": model, "section": section,
+                         "entries": first})
+        rest.append((model, section, [n for n in names if n not in first]))
     if split and "integrate" in cold[0][2]:
-        # the first kernel's integrate, once this process has compiled its
-        # first map (and so cached _integrate); map_jacobian that process
-        # needs at once, so it compiles that itself
+        # ... then the first kernel's integrate, once this process has
+        # compiled its first map (and so cached _integrate); map_jacobian that
+        # process needs at once, so it compiles that itself
         plan.append({"label": "first-integrate", "model": first_model,
                      "section": first_section, "after": "poincare_map_packed",
                      "entries": ["integrate"]})
-    for model, section, names in others:
-        plan.append({"label": f"{model}:{section}", "model": model, "section": section,
-                     "entries": names})
+    for model, section, names in rest:
+        if names:
+            plan.append({"label": f"{model}:{section}", "model": model, "section": section,
+                         "entries": names})
     try:
         worker = _Worker(plan)
     except OSError:  # no process to be had: each kernel compiles on first call
