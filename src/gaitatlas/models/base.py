@@ -218,6 +218,37 @@ class Model:
         None for the gait layer's patterns (the caller regenerates those)."""
         return None
 
+    def timed_discrete_state(self, z: np.ndarray) -> np.ndarray:
+        """The engine's discrete state ``z`` (modified in place and returned)
+        in which it integrates one interval of a stride with event times as
+        unknowns for the feasibility check (docs/models.md M14): every event
+        a scheduled stride may pass without it happening switched off (e.g. a
+        swing foot crossing the ground level, where the leg has no knee).
+        The default switches nothing off: any event between two scheduled
+        ones is a missed event."""
+        return z
+
+    def timed_patterns(self, pattern: str, candidates: Sequence[str]) -> list[str]:
+        """The patterns (of ``candidates``: those with the same map end as
+        ``pattern``) in which a gait with event times as unknowns goes on
+        where one of its events crosses the section's own event, in the order
+        tried: the first in which it is a timed gait names it
+        (docs/models.md M14). Default: ``candidates`` as they are."""
+        return list(candidates)
+
+    def timed_event_check(self, k: int, y: np.ndarray, z: np.ndarray, p: np.ndarray,
+                          against: bool) -> str | None:
+        """None if event ``k`` of a stride with event times as unknowns is
+        physical, else why not (docs/models.md M14). ``y``, ``z``: the state
+        just after its handler; ``against``: its function reached zero
+        against its firing direction (M2: the event-driven map would not
+        fire it there, e.g. a foot landing as it rises back up through the
+        ground level). The default admits an event only in its firing
+        direction."""
+        if against:
+            return "reached against its firing direction (the event-driven map would not fire it)"
+        return None
+
     def explore_stages(self) -> Sequence[Callable]:
         """Extra exploration stages ``stage(explorer)`` run after the queue is empty."""
         return ()

@@ -119,6 +119,53 @@ class Biped(Model):
 
         return ScheduledGait(params, state) if pattern == SCHEDULED_PATTERN else None
 
+    def timed_discrete_state(self, z):
+        """§2 Decision 12: between the scheduled events of a timed stride every
+        swing leg is locked (phase 3), and a leg that lifts off is locked
+        too: its foot passes through the ground (the leg has no knee, B6)
+        and lands only where the schedule says."""
+        from .dynamics import LOCK, LOCKED, PHASE, STANCE
+
+        for i in range(2):
+            z[LOCK + i] = 1.0
+            if z[PHASE + i] != STANCE:
+                z[PHASE + i] = LOCKED
+        return z
+
+    def timed_patterns(self, pattern, candidates):
+        """§2 Decision 12: where the other leg's lift-off crosses the section
+        touch-down (a flight phase vanishes) a half-stride gait goes on in
+        the walking pattern (double stance at the touch-down), not the
+        hopping one."""
+        order = ("symmetric-single-stance", "symmetric-single-double-stance", "symmetric-double-stance")
+        return sorted(candidates, key=lambda c: order.index(c) if c in order else len(order))
+
+    def timed_event_check(self, k, y, z, p, against):
+        """§2 Decision 12: a touch-down must load its leg (the leg shortens
+        from the first instant, Decision 3: B4's handler enters stance only
+        then), from above or — the foot rising back up through the ground
+        level after passing below it — from below; a lift-off reached with
+        the leg shortening through rest length had a pulling leg before it;
+        arming is bookkeeping."""
+        import numpy as np
+
+        from .dynamics import AL, ARM_L, ARM_R, LIFTOFF_L, LIFTOFF_R, PHASE, STANCE, TOUCHDOWN_L, TOUCHDOWN_R, XD, Y, YD
+
+        if k in (TOUCHDOWN_L, TOUCHDOWN_R):
+            i = k - TOUCHDOWN_L
+            if z[PHASE + i] != STANCE:
+                # the handler refused the landing (a graze): ẋ sin α − y ẏ ≤ 0
+                dx = float(np.sin(y[AL + i]))
+                margin = dx * float(y[XD]) - float(y[Y]) * float(y[YD])
+                return (f"the landing leg is not loaded (it would lengthen at once: loading margin "
+                        f"{margin:.2e})")
+            return None
+        if k in (LIFTOFF_L, LIFTOFF_R):
+            return "the leg was longer than its rest length before it (a pulling leg)" if against else None
+        if k in (ARM_L, ARM_R):
+            return None
+        return super().timed_event_check(k, y, z, p, against)
+
     def explore_stages(self):
         from .scheduled_stage import scheduled_stage
 

@@ -1,0 +1,462 @@
+"""Branches of gaits with the event times as unknowns (docs/models.md M14, every model).
+
+The event-driven map (:class:`~gaitatlas.gaits.poincare.PoincareMap`) lets an
+event fire only where its function crosses zero in its firing direction
+(M2). The literature poses gaits instead as boundary-value problems with the
+event times as unknowns (M8): there an event happens where the gait says,
+also where its function reaches zero from the other side — a swing foot that
+passed below the ground level (a leg without a knee) and lands as it comes
+back *up* to it. Some branches exist only in that view, and others run on in
+it where the event-driven map breaks (a landing graze: the landing foot's
+height rate passes through 0).
+
+:class:`TimedStride` is such a branch's equations: the shooting equations of
+:class:`~gaitatlas.gaits.shooting.ShootingProblem` (section state and the time
+of every scheduled event) with the *timed feasibility rule* of M14
+(:meth:`TimedStride.check`), which replaces the comparison with the
+event-driven map:
+
+1. the events keep their scheduled order at non-negative times (otherwise
+   two events traded places: a footfall change, :func:`cross_timed`);
+2. every event satisfies the model's rule for it
+   (:meth:`~gaitatlas.models.base.Model.timed_event_check`), told whether it
+   was reached *against* its firing direction (the event-driven map would
+   not fire it there): the model decides whether that event is physical
+   (the biped: a landing from below is physical when it loads the landing
+   leg, §2 Decision 12);
+3. between consecutive events the engine, started from the shooting state in
+   the model's *timed* discrete state
+   (:meth:`~gaitatlas.models.base.Model.timed_discrete_state`: the events a
+   scheduled stride may pass switched off, e.g. a swing foot crossing the
+   ground), fires nothing: otherwise an event was missed (a leg that would
+   pull, full compression, a fall), named in the reason.
+
+:func:`follow_timed` continues a branch of these equations (pseudo-arclength
+continuation on the redundant system, one equation redundant by energy, M5)
+with its period doublings (a multiplier of the implicit-function monodromy
+through −1) and the physical reason where it ends; :func:`cross_timed` goes
+on where an event crosses another one or the section's own event (M10), in
+the same pattern (re-sorted) or in a compatible one. Nothing here knows a
+model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gaitatlas.continuation import (ContinuationError, ContinuationOptions, EvaluationFailure, Palc,
+                                    RedundantSystem, Seed, StopReason, TestFunction, continuation)
+from gaitatlas.hybrid.model import ParameterError
+from gaitatlas.hybrid.status import MODEL_FAILURE, T_MAX
+
+from .poincare import MapFailure, PoincareMap
+from .shooting import EventSchedule, ShootingFailure, ShootingProblem, solve_shooting
+
+#: two scheduled events closer than this (√(l0/g)) are one instant: no trade, no missed event between
+TIME_TOL = 1e-7
+#: the time step (√(l0/g)) of the guard-rate difference that tells an event's approach direction
+RATE_STEP = 1e-6
+#: the prefix of the event-time keys of a timed gait's stored state
+TIME_KEY = "t_"
+
+
+def _model_of(pmap: PoincareMap):
+    from gaitatlas.models import get_model
+    return get_model(pmap.spec.name)
+
+
+def time_keys(schedule: EventSchedule) -> tuple[str, ...]:
+    """``t_<event>`` per scheduled event (``t_<event>#2`` for a second occurrence)."""
+    seen: dict[str, int] = {}
+    out = []
+    for n in schedule.names:
+        seen[n] = seen.get(n, 0) + 1
+        out.append(f"{TIME_KEY}{n}" + (f"#{seen[n]}" if seen[n] > 1 else ""))
+    return tuple(out)
+
+
+@dataclass
+class TimedCheck:
+    """The timed feasibility rule's verdict at one solution: ``ok``, the
+    ``reason`` otherwise, the event pairs that traded places (``swapped``,
+    schedule indices (i, j): j now before i), and per event whether it was
+    reached against its firing direction (``against``)."""
+
+    ok: bool
+    reason: str
+    swapped: list[tuple[int, int]] = field(default_factory=list)
+    against: list[bool] = field(default_factory=list)
+
+
+class TimedStride:
+    """The shooting equations of one pattern and event schedule with the
+    timed feasibility rule (module docstring). ``pmap``: the pattern's map
+    (model, section, parameters); ``schedule``: its events in order, the
+    section's terminal event last; ``rtol``/``atol`` of the fixed-mode flows.
+    The unknowns are u = (z, t): z the pattern's section coordinates, t the
+    event times (√(l0/g)), the last one the (half-)stride time."""
+
+    def __init__(self, pmap: PoincareMap, schedule: EventSchedule, *, rtol: float = 1e-12,
+                 atol: float = 1e-12):
+        self.pmap = pmap
+        self.schedule = schedule
+        self.problem = ShootingProblem(pmap, schedule, rtol=rtol, atol=atol)
+        self.model = _model_of(pmap)
+        self.mod = pmap.model_module
+        self.dim, self.m = pmap.dim, len(schedule)
+        self.keys = tuple(pmap.keys) + time_keys(schedule)
+        self._cap = 4
+        self._ev = (np.empty(self._cap), np.empty(self._cap, np.int64),
+                    np.empty((self._cap, self.mod.N_STATE)), np.empty((self._cap, self.mod.N_DISC)))
+
+    # -- the equations --------------------------------------------------------
+    @property
+    def size(self) -> int:
+        return self.dim + self.m
+
+    def residual(self, u) -> np.ndarray:
+        """(P_S(z; t) − z, guards), d + m numbers; raises
+        :class:`~gaitatlas.continuation.EvaluationFailure` where a pass fails."""
+        try:
+            return self.problem.residual(u)
+        except (ShootingFailure, MapFailure) as exc:
+            raise EvaluationFailure(exc.outcome.reason) from None
+
+    def jacobian(self, u) -> np.ndarray:
+        try:
+            return self.problem.residual_and_jacobian(u)[1]
+        except (ShootingFailure, MapFailure) as exc:
+            raise EvaluationFailure(exc.outcome.reason) from None
+
+    def energy(self, u) -> float:
+        """Total energy (M g l0) at the section state."""
+        try:
+            return float(self.pmap.energy(np.asarray(u, float)[:self.dim]))
+        except (ParameterError, MapFailure) as exc:
+            raise EvaluationFailure(str(exc)) from None
+
+    def speed(self, u) -> float:
+        """Mean forward speed (√(g l0)): the pass's distance over its time."""
+        ps = self.problem.evaluate(u)
+        if not ps.ok or not ps.stride_time > 0:
+            raise EvaluationFailure(f"shooting pass failed: {ps.reason}")
+        return float(ps.stride_length / ps.stride_time)
+
+    def monodromy(self, u) -> np.ndarray:
+        """∂P/∂z of the timed map (the event times follow z through their
+        guards, M8); its eigenvalues are the pattern's multipliers."""
+        try:
+            return self.problem.monodromy(u)
+        except (ShootingFailure, MapFailure) as exc:
+            raise EvaluationFailure(exc.outcome.reason) from None
+
+    def as_dict(self, u) -> dict[str, float]:
+        return {k: float(v) for k, v in zip(self.keys, u)}
+
+    # -- the feasibility rule (M14) -------------------------------------------
+    def _integrate(self, y, z, t0, t1):
+        ev_t, ev_k, ev_y, ev_z = self._ev
+        out_t, out_y, out_z = np.empty(2), np.empty((2, self.mod.N_STATE)), np.empty((2, self.mod.N_DISC))
+        # an event log of one entry: the run stops at the first event group
+        st, code, t, n, *_ = self.pmap.kernel.integrate(
+            float(t0), y, z, self.pmap.p, float(t1), self.pmap.rtol, self.pmap.atol, np.inf, -1, 1,
+            ev_t[:1], ev_k[:1], ev_y[:1], ev_z[:1], 0.0, out_t, out_y, out_z)
+        return st, code, t, [(float(ev_t[i]), int(ev_k[i])) for i in range(n)]
+
+    def check(self, u) -> TimedCheck:
+        """The timed feasibility rule (module docstring) at the solution u."""
+        u = np.asarray(u, float)
+        z, t = u[:self.dim], u[self.dim:]
+        names = self.schedule.names
+        swapped = [(i, j) for i in range(self.m) for j in range(i + 1, self.m) if t[j] < t[i] - TIME_TOL]
+        if swapped:
+            return TimedCheck(False, "events traded places: " + ", ".join(
+                f"{names[i]} after {names[j]}" for i, j in swapped), swapped)
+        if t[0] < -TIME_TOL:
+            return TimedCheck(False, f"{names[0]} at negative time {t[0]:.3g}")
+        ps = self.problem.evaluate(u)
+        if not ps.ok:
+            return TimedCheck(False, f"the stride cannot be integrated: {ps.reason}")
+        try:
+            y0, d0 = self.pmap.full_state(z)
+        except ParameterError as exc:
+            return TimedCheck(False, f"the section refuses the state: {exc}")
+        names_all = self.pmap.spec.event_names
+        dirs = np.zeros(len(names_all))
+        against, broken = [], []
+        before_z = [d0] + [ps.ev_z[i] for i in range(self.m - 1)]
+        # 2. each event's approach direction and the model's rule for it, all
+        # events (an unloaded landing is a physical reason whatever follows it)
+        for i in range(self.m):
+            k = int(self.schedule.kinds[i])
+            self.mod.directions(before_z[i], self.pmap.p, dirs)
+            tb = t.copy()
+            tb[i] = t[i] - RATE_STEP
+            rate = -float(self.problem.evaluate(np.concatenate([z, tb])).guards[i]) / RATE_STEP
+            fires = dirs[k] != 0 and np.sign(rate) == np.sign(dirs[k])
+            against.append(not fires)
+            why = self.model.timed_event_check(k, ps.ev_y[i], ps.ev_z[i], self.pmap.p, not fires)
+            if why:
+                broken.append(f"{names[i]} at t {t[i]:.4g}: {why}")
+        if broken:
+            return TimedCheck(False, "; ".join(broken), against=against)
+        # 3. nothing fires between consecutive events
+        prev_y, prev_z, prev_t = y0, d0, 0.0
+        for i in range(self.m):
+            if t[i] - prev_t > 2 * TIME_TOL:
+                y, d = prev_y.copy(), self.model.timed_discrete_state(prev_z.copy())
+                st, code, te, evs = self._integrate(y, d, prev_t, t[i] - TIME_TOL)
+                if st == MODEL_FAILURE:
+                    return TimedCheck(False, f"{self.pmap.spec.failure_reason(code)} at t {te:.4g} "
+                                             f"before {names[i]}", against=against)
+                if evs:
+                    te, ke = evs[0]
+                    return TimedCheck(False, f"event missed: {names_all[ke]} at t {te:.4g} before "
+                                             f"{names[i]} at {t[i]:.4g}", against=against)
+                if st != T_MAX:
+                    return TimedCheck(False, f"the flow before {names[i]} fails (engine status {st})",
+                                      against=against)
+            prev_y, prev_z, prev_t = ps.ev_y[i], ps.ev_z[i], t[i]
+        return TimedCheck(True, "a timed gait", against=against)
+
+    def point_check(self, u) -> str | None:
+        c = self.check(u)
+        return None if c.ok else c.reason
+
+
+def timed_schedule(pmap: PoincareMap, z, stride_time: float, terminal: int) -> EventSchedule:
+    """The events of a timed stride from section state ``z``: those the engine
+    fires in the model's timed discrete state before ``stride_time``
+    (√(l0/g)), then the section's ``terminal`` event at ``stride_time``."""
+    model = _model_of(pmap)
+    mod = pmap.model_module
+    y, d = pmap.full_state(np.asarray(z, float))
+    d = model.timed_discrete_state(d)
+    cap = 64
+    ev_t, ev_k = np.empty(cap), np.empty(cap, np.int64)
+    ev_y, ev_z = np.empty((cap, mod.N_STATE)), np.empty((cap, mod.N_DISC))
+    out_t, out_y, out_z = np.empty(2), np.empty((2, mod.N_STATE)), np.empty((2, mod.N_DISC))
+    st, code, t, n, *_ = pmap.kernel.integrate(0.0, y, d, pmap.p, float(stride_time) - TIME_TOL, pmap.rtol,
+                                               pmap.atol, np.inf, -1, 1, ev_t, ev_k, ev_y, ev_z, 0.0,
+                                               out_t, out_y, out_z)
+    if st != T_MAX:
+        raise EvaluationFailure(f"the timed stride from the re-read state fails (engine status {st})")
+    kinds = [int(ev_k[i]) for i in range(n)] + [int(terminal)]
+    times = [float(ev_t[i]) for i in range(n)] + [float(stride_time)]
+    names = tuple(pmap.spec.event_names[k] for k in kinds)
+    return EventSchedule(tuple(kinds), names, np.array(times))
+
+
+# -- following a branch ---------------------------------------------------------------
+@dataclass
+class TimedPD:
+    """A period doubling on a timed branch: point u, multipliers, speed, index."""
+
+    u: np.ndarray
+    multipliers: np.ndarray
+    speed: float
+    index: int
+
+
+@dataclass
+class TimedBranch:
+    """A branch of one :class:`TimedStride`: its points (rows u), the
+    continuation's stop, the feasibility verdict that ended it (if one did)
+    and the point it rejected, and the period doublings on it."""
+
+    stride: TimedStride
+    points: np.ndarray
+    stop_reason: str
+    ended_by: TimedCheck | None
+    rejected: np.ndarray | None
+    period_doublings: list[TimedPD]
+
+
+def _pd_test(stride: TimedStride):
+    def fn(u):
+        try:
+            M = stride.monodromy(u)
+        except EvaluationFailure:
+            return float("nan")
+        return float(np.linalg.det(M + np.eye(M.shape[0])))
+    return TestFunction(fn, "period_doubling")
+
+
+def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, speed_max: float = 3.0,
+                 max_points: int = 200, ds: float = 0.01, ds_max: float = 0.05,
+                 newton_tol: float = 1e-10, pd_tol: float = 1e-4) -> TimedBranch:
+    """The branch of ``stride`` from ``u0`` along ``tangent`` (PALC), until a
+    limit (energy, |speed|), the point budget, or a point the timed
+    feasibility rule rejects (the verdict is kept: its reason is the
+    branch's physical end, or a footfall change to cross)."""
+    u0 = np.asarray(u0, float)
+    t0 = np.asarray(tangent, float)
+    t0 = t0 / np.linalg.norm(t0)
+    verdicts: dict[bytes, TimedCheck] = {}   # the rejected points' verdicts, by their bytes
+
+    def point_check(u):
+        c = stride.check(u)
+        if not c.ok:
+            verdicts[np.asarray(u, float).tobytes()] = c
+        return None if c.ok else c.reason
+
+    prob = RedundantSystem(stride.residual, u0, jacobian=stride.jacobian,
+                           monitors={"energy": stride.energy, "speed": stride.speed},
+                           point_check=point_check, test_functions={"pd": _pd_test(stride)})
+    opts = ContinuationOptions(ds=ds, ds_max=ds_max, ds_min=1e-7, max_points=max(2, max_points),
+                               newton_tol=newton_tol, newton_max_iter=12, detect_folds=("energy",),
+                               detect_branch_points=False, detect_events=True,
+                               limits={"energy": (0.0, energy_max), "speed": (-speed_max, speed_max)})
+    br = continuation(prob, Palc(), opts, start=Seed(u0, t0))
+    ended, rejected = None, None
+    if br.stop_reason is StopReason.POINT_CHECK and br.stop_point is not None:
+        rejected = np.asarray(br.stop_point, float)
+        ended = verdicts.get(rejected.tobytes()) or stride.check(rejected)
+    pds = []
+    for sp in br.special_points:
+        if sp.kind != "period_doubling":
+            continue
+        try:
+            mu = np.linalg.eigvals(stride.monodromy(sp.u))
+            v = stride.speed(sp.u)
+        except EvaluationFailure:
+            continue
+        if np.min(np.abs(mu + 1.0)) <= pd_tol:
+            pds.append(TimedPD(np.array(sp.u, float), mu, v, int(sp.index)))
+    reason = ended.reason if ended is not None else br.stop_message
+    return TimedBranch(stride, np.asarray(br.points), reason, ended, rejected, pds)
+
+
+# -- footfall changes of timed branches ------------------------------------------------
+@dataclass
+class TimedCrossing:
+    """Where a timed branch goes on past a footfall change: the new stride
+    (pattern and schedule), its first gait ``u`` and the direction away
+    from the change, the events that traded places."""
+
+    stride: TimedStride
+    u: np.ndarray
+    tangent: np.ndarray
+    events: list[str]
+    at: np.ndarray | None = None    # the crossing itself (old stride's unknowns), if located
+
+
+def locate_crossing(stride: TimedStride, u_a, u_b, i: int, j: int, *, tol: float = 1e-11) -> np.ndarray | None:
+    """The gait of ``stride``'s equations between ``u_a`` (event i before j)
+    and ``u_b`` (after) where t_i = t_j: the footfall change itself. Newton
+    from the linear interpolation in t_j − t_i, with t_i − t_j = 0 as the
+    family condition. None if it does not converge."""
+    from .periodicity import damped_newton
+
+    u_a, u_b = np.asarray(u_a, float), np.asarray(u_b, float)
+    d = stride.dim
+    da, db = u_a[d + j] - u_a[d + i], u_b[d + j] - u_b[d + i]
+    w = da / (da - db) if da != db else 0.5
+    u0 = u_a + w * (u_b - u_a)
+    C = np.zeros((1, u0.size))
+    C[0, d + i], C[0, d + j] = 1.0, -1.0
+
+    def condition(u):
+        return np.array([u[d + i] - u[d + j]]), C
+
+    try:
+        nr = damped_newton(lambda u: stride.problem.residual_and_jacobian(u), u0,
+                           residual=stride.problem.residual, condition=condition, tol=tol, max_iter=20,
+                           stop="residual", accept_floor=1e-15)
+    except (ShootingFailure, MapFailure, ParameterError, np.linalg.LinAlgError):
+        return None
+    return np.array(nr.u, float) if nr.converged else None
+
+
+def _compatible(pmap: PoincareMap) -> list[str]:
+    p = pmap.pattern
+    return [name for name, q in pmap.layer.patterns.items()
+            if q.half_stride == p.half_stride and q.section_touchdown_leg == p.section_touchdown_leg]
+
+
+def cross_timed(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | None:
+    """Go on past the footfall change that ended ``branch`` (its rejected
+    point has two events that traded places): two events before the
+    section's terminal one go on in the same pattern with the times
+    re-sorted; an event that crossed the terminal event moves into the next
+    stride, read in every compatible pattern (the same map end, M10) from
+    the state just after the terminal event, with that pattern's timed
+    schedule (:func:`timed_schedule`). Newton at the rejected point's energy;
+    the result must satisfy the timed feasibility rule. None if nothing does."""
+    end = branch.ended_by
+    if end is None or not end.swapped or branch.rejected is None or len(branch.points) < 2:
+        return None
+    st = branch.stride
+    u_r = np.asarray(branch.rejected, float)
+    u_last = branch.points[-1]
+    energy = st.energy(u_r)
+    z_r, t_r = u_r[:st.dim], u_r[st.dim:]
+    names = st.schedule.names
+    events = sorted({names[i] for pair in end.swapped for i in pair})
+    term = st.m - 1
+    candidates: list[TimedStride] = []
+    if all(term not in pair for pair in end.swapped):
+        order = np.argsort(t_r, kind="stable")
+        sched = EventSchedule(tuple(st.schedule.kinds[i] for i in order), tuple(names[i] for i in order),
+                              t_r[order])
+        candidates.append((TimedStride(st.pmap, sched), np.concatenate([z_r, t_r[order]])))
+    else:
+        ps = st.problem.evaluate(u_r, sort=True)
+        pos = int(np.flatnonzero(ps.order == term)[0])
+        y_after, d_after = ps.ev_y[pos], ps.ev_z[pos]
+        T = float(t_r[term])
+        others = [n for n in _compatible(st.pmap) if n != st.pmap.pattern.name]
+        for name in st.model.timed_patterns(st.pmap.pattern.name, others):
+            q = PoincareMap(st.pmap.spec.name, name, st.pmap.params, rtol=st.pmap.rtol, atol=st.pmap.atol)
+            zq = np.zeros(q.dim)
+            code, _ = q.kernel.section_end(np.ascontiguousarray(y_after), np.ascontiguousarray(d_after),
+                                           q.p, q.cfg, zq)
+            if code != 0 or not np.all(np.isfinite(zq)):
+                continue
+            try:
+                sched = timed_schedule(q, zq, T, int(st.schedule.kinds[term]))
+            except (EvaluationFailure, ParameterError, MapFailure):
+                continue
+            candidates.append((TimedStride(q, sched), np.concatenate([zq, sched.times])))
+    for new, guess in candidates:
+        try:
+            sol = solve_shooting(new.problem, guess, energy=energy, tol=tol, max_iter=20)
+        except (ShootingFailure, MapFailure, ParameterError, np.linalg.LinAlgError):
+            continue
+        if not sol.converged or not new.check(sol.u).ok:
+            continue
+        # the direction away from the change: from the re-read last point's
+        # side towards the new gait, continued in the same energy direction
+        tangent = _away(new, sol.u, energy - st.energy(u_last))
+        if tangent is None:
+            continue
+        i, j = end.swapped[0]
+        at = locate_crossing(st, u_last, u_r, i, j)
+        return TimedCrossing(new, np.array(sol.u, float), tangent, events, at)
+    return None
+
+
+def _away(stride: TimedStride, u, de: float) -> np.ndarray | None:
+    """The unit null vector of the branch's (redundant) Jacobian at u,
+    oriented so that the energy changes with the sign of ``de``."""
+    try:
+        J = stride.jacobian(u)
+    except EvaluationFailure:
+        return None
+    # one equation is redundant (energy): the square J has rank n − 1 on a
+    # family, and its null vector is the branch direction
+    t = np.linalg.svd(J)[2][-1]
+    h = 1e-6
+    try:
+        dE = (stride.energy(u + h * t) - stride.energy(u - h * t)) / (2 * h)
+    except EvaluationFailure:
+        return None
+    if de != 0 and np.sign(dE) != np.sign(de):
+        t = -t
+    return t / np.linalg.norm(t)
+
+
+__all__ = ["TimedBranch", "TimedCheck", "TimedCrossing", "TimedPD", "TimedStride", "cross_timed",
+           "follow_timed", "locate_crossing", "time_keys", "timed_schedule"]
