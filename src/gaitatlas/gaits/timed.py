@@ -458,5 +458,24 @@ def _away(stride: TimedStride, u, de: float) -> np.ndarray | None:
     return t / np.linalg.norm(t)
 
 
+def follow_through(stride: TimedStride, u0, tangent, *, max_crossings: int = 4,
+                   **kwargs) -> list[tuple[TimedBranch, TimedCrossing | None]]:
+    """A timed branch from ``u0`` along ``tangent`` and on past every
+    footfall change that ends it (:func:`cross_timed`), at most
+    ``max_crossings`` times: the pieces in order, each with the crossing
+    that leads on from it (None for the last). ``kwargs``: those of
+    :func:`follow_timed`."""
+    out = []
+    u, t = np.asarray(u0, float), np.asarray(tangent, float)
+    for _ in range(max_crossings + 1):
+        br = follow_timed(stride, u, t, **kwargs)
+        cr = cross_timed(br)
+        out.append((br, cr))
+        if cr is None:
+            break
+        stride, u, t = cr.stride, cr.u, cr.tangent
+    return out
+
+
 __all__ = ["TimedBranch", "TimedCheck", "TimedCrossing", "TimedPD", "TimedStride", "cross_timed",
-           "follow_timed", "locate_crossing", "time_keys", "timed_schedule"]
+           "follow_through", "follow_timed", "locate_crossing", "time_keys", "timed_schedule"]

@@ -1,0 +1,124 @@
+"""Branches with event times as unknowns (docs/models.md M14, gaitatlas.gaits.timed).
+
+Independent checks: the scheduled formulation of §2 Decision 9
+(``models/biped/scheduled.py``: lift-offs found by the engine's event search,
+the landing placed by hand) and its reference numbers (flight vanishing at
+v 0.348, E 1.0445; period doubling at v 0.246; loading-limit end v 0.240);
+the model's own energy function; the loading condition recomputed from the
+state.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitatlas.models.biped import dynamics as D
+from gaitatlas.models.biped.scheduled import ScheduledStride, monodromy as scheduled_monodromy
+
+from conftest import load_script
+
+
+@pytest.fixture(scope="module")
+def through():
+    ex = load_script("examples/grounded_running.py", "grounded_running")
+    pieces, summary = ex.grounded_running()
+    return pieces, summary
+
+
+def _scheduled_u(stride, u):
+    """The scheduled unknowns (ẋ, ẏ, α_r, α_l, α̇_l, τ, σ) of a timed gait of either pattern."""
+    k = dict(zip(stride.keys, u))
+    if stride.pmap.pattern.name == "symmetric-single-stance":
+        tau = k["t_touchdown_l"]
+        return np.array([k["xd"], k["yd"], k["alpha_r"], k["alpha_l"], k["alphad_l"], tau,
+                         k["t_liftoff_r"] - tau])
+    y0 = np.cos(k["alpha_r"])
+    sl = y0 * np.tan(k["alpha_l"])
+    ald = (-k["xd"] * y0 - sl * k["yd"]) / (sl * sl + y0 * y0)     # the stance leg's kinematic rate
+    return np.array([k["xd"], k["yd"], k["alpha_r"], k["alpha_l"], ald, k["t_touchdown_l"], k["t_liftoff_l"]])
+
+
+def test_running_goes_on_into_grounded_running_with_the_scheduled_stage_numbers(through):
+    pieces, summary = through
+    assert [p["pattern"] for p in summary["pieces"]] == ["symmetric-single-stance", "symmetric-single-double-stance"]
+    run, grounded = summary["pieces"]
+    fc = run["footfall_change"]
+    assert fc["events"] == ["liftoff_r", "touchdown_l"]
+    # the flight vanishes where the scheduled stage's σ = 0 gait is (Decision 9)
+    assert fc["speed"] == pytest.approx(0.348, abs=1e-3)
+    assert fc["energy"] == pytest.approx(1.0445, abs=1e-4)
+    st = ScheduledStride()
+    at = pieces[0][1].at
+    u_s = _scheduled_u(pieces[0][0].stride, at)
+    assert abs(u_s[6]) < 1e-9
+    assert np.max(np.abs(st.residual(u_s))) < 1e-8
+    # one period doubling, the multiplier at −1, at the stage's speed
+    (pd,) = grounded["period_doublings"]
+    assert pd["speed"] == pytest.approx(0.246, abs=1e-3)
+    assert min(abs(complex(*m) + 1) for m in pd["multipliers"]) < 1e-6
+    # the low-speed end is the loading limit
+    assert grounded["lowest_speed"] == pytest.approx(0.240, abs=1.5e-3)
+    assert "the landing leg is not loaded" in grounded["end"]
+    br = pieces[1][0]
+    xd, yd, ar = (float(dict(zip(br.stride.keys, br.points[-1]))[k]) for k in ("xd", "yd", "alpha_r"))
+    assert 0 < xd * np.sin(ar) - np.cos(ar) * yd < 1e-2
+
+
+def test_timed_grounded_running_solves_the_scheduled_equations(through):
+    pieces, _ = through
+    br = pieces[1][0]
+    st = ScheduledStride()
+    for u in br.points[1::3]:
+        u_s = _scheduled_u(br.stride, u)
+        assert u_s[6] > 0                        # double support: grounded running
+        assert np.max(np.abs(st.residual(u_s))) < 1e-8
+        m = st.metrics(u_s)
+        assert m.gait_class == "grounded running"
+        # the landing foot comes up from below, and the landing leg is loaded
+        assert m.landing_foot_rate > 0.05
+        assert m.loading_margin > 0
+        # the multipliers of the two formulations (the scheduled map has an
+        # extra structural 0: a stance leg's α̇ is not free); next to the
+        # loading limit the scheduled map's central differences step across
+        # the graze (a perturbed landing no longer loads its leg): not there
+        if m.loading_margin < 0.02:
+            continue
+        mu_t = np.sort_complex(np.linalg.eigvals(br.stride.monodromy(u)))
+        mu_s = np.linalg.eigvals(scheduled_monodromy(st, u_s))
+        mu_s = np.sort_complex(np.delete(mu_s, np.argmin(np.abs(mu_s))))
+        assert np.max(np.abs(mu_t - mu_s)) < 1e-5
+
+
+def test_the_feasibility_rule_reads_a_landing_from_below_and_energy_is_conserved(through):
+    pieces, _ = through
+    for br, _cr in pieces:
+        s = br.stride
+        for u in br.points[::4]:
+            c = s.check(u)
+            assert c.ok, c.reason
+            k_td = list(s.schedule.kinds).index(D.TOUCHDOWN_L)
+            assert c.against[k_td]                   # B4 would not fire: the foot rises
+            ps = s.problem.evaluate(u)
+            e0 = s.energy(u)
+            for i in range(s.m):                     # after every event, the model's energy
+                assert D.energy(ps.ev_y[i], ps.ev_z[i], s.pmap.p) == pytest.approx(e0, abs=1e-9)
+            assert np.max(np.abs(s.residual(u))) < 1e-9
+
+
+def test_the_rule_ends_with_the_physical_reason(through):
+    pieces, _ = through
+    grounded = pieces[1][0]
+    assert grounded.rejected is not None
+    verdict = grounded.stride.check(grounded.rejected)
+    assert not verdict.ok and "not loaded" in verdict.reason
+    # and the footfall change is a trade of the right lift-off with the section's touch-down
+    run = pieces[0][0]
+    assert run.ended_by.swapped == [(0, 1)]
+
+
+def test_the_default_rule_refuses_an_event_against_its_direction():
+    from gaitatlas.models.base import Model
+
+    assert Model.timed_event_check(None, 0, None, None, None, True)
+    assert Model.timed_event_check(None, 0, None, None, None, False) is None
