@@ -122,3 +122,46 @@ def test_the_default_rule_refuses_an_event_against_its_direction():
 
     assert Model.timed_event_check(None, 0, None, None, None, True)
     assert Model.timed_event_check(None, 0, None, None, None, False) is None
+
+
+#: the last point and the point two before it of the default atlas's event-driven
+#: branch "running, forward, 2 swing osc." (symmetric-single-stance), which ends
+#: where its landing becomes tangential (inputs read from an atlas, not results)
+GRAZE_END = {"xd": 1.4853179943415145, "yd": -0.810161317804701, "alpha_r": 0.4570382424072997,
+             "alpha_l": 0.6070877894476027, "alphad_l": 0.39109285276526046}
+GRAZE_BEFORE = {"xd": 1.485317198079332, "yd": -0.8101612889301757, "alpha_r": 0.45703806446535966,
+                "alpha_l": 0.6070875147472368, "alphad_l": 0.39109280838669885}
+
+
+def test_past_a_landing_graze_the_timed_branch_is_the_scheduled_one():
+    from gaitatlas.gaits.poincare import PoincareMap
+    from gaitatlas.gaits.shooting import EventSchedule
+    from gaitatlas.gaits.timed import TimedStride, follow_timed
+    from gaitatlas.models.biped.scheduled_stage import continue_beyond
+
+    pmap = PoincareMap("biped", "symmetric-single-stance", rtol=1e-12, atol=1e-12)
+    zn, zb = pmap.vector(GRAZE_END), pmap.vector(GRAZE_BEFORE)
+    sn, sb = EventSchedule.from_map(pmap, zn), EventSchedule.from_map(pmap, zb)
+    assert sn.names == sb.names == ("liftoff_r", "arm_l", "touchdown_l")
+    stride = TimedStride(pmap, sn)
+    un, ub = np.concatenate([zn, sn.times]), np.concatenate([zb, sb.times])
+    br = follow_timed(stride, un, un - ub, energy_max=3.0, max_points=100)
+    assert br.stop_reason.startswith("energy")
+    # past the graze the landing comes from below and the event-driven map differs
+    c = stride.check(br.points[1])
+    assert c.ok and c.against[2]
+    assert not stride.problem.check(br.points[1]).ok
+    # the scheduled formulation's continuation from the same two points (Decision 10)
+    st = ScheduledStride()
+
+    def scheduled(u):
+        k = dict(zip(stride.keys, u))
+        tau = k["t_touchdown_l"]
+        return np.array([k["xd"], k["yd"], k["alpha_r"], k["alpha_l"], k["alphad_l"], tau, k["t_liftoff_r"] - tau])
+
+    tr = continue_beyond(st, scheduled(un), scheduled(ub), energy_max=3.0)
+    v_sched = st.metrics(tr.points[-1]).speed
+    assert stride.speed(br.points[-1]) == pytest.approx(v_sched, abs=1e-6)
+    assert stride.energy(br.points[-1]) == pytest.approx(3.0, abs=1e-9)
+    for u in br.points[1::4]:
+        assert np.max(np.abs(st.residual(scheduled(u)))) < 1e-8
