@@ -28,8 +28,7 @@ import numpy as np
 #: a running gait of the biped (section: the right touch-down, pattern
 #: symmetric-single-stance; the times of the right lift-off and of the left
 #: touch-down, √(l0/g)), to 8 digits; Newton corrects it at its energy
-RUNNING = {"xd": 0.63611388, "yd": -0.07939841, "alpha_r": 0.28589169, "alpha_l": -0.35946502,
-           "alphad_l": -0.32897526, "t_liftoff_r": 0.92834808, "t_touchdown_l": 1.0871449}
+from gaitatlas.models.biped.timed import TIMED_RUNNING as RUNNING  # noqa: E402
 
 
 def running_start(params=None):

@@ -57,12 +57,14 @@ def test_running_goes_on_into_grounded_running_with_the_scheduled_stage_numbers(
     (pd,) = grounded["period_doublings"]
     assert pd["speed"] == pytest.approx(0.246, abs=1e-3)
     assert min(abs(complex(*m) + 1) for m in pd["multipliers"]) < 1e-6
-    # the low-speed end is the loading limit
-    assert grounded["lowest_speed"] == pytest.approx(0.240, abs=1.5e-3)
+    # the low-speed end is the loading limit: the stage stopped at v 0.2402
+    # with a loading margin 1.3e-3 left; the timed branch is restarted with
+    # smaller steps until the next point's landing is not loaded
+    assert 0.238 < grounded["lowest_speed"] <= 0.2402
     assert "the landing leg is not loaded" in grounded["end"]
     br = pieces[1][0]
     xd, yd, ar = (float(dict(zip(br.stride.keys, br.points[-1]))[k]) for k in ("xd", "yd", "alpha_r"))
-    assert 0 < xd * np.sin(ar) - np.cos(ar) * yd < 1e-2
+    assert 0 < xd * np.sin(ar) - np.cos(ar) * yd < 1e-3
 
 
 def test_timed_grounded_running_solves_the_scheduled_equations(through):

@@ -31,17 +31,44 @@ class EventTimes:
             self._maps[pattern] = PoincareMap(self.model.name, pattern, self.params, rtol=1e-12, atol=1e-12)
         return self._maps[pattern]
 
+    def _timed(self, pattern: str, state: Mapping[str, float], names) -> dict[str, float] | None:
+        """The stored event times of a gait with event times as unknowns
+        (docs/models.md M14: a pattern the model names for them, state keys
+        ``t_<event>``, the last the stride's), or None for other patterns."""
+        from gaitatlas.gaits.timed import TIME_KEY
+
+        layer = self.model.gait_layer()
+        if layer is None or pattern in layer.patterns or not any(
+                self.model.timed_pattern_name(p) == pattern for p in layer.patterns):
+            return None
+        out: dict[str, float] = {}
+        last = None
+        for key, t in state.items():
+            if not key.startswith(TIME_KEY):
+                continue
+            ev = key[len(TIME_KEY):].split("#")[0]
+            k = names.get(ev)
+            if k is not None and k not in out:
+                out[k] = float(t)
+            last = float(t)
+        if last is not None:
+            out[self.model.section_time_key] = last
+        return out
+
     def __call__(self, pattern: str, state: Mapping[str, float]) -> dict[str, float]:
         """{key: time} for the gait with section state ``state`` of ``pattern``
         ({} if its map fails, or if the pattern has no Poincaré map of its
         own, such as a model stage's stored pattern)."""
         from gaitatlas.hybrid.model import ParameterError
 
+        names = self.model.event_time_keys()
+        timed = self._timed(pattern, state, names)
+        if timed is not None:
+            return timed
         try:
             pm = self._map(pattern)
         except ParameterError:
             return {}
-        names = self.model.event_time_keys()
         try:
             tr = pm.trajectory(pm.vector(state), dt_out=0)
         except Exception:  # noqa: BLE001 - a state the map cannot start from

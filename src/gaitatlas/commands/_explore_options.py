@@ -31,6 +31,7 @@ class ExploreArgs:
     jacobian: str
     max_period: int = 1
     corrector: str = "newton"
+    timed: bool = False
 
     def options(self, model):
         """The :class:`~gaitatlas.explorer.ExploreOptions` for ``model`` (a
@@ -54,7 +55,7 @@ class ExploreArgs:
                               max_swing_oscillations=self.max_swing, max_points=self.max_points,
                               max_branches=self.max_branches, scheduled=self.scheduled,
                               jacobian=self.jacobian, cross_footfall_changes=self.cross,
-                              max_period=self.max_period, corrector=self.corrector)
+                              max_period=self.max_period, corrector=self.corrector, timed=self.timed)
 
 
 #: (name, type, typer option) of every explorer option, in the order of the help
@@ -86,6 +87,9 @@ _OPTIONS = (
                                     help="continuation corrector: a new monodromy every Newton iteration "
                                          "(newton), or the last point's kept, Newton where that converges "
                                          "slowly (chord)")),
+    ("timed", bool, typer.Option(False, "--timed/--no-timed",
+                                 help="continue branches past landing grazes with the event times as "
+                                      "unknowns, and follow the model's timed starts (grounded running)")),
 )
 
 

@@ -171,6 +171,10 @@ class Explorer(BranchComputer):
         if not self.atlas.pending_tasks(max_period=1):
             for stage in self.model.explore_stages():
                 self._run_stage(stage)
+            if self.opt.timed:
+                from .timed import timed_stage
+
+                self._run_stage(timed_stage)
             if self.atlas.pending_tasks():
                 self._run_queue()
             if not self.atlas.pending_tasks():

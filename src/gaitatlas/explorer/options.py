@@ -66,6 +66,10 @@ class ExploreOptions:
     while each further doubling doubles the cost of every map evaluation
     and adds branches whose energy range before their own doubling is 1e-3
     and less (docs/atlas.md, "Period doubling").
+    ``timed``: after the queue and the model's stages, continue every branch
+    that ended at a landing graze with the event times as unknowns, and
+    follow the model's timed starts (docs/models.md M14,
+    :mod:`gaitatlas.explorer.timed`).
     """
 
     patterns: tuple[str, ...] | None = None
@@ -87,6 +91,7 @@ class ExploreOptions:
     cross_footfall_changes: bool = True
     max_period: int = 1
     corrector: str = "newton"
+    timed: bool = False
 
     def __post_init__(self):
         def bad(name, rng):
@@ -106,7 +111,7 @@ class ExploreOptions:
             bad("max_period", "integers >= 1")
         if self.max_swing_oscillations < 0:
             bad("max_swing_oscillations", "integers >= 0")
-        for name in ("scheduled", "cross_footfall_changes"):
+        for name in ("scheduled", "cross_footfall_changes", "timed"):
             if not isinstance(getattr(self, name), bool):
                 bad(name, "True or False")
         if self.corrector not in ("chord", "newton"):

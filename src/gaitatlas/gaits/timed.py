@@ -58,6 +58,9 @@ from .shooting import EventSchedule, ShootingFailure, ShootingProblem, solve_sho
 TIME_TOL = 1e-7
 #: the time step (√(l0/g)) of the guard-rate difference that tells an event's approach direction
 RATE_STEP = 1e-6
+#: a branch that the feasibility rule ends is restarted from its last point
+#: with a step bound five times smaller, down to this (units of u)
+RESTART_MIN = 1e-4
 #: the prefix of the event-time keys of a timed gait's stored state
 TIME_KEY = "t_"
 
@@ -226,6 +229,101 @@ class TimedStride:
         return None if c.ok else c.reason
 
 
+class TimedMap:
+    """A :class:`~gaitatlas.gaits.poincare.PoincareMap`-like view of one timed
+    gait u of ``stride``: calling it at the gait's section state gives the
+    timed (half) stride, :meth:`trajectory` its samples (each interval
+    integrated in the model's timed discrete state, which switches events
+    off but leaves the flow alone; each scheduled event applied by the
+    model's handler at its time). What
+    :func:`~gaitatlas.gaits.metrics.gait_metrics` and
+    :func:`~gaitatlas.gaits.stride.stride_trajectory` need, so a timed gait
+    has the same metrics, footfalls and gait class as an event-driven one."""
+
+    def __init__(self, stride: TimedStride, u):
+        pm = stride.pmap
+        self.stride, self.u = stride, np.asarray(u, float)
+        self.pattern, self.spec, self.p, self.model_module = pm.pattern, pm.spec, pm.p, pm.model_module
+        self.keys = stride.keys
+
+    def __call__(self, z):
+        from gaitatlas.hybrid.status import STOPPED, Outcome
+
+        from .poincare import MapResult
+        ps = self.stride.problem.evaluate(self.u)
+        outcome = Outcome(STOPPED if ps.ok else ps.status, ps.reason, 0, ps.section_code)
+        return MapResult(ps.z_end.copy(), ps.stride_time, ps.stride_length, outcome, self.stride.m, 0)
+
+    def trajectory(self, z, dt_out: float = 0.005):
+        from gaitatlas.hybrid.status import STOPPED, Outcome
+        from gaitatlas.hybrid.trajectory import Event, Trajectory
+
+        st, mod, pm = self.stride, self.model_module, self.stride.pmap
+        y, d = pm.full_state(self.u[:st.dim])
+        times = self.u[st.dim:]
+        ts, ys, zs, events = [np.array([0.0])], [y[None].copy()], [d[None].copy()], []
+        t = 0.0
+        cap = 64
+        ev_t, ev_k = np.empty(cap), np.empty(cap, np.int64)
+        ev_y, ev_z = np.empty((cap, mod.N_STATE)), np.empty((cap, mod.N_DISC))
+        for i in range(st.m):
+            t1 = float(times[i])
+            if t1 > t:
+                n_cap = int((t1 - t) / dt_out) + 8 if dt_out > 0 else 8
+                out_t, out_y, out_z = np.empty(n_cap), np.empty((n_cap, mod.N_STATE)), np.empty((n_cap, mod.N_DISC))
+                dd = st.model.timed_discrete_state(d.copy())
+                status, code, _, _, n_out, *_ = pm.kernel.integrate(
+                    t, y, dd, pm.p, t1, pm.rtol, pm.atol, np.inf, -1, 1, ev_t, ev_k, ev_y, ev_z,
+                    float(max(dt_out, 0.0)), out_t, out_y, out_z)
+                if status != T_MAX:
+                    raise EvaluationFailure(f"the timed trajectory fails before {st.schedule.names[i]}")
+                ts.append(out_t[:n_out].copy())
+                ys.append(out_y[:n_out].copy())
+                zs.append(np.repeat(d[None], n_out, axis=0))
+            t = t1
+            ts.append(np.array([t]))
+            ys.append(y[None].copy())
+            zs.append(d[None].copy())
+            k = int(st.schedule.kinds[i])
+            mod.handle(k, t, y, d, pm.p)
+            mod.group_done(t, y, d, pm.p)
+            events.append(Event(t, k, pm.spec.event_names[k], y.copy(), d.copy()))
+            ts.append(np.array([t]))
+            ys.append(y[None].copy())
+            zs.append(d[None].copy())
+        return Trajectory(np.concatenate(ts), np.concatenate(ys), np.concatenate(zs), events,
+                          Outcome(STOPPED, "reached the terminal event"), pm.spec.state_names,
+                          pm.spec.discrete_names)
+
+
+def timed_record(stride: TimedStride, u):
+    """The atlas :class:`~gaitatlas.atlas.PointRecord` of the timed gait u
+    (state with its event times, metrics and gait class as for an
+    event-driven gait, multipliers of the timed map); None if it cannot be
+    evaluated."""
+    from gaitatlas.atlas import PointRecord
+    from gaitatlas.gaits.classify import swing_oscillations
+    from gaitatlas.gaits.floquet import multipliers_and_stability
+    from gaitatlas.gaits.metrics import gait_metrics
+
+    u = np.asarray(u, float)
+    z = u[:stride.dim]
+    try:
+        m = gait_metrics(TimedMap(stride, u), z, samples_per_stride=240)
+        mu, stable = multipliers_and_stability(stride.monodromy(u))
+        res = float(np.max(np.abs(stride.residual(u))))
+    except (EvaluationFailure, MapFailure, ParameterError, np.linalg.LinAlgError):
+        return None
+    return PointRecord(
+        state=stride.as_dict(u), energy=m.energy, speed=m.speed, stride_time=m.stride_time,
+        stride_length=m.stride_length, residual=res,
+        multipliers=[[float(x.real), float(x.imag)] for x in mu], stable=stable,
+        footfalls=[{"leg": f.leg, "touchdown": f.touchdown, "liftoff": f.liftoff} for f in m.footfalls],
+        gait_class=stride.model.classify(stride.pmap.pattern.name, m, stride.pmap.as_dict(z)),
+        swing_oscillations=swing_oscillations(m.swing_reversals), humps=m.humps,
+        signature=" ".join(stride.schedule.names) + " (event times)", period=1)
+
+
 def timed_schedule(pmap: PoincareMap, z, stride_time: float, terminal: int) -> EventSchedule:
     """The events of a timed stride from section state ``z``: those the engine
     fires in the model's timed discrete state before ``stride_time``
@@ -302,31 +400,44 @@ def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, s
             verdicts[np.asarray(u, float).tobytes()] = c
         return None if c.ok else c.reason
 
-    prob = RedundantSystem(stride.residual, u0, jacobian=stride.jacobian,
-                           monitors={"energy": stride.energy, "speed": stride.speed},
-                           point_check=point_check, test_functions={"pd": _pd_test(stride)})
-    opts = ContinuationOptions(ds=ds, ds_max=ds_max, ds_min=1e-7, max_points=max(2, max_points),
-                               newton_tol=newton_tol, newton_max_iter=12, detect_folds=("energy",),
-                               detect_branch_points=False, detect_events=True,
-                               limits={"energy": (0.0, energy_max), "speed": (-speed_max, speed_max)})
-    br = continuation(prob, Palc(), opts, start=Seed(u0, t0))
-    ended, rejected = None, None
-    if br.stop_reason is StopReason.POINT_CHECK and br.stop_point is not None:
-        rejected = np.asarray(br.stop_point, float)
-        ended = verdicts.get(rejected.tobytes()) or stride.check(rejected)
-    pds = []
-    for sp in br.special_points:
-        if sp.kind != "period_doubling":
-            continue
-        try:
-            mu = np.linalg.eigvals(stride.monodromy(sp.u))
-            v = stride.speed(sp.u)
-        except EvaluationFailure:
-            continue
-        if np.min(np.abs(mu + 1.0)) <= pd_tol:
-            pds.append(TimedPD(np.array(sp.u, float), mu, v, int(sp.index)))
+    points, pds = [], []
+    u, t, h_max = u0, t0, float(ds_max)
+    while True:
+        prob = RedundantSystem(stride.residual, u, jacobian=stride.jacobian,
+                               monitors={"energy": stride.energy, "speed": stride.speed},
+                               point_check=point_check, test_functions={"pd": _pd_test(stride)})
+        opts = ContinuationOptions(ds=min(ds, h_max), ds_max=h_max, ds_min=1e-7,
+                                   max_points=max(2, max_points - len(points) + (1 if points else 0)),
+                                   newton_tol=newton_tol, newton_max_iter=12, detect_folds=("energy",),
+                                   detect_branch_points=False, detect_events=True,
+                                   limits={"energy": (0.0, energy_max), "speed": (-speed_max, speed_max)})
+        br = continuation(prob, Palc(), opts, start=Seed(u, t))
+        offset = len(points) - (1 if points else 0)
+        new = list(br.points[1:] if points else br.points)
+        points += new
+        for sp in br.special_points:
+            if sp.kind != "period_doubling":
+                continue
+            try:
+                mu = np.linalg.eigvals(stride.monodromy(sp.u))
+                v = stride.speed(sp.u)
+            except EvaluationFailure:
+                continue
+            if np.min(np.abs(mu + 1.0)) <= pd_tol:
+                pds.append(TimedPD(np.array(sp.u, float), mu, v, int(sp.index) + offset))
+        ended, rejected = None, None
+        if br.stop_reason is StopReason.POINT_CHECK and br.stop_point is not None:
+            rejected = np.asarray(br.stop_point, float)
+            ended = verdicts.get(rejected.tobytes()) or stride.check(rejected)
+        # a point the rule rejects for a physical reason (not a footfall
+        # change) ends the branch only once the step is small: the end is
+        # then located to ~RESTART_MIN, and nothing before it is skipped
+        if (ended is None or ended.swapped or h_max <= RESTART_MIN or len(points) >= max_points
+                or len(br.points) < 1):
+            break
+        u, t, h_max = np.asarray(br.points[-1], float), np.asarray(br.tangents[-1], float), h_max / 5.0
     reason = ended.reason if ended is not None else br.stop_message
-    return TimedBranch(stride, np.asarray(br.points), reason, ended, rejected, pds)
+    return TimedBranch(stride, np.asarray(points), reason, ended, rejected, pds)
 
 
 # -- footfall changes of timed branches ------------------------------------------------
@@ -477,5 +588,5 @@ def follow_through(stride: TimedStride, u0, tangent, *, max_crossings: int = 4,
     return out
 
 
-__all__ = ["TimedBranch", "TimedCheck", "TimedCrossing", "TimedPD", "TimedStride", "cross_timed",
-           "follow_through", "follow_timed", "locate_crossing", "time_keys", "timed_schedule"]
+__all__ = ["TimedBranch", "TimedCheck", "TimedCrossing", "TimedMap", "TimedPD", "TimedStride", "cross_timed",
+           "follow_through", "follow_timed", "locate_crossing", "time_keys", "timed_record", "timed_schedule"]

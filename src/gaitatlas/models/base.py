@@ -236,6 +236,19 @@ class Model:
         (docs/models.md M14). Default: ``candidates`` as they are."""
         return list(candidates)
 
+    def timed_pattern_name(self, pattern: str) -> str:
+        """The name under which the explorer stores gaits of ``pattern``
+        with event times as unknowns (docs/models.md M14); their state is the
+        pattern's section coordinates and one time ``t_<event>`` per event."""
+        return f"{pattern}+times"
+
+    def timed_starts(self, params: Mapping[str, float]) -> Sequence[tuple[str, Mapping[str, float]]]:
+        """Starting gaits with event times as unknowns, ``(pattern, state)``
+        with the ``t_<event>`` keys in the stride's order, which the explorer's
+        timed stage corrects (Newton at its energy) and follows both ways
+        (docs/models.md M14); default none."""
+        return ()
+
     def timed_event_check(self, k: int, y: np.ndarray, z: np.ndarray, p: np.ndarray,
                           against: bool) -> str | None:
         """None if event ``k`` of a stride with event times as unknowns is

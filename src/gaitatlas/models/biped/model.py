@@ -140,6 +140,17 @@ class Biped(Model):
         order = ("symmetric-single-stance", "symmetric-single-double-stance", "symmetric-double-stance")
         return sorted(candidates, key=lambda c: order.index(c) if c in order else len(order))
 
+    def timed_starts(self, params):
+        """§2 Decision 12: one running gait whose landing foot comes back up to
+        the ground (the event-driven map never finds these: B4 fires only
+        downward), forward and its mirror image, at the default parameters
+        (v 0.61, E 1.165; for others Newton starts from it). Its branch
+        runs into grounded running where the flight vanishes."""
+        from .timed import TIMED_RUNNING
+
+        back = {k: (-v if k in ("xd", "alpha_r", "alpha_l", "alphad_l") else v) for k, v in TIMED_RUNNING.items()}
+        return (("symmetric-single-stance", dict(TIMED_RUNNING)), ("symmetric-single-stance", back))
+
     def timed_event_check(self, k, y, z, p, against):
         """§2 Decision 12: a touch-down must load its leg (the leg shortens
         from the first instant, Decision 3: B4's handler enters stance only

@@ -1,0 +1,229 @@
+"""The explorer's timed stage: branches with event times as unknowns (docs/models.md M14).
+
+Where an event-driven branch ends for a numerical reason (the map stops
+being smooth) and the event-driven footfall crossing (M10,
+:mod:`.crossing`) found nothing, the branch is continued from its last
+points on the shooting equations with the event times as unknowns
+(:class:`~gaitatlas.gaits.timed.TimedStride`). If past the end the
+event-driven map no longer fires the scheduled events while the timed
+feasibility rule holds, and one scheduled event is now reached against its
+firing direction (its function turned at zero: a landing graze), the timed
+branch is where the gait goes on: it is stored with the pattern the model
+names for timed gaits (:meth:`~gaitatlas.models.base.Model.timed_pattern_name`),
+its state the section coordinates and the event times, joined to the
+event-driven branch by a ``landing_graze`` bifurcation. A timed branch goes
+on past its own footfall changes (an event crossing another one or the
+section's, :func:`~gaitatlas.gaits.timed.cross_timed`), each a
+``footfall_change`` bifurcation, and ends where the rule rejects a point,
+with the physical reason. Period doublings on it are stored too.
+
+The model's timed starts (:meth:`~gaitatlas.models.base.Model.timed_starts`)
+are followed the same way in both directions. One transaction; a resumed
+run redoes an interrupted stage. Nothing here knows a model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitatlas.atlas import BifurcationRecord, BranchRecord
+from gaitatlas.continuation import ContinuationError, EvaluationFailure
+from gaitatlas.gaits.poincare import MapFailure, PoincareMap
+from gaitatlas.gaits.shooting import EventSchedule, ShootingFailure, solve_shooting
+from gaitatlas.gaits.timed import TIME_KEY, TimedStride, follow_through, follow_timed, timed_record
+from gaitatlas.hybrid.model import ParameterError
+
+from .options import MAX_RESIDUAL
+
+#: the atlas ``meta`` flag set when the stage is done
+DONE_FLAG = "timed_done"
+#: stop reasons of branches that ended for a reason no timed continuation changes
+FINAL_ENDS = ("limit", "rejoins", "budget", "more than", "footfall change", "landing graze", "periodicity residual")
+#: the largest continuation step along a timed branch (units of u): its
+#: points are cheap, and a coarse step would jump the footfall changes
+TIMED_DS_MAX = 0.02
+#: what ends one timed branch (not the stage)
+FAILURES = (EvaluationFailure, MapFailure, ShootingFailure, ContinuationError, ParameterError,
+            np.linalg.LinAlgError)
+
+
+def _accurate(ex, pattern: str) -> PoincareMap:
+    key = ("timed map", pattern)
+    if key not in ex.ctx:
+        ex.ctx[key] = PoincareMap(ex.model_name, pattern, ex.params, rtol=1e-12, atol=1e-12)
+    return ex.ctx[key]
+
+
+def graze_start(ex, pattern: str, points: np.ndarray):
+    """(stride, u_end, u_back) from the last points of an event-driven
+    branch of ``pattern``: the events its map fires at the last point and at
+    one at least 2e-3 back (the same events, or None)."""
+    pmap = _accurate(ex, pattern)
+    zn = np.asarray(points[-1], float)
+    zb = next((np.asarray(p, float) for p in points[-2::-1] if np.linalg.norm(p - zn) >= 2e-3),
+              np.asarray(points[0], float))
+    sn, sb = EventSchedule.from_map(pmap, zn), EventSchedule.from_map(pmap, zb)
+    if sn.kinds != sb.kinds:
+        return None
+    stride = TimedStride(pmap, sn)
+    return stride, np.concatenate([zn, sn.times]), np.concatenate([zb, sb.times])
+
+
+def _near_stored(stored: dict, pattern: str, u, tol: float) -> bool:
+    u = np.asarray(u, float)
+    return any(pts.shape[1] == u.size and np.min(np.linalg.norm(pts - u, axis=1)) < tol
+               for pts in stored.get(pattern, []))
+
+
+def _store_piece(ex, br, note: str, stored: dict):
+    """One timed branch piece: (branch id, its records), or None if fewer than two points are valid."""
+    st = br.stride
+    pattern = ex.model.timed_pattern_name(st.pmap.pattern.name)
+    recs, keep = [], []
+    for i, u in enumerate(br.points):
+        r = timed_record(st, u)
+        if r is None or not r.residual <= MAX_RESIDUAL:
+            break
+        recs.append(r)
+        keep.append(i)
+    if len(recs) < 2:
+        return None
+    name = ex.branch_name(recs)
+    stop = br.stop_reason if len(keep) == len(br.points) else "the next point cannot be evaluated"
+    bid = ex.atlas.add_branch(BranchRecord(pattern, name, st.keys, f"{note}; ends: {stop}"), recs)
+    stored.setdefault(pattern, []).append(np.asarray(br.points[:len(keep)]))
+    for pd in br.period_doublings:
+        if pd.index >= len(keep):
+            continue
+        bif = ex.atlas.add_bifurcation(BifurcationRecord(
+            "period_doubling", pattern, st.as_dict(pd.u), st.energy(pd.u), pd.speed, [],
+            [[float(x.real), float(x.imag)] for x in pd.multipliers], bid, float(pd.index), None))
+        ex.atlas.connect(bif, bid, "on")
+    ex.report(f"branch {bid}: {name}, {len(recs)} points (event times as unknowns)")
+    return bid, recs
+
+
+def _store_through(ex, pieces, first_note: str, stored: dict) -> list[int]:
+    """The pieces of :func:`~gaitatlas.gaits.timed.follow_through`, each
+    joined to the next by a ``footfall_change`` bifurcation; their ids."""
+    ids: list[int] = []
+    prev = None
+    for k, (br, cr) in enumerate(pieces):
+        st = br.stride
+        note = first_note if k == 0 else f"past a footfall change ({', '.join(pieces[k - 1][1].events)})"
+        got = _store_piece(ex, br, note, stored)
+        if got is None:
+            break
+        bid, recs = got
+        if prev is not None:
+            pbid, pst, pcr = prev
+            at = pcr.at if pcr.at is not None else pieces[k - 1][0].points[-1]
+            bif = ex.atlas.add_bifurcation(BifurcationRecord(
+                "footfall_change", ex.model.timed_pattern_name(pst.pmap.pattern.name), pst.as_dict(at),
+                pst.energy(at), pst.speed(at), [], recs[0].multipliers, pbid, None, None,
+                detail={"events": pcr.events, "to_pattern": ex.model.timed_pattern_name(st.pmap.pattern.name),
+                        "before": list(pst.schedule.names), "after": list(st.schedule.names)}))
+            ex.atlas.connect(bif, pbid, "on")
+            ex.atlas.connect(bif, bid, "start")
+            ex.atlas.append_stop_reason(pbid, f"; goes on past a footfall change ({', '.join(pcr.events)}) "
+                                              f"as branch {bid}")
+        ids.append(bid)
+        prev = (bid, st, cr)
+        if cr is None:
+            break
+    return ids
+
+
+def _past_graze(ex, b, budget: int, stored: dict) -> None:
+    pts = np.array([list(p["state"].values()) for p in ex.atlas.points(b.id)])
+    try:
+        start = graze_start(ex, b.pattern, pts)
+        if start is None:
+            return
+        stride, un, ub = start
+        if not stride.check(un).ok or not np.max(np.abs(stride.residual(un))) < 1e-7:
+            return
+        pieces = follow_through(stride, un, un - ub, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
+                                max_points=budget, ds_max=TIMED_DS_MAX)
+    except FAILURES:
+        return
+    first = pieces[0][0]
+    if len(first.points) < 3 or _near_stored(stored, ex.model.timed_pattern_name(b.pattern), first.points[2],
+                                              ex.opt.duplicate_tol):
+        return
+    try:
+        if stride.problem.check(first.points[2]).ok:
+            return        # the event-driven map goes on there itself: no graze
+        a0, a1 = stride.check(first.points[0]).against, stride.check(first.points[2]).against
+    except FAILURES:
+        return
+    turned = [stride.schedule.names[i] for i, (x, y) in enumerate(zip(a0, a1)) if x != y]
+    if not turned:
+        return
+    ids = _store_through(ex, pieces, f"past the landing graze of branch {b.id}", stored)
+    if not ids:
+        return
+    u0 = first.points[0]
+    bif = ex.atlas.add_bifurcation(BifurcationRecord(
+        "landing_graze", ex.model.timed_pattern_name(b.pattern), stride.as_dict(u0), stride.energy(u0),
+        stride.speed(u0), [], [], ids[0], 0.0, None,
+        detail={"events": turned, "from_pattern": b.pattern}))
+    ex.atlas.connect(bif, b.id, "on")
+    ex.atlas.connect(bif, ids[0], "start")
+    ex.atlas.append_stop_reason(b.id, f"; there {', '.join(turned)} turns at zero (a landing graze {bif}): "
+                                      f"continued with event times as unknowns as branch {ids[0]}")
+
+
+def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> None:
+    pmap = _accurate(ex, pattern)
+    names = tuple(k[len(TIME_KEY):] for k in state if k.startswith(TIME_KEY))
+    try:
+        kinds = tuple(pmap.spec.event_names.index(n) for n in names)
+        times = np.array([state[TIME_KEY + n] for n in names], float)
+        stride = TimedStride(pmap, EventSchedule(kinds, names, times))
+        sol = solve_shooting(stride.problem, np.array([state[k] for k in stride.keys], float), tol=1e-11)
+        if not sol.converged or not stride.check(sol.u).ok:
+            ex.report(f"timed start of {pattern} did not converge to a timed gait")
+            return
+        t = np.linalg.svd(stride.jacobian(sol.u))[2][-1]
+        tp = ex.model.timed_pattern_name(pattern)
+        if _near_stored(stored, tp, sol.u, ex.opt.duplicate_tol):
+            return
+        # the whole branch through the start as one: to one of its ends (one
+        # the rule or a limit ends, not a footfall change, if there is one),
+        # and from there back through the start and on past its changes
+        ends = []
+        for sign in (1.0, -1.0):
+            br = follow_timed(stride, sol.u, sign * t, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
+                              max_points=budget, ds_max=TIMED_DS_MAX)
+            if len(br.points) >= 2:
+                ends.append((br.ended_by is not None and bool(br.ended_by.swapped), br.points))
+        if not ends:
+            return
+        _, pts = min(ends, key=lambda e: e[0])
+        pieces = follow_through(stride, pts[-1], pts[-2] - pts[-1], energy_max=ex.opt.energy_max,
+                                speed_max=ex.opt.speed_max, max_points=budget, ds_max=TIMED_DS_MAX)
+        _store_through(ex, pieces, "through the model's timed start", stored)
+    except FAILURES as exc:
+        ex.report(f"timed start of {pattern} failed: {exc}")
+
+
+def timed_stage(ex) -> None:
+    """The stage (module docstring); runs with ``options.timed`` once per atlas."""
+    if not ex.opt.timed or ex.atlas.meta().get(DONE_FLAG) == "1":
+        return
+    layer = ex.model.gait_layer()
+    budget = max(3, min(ex.opt.max_points_per_branch, ex.opt.max_points - ex.atlas.n_points()))
+    stored: dict = {}
+    with ex.atlas.transaction():
+        for b in list(ex.atlas.branch_records(tuple(layer.patterns))):
+            if b.period != 1 or b.n_points < 3 or any(w in (b.stop_reason or "") for w in FINAL_ENDS):
+                continue
+            if ex.atlas.n_branches() >= ex.opt.max_branches:
+                break
+            _past_graze(ex, b, budget, stored)
+        for pattern, state in ex.model.timed_starts(ex.params):
+            if ex.atlas.n_branches() >= ex.opt.max_branches:
+                break
+            _from_start(ex, pattern, dict(state), budget, stored)
+        ex.atlas.set_meta(DONE_FLAG, "1")
