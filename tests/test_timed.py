@@ -167,3 +167,46 @@ def test_past_a_landing_graze_the_timed_branch_is_the_scheduled_one():
     assert stride.energy(br.points[-1]) == pytest.approx(3.0, abs=1e-9)
     for u in br.points[1::4]:
         assert np.max(np.abs(st.residual(scheduled(u)))) < 1e-8
+
+
+def test_the_explorer_grows_grounded_running_out_of_running(tmp_path):
+    """``explore --timed`` (single-stance pattern, E ≤ 1.2): the timed stage's
+    branches, their bifurcations and their JSON (event times stored)."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from gaitatlas.cli import app
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    path = tmp_path / "a.sqlite"
+    explore(path, "biped", options=ExploreOptions(patterns=("symmetric-single-stance",), energy_max=1.2,
+                                                  scheduled=False, timed=True)).close()
+    run = CliRunner()
+    res = run.invoke(app, ["atlas", "branches", str(path), "--json"])
+    assert res.exit_code == 0, res.output
+    branches = {b["id"]: b for b in json.loads(res.output)}
+    grounded = [b for b in branches.values() if b["pattern"] == "symmetric-single-double-stance+times"]
+    running = [b for b in branches.values() if b["pattern"] == "symmetric-single-stance+times"]
+    assert len(grounded) == 2 and len(running) == 2          # forward and backward
+    for b in grounded:
+        assert "grounded running" in b["gait_classes"]
+        assert 0.238 < min(abs(v) for v in b["speed_range"]) <= 0.2402
+        assert "not loaded" in b["stop_reason"]
+    res = run.invoke(app, ["atlas", "bifurcations", str(path), "--json"])
+    assert res.exit_code == 0, res.output
+    bifs = json.loads(res.output)
+    changes = [b for b in bifs if b["kind"] == "footfall_change" and b["pattern"].endswith("+times")]
+    assert len(changes) == 2
+    for b in changes:
+        assert b["speed"] == pytest.approx(0.348, abs=1e-3) or b["speed"] == pytest.approx(-0.348, abs=1e-3)
+        assert b["energy"] == pytest.approx(1.0445, abs=1e-4)
+        assert b["detail"]["to_pattern"] == "symmetric-single-double-stance+times"
+        # the flight vanishes: the right lift-off at the left touch-down
+        assert b["event_times"]["t_rlo"] == pytest.approx(b["event_times"]["t_section"], abs=1e-9)
+        kinds = {branches[i]["pattern"] for i in b["branches"]}
+        assert kinds == {"symmetric-single-stance+times", "symmetric-single-double-stance+times"}
+    pds = [b for b in bifs if b["kind"] == "period_doubling" and b["pattern"].endswith("+times")]
+    assert sorted(round(abs(b["speed"]), 3) for b in pds) == [0.246, 0.246]
+    res = run.invoke(app, ["atlas", "summary", str(path), "--json"])
+    assert res.exit_code == 0, res.output
