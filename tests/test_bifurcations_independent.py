@@ -107,9 +107,9 @@ def test_branch_points_and_period_doublings_of_the_default_atlas(default_atlas_p
 
 def test_the_bifurcation_table_of_the_default_atlas_lists_every_point(default_atlas_path):
     """`atlas bifurcations --json` on the default atlas: every stored
-    bifurcation, with the event times of its stride wherever its pattern has a
-    Poincaré map (the scheduled stage's grounded-running pattern has none: its
-    points are listed without event times, not refused)."""
+    bifurcation, with the event times of its stride: from its pattern's
+    Poincaré map, or the stored ones of the timed stage's gaits (their
+    patterns, ``<pattern>+times``, have no map of their own; docs/models.md M14)."""
     import json
     import subprocess
     import sys
@@ -124,9 +124,9 @@ def test_the_bifurcation_table_of_the_default_atlas_lists_every_point(default_at
     assert len(listed) == len(stored) > 100
     model = get_model("biped")
     patterns = set(model.gait_layer().patterns)
-    assert {b["pattern"] for b in listed} - patterns      # the stage's pattern is there
+    assert {b["pattern"] for b in listed} - patterns      # the stage's patterns are there
     for b in listed:
-        if b["pattern"] in patterns:
-            assert b["event_times"][model.section_time_key] > 0, b["id"]
-        else:
-            assert b["event_times"] == {}
+        assert b["event_times"][model.section_time_key] > 0, b["id"]
+        if b["pattern"] not in patterns:
+            times = [v for k, v in b["state"].items() if k.startswith("t_")]
+            assert b["event_times"][model.section_time_key] == times[-1]

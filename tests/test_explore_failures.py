@@ -63,27 +63,32 @@ def test_a_period_doubling_whose_monodromy_fails_is_dropped_not_raised(monkeypat
 
 
 def test_a_failing_stage_branch_is_recorded_and_the_stage_goes_on(monkeypatch, tmp_path):
-    """One scheduled branch whose trace fails is a failed task with the reason;
-    the other scheduled branches are stored and the atlas is complete."""
-    real = S.trace_scheduled
+    """One branch of the timed stage (docs/models.md M14) whose continuation
+    fails is a failed task with the reason; the other is stored and the
+    atlas is complete."""
+    from gaitatlas.explorer import timed as T
+
+    real = T.follow_through
     calls = []
 
-    def first_fails(stride, u0, **kw):
+    def first_fails(stride, u0, tangent, **kw):
         calls.append(u0)
         if len(calls) == 1:
             raise EvaluationFailure(FELL)
-        return real(stride, u0, **kw)
+        return real(stride, u0, tangent, **kw)
 
-    monkeypatch.setattr(S, "trace_scheduled", first_fails)
+    monkeypatch.setattr(T, "follow_through", first_fails)
     path = tmp_path / "stage.sqlite"
-    a = explore(path, "biped", options=ExploreOptions(patterns=("symmetric-single-stance",), energy_max=1.3,
+    a = explore(path, "biped", options=ExploreOptions(patterns=("symmetric-single-stance",), energy_max=1.2,
                                                       max_branches=20))
-    sched = [b for b in a.branches() if b["pattern"] == S.SCHEDULED_PATTERN]
-    assert len(calls) == 2 and len(sched) == 1  # of the two (forward, backward), one failed
-    assert a.meta()["status"] == "complete" and a.meta()[S.DONE_FLAG] == "1"
+    timed = [b for b in a.branches() if b["pattern"].endswith("+times")]
+    # of the two starts (forward, backward) one failed: the other's running
+    # and grounded-running branches are stored
+    assert len(calls) == 2 and len(timed) == 2
+    assert a.meta()["status"] == "complete" and a.meta()[T.DONE_FLAG] == "1"
     a.close()
     failed = [t for t in _tasks(path) if t["status"] == "failed" and FELL in (t["note"] or "")]
-    assert len(failed) == 1 and "scheduled branch" in failed[0]["note"]
+    assert len(failed) == 1 and "timed branch" in failed[0]["note"]
 
 
 def test_a_failing_stage_is_noted_and_the_exploration_completes(monkeypatch, tmp_path):

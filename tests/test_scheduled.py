@@ -136,52 +136,35 @@ def test_bad_inputs_are_named(stride):
         ScheduledStride(rtol=0.5)
 
 
-def test_the_explorer_stores_the_grounded_running_branches(tmp_path):
-    path = tmp_path / "run.sqlite"
-    a = explore(path, "biped", options=ExploreOptions(patterns=(SS,), energy_max=1.3, max_branches=20))
-    sched = [b for b in a.branches() if b["pattern"] == SCHEDULED_PATTERN]
-    assert len(sched) == 2  # forward and backward
-    names = sorted(b["name"] for b in sched)
-    assert names[0].startswith("grounded running → running, backward")
-    assert names[1].startswith("grounded running → running, forward")
-    for b in sched:
-        assert b["gait_classes"] == ["grounded running", "running"]
-        assert len(b["to"]) == 1
-        pts = a.points(b["id"])
-        assert all(p["residual"] <= 1e-9 for p in pts)
-    kinds = {f["kind"] for f in a.bifurcations() if f["pattern"] == SCHEDULED_PATTERN}
-    assert kinds == {"period_doubling"}
-    n = a.summary()["branches"]
-    a.close()
-    # a resumed complete exploration adds nothing
-    b = explore(path, "biped", resume=True)
-    assert b.summary()["branches"] == n
-    b.close()
-    assert Atlas.open(path).meta()["scheduled_done"] == "1"
-
-
-def test_a_running_branch_that_ends_at_a_landing_graze_goes_on_with_scheduled_landings(tmp_path, stride):
+def test_a_running_branch_that_ends_at_a_landing_graze_goes_on_with_event_times_as_unknowns(tmp_path, stride):
+    """The explorer's timed stage (docs/models.md M14; it replaced the
+    scheduled stage, §2 Decision 10) past a landing graze; checked against
+    the scheduled formulation of this module."""
     a = explore(tmp_path / "graze.sqlite", "biped",
                 options=ExploreOptions(patterns=(SS,), energy_max=2.6, max_branches=30))
     branches = {b["id"]: b for b in a.branches()}
-    past = [b for b in branches.values() if b["name"].endswith("past a landing graze")]
-    assert len(past) == 2  # the forward 2-oscillation branch and its mirror image
     grazes = [f for f in a.bifurcations() if f["kind"] == "landing_graze"]
-    assert len(grazes) == 2
+    assert len(grazes) == 2  # the forward 2-oscillation branch and its mirror image
     for f in grazes:
-        event_branch, sched_branch = (branches[i] for i in f["branches"])
-        assert event_branch["pattern"] == SS and sched_branch["pattern"] == SCHEDULED_PATTERN
-        # the event-driven branch stopped short of the energy limit; the scheduled one reaches it
-        assert event_branch["energy_range"][1] < 2.4 and sched_branch["energy_range"][1] == pytest.approx(2.6)
+        event_branch, timed_branch = (branches[i] for i in f["branches"])
+        assert event_branch["pattern"] == SS and timed_branch["pattern"] == SS + "+times"
+        assert f["detail"]["events"] == ["touchdown_l"]
+        # the event-driven branch stopped short of the energy limit; the timed one reaches it
+        assert event_branch["energy_range"][1] < 2.4 and timed_branch["energy_range"][1] == pytest.approx(2.6)
         last = a.points(event_branch["id"])[-1]
-        first = a.points(sched_branch["id"])[0]
-        u_event = stride.from_section(SS, last)
-        u_first = np.array([first["state"][k] for k in stride.keys])
-        assert np.max(np.abs(u_event[:5] - u_first[:5])) < 1e-5  # they join
+        pts = a.points(timed_branch["id"])
+
+        def sched(p):
+            s = p["state"]
+            return np.array([s["xd"], s["yd"], s["alpha_r"], s["alpha_l"], s["alphad_l"], s["t_touchdown_l"],
+                             s["t_liftoff_r"] - s["t_touchdown_l"]])
+
+        u_first = sched(pts[0])
+        assert np.max(np.abs(stride.from_section(SS, last)[:5] - u_first[:5])) < 1e-5  # they join
         assert abs(stride.metrics(u_first).landing_foot_rate) < 0.05  # a tangential landing
-        pts = a.points(sched_branch["id"])
-        u_last = np.array([pts[-1]["state"][k] for k in stride.keys])
+        u_last = sched(pts[-1])
         assert stride.metrics(u_last).landing_foot_rate > 0.05  # beyond it the foot lands from below
+        assert np.max(np.abs(stride.residual(u_last))) < 1e-8
         assert all(p["residual"] <= 1e-9 for p in pts)
     a.close()
 
@@ -194,7 +177,7 @@ def test_the_landing_foot_rate_alone_equals_the_metrics_one_and_bad_seeds_are_na
         continue_beyond(stride, u, u.copy())
 
 
-def test_the_cli_can_skip_the_scheduled_stage(tmp_path):
+def test_the_cli_can_skip_the_timed_stage(tmp_path):
     out = tmp_path / "no-sched.sqlite"
     p = subprocess.run([sys.executable, "-m", "gaitatlas.cli", "explore", "biped", "--out", str(out),
                         "-p", SS, "--energy-max", "1.1", "--no-scheduled", "-q"],
@@ -202,4 +185,4 @@ def test_the_cli_can_skip_the_scheduled_stage(tmp_path):
     assert p.returncode == 0, p.stderr[-2000:]
     with Atlas.open(out) as a:
         patterns = {b["pattern"] for b in a.branches()}
-        assert patterns == {SS} and a.meta().get("scheduled_done") is None
+        assert patterns == {SS} and a.meta().get("timed_done") is None

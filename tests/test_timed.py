@@ -170,8 +170,9 @@ def test_past_a_landing_graze_the_timed_branch_is_the_scheduled_one():
 
 
 def test_the_explorer_grows_grounded_running_out_of_running(tmp_path):
-    """``explore --timed`` (single-stance pattern, E ≤ 1.2): the timed stage's
-    branches, their bifurcations and their JSON (event times stored)."""
+    """The explorer's timed stage (default ``scheduled``; single-stance
+    pattern, E ≤ 1.2): its branches, their bifurcations and their JSON (event
+    times stored); a resumed complete exploration adds nothing."""
     import json
 
     from typer.testing import CliRunner
@@ -180,8 +181,7 @@ def test_the_explorer_grows_grounded_running_out_of_running(tmp_path):
     from gaitatlas.explorer import ExploreOptions, explore
 
     path = tmp_path / "a.sqlite"
-    explore(path, "biped", options=ExploreOptions(patterns=("symmetric-single-stance",), energy_max=1.2,
-                                                  scheduled=False, timed=True)).close()
+    explore(path, "biped", options=ExploreOptions(patterns=("symmetric-single-stance",), energy_max=1.2)).close()
     run = CliRunner()
     res = run.invoke(app, ["atlas", "branches", str(path), "--json"])
     assert res.exit_code == 0, res.output
@@ -210,3 +210,8 @@ def test_the_explorer_grows_grounded_running_out_of_running(tmp_path):
     assert sorted(round(abs(b["speed"]), 3) for b in pds) == [0.246, 0.246]
     res = run.invoke(app, ["atlas", "summary", str(path), "--json"])
     assert res.exit_code == 0, res.output
+    n = json.loads(res.output)["branches"]
+    explore(path, "biped", resume=True).close()
+    from gaitatlas.atlas import Atlas
+    with Atlas.open(path) as a:
+        assert a.summary()["branches"] == n and a.meta()["timed_done"] == "1"

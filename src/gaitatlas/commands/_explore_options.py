@@ -31,7 +31,6 @@ class ExploreArgs:
     jacobian: str
     max_period: int = 1
     corrector: str = "newton"
-    timed: bool = False
 
     def options(self, model):
         """The :class:`~gaitatlas.explorer.ExploreOptions` for ``model`` (a
@@ -55,7 +54,7 @@ class ExploreArgs:
                               max_swing_oscillations=self.max_swing, max_points=self.max_points,
                               max_branches=self.max_branches, scheduled=self.scheduled,
                               jacobian=self.jacobian, cross_footfall_changes=self.cross,
-                              max_period=self.max_period, corrector=self.corrector, timed=self.timed)
+                              max_period=self.max_period, corrector=self.corrector)
 
 
 #: (name, type, typer option) of every explorer option, in the order of the help
@@ -70,8 +69,9 @@ _OPTIONS = (
     ("max_points", int, typer.Option(20000, "--max-points", help="total point budget")),
     ("max_branches", int, typer.Option(150, "--max-branches", help="branch budget")),
     ("scheduled", bool, typer.Option(True, "--scheduled/--no-scheduled",
-                                     help="also trace scheduled-touch-down branches through gaits whose flight "
-                                          "vanishes (grounded running)")),
+                                     help="the timed stage: go on past landing grazes with the event times "
+                                          "as unknowns and follow the model's timed starts (grounded "
+                                          "running)")),
     ("cross", bool, typer.Option(True, "--cross/--no-cross",
                                  help="go on past footfall changes where a branch's map stops being smooth "
                                       "(a graze becomes a touch-down, an event crosses the section), in the "
@@ -87,9 +87,6 @@ _OPTIONS = (
                                     help="continuation corrector: a new monodromy every Newton iteration "
                                          "(newton), or the last point's kept, Newton where that converges "
                                          "slowly (chord)")),
-    ("timed", bool, typer.Option(False, "--timed/--no-timed",
-                                 help="continue branches past landing grazes with the event times as "
-                                      "unknowns, and follow the model's timed starts (grounded running)")),
 )
 
 

@@ -171,7 +171,7 @@ class Explorer(BranchComputer):
         if not self.atlas.pending_tasks(max_period=1):
             for stage in self.model.explore_stages():
                 self._run_stage(stage)
-            if self.opt.timed:
+            if self.opt.scheduled:
                 from .timed import timed_stage
 
                 self._run_stage(timed_stage)

@@ -35,10 +35,11 @@ class ExploreOptions:
     ``max_swing_oscillations`` ends a branch where the swing leg oscillates
     more often per swing phase; ``max_points`` is the total point budget,
     ``max_points_per_branch`` and ``max_branches`` the other budgets.
-    ``scheduled`` lets the model's extra stages with scheduled events run
-    (the biped's adds, with the single-stance pattern, the branches of
-    scheduled-touch-down gaits through every gait whose flight phase
-    vanishes: grounded running; :mod:`gaitatlas.models.biped.scheduled_stage`).
+    ``scheduled``: after the queue and the model's stages, run the timed
+    stage (:mod:`gaitatlas.explorer.timed`, docs/models.md M14): every branch
+    that ended at a landing graze goes on with the event times as unknowns,
+    and the model's timed starts are followed (the biped's: running into
+    grounded running, where the flight vanishes).
     ``jacobian``: how the branches' monodromies are computed (``"fd"``:
     central differences of the event-driven map; ``"shooting"``: from the
     multiple-shooting equations of its events, smooth where events coincide;
@@ -66,10 +67,6 @@ class ExploreOptions:
     while each further doubling doubles the cost of every map evaluation
     and adds branches whose energy range before their own doubling is 1e-3
     and less (docs/atlas.md, "Period doubling").
-    ``timed``: after the queue and the model's stages, continue every branch
-    that ended at a landing graze with the event times as unknowns, and
-    follow the model's timed starts (docs/models.md M14,
-    :mod:`gaitatlas.explorer.timed`).
     """
 
     patterns: tuple[str, ...] | None = None
@@ -91,7 +88,6 @@ class ExploreOptions:
     cross_footfall_changes: bool = True
     max_period: int = 1
     corrector: str = "newton"
-    timed: bool = False
 
     def __post_init__(self):
         def bad(name, rng):
@@ -111,7 +107,7 @@ class ExploreOptions:
             bad("max_period", "integers >= 1")
         if self.max_swing_oscillations < 0:
             bad("max_swing_oscillations", "integers >= 0")
-        for name in ("scheduled", "cross_footfall_changes", "timed"):
+        for name in ("scheduled", "cross_footfall_changes"):
             if not isinstance(getattr(self, name), bool):
                 bad(name, "True or False")
         if self.corrector not in ("chord", "newton"):

@@ -18,7 +18,8 @@ section's, :func:`~gaitatlas.gaits.timed.cross_timed`), each a
 with the physical reason. Period doublings on it are stored too.
 
 The model's timed starts (:meth:`~gaitatlas.models.base.Model.timed_starts`)
-are followed the same way in both directions. One transaction; a resumed
+of the explored patterns are followed the same way, the whole branch
+through each (a start whose branch fails is a failed task with the reason). One transaction; a resumed
 run redoes an interrupted stage. Nothing here knows a model.
 """
 
@@ -205,12 +206,16 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
                                 speed_max=ex.opt.speed_max, max_points=budget, ds_max=TIMED_DS_MAX)
         _store_through(ex, pieces, "through the model's timed start", stored)
     except FAILURES as exc:
-        ex.report(f"timed start of {pattern} failed: {exc}")
+        note = f"the timed branch through the model's start failed: {exc}"
+        u = np.array([float(v) for v in state.values()])
+        ex.atlas.add_task(ex.model.timed_pattern_name(pattern), None, u, np.zeros_like(u), note=note,
+                          status="failed")
+        ex.report(note)
 
 
 def timed_stage(ex) -> None:
-    """The stage (module docstring); runs with ``options.timed`` once per atlas."""
-    if not ex.opt.timed or ex.atlas.meta().get(DONE_FLAG) == "1":
+    """The stage (module docstring); runs with ``options.scheduled`` once per atlas."""
+    if not ex.opt.scheduled or ex.atlas.meta().get(DONE_FLAG) == "1":
         return
     layer = ex.model.gait_layer()
     budget = max(3, min(ex.opt.max_points_per_branch, ex.opt.max_points - ex.atlas.n_points()))
@@ -223,6 +228,8 @@ def timed_stage(ex) -> None:
                 break
             _past_graze(ex, b, budget, stored)
         for pattern, state in ex.model.timed_starts(ex.params):
+            if pattern not in ex.opt.patterns:
+                continue        # (a start of a pattern that is not explored)
             if ex.atlas.n_branches() >= ex.opt.max_branches:
                 break
             _from_start(ex, pattern, dict(state), budget, stored)

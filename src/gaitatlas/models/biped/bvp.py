@@ -158,13 +158,27 @@ def from_point(p) -> np.ndarray:
 
 
 def grounded_start() -> np.ndarray:
-    """The unknowns of a grounded-running gait: point 5 of the scheduled branch
-    that starts where running's flight vanishes."""
-    from .scheduled import ScheduledStride
-    from .scheduled_stage import flight_vanishing_gaits, trace_scheduled
+    """The unknowns of a grounded-running gait: point 5 of the timed branch
+    (docs/models.md M14) that the running gait ``timed.TIMED_RUNNING`` runs
+    into where its flight vanishes."""
+    from gaitatlas.gaits.poincare import PoincareMap
+    from gaitatlas.gaits.shooting import EventSchedule, solve_shooting
+    from gaitatlas.gaits.timed import TimedStride, follow_through
 
-    st = ScheduledStride()
-    xd, yd, ar, al, ald, tau, sig = trace_scheduled(st, flight_vanishing_gaits(st)[0]).points[5]
+    from .timed import TIMED_RUNNING
+
+    pmap = PoincareMap("biped", "symmetric-single-stance", rtol=1e-12, atol=1e-12)
+    names = ("liftoff_r", "touchdown_l")
+    st = TimedStride(pmap, EventSchedule(tuple(pmap.spec.event_names.index(n) for n in names), names,
+                                         np.array([TIMED_RUNNING["t_" + n] for n in names])))
+    sol = solve_shooting(st.problem, np.array([TIMED_RUNNING[k] for k in st.keys]), tol=1e-11)
+    t = np.linalg.svd(st.jacobian(sol.u))[2][-1]
+    pieces = follow_through(st, sol.u, -t if t[0] > 0 else t, max_crossings=1, ds_max=0.02)
+    grounded = pieces[-1][0]
+    k = dict(zip(grounded.stride.keys, grounded.points[5]))
+    xd, yd, ar, al, tau, sig = k["xd"], k["yd"], k["alpha_r"], k["alpha_l"], k["t_touchdown_l"], k["t_liftoff_l"]
+    y0, fl = np.cos(ar), np.cos(ar) * np.tan(al)
+    ald = (-xd * y0 - fl * yd) / (fl * fl + y0 * y0)
     T = 2 * tau
     return np.array([xd, yd, ar, al, ald, tau, sig % T, tau + sig, T])
 

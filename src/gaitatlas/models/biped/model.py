@@ -177,11 +177,6 @@ class Biped(Model):
             return None
         return super().timed_event_check(k, y, z, p, against)
 
-    def explore_stages(self):
-        from .scheduled_stage import scheduled_stage
-
-        return (scheduled_stage,)
-
     def skeleton(self, y, z, p):
         from .skeleton import biped_skeleton
 
