@@ -211,6 +211,19 @@ def test_the_explorer_grows_grounded_running_out_of_running(tmp_path):
     res = run.invoke(app, ["atlas", "summary", str(path), "--json"])
     assert res.exit_code == 0, res.output
     n = json.loads(res.output)["branches"]
+    # a stored timed gait regenerates (the figures' and the report's point_gait)
+    from gaitatlas.atlas import Atlas
+    from gaitatlas.models.biped import dynamics as Dy
+    from gaitatlas.viz.atlas import load_atlas, point_gait
+    data = load_atlas(path)
+    b = grounded[0]
+    with Atlas.open(path) as a:
+        p = a.points(b["id"])[3]
+    g = point_gait(data, b, p)
+    tr = g.simulate(1, p["stride_time"] / 200)
+    assert tr.outcome.ok and tr.t[-1] == pytest.approx(p["stride_time"], abs=1e-9)
+    e = [Dy.energy(y, z, g.pmap.p) for y, z in zip(tr.y, tr.z)]
+    assert max(e) - min(e) < 1e-8 and e[0] == pytest.approx(p["energy"], abs=1e-9)
     explore(path, "biped", resume=True).close()
     from gaitatlas.atlas import Atlas
     with Atlas.open(path) as a:

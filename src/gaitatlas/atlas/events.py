@@ -35,11 +35,9 @@ class EventTimes:
         """The stored event times of a gait with event times as unknowns
         (docs/models.md M14: a pattern the model names for them, state keys
         ``t_<event>``, the last the stride's), or None for other patterns."""
-        from gaitatlas.gaits.timed import TIME_KEY
+        from gaitatlas.gaits.timed import TIME_KEY, timed_base
 
-        layer = self.model.gait_layer()
-        if layer is None or pattern in layer.patterns or not any(
-                self.model.timed_pattern_name(p) == pattern for p in layer.patterns):
+        if timed_base(self.model, pattern) is None:
             return None
         out: dict[str, float] = {}
         last = None

@@ -296,6 +296,40 @@ class TimedMap:
                           pm.spec.discrete_names)
 
 
+def timed_base(model, pattern: str) -> str | None:
+    """The gait-layer pattern whose timed gaits ``model`` (a
+    :class:`~gaitatlas.models.base.Model`) stores as ``pattern``
+    (:meth:`~gaitatlas.models.base.Model.timed_pattern_name`), or None."""
+    layer = model.gait_layer()
+    if layer is None or pattern in layer.patterns:
+        return None
+    return next((p for p in layer.patterns if model.timed_pattern_name(p) == pattern), None)
+
+
+class TimedGait:
+    """A stored timed gait (pattern ``<pattern>+times``, state with its event
+    times) with the ``simulate``/``pmap`` interface of
+    :class:`~gaitatlas.gaits.Gait` that the figures and the report use."""
+
+    def __init__(self, model: str, pattern: str, state, params=None):
+        from gaitatlas.models import get_model
+
+        base = timed_base(get_model(model), pattern)
+        if base is None:
+            raise ParameterError(f"{pattern!r} is not a pattern of timed gaits of model {model!r}")
+        self.pmap = PoincareMap(model, base, params, rtol=1e-12, atol=1e-12)
+        names = tuple(k[len(TIME_KEY):].split("#")[0] for k in state if k.startswith(TIME_KEY))
+        kinds = tuple(self.pmap.spec.event_names.index(n) for n in names)
+        times = np.array([float(v) for k, v in state.items() if k.startswith(TIME_KEY)])
+        self.stride = TimedStride(self.pmap, EventSchedule(kinds, names, times))
+        self.u = np.array([float(state[k]) for k in self.stride.keys])
+
+    def simulate(self, strides: int = 1, dt_out: float = 0.005):
+        from .stride import stride_trajectory
+
+        return stride_trajectory(TimedMap(self.stride, self.u), self.u[:self.stride.dim], strides, dt_out)
+
+
 def timed_record(stride: TimedStride, u):
     """The atlas :class:`~gaitatlas.atlas.PointRecord` of the timed gait u
     (state with its event times, metrics and gait class as for an
@@ -588,5 +622,6 @@ def follow_through(stride: TimedStride, u0, tangent, *, max_crossings: int = 4,
     return out
 
 
-__all__ = ["TimedBranch", "TimedCheck", "TimedCrossing", "TimedMap", "TimedPD", "TimedStride", "cross_timed",
-           "follow_through", "follow_timed", "locate_crossing", "time_keys", "timed_record", "timed_schedule"]
+__all__ = ["TimedBranch", "TimedCheck", "TimedCrossing", "TimedGait", "TimedMap", "TimedPD", "TimedStride", "cross_timed",
+           "follow_through", "follow_timed", "locate_crossing", "time_keys", "timed_base", "timed_record",
+           "timed_schedule"]

@@ -415,6 +415,10 @@ def point_gait(data: AtlasData, branch: Mapping, point: Mapping, pmaps: dict | N
     own = get_model(data.model).point_gait(pat, point["state"], data.params)
     if own is not None:
         return own
+    from gaitatlas.gaits.timed import TimedGait, timed_base
+
+    if timed_base(get_model(data.model), pat) is not None:     # event times as unknowns (M14)
+        return TimedGait(data.model, pat, point["state"], data.params)
     pmaps = {} if pmaps is None else pmaps
     if pat not in pmaps:
         pmaps[pat] = PoincareMap(data.model, pat, data.params)

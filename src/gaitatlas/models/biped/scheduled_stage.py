@@ -1,4 +1,4 @@
-"""The biped's exploration stage of scheduled-touch-down gaits (``.scheduled``).
+"""Branches of scheduled-touch-down gaits (``.scheduled``): the independent check of the timed stage.
 
 :func:`flight_vanishing_gaits` finds the gaits whose flight phase has just
 vanished (σ = 0: the right leg lifts off exactly when the left one lands) by
@@ -10,9 +10,12 @@ energy conservation), until an energy or speed limit, the point budget, or a
 point where a landing leg stops being loaded. :func:`continue_beyond` goes on
 from an event-driven branch that ends at a landing graze.
 
-:func:`scheduled_stage` is the stage the biped declares in
-``explore_stages()``: after the explorer's queue is empty it stores these
-branches (pattern :data:`~.scheduled.SCHEDULED_PATTERN`) in the atlas.
+Until session 10 the explorer ran these as the biped's own stage; now its
+timed stage (docs/models.md M14, :mod:`gaitatlas.explorer.timed`) gives the
+same branches from the generic mechanism, and this module stays as the
+formulation they are tested against (``tests/test_timed.py``, Decision 9):
+its lift-offs are the engine's events and its landing is placed by hand,
+independently of the shooting equations.
 """
 
 from __future__ import annotations
@@ -22,15 +25,13 @@ from scipy.optimize import least_squares
 
 from dataclasses import dataclass
 
-from gaitatlas.atlas import BifurcationRecord, BranchRecord, PointRecord
-from gaitatlas.continuation import (ContinuationError, ContinuationOptions, EvaluationFailure, Palc,
-                                    RedundantSystem, Seed, StopReason, TestFunction, continuation)
-from gaitatlas.explorer.options import MAX_RESIDUAL
+from gaitatlas.atlas import PointRecord
+from gaitatlas.continuation import (ContinuationOptions, EvaluationFailure, Palc, RedundantSystem, Seed,
+                                    StopReason, TestFunction, continuation)
 from gaitatlas.gaits.floquet import multipliers_and_stability
-from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models import biped as B
 
-from .scheduled import SCHEDULED_PATTERN, ScheduledStride, monodromy
+from .scheduled import ScheduledStride, monodromy
 
 #: guesses of the σ = 0 search: speeds ẋ (√(g l0)), leg angles α_r = −α_l (rad),
 #: half-stride times τ (√(l0/g)); ẏ = 0 (a symmetric landing at the top)
@@ -172,11 +173,6 @@ def trace_scheduled(stride: ScheduledStride, u0, *, energy_max: float = 3.0, spe
     return ScheduledTrace(pts, reasons, period_doublings)
 
 
-#: an event-driven branch whose last point lands with a foot height rate below
-#: this (√(g l0)) ends at a landing graze
-GRAZE_RATE = 0.05
-
-
 def continue_beyond(stride: ScheduledStride, u_end, u_before, *, energy_max: float = 3.0,
                     speed_max: float = 3.0, max_points: int = 250, ds: float = 0.01, ds_max: float = 0.05,
                     newton_tol: float = 1e-10) -> ScheduledTrace:
@@ -208,121 +204,3 @@ def scheduled_record(stride: ScheduledStride, u) -> PointRecord | None:
         multipliers=[[float(x.real), float(x.imag)] for x in mu], stable=stable,
         footfalls=m.footfalls, gait_class=m.gait_class, swing_oscillations=m.swing_oscillations,
         humps={"l": m.humps, "r": m.humps}, signature="scheduled touch-down")
-
-
-# -- the exploration stage ------------------------------------------------------
-#: the footfall pattern whose gaits the stage continues (and whose branches
-#: that end at a landing graze it continues past the graze)
-SINGLE_STANCE = "symmetric-single-stance"
-#: the atlas ``meta`` flag set when the stage is done (a resumed run skips it)
-DONE_FLAG = "scheduled_done"
-
-
-def scheduled_stage(ex) -> None:
-    """Branches of :class:`~.scheduled.ScheduledStride` through every gait
-    whose flight phase vanishes, each with its period doublings, and the
-    continuations of single-stance branches past a landing graze; one
-    transaction, so an interrupted stage is redone on resume. Runs only with
-    ``options.scheduled``, the single-stance pattern among the explored ones,
-    and when the atlas does not have it yet. ``ex``: the
-    :class:`~gaitatlas.explorer.Explorer`."""
-    if not (ex.opt.scheduled and SINGLE_STANCE in ex.opt.patterns
-            and ex.atlas.meta().get(DONE_FLAG) != "1"):
-        return
-    stride = ScheduledStride(ex.params)
-    budget = max(2, min(ex.opt.max_points_per_branch, ex.opt.max_points - ex.atlas.n_points()))
-    stored: list[np.ndarray] = []
-    with ex.atlas.transaction():
-        for u0 in flight_vanishing_gaits(stride, speed_max=ex.opt.speed_max, energy_max=ex.opt.energy_max):
-            if any(np.min(np.linalg.norm(pts - u0, axis=1)) < ex.opt.duplicate_tol for pts in stored):
-                continue
-            if ex.atlas.n_branches() >= ex.opt.max_branches:
-                break
-            try:
-                trace = trace_scheduled(stride, u0, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
-                                        max_points=budget)
-            except STAGE_FAILURES as exc:
-                _failed_branch(ex, u0, f"scheduled branch through the flight-vanishing gait failed: {exc}")
-                continue
-            stop = f"low-speed end: {trace.reasons[0]}; high-speed end: {trace.reasons[1]}"
-            if _store_scheduled(ex, stride, trace, "", stop, min_points=1) is not None:
-                stored.append(trace.points)
-        _beyond_landing_grazes(ex, stride, budget)
-        ex.atlas.set_meta(DONE_FLAG, "1")
-
-
-#: what ends one branch of the stage (with its reason) instead of the exploration:
-#: a stride that cannot be integrated, a start that does not converge
-STAGE_FAILURES = (EvaluationFailure, ContinuationError, np.linalg.LinAlgError)
-
-
-def _failed_branch(ex, u, note: str) -> None:
-    """Record a stage branch that failed: a ``failed`` task of the scheduled
-    pattern at ``u`` with the reason (inside the stage's transaction)."""
-    u = np.asarray(u, float)
-    ex.atlas.add_task(SCHEDULED_PATTERN, None, u, np.zeros_like(u), note=note, status="failed")
-    ex.report(note)
-
-
-def _store_scheduled(ex, stride, trace, name_suffix: str, stop: str, min_points: int):
-    """Store a scheduled branch (its points that evaluate and are periodic to
-    MAX_RESIDUAL) with its period doublings; (branch id, records), or None
-    if fewer than ``min_points`` points are left."""
-    recs = [scheduled_record(stride, u) for u in trace.points]
-    keep = [i for i, r in enumerate(recs) if r is not None and r.residual <= MAX_RESIDUAL]
-    recs = [recs[i] for i in keep]
-    if len(recs) < min_points:
-        return None
-    name = ex.branch_name(recs) + name_suffix
-    bid = ex.atlas.add_branch(BranchRecord(SCHEDULED_PATTERN, name, stride.keys, stop), recs)
-    for pd in trace.period_doublings:
-        idx = float(np.searchsorted(keep, pd.index))
-        bif = ex.atlas.add_bifurcation(BifurcationRecord(
-            "period_doubling", SCHEDULED_PATTERN, stride.as_dict(pd.u), stride.energy(pd.u), pd.speed,
-            [], [[float(x.real), float(x.imag)] for x in pd.multipliers], bid, idx, None))
-        ex.atlas.connect(bif, bid, "on")
-    ex.report(f"branch {bid}: {name}, {len(recs)} points")
-    return bid, recs
-
-
-def _beyond_landing_grazes(ex, stride, budget: int) -> None:
-    """Single-stance branches that end where the landing becomes a graze
-    continue, with scheduled landings, past it (landing from below); the
-    junction is stored as a ``landing_graze`` bifurcation of both."""
-    for b in ex.atlas.branch_records():
-        if b.pattern != SINGLE_STANCE or b.n_points < 2 or b.period != 1:
-            continue  # (the scheduled stride is one map: gaits of period 1 only)
-        if "limit" in (b.stop_reason or "") or ex.atlas.n_branches() >= ex.opt.max_branches:
-            continue
-        pts = ex.atlas.points(b.id)
-        try:
-            u_end = stride.from_section(b.pattern, pts[-1])
-            u_before = stride.from_section(b.pattern, pts[-2])
-            rate = stride.landing_foot_rate(u_end)
-        except (EvaluationFailure, ParameterError):
-            continue
-        if not abs(rate) < GRAZE_RATE:
-            continue
-        try:
-            trace = continue_beyond(stride, u_end, u_before, energy_max=ex.opt.energy_max,
-                                    speed_max=ex.opt.speed_max, max_points=budget)
-        except STAGE_FAILURES as exc:
-            note = f"the scheduled continuation past the landing graze failed: {exc}"
-            _failed_branch(ex, u_end, f"{note} (branch {b.id})")
-            ex.atlas.append_stop_reason(b.id, f"; there the landing becomes tangential (landing foot height "
-                                              f"rate {rate:+.1e}); {note}")
-            continue
-        stop = f"start: {trace.reasons[0]} (branch {b.id}); end: {trace.reasons[1]}"
-        stored = _store_scheduled(ex, stride, trace, ", past a landing graze", stop, min_points=2)
-        if stored is None:
-            continue
-        bid, recs = stored
-        u0 = trace.points[0]
-        bif = ex.atlas.add_bifurcation(BifurcationRecord(
-            "landing_graze", SCHEDULED_PATTERN, stride.as_dict(u0), stride.energy(u0), recs[0].speed, [],
-            recs[0].multipliers, bid, 0.0, None))
-        ex.atlas.connect(bif, b.id, "on")
-        ex.atlas.connect(bif, bid, "start")
-        ex.atlas.append_stop_reason(
-            b.id, f"; there the landing becomes tangential (landing foot height rate {rate:+.1e}): "
-                  f"landing graze {bif}, continued with scheduled landings as branch {bid}")
