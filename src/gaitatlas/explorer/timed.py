@@ -43,6 +43,10 @@ FINAL_ENDS = ("limit", "rejoins", "budget", "more than", "footfall change", "lan
 #: the largest continuation step along a timed branch (units of u): its
 #: points are cheap, and a coarse step would jump the footfall changes
 TIMED_DS_MAX = 0.02
+#: Newton steps that carry a model's timed start from its default parameters to the explored ones
+HOMOTOPY_STEPS = 20
+#: energy offsets (M g l0) tried, both ways, where the carried start lies past a footfall change
+START_ENERGY_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.4)
 #: what ends one timed branch (not the stage)
 FAILURES = (EvaluationFailure, MapFailure, ShootingFailure, ContinuationError, ParameterError,
             np.linalg.LinAlgError)
@@ -175,6 +179,32 @@ def _past_graze(ex, b, budget: int, stored: dict) -> None:
                                       f"continued with event times as unknowns as branch {ids[0]}")
 
 
+def _carry(stride: TimedStride, u, p, s: float) -> np.ndarray:
+    """The gait of ``stride`` at parameters ``p`` near ``u`` with the same
+    time from the first event to the second (the energy free): one step of
+    carrying a start to other parameters."""
+    from gaitatlas.gaits.periodicity import damped_newton
+
+    d = stride.dim
+    u = np.asarray(u, float)
+    if stride.m < 2:
+        r = solve_shooting(stride.problem, u, p=p, tol=1e-10)
+        if not r.converged:
+            raise EvaluationFailure(f"the start does not carry over ({s:.2f} of the way): {r.newton.reason}")
+        return r.u
+    gap = u[d + 1] - u[d]
+    C = np.zeros((1, u.size))
+    C[0, d + 1], C[0, d] = 1.0, -1.0
+    nr = damped_newton(lambda v: stride.problem.residual_and_jacobian(v, p), u,
+                       residual=lambda v: stride.problem.residual(v, p),
+                       condition=lambda v: (np.array([v[d + 1] - v[d] - gap]), C), tol=1e-10, max_iter=20,
+                       stop="residual", accept_floor=1e-15)
+    if not nr.converged:
+        raise EvaluationFailure(f"the start does not carry over to the parameters ({s:.2f} of the way "
+                                f"from the defaults): {nr.reason}")
+    return np.array(nr.u, float)
+
+
 def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> None:
     pmap = _accurate(ex, pattern)
     names = tuple(k[len(TIME_KEY):] for k in state if k.startswith(TIME_KEY))
@@ -182,10 +212,34 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
         kinds = tuple(pmap.spec.event_names.index(n) for n in names)
         times = np.array([state[TIME_KEY + n] for n in names], float)
         stride = TimedStride(pmap, EventSchedule(kinds, names, times))
-        sol = solve_shooting(stride.problem, np.array([state[k] for k in stride.keys], float), tol=1e-11)
-        if not sol.converged or not stride.check(sol.u).ok:
-            ex.report(f"timed start of {pattern} did not converge to a timed gait")
-            return
+        u = np.array([state[k] for k in stride.keys], float)
+        # the start is a gait at the model's default parameters: carried to
+        # the explored ones by Newton along the straight line between them
+        p0, p1 = pmap.spec.params(None), np.asarray(pmap.p, float)
+        if not np.allclose(p0, p1, rtol=0, atol=1e-14):
+            # holding the time between each pair of consecutive events (so
+            # that the footfalls keep their order), the energy free
+            for s in np.linspace(0.0, 1.0, HOMOTOPY_STEPS + 1)[1:]:
+                u = _carry(stride, u, p0 + s * (p1 - p0), s)
+        sol = solve_shooting(stride.problem, u, tol=1e-11)
+        if not sol.converged:
+            raise EvaluationFailure(f"the start does not converge: {sol.newton.reason}")
+        verdict = stride.check(sol.u)
+        if not verdict.ok and verdict.swapped:
+            # two events traded places on the way (at these parameters the
+            # start's energy lies past a footfall change of its branch): a
+            # gait of the branch before the change, at another energy
+            e0 = stride.energy(sol.u)
+            for de in START_ENERGY_STEPS:
+                for sign in (1.0, -1.0):
+                    r = solve_shooting(stride.problem, sol.u, energy=e0 + sign * de, tol=1e-11)
+                    if r.converged and stride.check(r.u).ok:
+                        sol, verdict = r, stride.check(r.u)
+                        break
+                if verdict.ok:
+                    break
+        if not verdict.ok:
+            raise EvaluationFailure(f"the start is not a timed gait: {verdict.reason}")
         t = np.linalg.svd(stride.jacobian(sol.u))[2][-1]
         tp = ex.model.timed_pattern_name(pattern)
         if _near_stored(stored, tp, sol.u, ex.opt.duplicate_tol):
@@ -198,12 +252,16 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
             br = follow_timed(stride, sol.u, sign * t, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
                               max_points=budget, ds_max=TIMED_DS_MAX)
             if len(br.points) >= 2:
-                ends.append((br.ended_by is not None and bool(br.ended_by.swapped), br.points))
+                ends.append((br.ended_by is not None and bool(br.ended_by.swapped), sign, br.points))
         if not ends:
             return
-        _, pts = min(ends, key=lambda e: e[0])
-        pieces = follow_through(stride, pts[-1], pts[-2] - pts[-1], energy_max=ex.opt.energy_max,
-                                speed_max=ex.opt.speed_max, max_points=budget, ds_max=TIMED_DS_MAX)
+        swapped, sign, pts = min(ends, key=lambda e: e[0])
+        if swapped:       # every end is a footfall change (or the start is at a limit): through it
+            pieces = follow_through(stride, sol.u, sign * t, energy_max=ex.opt.energy_max,
+                                    speed_max=ex.opt.speed_max, max_points=budget, ds_max=TIMED_DS_MAX)
+        else:
+            pieces = follow_through(stride, pts[-1], pts[-2] - pts[-1], energy_max=ex.opt.energy_max,
+                                    speed_max=ex.opt.speed_max, max_points=budget, ds_max=TIMED_DS_MAX)
         _store_through(ex, pieces, "through the model's timed start", stored)
     except FAILURES as exc:
         note = f"the timed branch through the model's start failed: {exc}"

@@ -244,9 +244,10 @@ class Model:
 
     def timed_starts(self, params: Mapping[str, float]) -> Sequence[tuple[str, Mapping[str, float]]]:
         """Starting gaits with event times as unknowns, ``(pattern, state)``
-        with the ``t_<event>`` keys in the stride's order, which the explorer's
-        timed stage corrects (Newton at its energy) and follows both ways
-        (docs/models.md M14); default none."""
+        with the ``t_<event>`` keys in the stride's order, gaits at the model's
+        *default* parameters: the explorer's timed stage carries each to the
+        explored ``params`` (Newton along the straight line between them),
+        corrects it and follows its branch (docs/models.md M14); default none."""
         return ()
 
     def timed_event_check(self, k: int, y: np.ndarray, z: np.ndarray, p: np.ndarray,
