@@ -228,3 +228,38 @@ def test_the_explorer_grows_grounded_running_out_of_running(tmp_path):
     from gaitatlas.atlas import Atlas
     with Atlas.open(path) as a:
         assert a.summary()["branches"] == n and a.meta()["timed_done"] == "1"
+
+
+def test_the_timed_start_is_carried_to_other_parameters(tmp_path):
+    """At ω_swing = √10 the biped's timed start (a gait at the defaults) is
+    carried over by Newton; its branch runs through the flight vanishing into
+    grounded running, whose gaits solve the scheduled equations at that ω
+    (independent). The speeds are regression pins (measured here)."""
+    from gaitatlas.atlas import Atlas
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    w = float(np.sqrt(10.0))
+    path = tmp_path / "w.sqlite"
+    explore(path, "biped", {"omega_swing": w}, ExploreOptions(patterns=("symmetric-single-stance",),
+                                                              energy_max=1.3)).close()
+    st = ScheduledStride({"omega_swing": w})
+    with Atlas.open(path) as a:
+        grounded = [b for b in a.branches() if b["pattern"] == "symmetric-single-double-stance+times"]
+        assert len(grounded) == 2
+        changes = [f for f in a.bifurcations() if f["kind"] == "footfall_change"]
+        assert sorted(round(abs(f["speed"]), 3) for f in changes) == [0.670, 0.670]     # pin
+        for b in grounded:
+            for p in a.points(b["id"])[::7]:
+                s = p["state"]
+                y0 = np.cos(s["alpha_r"])
+                sl = y0 * np.tan(s["alpha_l"])
+                ald = (-s["xd"] * y0 - sl * s["yd"]) / (sl * sl + y0 * y0)
+                u = np.array([s["xd"], s["yd"], s["alpha_r"], s["alpha_l"], ald, s["t_touchdown_l"],
+                              s["t_liftoff_l"]])
+                r = st.residual(u)
+                assert np.max(np.abs(r[:6])) < 1e-8          # periodicity and the landing
+                # the lift-off time: the scheduled formulation locates it by the
+                # engine's event search; at these long double supports (σ up to
+                # 0.3) the two differ by up to 8e-7
+                assert abs(r[6]) < 1e-5
+                assert st.loading_margin(u) > 0
