@@ -149,11 +149,15 @@ class TimedStride:
 
     def monodromy(self, u) -> np.ndarray:
         """∂P/∂z of the timed map (the event times follow z through their
-        guards, M8); its eigenvalues are the pattern's multipliers."""
+        guards, M8); its eigenvalues are the pattern's multipliers. At a graze
+        (an event's function reaches zero tangentially: ∂g/∂t = 0) the event
+        times do not follow z smoothly and there is none: EvaluationFailure."""
         try:
             return self.problem.monodromy(u)
         except (ShootingFailure, MapFailure) as exc:
             raise EvaluationFailure(exc.outcome.reason) from None
+        except np.linalg.LinAlgError:
+            raise EvaluationFailure("no monodromy at a graze (an event time does not follow the state)") from None
 
     def as_dict(self, u) -> dict[str, float]:
         return {k: float(v) for k, v in zip(self.keys, u)}
