@@ -6,13 +6,12 @@ energy in M g l0 (docs/models.md §0).
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import simpson
 from scipy.signal import find_peaks
 
+from gaitatlas.hybrid.compile import load_samplers
 from gaitatlas.hybrid.status import Outcome
 
 from .classify import periodic_runs
@@ -80,6 +79,48 @@ def _segments(t: np.ndarray) -> list[slice]:
     cuts = np.flatnonzero(np.diff(t) <= 1e-9 * max(1.0, float(np.max(np.abs(t))))) + 1
     bounds = np.concatenate([[0], cuts, [t.size]])
     return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b - a >= 2]
+
+
+def simpson(y: np.ndarray, x: np.ndarray) -> float:
+    """Composite Simpson's rule of samples ``y`` at increasing ``x`` (at least
+    two): scipy's ``scipy.integrate.simpson`` for 1-D samples (parabolas
+    through pairs of unequal intervals; for an even number of samples the last
+    interval by Cartwright's correction, two samples by the trapezoid), in a
+    few numpy operations instead of scipy's general code (a test compares the
+    two)."""
+    n = y.size
+    if n == 2:
+        return float(0.5 * (x[1] - x[0]) * (y[1] + y[0]))
+    h = np.diff(x)
+    m = n if n % 2 else n - 1              # the samples the basic rule covers
+    h0, h1 = h[0:m - 1:2], h[1:m - 1:2]
+    hsum = h0 + h1
+    h0divh1 = h0 / h1
+    total = float(np.sum(hsum / 6.0 * (y[0:m - 2:2] * (2.0 - 1.0 / h0divh1)
+                                       + y[1:m - 1:2] * (hsum * (hsum / (h0 * h1)))
+                                       + y[2:m:2] * (2.0 - h0divh1))))
+    if n % 2 == 0:
+        a, b = h[-2], h[-1]
+        alpha = (2 * b ** 2 + 3 * a * b) / (6 * (b + a))
+        beta = (b ** 2 + 3.0 * a * b) / (6 * a)
+        eta = b ** 3 / (6 * a * (a + b))
+        total += float(alpha * y[-1] + beta * y[-2] - eta * y[-3])
+    return total
+
+
+def energy_and_grf(pmap: PoincareMap, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The model's energy (M g l0) and each leg's vertical GRF (M g; the
+    model's ``vertical_grf``) at the rows of full states ``y``, discrete
+    states ``z``: one compiled loop over the samples
+    (:func:`gaitatlas.hybrid.compile.load_samplers`), bitwise the values of
+    the model's functions called one sample at a time."""
+    legs = _legs(pmap)
+    y = np.ascontiguousarray(y, dtype=float)
+    z = np.ascontiguousarray(z, dtype=float)
+    energies = np.zeros(y.shape[0])
+    grf = np.zeros((y.shape[0], len(legs)))
+    load_samplers(pmap.spec.module).sample_energy_grf(y, z, pmap.p, energies, grf)
+    return energies, grf
 
 
 def _footfalls(legs, traj, T, section_leg: str | None = None) -> list[Footfall]:
@@ -171,29 +212,24 @@ def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int
         raise MapFailure(r.outcome)
     n_maps = maps_per_period(pmap)
     T_est = r.time * n_maps / period_of(pmap)
-    pmap = base_of(pmap)
+    base = base_of(pmap)
     if not T_est > MIN_STRIDE_TIME:
         # a fixed point of the map that takes no time (e.g. a leg lifting off and
         # landing again at once) is not a gait
         raise MapFailure(Outcome(r.outcome.status, f"the stride takes no time ({T_est:.1e}): not a gait",
                                  r.outcome.model_code, r.outcome.section_code))
-    traj = stride_trajectory(pmap, z, dt_out=T_est / (samples_per_stride * _strides(pmap, n_maps)),
-                              maps=n_maps)
+    traj = stride_trajectory(base, z, dt_out=T_est / (samples_per_stride * _strides(base, n_maps)),
+                              maps=n_maps, first=r if base is pmap else None)
+    pmap = base
     if not traj.outcome.ok:
         raise MapFailure(traj.outcome)
     T = traj.t_end
     L = float(traj.state("x")[-1])
-    mod = importlib.import_module(pmap.spec.module)
     legs = _legs(pmap)
-    grf = np.zeros((traj.t.size, len(legs)))
-    energies = np.zeros(traj.t.size)
-    buf = np.zeros(len(legs))
-    for k in range(traj.t.size):
-        mod.vertical_grf(traj.y[k], traj.z[k], pmap.p, buf)
-        grf[k] = buf
-        energies[k] = mod.energy(traj.y[k], traj.z[k], pmap.p)
+    energies, grf = energy_and_grf(pmap, traj.y, traj.z)
     # Simpson's rule on each smooth piece between events
-    impulse = sum(simpson(grf[s].sum(axis=1), x=traj.t[s]) for s in _segments(traj.t))
+    total = grf.sum(axis=1)
+    impulse = sum(simpson(total[s], traj.t[s]) for s in _segments(traj.t))
     feet = _footfalls(legs, traj, T, pmap.pattern.section_touchdown_leg)
     duty = {leg: sum(f.duration(T) for f in feet if f.leg == leg) / T for leg in legs}
     phase = np.linspace(0.0, 1.0, n_grf)

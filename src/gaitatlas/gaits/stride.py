@@ -66,6 +66,8 @@ def relabel(traj: Trajectory, dt: float, dx: float, event_names: tuple[str, ...]
 
 
 def concatenate(parts: list[Trajectory]) -> Trajectory:
+    if len(parts) == 1:
+        return parts[0]
     t = np.concatenate([p.t for p in parts])
     y = np.concatenate([p.y for p in parts])
     z = np.concatenate([p.z for p in parts])
@@ -76,13 +78,14 @@ def concatenate(parts: list[Trajectory]) -> Trajectory:
 
 
 def stride_trajectory(pmap: PoincareMap, z, strides: int = 1, dt_out: float = 0.005, *,
-                      maps: int | None = None) -> Trajectory:
+                      maps: int | None = None, first=None) -> Trajectory:
     """``strides`` full strides from section state z, as one trajectory.
 
     A half-stride pattern chains two maps per stride, the second relabelled.
     ``maps`` (instead of ``strides``): that many applications of the map
     (a gait of period n, :mod:`gaitatlas.gaits.iterated`). Ends early (with
-    the failing map's outcome) if a map fails.
+    the failing map's outcome) if a map fails. ``first``: the map's result
+    ``pmap(z)`` if the caller has it already (it is not evaluated again).
     """
     z = np.asarray(z, float)
     maps_per_stride = 2 if pmap.pattern.half_stride else 1
@@ -91,10 +94,11 @@ def stride_trajectory(pmap: PoincareMap, z, strides: int = 1, dt_out: float = 0.
     t0 = 0.0
     x0 = 0.0
     mirrored = False
-    for _ in range(strides * maps_per_stride if maps is None else int(maps)):
+    for i in range(strides * maps_per_stride if maps is None else int(maps)):
         tr = pmap.trajectory(z, dt_out)
-        r = pmap(z)
-        tr = relabel(tr, t0, x0, pmap.spec.event_names, swap=mirror if mirrored else None)
+        r = first if i == 0 and first is not None else pmap(z)
+        if i > 0:   # (the first map's is its own trajectory: no shift, no swap)
+            tr = relabel(tr, t0, x0, pmap.spec.event_names, swap=mirror if mirrored else None)
         parts.append(tr)
         if not r.outcome.ok:
             tr.outcome = r.outcome

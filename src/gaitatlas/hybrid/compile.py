@@ -314,3 +314,41 @@ def load_variational_section(model_module: str, section_module: str) -> ModuleTy
             f"{_digest(src, (section_module,))}")
     _variational_sections[key] = mod = _import_generated(name, src)
     return mod
+
+
+# -- a model's functions at many samples (the dense output of a stride) -----------
+_samplers: dict[str, ModuleType] = {}
+
+
+def sampler_source(model_module: str) -> str:
+    """A model's energy and vertical GRF over the rows of a recorded
+    trajectory, as one compiled loop (``sample_energy_grf``)."""
+    return (
+        f'"""Energy and vertical GRF of {model_module} at many samples (written by\n'
+        'gaitatlas.hybrid.compile)."""\n\n'
+        "from numba import njit\n\n"
+        f"from {model_module} import energy, vertical_grf  # noqa: F401\n\n\n"
+        '@njit(cache=True, error_model="numpy", _nrt=False)\n'
+        "def sample_energy_grf(Y, Z, p, E, G):\n"
+        '    """E[k] = energy(Y[k], Z[k], p) and vertical_grf(Y[k], Z[k], p, G[k]) for every row k."""\n'
+        "    for k in range(Y.shape[0]):\n"
+        "        vertical_grf(Y[k], Z[k], p, G[k])\n"
+        "        E[k] = energy(Y[k], Z[k], p)\n"
+    )
+
+
+def load_samplers(model_module: str) -> ModuleType:
+    """The compiled sampling loop of a model module (:func:`sampler_source`;
+    about a second to compile, cached on disk): its functions themselves are
+    the model's, so the values are bitwise those of calling them one sample at
+    a time from Python, at a hundredth of the cost. Raises ImportError when the
+    model has no ``vertical_grf``."""
+    if model_module in _samplers:
+        return _samplers[model_module]
+    mod = importlib.import_module(model_module)
+    if not hasattr(mod, "vertical_grf") or not hasattr(mod, "energy"):
+        raise ImportError(f"{model_module} has no energy or vertical_grf")
+    src = sampler_source(model_module)
+    name = f"gaitatlas_samples_{_safe(model_module)}_{_digest(src, (model_module,))}"
+    _samplers[model_module] = out = _import_generated(name, src)
+    return out
