@@ -136,6 +136,9 @@ class GaitFamily:
             self._last = hit
             return hit
         jac = None
+        # the map at z itself, evaluated last without its monodromy (Newton's
+        # residual before its Jacobian): only the monodromy is new
+        same = last if last is not None and last.jac is None and np.array_equal(last.z, z) else None
         try:
             if need_jacobian and period_of(self.pmap) > 1:
                 # the product rule over the n maps (IteratedMap.jacobian)
@@ -151,6 +154,11 @@ class GaitFamily:
             elif need_jacobian:
                 jac, _ = self.pmap.jacobian(z, self.fd_step)
                 self.n_maps += 2 * z.size + 2
+            if same is not None:
+                self._last = ev = MapEvaluation(same.z, same.image, jac, same.time, same.length, same.events,
+                                                same.events_per_map)
+                self._remember(key, ev)
+                return ev
             r = self.pmap(z)
             self.n_maps += 1
         except MapFailure as exc:
@@ -172,11 +180,14 @@ class GaitFamily:
         evs = tuple(evs)
         per_map = tuple(getattr(self.pmap, "stride_events", ())) or (len(evs),)
         self._last = MapEvaluation(z.copy(), r.z.copy(), jac, r.time, r.length, evs, per_map)
-        if jac is not None:
-            self._with_jac[key] = self._last
+        self._remember(key, self._last)
+        return self._last
+
+    def _remember(self, key: bytes, ev: MapEvaluation) -> None:
+        if ev.jac is not None:
+            self._with_jac[key] = ev
             if len(self._with_jac) > JACOBIAN_CACHE:
                 self._with_jac.popitem(last=False)
-        return self._last
 
     # -- the square system and its parts -------------------------------------
     def G(self, z):
