@@ -34,7 +34,7 @@ records, the special points' location and refinement, which use Newton's
 method); the atlas is not far from the 180 s target in CPU but the wall
 time on this loaded machine is 3–5 times it.
 
-Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only] [--chord]``
+Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV]``
 """
 
 from __future__ import annotations
@@ -58,13 +58,13 @@ from gaitatlas.explorer.workers import default_workers  # noqa: E402
 BIN = Path(sys.executable).with_name("gaitatlas")
 
 
-def run(workers: int, extra=(), label: str = ""):
+def run(workers: int, extra=(), label: str = "", env=None):
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "atlas.sqlite")
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run([str(BIN), "explore", "biped", "--out", out, "-q", "--workers", str(workers), *extra],
-                       check=True, stdout=subprocess.DEVNULL)
+                       check=True, stdout=subprocess.DEVNULL, env=env)
         wall = time.perf_counter() - t0
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -83,27 +83,54 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=default_workers())
     ap.add_argument("--one-only", action="store_true", help="only the one-worker run")
+    ap.add_argument("--workers-only", action="store_true", help="only the run with --workers")
     ap.add_argument("--chord", action="store_true", help="also the chord corrector (--corrector chord)")
+    ap.add_argument("--baseline", metavar="REV", default=None,
+                    help="also run git revision REV of the package (the old path) and print the ratios")
     args = ap.parse_args()
-    with tempfile.TemporaryDirectory() as d:  # compile / load every kernel before timing
-        subprocess.run([str(BIN), "explore", "biped", "--out", os.path.join(d, "w.sqlite"), "-q",
-                        "--max-branches", "1", "--workers", "1"], check=True, stdout=subprocess.DEVNULL)
-    counts = [1] if args.one_only or args.workers == 1 else [1, args.workers]
-    res = {n: run(n) for n in counts}
-    wall, cpu, s, names = res[1]
+    benv = None
+    if args.baseline:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from _baseline import baseline_env
+
+        benv, sha = baseline_env(args.baseline)
+        print(f"baseline: {args.baseline} ({sha})", flush=True)
+    for env in (None, benv) if benv is not None else (None,):
+        with tempfile.TemporaryDirectory() as d:  # compile / load every kernel before timing
+            subprocess.run([str(BIN), "explore", "biped", "--out", os.path.join(d, "w.sqlite"), "-q",
+                            "--max-branches", "1", "--workers", "1"], check=True, stdout=subprocess.DEVNULL,
+                           env=env)
+    counts = ([args.workers] if args.workers_only else
+              [1] if args.one_only or args.workers == 1 else [1, args.workers])
+    res, base = {}, {}
+    for n in counts:   # the two versions alternate
+        res[n] = run(n)
+        if benv is not None:
+            base[n] = run(n, (), f" (baseline {args.baseline})", benv)
+    first = counts[0]
+    wall, cpu, s, names = res[first]
     line = (f"wall_s={wall:.2f} cpu_s={cpu:.1f} branches={s['branches']} points={s['points']} "
             f"bifurcations={s['bifurcations']}")
+    if first != 1:
+        line = f"workers={first} " + line
     if len(counts) > 1:
         wall_n, cpu_n, s_n, names_n = res[args.workers]
         print(f"speed-up with {args.workers} workers: {wall / wall_n:.2f}; same branches: {names == names_n}")
         line += f" wall_workers_s={wall_n:.2f} cpu_workers_s={cpu_n:.1f} workers={args.workers} speedup={wall / wall_n:.2f}"
+    for n in base:
+        w, c, sb, nb = base[n]
+        print(f"{n} worker(s): this/baseline wall {res[n][0] / w:.2f}, cpu {res[n][1] / c:.2f}; "
+              f"same branches: {res[n][3] == nb}")
+    if base:
+        line += f" baseline_wall_s={base[first][0]:.2f} baseline_cpu_s={base[first][1]:.1f} " \
+                f"cpu_ratio={res[first][1] / base[first][1]:.2f}"
     if args.chord:
         other = {n: run(n, ("--corrector", "chord"), " (chord corrector)") for n in counts}
         for n in counts:
             w, c, sb, nb = other[n]
             print(f"{n} worker(s): chord/newton wall {w / res[n][0]:.2f}, cpu {c / res[n][1]:.2f}; "
                   f"same branches: {res[n][3] == nb}")
-        line += f" chord_wall_s={other[1][0]:.2f} chord_cpu_s={other[1][1]:.1f}"
+        line += f" chord_wall_s={other[first][0]:.2f} chord_cpu_s={other[first][1]:.1f}"
     print(line)
 
 

@@ -135,8 +135,11 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--chord", action="store_true",
                     help="also run the chord corrector (--corrector chord), alternating, and print the ratio")
+    ap.add_argument("--baseline", metavar="REV", default=None,
+                    help="also run git revision REV of the package (the old path), alternating, and print "
+                         "the ratios")
     ap.add_argument("--profile", action="store_true")
-    ap.add_argument("--corrector", default="chord", help="the corrector of --profile")
+    ap.add_argument("--corrector", default="newton", help="the corrector of --profile")
     args = ap.parse_args()
     if args.profile:
         _profile(args.param, args.corrector)
@@ -144,17 +147,26 @@ def main() -> None:
     env = dict(os.environ)
     if args.workers is not None:
         env["GAITATLAS_WORKERS"] = str(args.workers)
-    runs = {"newton": ()}
+    runs = {"newton": ((), env)}
     if args.chord:
-        runs["chord"] = ("--corrector", "chord")
+        runs["chord"] = (("--corrector", "chord"), env)
+    if args.baseline:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from _baseline import baseline_env
+
+        benv, sha = baseline_env(args.baseline, env)
+        runs["baseline"] = ((), benv)
+        print(f"baseline: {args.baseline} ({sha})", flush=True)
     walls: dict[str, list[float]] = {k: [] for k in runs}
     cpus: dict[str, list[float]] = {k: [] for k in runs}
     with tempfile.TemporaryDirectory() as d:
-        _run(Path(d) / "warm.sqlite", args.param, ("--max-branches", "1"), env)
+        for name, (_, e) in runs.items():
+            if name != "chord":
+                _run(Path(d) / f"warm-{name}.sqlite", args.param, ("--max-branches", "1"), e)
         for i in range(args.repeats):
-            for name, extra in runs.items():
+            for name, (extra, e) in runs.items():
                 out = Path(d) / f"{name}{i}.sqlite"
-                wall, cpu = _run(out, args.param, extra, env)
+                wall, cpu = _run(out, args.param, extra, e)
                 nb, npts, nbif = _counts(out)
                 walls[name].append(wall)
                 cpus[name].append(cpu)
@@ -162,11 +174,17 @@ def main() -> None:
                       f"{nbif} bifurcations", flush=True)
     w, c = statistics.median(walls["newton"]), statistics.median(cpus["newton"])
     line = f"wall_s={w:.1f} cpu_s={c:.1f} target_s={TARGET_S:g} ratio={w / TARGET_S:.2f}"
-    if args.chord:
-        wc, cc = statistics.median(walls["chord"]), statistics.median(cpus["chord"])
-        print(f"chord corrector: wall {wc:.1f} s, cpu {cc:.1f} s; chord/newton: wall {wc / w:.2f}, "
-              f"cpu {cc / c:.2f}")
-        line += f" chord_wall_s={wc:.1f} chord_cpu_s={cc:.1f} chord_cpu_ratio={cc / c:.2f}"
+    for other in ("chord", "baseline"):
+        if other not in runs:
+            continue
+        wo, co = statistics.median(walls[other]), statistics.median(cpus[other])
+        if other == "chord":
+            print(f"chord corrector: wall {wo:.1f} s, cpu {co:.1f} s; chord/newton: wall {wo / w:.2f}, "
+                  f"cpu {co / c:.2f}")
+        else:
+            print(f"baseline {args.baseline}: wall {wo:.1f} s, cpu {co:.1f} s; this/baseline: wall {w / wo:.2f}, "
+                  f"cpu {c / co:.2f}")
+        line += f" {other}_wall_s={wo:.1f} {other}_cpu_s={co:.1f} {other}_cpu_ratio={(co / c if other == 'chord' else c / co):.2f}"
     print(line)
 
 

@@ -19,7 +19,8 @@ for the table. ``--only J2`` with the patterns bounding and trotting: wall
 1317 s, CPU 161 s, 14 branches, 679 points; one trotting map 0.061 ms, about
 3900 maps' worth of CPU per stored point.
 
-Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]``
+Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]
+[--baseline REV] [--max-branches N]``
 """
 
 from __future__ import annotations
@@ -91,33 +92,61 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--keep", type=Path, default=None)
     ap.add_argument("--only", choices=sorted(RUNS), default=None)
+    ap.add_argument("--baseline", metavar="REV", default=None,
+                    help="also run git revision REV of the package (the old path), alternating, and print "
+                         "the ratios")
+    ap.add_argument("--max-branches", type=int, default=None,
+                    help="a smaller exploration (the command's --max-branches), e.g. for --baseline")
     args = ap.parse_args()
     env = dict(os.environ)
     env["GAITATLAS_WORKERS"] = str(args.workers)
+    versions = {"this": env}
+    if args.baseline:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from _baseline import baseline_env
+
+        versions["baseline"], sha = baseline_env(args.baseline, env)
+        print(f"baseline: {args.baseline} ({sha})", flush=True)
+    extra = () if args.max_branches is None else ("--max-branches", str(args.max_branches))
     with tempfile.TemporaryDirectory() as d:
         where = args.keep or Path(d)
         where.mkdir(parents=True, exist_ok=True)
         for label, param in RUNS.items():
             if args.only and label != args.only:
                 continue
-            _run(Path(d) / f"warm-{label}.sqlite", param, ("--max-branches", "1"), env)
-            walls, cpus = [], []
+            for e in versions.values():
+                _run(Path(d) / f"warm-{label}.sqlite", param, ("--max-branches", "1"), e)
+                (Path(d) / f"warm-{label}.sqlite").unlink()
+            walls = {v: [] for v in versions}
+            cpus = {v: [] for v in versions}
+            counts = {}
             for i in range(args.repeats):
-                out = where / ("q.sqlite" if label == "default" else f"q-{label}.sqlite")
-                if out.exists():
-                    out.unlink()
-                wall, cpu = _run(out, param, (), env)
-                nb, npts, classes, sample = _contents(out)
-                walls.append(wall)
-                cpus.append(cpu)
-                print(f"{label} run {i + 1}: wall {wall:.1f} s  cpu {cpu:.1f} s  {nb} branches  {npts} points",
-                      flush=True)
-                print(f"  classes: {', '.join(f'{k} {v}' for k, v in sorted(classes.items()))}", flush=True)
-            w, c = statistics.median(walls), statistics.median(cpus)
+                for v, e in versions.items():
+                    name = "q.sqlite" if label == "default" else f"q-{label}.sqlite"
+                    out = where / (name if v == "this" else f"baseline-{name}")
+                    if out.exists():
+                        out.unlink()
+                    wall, cpu = _run(out, param, extra, e)
+                    nb, npts, classes, sample = _contents(out)
+                    counts[v] = (npts, sample)
+                    walls[v].append(wall)
+                    cpus[v].append(cpu)
+                    tag = "" if v == "this" else " (baseline)"
+                    print(f"{label} run {i + 1}{tag}: wall {wall:.1f} s  cpu {cpu:.1f} s  {nb} branches  "
+                          f"{npts} points", flush=True)
+                    print(f"  classes: {', '.join(f'{k} {n}' for k, n in sorted(classes.items()))}", flush=True)
+            w, c = statistics.median(walls["this"]), statistics.median(cpus["this"])
+            npts, sample = counts["this"]
             per_map = _map_time(*sample, param) if sample else float("nan")
-            print(f"{label}: wall_s={w:.1f} cpu_s={c:.1f} target_s={TARGET_S:g} ratio={w / TARGET_S:.2f} "
-                  f"map_ms={1e3 * per_map:.3f} cpu_per_point_ms={1e3 * c / max(npts, 1):.1f} "
-                  f"maps_per_point={c / max(npts, 1) / per_map:.0f}", flush=True)
+            line = (f"{label}: wall_s={w:.1f} cpu_s={c:.1f} target_s={TARGET_S:g} ratio={w / TARGET_S:.2f} "
+                    f"map_ms={1e3 * per_map:.3f} cpu_per_point_ms={1e3 * c / max(npts, 1):.1f} "
+                    f"maps_per_point={c / max(npts, 1) / per_map:.0f}")
+            if "baseline" in versions:
+                wb, cb = statistics.median(walls["baseline"]), statistics.median(cpus["baseline"])
+                nb_pts = counts["baseline"][0]
+                line += (f" baseline_wall_s={wb:.1f} baseline_cpu_s={cb:.1f} cpu_ratio={c / cb:.2f} "
+                         f"baseline_maps_per_point={cb / max(nb_pts, 1) / per_map:.0f}")
+            print(line, flush=True)
 
 
 if __name__ == "__main__":

@@ -11,8 +11,8 @@ import numpy as np
 
 from gaitatlas.atlas import BifurcationRecord, BranchRecord, PointRecord, TaskRecord
 from gaitatlas.continuation import (BranchSwitchError, ContinuationError, ContinuationOptions,
-                                    EvaluationFailure, Palc, Seed, StopReason, bifurcation_directions,
-                                    continuation)
+                                    ContinuationStop, EvaluationFailure, Palc, Seed, StopReason,
+                                    bifurcation_directions, continuation)
 from gaitatlas.continuation.gaits import GaitFamily
 from gaitatlas.continuation.corrector import NewtonFailure
 from gaitatlas.gaits.iterated import IteratedMap, base_of, period_of
@@ -126,10 +126,13 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
         newton_tol=5e-10, newton_max_iter=15, detect_folds=("energy",), corrector=opt.corrector,
         limits={"energy": (0.0, opt.energy_max), "xd": (-opt.speed_max, opt.speed_max)},
     )
+    followed = records_as_followed(ex, ctx, prob)
     try:
         br = continuation(prob, Palc(), copts, start=Seed(seed, tangent))
     except ContinuationError as exc:
         return BranchResult(task.id, "failed", f"start did not converge: {exc}")
+    finally:
+        del prob.update   # the problem's own hook again (switching at branch points uses prob)
     jump = float(np.linalg.norm(br.points[0] - seed)) if len(br.points) else np.inf
     if task.bifurcation_id is not None and jump > 3 * opt.seed_amplitude:
         return BranchResult(task.id, "failed",
@@ -151,10 +154,10 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
             stop_reason = note or stop_reason
     records = []
     for u in points:
-        r = ex.record(ctx, u)
+        key = np.asarray(u, float).tobytes()
+        r = followed[key] if key in followed else ex.record(ctx, u)
         records.append(r)
-        if r is not None and not (r.residual <= MAX_RESIDUAL
-                                  and r.swing_oscillations <= opt.max_swing_oscillations):
+        if not valid_record(r, opt):
             break  # the branch is cut here when stored
     specials = []
     for sp in br.special_points:
@@ -180,6 +183,51 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
         crossing = cross_footfall_change(ex, pattern, points)
     return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop_reason,
                         specials=specials, crossing=crossing)
+
+
+def valid_record(r: PointRecord | None, opt) -> bool:
+    """Whether a point's record lets its branch go on when stored (None: a
+    point that cannot be evaluated is skipped, not a cut): periodicity residual
+    at most MAX_RESIDUAL and at most ``opt.max_swing_oscillations``."""
+    return r is None or (r.residual <= MAX_RESIDUAL and r.swing_oscillations <= opt.max_swing_oscillations)
+
+
+#: a branch is followed at least this many points before it ends at an invalid
+#: point (the re-trace check of :func:`store_result` reads points 0 … 7)
+FOLLOW_PAST_INVALID = 8
+
+
+def records_as_followed(ex, ctx, prob) -> dict[bytes, PointRecord | None]:
+    """The record of each point of the branch of ``prob``, made as the
+    continuation accepts the point (its ``update`` hook, called once the point
+    is appended and the special points before it located), by point bytes.
+    The first point whose record is not :func:`valid_record` cuts the branch
+    when it is stored, so the continuation ends there (``ContinuationStop``)
+    instead of following the rest of the branch for nothing: at that point once
+    the branch has FOLLOW_PAST_INVALID points, at its second point when the
+    first is invalid (no point is stored then). The stored branch, its
+    bifurcations and its stop reason are those of the full continuation.
+    Installed as the instance's ``update``; ``del prob.update`` restores it."""
+    records: dict[bytes, PointRecord | None] = {}
+    seen = {"n": 0, "first_invalid": None}
+    update = prob.update
+
+    def update_and_check(u, t):
+        changed = update(u, t)
+        k = seen["n"]
+        seen["n"] += 1
+        r = ex.record(ctx, u)
+        records[np.asarray(u, float).tobytes()] = r
+        if seen["first_invalid"] is None and not valid_record(r, ex.opt):
+            seen["first_invalid"] = k
+        first = seen["first_invalid"]
+        if first is not None and k >= 1 and (first == 0 or k >= FOLLOW_PAST_INVALID - 1):
+            raise ContinuationStop(f"point {first} is not valid (periodicity residual or swing oscillations): "
+                                   "the branch is cut there")
+        return changed
+
+    prob.update = update_and_check
+    return records
 
 
 def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | None:
