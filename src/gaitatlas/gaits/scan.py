@@ -228,13 +228,20 @@ def scan_in_place(
     m = len(pmap.keys) - 1
     eye = np.eye(m)
 
+    seen: dict[float, tuple] = {}
+
     def evaluate(yd):
         """det(J_odd − I), det(J_odd + I) and the numbers of real multipliers
-        beyond +1 and beyond −1."""
-        J = _odd_block(pmap, yd, fd_step, key)
-        w = np.linalg.eigvals(J)
-        real = w[np.abs(w.imag) <= 1e-9 * np.maximum(1.0, np.abs(w))].real
-        return (np.linalg.det(J - eye), np.linalg.det(J + eye)), (int(np.sum(real > 1)), int(np.sum(real < -1)))
+        beyond +1 and beyond −1 (each value of the key once: Brent's method
+        starts at the grid points, and both tests halve the same intervals)."""
+        yd = float(yd)
+        if yd not in seen:
+            J = _odd_block(pmap, yd, fd_step, key)
+            w = np.linalg.eigvals(J)
+            real = w[np.abs(w.imag) <= 1e-9 * np.maximum(1.0, np.abs(w))].real
+            seen[yd] = ((np.linalg.det(J - eye), np.linalg.det(J + eye)),
+                        (int(np.sum(real > 1)), int(np.sum(real < -1))))
+        return seen[yd]
 
     vals, counts = [], []
     for k, yd in enumerate(grid):
