@@ -34,6 +34,20 @@ records, the special points' location and refinement, which use Newton's
 method); the atlas is not far from the 180 s target in CPU but the wall
 time on this loaded machine is 3–5 times it.
 
+Measured (session 10, same machine, load 8–15; ``/usr/bin/time gaitatlas
+explore biped``, two workers, CPU = user): session-9 code (main 2765dc7) 69
+branches, 2251 points, 192 bifurcations, CPU 95.4 s (wall 376 s); with the
+records' ``gait_metrics`` compiled/vectorised and one map less per
+finite-difference Jacobian: CPU 59.9 s (0.63; wall 311 s), the same atlas
+bitwise (every branch's name, stop reason and points, every bifurcation).
+The biped's records are dearer than the quadrupeds' (half-stride patterns:
+two maps and a relabelling per record), which is why it gains more. Its
+seven tasks that end "no valid points (periodicity residual …)" now stop
+after two points instead of following a whole branch (the continuation ends
+at a branch's first invalid point once it has 8 points). ``--baseline REV``
+runs git revision REV of the package in the same run and prints the ratios
+this/baseline (``--workers-only``: only the run with ``--workers``).
+
 Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV]``
 """
 

@@ -10,7 +10,10 @@ then the medians and their ratio to the 60 s target. ``--chord`` also
 runs ``--corrector chord``, alternating with the default (``newton``), and
 prints the ratios. ``--param`` replaces J=inf
 (e.g. ``--param J=2``), ``--workers`` sets ``$GAITATLAS_WORKERS`` (default:
-the command's own default, all cores), ``--profile`` runs one exploration
+the command's own default, all cores), ``--baseline REV`` also runs git
+revision REV of the package (exported once to ``.cache/baseline/``, its own
+kernel caches; alternating with this tree) and prints the ratios this/baseline,
+``--profile`` runs one exploration
 in this process under cProfile instead and prints where the time goes.
 
 Measured (session 8, 2-core machine shared by five jobs, load 6–9):
@@ -67,7 +70,35 @@ workers; CPU = user + system):
   are the machine's load (the CPU time alone, 120 s for two workers, is twice
   the target).
 
-Run: ``.venv/bin/python benchmarks/atlas_pairs.py [--repeats N] [--param J=inf] [--workers N] [--chord] [--profile]``
+Measured (session 10, same machine, load 8–15; each ``/usr/bin/time gaitatlas
+explore quadruped_pairs --param J=inf`` with two workers; CPU = user):
+session-9 code (main 2765dc7) CPU 121.1 s (wall 456 s); this version CPU 93.4 s
+(0.77; wall 326 s): the same atlas bitwise (70 branches with the same names
+and stop reasons, 3117 points, all 122 bifurcations identical: compared
+point by point and by ``atlas branches/bifurcations --json``). The savings:
+the records' ``gait_metrics`` (2.7 → 1.1 ms a point: the dense samples'
+energy and vertical GRF in one compiled loop, numpy's Simpson, the first
+map not integrated twice), one map less per finite-difference Jacobian
+(the map at the point is the Newton residual's), and branches whose points
+turn invalid (swing oscillations, residual) ending there instead of being
+followed to their end and cut when stored (two tasks here). ``--profile``
+before the change (one worker, cProfile's wall time on the loaded machine,
+548 s for 94 s CPU): 57 % in 38 744 finite-difference Jacobians (12.4 per
+stored point; 8608 Newton corrections: 3914 continuation steps, 2064 in the
+accurate refinement of branch points, 1902 locating special points), the
+branch-point refinement with rtol 1e-12 maps 26 % (its σ₂ minimisation
+alone 15 %), the records 15 %, the two in-place scans and their records 5 %
+(before the workers start), the footfall-change leaps 2 %. Of 1097
+continuation corrections on the first 25 branches 122 failed and 106 took
+10–14 Newton iterations (near grazes and at branch ends, where the step is
+halved down to ds_min): they take more than half of the steps' Jacobians.
+Both workers are busy to the end: 96 % of the pool's span (21 worker-s idle
+of 1062), after 41 s of seeding in one process (7 % of the wall time).
+The CPU time alone (≈ 90 s for two workers) is still 1.5 times the 60 s
+target; the wall time on this machine is the other jobs' load.
+
+Run: ``.venv/bin/python benchmarks/atlas_pairs.py [--repeats N] [--param J=inf] [--workers N] [--chord]
+[--baseline REV] [--profile]``
 """
 
 from __future__ import annotations
