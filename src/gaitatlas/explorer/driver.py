@@ -21,6 +21,7 @@ The parts: :mod:`.options`, :mod:`.seeding`, :mod:`.follow`, :mod:`.crossing`,
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 from dataclasses import dataclass, field
@@ -37,11 +38,11 @@ from gaitatlas.models.base import StartingFamily
 
 from .follow import EVALUATION_FAILURES, describe_failure, run_task
 from .geometry import OrbitPolylines, orbit_images
-from .workers import check_workers, run_parallel
+from .workers import check_workers, run_parallel, worker_pool
 from .naming import branch_name
 from .options import ACCURATE_FD_STEP, ExploreOptions
 from .records import point_record
-from .seeding import seed_in_place
+from .seeding import scans_in_parallel, seed_in_place
 
 
 @dataclass
@@ -162,9 +163,22 @@ class Explorer(BranchComputer):
 
     # -- the whole run ---------------------------------------------------------
     def run(self) -> None:
-        for pattern in self.opt.patterns:
-            if not self.atlas.seeded(pattern):
-                seed_in_place(self, self.starting_family(pattern))
+        """The whole exploration; with more than one worker, one pool of
+        worker processes serves the in-place scans and every branch."""
+        self.pool = None
+        with contextlib.ExitStack() as stack:
+            if self.workers > 1:
+                self.pool = stack.enter_context(worker_pool(self, self.workers))
+            try:
+                self._run()
+            finally:
+                self.pool = None
+
+    def _run(self) -> None:
+        unseeded = [self.starting_family(p) for p in self.opt.patterns if not self.atlas.seeded(p)]
+        scans = scans_in_parallel(self, unseeded, self.pool)
+        for family in unseeded:
+            seed_in_place(self, family, scans.get(family.pattern))
         # the gaits of period 1 first, then the model's stages (gaits of period 1
         # too), then the branches of the period doublings (budgets cut those)
         self._run_queue(max_period=1)
@@ -184,7 +198,7 @@ class Explorer(BranchComputer):
         """Run the pending tasks (of period ≤ ``max_period`` only, if given)
         until none is left or a budget is reached."""
         if self.workers > 1:
-            run_parallel(self, self.workers, max_period)
+            run_parallel(self, self.workers, max_period, getattr(self, "pool", None))
             return
         while True:
             tasks = self.atlas.pending_tasks(max_period)

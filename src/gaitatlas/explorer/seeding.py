@@ -65,11 +65,47 @@ def seed_moving_family(ex, family, start_state) -> None:
     ex.report(f"queued the in-place family of {pattern} (not one-coordinate here)")
 
 
-def seed_in_place(ex, family) -> None:
+def scan_family(model_name: str, params, family, opt):
+    """The in-place scan (:func:`~gaitatlas.gaits.scan.scan_in_place`) of a
+    one-coordinate starting ``family`` with the options ``opt``."""
+    return _scan(model_name, params, family.pattern, family.start, family.key, family.direction,
+                 opt.scan_points, opt.fd_step)
+
+
+def _scan(model_name, params, pattern, start, key, direction, points, fd_step):
+    # a function of plain arguments: it runs in worker processes too
+    return scan_in_place(model_name, pattern, params, points=points, yd_start=start, key=key,
+                         direction=direction, fd_step=fd_step)
+
+
+def scans_in_parallel(ex, families, pool) -> dict:
+    """The scans of the one-coordinate ``families`` (pattern -> ScanResult),
+    computed by the worker processes of ``pool`` (None: {}), all at once, each
+    bitwise what this process computes (the quadrupeds' in-place scans refine
+    a hundred or more multiplier crossings with tightly integrated maps, which
+    took a third of a leg-pairs exploration's wall time in this process alone);
+    {} for fewer than two. A scan that raises is left out: :func:`seed_in_place`
+    runs it again here and raises where a sequential run does."""
+    todo = [f for f in families if moving_start(f, ex.params) is None]
+    if pool is None or len(todo) < 2:
+        return {}
+    futs = {f.pattern: pool.submit(_scan, ex.model_name, dict(ex.params), f.pattern, f.start, f.key,
+                                   f.direction, ex.opt.scan_points, ex.opt.fd_step) for f in todo}
+    out = {}
+    for pattern, fut in futs.items():
+        try:
+            out[pattern] = fut.result()
+        except Exception:  # noqa: BLE001 - raised again by the sequential scan
+            pass
+    return out
+
+
+def seed_in_place(ex, family, scan=None) -> None:
     """Store the in-place branch of ``family`` up to the energy limit with its
     crossings, and queue the branches of its branch points (a family that is
     not one-coordinate at these parameters: :func:`seed_moving_family`).
-    ``ex``: the :class:`~gaitatlas.explorer.Explorer`."""
+    ``ex``: the :class:`~gaitatlas.explorer.Explorer`; ``scan``: the family's
+    :func:`scan_family` if computed already."""
     pattern, key, opt = family.pattern, family.key, ex.opt
     moving = moving_start(family, ex.params)
     if moving is not None:
@@ -77,8 +113,8 @@ def seed_in_place(ex, family) -> None:
         return
     ctx = ex.context(pattern)
     pmap = ctx.pmap
-    scan = scan_in_place(ex.model_name, pattern, ex.params, points=opt.scan_points, yd_start=family.start,
-                         key=key, direction=family.direction, fd_step=opt.fd_step)
+    if scan is None:
+        scan = scan_family(ex.model_name, ex.params, family, opt)
     # the in-place branch, up to the energy limit
     end = scan.end_yd0
     side = np.sign(end - family.start)  # the direction of the family from its start

@@ -86,43 +86,54 @@ def _compute(task):
         return BranchResult(task.id, "evaluation failed", f"evaluation failed: {describe_failure(exc)}")
 
 
-def run_parallel(ex, workers: int, max_period: int | None = None) -> None:
-    """Compute the pending tasks of explorer ``ex`` (of period ≤ ``max_period``
-    only, if given) on ``workers`` processes and store them in the queue's
-    order until none is left or a budget is reached."""
+def worker_pool(ex, workers: int) -> ProcessPoolExecutor:
+    """``workers`` processes that compute the branches of explorer ``ex``
+    (each holds a :class:`~gaitatlas.explorer.driver.BranchComputer`); they
+    also run the in-place scans (:func:`~gaitatlas.explorer.seeding.scans_in_parallel`)."""
     ctx = multiprocessing.get_context("spawn")  # numba and threads do not survive fork
-    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
-                             initargs=(ex.model_name, ex.params, ex.opt.as_dict())) as pool:
-        inflight: dict[int, tuple[object, Future | None]] = {}
-        try:
-            while True:
-                pending = ex.atlas.pending_tasks(max_period)
-                for i, task in enumerate(pending):
-                    # the head of the queue is always computed (it is stored next)
-                    if len(inflight) >= AHEAD * workers and i > 0:
-                        break
-                    if task.id in inflight:
-                        continue
-                    fut = None if branch_under_seed(ex, task) is not None else pool.submit(_compute, task)
-                    inflight[task.id] = (task, fut)
-                if not inflight:
-                    break
-                if ex.budget_reached():
-                    break
-                # stored in the order a single process runs them: the queue's head
-                # (pending_tasks: shortest period first, then oldest)
-                task, fut = inflight.pop(pending[0].id)
-                try:
-                    if fut is None:
-                        seed_is_duplicate(ex, task)
-                    else:
-                        store_result(ex, task, fut.result())
-                except EVALUATION_FAILURES as exc:
-                    ex.task_failed(task, exc)
-        finally:
-            for _, fut in inflight.values():
-                if fut is not None:
-                    fut.cancel()
+    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
+                               initargs=(ex.model_name, ex.params, ex.opt.as_dict()))
 
 
-__all__ = ["check_workers", "default_workers", "run_parallel"]
+def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessPoolExecutor | None = None) -> None:
+    """Compute the pending tasks of explorer ``ex`` (of period ≤ ``max_period``
+    only, if given) on ``workers`` processes (those of ``pool`` if given, else
+    a :func:`worker_pool` of its own) and store them in the queue's order until
+    none is left or a budget is reached."""
+    if pool is None:
+        with worker_pool(ex, workers) as own:
+            run_parallel(ex, workers, max_period, own)
+        return
+    inflight: dict[int, tuple[object, Future | None]] = {}
+    try:
+        while True:
+            pending = ex.atlas.pending_tasks(max_period)
+            for i, task in enumerate(pending):
+                # the head of the queue is always computed (it is stored next)
+                if len(inflight) >= AHEAD * workers and i > 0:
+                    break
+                if task.id in inflight:
+                    continue
+                fut = None if branch_under_seed(ex, task) is not None else pool.submit(_compute, task)
+                inflight[task.id] = (task, fut)
+            if not inflight:
+                break
+            if ex.budget_reached():
+                break
+            # stored in the order a single process runs them: the queue's head
+            # (pending_tasks: shortest period first, then oldest)
+            task, fut = inflight.pop(pending[0].id)
+            try:
+                if fut is None:
+                    seed_is_duplicate(ex, task)
+                else:
+                    store_result(ex, task, fut.result())
+            except EVALUATION_FAILURES as exc:
+                ex.task_failed(task, exc)
+    finally:
+        for _, fut in inflight.values():
+            if fut is not None:
+                fut.cancel()
+
+
+__all__ = ["check_workers", "default_workers", "run_parallel", "worker_pool"]
