@@ -19,6 +19,30 @@ for the table. ``--only J2`` with the patterns bounding and trotting: wall
 1317 s, CPU 161 s, 14 branches, 679 points; one trotting map 0.061 ms, about
 3900 maps' worth of CPU per stored point.
 
+Why about 3900 maps per point (session 10): in that J = 2 run 24 of the 37
+tasks ended "no valid points (more than 3 swing oscillations)", and each of
+them had been followed to its end (up to 250 points, its special points
+located) before the records cut it at its first point. The continuation now
+ends at a branch's first invalid point (the explorer's records are made as
+it goes; at the second point when the first is invalid). The rest is the
+monodromy: cProfile of the first 14 branches at J = 2 (942 points, 47.8 s
+CPU, wall on the loaded machine 495 s): 80 % of the time in 8099
+finite-difference Jacobians of the 12-coordinate map (25 maps each; 8.6 per
+stored point: 4636 in the continuation's Newton steps, 2296 monodromies of
+located points and the period doublings' refinement, the rest the scans),
+and 35 % in the two in-place scans before any branch could start (190
+multiplier crossings refined by Brent's method with rtol 1e-12 maps: 2400 of
+their 2608 monodromies). The scans now run at once on the worker pool (each
+key value evaluated once), and the records cost 1.1 instead of 2.7 ms.
+Measured with this version, J = 2, two workers, stopped after 27 min on a
+machine at load 10–14: 41 branches, 2564 points, CPU 279 s (109 ms a point,
+the session-9 run of the same defaults 174 ms), 48 tasks still pending; the
+default (J = inf) atlas was not run to its end here (≈ 150 branches at the
+branch budget: at ≈ 0.1 s CPU a point still several times the 300 s target
+with two workers). ``--baseline REV`` also runs git revision REV (the old
+path) and prints the CPU ratio; ``--max-branches N`` makes both explorations
+smaller (a comparison that ends on this machine).
+
 Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]
 [--baseline REV] [--max-branches N]``
 """
