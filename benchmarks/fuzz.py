@@ -2,6 +2,7 @@
 each checked for its invariants, a subset against the ``solve_ivp`` oracle.
 
     python benchmarks/fuzz.py [--strides 2000] [--oracle 200] [--seed 0] [--models biped hopper ...]
+                              [--max-minutes M]
 
 Per model (every registered model with a gait layer) each stride is one
 application of a Poincaré map of one of the model's patterns, from a random
@@ -302,8 +303,13 @@ class Fuzzer:
                 return f"end states differ by {dz:.2e}"
         return ""
 
-    def run(self, n: int, n_oracle: int) -> Report:
+    def run(self, n: int, n_oracle: int, deadline: float | None = None) -> Report:
+        """``n`` strides (``n_oracle`` of them against the oracle, spread over
+        the run); at ``deadline`` (a ``time.perf_counter()`` value) the run
+        ends early with the strides done (``report.strides`` says how many)."""
         for i in range(n):
+            if deadline is not None and i % 64 == 0 and time.perf_counter() > deadline:
+                break
             pattern, z, params = self.case()
             # spread over the run; a stride that does not start does not use up its turn
             due = self.report.oracle < n_oracle and self.report.oracle * n <= i * n_oracle
@@ -430,11 +436,14 @@ def main(argv=None) -> int:
     ap.add_argument("--oracle", type=int, default=200, help="of them against the oracle, per model")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--models", nargs="*", default=None)
+    ap.add_argument("--max-minutes", type=float, default=None,
+                    help="wall-clock budget per model: a model's run ends early (its strides counted) after it")
     a = ap.parse_args(argv)
     total = crashes = mismatches = 0
     for i, name in enumerate(fuzz_models(a.models)):
         t0 = time.perf_counter()
-        rep = Fuzzer(name, seed=a.seed + 1000 * i).run(a.strides, a.oracle)
+        deadline = None if a.max_minutes is None else t0 + 60.0 * a.max_minutes
+        rep = Fuzzer(name, seed=a.seed + 1000 * i).run(a.strides, a.oracle, deadline)
         wall = time.perf_counter() - t0
         total += rep.strides
         crashes += rep.crashes

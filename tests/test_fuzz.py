@@ -203,3 +203,45 @@ def test_a_leg_made_ready_with_its_foot_below_the_ground_does_not_land_with_anot
     assert f.invariants(m, tr) == []
     names = [e.name for e in tr.events]
     assert "swingover_RF" in names and "touchdown_RF" not in names, names
+
+
+def test_a_flight_that_lands_both_legs_at_once_chatters_and_ends_the_stride(fuzz):
+    """biped_slip (fuzzing, 2·10⁵ strides, the one mismatch of session 9): a
+    walker thrown backward into a flight lands with both feet at once (both
+    legs share the touch-down height cos α0). The touch-down leg lengthens at
+    once (the COM moves away from the foot: dl/dt = −ẋ sin α0 + ẏ cos α0 > 0,
+    checked here from the state), so by the model's rules it lifts off at
+    once into a flight, which makes the other leg ready on its surface and
+    moving down, which lands and lifts off, ... without end at one instant
+    (docs/models.md §1, biped_slip §3 Decision 1). Engine and oracle used to
+    cut that chain at different lengths (10 and 5 events) and go on with
+    different legs in stance, then disagreed on when the walker fell. A run
+    whose events re-fire after MAX_IMMEDIATE follow-up groups now ends with
+    the status CHATTER, in both, at the same instant and after the same
+    events."""
+    from gaitatlas.hybrid.status import CHATTER, MAX_IMMEDIATE
+
+    case = {"pattern": "walking", "z": [0.29966998393221245, 0.9598111650524732, 2.576887185796049e-05],
+            "params": {"k_leg": 16.158135130742338, "alpha0": 0.6726997988831644, "dalpha_l": 0.0}}
+    f = fuzz.Fuzzer("biped_slip")
+    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    z = np.array(case["z"])
+    r = m(z)
+    assert r.outcome.status == CHATTER and "chatter" in r.outcome.reason, r.outcome
+    assert f.against_oracle(m, z, r) == ""
+    run = f._oracle_run(m, z, m.rtol, m.atol)
+    assert run[0] == CHATTER
+    tr = m.trajectory(z, dt_out=0.01)
+    names = [e.name for e in tr.events]
+    # the stride up to the flight, then the chain: the group and MAX_IMMEDIATE follow-ups
+    assert names[:4] == ["touchdown_l", "liftoff_r", "liftoff_l", "apex"], names
+    assert names[4:] == ["touchdown_r", "liftoff_r", "touchdown_l", "liftoff_l", "touchdown_r"], names
+    assert len(names) - 4 == MAX_IMMEDIATE + 1
+    assert len({e.t for e in tr.events[4:]}) == 1
+    assert [tt for tt, _ in run[5][4:]] == pytest.approx([tr.events[4].t] * 5, abs=1e-8)
+    # why: both feet at the ground, the COM falling backward and away from the feet
+    a0 = case["params"]["alpha0"]
+    x, y, xd, yd = tr.y[-1]
+    assert y == pytest.approx(np.cos(a0), abs=1e-10) and xd < 0 and yd < 0
+    assert -xd * np.sin(a0) + yd * np.cos(a0) > 0.04
+    assert f.invariants(m, tr) == []

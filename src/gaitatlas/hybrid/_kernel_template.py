@@ -61,7 +61,9 @@ from scipy.integrate._ivp import dop853_coefficients as _dc
 
 from gaitatlas.hybrid.status import (  # engine status codes
     BAD_START,
+    CHATTER,
     MAX_EVENTS,
+    MAX_IMMEDIATE,
     MAX_STEPS_REACHED,
     MODEL_FAILURE,
     NON_FINITE,
@@ -136,7 +138,6 @@ ROOT_TOL = 4e-16          # relative, in time
 SIMULTANEOUS_TOL = 1e-12  # relative to max(1, |t|)
 SURFACE_TOL = 1e-12       # |g| below which an event function is on its surface
 MAX_STEPS = 1_000_000
-MAX_IMMEDIATE = 4        # follow-up groups at one instant
 
 
 
@@ -1015,6 +1016,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                 fired[k] = True
         if recording:
             n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
+        pending = False
         for rep in range(MAX_IMMEDIATE + 1):
             code, n_events, stops, stop_hit = _fire(
                 fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events, stop_event,
@@ -1045,9 +1047,14 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             # an event that the group switched on exactly on its surface and
             # that moves in its firing direction at once fires now (e.g. a
             # touch-down whose leg lengthens from the start lifts off again)
-            if not _fire_immediately(t, y, z, p, f, dirs, was_active, g_prev,
-                                     fired, ybuf, gbuf, surface_tol):
+            pending = _fire_immediately(t, y, z, p, f, dirs, was_active, g_prev,
+                                        fired, ybuf, gbuf, surface_tol)
+            if not pending:
                 break
+        if pending:
+            # MAX_IMMEDIATE follow-up groups and one more is due: the events
+            # chatter at this instant (status.CHATTER)
+            return CHATTER, 0, t, min(n_events, cap_ev), n_out, n_steps, n_rhs
         h = h_next
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .model import ModelSpec
-from .status import MAX_EVENTS, MODEL_FAILURE, STOPPED, T_MAX
+from .status import CHATTER, MAX_EVENTS, MAX_IMMEDIATE, MODEL_FAILURE, STOPPED, T_MAX
 
 
 def reference_integrate(
@@ -115,7 +115,9 @@ def reference_integrate(
             sol2 = solve_ivp(f, (t_start, t_star), y, method="DOP853", rtol=rtol, atol=atol)
             y = sol2.y[:, -1].copy()
         t = t_star
-        for _rep in range(5):
+        pending = False
+        for _rep in range(MAX_IMMEDIATE + 1):
+            pending = False
             stop_hit = False
             for k in group:
                 code = mod.handle(k, t, y, z, p)
@@ -147,6 +149,11 @@ def reference_integrate(
             group = [k for k in cand if dirs[k] * (g[k] - g0[k]) > 1e-3 * dt]
             if not group:
                 break
+            pending = True
+        if pending:
+            # one more follow-up group due after MAX_IMMEDIATE of them: the
+            # events chatter at this instant (as in the engine)
+            return CHATTER, 0, t, y, z, log
 
 
 def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, samples: int = 24):

@@ -17,6 +17,16 @@ MODEL_FAILURE = 5
 MAX_STEPS_REACHED = 6
 OUTPUT_FULL = 7
 BAD_START = 8
+#: the events at one instant re-fire without end: after the group that fired,
+#: ``MAX_IMMEDIATE`` follow-up groups of events switched on at their surface
+#: and moving at once in their firing direction, yet another one is due (a
+#: biped_slip flight that lands both legs, each touch-down lifting off at once
+#: and re-arming the other leg, chatters so). How such a chain ends is not
+#: defined by the model's rules, so the run ends here, as a failure.
+CHATTER = 9
+
+#: follow-up groups of events fired at one instant before a run is CHATTER
+MAX_IMMEDIATE = 4
 
 ENGINE_REASONS = {
     STOPPED: "reached the terminal event",
@@ -28,6 +38,7 @@ ENGINE_REASONS = {
     MAX_STEPS_REACHED: "reached the step limit",
     OUTPUT_FULL: "trajectory buffer full",
     BAD_START: "the start state does not fit the section",
+    CHATTER: "events chatter: they re-fire at one instant without end",
 }
 
 
