@@ -18,8 +18,9 @@ section state at random parameters:
   [1e-5, 0.3] (a
   scale of 1 left most quadruped states without a start).
 
-Invariants of every stride that ends at its section (checked on the
-engine's own trajectory, resampled every T/400):
+Invariants of every stride that ran, whether it ends at its section or
+fails on the way (checked on the engine's own trajectory up to where it
+ended, resampled every T/400):
 
 - energy: |E(t) - E(0)| <= 1e-7 (M g l0) at every sample; passive models
   with a section conserve energy (docs/models.md M5);
@@ -173,13 +174,13 @@ class Fuzzer:
             return
         try:
             r = m(z)
-            tr = None
-            if r.outcome.ok:
-                if not np.all(np.isfinite(r.z)):
-                    rep.crashes += 1
-                    rep.violations.append(("non-finite end", "ok outcome with a non-finite state", case))
-                    return
-                tr = m.trajectory(z, dt_out=max(r.time / SAMPLES, m.t_max / 2e5))
+            if r.outcome.ok and not np.all(np.isfinite(r.z)):
+                rep.crashes += 1
+                rep.violations.append(("non-finite end", "ok outcome with a non-finite state", case))
+                return
+            # the invariants of every stride that ran, up to where it ended
+            # (a fall hides a missed touch-down as well as a section does)
+            tr = m.trajectory(z, dt_out=max(r.time / SAMPLES, m.t_max / 2e5)) if r.time > 0 else None
         except Exception as exc:  # noqa: BLE001 - a crash is what we count
             rep.crashes += 1
             rep.violations.append(("crash", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}", case))

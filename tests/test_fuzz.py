@@ -245,3 +245,46 @@ def test_a_flight_that_lands_both_legs_at_once_chatters_and_ends_the_stride(fuzz
     assert y == pytest.approx(np.cos(a0), abs=1e-10) and xd < 0 and yd < 0
     assert -xd * np.sin(a0) + yd * np.cos(a0) > 0.04
     assert f.invariants(m, tr) == []
+
+
+def test_a_leg_armed_below_the_ground_lands_when_it_comes_back_within_one_long_step(fuzz):
+    """quadruped_aoa (fuzzing, session 10, 9·10⁴ strides: an oracle mismatch):
+    RF is made ready (swingover_RF, t = 0.805) with its joint below its
+    touch-down height (0.1 below at t = 1.33), so by Q3 it waits; at t = 1.835 it comes back above
+    the height (by 2e-3) and crosses down again at t = 1.9644, a real
+    touch-down. The engine's step from 1.81 to 2.41 (cut at swingover_LF) had
+    the guard beyond its surface at every sample and missed the return: it
+    reported a fall at t = 3.68 where the oracle, consistent with itself at
+    rtol 1e-11 … 1e-13, lands RF and ends the map (a broken footfall
+    sequence). The engine now searches each sample interval of an event armed
+    beyond its surface for the dip back; engine and oracle agree, and the
+    trajectory's guard has its sign change at the engine's touch-down."""
+    case = {"pattern": "asymmetric-3323",
+            "z": [1.4919988030613336, 0.9640383823529951, 0.27280097073409354, -0.0510702772580702,
+                  0.13121847223324545, 0.23003130188240065, 0.3601646760321496, 0.3910726563767499],
+            "params": {"l_a": 1.0, "j": 0.6002140309034757, "k_F": 19.61846089354973, "k_H": 15.904176180674257,
+                       "alpha_LH": 0.34, "alpha_RH": 0.22, "alpha_LF": 0.42, "alpha_RF": 0.2855328129521977,
+                       "d_COM": 0.7362971230972315, "t_swing": 0.8053251804200078}}
+    f = fuzz.Fuzzer("quadruped_aoa")
+    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    z = np.array(case["z"])
+    r = m(z)
+    assert "fell" not in r.outcome.reason and r.outcome.section_code > 0, r.outcome
+    assert f.against_oracle(m, z, r) == ""
+    tr = m.trajectory(z, dt_out=0.002)
+    assert f.invariants(m, tr) == []
+    ev = {e.name: e.t for e in tr.events}
+    assert ev["touchdown_RF"] == pytest.approx(1.9644114125, abs=1e-8)
+    # independently of the engine's event: RF's guard on the recorded samples,
+    # below its surface from swingover_RF, above it for a while, then down
+    mod = f.mod
+    k = m.spec.event_names.index("touchdown_RF")
+    g = np.empty(mod.N_EVENTS)
+    vals = []
+    for tt, yy, zz in zip(tr.t, tr.y, tr.z):
+        if ev["swingover_RF"] < tt < ev["touchdown_RF"]:
+            mod.events(tt, yy, zz, m.p, g)
+            vals.append((tt, g[k]))
+    above = [tt for tt, v in vals if v > 0]
+    assert vals[0][1] < 0 and min(v for _, v in vals) < -0.1 and 1.8 < min(above) and max(above) < ev["touchdown_RF"]
+    assert max(v for _, v in vals) == pytest.approx(2.07e-3, abs=1e-4)

@@ -245,7 +245,7 @@ ISOLATED_POINT_JS = """([plotIndex, bid, minPx]) => {
     const px = (x, y) => [box.left + fl._size.l + fl.xaxis.l2p(x), box.top + fl._size.t + fl.yaxis.l2p(y)];
     const all = [];
     gd.data.forEach(t => { if (t.meta && t.meta.kind !== 'selected' && t.visible !== false)
-        t.x.forEach((x, k) => all.push({p: px(x, t.y[k]), cd: t.customdata[k], kind: t.meta.kind})); });
+        t.x.forEach((x, k) => { if (x !== null) all.push({p: px(x, t.y[k]), cd: t.customdata[k], kind: t.meta.kind}); }); });
     const b = R.data.branches.find(b => b.id === bid);
     for (let i = 1; i < b.n - 1; i++) {
         const p = px(R.value(b, i, plot.keys[0]), R.value(b, i, plot.keys[1]));
@@ -369,10 +369,26 @@ def test_filters_hide_classes_and_patterns(page, report, atlas):
 @browser_only
 def test_bifurcation_click_and_3d_view_and_no_network(page, report, atlas, tmp_path):
     _open(page, report)
-    # the 3-D view is a WebGL scene with one trace per run of every branch
+    # the 3-D view is a WebGL scene; in every view one trace per (class,
+    # stability, pattern) holds the runs of all branches, null between two
+    # runs, each point's [branch, index] in customdata: every stored point once
     assert page.evaluate("!!document.querySelector('#plot3d .gl-container canvas')")
-    n3 = page.evaluate("gaitatlasReport.plots[0].div.data.filter(t => t.meta.kind === 'branch').length")
-    assert n3 >= len(atlas["branches"])
+    views = page.evaluate("""() => gaitatlasReport.plots.map(p => p.div.data.filter(t => t.meta.kind === 'branch')
+        .map(t => ({key: [t.meta.cls, t.meta.stable, t.meta.pattern].join('|'), n: t.x.length,
+                    cd: t.customdata.filter(c => c !== null),
+                    gaps: t.x.map((x, k) => x === null ? k : -1).filter(k => k >= 0),
+                    gapsCd: t.customdata.filter(c => c === null).length})))""")
+    n_points = sum(len(v) for v in atlas["points"].values())
+    for traces in views:
+        keys = [t["key"] for t in traces]
+        assert len(keys) == len(set(keys)) < len(atlas["branches"])   # grouped, not one per branch or run
+        seen = {(c[0], c[1]) for t in traces for c in t["cd"]}
+        assert seen == {(b, i) for b, pts in atlas["points"].items() for i in range(len(pts))}
+        # a run shares its end point with the next run of its branch (the line goes on)
+        assert n_points <= sum(len(t["cd"]) for t in traces) < 2 * n_points
+        for t in traces:
+            assert len(t["gaps"]) == t["gapsCd"] and 0 not in t["gaps"] and t["n"] - 1 not in t["gaps"]
+            assert all(g2 - g1 > 1 for g1, g2 in zip(t["gaps"], t["gaps"][1:]))
     # click a bifurcation marker in the speed-energy view: the one farthest from
     # every other drawn point (plotly's hover prefers the larger marker anyway)
     hit = page.evaluate("""() => {
@@ -380,7 +396,7 @@ def test_bifurcation_click_and_3d_view_and_no_network(page, report, atlas, tmp_p
         const px = (x, y) => [box.left + fl._size.l + fl.xaxis.l2p(x), box.top + fl._size.t + fl.yaxis.l2p(y)];
         const all = [];
         gd.data.forEach(t => { if (t.meta.kind !== 'selected')
-            t.x.forEach((x, k) => all.push({p: px(x, t.y[k]), cd: t.customdata[k], kind: t.meta.kind})); });
+            t.x.forEach((x, k) => { if (x !== null) all.push({p: px(x, t.y[k]), cd: t.customdata[k], kind: t.meta.kind}); }); });
         let best = null;
         all.filter(q => q.kind === 'bifurcation').forEach(q => {
             const d = Math.min(...all.filter(o => o !== q).map(o => Math.hypot(o.p[0] - q.p[0], o.p[1] - q.p[1])));

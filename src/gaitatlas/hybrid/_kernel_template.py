@@ -622,6 +622,24 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
     for j in range(m + 1):
         if d * G[j, k] > d * G[jmax, k]:
             jmax = j
+    # an event armed beyond its surface (switched on with s > 0: a leg made
+    # ready with its foot already below the ground) fires once it has come
+    # back and crossed again; in a long step that return may lie between two
+    # samples that are both beyond the surface: search each sample interval
+    # of the leading run with s >= 0 for a dip to the pre-crossing side
+    if d * G[0, k] > surface_tol:
+        for j in range(m):
+            sa = d * G[j, k]
+            sb = d * G[j + 1, k]
+            if sa < 0.0 or sb < 0.0:
+                break
+            a = j / float(m)
+            b = (j + 1) / float(m)
+            th_m, s_m = _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf,
+                                    -d, 10.0 * surface_tol)
+            if -s_m < -surface_tol:
+                return _locate_root(k, th_m, -s_m, b, sb, F, y_old, t, h, z,
+                                    p, ybuf, gbuf, d)
     for j in range(m):
         sa = d * G[j, k]
         sb = d * G[j + 1, k]

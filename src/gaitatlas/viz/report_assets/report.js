@@ -112,28 +112,42 @@
       "<br>speed " + fmt(b.cols.speed[i], 3) + " · E " + fmt(b.cols.energy[i], 3);
   }
 
+  // one trace per (gait class, stability, pattern) and view: the runs of all
+  // branches in it, each run followed by a null separator (plotly breaks the
+  // line there), the point's [branch id, index] in customdata. One trace per
+  // run made an atlas of 10^4 branches load in minutes (docs/reliability.md).
   function buildTraces(keys) {
     var three = keys.length === 3;
     var type = three ? "scatter3d" : "scatter";
-    var traces = [];
+    var traces = [], byGroup = {};
     D.branches.forEach(function (b) {
       if (!keys.every(function (k) { return value(b, 0, k) !== null && value(b, 0, k) !== undefined; })) return;
       runsOf(b).forEach(function (r) {
         var cls = className(b, r[0]), stable = !!b.stable[r[0]];
-        var t = { type: type, mode: "lines+markers", x: [], y: [], customdata: [], text: [],
-          hovertemplate: "%{text}<extra></extra>", showlegend: false,
-          line: { color: CLASS_COLOR[cls], width: stable ? (three ? 7 : 3.6) : (three ? 2.5 : 1.3),
-            dash: stable ? "solid" : "dash" },
-          marker: { size: three ? 1.8 : 3, color: CLASS_COLOR[cls] },
-          meta: { kind: "branch", bid: b.id, cls: cls, pattern: b.pattern, stable: stable } };
-        if (three) t.z = [];
+        var g = cls + "|" + (stable ? 1 : 0) + "|" + b.pattern;
+        var t = byGroup[g];
+        if (!t) {
+          t = byGroup[g] = { type: type, mode: "lines+markers", x: [], y: [], customdata: [], text: [],
+            hovertemplate: "%{text}<extra></extra>", showlegend: false, connectgaps: false,
+            line: { color: CLASS_COLOR[cls], width: stable ? (three ? 7 : 3.6) : (three ? 2.5 : 1.3),
+              dash: stable ? "solid" : "dash" },
+            marker: { size: three ? 1.8 : 3, color: CLASS_COLOR[cls] },
+            meta: { kind: "branch", cls: cls, pattern: b.pattern, stable: stable, branches: [] } };
+          if (three) t.z = [];
+          traces.push(t);
+        }
+        if (t.x.length) {           // the break between two runs
+          t.x.push(null); t.y.push(null); if (three) t.z.push(null);
+          t.customdata.push(null); t.text.push("");
+        }
+        var m = t.meta.branches;
+        if (m[m.length - 1] !== b.id) m.push(b.id);
         for (var i = r[0]; i <= r[1]; i++) {
           t.x.push(value(b, i, keys[0])); t.y.push(value(b, i, keys[1]));
           if (three) t.z.push(value(b, i, keys[2]));
           t.customdata.push([b.id, i]);
           t.text.push(hoverText(b, i));
         }
-        traces.push(t);
       });
     });
     // bifurcations: one trace per (kind, pattern)
