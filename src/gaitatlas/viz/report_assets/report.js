@@ -3,7 +3,9 @@
  * Views: the rotatable 3-D diagram of the section states, speed–energy and a
  * 2-D view of any two keys (plotly). A branch is drawn as runs of points of
  * one gait class and one stability (thick solid = stable, thin dashed =
- * unstable); bifurcations are markers by kind. Clicking selects a point:
+ * unstable), all runs of one (class, stability, pattern) in one plotly trace
+ * per view with null between them and each point's [branch, index] in
+ * customdata; bifurcations are markers by kind. Clicking selects a point:
  * panel (metrics, multipliers, footfalls + GRF, animation) and the URL
  * fragment #branch=ID&point=IDX. For a model with girdles, Hildebrand's gait
  * graph (D.gaitGraph: symmetric and asymmetric panels) is one more view:
