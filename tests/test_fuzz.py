@@ -288,3 +288,60 @@ def test_a_leg_armed_below_the_ground_lands_when_it_comes_back_within_one_long_s
     above = [tt for tt, v in vals if v > 0]
     assert vals[0][1] < 0 and min(v for _, v in vals) < -0.1 and 1.8 < min(above) and max(above) < ev["touchdown_RF"]
     assert max(v for _, v in vals) == pytest.approx(2.07e-3, abs=1e-4)
+
+
+def test_a_touch_down_undone_early_in_a_long_step_is_not_hidden_by_a_later_crossing(fuzz):
+    """quadruped_aoa (fuzzing, session 10, 3.9·10⁵ strides: an invariant
+    violation of a failed stride): after swingover_LF (t = 1.8017) the
+    trunk flies and the engine takes one long step (h ≈ 1.7 or more, the
+    flight is nearly a polynomial). RF's foot, 8.5e-3 above the ground at the
+    step's start, dips 0.012 below it near t = 1.93 and rises again; the
+    samples of the step all lie above the ground up to a later sign change
+    near its end. The engine used to take that later sign change as the
+    step's first crossing (and then a different event cut the step), so RF
+    never landed and the stride fell. Now each maximum of the signed guard
+    below the surface is searched in time order before a later sign change:
+    RF lands at t = 1.8331, as the oracle says, at rtol 1e-10 as at 1e-12."""
+    case = {"pattern": "asymmetric-3323",
+            "z": [1.5204761123805535, 0.9835324149066731, 0.2584987830992259, -0.014805786183012752,
+                  0.12947831371365218, 0.2056638303225273, 0.3941112249120908, 0.4268904155384645],
+            "params": {"l_a": 1.0, "j": 0.34206264251056323, "k_F": 12.54, "k_H": 12.02,
+                       "alpha_LH": -1.1915454848250409, "alpha_RH": 0.8179293810971062,
+                       "alpha_LF": -0.6803192191376509, "alpha_RF": -1.3323353274931158, "d_COM": 0.53,
+                       "t_swing": 0.7572356086574833}}
+    f = fuzz.Fuzzer("quadruped_aoa")
+    z = np.array(case["z"])
+    for rtol in (1e-10, fuzz.ORACLE_RTOL):
+        m = f.pmap(case["pattern"], rtol).with_params(case["params"])
+        r = m(z)
+        assert "fell" not in r.outcome.reason, (rtol, r.outcome)
+        tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
+        assert f.invariants(m, tr) == [], rtol
+        ev = {e.name: e.t for e in tr.events}
+        assert ev["touchdown_RF"] == pytest.approx(1.8331023801, abs=1e-8), rtol
+    assert f.against_oracle(m, z, r) == ""
+    # the kernel's crossing search on that long step, for a range of step sizes
+    mod, K = f.mod, m.kernel
+    tr = m.trajectory(z, dt_out=-1)
+    i0 = max(i for i, tt in enumerate(tr.t) if abs(tt - ev["swingover_LF"]) < 1e-9)
+    t0, y0, z0 = tr.t[i0], tr.y[i0].copy(), tr.z[i0].copy()
+    n, ne, k = y0.size, mod.N_EVENTS, m.spec.event_names.index("touchdown_RF")
+    dirs = np.zeros(ne, np.int64)
+    mod.directions(z0, m.p, dirs)
+    f0 = np.empty(n)
+    mod.rhs(t0, y0, z0, m.p, f0)
+    for h in (0.3, 1.0, 1.7, 3.0):
+        Kb, F = np.zeros((K.N_STAGES + 4, n)), np.zeros((7, n))
+        y1, f1, ytmp, kbuf, ybuf = (np.empty(n) for _ in range(5))
+        K._rk_step(t0, y0, f0, h, z0, m.p, Kb, y1, f1, ytmp, kbuf)
+        K._dense_coefficients(t0, y0, y1, f0, f1, h, z0, m.p, Kb, F, ytmp, kbuf)
+        ns = K.N_SAMPLES
+        G, gbuf = np.empty((ns + 2, ne)), np.empty(ne)
+        mod.events(t0, y0, z0, m.p, G[0])
+        mod.events(t0 + h, y1, z0, m.p, G[ns + 1])
+        for j in range(1, ns + 1):
+            K._dense_eval(F, y0, j / (ns + 1.0), ybuf)
+            mod.events(t0 + h * j / (ns + 1.0), ybuf, z0, m.p, G[j])
+        th = K._find_crossing(k, G, F, y0, t0, h, z0, m.p, ybuf, gbuf, float(dirs[k]), 2e-12,
+                              np.zeros((2, ne)), np.zeros(2, np.int64))
+        assert t0 + th * h == pytest.approx(1.83310238, abs=1e-7), h

@@ -609,19 +609,18 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
     j / (N_SAMPLES + 1), j = 0 … N_SAMPLES + 1, on the 7th-order extension.
 
     A crossing is bracketed by a directional sign change between samples, or
-    by the maximum of s = d·g where the samples show one: at an interior
-    sample, at the step end with s falling there, at the step start with s
-    rising there, or (for a function starting on its surface) a dip to the
+    by a maximum of s = d·g where the samples show one: at an interior
+    sample above its neighbours, at the step end with s falling there, at
+    the step start with s rising there (taken in time order, so that the
+    earliest crossing is found even where a later sign change follows), or
+    (for an event armed beyond its surface) a dip back to the pre-crossing
+    side between two samples beyond it, or (for a function starting on its surface) a dip to the
     pre-crossing side before the first sample (|g| <= surface_tol at the
     start: events are located to the absolute tolerance). Maxima are found
     by a golden-section search on the interpolant. The edge samples for
     the extremum checks are shared by all events of the step (gx, gx_ok).
     """
     m = N_SAMPLES + 1
-    jmax = 0
-    for j in range(m + 1):
-        if d * G[j, k] > d * G[jmax, k]:
-            jmax = j
     # an event armed beyond its surface (switched on with s > 0: a leg made
     # ready with its foot already below the ground) fires once it has come
     # back and crossed again; in a long step that return may lie between two
@@ -640,8 +639,48 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
             if -s_m < -surface_tol:
                 return _locate_root(k, th_m, -s_m, b, sb, F, y_old, t, h, z,
                                     p, ybuf, gbuf, d)
-    for j in range(m):
-        sa = d * G[j, k]
+    # in time order: a sign change between two samples, or a maximum of s
+    # below the surface (a sample above both neighbours, or an edge sample
+    # with s rising into the step / falling out of it) whose bracket holds a
+    # crossing undone inside the step; the earliest one counts (a later
+    # sign change must not hide an earlier undone crossing: a trunk in a
+    # long ballistic step, a foot dipping below the ground and rising again
+    # before the samples show a later crossing of the same guard)
+    eps = 1e-4 / m
+    for j in range(m + 1):
+        sj = d * G[j, k]
+        if sj < 0.0:
+            lo = -1.0
+            hi = -1.0
+            if 0 < j < m:
+                if sj > d * G[j - 1, k] and sj >= d * G[j + 1, k]:
+                    lo = (j - 1) / float(m)
+                    hi = (j + 1) / float(m)
+            elif j == m:
+                # slots as np.int64: one compiled _edge_signed, not one per literal
+                if d * G[m - 1, k] <= sj and _edge_signed(
+                        np.int64(1), 1.0 - eps, k, F, y_old, t, h, z, p, ybuf,
+                        gx, gx_ok, d) > sj:
+                    lo = (m - 1) / float(m)
+                    hi = 1.0
+            elif d * G[1, k] <= sj and _edge_signed(
+                    np.int64(0), eps, k, F, y_old, t, h, z, p, ybuf, gx,
+                    gx_ok, d) > sj:
+                lo = 0.0
+                hi = 1.0 / m
+            if lo >= 0.0:
+                th_m, s_m = _golden_max(k, lo, hi, F, y_old, t, h, z, p, ybuf,
+                                        gbuf, d, 0.0)
+                if s_m >= 0.0:
+                    s_lo = _signed_event(k, lo, F, y_old, t, h, z, p, ybuf,
+                                         gbuf, d)
+                    if s_lo >= 0.0:
+                        return lo
+                    return _locate_root(k, lo, s_lo, th_m, s_m, F, y_old, t,
+                                        h, z, p, ybuf, gbuf, d)
+        if j == m:
+            break
+        sa = sj
         sb = d * G[j + 1, k]
         a = j / float(m)
         b = (j + 1) / float(m)
@@ -654,37 +693,7 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
             if -s_m < -surface_tol:
                 return _locate_root(k, th_m, -s_m, b, sb, F, y_old, t, h, z,
                                     p, ybuf, gbuf, d)
-    smax = d * G[jmax, k]
-    if smax >= 0.0:
-        return -1.0
-    lo = -1.0
-    hi = -1.0
-    eps = 1e-4 / m
-    if 0 < jmax < m:
-        lo = (jmax - 1) / float(m)
-        hi = (jmax + 1) / float(m)
-    elif jmax == m:
-        # slots as np.int64: one compiled _edge_signed, not one per literal
-        if _edge_signed(np.int64(1), 1.0 - eps, k, F, y_old, t, h, z, p,
-                        ybuf, gx, gx_ok, d) > smax:
-            lo = (m - 1) / float(m)
-            hi = 1.0
-    else:
-        if _edge_signed(np.int64(0), eps, k, F, y_old, t, h, z, p, ybuf, gx,
-                        gx_ok, d) > smax:
-            lo = 0.0
-            hi = 1.0 / m
-    if lo < 0.0:
-        return -1.0
-    th_m, s_m = _golden_max(k, lo, hi, F, y_old, t, h, z, p, ybuf, gbuf, d,
-                            0.0)
-    if s_m < 0.0:
-        return -1.0
-    s_lo = _signed_event(k, lo, F, y_old, t, h, z, p, ybuf, gbuf, d)
-    if s_lo >= 0.0:
-        return lo
-    return _locate_root(k, lo, s_lo, th_m, s_m, F, y_old, t, h, z, p, ybuf,
-                        gbuf, d)
+    return -1.0
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
