@@ -10,8 +10,9 @@ each cut to ``--points`` points, copied until there are ``--branches`` of
 them (every point a real gait, so the page regenerates real strides). For
 each atlas it prints the time to write the page, its size, and the median
 over ``--rounds`` page loads of the time until the page says it is ready
-(``body[data-ready='1']``), with the number of page errors and of CSP
-violations.
+(``body[data-ready='1']``) and the load event, with the number of page
+errors and of CSP violations, and the page's own clock (when its script
+began to draw, when it was ready).
 
 ``--before FILE`` also renders the same payload with the page logic of an
 earlier version (its ``report.js``, e.g. ``git show
@@ -67,9 +68,12 @@ def synthetic_atlas(path: Path, n_branches: int, n_points: int) -> Path:
 
 
 def load_times(html: Path, rounds: int) -> tuple[float, int, int]:
+    """(median wall time from navigation to the load event and the page's
+    ``data-ready``, page errors, CSP violations); also prints the median of
+    the page's own clock: when its script began drawing, and was ready."""
     from playwright.sync_api import sync_playwright
 
-    times, errors, violations = [], 0, 0
+    times, errors, violations, own = [], 0, 0, []
     with sync_playwright() as pw:
         b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         for _ in range(rounds):
@@ -81,10 +85,15 @@ def load_times(html: Path, rounds: int) -> tuple[float, int, int]:
             pg.goto(html.resolve().as_uri(), timeout=900_000)
             pg.wait_for_selector("body[data-ready='1']", timeout=900_000)
             times.append(time.perf_counter() - t0)
+            own.append(pg.evaluate("(() => { const t = (window.gaitatlasReport || {}).times || {};"
+                                   " return [t.t0 || null, t.ready || null]; })()"))
             errors += len(errs)
             violations += len(csp)
             pg.close()
         b.close()
+    if own and all(a is not None and r is not None for a, r in own):
+        print(f"   (the page's own clock, median: drawing began {statistics.median(a for a, _ in own) / 1e3:.2f} s "
+              f"and it was ready {statistics.median(r for _, r in own) / 1e3:.2f} s after navigation)", flush=True)
     return statistics.median(times), errors, violations
 
 

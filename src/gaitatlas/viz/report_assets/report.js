@@ -824,6 +824,7 @@
   var first = parseHash();
   ready.then(function () {
     if (first) select(first.bid, first.idx, null, false);
+    TIMES.ready = performance.now();
     document.body.dataset.ready = "1";
   });
 
