@@ -624,21 +624,45 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
     # an event armed beyond its surface (switched on with s > 0: a leg made
     # ready with its foot already below the ground) fires once it has come
     # back and crossed again; in a long step that return may lie between two
-    # samples that are both beyond the surface: search each sample interval
-    # of the leading run with s >= 0 for a dip to the pre-crossing side
+    # samples that are both beyond the surface: around each minimum of s that
+    # the leading run of samples with s >= 0 shows (a sample below its
+    # neighbours, or an edge sample with s falling into the step / rising out
+    # of it), search for a dip to the pre-crossing side (a monotone s, e.g.
+    # an apex event armed all through a descent, costs no search)
+    eps = 1e-4 / m
     if d * G[0, k] > surface_tol:
-        for j in range(m):
-            sa = d * G[j, k]
-            sb = d * G[j + 1, k]
-            if sa < 0.0 or sb < 0.0:
+        for j in range(m + 1):
+            sj = d * G[j, k]
+            if sj < 0.0:
                 break
-            a = j / float(m)
-            b = (j + 1) / float(m)
-            th_m, s_m = _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf,
-                                    -d, 10.0 * surface_tol)
-            if -s_m < -surface_tol:
-                return _locate_root(k, th_m, -s_m, b, sb, F, y_old, t, h, z,
-                                    p, ybuf, gbuf, d)
+            lo = -1.0
+            hi = -1.0
+            if 0 < j < m:
+                if d * G[j + 1, k] < 0.0:
+                    break
+                if sj < d * G[j - 1, k] and sj <= d * G[j + 1, k]:
+                    lo = (j - 1) / float(m)
+                    hi = (j + 1) / float(m)
+            elif j == 0:
+                if d * G[1, k] >= sj and _edge_signed(
+                        np.int64(0), eps, k, F, y_old, t, h, z, p, ybuf, gx,
+                        gx_ok, d) < sj:
+                    lo = 0.0
+                    hi = 1.0 / m
+            elif d * G[m - 1, k] >= sj and _edge_signed(
+                    np.int64(1), 1.0 - eps, k, F, y_old, t, h, z, p, ybuf, gx,
+                    gx_ok, d) < sj:
+                lo = (m - 1) / float(m)
+                hi = 1.0
+            if lo >= 0.0:
+                th_m, s_m = _golden_max(k, lo, hi, F, y_old, t, h, z, p, ybuf,
+                                        gbuf, -d, 10.0 * surface_tol)
+                if -s_m < -surface_tol:
+                    s_hi = _signed_event(k, hi, F, y_old, t, h, z, p, ybuf,
+                                         gbuf, d)
+                    if s_hi >= 0.0:
+                        return _locate_root(k, th_m, -s_m, hi, s_hi, F, y_old,
+                                            t, h, z, p, ybuf, gbuf, d)
     # in time order: a sign change between two samples, or a maximum of s
     # below the surface (a sample above both neighbours, or an edge sample
     # with s rising into the step / falling out of it) whose bracket holds a
@@ -646,7 +670,6 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
     # sign change must not hide an earlier undone crossing: a trunk in a
     # long ballistic step, a foot dipping below the ground and rising again
     # before the samples show a later crossing of the same guard)
-    eps = 1e-4 / m
     for j in range(m + 1):
         sj = d * G[j, k]
         if sj < 0.0:
