@@ -345,3 +345,32 @@ def test_a_touch_down_undone_early_in_a_long_step_is_not_hidden_by_a_later_cross
         th = K._find_crossing(k, G, F, y0, t0, h, z0, m.p, ybuf, gbuf, float(dirs[k]), 2e-12,
                               np.zeros((2, ne)), np.zeros(2, np.int64))
         assert t0 + th * h == pytest.approx(1.83310238, abs=1e-7), h
+
+
+def test_an_energy_drift_on_a_steep_landing_that_falls_is_step_size_error_not_an_event(fuzz):
+    """biped_slip (fuzzing, session 10, 10⁶ strides with the invariants of
+    failed strides checked too): 5 strides drifted 2.8e-7 … 5.1e-7 in energy
+    (the fuzzer's bound is 1e-7), all running strides landing with the leg
+    65° from the vertical (α0 ≈ 1.13) and falling at once. Classified, not
+    fixed: the engine takes 8 steps for the whole stride at rtol 1e-10 and
+    its error estimate passes a step through the stance that loses 3e-7; at
+    rtol 1e-11 and 1e-12 the drift is below 1e-9, with the same events and
+    the same fall time (to 1e-8) — step-size control, not event location.
+    This pins that classification (it fails if the drift at 1e-10 goes away,
+    or if a tighter tolerance changes the events)."""
+    case = {"pattern": "running", "z": [1.7899438764138944, 1.0000110806602713],
+            "params": {"k_leg": 12.671273283491228, "alpha0": 1.1314142791631472, "dalpha_l": 0.0}}
+    f = fuzz.Fuzzer("biped_slip")
+    z = np.array(case["z"])
+    runs = {}
+    for rtol in (1e-10, 1e-11, 1e-12):
+        m = f.pmap(case["pattern"], rtol).with_params(case["params"])
+        r = m(z)
+        tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
+        e = np.array([f.mod.energy(tr.y[i], tr.z[i], m.p) for i in range(len(tr.t))])
+        runs[rtol] = (r.outcome.reason, [ev.name for ev in tr.events], r.time, float(np.max(np.abs(e - e[0]))))
+    assert {v[0] for v in runs.values()} == {"fell (COM hit the ground)"}
+    assert all(v[1] == ["touchdown_r", "fall"] for v in runs.values())
+    assert max(v[2] for v in runs.values()) - min(v[2] for v in runs.values()) < 1e-7
+    assert runs[1e-10][3] > fuzz.ENERGY_TOL                      # the violation the fuzzing reported
+    assert runs[1e-11][3] < 1e-9 and runs[1e-12][3] < 1e-9       # and it is the step size's
