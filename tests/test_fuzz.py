@@ -374,3 +374,34 @@ def test_an_energy_drift_on_a_steep_landing_that_falls_is_step_size_error_not_an
     assert max(v[2] for v in runs.values()) - min(v[2] for v in runs.values()) < 1e-7
     assert runs[1e-10][3] > fuzz.ENERGY_TOL                      # the violation the fuzzing reported
     assert runs[1e-11][3] < 1e-9 and runs[1e-12][3] < 1e-9       # and it is the step size's
+
+
+def test_an_overswing_of_a_fast_driven_leg_is_located_to_1e_9_in_time(fuzz):
+    """quadruped_swing (fuzzing, session 10, 2·10⁵ strides, its first run): one
+    guard at its event 1.07e-8 off its surface (the bound is 1e-8): the
+    swing-over of LH driven by negative damping (ζ = −0.86) at 11.7 rad per
+    time unit, 5.6 time units into the run, at rtol 1e-10. Classified, not
+    fixed: in time that is |g| / |α̇| < 1e-9 (the root is polished by one
+    secant step on a guard that fast); at rtol 1e-12 every invariant holds
+    and the oracle agrees. Pinned: only that guard, and only by that much."""
+    case = {"pattern": "bounding",
+            "z": [4.638476331152062e-05, 1.7999714424485385, -5.8914101297971e-05, 1.5654129499598246e-05,
+                  -2.7374345875342144e-06, -1.0396751772974608e-05, 3.595285993545284e-05,
+                  3.808944760084362e-05, 1.653316929783784e-05, 5.180841933529424e-05],
+            "params": {"k_leg": 10.0, "omega_swing": 2.23606797749979, "J": float("inf"),
+                       "l_b": 0.8519857077216632, "zeta_swing": -0.8602757674540538}}
+    f = fuzz.Fuzzer("quadruped_swing")
+    z = np.array(case["z"])
+    m = f.pmap(case["pattern"], 1e-10).with_params(case["params"])
+    r = m(z)
+    assert "swung over" in r.outcome.reason
+    tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
+    bad = f.invariants(m, tr)
+    assert [k for k, _ in bad] == ["guard"] and "overswing_LH" in bad[0][1], bad
+    g = float(bad[0][1].split("= ")[-1])
+    rate = 11.7362
+    assert fuzz.GUARD_TOL < g < 2e-8 and g / rate < 2e-9
+    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    r = m(z)
+    assert f.invariants(m, m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))) == []
+    assert f.against_oracle(m, z, r) == ""
