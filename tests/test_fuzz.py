@@ -405,3 +405,30 @@ def test_an_overswing_of_a_fast_driven_leg_is_located_to_1e_9_in_time(fuzz):
     r = m(z)
     assert f.invariants(m, m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))) == []
     assert f.against_oracle(m, z, r) == ""
+
+
+
+@pytest.mark.xfail(strict=True, reason="open (session 10): a touch-down missed at rtol 1e-10 after the leg, "
+                                       "armed below the ground, came back above it; found at 1e-12")
+def test_a_leg_armed_below_the_ground_that_comes_back_in_a_flight_lands_at_rtol_1e_10(fuzz):
+    """quadruped_aoa (fuzzing, session 10, the one violation in 10⁶ strides
+    with every fix above): RH, armed with its foot below its touch-down
+    height, comes back above it and crosses down at t = 3.6001 (the oracle,
+    and the engine at rtol 1e-12); at rtol 1e-10 the engine misses that
+    touch-down (a sign change between two samples of its trajectory) and the
+    stride breaks its footfall sequence instead of ending at its section.
+    The engine's step from t = 2.8039 (swingover_LF) to 3.7579 is one long
+    flight step (the flight is a polynomial, so DOP853's error control lets
+    it grow): the kernel's crossing search, run on that step's start for
+    step sizes 0.955 … 30, finds RH's touch-down up to h ≈ 3.7 and misses it
+    from h ≈ 3.8 on, with the dip back in the first sample interval. Why the
+    bracket search misses it there is not found yet (a step limit in flight,
+    or a finer screening of armed-beyond events, would be the fix)."""
+    case = {'model': 'quadruped_aoa', 'pattern': 'asymmetric-3323', 'z': [1.500294218521592, 0.9684192447910192, 0.25708101542512246, -0.023841470886982383, 0.14548853509847814, 0.2574301882961916, 0.38076406625248016, 0.37306666472504246], 'params': {'l_a': 0.7484401193819711, 'j': 0.2534321272657357, 'k_F': 12.54, 'k_H': 12.02, 'alpha_LH': 0.34, 'alpha_RH': 0.22, 'alpha_LF': 0.7335530684008837, 'alpha_RF': -0.18504561952238352, 'd_COM': 0.53, 't_swing': 0.81}}
+    f = fuzz.Fuzzer("quadruped_aoa")
+    z = np.array(case["z"])
+    m = f.pmap(case["pattern"], 1e-10).with_params(case["params"])
+    r = m(z)
+    tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
+    assert f.invariants(m, tr) == []
+    assert "touchdown_RH" in [e.name for e in tr.events]
