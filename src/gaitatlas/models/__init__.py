@@ -37,7 +37,9 @@ def register_model(model: Model) -> Model:
 
 
 def _builtin_names() -> list[str]:
-    return sorted(m.name for m in pkgutil.iter_modules(__path__) if m.ispkg)
+    """The model packages (a package whose name starts with ``_`` is code
+    models share, not a model)."""
+    return sorted(m.name for m in pkgutil.iter_modules(__path__) if m.ispkg and not m.name.startswith("_"))
 
 
 def _discover() -> None:

@@ -17,45 +17,18 @@ From the footfalls of one stride (apex to apex, so every stride has a flight):
 from __future__ import annotations
 
 from gaitatlas.gaits.classify import legs_together
+from gaitatlas.models._spring_trunk.declare import SPLIT_ANGLE, angles_split, flights  # noqa: F401
 
 IN_PLACE_SPEED = 1e-6
-#: pairs whose section angles differ by more than this (rad) are split
-SPLIT_ANGLE = 1e-5
 
 CLASSES = ("pronking in place", "pronking", "bounding in place", "bounding with gathered suspension",
            "bounding with extended suspension", "bounding with two suspensions")
 
 
 def pairs_split(state) -> bool:
-    """True if both pairs' angles are in the section state and differ."""
-    if not state or "alpha_H" not in state or "alpha_F" not in state:
-        return False
-    return abs(state["alpha_H"] - state["alpha_F"]) > SPLIT_ANGLE
-
-
-def _in_stance(feet, t, T) -> bool:
-    for f in feet:
-        a, b = f.touchdown, f.liftoff
-        if (a <= t < b) if b >= a else (t >= a or t < b):
-            return True
-    return False
-
-
-def flights(feet, T, tol=1e-7):
-    """The legs whose touch-downs end a flight, one tuple per flight (in stride
-    order; pairs landing within ``tol`` T of each other end the same one)."""
-    eps = tol * max(T, 1.0)
-    ends = sorted(f.touchdown for f in feet if not _in_stance(feet, (f.touchdown - eps) % T, T))
-    groups: list[list[float]] = []
-    for t in ends:
-        if groups and t - groups[-1][-1] <= eps:
-            groups[-1].append(t)
-        else:
-            groups.append([t])
-    out = []
-    for g in groups:
-        out.append(tuple(sorted({f.leg for f in feet if any(abs(f.touchdown - t) <= eps for t in g)})))
-    return out
+    """True if both pairs' angles are in the section state and differ (by
+    more than ``SPLIT_ANGLE``)."""
+    return angles_split(state, "H", "F")
 
 
 def classify(pattern: str, metrics, state=None) -> str:

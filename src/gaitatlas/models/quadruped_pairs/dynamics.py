@@ -43,29 +43,28 @@ next rises through the ground.
 
 import numpy as np
 
-from gaitatlas.hybrid.model import ModelSpec, Parameter, model_function
+from gaitatlas.hybrid.model import ModelSpec, model_function
+from gaitatlas.models._spring_trunk import dynamics as trunk
+from gaitatlas.models._spring_trunk.dynamics import (  # noqa: F401
+    ANG, ARMED, FELL, FULL_COMPRESSION, HELD, J_PITCH, K_LEG, L_B, L_MIN, OMEGA, PHASE, PHI,
+    STANCE, SWUNG_OVER, UNARMED, X, Y, ZETA, event_slots, velocity_slots,
+)
 
+N_LEGS = 2
 N_STATE = 10
 N_DISC = 12
 N_EVENTS = 13
 
-X, Y, PHI, AH, AF, XD, YD, PHID, AHD, AFD = range(10)
-ANG, RATE = AH, AHD  # leg i's angle is y[ANG + i], its rate y[RATE + i]
-PHASE, FOOT, LOCK, DOWN = 0, 2, 4, 6
+AH, AF = ANG, ANG + 1
+XD, YD, PHID, RATE = velocity_slots(N_LEGS)
+AHD, AFD = RATE, RATE + 1
+FOOT, LOCK, DOWN = 2, 4, 6
 STOP_RULE, STOP, ARM_TOL, PASSING = 8, 9, 10, 11
-UNARMED, ARMED, STANCE, HELD = 0, 1, 2, 3
 
-TOUCHDOWN_H, TOUCHDOWN_F, LIFTOFF_H, LIFTOFF_F = 0, 1, 2, 3
-ARM_H, ARM_F, COMPRESSED_H, COMPRESSED_F = 4, 5, 6, 7
-GROUND_H, GROUND_F, APEX = 8, 9, 10
-OVERSWING_H, OVERSWING_F = 11, 12
-
-FULL_COMPRESSION = 1
-FELL = 2
-SWUNG_OVER = 3
-L_MIN = 1e-6  # leg length (l0) at which a leg counts as fully compressed
-
-K_LEG, OMEGA, J_PITCH, L_B, ZETA = range(5)
+TOUCHDOWN_H, LIFTOFF_H, ARM_H, COMPRESSED_H, GROUND_H, GROUND_F, APEX, OVERSWING_H = \
+    event_slots(N_LEGS)
+TOUCHDOWN_F, LIFTOFF_F, ARM_F = TOUCHDOWN_H + 1, LIFTOFF_H + 1, ARM_H + 1
+COMPRESSED_F, OVERSWING_F = COMPRESSED_H + 1, OVERSWING_H + 1
 
 SPEC = ModelSpec(
     name="quadruped_pairs",
@@ -77,269 +76,66 @@ SPEC = ModelSpec(
     event_names=("touchdown_H", "touchdown_F", "liftoff_H", "liftoff_F", "arm_H", "arm_F",
                  "compressed_H", "compressed_F", "ground_H", "ground_F", "apex",
                  "overswing_H", "overswing_F"),
-    parameters=(
-        Parameter("k_leg", 20.0, 0.0, float("inf"), unit="M g / l0",
-                  doc="stiffness of one model leg (a leg pair)"),
-        Parameter("omega_swing", float(np.sqrt(5.0)), 0.0, float("inf"),
-                  unit="sqrt(g / l0)", doc="natural frequency of the swinging legs",
-                  low_inclusive=True),
-        Parameter("J", float("inf"), 0.0, float("inf"), unit="M l0^2",
-                  doc="trunk pitch inertia (inf: the trunk does not pitch)",
-                  high_inclusive=True, allow_infinite=True),
-        Parameter("l_b", 0.5, 0.0, 1.0, unit="l0", doc="distance COM to hip and to shoulder",
-                  high_inclusive=True),
-        Parameter("zeta_swing", 0.0, unit="1", doc="swing damping ratio (B9)"),
-    ),
-    failure_reasons={FULL_COMPRESSION: "leg fully compressed",
-                     FELL: "fell (a hip or shoulder hit the ground)",
-                     SWUNG_OVER: "a swing leg swung over its joint (|alpha| reached pi, S4)"},
+    parameters=trunk.parameters(20.0, "stiffness of one model leg (a leg pair)"),
+    failure_reasons=trunk.FAILURE_REASONS,
     doc=__doc__,
 )
 LEG_NAMES = ("H", "F")
 
 
 @model_function
-def offset(i, p):
-    """Signed distance of joint i from the COM along the trunk (S1): −l_b, +l_b."""
-    return (2.0 * i - 1.0) * p[L_B]
-
-
-@model_function
-def trunk_axis(y):
-    """cos φ, sin φ (exactly 1, 0 for φ = 0: a rigid trunk costs no trigonometry)."""
-    if y[PHI] == 0.0:
-        return 1.0, 0.0
-    return np.cos(y[PHI]), np.sin(y[PHI])
-
-
-@model_function
-def joint_at(i, y, p, c, s):
-    """Position and velocity of joint i (S1) for cos φ = c, sin φ = s."""
-    lb = offset(i, p)
-    return (y[X] + lb * c, y[Y] + lb * s, y[XD] - lb * s * y[PHID], y[YD] + lb * c * y[PHID])
-
-
-@model_function
-def joint(i, y, p):
-    """Position and velocity of joint i (S1): x_j, y_j, ẋ_j, ẏ_j."""
-    c, s = trunk_axis(y)
-    return joint_at(i, y, p, c, s)
-
-
-@model_function
-def stance_geometry(i, y, z, p):
-    """Foot offset u = s − x_j, joint height y_j and leg length l of stance leg i (S2)."""
-    xj, yj, xjd, yjd = joint(i, y, p)
-    u = z[FOOT + i] - xj
-    return u, yj, np.sqrt(u * u + yj * yj)
-
-
-@model_function
-def stance_rate(i, y, z, p):
-    """α̇ of stance leg i from the foot kinematics (S4): ψ̇ − φ̇."""
-    xj, yj, xjd, yjd = joint(i, y, p)
-    u = z[FOOT + i] - xj
-    return (-xjd * yj - u * yjd) / (u * u + yj * yj) - y[PHID]
-
-
-@model_function
-def inverse_inertia(p):
-    """1/J (0 exactly for J = inf: φ̈ ≡ 0)."""
-    return 1.0 / p[J_PITCH]
-
-
-@model_function
 def rhs(t, y, z, p, dydt):
-    k = p[K_LEG]
-    c, s = trunk_axis(y)
-    fx = 0.0
-    fy = 0.0
-    tau = 0.0
-    for i in range(2):
-        if z[PHASE + i] == STANCE:                               # S2
-            lb = offset(i, p)
-            xj, yj, xjd, yjd = joint_at(i, y, p, c, s)
-            u = z[FOOT + i] - xj
-            l = np.sqrt(u * u + yj * yj)
-            f = k * (1.0 - l) / l                                # F / l
-            fx -= f * u
-            fy += f * yj
-            tau += lb * f * (yj * c + u * s)                     # l_b F cos(ψ − φ)
-    xdd = fx
-    ydd = fy - 1.0
-    phidd = tau * inverse_inertia(p)
-    dydt[X] = y[XD]
-    dydt[Y] = y[YD]
-    dydt[PHI] = y[PHID]
-    dydt[XD] = xdd
-    dydt[YD] = ydd
-    dydt[PHID] = phidd
-    w = p[OMEGA]
-    w2 = w * w
-    pd2 = y[PHID] * y[PHID]
-    flight = z[PHASE] != STANCE and z[PHASE + 1] != STANCE
-    for i in range(2):
-        lb = offset(i, p)
-        # acceleration of joint i: the second derivative of S1's joint position
-        ax = xdd - lb * (phidd * s + pd2 * c)
-        ay = ydd + lb * (phidd * c - pd2 * s)
-        if z[PHASE + i] == STANCE:
-            xj, yj, xjd, yjd = joint_at(i, y, p, c, s)
-            u = z[FOOT + i] - xj
-            l2 = u * u + yj * yj
-            num = -xjd * yj - u * yjd
-            psid = num / l2
-            dnum = -ax * yj - u * ay
-            dl2 = 2.0 * (yj * yjd - u * xjd)
-            psidd = (dnum - psid * dl2) / l2
-            dydt[ANG + i] = psid - y[PHID]
-            dydt[RATE + i] = psidd - phidd
-        elif flight:
-            # S3 in flight: a = (−l_b φ̇² cos φ, −1 − l_b φ̇² sin φ), so the joint's
-            # pull is l_b φ̇² cos(ψ − φ) = l_b φ̇² cos α (nothing for a trunk that does not turn)
-            a = y[ANG + i]
-            ad = y[RATE + i]
-            psidd = -w2 * a - 2.0 * p[ZETA] * w * ad
-            if pd2 != 0.0:
-                psidd += lb * pd2 * np.cos(a)
-            dydt[ANG + i] = ad
-            dydt[RATE + i] = psidd
-        else:                                                    # S3
-            a = y[ANG + i]
-            ad = y[RATE + i]
-            psi = a + y[PHI]
-            psidd = -(np.cos(psi) * ax + np.sin(psi) * (1.0 + ay)) - w2 * a - 2.0 * p[ZETA] * w * ad
-            dydt[ANG + i] = ad
-            dydt[RATE + i] = psidd - phidd
-
-
-@model_function
-def foot_height(i, y, p):
-    """Height of swing leg i's foot (rest length): y_j − cos ψ_i (S4)."""
-    xj, yj, xjd, yjd = joint(i, y, p)
-    return yj - np.cos(y[ANG + i] + y[PHI])
+    trunk.rhs(N_LEGS, y, z, p, dydt)                             # S2, S3
 
 
 @model_function
 def events(t, y, z, p, g):
-    c, s = trunk_axis(y)
-    for i in range(2):
-        xj, yj, xjd, yjd = joint_at(i, y, p, c, s)
-        if z[PHASE + i] == STANCE:
-            u = z[FOOT + i] - xj
-            l = np.sqrt(u * u + yj * yj)
-            g[LIFTOFF_H + i] = l - 1.0
-            g[COMPRESSED_H + i] = l - L_MIN
-            g[TOUCHDOWN_H + i] = 0.0
-            g[ARM_H + i] = 0.0
-            g[OVERSWING_H + i] = 1.0
-        else:
-            h = yj - np.cos(y[ANG + i] + y[PHI])
-            g[TOUCHDOWN_H + i] = h
-            g[ARM_H + i] = h
-            g[LIFTOFF_H + i] = 0.0
-            g[COMPRESSED_H + i] = 0.0
-            g[OVERSWING_H + i] = np.pi * np.pi - y[ANG + i] * y[ANG + i]   # S4 (B11)
-        g[GROUND_H + i] = yj
-    g[APEX] = y[YD]
+    trunk.events(N_LEGS, y, z, p, g)                             # S4
 
 
 @model_function
 def directions(z, p, d):
-    for i in range(2):
-        ph = z[PHASE + i]
-        d[TOUCHDOWN_H + i] = -1 if ph == ARMED else 0
-        d[ARM_H + i] = 1 if ph == UNARMED else 0
-        d[LIFTOFF_H + i] = 1 if ph == STANCE else 0
-        d[COMPRESSED_H + i] = -1 if ph == STANCE else 0
-        d[GROUND_H + i] = -1
-        d[OVERSWING_H + i] = 0 if ph == STANCE else -1
-    d[APEX] = -1 if z[STOP_RULE] != 0.0 else 0
-
-
-@model_function
-def arming(i, y, z, p, tol, passing):
-    """B6 for swing leg i at this instant: ARMED if its foot is above ``tol``
-    and (with ``passing``) not moving down, else UNARMED."""
-    xj, yj, xjd, yjd = joint(i, y, p)
-    psi = y[ANG + i] + y[PHI]
-    h = yj - np.cos(psi)
-    rate = yjd + np.sin(psi) * (y[RATE + i] + y[PHID])
-    if h <= tol or (passing and rate < 0.0):
-        return UNARMED
-    return ARMED
+    trunk.directions(N_LEGS, z, z[STOP_RULE] != 0.0, d)
 
 
 @model_function
 def handle(k, t, y, z, p):
-    if k == TOUCHDOWN_H or k == TOUCHDOWN_F:                     # S4 (B4)
+    if k < LIFTOFF_H:                                            # S4 (B4)
         i = k - TOUCHDOWN_H
-        xj, yj, xjd, yjd = joint(i, y, p)
-        dx = np.sin(y[ANG + i] + y[PHI])
-        if yj * yjd - dx * xjd > 0.0:
-            # the leg would lengthen from the first instant: a graze that
-            # loads nothing (§2 Decision 3); armed again above the ground
-            z[PHASE + i] = UNARMED
-            return 0
-        z[FOOT + i] = xj + dx
-        z[PHASE + i] = STANCE
-        y[RATE + i] = stance_rate(i, y, z, p)
-        z[DOWN + i] = 1.0
         j = 1 - i
-        if z[PHASE + j] == HELD:   # the other pair is released (B6 from now on)
-            z[PHASE + j] = arming(j, y, z, p, z[ARM_TOL], z[PASSING] != 0.0)
-    elif k == LIFTOFF_H or k == LIFTOFF_F:                       # S4 (B5)
+        if trunk.touch_down(i, N_LEGS, y, z, p, DOWN) and z[PHASE + j] == HELD:
+            # the other pair is released (B6 from now on)
+            z[PHASE + j] = trunk.arming(j, N_LEGS, y, p, z[ARM_TOL], z[PASSING] != 0.0)
+    elif k < ARM_H:                                              # S4 (B5)
         i = k - LIFTOFF_H
-        u, yj, l = stance_geometry(i, y, z, p)
-        y[RATE + i] = stance_rate(i, y, z, p)
-        y[ANG + i] = np.arctan2(u, yj) - y[PHI]
+        trunk.lift_off(i, N_LEGS, y, z, p)
         if z[LOCK + i] != 0.0:
             z[PHASE + i] = HELD
             z[LOCK + i] = 0.0
         else:
             z[PHASE + i] = ARMED
-    elif k == ARM_H or k == ARM_F:                               # B6
-        z[PHASE + k - ARM_H] = ARMED
-    elif k == COMPRESSED_H or k == COMPRESSED_F:
-        return FULL_COMPRESSION
-    elif k == GROUND_H or k == GROUND_F:
-        return FELL
-    elif k == OVERSWING_H or k == OVERSWING_F:                   # S4 (B11)
-        return SWUNG_OVER
     elif k == APEX:                                              # S5
         if (z[STOP_RULE] != 0.0 and z[PHASE] != STANCE and z[PHASE + 1] != STANCE
                 and z[DOWN] != 0.0 and z[DOWN + 1] != 0.0):
             z[STOP] = 1.0
+    else:                                                        # B6, failures
+        return trunk.plain_event(k, N_LEGS, z)
     return 0
 
 
 @model_function
 def group_done(t, y, z, p):
-    if z[STOP] != 0.0:
-        z[STOP] = 0.0
-        return -1
-    return 0
+    return trunk.stop_requested(z, STOP)
 
 
 @model_function
 def energy(y, z, p):
     """Total energy (M g l0): kinetic (with ½ J φ̇², none for J = inf) +
     gravitational + leg springs (docs/models.md S4)."""
-    e = 0.5 * (y[XD] * y[XD] + y[YD] * y[YD]) + y[Y]
-    if np.isfinite(p[J_PITCH]):
-        e += 0.5 * p[J_PITCH] * y[PHID] * y[PHID]
-    for i in range(2):
-        if z[PHASE + i] == STANCE:
-            u, yj, l = stance_geometry(i, y, z, p)
-            e += 0.5 * p[K_LEG] * (1.0 - l) ** 2
-    return e
+    return trunk.energy(N_LEGS, y, z, p)
 
 
 @model_function
 def vertical_grf(y, z, p, out):
     """Vertical ground reaction force of each pair (M g): F_i cos ψ_i."""
-    for i in range(2):
-        out[i] = 0.0
-        if z[PHASE + i] == STANCE:
-            u, yj, l = stance_geometry(i, y, z, p)
-            out[i] = p[K_LEG] * (1.0 - l) * yj / l
+    trunk.vertical_grf(N_LEGS, y, z, p, out)

@@ -132,8 +132,9 @@ def _key(params: Mapping[str, float]) -> tuple:
 def bounding_in_place(y: float, params: Mapping[str, float]) -> dict[str, float] | None:
     """The apex state of bounding in place with apex height ``y`` (l0) at
     ``params``; None at J = ∞ (the one-coordinate state)."""
+    from gaitatlas.models._spring_trunk.declare import IN_PLACE_START
+
     from .dynamics import SPEC
-    from .model import IN_PLACE_START
 
     p = SPEC.params_dict(SPEC.params(params))
     J = float(p["J"])

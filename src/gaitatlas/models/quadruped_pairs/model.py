@@ -4,15 +4,8 @@ and naming, drawing."""
 
 from __future__ import annotations
 
-from gaitatlas.models.base import DemoGait, Model, StartingFamily
-
-#: the apex height (l0) where the in-place scans start: a short flight (E = y0)
-IN_PLACE_START = 1.02
-
-
-def _apex_energy(y0: float) -> float:
-    """Energy (M g l0) of an in-place motion with its apex at height y0 (at rest there)."""
-    return float(y0)
+from gaitatlas.models._spring_trunk.declare import in_place_family, in_place_side, trunk_skeleton
+from gaitatlas.models.base import DemoGait, Model
 
 
 def _bounding_state(y0: float, params):
@@ -62,25 +55,18 @@ class QuadrupedPairs(Model):
 
     def starting_families(self):
         return (
-            StartingFamily("pronking", "y", IN_PLACE_START, _apex_energy,
-                           "pronking in place: both pairs vertical at rest at the apex height y",
-                           at_energy=_apex_energy, direction=1, report_end=True),
-            StartingFamily("bounding", "y", IN_PLACE_START, _apex_energy,
-                           "bounding in place: the hind pair, then the fore pair; at J = inf "
-                           "legs vertical at rest at the apex height y, at finite J pitching "
-                           "(families.bounding_in_place)",
-                           at_energy=_apex_energy, direction=1, state=_bounding_state, report_end=True),
+            in_place_family("pronking", "pronking in place: both pairs vertical at rest at the "
+                            "apex height y"),
+            in_place_family("bounding", "bounding in place: the hind pair, then the fore pair; at "
+                            "J = inf legs vertical at rest at the apex height y, at finite J "
+                            "pitching (families.bounding_in_place)", _bounding_state),
         )
 
     def in_place_side(self, state):
         """α_F − α_H; 0 on the pitching bounding in place of finite J, whose
         apex is symmetric under the fore–aft mirror with time reversal
         (φ = 0, α_F = −α_H, α̇_F = α̇_H, φ̇ ≠ 0: its own mirror image)."""
-        g = state.get
-        if ("phid" in state and abs(g("phid")) > 1e-6 and abs(g("phi")) < 1e-6
-                and abs(g("alpha_F") + g("alpha_H")) < 1e-6 and abs(g("alphad_F") - g("alphad_H")) < 1e-6):
-            return 0.0
-        return float(g("alpha_F", 0.0) - g("alpha_H", 0.0))
+        return in_place_side(state, "H", "F")
 
     def in_place_side_names(self):
         return ("with extended suspension", "with gathered suspension")
@@ -89,9 +75,7 @@ class QuadrupedPairs(Model):
         return ("pronking in place", "bounding in place")
 
     def skeleton(self, y, z, p):
-        from .skeleton import pairs_skeleton
-
-        return pairs_skeleton(y, z, self.spec, p)
+        return trunk_skeleton(y, z, self.spec, p)
 
 
 MODEL = QuadrupedPairs()

@@ -22,17 +22,13 @@ from __future__ import annotations
 
 from typing import Mapping
 
-import math
-
 import numpy as np
 
 from gaitatlas.gaits.patterns import GaitLayer, Pattern
-from gaitatlas.hybrid.model import ParameterError
+from gaitatlas.models._spring_trunk.declare import apex_section_options, rigid, section_reasons
 
 from . import section as _sec
-
-#: a foot within this height (l0) of the ground is unarmed at the start or a release (B6)
-DEFAULT_ARM_TOLERANCE = 1e-6
+from .dynamics import N_LEGS
 
 KEYS = ("xd", "y", "phi", "phid", "alpha_H", "alphad_H", "alpha_F", "alphad_F")
 RIGID_KEYS = ("xd", "y", "alpha_H", "alphad_H", "alpha_F", "alphad_F")
@@ -58,46 +54,18 @@ PATTERNS: dict[str, Pattern] = {n: _pattern(n, KEYS) for n in _CODES}
 RIGID_PATTERNS: dict[str, Pattern] = {n: _pattern(n, RIGID_KEYS) for n in _CODES}
 
 
-def rigid(params: Mapping[str, float]) -> bool:
-    """True at J = inf (no pitch coordinates)."""
-    return math.isinf(float(params.get("J", math.inf)))
-
-
 def at_params(pattern: Pattern, params: Mapping[str, float]) -> Pattern:
     """The pattern with the section coordinates of these parameters."""
     return (RIGID_PATTERNS if rigid(params) else PATTERNS)[pattern.name]
 
 
-SECTION_REASONS = {
-    _sec.BELOW_GROUND: "state below the ground (a hip or shoulder at or below y = 0)",
-    _sec.BAD_LENGTH: "wrong number of section coordinates (8 for finite J, 6 without phi, phid "
-                     "for J = inf)",
-    _sec.NOT_FINITE: "section state values must be finite numbers",
-    _sec.STANCE_AT_END: "a pair is in stance at the final apex",
-}
+SECTION_REASONS = section_reasons(N_LEGS, "pair")
 
 
 def section_options(options: dict) -> dict:
     """``arm_tolerance`` and ``arming`` ('passing' or 'b6', applied when a held
     pair is released), with their defaults, checked."""
     return apex_section_options(options, "quadruped_pairs")
-
-
-def apex_section_options(options: dict, model: str) -> dict:
-    """The apex section's options of the swing-leg quadrupeds (this model and
-    ``quadruped_swing``, whose held legs are released the same way), with
-    their defaults, checked; ``model`` is named in the error."""
-    out = {"arm_tolerance": DEFAULT_ARM_TOLERANCE, "arming": "passing"}
-    extra = set(options) - set(out)
-    if extra:
-        raise ParameterError(f"section option(s) {', '.join(sorted(extra))} do not apply to "
-                             f"{model}; known: arm_tolerance, arming")
-    out.update(options)
-    if not (0 <= out["arm_tolerance"] < 0.1):
-        raise ParameterError(f"arm_tolerance={out['arm_tolerance']:g} is outside [0, 0.1)")
-    if out["arming"] not in ("passing", "b6"):
-        raise ParameterError(f"arming={out['arming']!r} must be 'passing' or 'b6'")
-    return out
 
 
 def section_config(pattern: Pattern, options: dict) -> np.ndarray:

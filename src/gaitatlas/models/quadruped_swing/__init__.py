@@ -3,8 +3,9 @@
 
 :mod:`.dynamics` (compiled; S1–S4), :mod:`.section` (the apex section, S5),
 :mod:`.patterns` (the gait layer: pronking, bounding, trotting, pacing),
-:mod:`.classes` (Hildebrand's names), :mod:`.families`, :mod:`.skeleton`;
-``MODEL`` (:mod:`.model`) declares the rest.
+:mod:`.classes` (Hildebrand's names), :mod:`.families`; ``MODEL`` (:mod:`.model`)
+declares the rest. The physics and the section's coordinates are
+:mod:`gaitatlas.models._spring_trunk`'s (shared with ``quadruped_pairs``).
 """
 
 from .dynamics import SPEC  # noqa: F401

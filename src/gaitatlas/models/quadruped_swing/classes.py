@@ -35,10 +35,9 @@ from __future__ import annotations
 from dataclasses import replace
 
 from gaitatlas.gaits.classify import legs_together
+from gaitatlas.models._spring_trunk.declare import SPLIT_ANGLE, angles_split, flights  # noqa: F401
 
 IN_PLACE_SPEED = 1e-6
-#: pairs whose section angles differ by more than this (rad) are split
-SPLIT_ANGLE = 1e-5
 #: footfalls within this fraction of the stride coincide
 TOGETHER = 1e-6
 
@@ -92,28 +91,6 @@ def leading(feet, T, a: str, b: str) -> str:
     return b if (tb - ta) % T < (ta - tb) % T else a
 
 
-def _in_stance(feet, t, T) -> bool:
-    for f in feet:
-        a, b = f.touchdown, f.liftoff
-        if (a <= t < b) if b >= a else (t >= a or t < b):
-            return True
-    return False
-
-
-def flights(feet, T, tol=1e-7):
-    """The legs whose touch-downs end a flight, one tuple per flight."""
-    eps = tol * max(T, 1.0)
-    ends = sorted(f.touchdown for f in feet if not _in_stance(feet, (f.touchdown - eps) % T, T))
-    groups: list[list[float]] = []
-    for t in ends:
-        if groups and t - groups[-1][-1] <= eps:
-            groups[-1].append(t)
-        else:
-            groups.append([t])
-    return [tuple(sorted({f.leg for f in feet if any(abs(f.touchdown - t) <= eps for t in g)}))
-            for g in groups]
-
-
 def _suspension(feet, T) -> str:
     fl = flights(feet, T)
     if len(fl) >= 2:
@@ -128,9 +105,7 @@ def _suspension(feet, T) -> str:
 def pairs_split(state) -> bool:
     """True if the hind and fore legs' section angles differ (in-place pronks
     with the pairs swinging against each other)."""
-    if not state or "alpha_LH" not in state or "alpha_LF" not in state:
-        return False
-    return abs(state["alpha_LH"] - state["alpha_LF"]) > SPLIT_ANGLE
+    return angles_split(state, "LH", "LF")
 
 
 def classify(pattern: str, metrics, state=None) -> str:

@@ -4,15 +4,8 @@ place), gait classes and naming, drawing."""
 
 from __future__ import annotations
 
-from gaitatlas.models.base import DemoGait, Model, StartingFamily
-
-#: the apex height (l0) where the in-place scans start: a short flight (E = y0)
-IN_PLACE_START = 1.02
-
-
-def _apex_energy(y0: float) -> float:
-    """Energy (M g l0) of an in-place motion with its apex at height y0 (at rest there)."""
-    return float(y0)
+from gaitatlas.models._spring_trunk.declare import in_place_family, in_place_side, trunk_skeleton
+from gaitatlas.models.base import DemoGait, Model
 
 
 def _bounding_state(y0: float, params):
@@ -20,11 +13,6 @@ def _bounding_state(y0: float, params):
     from .families import bounding_in_place
 
     return bounding_in_place(y0, params)
-
-
-def _family(pattern: str, doc: str, state=None) -> StartingFamily:
-    return StartingFamily(pattern, "y", IN_PLACE_START, _apex_energy, doc, at_energy=_apex_energy,
-                          direction=1, state=state, report_end=True)
 
 
 class QuadrupedSwing(Model):
@@ -82,24 +70,22 @@ class QuadrupedSwing(Model):
 
     def starting_families(self):
         return (
-            _family("pronking", "pronking in place: all four legs vertical at rest at the apex height y"),
-            _family("bounding", "bounding in place: the hind legs, then the fore legs; at J = inf legs "
-                    "vertical at rest at the apex height y, at finite J pitching (the pairs model's "
-                    "family with the pairs in unison, families.bounding_in_place)", _bounding_state),
-            _family("trotting", "trotting in place: the diagonal pairs alternate, legs vertical at rest "
-                    "at the apex height y"),
-            _family("pacing", "pacing in place: the lateral pairs alternate, legs vertical at rest at "
-                    "the apex height y (its trunk motion is trotting's)"),
+            in_place_family("pronking", "pronking in place: all four legs vertical at rest at the "
+                            "apex height y"),
+            in_place_family("bounding", "bounding in place: the hind legs, then the fore legs; at "
+                            "J = inf legs vertical at rest at the apex height y, at finite J "
+                            "pitching (the pairs model's family with the pairs in unison, "
+                            "families.bounding_in_place)", _bounding_state),
+            in_place_family("trotting", "trotting in place: the diagonal pairs alternate, legs "
+                            "vertical at rest at the apex height y"),
+            in_place_family("pacing", "pacing in place: the lateral pairs alternate, legs vertical "
+                            "at rest at the apex height y (its trunk motion is trotting's)"),
         )
 
     def in_place_side(self, state):
         """α_LF − α_LH (0 on the pitching bounding in place of finite J, whose
         apex is its own mirror image under fore–aft reflection with time reversal)."""
-        g = state.get
-        if ("phid" in state and abs(g("phid")) > 1e-6 and abs(g("phi")) < 1e-6
-                and abs(g("alpha_LF") + g("alpha_LH")) < 1e-6 and abs(g("alphad_LF") - g("alphad_LH")) < 1e-6):
-            return 0.0
-        return float(g("alpha_LF", 0.0) - g("alpha_LH", 0.0))
+        return in_place_side(state, "LH", "LF")
 
     def in_place_side_names(self):
         return ("with extended suspension", "with gathered suspension")
@@ -108,9 +94,7 @@ class QuadrupedSwing(Model):
         return ("pronking in place", "bounding in place", "trotting in place", "pacing in place")
 
     def skeleton(self, y, z, p):
-        from .skeleton import swing_skeleton
-
-        return swing_skeleton(y, z, self.spec, p)
+        return trunk_skeleton(y, z, self.spec, p)
 
 
 MODEL = QuadrupedSwing()

@@ -43,10 +43,9 @@ from typing import Mapping
 import numpy as np
 
 from gaitatlas.gaits.patterns import GaitLayer, Pattern
-from gaitatlas.models.quadruped_pairs.patterns import apex_section_options, rigid
+from gaitatlas.models._spring_trunk.declare import apex_section_options, rigid, section_reasons
 
-from . import section as _sec
-from .dynamics import LEG_NAMES
+from .dynamics import LEG_NAMES, N_LEGS
 
 _LEG_KEYS = tuple(k for leg in LEG_NAMES for k in (f"alpha_{leg}", f"alphad_{leg}"))
 KEYS = ("xd", "y", "phi", "phid") + _LEG_KEYS
@@ -92,18 +91,12 @@ def at_params(pattern: Pattern, params: Mapping[str, float]) -> Pattern:
     return (RIGID_PATTERNS if rigid(params) else PATTERNS)[pattern.name]
 
 
-SECTION_REASONS = {
-    _sec.BELOW_GROUND: "state below the ground (a hip or shoulder at or below y = 0)",
-    _sec.BAD_LENGTH: "wrong number of section coordinates (12 for finite J, 10 without phi, phid "
-                     "for J = inf)",
-    _sec.NOT_FINITE: "section state values must be finite numbers",
-    _sec.STANCE_AT_END: "a leg is in stance at the final apex",
-}
+SECTION_REASONS = section_reasons(N_LEGS, "leg")
 
 
 def section_options(options: dict) -> dict:
     """``arm_tolerance`` and ``arming`` ('passing' or 'b6', applied when a held
-    leg is released), with their defaults, checked (as the pairs model's)."""
+    leg is released), with their defaults, checked."""
     return apex_section_options(options, "quadruped_swing")
 
 

@@ -18,56 +18,22 @@ RH, and so on, so that the held half of the legs becomes the free half of
 the next map.
 """
 
-import numpy as np
-
 from gaitatlas.hybrid.model import model_function
-
-from .dynamics import (
-    ANG, ARM_TOL, ARMED, GROUP, HELD, J_PITCH, N_GROUPS, N_LEGS, PASSING, PHASE, PHI,
-    PHID, RATE, STANCE, STOP_RULE, UNARMED, X, XD, Y, YD, foot_height, joint,
+from gaitatlas.models._spring_trunk.section import (  # noqa: F401
+    BAD_LENGTH, BELOW_GROUND, NOT_FINITE, STANCE_AT_END, apex_end, apex_start, free_phase,
+    section_stop,
 )
 
+from .dynamics import ARM_TOL, GROUP, HELD, N_GROUPS, N_LEGS, PASSING, PHASE, STOP_RULE
+
 N_REDUCED = 12
-
-# section codes (> 0: the start or the end does not fit the section)
-BELOW_GROUND = 1
-BAD_LENGTH = 2
-NOT_FINITE = 3
-STANCE_AT_END = 4
-
-
-@model_function
-def section_stop(cfg):
-    return -1, 1  # the apex handler and group_done end the map
 
 
 @model_function
 def section_start(zr, p, cfg, y, z):
-    rigid = not np.isfinite(p[J_PITCH])
-    n = zr.shape[0]
-    if (rigid and n != 10) or (not rigid and n != 12):
-        return BAD_LENGTH
-    for i in range(n):
-        if not np.isfinite(zr[i]):
-            return NOT_FINITE
-    y[:] = 0.0
-    y[X] = 0.0
-    y[XD] = zr[0]
-    y[Y] = zr[1]
-    y[YD] = 0.0
-    o = 2
-    if not rigid:
-        y[PHI] = zr[2]
-        y[PHID] = zr[3]
-        o = 4
-    for i in range(N_LEGS):
-        y[ANG + i] = zr[o + 2 * i]
-        y[RATE + i] = zr[o + 2 * i + 1]
-    z[:] = 0.0
-    for i in range(N_LEGS):
-        xj, yj, xjd, yjd = joint(i, y, p)
-        if not yj > 0.0:
-            return BELOW_GROUND
+    code = apex_start(zr, p, N_LEGS, y, z)
+    if code != 0:
+        return code
     z[ARM_TOL] = cfg[1]
     z[PASSING] = cfg[2]
     z[STOP_RULE] = 1.0
@@ -75,38 +41,13 @@ def section_start(zr, p, cfg, y, z):
     for i in range(N_LEGS):
         g = cfg[3 + i]
         z[GROUP + i] = g
-        if g == 0.0:
-            # B6 at the start: a foot at or below the ground (within the tolerance) is unarmed
-            z[PHASE + i] = ARMED if foot_height(i, y, p) > cfg[1] else UNARMED
-        else:
-            z[PHASE + i] = HELD
+        z[PHASE + i] = free_phase(i, N_LEGS, y, p, cfg[1]) if g == 0.0 else HELD
     return 0
-
-
-@model_function
-def _wrap(a):
-    """Angle in (-π, π] (a swing leg may have swung round)."""
-    return a - 2.0 * np.pi * np.floor((a + np.pi) / (2.0 * np.pi)) if abs(a) > np.pi else a
 
 
 @model_function
 def section_end(y, z, p, cfg, zr_out):
     """Pack the state at the terminal apex (legs relabelled left ↔ right for
-    a half-stride pattern); returns (section code, stride length)."""
-    stride = y[X]
-    for i in range(N_LEGS):
-        if z[PHASE + i] == STANCE:
-            return STANCE_AT_END, stride
-    zr_out[0] = y[XD]
-    zr_out[1] = y[Y]
-    o = 2
-    if np.isfinite(p[J_PITCH]):
-        zr_out[2] = _wrap(y[PHI])
-        zr_out[3] = y[PHID]
-        o = 4
-    half = cfg[8] != 0.0
-    for i in range(N_LEGS):
-        src = (i ^ 1) if half else i   # LH <-> RH, LF <-> RF
-        zr_out[o + 2 * i] = _wrap(y[ANG + src])
-        zr_out[o + 2 * i + 1] = y[RATE + src]
-    return 0, stride
+    a half-stride pattern: LH <-> RH, LF <-> RF); returns (section code,
+    stride length)."""
+    return apex_end(y, z, p, N_LEGS, cfg[8] != 0.0, zr_out)
