@@ -19,6 +19,7 @@ is set.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import importlib
 import importlib.util
@@ -63,22 +64,45 @@ def _source_of(module_name: str) -> str:
     return inspect.getsource(mod)
 
 
+def _imported_from(mod: ModuleType) -> list[str]:
+    """The modules ``mod``'s top-level import statements import from (a
+    constant imported by name, which numba freezes into the code, leaves no
+    other trace in the module)."""
+    try:
+        tree = ast.parse(inspect.getsource(mod))
+    except (OSError, TypeError, SyntaxError):
+        return []
+    names = []
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom):
+            rel = "." * node.level + (node.module or "")
+            base = importlib.util.resolve_name(rel, mod.__package__) if node.level else node.module
+            # ``from package import module`` depends on the module, not on the package
+            names.extend(f"{base}.{a.name}" if f"{base}.{a.name}" in sys.modules else base
+                         for a in node.names)
+        elif isinstance(node, ast.Import):
+            names.extend(alias.name for alias in node.names)
+    return names
+
+
 def _dependencies(module_names: tuple[str, ...]) -> list[str]:
     """gaitatlas modules (outside :mod:`gaitatlas.hybrid`) whose compiled
     functions or constants the given modules import, transitively, in a
     stable order; the given modules themselves are excluded. numba's cache
     does not see a change in a callee's module, so their sources go into the
-    kernel's hash too (a section module importing a model's helpers, a model
-    built on another model's geometry)."""
+    kernel's hash too (a section module importing a model's helpers or
+    constants, models built on shared physics or on another model's
+    geometry)."""
     seen: set[str] = set(module_names)
     order: list[str] = []
     todo = list(module_names)
     while todo:
         mod = importlib.import_module(todo.pop())
-        for value in vars(mod).values():
-            target = getattr(value, "py_func", value)
-            name = value.__name__ if isinstance(value, ModuleType) else getattr(
-                target, "__module__", None)
+        # (a package's submodules are its attributes once imported: not what it imports)
+        names = [value.__name__ if isinstance(value, ModuleType) else getattr(
+            getattr(value, "py_func", value), "__module__", None) for value in vars(mod).values()
+            if not (isinstance(value, ModuleType) and value.__name__.startswith(mod.__name__ + "."))]
+        for name in names + _imported_from(mod):
             if (isinstance(name, str) and name.startswith("gaitatlas.")
                     and not name.startswith("gaitatlas.hybrid") and name not in seen):
                 seen.add(name)

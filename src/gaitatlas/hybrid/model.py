@@ -9,6 +9,8 @@ reasons. Nothing generic lives in a model file.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import math
 from dataclasses import dataclass, field
 from typing import Mapping
@@ -29,17 +31,39 @@ MODEL_FUNCTION_OPTIONS = {"cache": True, "error_model": "numpy", "_nrt": False,
                           "fastmath": set(ENGINE_FASTMATH), "forceinline": False}
 
 
+@functools.lru_cache(maxsize=None)
+def callee_sources_digest(module_name: str) -> str:
+    """Hash of the sources of the gaitatlas modules whose compiled functions
+    ``module_name`` imports, transitively (:func:`gaitatlas.hybrid.compile.
+    _dependencies`; empty for a module that calls only its own, or that
+    cannot be imported by its name, e.g. a script loaded from a file)."""
+    from .compile import _dependencies, _source_of
+
+    try:
+        text = "".join(_source_of(m) for m in _dependencies((module_name,)))
+    except (ImportError, OSError, TypeError):
+        return ""
+    return hashlib.sha256(text.encode()).hexdigest()[:16] if text else ""
+
+
 class _OptionsKeyedCache(FunctionCache):
     """numba's disk cache of one function, its index keyed by the compile
-    options too: numba's own key (argument types, machine, bytecode) would
-    hand out code compiled with other flags, e.g. by an older version."""
+    options and by the sources of the modules it calls into too. numba's own
+    key (argument types, machine, bytecode, and the file's time stamp) would
+    hand out code compiled with other flags, e.g. by an older version, and
+    code compiled with an older callee from another module: a cached
+    function holds the machine code of the functions it calls (a model's
+    ``handle`` built on shared kinematics, a section on its model's
+    geometry), and numba does not see a change in their file."""
 
     def __init__(self, py_func, options: str):
         super().__init__(py_func)
         self._options = options
+        self._module = py_func.__module__
 
     def _index_key(self, sig, codegen):
-        return (*super()._index_key(sig, codegen), self._options)
+        return (*super()._index_key(sig, codegen), self._options,
+                callee_sources_digest(self._module))
 
 
 def model_function(fn=None, **options):
