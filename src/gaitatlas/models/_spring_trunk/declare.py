@@ -6,14 +6,17 @@ split, the flights of a stride and the drawing."""
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
 
 from gaitatlas.hybrid.model import ModelSpec, ParameterError
-from gaitatlas.models.base import StartingFamily
+from gaitatlas.models.base import Model, StartingFamily
 
 from . import section as _sec
+
+if TYPE_CHECKING:
+    from gaitatlas.gaits.patterns import Pattern
 
 
 # -- the apex section (S5) ------------------------------------------------------
@@ -25,6 +28,38 @@ DEFAULT_ARM_TOLERANCE = 1e-6
 def rigid(params: Mapping[str, float]) -> bool:
     """True at J = inf (no pitch coordinates)."""
     return math.isinf(float(params.get("J", math.inf)))
+
+
+def section_keys(legs) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The apex section's coordinates of these legs: at finite J (ẋ, y, φ, φ̇,
+    then α, α̇ of each leg) and at J = inf (without φ, φ̇)."""
+    per_leg = tuple(k for leg in legs for k in (f"alpha_{leg}", f"alphad_{leg}"))
+    return ("xd", "y", "phi", "phid") + per_leg, ("xd", "y") + per_leg
+
+
+def apex_patterns(make, names, legs):
+    """``(patterns, rigid_patterns, at_params)``: the patterns ``make(name,
+    keys)`` of ``names`` with the section coordinates of ``legs`` at finite J
+    and at J = inf (:func:`section_keys`), and the gait layer's
+    ``specialize``, which gives a pattern with the coordinates of the
+    parameters."""
+    keys, rigid_keys = section_keys(legs)
+    patterns = {n: make(n, keys) for n in names}
+    rigid_patterns = {n: make(n, rigid_keys) for n in names}
+
+    def at_params(pattern: Pattern, params: Mapping[str, float]) -> Pattern:
+        return (rigid_patterns if rigid(params) else patterns)[pattern.name]
+
+    return patterns, rigid_patterns, at_params
+
+
+def section_options(model: str):
+    """The gait layer's ``options`` of ``model``: :func:`apex_section_options`."""
+
+    def options(options: dict) -> dict:
+        return apex_section_options(options, model)
+
+    return options
 
 
 def apex_section_options(options: dict, model: str) -> dict:
@@ -86,6 +121,27 @@ def in_place_side(state: Mapping[str, float], hind: str, fore: str) -> float:
             and abs(g(a_f) + g(a_h)) < 1e-6 and abs(g(ad_f) - g(ad_h)) < 1e-6):
         return 0.0
     return float(g(a_f, 0.0) - g(a_h, 0.0))
+
+
+class SpringTrunkModel(Model):
+    """What the declarations of the models on a trunk with spring legs share:
+    the section time, the in-place side of the legs ``mirror_legs`` (hind,
+    fore), its names and the drawing."""
+
+    doc_section = "§6"
+    section_time_key = "t_apex"
+    mirror_legs: tuple[str, str] = ("H", "F")
+
+    def in_place_side(self, state):
+        """α_fore − α_hind (:func:`in_place_side`; 0 on the pitching bounding in
+        place of finite J, its own mirror image)."""
+        return in_place_side(state, *self.mirror_legs)
+
+    def in_place_side_names(self):
+        return ("with extended suspension", "with gathered suspension")
+
+    def skeleton(self, y, z, p):
+        return trunk_skeleton(y, z, self.spec, p)
 
 
 # -- gait classes (S6) --------------------------------------------------------------

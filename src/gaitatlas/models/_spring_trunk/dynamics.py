@@ -23,7 +23,8 @@ of a model with n legs:
   α_i is measured from the trunk's downward normal (S1), ψ_i = α_i + φ;
 - discrete state: the legs' phases (``PHASE + i``: UNARMED, ARMED, STANCE,
   HELD), then their foot positions (``PHASE + n + i``), then what the model
-  declares (its holds, the section's flags);
+  declares (its holds), ending with the section's flags stop_rule, stop,
+  arm_tol, passing;
 - events (:func:`event_slots`): touch-down, lift-off, arm and compressed of
   every leg, ground at the hip and at the shoulder, apex, overswing of
   every leg.

@@ -31,9 +31,11 @@ def section_stop(cfg):
 
 
 @model_function
-def apex_start(zr, p, n, y, z):
-    """The state of n legs at the apex zr (x = 0, ẏ = 0) into y, z zeroed;
-    returns 0, or the section code of a start that does not fit."""
+def apex_start(zr, p, cfg, n, flags, y, z):
+    """The state of n legs at the apex zr (x = 0, ẏ = 0) into y; z zeroed but
+    for the section's flags from index ``flags`` (stop_rule = 1, stop,
+    arm_tol = cfg[1], passing = cfg[2]); returns 0, or the section code of a
+    start that does not fit."""
     xd, yd, phid, rate = slots(n)
     rigid = not np.isfinite(p[J_PITCH])
     m = zr.shape[0]
@@ -60,6 +62,9 @@ def apex_start(zr, p, n, y, z):
         xj, yj, xjd, yjd = joint(i, n, y, p)
         if not yj > 0.0:
             return BELOW_GROUND
+    z[flags] = 1.0
+    z[flags + 2] = cfg[1]
+    z[flags + 3] = cfg[2]
     return 0
 
 

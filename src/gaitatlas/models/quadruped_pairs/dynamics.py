@@ -41,8 +41,6 @@ passing rule) not moving down; otherwise unarmed, and armed when its foot
 next rises through the ground.
 """
 
-import numpy as np
-
 from gaitatlas.hybrid.model import ModelSpec, model_function
 from gaitatlas.models._spring_trunk import dynamics as trunk
 from gaitatlas.models._spring_trunk.dynamics import (  # noqa: F401
@@ -59,7 +57,7 @@ AH, AF = ANG, ANG + 1
 XD, YD, PHID, RATE = velocity_slots(N_LEGS)
 AHD, AFD = RATE, RATE + 1
 FOOT, LOCK, DOWN = 2, 4, 6
-STOP_RULE, STOP, ARM_TOL, PASSING = 8, 9, 10, 11
+STOP_RULE, STOP, ARM_TOL, PASSING = range(8, 12)   # the section's flags, in the shared order
 
 TOUCHDOWN_H, LIFTOFF_H, ARM_H, COMPRESSED_H, GROUND_H, GROUND_F, APEX, OVERSWING_H = \
     event_slots(N_LEGS)

@@ -4,8 +4,8 @@ and naming, drawing."""
 
 from __future__ import annotations
 
-from gaitatlas.models._spring_trunk.declare import in_place_family, in_place_side, trunk_skeleton
-from gaitatlas.models.base import DemoGait, Model
+from gaitatlas.models._spring_trunk.declare import SpringTrunkModel, in_place_family
+from gaitatlas.models.base import DemoGait
 
 
 def _bounding_state(y0: float, params):
@@ -15,14 +15,15 @@ def _bounding_state(y0: float, params):
     return bounding_in_place(y0, params)
 
 
-class QuadrupedPairs(Model):
+class QuadrupedPairs(SpringTrunkModel):
     name = "quadruped_pairs"
     dynamics = "gaitatlas.models.quadruped_pairs.dynamics"
     summary = "pitching trunk with two passive swing-leg pairs (hind, fore): pronking, bounding"
-    doc_section = "§6"
     legs = ("F", "H")
     leg_colors = {"F": "#1f77b4", "H": "#d62728"}
     contralateral = {}
+    #: the legs whose angles tell the mirror-image in-place branches apart
+    mirror_legs = ("H", "F")
     girdles = {"H": "hind", "F": "fore"}
     gait_classes = {
         "pronking in place": "#9edae5",
@@ -41,7 +42,6 @@ class QuadrupedPairs(Model):
     demo_gaits = (DemoGait("pronking", "pronking", "pronking"),
                   DemoGait("bounding", "bounding with two suspensions", "bounding"))
     explore_patterns = ("pronking", "bounding")
-    section_time_key = "t_apex"
 
     def gait_layer(self):
         from .patterns import LAYER
@@ -62,20 +62,8 @@ class QuadrupedPairs(Model):
                             "pitching (families.bounding_in_place)", _bounding_state),
         )
 
-    def in_place_side(self, state):
-        """α_F − α_H; 0 on the pitching bounding in place of finite J, whose
-        apex is symmetric under the fore–aft mirror with time reversal
-        (φ = 0, α_F = −α_H, α̇_F = α̇_H, φ̇ ≠ 0: its own mirror image)."""
-        return in_place_side(state, "H", "F")
-
-    def in_place_side_names(self):
-        return ("with extended suspension", "with gathered suspension")
-
     def plain_classes(self):
         return ("pronking in place", "bounding in place")
-
-    def skeleton(self, y, z, p):
-        return trunk_skeleton(y, z, self.spec, p)
 
 
 MODEL = QuadrupedPairs()

@@ -20,18 +20,13 @@ through its touch-down (one number), so each pair costs the map one rank.
 
 from __future__ import annotations
 
-from typing import Mapping
-
 import numpy as np
 
 from gaitatlas.gaits.patterns import GaitLayer, Pattern
-from gaitatlas.models._spring_trunk.declare import apex_section_options, rigid, section_reasons
+from gaitatlas.models._spring_trunk.declare import apex_patterns, section_options, section_reasons
 
 from . import section as _sec
-from .dynamics import N_LEGS
-
-KEYS = ("xd", "y", "phi", "phid", "alpha_H", "alphad_H", "alpha_F", "alphad_F")
-RIGID_KEYS = ("xd", "y", "alpha_H", "alphad_H", "alpha_F", "alphad_F")
+from .dynamics import LEG_NAMES, N_LEGS
 
 _DOCS = {
     "pronking": "a full stride from a flight apex: both pairs land (B6), lift off, and the map "
@@ -50,22 +45,9 @@ def _pattern(name: str, keys: tuple[str, ...]) -> Pattern:
                    swing_zero=False, full_stride_multipliers=False)
 
 
-PATTERNS: dict[str, Pattern] = {n: _pattern(n, KEYS) for n in _CODES}
-RIGID_PATTERNS: dict[str, Pattern] = {n: _pattern(n, RIGID_KEYS) for n in _CODES}
-
-
-def at_params(pattern: Pattern, params: Mapping[str, float]) -> Pattern:
-    """The pattern with the section coordinates of these parameters."""
-    return (RIGID_PATTERNS if rigid(params) else PATTERNS)[pattern.name]
-
-
+#: the patterns at finite J and at J = inf, and the pattern of a parameter set
+PATTERNS, RIGID_PATTERNS, at_params = apex_patterns(_pattern, _CODES, LEG_NAMES)
 SECTION_REASONS = section_reasons(N_LEGS, "pair")
-
-
-def section_options(options: dict) -> dict:
-    """``arm_tolerance`` and ``arming`` ('passing' or 'b6', applied when a held
-    pair is released), with their defaults, checked."""
-    return apex_section_options(options, "quadruped_pairs")
 
 
 def section_config(pattern: Pattern, options: dict) -> np.ndarray:
@@ -84,5 +66,5 @@ def zeros(pmap, z, J) -> tuple[str, ...]:
 
 
 LAYER = GaitLayer("quadruped_pairs", "gaitatlas.models.quadruped_pairs.section", PATTERNS,
-                  SECTION_REASONS, "pronking", config=section_config, options=section_options,
+                  SECTION_REASONS, "pronking", config=section_config, options=section_options("quadruped_pairs"),
                   zeros=zeros, specialize=at_params)

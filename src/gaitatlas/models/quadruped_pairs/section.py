@@ -37,7 +37,7 @@ from gaitatlas.models._spring_trunk.section import (  # noqa: F401
     section_stop,
 )
 
-from .dynamics import ARM_TOL, HELD, LOCK, N_LEGS, PASSING, PHASE, STOP_RULE
+from .dynamics import HELD, LOCK, N_LEGS, PHASE, STOP_RULE
 
 N_REDUCED = 8
 
@@ -48,14 +48,11 @@ BOUNDING_FORE_FIRST = 2
 
 @model_function
 def section_start(zr, p, cfg, y, z):
-    code = apex_start(zr, p, N_LEGS, y, z)
+    code = apex_start(zr, p, cfg, N_LEGS, STOP_RULE, y, z)
     if code != 0:
         return code
     for i in range(N_LEGS):
         z[PHASE + i] = free_phase(i, N_LEGS, y, p, cfg[1])
-    z[ARM_TOL] = cfg[1]
-    z[PASSING] = cfg[2]
-    z[STOP_RULE] = 1.0
     pattern = int(cfg[0])
     if pattern == BOUNDING:
         z[PHASE + 1] = HELD

@@ -46,8 +46,6 @@ With one group ({all legs}) and unison pairs this is exactly
 ``bounding`` (the pairs model's holds are this rule for two groups).
 """
 
-import numpy as np
-
 from gaitatlas.hybrid.model import ModelSpec, model_function
 from gaitatlas.models._spring_trunk import dynamics as trunk
 from gaitatlas.models._spring_trunk.dynamics import (  # noqa: F401
@@ -62,7 +60,8 @@ N_EVENTS = 23
 
 XD, YD, PHID, RATE = velocity_slots(N_LEGS)   # leg i's rate is y[RATE + i]
 FOOT, DOWN, GROUP = 4, 8, 12
-N_GROUPS, STOP_RULE, STOP, ARM_TOL, PASSING = 16, 17, 18, 19, 20
+N_GROUPS = 16
+STOP_RULE, STOP, ARM_TOL, PASSING = range(17, 21)  # the section's flags, in the shared order
 HOLD_ALL = -1
 
 TOUCHDOWN, LIFTOFF, ARM, COMPRESSED, GROUND_H, GROUND_F, APEX, OVERSWING = event_slots(N_LEGS)

@@ -4,8 +4,8 @@ place), gait classes and naming, drawing."""
 
 from __future__ import annotations
 
-from gaitatlas.models._spring_trunk.declare import in_place_family, in_place_side, trunk_skeleton
-from gaitatlas.models.base import DemoGait, Model
+from gaitatlas.models._spring_trunk.declare import SpringTrunkModel, in_place_family
+from gaitatlas.models.base import DemoGait
 
 
 def _bounding_state(y0: float, params):
@@ -15,15 +15,16 @@ def _bounding_state(y0: float, params):
     return bounding_in_place(y0, params)
 
 
-class QuadrupedSwing(Model):
+class QuadrupedSwing(SpringTrunkModel):
     name = "quadruped_swing"
     dynamics = "gaitatlas.models.quadruped_swing.dynamics"
     summary = "pitching trunk with four passive swing legs: trot, pace, walks, bounds, half-bounds, gallops"
-    doc_section = "§6"
     legs = ("LH", "RH", "LF", "RF")
     # left legs dark, right legs light (hind red, fore blue)
     leg_colors = {"LH": "#8c1a1a", "RH": "#ff9896", "LF": "#1f4e79", "RF": "#9ecae1"}
     contralateral = {"LH": "RH", "RH": "LH", "LF": "RF", "RF": "LF"}
+    #: the legs whose angles tell the mirror-image in-place branches apart
+    mirror_legs = ("LH", "LF")
     girdles = {"LH": "hind", "RH": "hind", "LF": "fore", "RF": "fore"}
     gait_classes = {
         "pronking in place": "#9edae5",
@@ -56,7 +57,6 @@ class QuadrupedSwing(Model):
     #: pacing is trotting with LF <-> RF relabelled (the model is planar: S7 Decision 6): it is
     #: explored when asked (--pattern pacing)
     explore_patterns = ("pronking", "bounding", "trotting")
-    section_time_key = "t_apex"
 
     def gait_layer(self):
         from .patterns import LAYER
@@ -82,19 +82,8 @@ class QuadrupedSwing(Model):
                             "at rest at the apex height y (its trunk motion is trotting's)"),
         )
 
-    def in_place_side(self, state):
-        """α_LF − α_LH (0 on the pitching bounding in place of finite J, whose
-        apex is its own mirror image under fore–aft reflection with time reversal)."""
-        return in_place_side(state, "LH", "LF")
-
-    def in_place_side_names(self):
-        return ("with extended suspension", "with gathered suspension")
-
     def plain_classes(self):
         return ("pronking in place", "bounding in place", "trotting in place", "pacing in place")
-
-    def skeleton(self, y, z, p):
-        return trunk_skeleton(y, z, self.spec, p)
 
 
 MODEL = QuadrupedSwing()

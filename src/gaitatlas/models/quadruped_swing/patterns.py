@@ -38,18 +38,12 @@ strides (the held legs' swing carries over to the next map).
 
 from __future__ import annotations
 
-from typing import Mapping
-
 import numpy as np
 
 from gaitatlas.gaits.patterns import GaitLayer, Pattern
-from gaitatlas.models._spring_trunk.declare import apex_section_options, rigid, section_reasons
+from gaitatlas.models._spring_trunk.declare import apex_patterns, section_options, section_reasons
 
 from .dynamics import LEG_NAMES, N_LEGS
-
-_LEG_KEYS = tuple(k for leg in LEG_NAMES for k in (f"alpha_{leg}", f"alphad_{leg}"))
-KEYS = ("xd", "y", "phi", "phid") + _LEG_KEYS
-RIGID_KEYS = ("xd", "y") + _LEG_KEYS
 
 #: name → (code, groups of LH, RH, LF, RF, half stride, doc)
 _TABLE = {
@@ -82,22 +76,9 @@ def _pattern(name: str, keys: tuple[str, ...]) -> Pattern:
                    swing_zero=False, full_stride_multipliers=False)
 
 
-PATTERNS: dict[str, Pattern] = {n: _pattern(n, KEYS) for n in _TABLE}
-RIGID_PATTERNS: dict[str, Pattern] = {n: _pattern(n, RIGID_KEYS) for n in _TABLE}
-
-
-def at_params(pattern: Pattern, params: Mapping[str, float]) -> Pattern:
-    """The pattern with the section coordinates of these parameters."""
-    return (RIGID_PATTERNS if rigid(params) else PATTERNS)[pattern.name]
-
-
+#: the patterns at finite J and at J = inf, and the pattern of a parameter set
+PATTERNS, RIGID_PATTERNS, at_params = apex_patterns(_pattern, _TABLE, LEG_NAMES)
 SECTION_REASONS = section_reasons(N_LEGS, "leg")
-
-
-def section_options(options: dict) -> dict:
-    """``arm_tolerance`` and ``arming`` ('passing' or 'b6', applied when a held
-    leg is released), with their defaults, checked."""
-    return apex_section_options(options, "quadruped_swing")
 
 
 def section_config(pattern: Pattern, options: dict) -> np.ndarray:
@@ -121,5 +102,5 @@ def zeros(pmap, z, J) -> tuple[str, ...]:
 
 
 LAYER = GaitLayer("quadruped_swing", "gaitatlas.models.quadruped_swing.section", PATTERNS,
-                  SECTION_REASONS, "pronking", config=section_config, options=section_options,
+                  SECTION_REASONS, "pronking", config=section_config, options=section_options("quadruped_swing"),
                   zeros=zeros, specialize=at_params)

@@ -24,19 +24,16 @@ from gaitatlas.models._spring_trunk.section import (  # noqa: F401
     section_stop,
 )
 
-from .dynamics import ARM_TOL, GROUP, HELD, N_GROUPS, N_LEGS, PASSING, PHASE, STOP_RULE
+from .dynamics import GROUP, HELD, N_GROUPS, N_LEGS, PHASE, STOP_RULE
 
 N_REDUCED = 12
 
 
 @model_function
 def section_start(zr, p, cfg, y, z):
-    code = apex_start(zr, p, N_LEGS, y, z)
+    code = apex_start(zr, p, cfg, N_LEGS, STOP_RULE, y, z)
     if code != 0:
         return code
-    z[ARM_TOL] = cfg[1]
-    z[PASSING] = cfg[2]
-    z[STOP_RULE] = 1.0
     z[N_GROUPS] = cfg[7]
     for i in range(N_LEGS):
         g = cfg[3 + i]
