@@ -10,13 +10,15 @@ with ω_swing fixed, as the biped's legs (B1–B6), so the models are
 conservative (but for the swing damping ζ, B9).
 
 Every function takes the number of legs ``n`` (a model passes its constant
-``N_LEGS``). What a model's ``rhs``, ``events`` and ``handle`` call here is
-inlined in numba's IR (``inline="always"``): the model's functions compile
-to the code they compiled to when each model wrote them out, so the
+``N_LEGS``). The bodies a model's functions call once (the right-hand side,
+the events and directions, touch-down, lift-off, the section's start and
+end) are inlined in numba's IR (``inline="always"``), the small helpers
+(joint, stance rate, arming, ...) compiled once each, as when each model
+wrote them out: the models compile to the code they compiled to before, the
 indices fold to constants, the engine inlines the same right-hand side and
 the maps are the same to the last bit (a call of their own changed which
-products LLVM fuses into multiply-adds, and so last digits). The layouts,
-of a model with n legs:
+products LLVM fuses into multiply-adds, and so last digits), for the same
+compile time. The layouts, of a model with n legs:
 
 - continuous state (units: l0, sqrt(g l0), rad, rad per sqrt(l0/g)):
   x, y, φ, α_0 … α_{n−1}, ẋ, ẏ, φ̇, α̇_0 … α̇_{n−1} (:func:`velocity_slots`);
@@ -86,7 +88,7 @@ def event_slots(n):
     return 0, n, 2 * n, 3 * n, 4 * n, 4 * n + 1, 4 * n + 2, 4 * n + 3
 
 
-slots = model_function(velocity_slots)
+slots = model_function(velocity_slots, inline="always")
 
 
 @model_function
@@ -142,7 +144,7 @@ def inverse_inertia(p):
     return 1.0 / p[J_PITCH]
 
 
-@model_function
+@model_function(inline="always")
 def any_stance(n, z):
     """True if a leg is in stance."""
     for i in range(n):
@@ -259,7 +261,7 @@ def events(n, y, z, p, g):
     g[apex] = y[yd]
 
 
-@model_function
+@model_function(inline="always")
 def directions(n, z, apex_ends, d):
     """The event directions (S4) into ``d``; the apex is watched when
     ``apex_ends`` (the section's stop rule)."""

@@ -30,7 +30,7 @@ def section_stop(cfg):
     return -1, 1  # the apex handler and group_done end the map
 
 
-@model_function
+@model_function(inline="always")
 def apex_start(zr, p, cfg, n, flags, y, z):
     """The state of n legs at the apex zr (x = 0, ẏ = 0) into y; z zeroed but
     for the section's flags from index ``flags`` (stop_rule = 1, stop,
@@ -68,7 +68,7 @@ def apex_start(zr, p, cfg, n, flags, y, z):
     return 0
 
 
-@model_function
+@model_function(inline="always")
 def free_phase(i, n, y, p, tol):
     """B6 at the start for a free leg: a foot at or below the ground (within
     the tolerance ``tol``) is unarmed."""
@@ -81,7 +81,7 @@ def _wrap(a):
     return a - 2.0 * np.pi * np.floor((a + np.pi) / (2.0 * np.pi)) if abs(a) > np.pi else a
 
 
-@model_function
+@model_function(inline="always")
 def apex_end(y, z, p, n, swap, zr_out):
     """Pack the state of n legs at the terminal apex into zr_out, the legs
     relabelled left ↔ right (leg i's coordinates from leg i ^ 1) if ``swap``;
