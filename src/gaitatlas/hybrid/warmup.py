@@ -13,10 +13,11 @@ process and one worker process (forked), both filling numba's on-disk cache:
    passes (``HELPERS``);
 2. this process waits for the worker's part and returns; its first map then
    compiles ``_integrate`` and the map's entry point, every helper loading
-   from the cache, and its first Jacobian ``map_jacobian``;
-3. meanwhile the worker compiles the helpers of the other models' engines
-   and their maps, then the first kernel's ``integrate`` once the first map
-   is cached, and then the other kernels' remaining entry points
+   from the cache;
+3. meanwhile the worker compiles the helpers of the other models' engines,
+   the first kernel's ``map_jacobian`` and ``integrate`` once the first map
+   is cached (the explorer's pool scans the starting families with them
+   right after that map), and then the other kernels' entry points
    (``ENTRIES``): a second model is ready when the caller reaches it.
 
 Only the engine helpers and the entry points are compiled ahead, each with
@@ -273,25 +274,21 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
             engine_done.add(model)
             plan.append({"label": f"helpers:{model}", "model": model, "section": section,
                          "helpers": list(HELPERS)})
-    # while this process compiles its first map, the other kernels' maps ...
-    rest = []
+    if split:
+        # the first kernel's other entry points, as soon as this process has
+        # compiled its first map (and so cached _integrate): with several
+        # workers the explorer's pool scans the starting families at once and
+        # needs the map's Jacobian and integrate (each worker would compile
+        # them itself); with one, this process compiles whichever it reaches
+        # first
+        later = [n for n in cold[0][2] if n != "poincare_map_packed"]
+        if later:
+            plan.append({"label": "first-entries", "model": first_model,
+                         "section": first_section, "after": "poincare_map_packed",
+                         "entries": later})
     for model, section, names in others:
-        first = [n for n in names if n == "poincare_map_packed"]
-        if first:
-            plan.append({"label": f"{model}:{section}:map", "model": model, "section": section,
-                         "entries": first})
-        rest.append((model, section, [n for n in names if n not in first]))
-    if split and "integrate" in cold[0][2]:
-        # ... then the first kernel's integrate, once this process has
-        # compiled its first map (and so cached _integrate); map_jacobian that
-        # process needs at once, so it compiles that itself
-        plan.append({"label": "first-integrate", "model": first_model,
-                     "section": first_section, "after": "poincare_map_packed",
-                     "entries": ["integrate"]})
-    for model, section, names in rest:
-        if names:
-            plan.append({"label": f"{model}:{section}", "model": model, "section": section,
-                         "entries": names})
+        plan.append({"label": f"{model}:{section}", "model": model, "section": section,
+                     "entries": names})
     try:
         worker = _Worker(plan)
     except OSError:  # no process to be had: each kernel compiles on first call
@@ -308,9 +305,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     models = argv or list(demo_models())
     t0 = time.perf_counter()
     compile_ahead(models)
-    # this process compiles the first kernel's map entry points (the worker
-    # its integrate), then waits for the worker
-    compile_entries(*kernel_modules(models[0]), names=["poincare_map_packed", "map_jacobian"])
+    # this process compiles the first kernel's map (the worker its other
+    # entry points once the map is cached), then waits for the worker
+    compile_entries(*kernel_modules(models[0]), names=["poincare_map_packed"])
     for worker in _started:
         worker.join()
     print(f"compiled the kernels of {', '.join(models)} in {time.perf_counter() - t0:.1f} s")
