@@ -93,11 +93,19 @@ def test_rhs_adds_the_damping_term_to_B3_in_stance_and_in_the_air():
 @pytest.mark.parametrize("pattern, z, image", [(RUN, RUN_Z, RUN_IMAGE_PRE_B9),
                                                (HOP, HOP_Z, HOP_IMAGE_PRE_B9)])
 def test_zeta_zero_map_equals_the_pre_b9_code(pattern, z, image):
+    # the stored images are the pre-B9 code's, computed with the engine of
+    # that time; the engine's RK step has since been rearranged (its stages
+    # one loop, session 10), which moves maps by rounding (a few 1e-15 here),
+    # so the damping term at ζ = 0 is checked against them at rounding level
+    # and against the default parameters bit for bit
+    images = []
     for params in ({}, {"zeta_swing": 0.0}):
         im = PoincareMap("biped", pattern, params).image(z)
         err = float(np.max(np.abs(im - image)))
         print(f"{pattern} zeta=0 {params}: |P(z) - P_pre_B9(z)| = {err:.1e}")
-        assert err <= 1e-15
+        assert err <= 2e-14
+        images.append(im)
+    assert np.array_equal(images[0], images[1])
 
 
 # --- the swing leg in the air: a damped harmonic oscillator ---------------
