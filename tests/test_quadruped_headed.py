@@ -401,8 +401,18 @@ def test_headed_trot_by_least_squares_from_the_printed_row():
     res = least_squares_gait(pattern, {**state, "timer_LH": 0.05}, params, box=0.005)
     assert res is not None
     assert all(abs(res.params[k] - v) <= 0.005 + 1e-12 for k, v in params.items())
+    # independent: the result is a periodic gait of the model at parameters
+    # inside the box
+    assert res.reached
+    pm = PoincareMap("quadruped_headed", pattern, res.params)
+    assert float(np.max(np.abs(pm.image(res.z) - res.z))) <= 1e-9
+    # regression pin: with the parameters free in the box the periodic gaits
+    # form a manifold, and which of its points the trust region reaches
+    # depends on rounding: 4e-5 from the named gait with the engine before
+    # session 10, 2.6e-3 since its RK step's stages are one loop (maps moved
+    # by ~1e-14); both well inside the box's reach
     named = HORSE_GAITS["horse-trot"].state
-    assert all(abs(res.state[k] - named[k]) <= 6e-5 for k in named), res.state
+    assert all(abs(res.state[k] - named[k]) <= 5e-3 for k in named), res.state
 
 
 def test_horse_gaits_example_prints_the_numbers_and_draws_the_figures(tmp_path, capsys):
