@@ -40,6 +40,7 @@ from .problem import (
     TestFunction,
     component_name,
     fd_jacobian,
+    period_doubling_test,
 )
 from .redundant import RedundantSystem
 from .switching import FD2_STEP, BranchSwitchError, bifurcation_directions, second_derivative, switch_branch
@@ -73,6 +74,7 @@ __all__ = [
     "component_name",
     "continuation",
     "fd_jacobian",
+    "period_doubling_test",
     "newton_correct",
     "null_space",
     "second_derivative",

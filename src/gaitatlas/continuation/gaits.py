@@ -29,7 +29,7 @@ from gaitatlas.gaits.periodicity import ENERGY_STEP, energy_gradient
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.shooting import shooting_monodromy
 
-from .problem import EvaluationFailure, TestFunction
+from .problem import EvaluationFailure, TestFunction, period_doubling_test
 from .redundant import RedundantSystem
 
 # events that are bookkeeping, not footfalls
@@ -352,13 +352,6 @@ class GaitFamily:
         monitors.update({k: i for i, k in enumerate(keys)})
         monitors.update(extra_monitors or {})
 
-        def period_doubling(z):
-            try:
-                J = self.monodromy(z)
-            except EvaluationFailure:
-                return float("nan")
-            return float(np.linalg.det(J + np.eye(J.shape[0])))
-
         ref_counts = None if reference_signature is None else event_counts(reference_signature)
 
         def check(z):
@@ -373,7 +366,7 @@ class GaitFamily:
                         + " ".join(reference_signature) + " -> " + " ".join(sig))
             return None
 
-        tests = {"period_doubling": TestFunction(period_doubling, kind="period_doubling")}
+        tests = {"period_doubling": period_doubling_test(self.monodromy)}
         if reference_signature is not None:
             tests.update(self.footfall_change_tests(z0))
         return RedundantSystem(

@@ -85,6 +85,21 @@ class TestFunction:
     kind: str = "event"
 
 
+def period_doubling_test(monodromy: Callable[[Vector], np.ndarray]) -> TestFunction:
+    """The period-doubling test det(M(u) + I) of a family whose point u has
+    the monodromy ``monodromy(u)`` (its sign changes where a multiplier
+    crosses -1); NaN where the monodromy cannot be evaluated."""
+
+    def fn(u):
+        try:
+            M = monodromy(u)
+        except EvaluationFailure:
+            return float("nan")
+        return float(np.linalg.det(M + np.eye(M.shape[0])))
+
+    return TestFunction(fn, "period_doubling")
+
+
 def fd_jacobian(f: Callable[[Vector], Vector], u: Vector, step: float = FD_STEP) -> np.ndarray:
     """Central finite-difference Jacobian of ``f`` at ``u``.
 

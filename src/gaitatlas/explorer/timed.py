@@ -52,6 +52,12 @@ FAILURES = (EvaluationFailure, MapFailure, ShootingFailure, ContinuationError, P
             np.linalg.LinAlgError)
 
 
+def _limits(ex, budget: int) -> dict:
+    """The exploration's limits for one timed branch (follow_timed, follow_through)."""
+    return {"energy_max": ex.opt.energy_max, "speed_max": ex.opt.speed_max, "max_points": budget,
+            "ds_max": TIMED_DS_MAX}
+
+
 def _accurate(ex, pattern: str) -> PoincareMap:
     key = ("timed map", pattern)
     if key not in ex.ctx:
@@ -148,8 +154,7 @@ def _past_graze(ex, b, budget: int, stored: dict) -> None:
         stride, un, ub = start
         if not stride.check(un).ok or not np.max(np.abs(stride.residual(un))) < 1e-7:
             return
-        pieces = follow_through(stride, un, un - ub, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
-                                max_points=budget, ds_max=TIMED_DS_MAX)
+        pieces = follow_through(stride, un, un - ub, **_limits(ex, budget))
     except FAILURES:
         return
     first = pieces[0][0]
@@ -249,19 +254,16 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
         # and from there back through the start and on past its changes
         ends = []
         for sign in (1.0, -1.0):
-            br = follow_timed(stride, sol.u, sign * t, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
-                              max_points=budget, ds_max=TIMED_DS_MAX)
+            br = follow_timed(stride, sol.u, sign * t, **_limits(ex, budget))
             if len(br.points) >= 2:
                 ends.append((br.ended_by is not None and bool(br.ended_by.swapped), sign, br.points))
         if not ends:
             return
         swapped, sign, pts = min(ends, key=lambda e: e[0])
         if swapped:       # every end is a footfall change (or the start is at a limit): through it
-            pieces = follow_through(stride, sol.u, sign * t, energy_max=ex.opt.energy_max,
-                                    speed_max=ex.opt.speed_max, max_points=budget, ds_max=TIMED_DS_MAX)
+            pieces = follow_through(stride, sol.u, sign * t, **_limits(ex, budget))
         else:
-            pieces = follow_through(stride, pts[-1], pts[-2] - pts[-1], energy_max=ex.opt.energy_max,
-                                    speed_max=ex.opt.speed_max, max_points=budget, ds_max=TIMED_DS_MAX)
+            pieces = follow_through(stride, pts[-1], pts[-2] - pts[-1], **_limits(ex, budget))
         _store_through(ex, pieces, "through the model's timed start", stored)
     except FAILURES as exc:
         note = f"the timed branch through the model's start failed: {exc}"

@@ -47,7 +47,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gaitatlas.continuation import (ContinuationError, ContinuationOptions, EvaluationFailure, Palc,
-                                    RedundantSystem, Seed, StopReason, TestFunction, continuation)
+                                    RedundantSystem, Seed, StopReason, continuation,
+                                    period_doubling_test)
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.status import MODEL_FAILURE, T_MAX
 
@@ -410,16 +411,6 @@ class TimedBranch:
     period_doublings: list[TimedPD]
 
 
-def _pd_test(stride: TimedStride):
-    def fn(u):
-        try:
-            M = stride.monodromy(u)
-        except EvaluationFailure:
-            return float("nan")
-        return float(np.linalg.det(M + np.eye(M.shape[0])))
-    return TestFunction(fn, "period_doubling")
-
-
 def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, speed_max: float = 3.0,
                  max_points: int = 200, ds: float = 0.01, ds_max: float = 0.05,
                  newton_tol: float = 1e-10, pd_tol: float = 1e-4) -> TimedBranch:
@@ -443,7 +434,7 @@ def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, s
     while True:
         prob = RedundantSystem(stride.residual, u, jacobian=stride.jacobian,
                                monitors={"energy": stride.energy, "speed": stride.speed},
-                               point_check=point_check, test_functions={"pd": _pd_test(stride)})
+                               point_check=point_check, test_functions={"pd": period_doubling_test(stride.monodromy)})
         opts = ContinuationOptions(ds=min(ds, h_max), ds_max=h_max, ds_min=1e-7,
                                    max_points=max(2, max_points - len(points) + (1 if points else 0)),
                                    newton_tol=newton_tol, newton_max_iter=12, detect_folds=("energy",),

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 from gaitatlas.atlas import PointRecord
 from gaitatlas.continuation import (ContinuationOptions, EvaluationFailure, Palc, RedundantSystem, Seed,
-                                    StopReason, TestFunction, continuation)
+                                    StopReason, continuation, period_doubling_test)
 from gaitatlas.gaits.floquet import multipliers_and_stability
 from gaitatlas.models import biped as B
 
@@ -106,21 +106,12 @@ class ScheduledTrace:
     period_doublings: list[ScheduledPD]
 
 
-def _pd_test(stride):
-    def fn(u):
-        try:
-            return float(np.linalg.det(monodromy(stride, u) + np.eye(5)))
-        except EvaluationFailure:
-            return float("nan")
-    return TestFunction(fn, "period_doubling")
-
-
 def _follow(stride, u0, ds, *, energy_max, speed_max, max_points, ds_max, newton_tol, start=None):
     """One continuation run of G(u) = 0 from ``u0`` (or the ``start`` seed) and
     its period doublings: (branch, [(special point, multipliers)]); a sign
     change of det(J + I) without a multiplier through −1 is dropped."""
     prob = RedundantSystem(stride.residual, u0, monitors={"energy": stride.energy, "xd": 0},
-                           point_check=stride.check, test_functions={"pd": _pd_test(stride)})
+                           point_check=stride.check, test_functions={"pd": period_doubling_test(lambda u: monodromy(stride, u))})
     opts = ContinuationOptions(ds=ds, ds_max=ds_max, ds_min=1e-7, max_points=max(2, max_points),
                                newton_tol=newton_tol, newton_max_iter=15, detect_folds=("energy",),
                                detect_branch_points=False, detect_events=True,
