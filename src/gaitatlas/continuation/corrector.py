@@ -110,11 +110,23 @@ def newton_correct(
     control compares with a Newton iteration count).
     """
     if jacobian is not None:
-        done = _chord(problem, u_guess, border, u_ref, sigma, tol, max_iter, np.asarray(jacobian, dtype=float))
-        if done is not None:
-            u, it = done
+        try:
+            u, it = _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter,
+                             chord=np.asarray(jacobian, dtype=float))
             return u, -(-it // CHORD_PER_NEWTON)
+        except (NewtonFailure, ContinuationStop):
+            pass  # Newton's method starts over from u_guess
+    return _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter)
+
+
+def _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter,
+             chord: Optional[np.ndarray] = None) -> tuple[np.ndarray, int]:
+    """The iteration of `newton_correct`: Newton's method, or with ``chord``
+    (a Jacobian kept for every iteration) the chord method, which also gives
+    up (NewtonFailure) on an iteration reducing the residual by less than
+    the factor `CHORD_SLOW`."""
     u = np.array(u_guess, dtype=float)
+    A = None if chord is None else np.vstack([chord, border[None, :]])
     res0 = None
     for it in range(max_iter + 1):
         try:
@@ -131,22 +143,30 @@ def newton_correct(
             raise NewtonFailure("non-finite residual")
         if res <= tol:
             return u, it
-        if res0 is None:
+        if chord is not None:
+            if res0 is not None and res > CHORD_SLOW * res0:
+                raise NewtonFailure(f"slow chord iteration (residual {res:.3e} from {res0:.3e})")
+            res0 = res
+        elif res0 is None:
             res0 = res
         elif res > 1e6 * max(res0, tol):
             raise NewtonFailure(f"diverged (residual {res:.3e} from {res0:.3e})")
         if it == max_iter:
             raise NewtonFailure(f"no convergence in {max_iter} iterations (residual {res:.3e})")
+        if A is None:
+            try:
+                J = problem.jacobian(u)
+            except EvaluationFailure as exc:
+                raise NewtonFailure(f"Jacobian evaluation failed: {exc}") from exc
+            except ContinuationStop as exc:
+                if exc.u is None:
+                    exc.u = u.copy()
+                raise
+            M = np.vstack([J, border[None, :]])
+        else:
+            M = A
         try:
-            J = problem.jacobian(u)
-        except EvaluationFailure as exc:
-            raise NewtonFailure(f"Jacobian evaluation failed: {exc}") from exc
-        except ContinuationStop as exc:
-            if exc.u is None:
-                exc.u = u.copy()
-            raise
-        try:
-            du = np.linalg.solve(np.vstack([J, border[None, :]]), -np.append(r, n))
+            du = np.linalg.solve(M, -np.append(r, n))
         except np.linalg.LinAlgError as exc:
             raise NewtonFailure("singular bordered Jacobian") from exc
         if not np.all(np.isfinite(du)):
@@ -154,32 +174,3 @@ def newton_correct(
         u = u + du
     raise AssertionError("unreachable")  # pragma: no cover
 
-
-def _chord(problem, u_guess, border, u_ref, sigma, tol, max_iter, J) -> Optional[tuple[np.ndarray, int]]:
-    """The chord iteration of `newton_correct`: ``(u, iterations)``, or None
-    where Newton's method must take over."""
-    u = np.array(u_guess, dtype=float)
-    A = np.vstack([J, border[None, :]])
-    prev = None
-    for it in range(max_iter + 1):
-        try:
-            r = problem.residual(u)
-        except (EvaluationFailure, ContinuationStop):
-            return None
-        n = float(border @ (u - u_ref)) - sigma
-        res = max(float(np.max(np.abs(r))), abs(n))
-        if not np.isfinite(res):
-            return None
-        if res <= tol:
-            return u, it
-        if it == max_iter or (prev is not None and res > CHORD_SLOW * prev):
-            return None
-        prev = res
-        try:
-            du = np.linalg.solve(A, -np.append(r, n))
-        except np.linalg.LinAlgError:
-            return None
-        if not np.all(np.isfinite(du)):
-            return None
-        u = u + du
-    return None  # pragma: no cover
