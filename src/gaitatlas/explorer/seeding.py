@@ -68,8 +68,14 @@ def seed_moving_family(ex, family, start_state) -> None:
 def scan_family(model_name: str, params, family, opt):
     """The in-place scan (:func:`~gaitatlas.gaits.scan.scan_in_place`) of a
     one-coordinate starting ``family`` with the options ``opt``."""
-    return _scan(model_name, params, family.pattern, family.start, family.key, family.direction,
-                 opt.scan_points, opt.fd_step)
+    return _scan(*_scan_args(model_name, params, family, opt))
+
+
+def _scan_args(model_name: str, params, family, opt) -> tuple:
+    """The plain arguments of :func:`_scan` for ``family`` (picklable: a
+    worker process runs it too)."""
+    return (model_name, dict(params), family.pattern, family.start, family.key, family.direction,
+            opt.scan_points, opt.fd_step)
 
 
 def _scan(model_name, params, pattern, start, key, direction, points, fd_step):
@@ -89,8 +95,7 @@ def scans_in_parallel(ex, families, pool) -> dict:
     todo = [f for f in families if moving_start(f, ex.params) is None]
     if pool is None or len(todo) < 2:
         return {}
-    futs = {f.pattern: pool.submit(_scan, ex.model_name, dict(ex.params), f.pattern, f.start, f.key,
-                                   f.direction, ex.opt.scan_points, ex.opt.fd_step) for f in todo}
+    futs = {f.pattern: pool.submit(_scan, *_scan_args(ex.model_name, ex.params, f, ex.opt)) for f in todo}
     out = {}
     for pattern, fut in futs.items():
         try:
