@@ -119,6 +119,19 @@ def newton_correct(
     return _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter)
 
 
+def _evaluate(fn, u: np.ndarray, what: str):
+    """``fn(u)``: an EvaluationFailure becomes a NewtonFailure naming
+    ``what``; a ContinuationStop goes on with the point attached."""
+    try:
+        return fn(u)
+    except EvaluationFailure as exc:
+        raise NewtonFailure(f"{what} evaluation failed: {exc}") from exc
+    except ContinuationStop as exc:
+        if exc.u is None:
+            exc.u = u.copy()
+        raise
+
+
 def _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter,
              chord: Optional[np.ndarray] = None) -> tuple[np.ndarray, int]:
     """The iteration of `newton_correct`: Newton's method, or with ``chord``
@@ -129,14 +142,7 @@ def _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter,
     A = None if chord is None else np.vstack([chord, border[None, :]])
     res0 = None
     for it in range(max_iter + 1):
-        try:
-            r = problem.residual(u)
-        except EvaluationFailure as exc:
-            raise NewtonFailure(f"residual evaluation failed: {exc}") from exc
-        except ContinuationStop as exc:
-            if exc.u is None:
-                exc.u = u.copy()
-            raise
+        r = _evaluate(problem.residual, u, "residual")
         n = float(border @ (u - u_ref)) - sigma
         res = max(float(np.max(np.abs(r))), abs(n))
         if not np.isfinite(res):
@@ -154,15 +160,7 @@ def _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter,
         if it == max_iter:
             raise NewtonFailure(f"no convergence in {max_iter} iterations (residual {res:.3e})")
         if A is None:
-            try:
-                J = problem.jacobian(u)
-            except EvaluationFailure as exc:
-                raise NewtonFailure(f"Jacobian evaluation failed: {exc}") from exc
-            except ContinuationStop as exc:
-                if exc.u is None:
-                    exc.u = u.copy()
-                raise
-            M = np.vstack([J, border[None, :]])
+            M = np.vstack([_evaluate(problem.jacobian, u, "Jacobian"), border[None, :]])
         else:
             M = A
         try:
