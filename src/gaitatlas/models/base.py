@@ -263,6 +263,16 @@ class Model:
             return "reached against its firing direction (the event-driven map would not fire it)"
         return None
 
+    def timed_event_margin(self, k: int, y: np.ndarray, z: np.ndarray, p: np.ndarray) -> float | None:
+        """The signed feasibility margin of event ``k`` of a timed stride
+        (docs/models.md M14): positive where :meth:`timed_event_check`
+        admits it for a physical reason the model names, zero at the limit
+        (e.g. a landing leg that stops being loaded), None if the event has
+        no such margin (the default). ``y``, ``z``: the state just after its
+        handler. Its zeros are the ends of timed branches that
+        :mod:`gaitatlas.gaits.timed_critical` follows in two parameters."""
+        return None
+
     def explore_stages(self) -> Sequence[Callable]:
         """Extra exploration stages ``stage(explorer)`` run after the queue is empty."""
         return ()

@@ -177,6 +177,20 @@ class Biped(Model):
             return None
         return super().timed_event_check(k, y, z, p, against)
 
+    def timed_event_margin(self, k, y, z, p):
+        """§2 Decision 12: a touch-down's loading margin ẋ sin α − y ẏ (the
+        rate at which the landing leg shortens, √(g l0); B4's handler enters
+        stance only where it is ≥ 0): 0 at the loading limit, where timed
+        branches (grounded running) end. None for the other events."""
+        import numpy as np
+
+        from .dynamics import AL, TOUCHDOWN_L, TOUCHDOWN_R, XD, Y, YD
+
+        if k not in (TOUCHDOWN_L, TOUCHDOWN_R):
+            return None
+        i = k - TOUCHDOWN_L
+        return float(np.sin(y[AL + i]) * y[XD] - y[Y] * y[YD])
+
     def skeleton(self, y, z, p):
         from .skeleton import biped_skeleton
 
