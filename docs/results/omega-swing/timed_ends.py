@@ -15,6 +15,8 @@ each continued over omega_swing in [√5, √50] (k_leg = 20):
   (regular there; the margin condition is not: the lift-off time has no
   first-order effect at a graze) held at 1e-7 so that the landing stays
   accepted;
+* ``grounded-running-2-end``: the same at the low-speed end of another
+  grounded-running branch, found from the running start at √50;
 * ``walking-end``: the same condition at walking's low-speed end (the
   branch "4-beat hopping → skipping → walking → grounded running" of the
   ω = 3.5 atlas, whose event-driven continuation stalls there).
@@ -65,6 +67,10 @@ CROSS = (0.36888359791107583, -2.860470376861419e-13, 0.21740527469448714, -0.21
 #: grounded running at its loading limit, ω = √5 (xd yd alpha_l alpha_r t_liftoff_l t_touchdown_l)
 GR_END = (0.2536561295363524, 0.04363340641710226, -0.14734041049654867, 0.17036629220631064,
           0.09170156231212384, 1.3248493091478433)
+#: another grounded-running branch at its loading limit, ω = √50 (the model's running start,
+#: corrected by Newton at √50, reaches it: examples/grounded_running.py's mechanism)
+GR2_END = (0.18203900918254187, 0.022119940830130934, -0.11286409118252033,
+           0.12096911551881515, 0.044804190789722996, 1.3640526306905114)
 #: walking at its loading limit, ω = 3.5
 WALK_END = (0.15874304937924752, 0.048463129643210145, -0.07252170213600155, 0.296329560709157,
             1.2905555581519121, 2.2308641612119557)
@@ -176,6 +182,9 @@ def main(out: Path) -> dict:
     rate = TimedCondition("rate", (0,), OFFSET)
     c2 = follow_timed_condition(walking(RANGE[0], GR_END), "omega_swing", rate, np.array(GR_END),
                                 param_range=RANGE, energy_range=ENERGY, ds=0.02, ds_max=0.05, max_points=150)
+    c4 = follow_timed_condition(walking(RANGE[1], GR2_END), "omega_swing", rate, np.array(GR2_END),
+                                param_range=RANGE, energy_range=ENERGY, ds=0.02, ds_max=0.05, max_points=150)
+
     def refused(st, u):
         m = event_margin(st, u, 1)
         return None if m > MARGIN_FLOOR else f"the landing is refused (margin {m:.2e})"
@@ -184,7 +193,7 @@ def main(out: Path) -> dict:
                                 param_range=RANGE, energy_range=ENERGY, ds=0.02, ds_max=0.05, max_points=150,
                                 point_check=refused)
     for name, cur, make in (("flight-vanishing", c1, running), ("grounded-running-end", c2, walking),
-                            ("walking-end", c3, walking)):
+                            ("walking-end", c3, walking), ("grounded-running-2-end", c4, walking)):
         for r in cur.records:
             r["on"] = name
             st = make(r["params"]["omega_swing"], list(r["state"].values()))
