@@ -50,7 +50,7 @@ import numpy as np
 from gaitatlas.gaits.poincare import PoincareMap
 from gaitatlas.gaits.shooting import EventSchedule
 from gaitatlas.gaits.timed import TimedStride, follow_timed, locate_crossing
-from gaitatlas.gaits.timed_critical import (TimedCondition, TimedParameterStride, event_margin, event_rate,
+from gaitatlas.gaits.timed_critical import (TimedCondition, TimedParameterStride, event_margin,
                                             follow_timed_condition, locate_condition)
 from gaitatlas.jsonsafe import json_safe
 
