@@ -16,6 +16,7 @@ import sys
 import numpy as np
 
 from gaitatlas.gaits import PoincareMap
+from gaitatlas.gaits.shooting import EventSchedule, ShootingProblem
 from gaitatlas.models.biped.scheduled import ScheduledStride
 from gaitatlas.hybrid import simulate, warmup
 from gaitatlas.hybrid.compile import load_kernel
@@ -71,6 +72,9 @@ def test_entry_types_are_those_of_the_callers():
     pm.trajectory(z)
     ScheduledStride()._run(*pm.full_state(z), 0.0, 0.3)
     simulate("biped", *pm.full_state(z), t_max=0.3)
+    sched = EventSchedule.from_map(pm, z)
+    prob = ShootingProblem(pm, sched)
+    prob.residual_and_jacobian(prob.unknowns(z, sched.times))
     k = pm.kernel
     for name, codes in warmup.ENTRIES.items():
         assert getattr(k, name).signatures == [warmup.argtypes(codes)], name
@@ -126,3 +130,38 @@ def test_a_model_package_and_its_dynamics_module_share_one_engine():
     # a module that defines its own functions is its own engine's key
     assert defining_module("gaitatlas.models.quadruped_headed.dynamics") == \
         "gaitatlas.models.quadruped_headed.dynamics"
+
+
+def test_an_entry_claimed_by_a_live_worker_is_waited_for_and_a_dead_claim_is_not(tmp_path, monkeypatch):
+    # the claim protocol of the warm-up worker (hybrid/warmup.py): a process
+    # about to call a claimed entry point waits until the claim is released,
+    # but not for a claim whose process is gone
+    import threading
+    import time
+
+    monkeypatch.setenv("GAITATLAS_CACHE", str(tmp_path))
+    pm = PoincareMap("biped", "asymmetric-double-stance")
+    entry = pm.kernel.map_jacobian
+    key = warmup._entry_key(entry)
+    monkeypatch.setattr(warmup, "_awaited", set())
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        warmup._claim([key], sleeper.pid)
+        threading.Timer(0.6, warmup._release, args=(key,)).start()
+        t0 = time.monotonic()
+        warmup.await_entry(entry)
+        waited = time.monotonic() - t0
+        assert 0.5 < waited < 5.0
+        assert not warmup._claim_path(key).exists()
+        # asked once: no second wait in this process, even under a new claim
+        warmup._claim([key], sleeper.pid)
+        t0 = time.monotonic()
+        warmup.await_entry(entry)
+        assert time.monotonic() - t0 < 0.1
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    monkeypatch.setattr(warmup, "_awaited", set())
+    t0 = time.monotonic()
+    warmup.await_entry(entry)  # the claim's process is dead
+    assert time.monotonic() - t0 < 0.5

@@ -38,7 +38,7 @@ from gaitatlas.models.base import StartingFamily
 
 from .follow import EVALUATION_FAILURES, describe_failure, run_task
 from .geometry import OrbitPolylines, orbit_images
-from .workers import check_workers, run_parallel, worker_pool
+from .workers import check_workers, run_parallel, start_pool, worker_pool
 from .naming import branch_name
 from .options import ACCURATE_FD_STEP, ExploreOptions
 from .records import point_record
@@ -140,8 +140,9 @@ class Explorer(BranchComputer):
 
     def __init__(self, atlas: Atlas, model, params: Mapping[str, float] | None,
                  options: ExploreOptions, progress: Callable[[Progress], None] | None = None,
-                 workers: int = 1):
+                 workers: int = 1, pool=None):
         super().__init__(model, params, options)
+        self._given_pool = pool
         self.atlas = atlas
         self.workers = check_workers(workers)
         self.progress_cb = progress
@@ -168,7 +169,8 @@ class Explorer(BranchComputer):
         self.pool = None
         with contextlib.ExitStack() as stack:
             if self.workers > 1:
-                self.pool = stack.enter_context(worker_pool(self, self.workers))
+                pool, self._given_pool = self._given_pool, None
+                self.pool = stack.enter_context(pool or worker_pool(self, self.workers))
             try:
                 self._run()
             finally:
@@ -301,13 +303,24 @@ def explore(
         atlas = Atlas.open(path, writable=True)
         saved = meta.get("options") or {}
         options = ExploreOptions(**{**saved, "patterns": tuple(saved.get("patterns") or options.patterns)})
+        pool = None
     else:
-        _check_starts(m, p, options)
-        atlas = Atlas.create(path, spec.name, spec.version, p, options.as_dict())
+        # the pool's processes start while the starts are checked (on an empty
+        # kernel cache this process compiles the first map there)
+        pool = start_pool(spec.name, p, options.as_dict(), workers) if workers > 1 else None
+        try:
+            _check_starts(m, p, options)
+            atlas = Atlas.create(path, spec.name, spec.version, p, options.as_dict())
+        except BaseException:
+            if pool is not None:
+                pool.shutdown(cancel_futures=True)
+            raise
     try:
-        ex = Explorer(atlas, m, p, options, progress, workers)
+        ex = Explorer(atlas, m, p, options, progress, workers, pool=pool)
         ex.run()
     except BaseException:
+        if pool is not None:  # (shut down by the run already, unless it never began)
+            pool.shutdown(wait=False, cancel_futures=True)
         # a new atlas whose first family could not even be seeded (bad
         # parameters for the model's starting families) is not left behind
         if not resume and atlas.n_branches() == 0:

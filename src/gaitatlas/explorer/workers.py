@@ -90,9 +90,22 @@ def worker_pool(ex, workers: int) -> ProcessPoolExecutor:
     """``workers`` processes that compute the branches of explorer ``ex``
     (each holds a :class:`~gaitatlas.explorer.driver.BranchComputer`); they
     also run the in-place scans (:func:`~gaitatlas.explorer.seeding.scans_in_parallel`)."""
+    return start_pool(ex.model_name, ex.params, ex.opt.as_dict(), workers)
+
+
+def start_pool(model: str, params: dict, options: dict, workers: int) -> ProcessPoolExecutor:
+    """The pool of :func:`worker_pool`, its processes started at once.
+
+    A process pool that spawns starts a process per submitted task, as
+    needed; here each is started now, so that starting them (a second or
+    two of imports each) overlaps whatever this process does until the first
+    task, such as compiling the first map on an empty kernel cache."""
     ctx = multiprocessing.get_context("spawn")  # numba and threads do not survive fork
-    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
-                               initargs=(ex.model_name, ex.params, ex.opt.as_dict()))
+    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
+                               initargs=(model, params, options))
+    for _ in range(workers):
+        pool.submit(os.getpid)
+    return pool
 
 
 def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessPoolExecutor | None = None) -> None:
@@ -136,4 +149,4 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
                 fut.cancel()
 
 
-__all__ = ["check_workers", "default_workers", "run_parallel", "worker_pool"]
+__all__ = ["check_workers", "default_workers", "run_parallel", "start_pool", "worker_pool"]

@@ -12,6 +12,7 @@ import numpy as np
 from gaitatlas.hybrid.compile import load_kernel
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.simulate import check_tolerances, model_spec
+from gaitatlas.hybrid.warmup import await_entry
 from gaitatlas.hybrid.status import (
     BAD_START,
     ENGINE_REASONS,
@@ -104,6 +105,7 @@ class PoincareMap:
         cfg = self.layer.cfg(self.pattern, self.section_options)
         self.kernel = load_kernel(self.spec.module, self.layer.section_module)
         self._map = self.kernel.poincare_map_packed
+        await_entry(self._map)  # compiled by the warm-up worker: wait, not a second copy
         self._pack(np.asarray(cfg, dtype=float), int(max_events))
         self.rtol, self.atol, self.t_max = rtol, atol, t_max
 
@@ -286,6 +288,7 @@ class PoincareMap:
         z = np.ascontiguousarray(z, dtype=float)
         jac = np.zeros((self.dim, self.dim))
         center = np.zeros(self.dim)
+        await_entry(self.kernel.map_jacobian)
         code = self.kernel.map_jacobian(
             z, self.p, self.cfg, self.rtol, self.atol, self.t_max, self.max_events, step, jac,
             center, self._info,
@@ -337,6 +340,7 @@ class PoincareMap:
         ev_y = np.empty((self.max_events, mod.N_STATE))
         ev_z = np.empty((self.max_events, mod.N_DISC))
         stop_event, stop_count = self.kernel.section_stop(self.cfg)
+        await_entry(self.kernel.integrate)
         status, mcode, t_end, n_ev, n_out, n_steps, n_rhs = self.kernel.integrate(
             0.0, y, d, self.p, self.t_max, self.rtol, self.atol, np.inf, stop_event, stop_count,
             ev_t, ev_k, ev_y, ev_z, float(dt_out), out_t, out_y, out_z,

@@ -51,6 +51,7 @@ import numpy as np
 
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.status import ENGINE_REASONS, MODEL_FAILURE, STOPPED, Outcome
+from gaitatlas.hybrid.warmup import await_entry
 
 from .periodicity import NewtonResult, at_params, damped_newton, family_condition
 from .poincare import MapFailure, PoincareMap
@@ -207,6 +208,7 @@ class ShootingProblem:
         ev_y = np.zeros((self.m, self._n_state))
         ev_z = np.zeros((self.m, self._n_disc))
         info = np.zeros(8)
+        await_entry(pm.kernel.shoot)
         status = pm.kernel.shoot(np.ascontiguousarray(z), pm.p, pm.cfg, times, kinds, self.rtol,
                                  self.atol, bool(replay), self._fr, self._fr_n, z_end,
                                  guards_sorted, ev_y, ev_z, info)

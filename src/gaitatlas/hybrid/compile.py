@@ -173,11 +173,26 @@ def _digest(src: str, modules: tuple[str, ...]) -> str:
 def _import_generated(name: str, src: str) -> ModuleType:
     folder = cache_dir()
     path = folder / f"{name}.py"
-    if not path.exists() or path.read_text() != src:
+    exists = path.exists()
+    if not exists or path.read_text() != src:
         fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
         with os.fdopen(fd, "w") as fh:
             fh.write(src)
-        os.replace(tmp, path)
+        if exists:
+            os.replace(tmp, path)
+        else:
+            # the first of several processes starting together writes it: a
+            # second write would change the file's time stamp, and numba would
+            # take the first process's cached kernels for stale ones
+            try:
+                os.link(tmp, path)
+            except FileExistsError:
+                pass
+            except OSError:  # no hard links here
+                os.replace(tmp, path)
+            finally:
+                if os.path.exists(tmp):
+                    os.unlink(tmp)
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod

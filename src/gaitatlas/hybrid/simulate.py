@@ -10,6 +10,7 @@ from .compile import load_kernel
 from .model import ModelSpec, ParameterError
 from .status import ENGINE_REASONS, MODEL_FAILURE, Outcome, STOPPED
 from .trajectory import Event, Trajectory
+from .warmup import await_entry
 
 
 def model_spec(model: str | ModelSpec) -> ModelSpec:
@@ -86,6 +87,7 @@ def simulate(
         dt_rec = np.inf  # record only event points (and the ends)
     else:
         dt_rec = dt_out
+    await_entry(kernel.integrate)
     status, mcode, t_end, n_ev, n_out, n_steps, n_rhs = kernel.integrate(
         0.0, y, z, p, float(t_max), float(rtol), float(atol), float(h_max), k_stop,
         int(stop_count), ev_t, ev_k, ev_y, ev_z, dt_rec, out_t, out_y, out_z,

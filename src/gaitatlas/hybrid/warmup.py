@@ -5,20 +5,29 @@ engine: numba types, lowers and optimises ``_integrate`` and its 15 helpers
 one after another (the RK step, with the model's right-hand side inlined in
 numba's IR once, in its loop over the stages, is the largest), then the
 map's entry points. :func:`compile_ahead` spreads that work over this
-process and one worker process (forked), both filling numba's on-disk cache:
+process and two worker processes (forked), all filling numba's on-disk cache:
 
-1. the worker compiles the RK step, the step to an event's root and the
-   dense-output coefficients (``PART_A``) while this process compiles the
-   other helpers (``PART_B``), all with the argument types ``_integrate``
-   passes (``HELPERS``);
+1. the first worker compiles the RK step, the step to an event's root and
+   the dense-output coefficients (``PART_A``) while this process compiles
+   the other helpers (``PART_B``), all with the argument types
+   ``_integrate`` passes (``HELPERS``);
 2. this process waits for the worker's part and returns; its first map then
    compiles ``_integrate`` and the map's entry point, every helper loading
    from the cache;
-3. meanwhile the worker compiles the helpers of the other models' engines,
-   the first kernel's ``map_jacobian`` and ``integrate`` once the first map
-   is cached (the explorer's pool scans the starting families with them
-   right after that map), and then the other kernels' entry points
+3. as soon as that map is cached, the first worker compiles the map's
+   Jacobian and ``integrate`` (``URGENT_ENTRIES``): the explorer's pool scans
+   the starting families with them right after the first map;
+4. the second worker, at the lowest priority (it runs only on a core that
+   nobody else wants: while this process compiles the first map, between
+   the explorer's tasks), compiles the helpers of the other models' engines,
+   the first kernel's multiple-shooting pass (``shoot``, for the explorer's
+   timed stage after the queue) and then the other kernels' entry points
    (``ENTRIES``): a second model is ready when the caller reaches it.
+
+Each worker claims the entry points of its plan (:func:`await_entry`): a
+process about to call one for the first time while it is claimed (a pool
+worker asking for the map's Jacobian, the demo asking for another model's
+map) waits for the worker instead of compiling a second copy beside it.
 
 Only the engine helpers and the entry points are compiled ahead, each with
 the argument types of the real calls; the section's and the model's own
@@ -61,6 +70,7 @@ _CODES = {
     "a": types.Array(types.float64, 1, "C"),
     "A": types.Array(types.float64, 2, "C"),
     "n": types.Array(types.int64, 1, "C"),
+    "b": types.boolean,
 }
 
 #: the engine helpers with the argument types ``_integrate`` calls them with
@@ -89,12 +99,18 @@ PART_A = ("_rk_step", "_step_to_root", "_dense_coefficients")
 PART_B = tuple(name for name in HELPERS if name not in PART_A)
 
 #: the kernel entry points with the argument types their callers pass
-#: (``PoincareMap``, ``simulate``, ``ScheduledStride``)
+#: (``PoincareMap``, ``simulate``, ``ScheduledStride``, ``ShootingProblem``)
 ENTRIES = {
     "poincare_map_packed": "aaaan",
     "map_jacobian": "aaafffifAaa",
     "integrate": "faaaffffiianAAfaAA",
+    "shoot": "aaaanffbanaaAAa",
 }
+#: the entry points the explorer's pool needs right after the first map
+URGENT_ENTRIES = ("map_jacobian", "integrate")
+#: the entry points compiled ahead for the first (explored) model only: the
+#: explorer's timed stage shoots; the demo's other models' gaits do not
+FIRST_ONLY = ("shoot",)
 
 
 def demo_models() -> tuple[str, ...]:
@@ -165,10 +181,12 @@ def _run(step: dict) -> None:
         compile_entries(model, section, step["entries"])
 
 
-def missing_entries(model_module: str, section_module: str) -> list[str]:
+def missing_entries(model_module: str, section_module: str, first: bool = True) -> list[str]:
+    """The entry points of the kernel not yet in the cache (``first``: of the
+    explored model, else without :data:`FIRST_ONLY`)."""
     kernel = load_kernel(model_module, section_module)
     return [name for name, codes in ENTRIES.items()
-            if not is_cached(getattr(kernel, name), codes)]
+            if (first or name not in FIRST_ONLY) and not is_cached(getattr(kernel, name), codes)]
 
 
 def _wait_cached(model_module: str, section_module: str, name: str, timeout: float) -> None:
@@ -179,15 +197,105 @@ def _wait_cached(model_module: str, section_module: str, name: str, timeout: flo
         time.sleep(0.25)
 
 
-def _worker_main(conn, plan: list[dict], log: str) -> None:
-    """The worker: runs the plan, reporting each finished step on ``conn``."""
+# --- claims: an entry point the worker will compile is compiled nowhere else ---
+#
+# The worker claims every entry point of its plan when it starts (a file
+# holding its pid, one per entry, in the kernel cache) and releases each one
+# when it is cached. A process about to call an entry point for the first
+# time (the explorer's pool workers, the demo's own process) waits for a live
+# claim on it instead of compiling a second copy beside the worker
+# (:func:`await_entry`); with no claim it goes on at once.
+
+_awaited: set[str] = set()
+
+
+def _entry_key(dispatcher) -> str:
+    return f"{dispatcher.py_func.__module__}.{dispatcher.py_func.__name__}"
+
+
+def _claim_path(key: str):
+    return cache_dir() / "claims" / key
+
+
+def _claim(keys: Iterable[str], pid: int) -> None:
+    folder = cache_dir() / "claims"
+    folder.mkdir(exist_ok=True)
+    for key in keys:
+        tmp = folder / f".{key}.{pid}"
+        tmp.write_text(str(pid))
+        os.replace(tmp, folder / key)
+
+
+def _release(key: str) -> None:
+    try:
+        _claim_path(key).unlink()
+    except OSError:
+        pass
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, another user's
+        return True
+    return True
+
+
+def await_entry(dispatcher, timeout: float = 300.0) -> None:
+    """Wait while the warm-up worker holds a claim on this kernel entry point
+    (it is compiling it, or will soon); return at once when there is none, or
+    once this process has asked before. Called before an entry point's first
+    call; costs a set look-up after that."""
+    key = _entry_key(dispatcher)
+    if key in _awaited:
+        return
+    path = _claim_path(key)
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        try:
+            pid = int(path.read_text())
+        except (OSError, ValueError):
+            break
+        if pid == os.getpid() or not _alive(pid):
+            break
+        time.sleep(0.05)
+    _awaited.add(key)
+
+
+def _plan_keys(plan: list[dict]) -> list[str]:
+    keys = []
+    for step in plan:
+        if step.get("entries"):
+            kernel = load_kernel(step["model"], step.get("section"))
+            keys += [_entry_key(getattr(kernel, name)) for name in step["entries"]]
+    return keys
+
+
+def _worker_main(conn, plan: list[dict], log: str, nice: bool) -> None:
+    """The worker: runs the plan, reporting each finished step on ``conn``;
+    with ``nice``, at the lowest priority (its kernels are needed late, and
+    the cores are the explorer's)."""
     fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
     os.dup2(fd, 1)
     os.dup2(fd, 2)
+    if nice:
+        try:
+            os.nice(19)
+        except OSError:
+            pass
+    _claim(_plan_keys(plan), os.getpid())
     t0 = time.perf_counter()
     for step in plan:
         t = time.perf_counter()
-        _run(step)
+        try:
+            _run(step)
+        finally:
+            if step.get("entries"):
+                kernel = load_kernel(step["model"], step.get("section"))
+                for name in step["entries"]:
+                    _release(_entry_key(getattr(kernel, name)))
         conn.send(step["label"])
         what = [*step.get("helpers", ()), *step.get("entries", ())]
         print(f"{time.perf_counter() - t0:7.1f} s  {step['label']}: {', '.join(what)} "
@@ -199,15 +307,17 @@ class _Worker:
     """The worker process. Forked where the platform allows (it starts with
     this process's imports done), else spawned."""
 
-    def __init__(self, plan: list[dict]):
+    def __init__(self, plan: list[dict], nice: bool = False):
         import multiprocessing as mp
 
         method = "fork" if sys.platform.startswith("linux") else "spawn"
         ctx = mp.get_context(method)
+        self.plan = plan
         self.reports, child = ctx.Pipe(duplex=False)
         self.done: set[str] = set()
+        log = cache_dir() / ("warmup-late.log" if nice else "warmup.log")
         self.proc = ctx.Process(target=_worker_main, daemon=True,
-                                args=(child, plan, str(cache_dir() / "warmup.log")))
+                                args=(child, plan, str(log), nice))
         self.proc.start()
         child.close()
         atexit.register(self.stop)
@@ -255,7 +365,7 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
     # write every generated module before the worker starts, so that the two
     # processes never rewrite one (a rewritten file would make numba's cache
     # entries of it stale)
-    cold = [(m, s, missing_entries(m, s)) for m, s in pairs]
+    cold = [(m, s, missing_entries(m, s, first=(i == 0))) for i, (m, s) in enumerate(pairs)]
     cold = [c for c in cold if c[2]]
     if not cold:
         return False
@@ -263,40 +373,48 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
     split = (cold[0][:2] == (first_model, first_section)
              and "poincare_map_packed" in cold[0][2])
     others = cold[1:] if split else cold
-    engine_done = {first_model} if split else set()
-    plan = []
+    # two workers: the first compiles what the explorer waits for, the second
+    # (at the lowest priority: it only gets a core nobody else wants) what is
+    # needed late, the timed stage's pass and the other models' kernels
+    urgent, late = [], []
     if split:
-        plan.append({"label": "part-a", "model": first_model, "helpers": list(PART_A)})
-    # the other kernels' engine helpers (while this process compiles the first
-    # map), then their entry points
+        urgent.append({"label": "part-a", "model": first_model, "helpers": list(PART_A)})
+        # the first kernel's map Jacobian and ``integrate``, as soon as this
+        # process has compiled its first map (and so cached ``_integrate``):
+        # the explorer's pool scans the starting families right after that
+        # map and needs them (each pool worker would compile them itself)
+        now = [n for n in cold[0][2] if n in URGENT_ENTRIES]
+        if now:
+            urgent.append({"label": "first-entries", "model": first_model,
+                           "section": first_section, "after": "poincare_map_packed",
+                           "entries": now})
+    engine_done = {first_model} if split else set()
     for model, section, names in others:
         if model not in engine_done and "poincare_map_packed" in names:
             engine_done.add(model)
-            plan.append({"label": f"helpers:{model}", "model": model, "section": section,
+            late.append({"label": f"helpers:{model}", "model": model, "section": section,
                          "helpers": list(HELPERS)})
     if split:
-        # the first kernel's other entry points, as soon as this process has
-        # compiled its first map (and so cached _integrate): with several
-        # workers the explorer's pool scans the starting families at once and
-        # needs the map's Jacobian and integrate (each worker would compile
-        # them itself); with one, this process compiles whichever it reaches
-        # first
-        later = [n for n in cold[0][2] if n != "poincare_map_packed"]
-        if later:
-            plan.append({"label": "first-entries", "model": first_model,
-                         "section": first_section, "after": "poincare_map_packed",
-                         "entries": later})
+        rest = [n for n in cold[0][2] if n != "poincare_map_packed" and n not in URGENT_ENTRIES]
+        if rest:
+            late.append({"label": "first-late", "model": first_model, "section": first_section,
+                         "after": "poincare_map_packed", "entries": rest})
     for model, section, names in others:
-        plan.append({"label": f"{model}:{section}", "model": model, "section": section,
+        late.append({"label": f"{model}:{section}", "model": model, "section": section,
                      "entries": names})
+    workers = []
     try:
-        worker = _Worker(plan)
+        for plan, nice in ((urgent, False), (late, True)):
+            if plan:
+                workers.append(_Worker(plan, nice=nice))
     except OSError:  # no process to be had: each kernel compiles on first call
+        pass
+    _started.extend(workers)
+    if not workers:
         return False
-    _started.append(worker)
-    if split:
+    if split and urgent and workers[0].plan is urgent:
         _run({"model": first_model, "section": first_section, "helpers": list(PART_B)})
-        worker.wait_for("part-a", timeout)
+        workers[0].wait_for("part-a", timeout)
     return True
 
 
