@@ -165,3 +165,19 @@ def test_an_entry_claimed_by_a_live_worker_is_waited_for_and_a_dead_claim_is_not
     t0 = time.monotonic()
     warmup.await_entry(entry)  # the claim's process is dead
     assert time.monotonic() - t0 < 0.5
+
+
+def test_a_claim_of_an_ended_unreaped_worker_is_not_waited_for():
+    # a worker that died is a zombie until its parent reaps it: not alive
+    import time
+
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    for _ in range(100):
+        time.sleep(0.05)
+        with open(f"/proc/{child.pid}/stat") as fh:
+            if fh.read().rsplit(")", 1)[1].split()[0] == "Z":
+                break
+    assert not warmup._alive(child.pid)
+    assert warmup._alive(os.getpid())
+    child.wait()
+    assert not warmup._alive(child.pid)

@@ -178,7 +178,12 @@ def _run(step: dict) -> None:
     if step.get("helpers"):
         compile_helpers(model, step["helpers"])
     if step.get("entries"):
-        compile_entries(model, section, step["entries"])
+        kernel = load_kernel(model, section)
+        for name in step["entries"]:
+            try:
+                compile_codes(getattr(kernel, name), ENTRIES[name])
+            finally:  # whoever waits for it may go on (and compile it, if this failed)
+                _release(_entry_key(getattr(kernel, name)))
 
 
 def missing_entries(model_module: str, section_module: str, first: bool = True) -> list[str]:
@@ -234,13 +239,19 @@ def _release(key: str) -> None:
 
 
 def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, ended but not yet reaped by
+    its parent, does not)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except OSError:  # exists, another user's
         return True
-    return True
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
 
 
 def await_entry(dispatcher, timeout: float = 300.0) -> None:
@@ -285,22 +296,21 @@ def _worker_main(conn, plan: list[dict], log: str, nice: bool) -> None:
             os.nice(19)
         except OSError:
             pass
-    _claim(_plan_keys(plan), os.getpid())
+    keys = _plan_keys(plan)
+    _claim(keys, os.getpid())
     t0 = time.perf_counter()
-    for step in plan:
-        t = time.perf_counter()
-        try:
+    try:
+        for step in plan:
+            t = time.perf_counter()
             _run(step)
-        finally:
-            if step.get("entries"):
-                kernel = load_kernel(step["model"], step.get("section"))
-                for name in step["entries"]:
-                    _release(_entry_key(getattr(kernel, name)))
-        conn.send(step["label"])
-        what = [*step.get("helpers", ()), *step.get("entries", ())]
-        print(f"{time.perf_counter() - t0:7.1f} s  {step['label']}: {', '.join(what)} "
-              f"({time.perf_counter() - t:.1f} s)", flush=True)
-    conn.close()
+            conn.send(step["label"])
+            what = [*step.get("helpers", ()), *step.get("entries", ())]
+            print(f"{time.perf_counter() - t0:7.1f} s  {step['label']}: {', '.join(what)} "
+                  f"({time.perf_counter() - t:.1f} s)", flush=True)
+    finally:  # a failed step (or a stop) leaves no claim behind
+        for key in keys:
+            _release(key)
+        conn.close()
 
 
 class _Worker:
