@@ -14,7 +14,10 @@ loaded in different ways, and must agree bit for bit:
 - an empty cache, the helpers compiled as the warm-up splits them: the RK
   step and the step to a root in one process, the others in the next, which
   then runs the maps;
-- that cache again, maps only.
+- that cache again, maps only;
+- the warm-up's whole split: the helpers in two processes, the event loop
+  ``_integrate`` in a third, the section's functions and then the maps in
+  a fourth.
 
 The states are periodic gaits (running and hopping, docs/models.md B7) and
 perturbations of them, so the maps do real work: they must succeed and
@@ -48,10 +51,16 @@ gaits = [
 maps = {pattern: PoincareMap("biped", pattern) for pattern, _ in gaits}
 engine = load_engine(maps[gaits[0][0]].spec.module)
 helpers = {"helpers-first": warmup.HELPERS, "part-a": warmup.PART_A,
-           "part-b": warmup.PART_B}.get(order, ())
+           "part-b": warmup.PART_B, "part-b-only": warmup.PART_B}.get(order, ())
 for name in helpers:
     getattr(engine, name).compile(warmup.argtypes(warmup.HELPERS[name]))
-if order == "part-a":
+if order == "loop":
+    getattr(engine, warmup.LOOP[0]).compile(warmup.argtypes(warmup.LOOP[1]))
+if order == "sections-then-maps":
+    kernel = maps[gaits[0][0]].kernel
+    for name, codes in warmup.SECTION_FUNCTIONS.items():
+        getattr(kernel, name).compile(warmup.argtypes(codes))
+if order in ("part-a", "part-b-only", "loop"):
     print(json.dumps({}))
     sys.exit(0)
 out = {"maps": [], "start": [], "ok": [], "jacobian": None}
@@ -88,6 +97,11 @@ def test_maps_are_bit_identical_however_the_engine_was_compiled_or_loaded(tmp_pa
     _run("part-a", tmp_path / "b")
     runs["warm-up split, empty cache"] = _run("part-b", tmp_path / "b")
     runs["maps, the split's cache"] = _run("maps-first", tmp_path / "b")
+    # the warm-up's whole split: the helpers in two parts, the event loop in
+    # the worker, the section's functions and then the map in this process
+    for order in ("part-a", "part-b-only", "loop"):
+        _run(order, tmp_path / "c")
+    runs["helpers, loop, sections apart"] = _run("sections-then-maps", tmp_path / "c")
     first = next(iter(runs.values()))
     # real maps: all succeed, and the unperturbed gaits come back to the start
     assert all(first["ok"])

@@ -97,6 +97,13 @@ HELPERS = {
 PART_A = ("_rk_step", "_step_to_root", "_dense_coefficients")
 #: ... and this process's (the 12 others, ~4.5 CPU s)
 PART_B = tuple(name for name in HELPERS if name not in PART_A)
+#: the engine's event loop, with the argument types ``_poincare_map`` passes
+#: (compiled by the worker from the cached helpers while this process
+#: compiles the section's functions, ``SECTION_FUNCTIONS``: the two halves
+#: of the first map's compile that do not depend on each other)
+LOOP = ("_integrate", "faaaffffiianAAfaAAan")
+#: the section functions ``_poincare_map`` calls, with its argument types
+SECTION_FUNCTIONS = {"section_start": "aaaaa", "section_stop": "a", "section_end": "aaaaa"}
 
 #: the kernel entry points with the argument types their callers pass
 #: (``PoincareMap``, ``simulate``, ``ScheduledStride``, ``ShootingProblem``)
@@ -175,8 +182,16 @@ def _run(step: dict) -> None:
     model, section = step["model"], step.get("section")
     if step.get("after"):
         _wait_cached(model, section, step["after"], 300.0)
+    if step.get("after_helpers"):
+        _wait_helpers(model, step["after_helpers"], 300.0)
     if step.get("helpers"):
         compile_helpers(model, step["helpers"])
+    if step.get("loop"):
+        compile_codes(getattr(load_engine(model), LOOP[0]), LOOP[1])
+    if step.get("section_functions"):
+        kernel = load_kernel(model, section)
+        for name, codes in SECTION_FUNCTIONS.items():
+            compile_codes(getattr(kernel, name), codes)
     if step.get("entries"):
         kernel = load_kernel(model, section)
         for name in step["entries"]:
@@ -192,6 +207,15 @@ def missing_entries(model_module: str, section_module: str, first: bool = True) 
     kernel = load_kernel(model_module, section_module)
     return [name for name, codes in ENTRIES.items()
             if (first or name not in FIRST_ONLY) and not is_cached(getattr(kernel, name), codes)]
+
+
+def _wait_helpers(model_module: str, names: Iterable[str], timeout: float) -> None:
+    """Wait until the engine helpers ``names`` are in the cache."""
+    engine = load_engine(model_module)
+    end = time.monotonic() + timeout
+    for name in names:
+        while not is_cached(getattr(engine, name), HELPERS[name]) and time.monotonic() < end:
+            time.sleep(0.05)
 
 
 def _wait_cached(model_module: str, section_module: str, name: str, timeout: float) -> None:
@@ -389,6 +413,8 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
     urgent, late = [], []
     if split:
         urgent.append({"label": "part-a", "model": first_model, "helpers": list(PART_A)})
+        urgent.append({"label": "loop", "model": first_model, "after_helpers": list(PART_B),
+                       "loop": True})
         # the first kernel's map Jacobian and ``integrate``, as soon as this
         # process has compiled its first map (and so cached ``_integrate``):
         # the explorer's pool scans the starting families right after that
@@ -425,6 +451,8 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
     if split and urgent and workers[0].plan is urgent:
         _run({"model": first_model, "section": first_section, "helpers": list(PART_B)})
         workers[0].wait_for("part-a", timeout)
+        _run({"model": first_model, "section": first_section, "section_functions": True})
+        workers[0].wait_for("loop", timeout)
     return True
 
 
