@@ -25,6 +25,8 @@ run redoes an interrupted stage. Nothing here knows a model.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from gaitatlas.atlas import BifurcationRecord, BranchRecord
@@ -47,6 +49,9 @@ TIMED_DS_MAX = 0.02
 HOMOTOPY_STEPS = 20
 #: energy offsets (M g l0) tried, both ways, where the carried start lies past a footfall change
 START_ENERGY_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.4)
+#: a timed branch whose section state comes this close (section units) to a
+#: stored event-driven branch's polyline rejoins it there
+REJOIN_TOL = 2e-3
 #: what ends one timed branch (not the stage)
 FAILURES = (EvaluationFailure, MapFailure, ShootingFailure, ContinuationError, ParameterError,
             np.linalg.LinAlgError)
@@ -114,18 +119,95 @@ def _store_piece(ex, br, note: str, stored: dict):
     return bid, recs
 
 
-def _store_through(ex, pieces, first_note: str, stored: dict) -> list[int]:
+def _polylines(ex, pattern: str, exclude: tuple[int, ...]) -> list[tuple[int, np.ndarray]]:
+    """(id, points in the pattern's section coordinates) of the stored
+    event-driven branches of ``pattern`` (not those in ``exclude``)."""
+    key = ("event-driven polylines", pattern)
+    if key not in ex.ctx:
+        lines = []
+        for b in ex.atlas.branch_records((pattern,)):
+            pts = ex.atlas.points(b.id)
+            if b.period == 1 and len(pts) >= 2:
+                lines.append((b.id, np.array([[p["state"][k] for k in b.keys] for p in pts], float)))
+        ex.ctx[key] = lines
+    return [(i, pts) for i, pts in ex.ctx[key] if i not in exclude]
+
+
+def _segment_distance(pts: np.ndarray, z: np.ndarray) -> float:
+    """The distance of z to the polyline through ``pts`` (rows)."""
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    w = np.clip(np.einsum("ij,ij->i", z - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0.0, 1.0)
+    return float(np.min(np.linalg.norm(a + w[:, None] * ab - z, axis=1)))
+
+
+def rejoin_point(ex, stride, points, exclude: tuple[int, ...] = (), skip: int = 3):
+    """Where a timed branch (``points``, rows u of ``stride``) meets a stored
+    event-driven branch of its pattern (M14, issue 13 item 4: "rejoining a
+    stored branch"): (index of its nearest point, branch id, distance in
+    the section coordinates), the first place its distance to that branch's
+    polyline falls below :data:`REJOIN_TOL`, or None. The first ``skip``
+    points are not tried (a branch starts on the one it leaves)."""
+    d = stride.dim
+    lines = _polylines(ex, stride.pmap.pattern.name, exclude)
+    if not lines or len(points) <= skip:
+        return None
+    for i in range(skip, len(points)):
+        z = np.asarray(points[i][:d], float)
+        for bid, pts in lines:
+            if pts.shape[1] != d:
+                continue
+            dist = _segment_distance(pts, z)
+            if dist < REJOIN_TOL:
+                # the nearest point of the approach (the branch goes on past it)
+                j, best = i, dist
+                while j + 1 < len(points):
+                    nd = _segment_distance(pts, np.asarray(points[j + 1][:d], float))
+                    if nd >= best:
+                        break
+                    j, best = j + 1, nd
+                return j, bid, best
+    return None
+
+
+def _store_rejoin(ex, st, bid: int, recs, u, other: int, dist: float) -> None:
+    """The bifurcation where timed branch ``bid`` (its last point u) rejoins
+    event-driven branch ``other``: a ``branch_point`` on both."""
+    pattern = ex.model.timed_pattern_name(st.pmap.pattern.name)
+    bif = ex.atlas.add_bifurcation(BifurcationRecord(
+        "branch_point", pattern, st.as_dict(u), st.energy(u), st.speed(u), [], recs[-1].multipliers, bid,
+        float(len(recs) - 1), None,
+        detail={"rejoins": other, "distance": dist, "section_state": dict(zip(st.pmap.keys, map(float, u[:st.dim]))),
+                "found_by": "a timed branch meeting a stored branch"}))
+    ex.atlas.connect(bif, bid, "on")
+    ex.atlas.connect(bif, other, "on")
+    ex.atlas.append_stop_reason(bid, f"; rejoins branch {other} at v {st.speed(u):.4f}, E {st.energy(u):.4f} "
+                                     f"(distance {dist:.1e} in the section state; branch point {bif})")
+    ex.report(f"branch {bid} rejoins branch {other} at v {st.speed(u):.4f}, E {st.energy(u):.4f}")
+
+
+def _store_through(ex, pieces, first_note: str, stored: dict, origin: tuple[int, ...] = ()) -> list[int]:
     """The pieces of :func:`~gaitatlas.gaits.timed.follow_through`, each
-    joined to the next by a ``footfall_change`` bifurcation; their ids."""
+    joined to the next by a ``footfall_change`` bifurcation, up to the first
+    place where one rejoins a stored event-driven branch (not those in
+    ``origin``, :func:`rejoin_point`); their ids."""
     ids: list[int] = []
     prev = None
     for k, (br, cr) in enumerate(pieces):
         st = br.stride
         note = first_note if k == 0 else f"past a footfall change ({', '.join(pieces[k - 1][1].events)})"
+        meet = rejoin_point(ex, st, br.points, origin, skip=3 if k == 0 else 0)
+        if meet is not None:
+            br = replace(br, points=br.points[:meet[0] + 1], period_doublings=[
+                pd for pd in br.period_doublings if pd.index <= meet[0]],
+                stop_reason=f"rejoins branch {meet[1]}")
+            cr = None
         got = _store_piece(ex, br, note, stored)
         if got is None:
             break
         bid, recs = got
+        if meet is not None and len(recs) == len(br.points):
+            _store_rejoin(ex, st, bid, recs, br.points[-1], meet[1], meet[2])
         if prev is not None:
             pbid, pst, pcr = prev
             at = pcr.at if pcr.at is not None else pieces[k - 1][0].points[-1]
@@ -168,20 +250,44 @@ def _past_graze(ex, b, budget: int, stored: dict) -> None:
     except FAILURES:
         return
     turned = [stride.schedule.names[i] for i, (x, y) in enumerate(zip(a0, a1)) if x != y]
+    kind, what = "landing_graze", "turns at zero (a landing graze"
     if not turned:
-        return
-    ids = _store_through(ex, pieces, f"past the landing graze of branch {b.id}", stored)
+        # nothing scheduled turned: the event-driven map fires an event the
+        # timed stride passes in the model's timed discrete state (a swing
+        # foot reaching the ground: a swing graze)
+        turned = swing_graze_events(stride, first.points[2])
+        kind, what = "swing_graze", "is fired by the event-driven map where the timed stride passes it (a swing graze"
+        if not turned:
+            return
+    ids = _store_through(ex, pieces, f"past the {kind.replace('_', ' ')} of branch {b.id}", stored, (b.id,))
     if not ids:
         return
     u0 = first.points[0]
     bif = ex.atlas.add_bifurcation(BifurcationRecord(
-        "landing_graze", ex.model.timed_pattern_name(b.pattern), stride.as_dict(u0), stride.energy(u0),
+        kind, ex.model.timed_pattern_name(b.pattern), stride.as_dict(u0), stride.energy(u0),
         stride.speed(u0), [], [], ids[0], 0.0, None,
         detail={"events": turned, "from_pattern": b.pattern}))
     ex.atlas.connect(bif, b.id, "on")
     ex.atlas.connect(bif, ids[0], "start")
-    ex.atlas.append_stop_reason(b.id, f"; there {', '.join(turned)} turns at zero (a landing graze {bif}): "
+    ex.atlas.append_stop_reason(b.id, f"; there {', '.join(turned)} {what} {bif}): "
                                       f"continued with event times as unknowns as branch {ids[0]}")
+
+
+def swing_graze_events(stride: TimedStride, u) -> list[str]:
+    """The first event the event-driven map fires from the section state of
+    the timed gait u that the timed schedule does not have there (another
+    event, or the same one more than 1e-6 √(l0/g) away from its scheduled
+    time): ``["<event> at t <time>"]``, or [] if the map fires the schedule."""
+    u = np.asarray(u, float)
+    try:
+        sched = EventSchedule.from_map(stride.pmap, u[:stride.dim])
+    except MapFailure:
+        return []
+    times = u[stride.dim:]
+    for i, (n, t) in enumerate(zip(sched.names, sched.times)):
+        if i >= stride.m or n != stride.schedule.names[i] or abs(t - times[i]) > 1e-6:
+            return [f"{n} at t {t:.4g}"]
+    return [] if len(sched) == stride.m else [f"{stride.schedule.names[-1]} (the map fires fewer events)"]
 
 
 def _carry(stride: TimedStride, u, p, s: float) -> np.ndarray:
@@ -278,7 +384,10 @@ def timed_stage(ex) -> None:
     if not ex.opt.scheduled or ex.atlas.meta().get(DONE_FLAG) == "1":
         return
     layer = ex.model.gait_layer()
-    budget = max(3, min(ex.opt.max_points_per_branch, ex.opt.max_points - ex.atlas.n_points()))
+    # a timed branch's step bound is TIMED_DS_MAX, not the exploration's
+    # ds_max: its per-branch budget is scaled by their ratio (the same arc length)
+    scale = max(1.0, ex.opt.ds_max / TIMED_DS_MAX)
+    budget = max(3, min(int(round(ex.opt.max_points_per_branch * scale)), ex.opt.max_points - ex.atlas.n_points()))
     stored: dict = {}
     with ex.atlas.transaction():
         for b in list(ex.atlas.branch_records(tuple(layer.patterns))):

@@ -523,7 +523,8 @@ def cross_timed(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | N
     re-sorted; an event that crossed the terminal event moves into the next
     stride, read in every compatible pattern (the same map end, M10) from
     the state just after the terminal event, with that pattern's timed
-    schedule (:func:`timed_schedule`). Newton at the rejected point's energy;
+    schedule (:func:`timed_schedule`) or else the old events rotated into the
+    new stride (:func:`_rotated_schedule`). Newton at the rejected point's energy;
     the result must satisfy the timed feasibility rule. None if nothing does."""
     end = branch.ended_by
     if end is None or not end.swapped or branch.rejected is None or len(branch.points) < 2:
@@ -555,11 +556,16 @@ def cross_timed(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | N
                                            q.p, q.cfg, zq)
             if code != 0 or not np.all(np.isfinite(zq)):
                 continue
+            kinds = None
             try:
                 sched = timed_schedule(q, zq, T, int(st.schedule.kinds[term]))
+                candidates.append((TimedStride(q, sched), np.concatenate([zq, sched.times])))
+                kinds = sched.kinds
             except (EvaluationFailure, ParameterError, MapFailure):
-                continue
-            candidates.append((TimedStride(q, sched), np.concatenate([zq, sched.times])))
+                pass
+            rot = _rotated_schedule(st, t_r, term)
+            if rot is not None and rot.kinds != kinds:
+                candidates.append((TimedStride(q, rot), np.concatenate([zq, rot.times])))
     for new, guess in candidates:
         try:
             sol = solve_shooting(new.problem, guess, energy=energy, tol=tol, max_iter=20)
@@ -576,6 +582,25 @@ def cross_timed(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | N
         at = locate_crossing(st, u_last, u_r, i, j)
         return TimedCrossing(new, np.array(sol.u, float), tangent, events, at)
     return None
+
+
+def _rotated_schedule(stride: TimedStride, t, term: int) -> EventSchedule | None:
+    """The schedule of a stride whose events past the terminal one (time T)
+    moved into the next stride: read from the terminal event on, each such
+    event comes at its time − T (a periodic gait repeats it there), the
+    others keep their times, the terminal event stays last at T. The events
+    are the old stride's (the engine's own schedule from the re-read state,
+    :func:`timed_schedule`, misses the events the timed discrete state
+    switches off, e.g. a touch-down of a locked swing leg). None if no event
+    lies past T."""
+    T = float(t[term])
+    moved = [(float(t[i]) - T if t[i] > T else float(t[i]), i) for i in range(stride.m) if i != term]
+    if all(t[i] <= T for _, i in moved):
+        return None
+    moved.sort()
+    kinds = tuple(int(stride.schedule.kinds[i]) for _, i in moved) + (int(stride.schedule.kinds[term]),)
+    names = tuple(stride.schedule.names[i] for _, i in moved) + (stride.schedule.names[term],)
+    return EventSchedule(kinds, names, np.array([x for x, _ in moved] + [T]))
 
 
 def _away(stride: TimedStride, u, de: float) -> np.ndarray | None:
