@@ -116,3 +116,19 @@ def test_the_gallop_rejoins_forward_hopping_where_both_legs_meet(loop):
     assert sol.converged
     assert np.max(np.abs(hop(sol.z).z - sol.z)) < 1e-9
     assert np.linalg.norm(sol.z - z) < 1e-6
+
+
+def test_the_explorer_names_the_swing_graze_and_measures_distances_to_polylines(loop):
+    from gaitatlas.explorer.timed import _segment_distance, swing_graze_events
+
+    b1 = loop[0][0]
+    s = b1.stride
+    assert swing_graze_events(s, b1.points[0]) == []              # the event-driven gait itself
+    got = swing_graze_events(s, b1.points[20])
+    assert len(got) == 1 and got[0].startswith("touchdown_l at t ")
+    t = float(got[0].split()[-1])
+    assert 0.5 < t < s.schedule.times[1] - 0.5                     # in mid-flight, long before its landing
+    pts = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    assert _segment_distance(pts, np.array([0.5, 0.3])) == pytest.approx(0.3)
+    assert _segment_distance(pts, np.array([1.2, 0.5])) == pytest.approx(0.2)
+    assert _segment_distance(pts, np.array([-1.0, 0.0])) == pytest.approx(1.0)

@@ -33,7 +33,8 @@ from gaitatlas.atlas import BifurcationRecord, BranchRecord
 from gaitatlas.continuation import ContinuationError, EvaluationFailure
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.shooting import EventSchedule, ShootingFailure, solve_shooting
-from gaitatlas.gaits.timed import TIME_KEY, TimedStride, follow_through, follow_timed, timed_record
+from gaitatlas.gaits.timed import (TIME_KEY, TimedStride, follow_through, follow_timed, locate_crossing,
+                                   timed_record)
 from gaitatlas.hybrid.model import ParameterError
 
 from .options import MAX_RESIDUAL
@@ -119,18 +120,31 @@ def _store_piece(ex, br, note: str, stored: dict):
     return bid, recs
 
 
-def _polylines(ex, pattern: str, exclude: tuple[int, ...]) -> list[tuple[int, np.ndarray]]:
-    """(id, points in the pattern's section coordinates) of the stored
-    event-driven branches of ``pattern`` (not those in ``exclude``)."""
-    key = ("event-driven polylines", pattern)
+def _polylines(ex, stride, exclude) -> list[tuple[int, np.ndarray]]:
+    """(id, points) of the stored branches a timed branch of ``stride`` may
+    rejoin: the event-driven ones of its pattern and of the compatible
+    patterns (the same map end, M10: at a crossing of the section event the
+    two readings agree) whose section coordinates are among its own, and the
+    timed ones stored in this stage on its pattern (not those in
+    ``exclude``); points as rows in the branch's coordinates, each line with
+    the indices of those coordinates in ``stride``'s unknowns."""
+    pm = stride.pmap
+    key = ("event-driven polylines", pm.pattern.name)
     if key not in ex.ctx:
+        own = pm.pattern
+        names = [n for n, q in pm.layer.patterns.items()
+                 if q.half_stride == own.half_stride and q.section_touchdown_leg == own.section_touchdown_leg]
         lines = []
-        for b in ex.atlas.branch_records((pattern,)):
+        for b in ex.atlas.branch_records(tuple(names)):
+            if b.period != 1 or not set(b.keys) <= set(pm.keys):
+                continue
             pts = ex.atlas.points(b.id)
-            if b.period == 1 and len(pts) >= 2:
-                lines.append((b.id, np.array([[p["state"][k] for k in b.keys] for p in pts], float)))
+            if len(pts) >= 2:
+                idx = np.array([list(pm.keys).index(k) for k in b.keys])
+                lines.append((b.id, idx, np.array([[p["state"][k] for k in b.keys] for p in pts], float)))
         ex.ctx[key] = lines
-    return [(i, pts) for i, pts in ex.ctx[key] if i not in exclude]
+    timed = [(i, np.arange(stride.dim), pts) for i, pts in ex.ctx.get(("timed polylines", pm.pattern.name), [])]
+    return [line for line in ex.ctx[key] + timed if line[0] not in exclude]
 
 
 def _segment_distance(pts: np.ndarray, z: np.ndarray) -> float:
@@ -141,32 +155,62 @@ def _segment_distance(pts: np.ndarray, z: np.ndarray) -> float:
     return float(np.min(np.linalg.norm(a + w[:, None] * ab - z, axis=1)))
 
 
-def rejoin_point(ex, stride, points, exclude: tuple[int, ...] = (), skip: int = 3):
-    """Where a timed branch (``points``, rows u of ``stride``) meets a stored
-    event-driven branch of its pattern (M14, issue 13 item 4: "rejoining a
-    stored branch"): (index of its nearest point, branch id, distance in
-    the section coordinates), the first place its distance to that branch's
-    polyline falls below :data:`REJOIN_TOL`, or None. The first ``skip``
-    points are not tried (a branch starts on the one it leaves)."""
-    d = stride.dim
-    lines = _polylines(ex, stride.pmap.pattern.name, exclude)
-    if not lines or len(points) <= skip:
+def _end_crossing(br, cr):
+    """The located footfall change that ends timed branch ``br`` (unknowns u), or None."""
+    if cr is not None and cr.at is not None:
+        return np.asarray(cr.at, float)
+    end = br.ended_by
+    if end is None or not end.swapped or br.rejected is None or len(br.points) < 1:
         return None
+    try:
+        return locate_crossing(br.stride, br.points[-1], br.rejected, *end.swapped[0])
+    except FAILURES:
+        return None
+
+
+def rejoin_point(ex, stride, points, exclude=(), skip: int = 3, at=None, rejected=None):
+    """Where a timed branch (``points``, rows u of ``stride``; ``at``: the
+    located footfall change that ends it, if any; ``rejected``: the point
+    the feasibility rule rejected after the last one) meets a stored branch
+    (:func:`_polylines`; M14, issue 13 item 4: "rejoining a stored branch"):
+    (index of its last point on the way, branch id, distance in the section
+    coordinates, the meeting point u), the first place its distance to that
+    branch's polyline falls below :data:`REJOIN_TOL` (``at`` tried first:
+    a branch that crosses another one changes its footfalls there; then the
+    last step, to ``rejected``, within a quarter of it), or
+    None. The first ``skip`` points are not tried (a branch starts on the
+    one it leaves)."""
+    lines = _polylines(ex, stride, exclude)
+    if not lines:
+        return None
+    if at is not None:
+        at = np.asarray(at, float)
+        dist, bid = min((_segment_distance(pts, at[idx]), bid) for bid, idx, pts in lines)
+        if dist < REJOIN_TOL:
+            return len(points) - 1, bid, dist, at
+    if rejected is not None and len(points):
+        # the last step, to the point the rule rejected, crosses the stored
+        # branch (where the crossing itself cannot be located: at a branch
+        # point Newton on t_i = t_j is singular): its nearest sample, the
+        # last gait as the meeting point
+        last = np.asarray(points[-1], float)
+        seg = last + np.linspace(0.0, 1.0, 41)[:, None] * (np.asarray(rejected, float) - last)
+        dist, bid = min((min(_segment_distance(pts, v[idx]) for v in seg), bid) for bid, idx, pts in lines)
+        if dist < REJOIN_TOL / 4:
+            return len(points) - 1, bid, dist, last
     for i in range(skip, len(points)):
-        z = np.asarray(points[i][:d], float)
-        for bid, pts in lines:
-            if pts.shape[1] != d:
-                continue
-            dist = _segment_distance(pts, z)
+        u = np.asarray(points[i], float)
+        for bid, idx, pts in lines:
+            dist = _segment_distance(pts, u[idx])
             if dist < REJOIN_TOL:
                 # the nearest point of the approach (the branch goes on past it)
                 j, best = i, dist
                 while j + 1 < len(points):
-                    nd = _segment_distance(pts, np.asarray(points[j + 1][:d], float))
+                    nd = _segment_distance(pts, np.asarray(points[j + 1], float)[idx])
                     if nd >= best:
                         break
                     j, best = j + 1, nd
-                return j, bid, best
+                return j, bid, best, np.asarray(points[j], float)
     return None
 
 
@@ -181,8 +225,7 @@ def _store_rejoin(ex, st, bid: int, recs, u, other: int, dist: float) -> None:
                 "found_by": "a timed branch meeting a stored branch"}))
     ex.atlas.connect(bif, bid, "on")
     ex.atlas.connect(bif, other, "on")
-    ex.atlas.append_stop_reason(bid, f"; rejoins branch {other} at v {st.speed(u):.4f}, E {st.energy(u):.4f} "
-                                     f"(distance {dist:.1e} in the section state; branch point {bif})")
+    ex.atlas.append_stop_reason(bid, f" (branch point {bif})")
     ex.report(f"branch {bid} rejoins branch {other} at v {st.speed(u):.4f}, E {st.energy(u):.4f}")
 
 
@@ -196,18 +239,25 @@ def _store_through(ex, pieces, first_note: str, stored: dict, origin: tuple[int,
     for k, (br, cr) in enumerate(pieces):
         st = br.stride
         note = first_note if k == 0 else f"past a footfall change ({', '.join(pieces[k - 1][1].events)})"
-        meet = rejoin_point(ex, st, br.points, origin, skip=3 if k == 0 else 0)
+        meet = rejoin_point(ex, st, br.points, tuple(origin) + tuple(ids), skip=3 if k == 0 else 0,
+                            at=_end_crossing(br, cr), rejected=br.rejected)
         if meet is not None:
+            try:
+                where = f" at v {st.speed(meet[3]):.4f}, E {st.energy(meet[3]):.4f}"
+            except FAILURES:
+                where = ""
             br = replace(br, points=br.points[:meet[0] + 1], period_doublings=[
                 pd for pd in br.period_doublings if pd.index <= meet[0]],
-                stop_reason=f"rejoins branch {meet[1]}")
+                stop_reason=f"rejoins branch {meet[1]}{where} (distance {meet[2]:.1e} in the section state)")
             cr = None
         got = _store_piece(ex, br, note, stored)
         if got is None:
             break
         bid, recs = got
+        ex.ctx.setdefault(("timed polylines", st.pmap.pattern.name), []).append(
+            (bid, np.asarray(br.points[:len(recs)], float)[:, :st.dim]))
         if meet is not None and len(recs) == len(br.points):
-            _store_rejoin(ex, st, bid, recs, br.points[-1], meet[1], meet[2])
+            _store_rejoin(ex, st, bid, recs, meet[3], meet[1], meet[2])
         if prev is not None:
             pbid, pst, pcr = prev
             at = pcr.at if pcr.at is not None else pieces[k - 1][0].points[-1]
@@ -274,20 +324,23 @@ def _past_graze(ex, b, budget: int, stored: dict) -> None:
 
 
 def swing_graze_events(stride: TimedStride, u) -> list[str]:
-    """The first event the event-driven map fires from the section state of
-    the timed gait u that the timed schedule does not have there (another
-    event, or the same one more than 1e-6 √(l0/g) away from its scheduled
-    time): ``["<event> at t <time>"]``, or [] if the map fires the schedule."""
+    """The first event (in time) the event-driven map fires from the section
+    state of the timed gait u that the timed schedule does not have (no
+    scheduled event of that name within 1e-6 √(l0/g) of it; simultaneous
+    events may come in either order): ``["<event> at t <time>"]``, or [] if
+    the map fires the schedule."""
     u = np.asarray(u, float)
     try:
         sched = EventSchedule.from_map(stride.pmap, u[:stride.dim])
     except MapFailure:
         return []
-    times = u[stride.dim:]
-    for i, (n, t) in enumerate(zip(sched.names, sched.times)):
-        if i >= stride.m or n != stride.schedule.names[i] or abs(t - times[i]) > 1e-6:
+    free = list(zip(stride.schedule.names, u[stride.dim:]))
+    for n, t in zip(sched.names, sched.times):
+        hit = next((j for j, (m, tm) in enumerate(free) if m == n and abs(tm - t) <= 1e-6), None)
+        if hit is None:
             return [f"{n} at t {t:.4g}"]
-    return [] if len(sched) == stride.m else [f"{stride.schedule.names[-1]} (the map fires fewer events)"]
+        free.pop(hit)
+    return [f"{free[0][0]} (scheduled at t {free[0][1]:.4g}, not fired by the map)"] if free else []
 
 
 def _carry(stride: TimedStride, u, p, s: float) -> np.ndarray:
