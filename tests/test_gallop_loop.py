@@ -132,3 +132,47 @@ def test_the_explorer_names_the_swing_graze_and_measures_distances_to_polylines(
     assert _segment_distance(pts, np.array([0.5, 0.3])) == pytest.approx(0.3)
     assert _segment_distance(pts, np.array([1.2, 0.5])) == pytest.approx(0.2)
     assert _segment_distance(pts, np.array([-1.0, 0.0])) == pytest.approx(1.0)
+
+
+#: the last point of the event-driven triple-humped walking branch (v 0.1602, E 0.98884;
+#: ``symmetric-single-double-stance``), where the left swing foot touches the ground in mid-swing
+WALK_END = {"xd": 0.17028421873071914, "yd": -0.03462824427269092, "alpha_l": -0.11555596226465323,
+            "alpha_r": 0.26005685170666665}
+
+
+def test_walking_goes_on_past_the_swing_foot_graze_until_a_flight_appears():
+    from gaitatlas.gaits.timed import footfall_schedule
+
+    pm = PoincareMap("biped", "symmetric-single-double-stance", rtol=1e-12, atol=1e-12)
+    z = np.array([WALK_END[k] for k in pm.keys])
+    full = EventSchedule.from_map(pm, z)
+    # the map lands the swing foot unloaded (a refused landing), arms it, then lands it
+    assert full.names == ("liftoff_l", "touchdown_l", "arm_l", "touchdown_l")
+    sched = footfall_schedule(pm, z, full)
+    assert sched.names == ("liftoff_l", "touchdown_l")
+    assert sched.times[1] == pytest.approx(full.times[3], abs=1e-12)
+    st = TimedStride(pm, sched)
+    u0 = np.concatenate([z, sched.times])
+    assert st.check(u0).ok and np.max(np.abs(st.residual(u0))) < 1e-9
+    t = np.linalg.svd(st.jacobian(u0))[2][-1]
+    if t[0] > 0:
+        t = -t                                               # slower
+    (br, cr), = follow_through(st, u0, t, max_crossings=0, energy_max=3.0, speed_max=3.0, max_points=400,
+                               ds_max=0.02)
+    # pins (this code): down to v 0.0434, where the right stance leg reaches
+    # rest length before the left one lands (a flight phase would appear)
+    assert st.speed(br.points[-1]) == pytest.approx(0.0434, abs=1e-3)
+    assert "event missed: liftoff_r" in br.stop_reason
+    for u in br.points[3::6]:
+        assert st.check(u).ok
+        k = dict(zip(st.keys, u))
+        # independent: a full stride of the boundary-value problem (the half
+        # stride twice, mirrored), scipy's DOP853
+        tau, sig = k["t_touchdown_l"], k["t_liftoff_l"]
+        y0, fl = np.cos(k["alpha_r"]), np.cos(k["alpha_r"]) * np.tan(k["alpha_l"])
+        ald = (-k["xd"] * y0 - fl * k["yd"]) / (fl * fl + y0 * y0)
+        ub = np.array([k["xd"], k["yd"], k["alpha_r"], k["alpha_l"], ald, tau, sig, tau + sig, 2 * tau])
+        assert np.max(np.abs(bvp.residual(ub))) < 1e-8
+        ps = st.problem.evaluate(u)
+        for i in range(st.m):
+            assert D.energy(ps.ev_y[i], ps.ev_z[i], pm.p) == pytest.approx(st.energy(u), abs=1e-9)

@@ -33,8 +33,8 @@ from gaitatlas.atlas import BifurcationRecord, BranchRecord
 from gaitatlas.continuation import ContinuationError, EvaluationFailure
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.shooting import EventSchedule, ShootingFailure, solve_shooting
-from gaitatlas.gaits.timed import (TIME_KEY, TimedStride, follow_through, follow_timed, locate_crossing,
-                                   timed_record)
+from gaitatlas.gaits.timed import (TIME_KEY, TimedStride, follow_through, follow_timed, footfall_schedule,
+                                   locate_crossing, timed_record)
 from gaitatlas.hybrid.model import ParameterError
 
 from .options import MAX_RESIDUAL
@@ -51,7 +51,7 @@ HOMOTOPY_STEPS = 20
 #: energy offsets (M g l0) tried, both ways, where the carried start lies past a footfall change
 START_ENERGY_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.4)
 #: a timed branch whose section state comes this close (section units) to a
-#: stored event-driven branch's polyline rejoins it there
+#: stored branch's polyline rejoins it there (:func:`rejoin_point`)
 REJOIN_TOL = 2e-3
 #: what ends one timed branch (not the stage)
 FAILURES = (EvaluationFailure, MapFailure, ShootingFailure, ContinuationError, ParameterError,
@@ -74,12 +74,15 @@ def _accurate(ex, pattern: str) -> PoincareMap:
 def graze_start(ex, pattern: str, points: np.ndarray):
     """(stride, u_end, u_back) from the last points of an event-driven
     branch of ``pattern``: the events its map fires at the last point and at
-    one at least 2e-3 back (the same events, or None)."""
+    one at least 2e-3 back, less those a timed stride passes
+    (:func:`~gaitatlas.gaits.timed.footfall_schedule`) (the same events, or None)."""
     pmap = _accurate(ex, pattern)
     zn = np.asarray(points[-1], float)
     zb = next((np.asarray(p, float) for p in points[-2::-1] if np.linalg.norm(p - zn) >= 2e-3),
               np.asarray(points[0], float))
     sn, sb = EventSchedule.from_map(pmap, zn), EventSchedule.from_map(pmap, zb)
+    # the events a timed stride keeps (a refused landing, arming: passed)
+    sn, sb = footfall_schedule(pmap, zn, sn), footfall_schedule(pmap, zb, sb)
     if sn.kinds != sb.kinds:
         return None
     stride = TimedStride(pmap, sn)

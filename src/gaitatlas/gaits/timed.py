@@ -363,6 +363,34 @@ def timed_record(stride: TimedStride, u):
         signature=" ".join(stride.schedule.names) + " (event times)", period=1)
 
 
+def footfall_schedule(pmap: PoincareMap, z, schedule: EventSchedule) -> EventSchedule:
+    """``schedule`` (the events the event-driven map fires from section state
+    ``z``) without the events that change nothing a timed stride keeps: an
+    event whose discrete state after it, read in the model's timed discrete
+    state (:meth:`~gaitatlas.models.base.Model.timed_discrete_state`), is
+    the one before it (bookkeeping such as arming, or a landing the handler
+    refused: a swing foot's graze) is passed by the timed stride anyway. The
+    terminal event is kept. The schedule itself if nothing is dropped or the
+    pass fails."""
+    model = _model_of(pmap)
+    z = np.asarray(z, float)
+    ps = ShootingProblem(pmap, schedule).evaluate(np.concatenate([z, schedule.times]))
+    if not ps.ok:
+        return schedule
+    _, d0 = pmap.full_state(z)
+    before = model.timed_discrete_state(np.array(d0, float))
+    keep = []
+    for i in range(len(schedule)):
+        after = model.timed_discrete_state(np.array(ps.ev_z[i], float))
+        if i == len(schedule) - 1 or not np.array_equal(after, before):
+            keep.append(i)
+        before = after
+    if len(keep) == len(schedule):
+        return schedule
+    return EventSchedule(tuple(schedule.kinds[i] for i in keep), tuple(schedule.names[i] for i in keep),
+                         np.asarray(schedule.times, float)[keep])
+
+
 def timed_schedule(pmap: PoincareMap, z, stride_time: float, terminal: int) -> EventSchedule:
     """The events of a timed stride from section state ``z``: those the engine
     fires in the model's timed discrete state before ``stride_time``
@@ -643,5 +671,5 @@ def follow_through(stride: TimedStride, u0, tangent, *, max_crossings: int = 4,
 
 
 __all__ = ["TimedBranch", "TimedCheck", "TimedCrossing", "TimedGait", "TimedMap", "TimedPD", "TimedStride", "cross_timed",
-           "follow_through", "follow_timed", "locate_crossing", "time_keys", "timed_base", "timed_record",
+           "follow_through", "footfall_schedule", "follow_timed", "locate_crossing", "time_keys", "timed_base", "timed_record",
            "timed_schedule"]
