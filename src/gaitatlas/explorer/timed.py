@@ -74,19 +74,26 @@ def _accurate(ex, pattern: str) -> PoincareMap:
 def graze_start(ex, pattern: str, points: np.ndarray):
     """(stride, u_end, u_back) from the last points of an event-driven
     branch of ``pattern``: the events its map fires at the last point and at
-    one at least 2e-3 back, less those a timed stride passes
-    (:func:`~gaitatlas.gaits.timed.footfall_schedule`) (the same events, or None)."""
+    one at least 2e-3 back (the same events), or, where they differ or the
+    timed rule rejects the last point with them, both less those a timed
+    stride passes (:func:`~gaitatlas.gaits.timed.footfall_schedule`: a
+    refused landing, arming; the full schedule first, as a kept arming event
+    tells a landing's approach direction); None if neither fits."""
     pmap = _accurate(ex, pattern)
     zn = np.asarray(points[-1], float)
     zb = next((np.asarray(p, float) for p in points[-2::-1] if np.linalg.norm(p - zn) >= 2e-3),
               np.asarray(points[0], float))
     sn, sb = EventSchedule.from_map(pmap, zn), EventSchedule.from_map(pmap, zb)
-    # the events a timed stride keeps (a refused landing, arming: passed)
-    sn, sb = footfall_schedule(pmap, zn, sn), footfall_schedule(pmap, zb, sb)
-    if sn.kinds != sb.kinds:
-        return None
-    stride = TimedStride(pmap, sn)
-    return stride, np.concatenate([zn, sn.times]), np.concatenate([zb, sb.times])
+    first = None
+    for n, b in ((sn, sb), (footfall_schedule(pmap, zn, sn), footfall_schedule(pmap, zb, sb))):
+        if n.kinds != b.kinds:
+            continue
+        stride = TimedStride(pmap, n)
+        got = stride, np.concatenate([zn, n.times]), np.concatenate([zb, b.times])
+        if stride.check(got[1]).ok:
+            return got
+        first = first or got
+    return first
 
 
 def _near_stored(stored: dict, pattern: str, u, tol: float) -> bool:
@@ -181,9 +188,13 @@ def rejoin_point(ex, stride, points, exclude=(), skip: int = 3, at=None, rejecte
     branch's polyline falls below :data:`REJOIN_TOL` (``at`` tried first:
     a branch that crosses another one changes its footfalls there; then the
     last step, to ``rejected``, within a quarter of it), or
-    None. The first ``skip`` points are not tried (a branch starts on the
-    one it leaves)."""
+    None. The first ``skip`` points are not tried, nor the branches through
+    the first point (a branch starts on the one it leaves, in any reading)."""
     lines = _polylines(ex, stride, exclude)
+    if len(points):
+        # not a branch through its first point: the one it leaves, in any reading
+        u0 = np.asarray(points[0], float)
+        lines = [(bid, idx, pts) for bid, idx, pts in lines if _segment_distance(pts, u0[idx]) >= REJOIN_TOL]
     if not lines:
         return None
     if at is not None:
