@@ -407,23 +407,23 @@ def test_an_overswing_of_a_fast_driven_leg_is_located_to_1e_9_in_time(fuzz):
     assert f.against_oracle(m, z, r) == ""
 
 
-
-@pytest.mark.xfail(strict=True, reason="open (session 10): a touch-down missed at rtol 1e-10 after the leg, "
-                                       "armed below the ground, came back above it; found at 1e-12")
 def test_a_leg_armed_below_the_ground_that_comes_back_in_a_flight_lands_at_rtol_1e_10(fuzz):
     """quadruped_aoa (fuzzing, session 10, the one violation in 10⁶ strides
-    with every fix above): RH, armed with its foot below its touch-down
-    height, comes back above it and crosses down at t = 3.6001 (the oracle,
-    and the engine at rtol 1e-12); at rtol 1e-10 the engine misses that
-    touch-down (a sign change between two samples of its trajectory) and the
-    stride breaks its footfall sequence instead of ending at its section.
-    The engine's step from t = 2.8039 (swingover_LF) to 3.7579 is one long
-    flight step (the flight is a polynomial, so DOP853's error control lets
-    it grow): the kernel's crossing search, run on that step's start for
-    step sizes 0.955 … 30, finds RH's touch-down up to h ≈ 3.7 and misses it
-    from h ≈ 3.8 on, with the dip back in the first sample interval. Why the
-    bracket search misses it there is not found yet (a step limit in flight,
-    or a finer screening of armed-beyond events, would be the fix)."""
+    with every fix above; fixed in session 11): RH, armed with its foot
+    below its touch-down height, comes back above it and crosses down at
+    t = 3.6001 (the oracle, and the engine at rtol 1e-12). At rtol 1e-10 the
+    engine's step from t = 2.8039 (swingover_LF) is one long flight step
+    (the flight is a polynomial, so DOP853's error control lets it grow) and
+    RH's signed guard s, 0.0166 beyond the surface at its start, first rises
+    (ds/dt = 6e-4 there: a maximum right after the step's start), then dips
+    to -0.004 and crosses again before the first sample, which is 0.0194
+    beyond it. The search for an armed-beyond event's dip back looked in the
+    first sample interval only where s falls into the step, so from h ≈ 3.8
+    on (the first sample above the start) it was missed and the stride broke
+    its footfall sequence. Now an edge interval whose samples come within
+    the screening margin of _near_surface is searched whatever its edge
+    slope says. Checked on the whole stride and on the kernel's crossing
+    search for step sizes 0.96 … 30 (every one finds t = 3.6000747494)."""
     case = {'model': 'quadruped_aoa', 'pattern': 'asymmetric-3323', 'z': [1.500294218521592, 0.9684192447910192, 0.25708101542512246, -0.023841470886982383, 0.14548853509847814, 0.2574301882961916, 0.38076406625248016, 0.37306666472504246], 'params': {'l_a': 0.7484401193819711, 'j': 0.2534321272657357, 'k_F': 12.54, 'k_H': 12.02, 'alpha_LH': 0.34, 'alpha_RH': 0.22, 'alpha_LF': 0.7335530684008837, 'alpha_RF': -0.18504561952238352, 'd_COM': 0.53, 't_swing': 0.81}}
     f = fuzz.Fuzzer("quadruped_aoa")
     z = np.array(case["z"])
@@ -432,3 +432,30 @@ def test_a_leg_armed_below_the_ground_that_comes_back_in_a_flight_lands_at_rtol_
     tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
     assert f.invariants(m, tr) == []
     assert "touchdown_RH" in [e.name for e in tr.events]
+    assert {e.name: e.t for e in tr.events}["touchdown_RH"] == pytest.approx(3.6000747494, abs=1e-8)
+    # the kernel's crossing search on that long flight step, for a range of step sizes
+    mod, K = f.mod, m.kernel
+    tr = m.trajectory(z, dt_out=-1)
+    t_so = {e.name: e.t for e in tr.events}["swingover_LF"]
+    i0 = max(i for i, tt in enumerate(tr.t) if abs(tt - t_so) < 1e-9)
+    t0, y0, z0 = tr.t[i0], tr.y[i0].copy(), tr.z[i0].copy()
+    n, ne, k = y0.size, mod.N_EVENTS, m.spec.event_names.index("touchdown_RH")
+    dirs = np.zeros(ne, np.int64)
+    mod.directions(z0, m.p, dirs)
+    f0 = np.empty(n)
+    mod.rhs(t0, y0, z0, m.p, f0)
+    for h in (0.96, 2.0, 3.0, 3.7, 3.8, 4.0, 5.0, 8.0, 15.0, 30.0):
+        Kb, F = np.zeros((K.N_STAGES + 4, n)), np.zeros((7, n))
+        y1, f1, ytmp, kbuf, ybuf = (np.empty(n) for _ in range(5))
+        K._rk_step(t0, y0, f0, h, z0, m.p, Kb, y1, f1, ytmp, kbuf)
+        K._dense_coefficients(t0, y0, y1, f0, f1, h, z0, m.p, Kb, F, ytmp, kbuf)
+        ns = K.N_SAMPLES
+        G, gbuf = np.empty((ns + 2, ne)), np.empty(ne)
+        mod.events(t0, y0, z0, m.p, G[0])
+        mod.events(t0 + h, y1, z0, m.p, G[ns + 1])
+        for j in range(1, ns + 1):
+            K._dense_eval(F, y0, j / (ns + 1.0), ybuf)
+            mod.events(t0 + h * j / (ns + 1.0), ybuf, z0, m.p, G[j])
+        th = K._find_crossing(k, G, F, y0, t0, h, z0, m.p, ybuf, gbuf, float(dirs[k]), 2e-12,
+                              np.zeros((2, ne)), np.zeros(2, np.int64))
+        assert t0 + th * h == pytest.approx(3.6000747494, abs=1e-8), h

@@ -627,10 +627,24 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
     # samples that are both beyond the surface: around each minimum of s that
     # the leading run of samples with s >= 0 shows (a sample below its
     # neighbours, or an edge sample with s falling into the step / rising out
-    # of it), search for a dip to the pre-crossing side (a monotone s, e.g.
-    # an apex event armed all through a descent, costs no search)
+    # of it, or an edge interval within the margin below), search for a dip
+    # to the pre-crossing side (a monotone s far from its surface, e.g. an
+    # apex event armed all through a ballistic descent, costs no search)
     eps = 1e-4 / m
     if d * G[0, k] > surface_tol:
+        # an edge interval whose samples come within a margin of the surface
+        # (twice the samples' largest departure from the step's chord plus
+        # 1e-9, the margin of _near_surface) is searched whatever its edge
+        # slope says: s may rise for a moment at the step's start, then dip
+        # back and cross again before the first sample (a leg armed below the
+        # ground in a long flight step; missed at h >= 3.8 before)
+        s_first = d * G[0, k]
+        s_last = d * G[m, k]
+        curv = 0.0
+        for j in range(1, m):
+            chord = s_first + (s_last - s_first) * (j / float(m))
+            curv = max(curv, abs(d * G[j, k] - chord))
+        margin = 2.0 * curv + 1e-9
         for j in range(m + 1):
             sj = d * G[j, k]
             if sj < 0.0:
@@ -644,14 +658,16 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
                     lo = (j - 1) / float(m)
                     hi = (j + 1) / float(m)
             elif j == 0:
-                if d * G[1, k] >= sj and _edge_signed(
-                        np.int64(0), eps, k, F, y_old, t, h, z, p, ybuf, gx,
-                        gx_ok, d) < sj:
+                if min(sj, d * G[1, k]) <= margin or (
+                        d * G[1, k] >= sj and _edge_signed(
+                            np.int64(0), eps, k, F, y_old, t, h, z, p, ybuf,
+                            gx, gx_ok, d) < sj):
                     lo = 0.0
                     hi = 1.0 / m
-            elif d * G[m - 1, k] >= sj and _edge_signed(
-                    np.int64(1), 1.0 - eps, k, F, y_old, t, h, z, p, ybuf, gx,
-                    gx_ok, d) < sj:
+            elif min(sj, d * G[m - 1, k]) <= margin or (
+                    d * G[m - 1, k] >= sj and _edge_signed(
+                        np.int64(1), 1.0 - eps, k, F, y_old, t, h, z, p, ybuf,
+                        gx, gx_ok, d) < sj):
                 lo = (m - 1) / float(m)
                 hi = 1.0
             if lo >= 0.0:
