@@ -199,12 +199,13 @@ def test_existing_atlas_of_another_model_is_refused(tmp_path):
     Atlas.create(path, "bouncing_ball", "1", {"e": 1.0}, {}).close()
     with pytest.raises(AtlasError, match="bouncing_ball"):
         explore(path, "biped", options=ExploreOptions(**SMALL), resume=True)
+    before = snapshot(tmp_path)
     p = subprocess.run(EXE + ["explore", "biped", "--out", str(path), "--resume", "-q"],
                        capture_output=True, text=True, timeout=120)
-    assert p.returncode == 2 and "bouncing_ball" in p.stderr
+    assert_bad_input(p.returncode, p.stderr, "bouncing_ball", before=before, root=tmp_path)
     p = subprocess.run(EXE + ["explore", "biped", "--out", str(path), "-q"],
                        capture_output=True, text=True, timeout=120)
-    assert p.returncode == 2 and "exists" in p.stderr
+    assert_bad_input(p.returncode, p.stderr, "exists", before=before, root=tmp_path)
 
 
 def test_atlas_cli_json_views(hopping_atlas):
@@ -232,9 +233,11 @@ def test_atlas_cli_json_views(hopping_atlas):
                                     check=True).stdout)
     assert len(pts) == br[1]["points"]
     assert {"state", "speed", "energy", "gait_class", "multipliers", "footfalls"} <= set(pts[0])
+    root = hopping_atlas.path.parent
+    before = snapshot(root)
     p = subprocess.run(EXE + ["atlas", "points", path, "--branch", "9999", "--json"],
                        capture_output=True, text=True)
-    assert p.returncode == 2 and "9999" in p.stderr
+    assert_bad_input(p.returncode, p.stderr, "9999", before=before, root=root)
 
 
 def test_event_counts_may_change_by_whole_phases_only():

@@ -10,7 +10,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import kill_after_tasks
+from conftest import assert_bad_input, kill_after_tasks
 
 from gaitatlas.atlas import Atlas
 from gaitatlas.explorer import ExploreOptions, explore
@@ -76,11 +76,7 @@ def test_a_worker_count_below_one_is_refused_in_one_line(tmp_path, value):
     out = tmp_path / "bad.sqlite"
     p = subprocess.run(EXE + ARGS + ["--out", str(out), "--workers", value], capture_output=True,
                        text=True, timeout=120)
-    assert p.returncode == 2
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:") and "--workers" in lines[0]
-    assert "Traceback" not in p.stderr
-    assert not out.exists() and list(tmp_path.iterdir()) == []
+    assert_bad_input(p.returncode, p.stderr, "--workers", before={}, root=tmp_path)
 
 
 def test_the_api_checks_the_worker_count(tmp_path):
@@ -97,7 +93,4 @@ def test_an_exploration_that_cannot_seed_leaves_no_file(tmp_path):
     p = subprocess.run(EXE + ["explore", "quadruped_pairs", "--param", "J=1", "--energy-max", "1.3",
                               "--out", str(out), "-q", "--workers", "1"],
                        capture_output=True, text=True, timeout=900)
-    assert p.returncode == 2, p.stderr
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:")
-    assert list(tmp_path.iterdir()) == []
+    assert_bad_input(p.returncode, p.stderr, before={}, root=tmp_path)

@@ -8,6 +8,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import assert_bad_result
 from typer.testing import CliRunner
 
 from gaitatlas.cli import app
@@ -298,8 +299,7 @@ def test_cli_find_trot_json_and_errors():
                       (["--gait", "trot", "--box", "-1"], "--box"),
                       (["--pattern", "symmetric-3113"], "--guess")):
         res = runner.invoke(app, ["find", "quadruped_aoa", *args])
-        assert res.exit_code == 2, res.output
-        assert msg in res.output
+        assert_bad_result(res, msg)
 
 
 def test_tolt_is_a_four_beat_very_unstable_gait(summaries):

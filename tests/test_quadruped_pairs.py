@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import assert_bad_result
 
 from gaitatlas.gaits import Gait, PoincareMap
 from gaitatlas.hybrid.model import ParameterError
@@ -275,8 +276,7 @@ def test_bad_parameters_on_the_command_line_are_one_line():
     for param in ("J=0", "l_b=2", "J=nan", "foo=1"):
         res = CliRunner().invoke(app, ["find", MODEL, "--pattern", "pronking", "--guess", "y=1.5",
                                        "--param", param])
-        assert res.exit_code == 2 and "Traceback" not in res.output
-        assert res.output.strip().startswith("error:") and len(res.output.strip().splitlines()) == 1
+        assert_bad_result(res)
 
 
 # --- the in-place families (S6) ------------------------------------------------------

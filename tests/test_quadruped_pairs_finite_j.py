@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import assert_bad_result, snapshot
 
 from gaitatlas.gaits import PoincareMap
 from gaitatlas.hybrid.model import ParameterError
@@ -230,10 +231,10 @@ def test_show_atlas_under_refuses_another_model(small_j2_atlas, tmp_path):
 
     from gaitatlas.cli import app
 
+    before = snapshot(tmp_path)
     res = CliRunner().invoke(app, ["show", "atlas", str(small_j2_atlas), "--view", "energy-y", "--under",
                                    str(tmp_path / "missing.sqlite"), "--out", str(tmp_path / "f.png")])
-    assert res.exit_code == 2 and res.output.strip().startswith("error: --under")
-    assert not (tmp_path / "f.png").exists()
+    assert assert_bad_result(res, before=before, root=tmp_path).startswith("error: --under")
 
 
 def test_report_page_data_draws_the_pitching_trunk(small_j2_atlas):

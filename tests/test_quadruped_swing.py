@@ -15,6 +15,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import assert_bad_result
 
 from gaitatlas.gaits import PoincareMap
 from gaitatlas.gaits.metrics import Footfall
@@ -234,8 +235,7 @@ def test_bad_input_on_the_command_line_is_one_line():
     for param in ("J=0", "J=-2", "l_b=0", "l_b=1.5", "foo=1"):
         res = CliRunner().invoke(app, ["find", MODEL, "--pattern", "trotting", "--guess", "y=1.5",
                                        "--param", param])
-        assert res.exit_code == 2 and "Traceback" not in res.output, res.output
-        assert res.output.strip().startswith("error:") and len(res.output.strip().splitlines()) == 1
+        assert_bad_result(res)
 
 
 # --- the in-place families ------------------------------------------------------------

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_bad_input, snapshot
 
 import gaitatlas as ga
 from gaitatlas.atlas.study_index import StudyIndex
@@ -144,16 +145,15 @@ def _energies_bytes(b):
     (["--critical-kinds", "cusp"], "critical kinds"),
 ])
 def test_bad_critical_options_are_one_line_exit_2(tmp_path, extra, message):
+    before = snapshot(tmp_path)
     r = _run(tmp_path / "s", *extra)
-    assert r.returncode == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert not (tmp_path / "s").exists()
+    assert_bad_input(r.returncode, r.stderr, message, before=before, root=tmp_path)
 
 
 def test_one_value_is_refused(tmp_path):
     r = subprocess.run([str(BIN / "gaitatlas"), "study", "hopper", "--param", "omega_swing", "--values", "2.2",
                         *EXPLORE, *CRIT, "--out", str(tmp_path / "s")], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2 and "at least two values" in r.stderr
-    assert not (tmp_path / "s").exists()
+    assert_bad_input(r.returncode, r.stderr, "at least two values", before={}, root=tmp_path)
 
 
 CHROMIUM = Path("/usr/bin/chromium")

@@ -470,9 +470,9 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, monkeypatch, extra, msg)
 def test_cli_bad_state_and_pattern(tmp_path):
     out = str(tmp_path / "x.png")
     r = _cli("show", "gait", "biped", "-p", "nope", "-s", "yd=-1", "--out", out)
-    assert r.exit_code == 2 and "pattern" in r.stderr
+    assert_bad_result(r, "pattern", before={}, root=tmp_path)
     r = _cli("show", "gait", "biped", "-p", HOP, "-s", "yd=fast", "--out", out)
-    assert r.exit_code == 2 and "--state" in r.stderr
+    assert_bad_result(r, "--state", before={}, root=tmp_path)
     r = _cli("show", "gait", "biped", "-p", HOP, "-s", "yd=-20", "--out", out)
     assert r.exit_code == 1 and "nothing written" in r.stderr
     assert list(tmp_path.iterdir()) == []
