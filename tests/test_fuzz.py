@@ -459,3 +459,52 @@ def test_a_leg_armed_below_the_ground_that_comes_back_in_a_flight_lands_at_rtol_
         th = K._find_crossing(k, G, F, y0, t0, h, z0, m.p, ybuf, gbuf, float(dirs[k]), 2e-12,
                               np.zeros((2, ne)), np.zeros(2, np.int64))
         assert t0 + th * h == pytest.approx(3.6000747494, abs=1e-8), h
+
+
+def test_an_overswing_of_a_driven_leg_pair_is_located_to_1e_9_in_time(fuzz):
+    """quadruped_pairs (fuzzing, session 11, 3.4·10⁵ strides, 3390 against the
+    oracle: 0 oracle mismatches, 4 invariant violations, all of this kind):
+    the front pair, driven by negative damping (ζ = −0.91), swings over its
+    shoulder at 65 rad per time unit, 1.23 time units into a pronking
+    stride, and at rtol 1e-10 the state the engine hands to the handler has
+    its overswing guard 3.65e-8 off its surface (the fuzzer's bound is 1e-8;
+    the other three: 1.0e-8 … 2.1e-8 at ζ = −0.57 … −0.96). Classified, not
+    fixed, as quadruped_swing's above: in time that is |g| / |ġ| = 5.6e-10
+    (ġ by central differences along the vector field, independent of the
+    engine); at rtol 1e-11 and 1e-12 every invariant holds, the event time
+    moves by less than 1e-10, and the oracle agrees. Pinned: only that
+    guard, and only by that much."""
+    case = {"pattern": "pronking",
+            "z": [0.033013490488521605, 1.3345415779619154, -0.22020465117293372, -0.14870329347466008,
+                  -0.20137217824335057, -0.06468536630009442],
+            "params": {"k_leg": 14.534107215450586, "omega_swing": 2.23606797749979, "J": float("inf"),
+                       "l_b": 0.12064257212034658, "zeta_swing": -0.9126853417662264}}
+    f = fuzz.Fuzzer("quadruped_pairs")
+    z = np.array(case["z"])
+    times = {}
+    for rtol in (1e-10, 1e-11, fuzz.ORACLE_RTOL):
+        m = f.pmap(case["pattern"], rtol).with_params(case["params"])
+        r = m(z)
+        assert "swung over" in r.outcome.reason
+        times[rtol] = r.time
+        tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
+        bad = f.invariants(m, tr)
+        if rtol != 1e-10:
+            assert bad == [], (rtol, bad)
+            continue
+        assert [k for k, _ in bad] == ["guard"] and "overswing_F" in bad[0][1], bad
+        ev = [e for e in tr.events if e.name == "overswing_F"][0]
+        i = [j for j, t in enumerate(tr.t) if t == ev.t][0]
+        y, zz = tr.y[i].copy(), tr.z[i].copy()
+        g, fy = np.empty(f.mod.N_EVENTS), np.empty(y.size)
+        f.mod.rhs(ev.t, y, zz, m.p, fy)
+        d = 1e-7
+        f.mod.events(ev.t, y + d * fy, zz, m.p, g)
+        gp = g[ev.index]
+        f.mod.events(ev.t, y - d * fy, zz, m.p, g)
+        rate = (gp - g[ev.index]) / (2 * d)
+        f.mod.events(ev.t, y, zz, m.p, g)
+        assert fuzz.GUARD_TOL < abs(g[ev.index]) < 5e-8 and 50 < abs(rate) < 80
+        assert abs(g[ev.index] / rate) < 1e-9
+    assert max(times.values()) - min(times.values()) < 1e-10
+    assert f.against_oracle(m, z, r) == ""
