@@ -347,7 +347,20 @@ def test_a_touch_down_undone_early_in_a_long_step_is_not_hidden_by_a_later_cross
         assert t0 + th * h == pytest.approx(1.83310238, abs=1e-7), h
 
 
-def test_an_energy_drift_on_a_steep_landing_that_falls_is_step_size_error_not_an_event(fuzz):
+#: biped_slip's steep running landings that drift in energy (session 10's one, then session 11's five
+#: of 4.6·10⁵ strides: 2.6e-7 … 3.7e-7, alpha0 = 1.125 … 1.134), all of one class
+STEEP_LANDINGS = [
+    ([1.7899438764138944, 1.0000110806602713], 12.671273283491228, 1.1314142791631472),
+    ([1.79004408716767, 1.0000590657577524], 12.952427186976783, 1.1341927335445563),
+    ([1.7864710538518906, 0.996357079829214], 12.818926071106642, 1.1292221792215418),
+    ([1.7900078812982394, 0.9999824944021932], 12.552284053143964, 1.128743888874677),
+    ([1.7897899714076344, 0.9992768016458936], 12.767849907151959, 1.1260383121954247),
+    ([1.7893101641025944, 1.000761427974088], 12.742209613236055, 1.1253114708137613),
+]
+
+
+@pytest.mark.parametrize("z, k_leg, alpha0", STEEP_LANDINGS)
+def test_an_energy_drift_on_a_steep_landing_that_falls_is_step_size_error_not_an_event(fuzz, z, k_leg, alpha0):
     """biped_slip (fuzzing, session 10, 10⁶ strides with the invariants of
     failed strides checked too): 5 strides drifted 2.8e-7 … 5.1e-7 in energy
     (the fuzzer's bound is 1e-7), all running strides landing with the leg
@@ -358,8 +371,7 @@ def test_an_energy_drift_on_a_steep_landing_that_falls_is_step_size_error_not_an
     the same fall time (to 1e-8) — step-size control, not event location.
     This pins that classification (it fails if the drift at 1e-10 goes away,
     or if a tighter tolerance changes the events)."""
-    case = {"pattern": "running", "z": [1.7899438764138944, 1.0000110806602713],
-            "params": {"k_leg": 12.671273283491228, "alpha0": 1.1314142791631472, "dalpha_l": 0.0}}
+    case = {"pattern": "running", "z": z, "params": {"k_leg": k_leg, "alpha0": alpha0, "dalpha_l": 0.0}}
     f = fuzz.Fuzzer("biped_slip")
     z = np.array(case["z"])
     runs = {}
