@@ -520,3 +520,63 @@ def test_an_overswing_of_a_driven_leg_pair_is_located_to_1e_9_in_time(fuzz):
         assert abs(g[ev.index] / rate) < 1e-9
     assert max(times.values()) - min(times.values()) < 1e-10
     assert f.against_oracle(m, z, r) == ""
+
+
+#: biped (fuzzing, session 11: 10⁶ strides, 10⁴ of them against the oracle): the 7 oracle mismatches,
+#: all strides whose section state has the stance leg exactly at rest length (its lift-off guard
+#: -1.1e-16, rounding) with the leg lengthening (ẏ0 = -0.02 … 0.09): the engine sees the sign change
+#: and lifts the leg off 2e-15 after the start; the oracle counts a guard on its surface at a
+#: (re)start as crossed already and keeps the leg in stance, stretched, so the two strides part
+START_ON_LIFTOFF = [
+    ('symmetric-single-stance', [0.17671378934288443, 0.014477412687441696, -0.2019138392912447, -0.09014312038276563, -0.21199027194152456], {'k_leg': 20.0, 'omega_swing': 3.3826424875218915, 'zeta_swing': -0.6138797005149428}),
+    ('symmetric-single-double-stance', [0.1420610528654447, 0.08435097575311463, -0.1708531229420227, 0.16773244149111077], {'k_leg': 38.93051225130812, 'omega_swing': 2.23606797749979, 'zeta_swing': -0.24891865527183288}),
+    ('symmetric-single-stance', [0.20100025667112362, -0.020299709481448686, -0.1533523178144156, -0.008637349048770808, 0.09838837856624148], {'k_leg': 20.0, 'omega_swing': 2.23606797749979, 'zeta_swing': -0.5379143269962621}),
+    ('asymmetric-double-stance', [-0.005144244463559803, 0.06690689266616279, 0.02876357906195758, 0.03637021844705247], {'k_leg': 37.69271232292843, 'omega_swing': 2.23606797749979, 'zeta_swing': 0.1541269309604485}),
+    ('asymmetric-double-stance', [-0.050267246713904756, 0.013905992042019005, -0.05261372790958009, 0.0683799059348315], {'k_leg': 15.595362639287638, 'omega_swing': 2.23606797749979, 'zeta_swing': -0.11355280624763564}),
+    ('asymmetric-double-stance', [0.013153823542175654, 0.042468427403617975, 0.009439677799186101, -0.17208533083341668], {'k_leg': 20.87271704918352, 'omega_swing': 2.23606797749979, 'zeta_swing': -0.17085967650615896}),
+    ('symmetric-single-double-stance', [0.00841750791039724, 0.09070282361023847, -0.12535581665520817, -0.022217789870752274], {'k_leg': 20.0, 'omega_swing': 3.996569650237089, 'zeta_swing': -0.3542000780645468}),
+]
+
+
+@pytest.mark.xfail(strict=True, reason="open (session 11): a stride that starts with its stance leg on the "
+                                       "lift-off surface and lengthening: the engine lifts off at once, the "
+                                       "oracle does not (docs/reliability.md)")
+@pytest.mark.parametrize("pattern, z, params", START_ON_LIFTOFF)
+def test_a_stride_starting_with_its_stance_leg_on_the_lift_off_surface_agrees_with_the_oracle(
+        fuzz, pattern, z, params):
+    """Open: which answer is the model's is a rule of docs/models.md (a start
+    state on a guard's surface moving into its firing direction: lift off at
+    once, or refuse it as a bad start); the engine's answer also hangs on the
+    sign of a rounding error (a guard at +1e-16 would not fire). The test
+    first checks that the engine's first event is that lift-off, within
+    1e-14 of the start (the case as the fuzzing found it)."""
+    f = fuzz.Fuzzer("biped")
+    m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
+    zz = np.array(z)
+    r = m(zz)
+    first = m.trajectory(zz, dt_out=0).events[0]
+    assert first.name.startswith("liftoff_") and 0.0 < first.t < 1e-14
+    assert f.against_oracle(m, zz, r) == ""
+
+
+@pytest.mark.xfail(strict=True, reason="open (session 11): a near-simultaneous group (the fore legs' lift-off and "
+                                       "the hind legs' arming) grouped differently by the engine and the oracle")
+def test_a_bounding_stride_s_lift_off_and_arming_group_agrees_with_the_oracle(fuzz):
+    """quadruped_swing (fuzzing, session 11, 4.5·10⁵ strides, 452 against
+    the oracle: this one mismatch): after the fore legs' touch-down the
+    engine fires arm_LH, arm_RH, liftoff_LF, liftoff_RF as one group, the
+    oracle fires the lift-offs first and the armings as a later group (more
+    than the comparison's 2e-9 apart). Not analysed yet: a near-tie of two
+    timed events (the swing timer's arming and the spring's lift-off) at
+    ζ = 0, k = 5.1."""
+    case = {"pattern": "bounding",
+            "z": [4.129376205071293e-06, 2.1499935810410564, -1.3108837542545452e-05, 4.036661189491655e-06,
+                  7.804531134039187e-06, 4.435718573573383e-06, 1.4213644485087345e-05, 3.5171613250403333e-06,
+                  2.202216633429511e-08, 1.3004875773722447e-05],
+            "params": {"k_leg": 5.137984582717775, "omega_swing": 2.23606797749979, "J": float("inf"),
+                       "l_b": 0.31977196210225184, "zeta_swing": 0.0}}
+    f = fuzz.Fuzzer("quadruped_swing")
+    z = np.array(case["z"])
+    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    r = m(z)
+    assert f.against_oracle(m, z, r) == ""
