@@ -147,6 +147,49 @@ def test_flight_flow_is_the_analytic_parabola_and_swing_oscillation():
     np.testing.assert_allclose(y2, y0, atol=1e-10)
 
 
+_NAN_FLOW = """
+import numpy as np
+from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.gaits.shooting import EventSchedule, ShootingProblem
+from gaitatlas.hybrid.status import NON_FINITE
+pm = PoincareMap("biped", "symmetric-single-stance")
+kern = pm.kernel
+z = np.zeros(pm.model_module.N_DISC)
+work, fr = np.empty(kern.WORK_SIZE), np.zeros(4096)
+y = np.array([0.0, 1.2, 0.7, np.nan, 0.1, -0.2, 0.3, -0.5])
+st, n = kern._flow(0.0, 1.3, y, z, pm.p, 1e-12, 1e-12, fr, 0, False, work)
+assert st == NON_FINITE and n == 0, (st, n)
+y = np.array([0.0, 1.2, 0.7, 0.4, 0.1, -0.2, 0.3, np.inf])
+st, n = kern._flow(0.0, -1.3, y, z, pm.p, 1e-12, 1e-12, fr, 0, False, work)
+assert st == NON_FINITE, (st, n)
+# a pass whose first interval runs far backwards (a far-off Newton iterate,
+# seen on quadruped_pairs) ends non-finite instead of stepping on
+pm = PoincareMap("quadruped_pairs", "pronking", {"J": float("inf")}, rtol=1e-12, atol=1e-12)
+u = np.array([-43.2440399, 4.9845454, 308.047303, -2041.45813, 2846109.43, 10993177.9, -22973.6762,
+              0.150708713, 2.04871387, 1.01026435, 9.46977864, 3739030.68, 5.93217708])
+names = ("touchdown_F", "touchdown_H", "liftoff_H", "touchdown_H", "arm_H", "liftoff_F", "apex")
+sched = EventSchedule(tuple(pm.spec.event_names.index(n) for n in names), names, u[pm.dim:])
+ps = ShootingProblem(pm, sched).evaluate(u)
+assert ps.status == NON_FINITE, ps.reason
+print("ok")
+"""
+
+
+def test_a_non_finite_state_ends_the_fixed_mode_flow():
+    """A NaN or inf in the state ends a fixed-mode interval with NON_FINITE.
+    Before, the NaN step size passed every comparison and the rejected steps
+    were not counted, so the flow looped for ever (the timed stage of the
+    quadruped_pairs atlas hung in one shooting pass). Run in a subprocess
+    with a time limit: compiled code cannot be interrupted."""
+    import os
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _NAN_FLOW], capture_output=True, text=True, timeout=300,
+                         env=dict(os.environ))
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+
+
 def test_crossed_event_times_are_reported_as_a_footfall_change():
     pm, z = event_driven_gait("walking")
     sched = EventSchedule.from_map(pm, z)

@@ -1333,6 +1333,9 @@ def _flow(t0, t1, y, z, p, rtol, atol, fr, n_fr, replay, work):
                 f[i] = f_new[i]
             fr[j] = (j + 1.0) / n_back
             t = t_next
+        for i in range(n):
+            if not np.isfinite(y[i]):
+                return NON_FINITE, n_back
         return 0, n_back
     if replay:
         if n_fr == 0:
@@ -1353,6 +1356,12 @@ def _flow(t0, t1, y, z, p, rtol, atol, fr, n_fr, replay, work):
             if not np.isfinite(y[i]):
                 return NON_FINITE, n_fr
         return 0, n_fr
+    # a non-finite state (e.g. after a backward interval of a far-off Newton
+    # iterate) gives a NaN step, which no comparison below stops: the rejected
+    # steps are not counted, so the loop would never end
+    for i in range(n):
+        if not (np.isfinite(y[i]) and np.isfinite(f[i])):
+            return NON_FINITE, 0
     h = _initial_step(t0, y, f, z, p, rtol, atol, t1, ytmp, kbuf)
     t = t0
     n_steps = 0
@@ -1360,6 +1369,8 @@ def _flow(t0, t1, y, z, p, rtol, atol, fr, n_fr, replay, work):
     while True:
         if n_steps >= fr.shape[0] or n_steps >= MAX_STEPS:
             return MAX_STEPS_REACHED, n_steps
+        if not np.isfinite(h):
+            return NON_FINITE, n_steps
         last = t + h >= t1 or t1 - (t + h) <= 1e-12 * span
         if last:
             h = t1 - t
