@@ -126,6 +126,20 @@ def test_the_default_rule_refuses_an_event_against_its_direction():
     assert Model.timed_event_check(None, 0, None, None, None, False) is None
 
 
+
+def test_only_a_model_with_its_own_timed_rule_searches_for_landing_grazes():
+    """Under the base class's rule an event against its firing direction is
+    never physical, so every timed gait it accepts has none (``against`` all
+    False) and no event turns at zero along a timed branch: the explorer's
+    timed stage skips the search there (explorer/timed.py admits_grazes).
+    The biped's rule admits a loaded landing from below (§2 Decision 12)."""
+    from gaitatlas.explorer.timed import admits_grazes
+    from gaitatlas.models import get_model
+
+    assert admits_grazes(get_model("biped"))
+    for name in ("quadruped_pairs", "quadruped_swing", "hopper", "quadruped_aoa"):
+        assert not admits_grazes(get_model(name)), name
+
 #: the last point and the point two before it of the default atlas's event-driven
 #: branch "running, forward, 2 swing osc." (symmetric-single-stance), which ends
 #: where its landing becomes tangential (inputs read from an atlas, not results)

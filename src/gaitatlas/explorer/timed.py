@@ -15,7 +15,12 @@ event-driven branch by a ``landing_graze`` bifurcation. A timed branch goes
 on past its own footfall changes (an event crossing another one or the
 section's, :func:`~gaitatlas.gaits.timed.cross_timed`), each a
 ``footfall_change`` bifurcation, and ends where the rule rejects a point,
-with the physical reason. Period doublings on it are stored too.
+with the physical reason. Period doublings on it are stored too. Whether a
+branch goes on past a landing graze is told by the timed branch's first
+points (``PROBE_POINTS``), followed before the whole of it; a model under
+the base class's timed rule (no event against its firing direction is
+physical) has no landing grazes, and the search is skipped
+(:func:`admits_grazes`).
 
 The model's timed starts (:meth:`~gaitatlas.models.base.Model.timed_starts`)
 of the explored patterns are followed the same way, the whole branch
@@ -36,6 +41,7 @@ from gaitatlas.gaits.shooting import EventSchedule, ShootingFailure, solve_shoot
 from gaitatlas.gaits.timed import (TIME_KEY, TimedStride, follow_through, follow_timed, footfall_schedule,
                                    locate_crossing, timed_record)
 from gaitatlas.hybrid.model import ParameterError
+from gaitatlas.models.base import Model
 
 from .options import MAX_RESIDUAL
 
@@ -53,6 +59,9 @@ START_ENERGY_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.4)
 #: a timed branch whose section state comes this close (section units) to a
 #: stored branch's polyline rejoins it there (:func:`rejoin_point`)
 REJOIN_TOL = 2e-3
+#: the points of a timed branch past an event-driven branch's end that tell
+#: whether it goes on past a landing or swing graze (:func:`_past_graze`)
+PROBE_POINTS = 3
 #: what ends one timed branch (not the stage)
 FAILURES = (EvaluationFailure, MapFailure, ShootingFailure, ContinuationError, ParameterError,
             np.linalg.LinAlgError)
@@ -300,10 +309,13 @@ def _past_graze(ex, b, budget: int, stored: dict) -> None:
         stride, un, ub = start
         if not stride.check(un).ok or not np.max(np.abs(stride.residual(un))) < 1e-7:
             return
-        pieces = follow_through(stride, un, un - ub, **_limits(ex, budget))
+        # whether the branch goes on past a landing graze is told by its
+        # first PROBE_POINTS points: they are followed first, and the whole
+        # branch only where it does (the continuation's points do not depend
+        # on its budget, so these are the whole branch's first points)
+        first = follow_timed(stride, un, un - ub, **_limits(ex, min(budget, PROBE_POINTS)))
     except FAILURES:
         return
-    first = pieces[0][0]
     if len(first.points) < 3 or _near_stored(stored, ex.model.timed_pattern_name(b.pattern), first.points[2],
                                               ex.opt.duplicate_tol):
         return
@@ -323,6 +335,10 @@ def _past_graze(ex, b, budget: int, stored: dict) -> None:
         kind, what = "swing_graze", "is fired by the event-driven map where the timed stride passes it (a swing graze"
         if not turned:
             return
+    try:
+        pieces = follow_through(stride, un, un - ub, **_limits(ex, budget))
+    except FAILURES:
+        return
     ids = _store_through(ex, pieces, f"past the {kind.replace('_', ' ')} of branch {b.id}", stored, (b.id,))
     if not ids:
         return
@@ -446,6 +462,19 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
         ex.report(note)
 
 
+def admits_grazes(model) -> bool:
+    """Whether a timed gait of ``model`` can have an event reached against
+    its firing direction. Under the base class's rule
+    (:meth:`~gaitatlas.models.base.Model.timed_event_check`: such an event is
+    never physical) every point of a timed branch has all its events in
+    their firing direction, so none turns at zero between two of them and
+    no branch goes on past a landing graze: the stage skips the search. (It
+    skips the swing grazes' search with it: whether the swing-leg quadrupeds
+    have swing grazes the timed stage should continue is not yet known; their
+    search cost 46 CPU s on the leg pairs' default atlas and stored nothing.)"""
+    return type(model).timed_event_check is not Model.timed_event_check
+
+
 def timed_stage(ex) -> None:
     """The stage (module docstring); runs with ``options.scheduled`` once per atlas."""
     if not ex.opt.scheduled or ex.atlas.meta().get(DONE_FLAG) == "1":
@@ -457,7 +486,7 @@ def timed_stage(ex) -> None:
     budget = max(3, min(int(round(ex.opt.max_points_per_branch * scale)), ex.opt.max_points - ex.atlas.n_points()))
     stored: dict = {}
     with ex.atlas.transaction():
-        for b in list(ex.atlas.branch_records(tuple(layer.patterns))):
+        for b in list(ex.atlas.branch_records(tuple(layer.patterns))) if admits_grazes(ex.model) else ():
             if b.period != 1 or b.n_points < 3 or any(w in (b.stop_reason or "") for w in FINAL_ENDS):
                 continue
             if ex.atlas.n_branches() >= ex.opt.max_branches:
