@@ -279,6 +279,31 @@ def test_bad_parameters_on_the_command_line_are_one_line():
         assert_bad_result(res)
 
 
+
+@pytest.mark.parametrize("param,text", [("J=0", "J=0 is outside"), ("J=-1", "J=-1 is outside"),
+                                        ("l_b=0", "l_b=0 is outside"), ("l_b=1.5", "l_b=1.5 is outside"),
+                                        ("foo=1", "unknown parameter")])
+def test_bad_parameters_of_explore_and_study_are_one_line_and_write_nothing(tmp_path, param, text):
+    """Issue 14's bad input (J <= 0, l_b outside (0, 1], an unknown key) to
+    the atlas and study commands: one ``error:`` line naming it, exit 2, no
+    atlas file or study directory left behind."""
+    from typer.testing import CliRunner
+
+    from gaitatlas.cli import app
+
+    out = tmp_path / "pairs.sqlite"
+    for argv, target in ((["explore", MODEL, "--param", param, "--out", str(out), "-q"], out),
+                         (["study", MODEL, "--param", "J", "--values", "inf,2", "--fixed", param,
+                           "--out", str(tmp_path / "s")], tmp_path / "s")):
+        if argv[0] == "study" and param.startswith("J="):
+            argv = ["study", MODEL, "--param", "J", "--values", f"2,{param[2:]}", "--out", str(target)]
+        res = CliRunner().invoke(app, argv)
+        lines = res.output.strip().splitlines()
+        assert res.exit_code == 2 and len(lines) == 1 and lines[0].startswith("error:"), (argv, res.output)
+        assert "Traceback" not in res.output and not target.exists(), argv
+        if argv[0] == "explore":
+            assert text in lines[0], lines
+
 # --- the in-place families (S6) ------------------------------------------------------
 
 def test_in_place_families_end_at_full_compression():

@@ -202,6 +202,22 @@ def test_the_j2_atlas_starts_from_pitching_bounding_in_place(small_j2_atlas):
         assert p["energy"] == pytest.approx(s["y"] + 0.5 * s["xd"] ** 2 + s["phid"] ** 2, abs=1e-12)
 
 
+def test_bifurcations_json_at_finite_J_has_the_pitch_keys(small_j2_atlas):
+    """Issue 14: at a finite J a bifurcation's apex state has the keys
+    ``xd, y, phi, phid, alpha_H, alphad_H, alpha_F, alphad_F`` (at J = inf
+    without ``phi, phid``: test_bifurcations_json_has_event_times_of_the_model)
+    and the event times of the bound in its order (hind stance, flight, fore
+    stance, flight to the apex); its energy is the apex's y + ẋ²/2 + J φ̇²/2."""
+    bifs = json.loads(_cli("atlas", "bifurcations", str(small_j2_atlas), "--json"))
+    assert bifs
+    for b in bifs:
+        assert set(b) >= {"kind", "state", "energy", "event_times", "branches"}
+        s = b["state"]
+        assert list(s) == ["xd", "y", "phi", "phid", "alpha_H", "alphad_H", "alpha_F", "alphad_F"]
+        assert b["energy"] == pytest.approx(s["y"] + 0.5 * s["xd"] ** 2 + 0.5 * 2.0 * s["phid"] ** 2, abs=1e-12)
+        t = b["event_times"]
+        assert 0 < t["t_Htd"] < t["t_Hlo"] < t["t_Ftd"] < t["t_Flo"] < t["t_apex"], t
+
 def test_atlas_figure_draws_a_second_atlas_faded_underneath(small_j2_atlas, small_rigid_atlas):
     """The literature's diagram y0 against energy at J = 2 with the J = inf
     branches faded under it: the faded collections hold exactly the J = inf
