@@ -97,6 +97,23 @@ of 1062), after 41 s of seeding in one process (7 % of the wall time).
 The CPU time alone (≈ 90 s for two workers) is still 1.5 times the 60 s
 target; the wall time on this machine is the other jobs' load.
 
+Measured (session 11, same machine, load 6–8; CPU = user + system of the
+command and its two workers): the default run (with the timed stage) never
+ended before: after the queue the timed stage hung in one shooting pass (a
+far-off Newton iterate integrated an interval 2.3e4 backwards into NaN, and
+the fixed-mode flow looped for ever on the NaN step; main 6a8eeba, lead's
+quiet run: over 10 CPU minutes and still going). With the engine's
+non-finite check the stage took 46 s CPU (38 branches taken up, 25 timed
+branches followed, 23–52 points each for branches 35, 36, 41, 42, and
+nothing stored: every point past those ends has its events in their firing
+direction, so no landing graze); with the probe (3 points before the whole
+branch) 1.6 s; and since the model keeps the base class's timed rule the
+search is skipped (0 s). ``benchmarks/atlas_pairs.py``: 70 branches, 3118
+points, 122 bifurcations (all tables identical to ``--no-scheduled``'s),
+CPU 93.5 s, wall 177.7 s at load ~7 (the lead's quiet ``--no-scheduled``
+run: wall 58.2 s, CPU 104 s: the default run's wall needs a quiet
+machine).
+
 Run: ``.venv/bin/python benchmarks/atlas_pairs.py [--repeats N] [--param J=inf] [--workers N] [--chord]
 [--baseline REV] [--profile]``
 """
