@@ -112,7 +112,9 @@ search is skipped (0 s). ``benchmarks/atlas_pairs.py``: 70 branches, 3118
 points, 122 bifurcations (all tables identical to ``--no-scheduled``'s),
 CPU 93.5 s, wall 177.7 s at load ~7 (the lead's quiet ``--no-scheduled``
 run: wall 58.2 s, CPU 104 s: the default run's wall needs a quiet
-machine).
+machine). On the quiet machine after the merge (main 8e05691, load ≈ 1.5,
+nothing else running): **wall 39.0 s, CPU 74.9 s**, 70 branches, 3118
+points, 122 bifurcations (ratio 0.65 to the 60 s target).
 
 Run: ``.venv/bin/python benchmarks/atlas_pairs.py [--repeats N] [--param J=inf] [--workers N] [--chord]
 [--baseline REV] [--profile]``
