@@ -290,6 +290,36 @@ def test_a_leg_armed_below_the_ground_lands_when_it_comes_back_within_one_long_s
     assert max(v for _, v in vals) == pytest.approx(2.07e-3, abs=1e-4)
 
 
+def _one_step_crossing(f, m, z, after: str, event: str, h: float) -> float:
+    """The time the kernel's crossing search finds for ``event`` in one RK
+    step of size h taken from the state at event ``after`` of the stride
+    from z (the samples and dense output exactly as the engine makes them)."""
+    mod, K = f.mod, m.kernel
+    tr = m.trajectory(z, dt_out=-1)
+    t_after = {e.name: e.t for e in tr.events}[after]
+    i0 = max(i for i, tt in enumerate(tr.t) if abs(tt - t_after) < 1e-9)
+    t0, y0, z0 = tr.t[i0], tr.y[i0].copy(), tr.z[i0].copy()
+    n, ne, k = y0.size, mod.N_EVENTS, m.spec.event_names.index(event)
+    dirs = np.zeros(ne, np.int64)
+    mod.directions(z0, m.p, dirs)
+    f0 = np.empty(n)
+    mod.rhs(t0, y0, z0, m.p, f0)
+    Kb, F = np.zeros((K.N_STAGES + 4, n)), np.zeros((7, n))
+    y1, f1, ytmp, kbuf, ybuf = (np.empty(n) for _ in range(5))
+    K._rk_step(t0, y0, f0, h, z0, m.p, Kb, y1, f1, ytmp, kbuf)
+    K._dense_coefficients(t0, y0, y1, f0, f1, h, z0, m.p, Kb, F, ytmp, kbuf)
+    ns = K.N_SAMPLES
+    G, gbuf = np.empty((ns + 2, ne)), np.empty(ne)
+    mod.events(t0, y0, z0, m.p, G[0])
+    mod.events(t0 + h, y1, z0, m.p, G[ns + 1])
+    for j in range(1, ns + 1):
+        K._dense_eval(F, y0, j / (ns + 1.0), ybuf)
+        mod.events(t0 + h * j / (ns + 1.0), ybuf, z0, m.p, G[j])
+    th = K._find_crossing(k, G, F, y0, t0, h, z0, m.p, ybuf, gbuf, float(dirs[k]), 2e-12,
+                          np.zeros((2, ne)), np.zeros(2, np.int64))
+    return t0 + th * h
+
+
 def test_a_touch_down_undone_early_in_a_long_step_is_not_hidden_by_a_later_crossing(fuzz):
     """quadruped_aoa (fuzzing, session 10, 3.9·10⁵ strides: an invariant
     violation of a failed stride): after swingover_LF (t = 1.8017) the
@@ -321,30 +351,9 @@ def test_a_touch_down_undone_early_in_a_long_step_is_not_hidden_by_a_later_cross
         assert ev["touchdown_RF"] == pytest.approx(1.8331023801, abs=1e-8), rtol
     assert f.against_oracle(m, z, r) == ""
     # the kernel's crossing search on that long step, for a range of step sizes
-    mod, K = f.mod, m.kernel
-    tr = m.trajectory(z, dt_out=-1)
-    i0 = max(i for i, tt in enumerate(tr.t) if abs(tt - ev["swingover_LF"]) < 1e-9)
-    t0, y0, z0 = tr.t[i0], tr.y[i0].copy(), tr.z[i0].copy()
-    n, ne, k = y0.size, mod.N_EVENTS, m.spec.event_names.index("touchdown_RF")
-    dirs = np.zeros(ne, np.int64)
-    mod.directions(z0, m.p, dirs)
-    f0 = np.empty(n)
-    mod.rhs(t0, y0, z0, m.p, f0)
     for h in (0.3, 1.0, 1.7, 3.0):
-        Kb, F = np.zeros((K.N_STAGES + 4, n)), np.zeros((7, n))
-        y1, f1, ytmp, kbuf, ybuf = (np.empty(n) for _ in range(5))
-        K._rk_step(t0, y0, f0, h, z0, m.p, Kb, y1, f1, ytmp, kbuf)
-        K._dense_coefficients(t0, y0, y1, f0, f1, h, z0, m.p, Kb, F, ytmp, kbuf)
-        ns = K.N_SAMPLES
-        G, gbuf = np.empty((ns + 2, ne)), np.empty(ne)
-        mod.events(t0, y0, z0, m.p, G[0])
-        mod.events(t0 + h, y1, z0, m.p, G[ns + 1])
-        for j in range(1, ns + 1):
-            K._dense_eval(F, y0, j / (ns + 1.0), ybuf)
-            mod.events(t0 + h * j / (ns + 1.0), ybuf, z0, m.p, G[j])
-        th = K._find_crossing(k, G, F, y0, t0, h, z0, m.p, ybuf, gbuf, float(dirs[k]), 2e-12,
-                              np.zeros((2, ne)), np.zeros(2, np.int64))
-        assert t0 + th * h == pytest.approx(1.83310238, abs=1e-7), h
+        t = _one_step_crossing(f, m, z, "swingover_LF", "touchdown_RF", h)
+        assert t == pytest.approx(1.83310238, abs=1e-7), h
 
 
 #: biped_slip's steep running landings that drift in energy (session 10's one, then session 11's five
@@ -446,31 +455,9 @@ def test_a_leg_armed_below_the_ground_that_comes_back_in_a_flight_lands_at_rtol_
     assert "touchdown_RH" in [e.name for e in tr.events]
     assert {e.name: e.t for e in tr.events}["touchdown_RH"] == pytest.approx(3.6000747494, abs=1e-8)
     # the kernel's crossing search on that long flight step, for a range of step sizes
-    mod, K = f.mod, m.kernel
-    tr = m.trajectory(z, dt_out=-1)
-    t_so = {e.name: e.t for e in tr.events}["swingover_LF"]
-    i0 = max(i for i, tt in enumerate(tr.t) if abs(tt - t_so) < 1e-9)
-    t0, y0, z0 = tr.t[i0], tr.y[i0].copy(), tr.z[i0].copy()
-    n, ne, k = y0.size, mod.N_EVENTS, m.spec.event_names.index("touchdown_RH")
-    dirs = np.zeros(ne, np.int64)
-    mod.directions(z0, m.p, dirs)
-    f0 = np.empty(n)
-    mod.rhs(t0, y0, z0, m.p, f0)
     for h in (0.96, 2.0, 3.0, 3.7, 3.8, 4.0, 5.0, 8.0, 15.0, 30.0):
-        Kb, F = np.zeros((K.N_STAGES + 4, n)), np.zeros((7, n))
-        y1, f1, ytmp, kbuf, ybuf = (np.empty(n) for _ in range(5))
-        K._rk_step(t0, y0, f0, h, z0, m.p, Kb, y1, f1, ytmp, kbuf)
-        K._dense_coefficients(t0, y0, y1, f0, f1, h, z0, m.p, Kb, F, ytmp, kbuf)
-        ns = K.N_SAMPLES
-        G, gbuf = np.empty((ns + 2, ne)), np.empty(ne)
-        mod.events(t0, y0, z0, m.p, G[0])
-        mod.events(t0 + h, y1, z0, m.p, G[ns + 1])
-        for j in range(1, ns + 1):
-            K._dense_eval(F, y0, j / (ns + 1.0), ybuf)
-            mod.events(t0 + h * j / (ns + 1.0), ybuf, z0, m.p, G[j])
-        th = K._find_crossing(k, G, F, y0, t0, h, z0, m.p, ybuf, gbuf, float(dirs[k]), 2e-12,
-                              np.zeros((2, ne)), np.zeros(2, np.int64))
-        assert t0 + th * h == pytest.approx(3.6000747494, abs=1e-8), h
+        t = _one_step_crossing(f, m, z, "swingover_LF", "touchdown_RH", h)
+        assert t == pytest.approx(3.6000747494, abs=1e-8), h
 
 
 def test_an_overswing_of_a_driven_leg_pair_is_located_to_1e_9_in_time(fuzz):
