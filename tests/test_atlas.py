@@ -257,13 +257,26 @@ def test_single_double_stance_pattern_grows_walking_out_of_4_beat_hopping(tmp_pa
     walking branch passes double-humped, level and triple-humped walking."""
     a = explore(tmp_path / "walk.sqlite", "biped",
                 options=ExploreOptions(patterns=("symmetric-single-double-stance",), energy_max=1.2))
-    walks = []
+    walks, past_graze = [], []
     for b in a.branches():
         pts = a.points(b["id"])
         seq = [p["gait_class"] for p in pts]
         if "triple-humped walking" in seq:
-            walks.append((b, pts, seq))
+            # the event-driven branches, and the timed stage's continuations of
+            # their triple-humped walking past the swing foot's graze (M14)
+            (walks if b["pattern"] == "symmetric-single-double-stance" else past_graze).append((b, pts, seq))
     assert len(walks) == 2  # forward and its mirror image, backward
+    assert len(past_graze) == 2
+    grazes = {f["id"]: f for f in a.bifurcations() if f["kind"] == "swing_graze"}
+    for b, pts, seq in past_graze:
+        assert set(seq) == {"triple-humped walking"}
+        # it starts at a swing graze at the end of an event-driven walking branch,
+        # and goes on to lower speeds than that branch reaches as walking
+        graze = grazes[b["from"][0]]
+        parent = next(w for w in walks if w[0]["id"] in graze["branches"])
+        assert abs(pts[0]["speed"]) == pytest.approx(abs(graze["speed"]), abs=1e-6)
+        slowest_walk = min(abs(p["speed"]) for p in parent[1] if p["gait_class"] == "triple-humped walking")
+        assert min(abs(p["speed"]) for p in pts) < 0.5 * slowest_walk
     speeds = sorted(np.median([p["speed"] for p in pts]) for _, pts, _ in walks)
     assert speeds[0] < 0 < speeds[1]
     for b, pts, seq in walks:
