@@ -965,7 +965,10 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         n_rhs += N_STAGES
         err = _error_norm(y, y_new, h, K, rtol, atol)
         if not np.isfinite(err):
-            if h <= min_step * 2:
+            # (written so that a NaN step, from a non-finite state, also ends
+            # the run: every comparison with NaN is false, and rejected steps
+            # are not counted, so the loop would never end)
+            if not (h > min_step * 2):
                 return NON_FINITE, 0, t, n_events, n_out, n_steps, n_rhs
             h *= MIN_FACTOR
             rejected = True

@@ -240,7 +240,9 @@ def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work):
         _rk_step(t, U, h, z, p, C, m, nf, A, B, K, Unew, Utmp, nu)
         err = _error_norm(U, Unew, h, K, rtol, atol, n_err)
         if not np.isfinite(err):
-            if h < 1e-14 * max(1.0, abs(t)):
+            # (written so that a NaN step, from a non-finite state, also ends
+            # the run: every comparison with NaN is false)
+            if not (h >= 1e-14 * max(1.0, abs(t))):
                 return NON_FINITE, steps, h_last
             h *= MIN_FACTOR
             rejected = True

@@ -49,6 +49,8 @@ def simulate(
 
     ``dt_out`` is the sampling interval in model time units (0: only the event
     points). The returned trajectory's ``outcome`` says why the run ended.
+    A non-finite entry of ``y0`` or ``z0`` raises :class:`ParameterError`
+    naming it (the engine would end such a run at once as NON_FINITE).
     """
     spec = model_spec(model)
     mod = importlib.import_module(spec.module)
@@ -70,6 +72,11 @@ def simulate(
             f"state shapes {y.shape}, {z.shape} do not match model {spec.name} "
             f"({mod.N_STATE}, {mod.N_DISC})"
         )
+    for name, arr, names in (("y0", y, spec.state_names), ("z0", z, None)):
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            what = names[bad[0]] if names is not None and bad[0] < len(names) else f"entry {bad[0]}"
+            raise ParameterError(f"{name} must be finite: {what} is {arr[bad[0]]}")
     if isinstance(stop_event, str):
         k_stop = spec.event_index(stop_event)
     else:
