@@ -209,21 +209,25 @@ def missing_entries(model_module: str, section_module: str, first: bool = True) 
             if (first or name not in FIRST_ONLY) and not is_cached(getattr(kernel, name), codes)]
 
 
+def _wait_until_cached(dispatcher, codes: str, end: float) -> None:
+    """Poll the cache index until ``dispatcher`` is cached for these argument
+    types, or time ``end`` (``time.monotonic``) has passed."""
+    while not is_cached(dispatcher, codes) and time.monotonic() < end:
+        time.sleep(0.05)
+
+
 def _wait_helpers(model_module: str, names: Iterable[str], timeout: float) -> None:
     """Wait until the engine helpers ``names`` are in the cache."""
     engine = load_engine(model_module)
     end = time.monotonic() + timeout
     for name in names:
-        while not is_cached(getattr(engine, name), HELPERS[name]) and time.monotonic() < end:
-            time.sleep(0.05)
+        _wait_until_cached(getattr(engine, name), HELPERS[name], end)
 
 
 def _wait_cached(model_module: str, section_module: str, name: str, timeout: float) -> None:
     """Wait until entry point ``name`` of the kernel is in the cache."""
     kernel = load_kernel(model_module, section_module)
-    end = time.monotonic() + timeout
-    while not is_cached(getattr(kernel, name), ENTRIES[name]) and time.monotonic() < end:
-        time.sleep(0.25)
+    _wait_until_cached(getattr(kernel, name), ENTRIES[name], time.monotonic() + timeout)
 
 
 # --- claims: an entry point the worker will compile is compiled nowhere else ---
@@ -235,7 +239,8 @@ def _wait_cached(model_module: str, section_module: str, name: str, timeout: flo
 # claim on it instead of compiling a second copy beside the worker
 # (:func:`await_entry`); with no claim it goes on at once.
 
-_awaited: set[str] = set()
+#: the entry points (dispatchers) this process has waited for already
+_awaited: set = set()
 
 
 def _entry_key(dispatcher) -> str:
@@ -247,12 +252,12 @@ def _claim_path(key: str):
 
 
 def _claim(keys: Iterable[str], pid: int) -> None:
-    folder = cache_dir() / "claims"
-    folder.mkdir(exist_ok=True)
     for key in keys:
-        tmp = folder / f".{key}.{pid}"
+        path = _claim_path(key)
+        path.parent.mkdir(exist_ok=True)
+        tmp = path.with_name(f".{key}.{pid}")
         tmp.write_text(str(pid))
-        os.replace(tmp, folder / key)
+        os.replace(tmp, path)
 
 
 def _release(key: str) -> None:
@@ -283,10 +288,9 @@ def await_entry(dispatcher, timeout: float = 300.0) -> None:
     (it is compiling it, or will soon); return at once when there is none, or
     once this process has asked before. Called before an entry point's first
     call; costs a set look-up after that."""
-    key = _entry_key(dispatcher)
-    if key in _awaited:
+    if dispatcher in _awaited:  # (before building the key: this is on the Jacobian's path)
         return
-    path = _claim_path(key)
+    path = _claim_path(_entry_key(dispatcher))
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
@@ -296,7 +300,7 @@ def await_entry(dispatcher, timeout: float = 300.0) -> None:
         if pid == os.getpid() or not _alive(pid):
             break
         time.sleep(0.05)
-    _awaited.add(key)
+    _awaited.add(dispatcher)
 
 
 def _plan_keys(plan: list[dict]) -> list[str]:
@@ -346,7 +350,6 @@ class _Worker:
 
         method = "fork" if sys.platform.startswith("linux") else "spawn"
         ctx = mp.get_context(method)
-        self.plan = plan
         self.reports, child = ctx.Pipe(duplex=False)
         self.done: set[str] = set()
         log = cache_dir() / ("warmup-late.log" if nice else "warmup.log")
@@ -448,7 +451,7 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
     _started.extend(workers)
     if not workers:
         return False
-    if split and urgent and workers[0].plan is urgent:
+    if split:  # (then workers[0] runs ``urgent``: it is started first, or none is)
         _run({"model": first_model, "section": first_section, "helpers": list(PART_B)})
         workers[0].wait_for("part-a", timeout)
         _run({"model": first_model, "section": first_section, "section_functions": True})
