@@ -97,3 +97,28 @@ def test_a_self_contained_module_has_no_callee_digest():
     callee_sources_digest.cache_clear()
     assert callee_sources_digest("gaitatlas.models.biped.dynamics") == ""
     assert callee_sources_digest("no.such.module") == ""
+
+
+def test_a_generated_module_written_meanwhile_by_another_process_is_not_rewritten(monkeypatch, tmp_path):
+    # two processes starting together on an empty cache both find the module
+    # missing; the second must not replace the first one's file (a new time
+    # stamp would make numba take the first process's cached kernels for stale)
+    import os
+    import sys
+    from pathlib import Path
+
+    monkeypatch.setenv("GAITATLAS_CACHE", str(tmp_path))
+    folder = comp.cache_dir()
+    name, src = "gaitatlas_generated_race_probe", "X = 1\n"
+    path = folder / f"{name}.py"
+    path.write_text(src)  # the other process's file, written after our check
+    os.utime(path, (1_000_000_000, 1_000_000_000))
+    real_exists = Path.exists
+    monkeypatch.setattr(Path, "exists", lambda self: False if self == path else real_exists(self))
+    try:
+        mod = comp._import_generated(name, src)
+    finally:
+        sys.modules.pop(name, None)
+    assert mod.X == 1
+    assert os.stat(path).st_mtime == 1_000_000_000  # untouched
+    assert sorted(p.name for p in folder.iterdir() if p.suffix == ".tmp") == []  # no temporary left
