@@ -88,3 +88,50 @@ def test_omega_swing_study_on_a_coarse_grid(tmp_path):
     for w, ee in zip(coarse["params"], coarse["energy"]):
         assert abs(np.interp(w, p[i], e[i]) - ee) < 2e-4, (w, ee)
     assert max(coarse["params"]) == pytest.approx(4.0, abs=1e-9)
+
+
+def _zeta_loop_script():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("zeta_loop", RESULTS / "zeta-swing" / "zeta_loop.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_zeta_loop_vanishes_where_its_two_folds_meet():
+    """The committed cusp of the two-oscillation running loop
+    (docs/results/zeta-swing/loop-curve.json: zeta 0.0768528465, E 5.4925226),
+    checked without the two-parameter continuation that found it: at fixed
+    zeta 1e-4 and 1e-5 below it, one-parameter continuations in E find two
+    folds that bracket the cusp's energy; their distance shrinks as the square
+    root of the distance in zeta (a fold pair meeting), and the line through
+    the two squared distances reaches 0 at the cusp's zeta to 1e-7; 1e-4
+    above it there is no gait at the cusp's energy (Newton from the cusp's
+    state fails)."""
+    import json
+
+    import numpy as np
+
+    from gaitatlas.gaits import PoincareMap
+    from gaitatlas.gaits.gait import find_periodic
+
+    z = _zeta_loop_script()
+    loop = json.loads((RESULTS / "zeta-swing" / "loop-curve.json").read_text())
+    (cusp,) = [r for r in loop["records"] if r["kind"] == "cusp" and r["energy"] > 2.0][:1]
+    zc, ec = cusp["params"]["zeta_swing"], cusp["energy"]
+    assert abs(zc - 0.0768528465) < 1e-9 and abs(ec - 5.4925226) < 1e-6
+    widths = []
+    for dz in (1e-4, 1e-5):
+        pm = PoincareMap("biped", z.PATTERN, {"zeta_swing": zc - dz}, rtol=1e-12, atol=1e-12)
+        g = find_periodic(pm, cusp["state"], fix="energy", tol=1e-10)
+        assert g.converged, dz
+        folds = z.folds_at(zc - dz, g.z, ec)
+        assert len(folds) == 2 and folds[0] < ec < folds[1], (dz, folds)
+        widths.append((zc - dz, folds[1] - folds[0]))
+    (z1, w1), (z2, w2) = widths
+    assert abs(w1 / w2 - np.sqrt(10.0)) < 0.02, widths
+    z_meet = z1 + (z2 - z1) * w1 ** 2 / (w1 ** 2 - w2 ** 2)
+    assert abs(z_meet - zc) < 1e-7, (z_meet, zc)
+    pm = PoincareMap("biped", z.PATTERN, {"zeta_swing": zc + 1e-4}, rtol=1e-12, atol=1e-12)
+    assert not find_periodic(pm, cusp["state"], fix="energy", tol=1e-10).converged
