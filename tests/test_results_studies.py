@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import load_script
 
 from gaitatlas.continuation.codim2 import read_critical
 
@@ -90,15 +91,6 @@ def test_omega_swing_study_on_a_coarse_grid(tmp_path):
     assert max(coarse["params"]) == pytest.approx(4.0, abs=1e-9)
 
 
-def _zeta_loop_script():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("zeta_loop", RESULTS / "zeta-swing" / "zeta_loop.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_zeta_loop_vanishes_where_its_two_folds_meet():
     """The committed cusp of the two-oscillation running loop
     (docs/results/zeta-swing/loop-curve.json: zeta 0.0768528465, E 5.4925226),
@@ -116,7 +108,7 @@ def test_zeta_loop_vanishes_where_its_two_folds_meet():
     from gaitatlas.gaits import PoincareMap
     from gaitatlas.gaits.gait import find_periodic
 
-    z = _zeta_loop_script()
+    z = load_script("docs/results/zeta-swing/zeta_loop.py")
     loop = json.loads((RESULTS / "zeta-swing" / "loop-curve.json").read_text())
     (cusp,) = [r for r in loop["records"] if r["kind"] == "cusp" and r["energy"] > 2.0][:1]
     zc, ec = cusp["params"]["zeta_swing"], cusp["energy"]

@@ -1,0 +1,28 @@
+"""docs/atlas.md's table of the literature's branch structure is the one
+``docs/results/biped_structure.py`` reads off the default biped atlas: the
+page cannot keep branch numbers or values of an older atlas."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from conftest import load_script
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "atlas.md"
+
+
+def test_the_structure_table_of_docs_atlas_is_the_default_atlas_s(default_atlas_path):
+    script = load_script("docs/results/biped_structure.py")
+    page = DOC.read_text()
+    committed = page.split(script.BEGIN, 1)[1].split(script.END, 1)[0].strip()
+    assert committed == script.table(default_atlas_path).strip(), (
+        "regenerate it: python docs/results/biped_structure.py ATLAS --write docs/atlas.md")
+
+
+def test_the_structure_table_says_what_an_atlas_lacks(hopping_atlas_path):
+    """On a small hopping atlas (one pattern, low energy) the rows of the
+    structures it cannot hold say so instead of naming branches."""
+    text = load_script("docs/results/biped_structure.py").table(hopping_atlas_path)
+    rows = {line.split(" | ")[0].lstrip("| "): line for line in text.splitlines()[2:]}
+    assert "not in this atlas" in rows["grounded running whose flight vanishes at low speed"]
+    assert "B" in rows["hopping in place with forward hopping"].split(" | ")[1]
