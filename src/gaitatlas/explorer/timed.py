@@ -177,7 +177,8 @@ def _segment_distance(pts: np.ndarray, z: np.ndarray) -> float:
 def _end_crossing(br, cr):
     """The located footfall change that ends timed branch ``br`` (unknowns u), or None."""
     if cr is not None and cr.at is not None:
-        return np.asarray(cr.at, float)
+        # (a pair that vanished is located in the new stride's unknowns)
+        return None if cr.change == "vanished" else np.asarray(cr.at, float)
     end = br.ended_by
     if end is None or not end.swapped or br.rejected is None or len(br.points) < 1:
         return None
@@ -252,6 +253,12 @@ def _store_rejoin(ex, st, bid: int, recs, u, other: int, dist: float) -> None:
     ex.report(f"branch {bid} rejoins branch {other} at v {st.speed(u):.4f}, E {st.energy(u):.4f}")
 
 
+def _what(cr) -> str:
+    """The events of a footfall change, and for a pair that appeared or vanished, which."""
+    what = ", ".join(cr.events)
+    return what if cr.change == "traded places" else f"{what} {cr.change}"
+
+
 def _store_through(ex, pieces, first_note: str, stored: dict, origin: tuple[int, ...] = ()) -> list[int]:
     """The pieces of :func:`~gaitatlas.gaits.timed.follow_through`, each
     joined to the next by a ``footfall_change`` bifurcation, up to the first
@@ -261,7 +268,7 @@ def _store_through(ex, pieces, first_note: str, stored: dict, origin: tuple[int,
     prev = None
     for k, (br, cr) in enumerate(pieces):
         st = br.stride
-        note = first_note if k == 0 else f"past a footfall change ({', '.join(pieces[k - 1][1].events)})"
+        note = first_note if k == 0 else f"past a footfall change ({_what(pieces[k - 1][1])})"
         meet = rejoin_point(ex, st, br.points, tuple(origin) + tuple(ids), skip=3 if k == 0 else 0,
                             at=_end_crossing(br, cr), rejected=br.rejected)
         if meet is not None:
@@ -283,15 +290,27 @@ def _store_through(ex, pieces, first_note: str, stored: dict, origin: tuple[int,
             _store_rejoin(ex, st, bid, recs, meet[3], meet[1], meet[2])
         if prev is not None:
             pbid, pst, pcr = prev
-            at = pcr.at if pcr.at is not None else pieces[k - 1][0].points[-1]
+            # the located change (for a pair that vanished, in the new
+            # stride's unknowns), else the last point before it
+            ast, at = (st if pcr.change == "vanished" else pst), pcr.at
+            try:
+                where = (ast.as_dict(at), ast.energy(at), ast.speed(at)) if at is not None else None
+            except FAILURES:
+                where = None
+            if where is None:
+                at = pieces[k - 1][0].points[-1]
+                where = (pst.as_dict(at), pst.energy(at), pst.speed(at))
             bif = ex.atlas.add_bifurcation(BifurcationRecord(
-                "footfall_change", ex.model.timed_pattern_name(pst.pmap.pattern.name), pst.as_dict(at),
-                pst.energy(at), pst.speed(at), [], recs[0].multipliers, pbid, None, None,
+                "footfall_change", ex.model.timed_pattern_name(pst.pmap.pattern.name), where[0],
+                where[1], where[2], [], recs[0].multipliers, pbid, None, None,
                 detail={"events": pcr.events, "to_pattern": ex.model.timed_pattern_name(st.pmap.pattern.name),
-                        "before": list(pst.schedule.names), "after": list(st.schedule.names)}))
+                        "before": list(pst.schedule.names), "after": list(st.schedule.names),
+                        **({} if pcr.change == "traded places" else
+                           {"change": pcr.change, "located": pcr.at is not None,
+                            **({} if pcr.at_time is None else {"time": pcr.at_time})})}))
             ex.atlas.connect(bif, pbid, "on")
             ex.atlas.connect(bif, bid, "start")
-            ex.atlas.append_stop_reason(pbid, f"; goes on past a footfall change ({', '.join(pcr.events)}) "
+            ex.atlas.append_stop_reason(pbid, f"; goes on past a footfall change ({_what(pcr)}) "
                                               f"as branch {bid}")
         ids.append(bid)
         prev = (bid, st, cr)

@@ -42,7 +42,7 @@ model.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -62,6 +62,13 @@ RATE_STEP = 1e-6
 #: a branch that the feasibility rule ends is restarted from its last point
 #: with a step bound five times smaller, down to this (units of u)
 RESTART_MIN = 1e-4
+#: an event the engine fires this close (√(l0/g)) before the next scheduled
+#: event of its kind is that event (next to a double root of its function,
+#: where a pair of events meets, the flow's rounding moves the root), not a missed one
+DOUBLE_ROOT_TOL = 1e-5
+#: the largest change (section units) from the gait re-read at a footfall
+#: change to the one Newton finds there: farther, it found another gait
+CROSS_JUMP = 0.05
 #: the prefix of the event-time keys of a timed gait's stored state
 TIME_KEY = "t_"
 
@@ -92,6 +99,9 @@ class TimedCheck:
     reason: str
     swapped: list[tuple[int, int]] = field(default_factory=list)
     against: list[bool] = field(default_factory=list)
+    #: an event missed between scheduled ones: (index of the scheduled event
+    #: it came before, its kind, its time), or None
+    missed: tuple[int, int, float] | None = None
 
 
 class TimedStride:
@@ -219,11 +229,14 @@ class TimedStride:
                 if st == MODEL_FAILURE:
                     return TimedCheck(False, f"{self.pmap.spec.failure_reason(code)} at t {te:.4g} "
                                              f"before {names[i]}", against=against)
-                if evs:
+                if evs and evs[0][1] == int(self.schedule.kinds[i]) and t[i] - evs[0][0] < DOUBLE_ROOT_TOL:
+                    pass        # the scheduled event itself, next to a double root
+                elif evs:
                     te, ke = evs[0]
                     return TimedCheck(False, f"event missed: {names_all[ke]} at t {te:.4g} before "
-                                             f"{names[i]} at {t[i]:.4g}", against=against)
-                if st != T_MAX:
+                                             f"{names[i]} at {t[i]:.4g}", against=against,
+                                      missed=(i, int(ke), float(te)))
+                elif st != T_MAX:
                     return TimedCheck(False, f"the flow before {names[i]} fails (engine status {st})",
                                       against=against)
             prev_y, prev_z, prev_t = ps.ev_y[i], ps.ev_z[i], t[i]
@@ -508,7 +521,14 @@ class TimedCrossing:
     u: np.ndarray
     tangent: np.ndarray
     events: list[str]
-    at: np.ndarray | None = None    # the crossing itself (old stride's unknowns), if located
+    #: the crossing itself, if located: the old stride's unknowns (for a
+    #: pair that vanished the new stride's, where the pair had its double root)
+    at: np.ndarray | None = None
+    #: what changed: "traded places", "appeared" (a pair of events inserted
+    #: where one touched zero between scheduled events) or "vanished" (a pair met)
+    change: str = "traded places"
+    #: the time (√(l0/g)) at which a pair appeared or vanished, if located
+    at_time: float | None = None
 
 
 def locate_crossing(stride: TimedStride, u_a, u_b, i: int, j: int, *, tol: float = 1e-11) -> np.ndarray | None:
@@ -554,7 +574,14 @@ def cross_timed(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | N
     schedule (:func:`timed_schedule`) or else the old events rotated into the
     new stride (:func:`_rotated_schedule`). Newton at the rejected point's energy;
     the result must satisfy the timed feasibility rule. None if nothing does."""
+    from .timed_pairs import pair_appears, pair_vanishes
+
     end = branch.ended_by
+    if end is not None and end.missed is not None:
+        return pair_appears(branch, tol=tol)
+    gone = pair_vanishes(branch, tol=tol)
+    if gone is not None:
+        return gone
     if end is None or not end.swapped or branch.rejected is None or len(branch.points) < 2:
         return None
     st = branch.stride
@@ -601,6 +628,8 @@ def cross_timed(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | N
             continue
         if not sol.converged or not new.check(sol.u).ok:
             continue
+        if np.max(np.abs(sol.u[:new.dim] - guess[:new.dim])) > CROSS_JUMP:
+            continue        # Newton went to another gait, not the one re-read at the change
         # the direction away from the change: from the re-read last point's
         # side towards the new gait, continued in the same energy direction
         tangent = _away(new, sol.u, energy - st.energy(u_last))
@@ -663,6 +692,12 @@ def follow_through(stride: TimedStride, u0, tangent, *, max_crossings: int = 4,
     for _ in range(max_crossings + 1):
         br = follow_timed(stride, u, t, **kwargs)
         cr = cross_timed(br)
+        if cr is not None and cr.change == "vanished" and not (br.ended_by is not None and br.ended_by.swapped):
+            # the continuation stopped at the meeting point (the model's handler
+            # refuses a touch-down that comes with its pair's lift-off), not
+            # past it: the stop is the pairs' meeting, which the crossing located
+            br = replace(br, stop_reason=f"{', '.join(cr.events)} meet at t {cr.at_time:.4g} (where the "
+                                         f"continuation stopped: {br.stop_reason})")
         out.append((br, cr))
         if cr is None:
             break

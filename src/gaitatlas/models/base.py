@@ -273,6 +273,19 @@ class Model:
         :mod:`gaitatlas.gaits.timed_critical` follows in two parameters."""
         return None
 
+    def timed_event_partner(self, k: int) -> int | None:
+        """The event that undoes event ``k`` in a stride with event times as
+        unknowns (docs/models.md M14, item 4: a footfall change where a pair
+        of events appears or vanishes), or None (the default: no pair). Where
+        the feasibility rule finds ``k`` missed between two scheduled events
+        (its function reaching zero there, e.g. a stance leg reaching its rest
+        length in mid-stance: a flight appears), the gait goes on with ``k``
+        and its partner inserted (the leg lifts off and lands again); where
+        the two meet, they vanish together. The partner must restore the
+        discrete state (read in :meth:`timed_discrete_state`) that ``k``
+        changed."""
+        return None
+
     def explore_stages(self) -> Sequence[Callable]:
         """Extra exploration stages ``stage(explorer)`` run after the queue is empty."""
         return ()

@@ -107,6 +107,67 @@ def residual(u):
                      out["hl"], out["hr"], out["ll"], out["lr"]])
 
 
+def state_energy(s, contact, feet) -> float:
+    """Total energy (M g l0) of state s: kinetic + gravitational + the stance legs' springs."""
+    e = 0.5 * (s[2] * s[2] + s[3] * s[3]) + s[1]
+    for c, f in zip(contact, feet):
+        if c:
+            e += 0.5 * K * (1.0 - np.hypot(f - s[0], s[1])) ** 2
+    return float(e)
+
+
+def double_stance_half_stride(xd, yd, al, ar, events, rtol: float = 1e-12):
+    """Any schedule of a half-stride gait on a double-stance right touch-down
+    (docs/models.md B7: the right leg lands at x = 0, the left one is in
+    stance with its foot at y tan α_l), however many contacts each leg makes:
+    ``events`` (name, time) in time order, names ``liftoff_l|r`` and
+    ``touchdown_l|r``, the last the left touch-down that ends the half stride
+    (the right leg then in stance). Between events the contact configuration
+    follows from them; a lift-off keeps the leg's kinematic angle and rate, a
+    touch-down puts the foot at x + sin α. Returns (residual, energy drift):
+    the periodicity after relabelling (ẋ, ẏ, the right leg's stance angle
+    against α_l, the left leg's against α_r), then each event's guard (leg
+    length − 1 before a lift-off, foot height before a touch-down); the
+    largest change of the total energy across an event and over the half stride."""
+    s = np.zeros(8)
+    s[1], s[2], s[3], s[4], s[5] = np.cos(ar), xd, yd, al, ar
+    feet = [s[1] * np.tan(al), np.sin(ar)]
+    contact = [True, True]
+    s[6], s[7] = stance_rate(s, feet[0]), stance_rate(s, feet[1])
+    e0 = state_energy(s, contact, feet)
+    drift = 0.0
+    t0, guards = 0.0, []
+    for name, te in events:
+        if te > t0:
+            sol = solve_ivp(rhs, (t0, te), s, method="DOP853", rtol=rtol, atol=rtol, args=(contact, feet))
+            if not sol.success:
+                raise EvaluationFailure(sol.message)
+            s = sol.y[:, -1].copy()
+        t0 = te
+        kind, leg = name.split("_")
+        i = 0 if leg == "l" else 1
+        before = state_energy(s, contact, feet)
+        drift = max(drift, abs(before - e0))
+        if kind == "liftoff":
+            if not contact[i]:
+                raise EvaluationFailure(f"{name}: the leg is in the air")
+            guards.append(np.hypot(feet[i] - s[0], s[1]) - 1.0)
+            s[4 + i] = np.arctan2(feet[i] - s[0], s[1])
+            s[6 + i] = stance_rate(s, feet[i])
+            contact[i] = False
+        else:
+            if contact[i]:
+                raise EvaluationFailure(f"{name}: the leg is in stance")
+            guards.append(s[1] - np.cos(s[4 + i]))
+            contact[i], feet[i] = True, s[0] + np.sin(s[4 + i])
+            s[6 + i] = stance_rate(s, feet[i])
+        drift = max(drift, abs(state_energy(s, contact, feet) - before))
+    if not (contact[0] and contact[1]):
+        raise EvaluationFailure("the half stride does not end in double stance")
+    a_r = np.arctan2(feet[1] - s[0], s[1])
+    return np.array([s[2] - xd, s[3] - yd, a_r - al, s[4] - ar] + guards), drift
+
+
 def energy(u):
     """Total energy (M g l0) at the right touch-down."""
     xd, yd, ar, al, _, rho, lam, _, T = u

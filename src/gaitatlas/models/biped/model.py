@@ -177,6 +177,16 @@ class Biped(Model):
             return None
         return super().timed_event_check(k, y, z, p, against)
 
+    def timed_event_partner(self, k):
+        """§2 Decision 14: a leg's lift-off and its touch-down undo each
+        other (a stance leg that reaches rest length in mid-stance lifts off
+        and lands again: a flight phase appears; a swing leg's touch-down
+        between scheduled events would be undone by its lift-off)."""
+        from .dynamics import LIFTOFF_L, LIFTOFF_R, TOUCHDOWN_L, TOUCHDOWN_R
+
+        return {LIFTOFF_L: TOUCHDOWN_L, LIFTOFF_R: TOUCHDOWN_R,
+                TOUCHDOWN_L: LIFTOFF_L, TOUCHDOWN_R: LIFTOFF_R}.get(int(k))
+
     def timed_event_margin(self, k, y, z, p):
         """§2 Decision 12: a touch-down's loading margin ẋ sin α − y ẏ (the
         rate at which the landing leg shortens, √(g l0); B4's handler enters
