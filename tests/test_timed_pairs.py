@@ -166,3 +166,53 @@ def test_an_event_next_to_its_double_root_is_not_missed(chain):
     assert 0 < gap < 1e-4                                                # the flight closing up
     assert DOUBLE_ROOT_TOL == 1e-5
     assert st.check(last).ok
+
+
+#: the last two points but one of the default atlas's timed skipping branch past
+#: its swing graze (v 0.998, E 2.3858), where its left lift-off reaches the right touch-down
+SKIP = ({"xd": 1.8990685032772177, "yd": 6.40838278618266e-05, "alpha_l": -0.9488085155712781,
+         "alpha_r": 0.9489506609705447, "t_liftoff_l": 0.00012846447048477975, "t_liftoff_r": 0.6271483454185922,
+         "t_touchdown_r": 3.461757192668358, "t_touchdown_l": 4.088777073616361},
+        {"xd": 1.8990578299748428, "yd": 1.725126669445684e-05, "alpha_l": -0.9488777938411104,
+         "alpha_r": 0.9489159905605282, "t_liftoff_l": 3.4523968797402904e-05, "t_liftoff_r": 0.6271462092152242,
+         "t_touchdown_r": 3.461665204200596, "t_touchdown_l": 4.08877688944715})
+
+
+@pytest.fixture(scope="module")
+def skipping():
+    pm = PoincareMap("biped", "symmetric-double-stance", rtol=1e-12, atol=1e-12)
+    names = ("liftoff_l", "liftoff_r", "touchdown_r", "touchdown_l")
+    keys = ("xd", "yd", "alpha_l", "alpha_r") + tuple(f"t_{n}" for n in names)
+    sched = EventSchedule(tuple(pm.spec.event_names.index(n) for n in names), names,
+                          np.array([SKIP[1][f"t_{n}"] for n in names]))
+    st = TimedStride(pm, sched)
+    u0, u1 = (np.array([s[k] for k in keys]) for s in SKIP)
+    return follow_through(st, u1, u1 - u0, max_crossings=1, max_points=60, ds_max=0.02)
+
+
+def test_a_lift_off_crossing_the_section_event_backwards_moves_into_the_previous_half_stride(skipping):
+    (b0, c0), (b1, _) = skipping
+    assert b0.ended_by is not None and b0.ended_by.before_start == [0]
+    assert c0 is not None and c0.change == "crossed the section event backwards"
+    st = b1.stride
+    assert st.pmap.pattern.name == "symmetric-single-stance"
+    # the left lift-off of this half stride is the right one of the previous
+    # (relabelled, §2 Decision 14), now just before the left touch-down
+    assert st.schedule.names == ("liftoff_r", "touchdown_r", "liftoff_r", "touchdown_l")
+    # the located crossing: the left lift-off at the right touch-down, a gait
+    # of the old schedule for the oracle too
+    at = c0.at
+    assert at is not None and abs(at[4]) < 1e-12
+    r, drift = bvp.double_stance_half_stride(*at[:4], list(zip(b0.stride.schedule.names, at[4:])))
+    assert np.max(np.abs(r)) < 1e-8 and drift < 1e-9
+    # past it: gaits of the single-stance half stride for the oracle, going on from the crossing
+    for u in b1.points[::10]:
+        xd, yd, ar, al, ald = u[:5]
+        r, drift = bvp.half_stride(xd, yd, al, ar, list(zip(st.schedule.names, u[5:])), ald=ald)
+        assert np.max(np.abs(r)) < 1e-8 and drift < 1e-9
+    first = dict(zip(st.keys, b1.points[0]))
+    assert max(abs(first[k] - v) for k, v in zip(("xd", "yd", "alpha_l", "alpha_r"), at[:4])) < 1e-2
+    # regression pins (this code): where
+    assert b0.stride.speed(at) == pytest.approx(0.997786, abs=2e-5)
+    assert b0.stride.energy(at) == pytest.approx(2.385774, abs=2e-5)
+    assert st.speed(b1.points[-1]) > st.speed(b1.points[0])

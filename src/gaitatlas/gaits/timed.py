@@ -102,6 +102,9 @@ class TimedCheck:
     #: an event missed between scheduled ones: (index of the scheduled event
     #: it came before, its kind, its time), or None
     missed: tuple[int, int, float] | None = None
+    #: the events (schedule indices) that crossed the section's own event
+    #: backwards (at negative times): a footfall change into the previous stride
+    before_start: list[int] = field(default_factory=list)
 
 
 class TimedStride:
@@ -193,7 +196,8 @@ class TimedStride:
             return TimedCheck(False, "events traded places: " + ", ".join(
                 f"{names[i]} after {names[j]}" for i, j in swapped), swapped)
         if t[0] < -TIME_TOL:
-            return TimedCheck(False, f"{names[0]} at negative time {t[0]:.3g}")
+            return TimedCheck(False, f"{names[0]} at negative time {t[0]:.3g}",
+                              before_start=[i for i in range(self.m) if t[i] < -TIME_TOL])
         ps = self.problem.evaluate(u)
         if not ps.ok:
             return TimedCheck(False, f"the stride cannot be integrated: {ps.reason}")
@@ -502,7 +506,7 @@ def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, s
         # a point the rule rejects for a physical reason (not a footfall
         # change) ends the branch only once the step is small: the end is
         # then located to ~RESTART_MIN, and nothing before it is skipped
-        if (ended is None or ended.swapped or h_max <= RESTART_MIN or len(points) >= max_points
+        if (ended is None or ended.swapped or ended.before_start or h_max <= RESTART_MIN or len(points) >= max_points
                 or len(br.points) < 1):
             break
         u, t, h_max = np.asarray(br.points[-1], float), np.asarray(br.tangents[-1], float), h_max / 5.0
@@ -525,7 +529,8 @@ class TimedCrossing:
     #: pair that vanished the new stride's, where the pair had its double root)
     at: np.ndarray | None = None
     #: what changed: "traded places", "appeared" (a pair of events inserted
-    #: where one touched zero between scheduled events) or "vanished" (a pair met)
+    #: where one touched zero between scheduled events), "vanished" (a pair
+    #: met) or "crossed the section event backwards" (into the previous stride)
     change: str = "traded places"
     #: the time (√(l0/g)) at which a pair appeared or vanished, if located
     at_time: float | None = None
@@ -579,6 +584,8 @@ def cross_timed(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | N
     end = branch.ended_by
     if end is not None and end.missed is not None:
         return pair_appears(branch, tol=tol)
+    if end is not None and end.before_start:
+        return _cross_start(branch, tol=tol)
     gone = pair_vanishes(branch, tol=tol)
     if gone is not None:
         return gone
@@ -638,6 +645,106 @@ def cross_timed(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | N
         i, j = end.swapped[0]
         at = locate_crossing(st, u_last, u_r, i, j)
         return TimedCrossing(new, np.array(sol.u, float), tangent, events, at)
+    return None
+
+
+def locate_zero_time(stride: TimedStride, u_a, u_b, i: int, *, tol: float = 1e-11) -> np.ndarray | None:
+    """The gait of ``stride``'s equations between ``u_a`` (event i at a
+    positive time) and ``u_b`` (at a negative one) where t_i = 0: event i
+    at the section's own event. Newton from the linear interpolation in t_i,
+    with t_i = 0 as the family condition; None if it does not converge."""
+    from .periodicity import damped_newton
+
+    u_a, u_b = np.asarray(u_a, float), np.asarray(u_b, float)
+    d = stride.dim
+    ta, tb = u_a[d + i], u_b[d + i]
+    w = ta / (ta - tb) if ta != tb else 0.5
+    u0 = u_a + w * (u_b - u_a)
+    C = np.zeros((1, u0.size))
+    C[0, d + i] = 1.0
+    try:
+        nr = damped_newton(lambda u: stride.problem.residual_and_jacobian(u), u0,
+                           residual=stride.problem.residual, condition=lambda u: (np.array([u[d + i]]), C),
+                           tol=tol, max_iter=20, stop="residual", accept_floor=1e-15)
+    except (ShootingFailure, MapFailure, ParameterError, np.linalg.LinAlgError):
+        return None
+    return np.array(nr.u, float) if nr.converged else None
+
+
+def _cross_start(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | None:
+    """Go on where events of ``branch`` crossed the section's own event
+    backwards (they come before the section event at the rejected point):
+    they move into the previous stride, at their time + T (T the stride
+    time) before the terminal event, relabelled for a half stride
+    (:meth:`~gaitatlas.models.base.Model.timed_relabelled_event`). The gait
+    is re-read at the located crossing (those events at t = 0,
+    :func:`locate_zero_time`; else the last point): its section state with
+    their handlers applied is read in each compatible pattern whose section
+    keys are state variables and whose section start gives that state back
+    (:func:`_compatible`, in the model's order). Newton at the rejected
+    point's energy; the result must satisfy the timed feasibility rule and
+    lie within CROSS_JUMP of the re-read gait. None if nothing does."""
+    end = branch.ended_by
+    if end is None or not end.before_start or branch.rejected is None or len(branch.points) < 1:
+        return None
+    st = branch.stride
+    d, term = st.dim, st.m - 1
+    u_r, u_last = np.asarray(branch.rejected, float), np.asarray(branch.points[-1], float)
+    moved = sorted(end.before_start)
+    if term in moved:
+        return None
+    at = locate_zero_time(st, u_last, u_r, moved[0]) if len(moved) == 1 else None
+    base = at if at is not None else u_last
+    try:
+        energy = st.energy(u_r)
+        y, dz = st.pmap.full_state(base[:d])
+    except (EvaluationFailure, ParameterError, MapFailure):
+        return None
+    mod, p = st.mod, st.pmap.p
+    for i in moved:
+        if mod.handle(int(st.schedule.kinds[i]), 0.0, y, dz, p) != 0:
+            return None
+        mod.group_done(0.0, y, dz, p)
+    names = st.pmap.spec.state_names
+    t = u_r[d:]
+    T = float(t[term])
+    half = st.pmap.pattern.half_stride
+    stay = [i for i in range(term) if i not in moved]
+    kinds = [int(st.schedule.kinds[i]) for i in stay] + \
+        [st.model.timed_relabelled_event(st.schedule.kinds[i]) if half else int(st.schedule.kinds[i]) for i in moved]
+    times = [float(t[i]) for i in stay] + [float(t[i]) + T for i in moved]
+    order = np.argsort(times, kind="stable")
+    kinds = tuple(kinds[n] for n in order) + (int(st.schedule.kinds[term]),)
+    times = np.array([times[n] for n in order] + [T])
+    sched = EventSchedule(kinds, tuple(st.pmap.spec.event_names[k] for k in kinds), times)
+    others = [n for n in _compatible(st.pmap) if n != st.pmap.pattern.name]
+    for name in st.model.timed_patterns(st.pmap.pattern.name, others):
+        q = PoincareMap(st.pmap.spec.name, name, st.pmap.params, rtol=st.pmap.rtol, atol=st.pmap.atol)
+        if not all(k in names for k in q.keys):
+            continue
+        zq = np.array([y[names.index(k)] for k in q.keys])
+        try:
+            yq, _ = q.full_state(zq)
+        except ParameterError:
+            continue
+        if np.max(np.abs(yq - y)) > 1e-8:
+            continue           # that section does not start from this state (another leg in stance)
+        new = TimedStride(q, sched)
+        guess = np.concatenate([zq, times])
+        try:
+            sol = solve_shooting(new.problem, guess, energy=energy, tol=tol, max_iter=20)
+        except (ShootingFailure, MapFailure, ParameterError, np.linalg.LinAlgError):
+            continue
+        if not sol.converged or not new.check(sol.u).ok:
+            continue
+        if np.max(np.abs(sol.u[:new.dim] - zq)) > CROSS_JUMP:
+            continue
+        tangent = _away(new, sol.u, energy - st.energy(u_last))
+        if tangent is None:
+            continue
+        return TimedCrossing(new, np.array(sol.u, float), tangent,
+                             [st.schedule.names[i] for i in moved] + [st.schedule.names[term] + " (section)"], at,
+                             change="crossed the section event backwards")
     return None
 
 

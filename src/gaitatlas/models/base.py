@@ -286,6 +286,14 @@ class Model:
         changed."""
         return None
 
+    def timed_relabelled_event(self, k: int) -> int:
+        """Event ``k`` of one half stride as the next half stride names it
+        (the half-stride symmetric patterns relabel the legs at the section,
+        docs/models.md M14): where an event of a timed half-stride gait
+        crosses the section's own event backwards, it moves into the previous
+        half stride, which names it so. Default: ``k`` (no relabelling)."""
+        return int(k)
+
     def explore_stages(self) -> Sequence[Callable]:
         """Extra exploration stages ``stage(explorer)`` run after the queue is empty."""
         return ()

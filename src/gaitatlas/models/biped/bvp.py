@@ -117,23 +117,34 @@ def state_energy(s, contact, feet) -> float:
 
 
 def double_stance_half_stride(xd, yd, al, ar, events, rtol: float = 1e-12):
-    """Any schedule of a half-stride gait on a double-stance right touch-down
-    (docs/models.md B7: the right leg lands at x = 0, the left one is in
-    stance with its foot at y tan α_l), however many contacts each leg makes:
-    ``events`` (name, time) in time order, names ``liftoff_l|r`` and
-    ``touchdown_l|r``, the last the left touch-down that ends the half stride
-    (the right leg then in stance). Between events the contact configuration
-    follows from them; a lift-off keeps the leg's kinematic angle and rate, a
-    touch-down puts the foot at x + sin α. Returns (residual, energy drift):
-    the periodicity after relabelling (ẋ, ẏ, the right leg's stance angle
-    against α_l, the left leg's against α_r), then each event's guard (leg
-    length − 1 before a lift-off, foot height before a touch-down); the
-    largest change of the total energy across an event and over the half stride."""
+    """:func:`half_stride` from a double-stance right touch-down (B7: the
+    left leg in stance, its foot at y tan α_l)."""
+    return half_stride(xd, yd, al, ar, events, rtol=rtol)
+
+
+def half_stride(xd, yd, al, ar, events, ald=None, rtol: float = 1e-12):
+    """Any schedule of a half-stride gait from a right touch-down at x = 0,
+    however many contacts each leg makes: with ``ald`` None the left leg is
+    in stance there (a double-stance section, B7: its foot at y tan α_l),
+    else in swing at angle ``al`` and rate ``ald`` (a single-stance
+    section). ``events`` (name, time) in time order, names ``liftoff_l|r``
+    and ``touchdown_l|r``, the last the left touch-down that ends the half
+    stride. Between events the contact configuration follows from them; a
+    lift-off keeps the leg's kinematic angle and rate, a touch-down puts the
+    foot at x + sin α. Returns (residual, energy drift): the periodicity after
+    relabelling the legs (ẋ, ẏ; for a double-stance end the right leg's
+    stance angle against α_l and the left leg's angle against α_r; for a
+    single-stance end, the right leg in the air, α_l, α_r, α̇_r against α_r,
+    α_l, α̇_l), then each event's guard (leg length − 1 before a lift-off,
+    foot height before a touch-down); and the largest change of the total
+    energy across an event and over the half stride."""
     s = np.zeros(8)
     s[1], s[2], s[3], s[4], s[5] = np.cos(ar), xd, yd, al, ar
-    feet = [s[1] * np.tan(al), np.sin(ar)]
-    contact = [True, True]
-    s[6], s[7] = stance_rate(s, feet[0]), stance_rate(s, feet[1])
+    single = ald is not None
+    feet = [0.0 if single else s[1] * np.tan(al), np.sin(ar)]
+    contact = [not single, True]
+    s[6] = ald if single else stance_rate(s, feet[0])
+    s[7] = stance_rate(s, feet[1])
     e0 = state_energy(s, contact, feet)
     drift = 0.0
     t0, guards = 0.0, []
@@ -162,10 +173,17 @@ def double_stance_half_stride(xd, yd, al, ar, events, rtol: float = 1e-12):
             contact[i], feet[i] = True, s[0] + np.sin(s[4 + i])
             s[6 + i] = stance_rate(s, feet[i])
         drift = max(drift, abs(state_energy(s, contact, feet) - before))
-    if not (contact[0] and contact[1]):
-        raise EvaluationFailure("the half stride does not end in double stance")
-    a_r = np.arctan2(feet[1] - s[0], s[1])
-    return np.array([s[2] - xd, s[3] - yd, a_r - al, s[4] - ar] + guards), drift
+    if not contact[0]:
+        raise EvaluationFailure("the half stride does not end with a left touch-down")
+    if single:
+        if contact[1]:
+            raise EvaluationFailure("the right leg is in stance at the end of a single-stance half stride")
+        per = [s[2] - xd, s[3] - yd, s[4] - ar, s[5] - al, s[7] - ald]
+    else:
+        if not contact[1]:
+            raise EvaluationFailure("the half stride does not end in double stance")
+        per = [s[2] - xd, s[3] - yd, np.arctan2(feet[1] - s[0], s[1]) - al, s[4] - ar]
+    return np.array(per + guards), drift
 
 
 def energy(u):

@@ -187,6 +187,19 @@ class Biped(Model):
         return {LIFTOFF_L: TOUCHDOWN_L, LIFTOFF_R: TOUCHDOWN_R,
                 TOUCHDOWN_L: LIFTOFF_L, TOUCHDOWN_R: LIFTOFF_R}.get(int(k))
 
+    def timed_relabelled_event(self, k):
+        """§2 Decision 14: the half-stride patterns swap the legs at the
+        section (B8), so a leg's event of one half stride is the other leg's
+        in the next one."""
+        from .dynamics import LEG_NAMES, SPEC
+
+        name = SPEC.event_names[int(k)]
+        stem, _, leg = name.rpartition("_")
+        if leg not in LEG_NAMES:
+            return int(k)
+        other = LEG_NAMES[1 - LEG_NAMES.index(leg)]
+        return SPEC.event_names.index(f"{stem}_{other}")
+
     def timed_event_margin(self, k, y, z, p):
         """§2 Decision 12: a touch-down's loading margin ẋ sin α − y ẏ (the
         rate at which the landing leg shortens, √(g l0); B4's handler enters
