@@ -113,9 +113,9 @@ def test_two_flights_appear_where_the_stance_leg_touches_its_rest_length(chain):
     peaks = _right_leg_peaks(at)
     assert len(peaks) == 2
     (t1, l1), (t2, l2) = peaks
-    assert abs(l1 - 1.0) < 1e-9
-    assert abs(t1 - c0.at_time) < 1e-5
-    assert abs(l2 - 1.0) < 1e-7
+    assert abs(l1 - 1.0) < 1e-10
+    assert abs(t1 - c0.at_time) < 1e-7
+    assert abs(l2 - 1.0) < 1e-10
     # regression pins (this code): where
     assert st.speed(at) == pytest.approx(0.0433848, abs=1e-6)
     assert st.energy(at) == pytest.approx(1.00058353, abs=1e-7)
@@ -143,8 +143,8 @@ def test_the_flights_vanish_at_the_mirror_image_of_where_they_appeared(chain):
     assert b2.stride.schedule.names == ("liftoff_l", "touchdown_l")
     # found from the other side (the last points of the branch with the
     # flights), the same place mirrored: the time-symmetry of the model
-    assert np.max(np.abs(c1.at - _mirror(c0.at))) < 1e-7
-    assert abs(c1.at_time - c0.at_time) < 1e-6
+    assert np.max(np.abs(c1.at - _mirror(c0.at))) < 1e-9
+    assert abs(c1.at_time - c0.at_time) < 1e-7
     # past it: backward triple-humped walking, the mirror image of the start
     st = b2.stride
     assert all(st.speed(u) < 0 for u in b2.points)
