@@ -266,8 +266,17 @@ def test_single_double_stance_pattern_grows_walking_out_of_4_beat_hopping(tmp_pa
             # their triple-humped walking past the swing foot's graze (M14)
             (walks if b["pattern"] == "symmetric-single-double-stance" else past_graze).append((b, pts, seq))
     assert len(walks) == 2  # forward and its mirror image, backward
-    assert len(past_graze) == 2
     grazes = {f["id"]: f for f in a.bifurcations() if f["kind"] == "swing_graze"}
+    changes = {f["id"]: f for f in a.bifurcations() if f["kind"] == "footfall_change"}
+    # past a footfall change: the backward walking past the two flights (docs/models.md §2 Decision 14)
+    past_change = [w for w in past_graze if w[0]["from"] and w[0]["from"][0] in changes]
+    past_graze = [w for w in past_graze if w[0]["from"] and w[0]["from"][0] in grazes]
+    assert len(past_graze) == 2
+    assert len(past_change) == 1
+    b, pts, seq = past_change[0]
+    assert changes[b["from"][0]]["detail"]["change"] == "vanished"
+    assert seq[0] == "triple-humped walking" and "double-humped walking" in seq
+    assert all(p["speed"] < 0 for p in pts)
     for b, pts, seq in past_graze:
         assert set(seq) == {"triple-humped walking"}
         # it starts at a swing graze at the end of an event-driven walking branch,

@@ -27,7 +27,9 @@ def test_a_vanishing_flight_phase_is_a_stored_footfall_change(walking_atlas):
     shrinks to nothing: the stored change names its lift-off and touch-down,
     and the event-driven map fires both at the branch point before the change
     and neither at the one after it."""
-    changes = [b for b in walking_atlas.bifurcations() if b["kind"] == "footfall_change"]
+    # (the event-driven branches' changes: the timed stage's, of pattern
+    # WALK+times, are checked in tests/test_timed_pairs.py)
+    changes = [b for b in walking_atlas.bifurcations() if b["kind"] == "footfall_change" and b["pattern"] == WALK]
     assert changes, "no footfall change stored"
     pm = PoincareMap("biped", WALK)
     fam = GaitFamily(pm)

@@ -143,7 +143,9 @@ def _crossings(cross: bool, path):
     a = explore(path, "biped", options=ExploreOptions(patterns=("symmetric-double-stance",), energy_max=1.2,
                                                       cross_footfall_changes=cross))
     try:
-        return [b for b in a.bifurcations() if b["kind"] == "footfall_change" and "to_pattern" in (b["detail"] or {})]
+        # the event-driven crossings (M10), not the timed stage's (pattern "+times", M14)
+        return [b for b in a.bifurcations() if b["kind"] == "footfall_change" and "to_pattern" in (b["detail"] or {})
+                and not b["pattern"].endswith("+times")]
     finally:
         a.close()
 
