@@ -28,11 +28,18 @@ solution's times have crossed, the footfall sequence has changed and
 A conservative model's family adds one redundant periodicity equation; a
 family condition (energy, or a held coordinate) picks one gait.
 
-Jacobians are central differences of passes that *replay* the step sequence of
-the central pass (each interval's steps as fractions of its length), so the
-perturbed flows are smooth functions of z, t and p and the columns are
-accurate to ~1e-9 rather than the ~1e-5 of differences across adaptive step
-sequences.
+The Jacobian is exact by default (``jacobian="exact"``, docs/engine.md
+"Exact derivatives of the shooting equations"): one compiled pass of the
+variational equations (the model's Jacobians, M9) along the same intervals,
+with the event-time columns from the vector fields before and after each
+event (f⁻, f⁺) and the handlers' Jacobians, the guard rows from the guards'
+gradients and the section's start and end maps differentiated as for the
+event-driven map's exact monodromy. ``jacobian="fd"`` (and a model without
+generated Jacobians) takes central differences of passes that *replay* the
+step sequence of the central pass (each interval's steps as fractions of its
+length), so the perturbed flows are smooth functions of z, t and p and the
+columns are accurate to ~1e-9 rather than the ~1e-5 of differences across
+adaptive step sequences.
 
 After convergence :meth:`ShootingProblem.check` decides whether the solution
 is a gait of the event-driven map (the physical one): events in their
@@ -49,6 +56,7 @@ from typing import Sequence
 
 import numpy as np
 
+from gaitatlas.hybrid.compile import load_variational_section
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.status import ENGINE_REASONS, MODEL_FAILURE, STOPPED, Outcome
 from gaitatlas.hybrid.warmup import await_entry
@@ -61,6 +69,18 @@ from .poincare import MapFailure, PoincareMap
 SHOOT_FD_STEP = 1e-6
 #: steps stored per interval for the replay
 STEPS_PER_INTERVAL = 4096
+#: the shooting Jacobian's methods: the variational equations, or central
+#: differences of replayed passes
+JACOBIANS = ("exact", "fd")
+#: the compiled exact Jacobian's failure codes (hybrid/_variational_template.shoot_jacobian)
+EXACT_REASONS = {
+    1: "variational flow: too many steps",
+    2: "variational flow: non-finite state",
+    4: "a handler failed in the variational pass",
+    10: "section start not differentiable here",
+    11: "section end not differentiable here",
+    12: "section rejected the start",
+}
 
 
 @dataclass(frozen=True)
@@ -153,18 +173,26 @@ class ShootingProblem:
     u = (z, t) with z the pattern's section coordinates and t one time per
     scheduled event (the last event's time is the stride time). Integration
     tolerances ``rtol``/``atol`` (default 1e-12) are those of the fixed-mode
-    DOP853 flows.
+    DOP853 flows. ``jacobian``: ``"exact"`` (the variational equations,
+    module docstring; a model without generated Jacobians,
+    ``models/<name>/jacobians.py``, falls back to ``"fd"``: see
+    :attr:`jacobian_method`) or ``"fd"`` (central differences of replayed
+    passes, relative step ``fd_step``).
     """
 
     def __init__(self, pmap: PoincareMap, schedule: EventSchedule, *, rtol: float = 1e-12,
-                 atol: float = 1e-12, fd_step: float = SHOOT_FD_STEP):
+                 atol: float = 1e-12, fd_step: float = SHOOT_FD_STEP, jacobian: str = "exact"):
         if len(schedule) < 1:
             raise ParameterError("a shooting schedule needs at least one event (the section's)")
         if not (1e-12 < fd_step < 1e-2):
             raise ParameterError(f"fd_step={fd_step:g} is outside its allowed range (1e-12, 0.01)")
+        if jacobian not in JACOBIANS:
+            raise ParameterError(f"jacobian={jacobian!r} must be one of: {', '.join(JACOBIANS)}")
         self.pmap = pmap
         self.schedule = schedule
         self.rtol, self.atol, self.fd_step = float(rtol), float(atol), float(fd_step)
+        self.jacobian_option = jacobian
+        self._exact = None      # the compiled exact Jacobian's module, once loaded
         self.dim = pmap.dim
         self.m = len(schedule)
         self.kinds = np.array(schedule.kinds, np.int64)
@@ -234,10 +262,73 @@ class ShootingProblem:
         z, _ = self.split(u)
         return np.concatenate([ps.z_end - z, ps.guards])
 
+    @property
+    def jacobian_method(self) -> str:
+        """The Jacobian's method in use: ``"exact"`` or ``"fd"`` (asked
+        for, or ``"exact"`` asked for on a model without exact Jacobians)."""
+        if self.jacobian_option == "fd":
+            return "fd"
+        return "exact" if self._exact_kernel() is not None else "fd"
+
+    def _exact_kernel(self):
+        if self._exact is None:
+            pm = self.pmap
+            try:
+                self._exact = load_variational_section(pm.spec.module, pm.layer.section_module)
+            except ImportError:       # no models/<name>/jacobians.py
+                self._exact = False
+        return self._exact or None
+
     def residual_and_jacobian(self, u, p=None, param_groups: Sequence = ()):
+        """(r(u), ∂r/∂(u, parameter groups)); a parameter group moves its
+        parameters together (its column is the sum of theirs), as in
+        :func:`~gaitatlas.gaits.periodicity.residual_and_jacobian`. r(u) is
+        :meth:`residual`'s (the shooting kernel's pass), the derivative
+        :meth:`jacobian`'s."""
+        if self.jacobian_method == "fd":
+            return self._fd_residual_and_jacobian(u, p, param_groups)
+        r0 = self.residual(u, p)
+        return r0, self.jacobian(u, p, param_groups)
+
+    def jacobian(self, u, p=None, param_groups: Sequence = ()) -> np.ndarray:
+        """∂r/∂(u, parameter groups) ((d + m) rows): exact
+        (hybrid/_variational_template.shoot_jacobian: one compiled pass of
+        the variational equations, module docstring), or central differences
+        of replayed passes (``jacobian="fd"``). Raises
+        :class:`ShootingFailure` where the pass fails."""
+        if self.jacobian_method == "fd":
+            return self._fd_residual_and_jacobian(u, p, param_groups)[1]
+        kern = self._exact_kernel()
+        u = np.asarray(u, float)
+        z, t = self.split(u)
+        pm = at_params(self.pmap, p)
+        n, d = self.size, self.dim
+        with_p = len(param_groups) > 0
+        jac = np.zeros((n, n))
+        jac_p = np.zeros((n, pm.p.size))
+        image = np.zeros(d)
+        info = np.zeros(3)
+        await_entry(kern.shoot_jacobian)
+        code = kern.shoot_jacobian(np.ascontiguousarray(z), pm.p, pm.cfg, np.ascontiguousarray(t),
+                                   self.kinds, self.rtol, self.atol, True, with_p, jac, jac_p,
+                                   image, info)
+        if code != 0:
+            why = EXACT_REASONS.get(int(code), f"code {int(code)}")
+            if int(code) == 4:
+                why += f": {pm.spec.failure_reason(int(info[1]))}"
+            raise ShootingFailure(Outcome(MODEL_FAILURE if int(code) == 4 else int(code),
+                                          f"exact shooting Jacobian failed (event {int(info[0])}): "
+                                          f"{why}", 0, 0))
+        jac[:d, :d] -= np.eye(d)
+        if not with_p:
+            return jac
+        idx_all = np.arange(pm.p.size)
+        cols = [jac_p[:, np.atleast_1d(idx_all[idx])].sum(axis=1) for idx in param_groups]
+        return np.column_stack([jac, *cols])
+
+    def _fd_residual_and_jacobian(self, u, p=None, param_groups: Sequence = ()):
         """(r(u), ∂r/∂(u, parameter groups)) by central differences of
-        replayed passes (relative step ``fd_step``; a parameter group moves
-        its parameters together, as in :func:`~gaitatlas.gaits.periodicity.residual_and_jacobian`)."""
+        replayed passes (relative step ``fd_step``)."""
         u = np.asarray(u, float)
         r0 = self.residual(u, p)                        # records the step sequence
         pm = at_params(self.pmap, p)
@@ -263,7 +354,7 @@ class ShootingProblem:
         """∂P/∂z (docs/models.md M7) at a solution u, from the shooting
         Jacobian: the event times follow z through their guards, so
         dP/dz = P_z − P_t G_t⁻¹ G_z (implicit function theorem)."""
-        _, A = self.residual_and_jacobian(u, p)
+        A = self.jacobian(u, p)
         d = self.dim
         Pz = A[:d, :d] + np.eye(d)
         Pt = A[:d, d:]
@@ -373,7 +464,7 @@ def solve_shooting(problem: ShootingProblem, u0, *, fix: str = "energy",
 
 
 def shooting_monodromy(pmap: PoincareMap, z, *, rtol: float = 1e-12, atol: float = 1e-12,
-                       fd_step: float = SHOOT_FD_STEP) -> np.ndarray:
+                       fd_step: float = SHOOT_FD_STEP, jacobian: str = "fd") -> np.ndarray:
     """∂P/∂z (docs/models.md M7) of the event-driven map at any section state z
     (periodic or not), from the shooting equations of the events the map fires
     from z: u = (z, their times), and dP/dz = P_z − P_t G_t⁻¹ G_z
@@ -382,20 +473,22 @@ def shooting_monodromy(pmap: PoincareMap, z, *, rtol: float = 1e-12, atol: float
     Unlike central differences of the event-driven map it is the derivative
     of one piece of the map where events coincide or trade places nearby (the
     order in which the map fires them at z), and its columns come from flows
-    with a replayed step sequence. Raises :class:`MapFailure` where the map or
-    a pass fails.
+    with a replayed step sequence (``jacobian="fd"``, the default of
+    ``GaitFamily(jacobian="shooting")``), or from the variational equations
+    (``"exact"``). Raises :class:`MapFailure` where the map or a pass fails.
     """
     sched = EventSchedule.from_map(pmap, z)
-    prob = ShootingProblem(pmap, sched, rtol=rtol, atol=atol, fd_step=fd_step)
+    prob = ShootingProblem(pmap, sched, rtol=rtol, atol=atol, fd_step=fd_step, jacobian=jacobian)
     return prob.monodromy(prob.unknowns(z))
 
 
-def shoot_gait(pmap: PoincareMap, z0, **kwargs) -> ShootingResult:
+def shoot_gait(pmap: PoincareMap, z0, *, jacobian: str = "exact", **kwargs) -> ShootingResult:
     """Multiple shooting from the event-driven map's stride at z0: its event
-    schedule gives the events and starting times (see :func:`solve_shooting`
-    for the keyword arguments)."""
+    schedule gives the events and starting times (``jacobian`` as for
+    :class:`ShootingProblem`; see :func:`solve_shooting` for the other
+    keyword arguments)."""
     sched = EventSchedule.from_map(pmap, z0)
-    prob = ShootingProblem(pmap, sched)
+    prob = ShootingProblem(pmap, sched, jacobian=jacobian)
     return solve_shooting(prob, prob.unknowns(z0), **kwargs)
 
 

@@ -749,3 +749,224 @@ def map_and_monodromy_packed(zr, p, zr_out, buf, ibuf, err_all, with_p, jac, jac
     code, t_end, steps = exact_monodromy(zr, p, cfg, buf[0], buf[1], err_all, with_p, ev_t,
                                          ev_k, ev_z, np.int64(info[4]), jac, jac_p, dT, image)
     return st, code, steps
+
+
+# --- the multiple-shooting equations' exact Jacobian (docs/models.md M8, M14) ---
+#: the shooting kernel's backward intervals: equal steps of at most this
+#: length, at most SHOOT_BACK_CAP of them (hybrid/_kernel_template._flow)
+SHOOT_BACK_STEP = 0.02
+SHOOT_BACK_CAP = 4096
+
+
+@njit(**_OPTS)
+def _fixed_tangent(t0, t1, n_steps, y, z, p, T, nf, work):
+    """``n_steps`` equal DOP853 steps of the augmented system (y with its
+    tangent T, as :func:`_flow_tangent`) from t0 to t1, in either direction:
+    the shooting kernel's backward (and tiny) intervals, whose fixed steps
+    it takes without error control. Returns the status."""
+    n = N_STATE
+    m = T.shape[1]
+    nu = n * (1 + m)
+    o = 0
+    K = work[o:o + (N_STAGES + 1) * nu].reshape((N_STAGES + 1, nu))
+    o += (N_STAGES + 1) * nu
+    U = work[o:o + nu]
+    Unew = work[o + nu:o + 2 * nu]
+    Utmp = work[o + 2 * nu:o + 3 * nu]
+    o += 3 * nu
+    A = work[o:o + n * N_W].reshape((n, N_W))
+    o += n * N_W
+    B = work[o:o + n * max(N_PARAM, 1)].reshape((n, max(N_PARAM, 1)))
+    o += n * max(N_PARAM, 1)
+    C = work[o:o + N_ZC * m].reshape((N_ZC, m))
+    for i in range(n):
+        U[i] = y[i]
+        for c in range(m):
+            U[n + i * m + c] = T[i, c]
+    for jj in range(N_ZC):
+        for c in range(m):
+            C[jj, c] = T[n + jj, c]
+    span = t1 - t0
+    t = t0
+    _aug_rhs(t, U, z, p, C, m, nf, A, B, K[0])
+    for j in range(n_steps):
+        t_next = t1 if j == n_steps - 1 else t0 + (j + 1.0) / n_steps * span
+        _rk_step(t, U, t_next - t, z, p, C, m, nf, A, B, K, Unew, Utmp, nu)
+        for i in range(nu):
+            U[i] = Unew[i]
+            K[0, i] = K[N_STAGES, i]
+        t = t_next
+    for i in range(nu):
+        if not np.isfinite(U[i]):
+            return NON_FINITE
+    for i in range(n):
+        y[i] = U[i]
+        for c in range(m):
+            T[i, c] = U[n + i * m + c]
+    return OK
+
+
+@njit(**_OPTS)
+def _shoot_interval(t0, t1, y, z, p, rtol, atol, T, nf, err_all, work):
+    """One interval of a shooting pass with its tangent, as the shooting
+    kernel integrates it: nothing for a zero interval; equal backward steps
+    of at most SHOOT_BACK_STEP for a negative one; one step for a tiny
+    positive one (≤ 1e-9 of max(1, |t0|)); the error-controlled flow
+    otherwise. Returns (status, steps)."""
+    span = t1 - t0
+    if span == 0.0:
+        return OK, 0
+    if span < 0.0 or span <= 1e-9 * max(1.0, abs(t0)):
+        n_steps = 1
+        if span < 0.0:
+            n_steps = min(int(np.ceil(-span / SHOOT_BACK_STEP)), SHOOT_BACK_CAP)
+        return _fixed_tangent(t0, t1, n_steps, y, z, p, T, nf, work), n_steps
+    st, steps, _ = _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, 0.0, work)
+    return st, steps
+
+
+@njit(cache=True, error_model="numpy")
+def shoot_jacobian(zr, p, cfg, times, kinds, rtol, atol, err_all, with_p, jac, jac_p, image,
+                   info):
+    """The exact Jacobian of the multiple-shooting equations (docs/models.md
+    M8) r(u) = (P_S(zr; t) − zr, g_{k_1}(y(t_1⁻)), …, g_{k_m}(y(t_m⁻))) at
+    u = (zr, t): ``jac`` ((d + m) × (d + m)) receives ∂(P_S, g)/∂(zr, t)
+    (the identity is *not* subtracted from the zr block) and, with
+    ``with_p``, ``jac_p`` ((d + m) × N_PARAM) their derivatives along the
+    model's parameters. ``image`` receives P_S(zr; t) as this pass
+    integrates it.
+
+    One pass in the shooting kernel's way (``shoot``: the events in the
+    order given, each interval in the mode the events before it left, a
+    negative interval backwards), carrying the tangent T of w = (y, zc)
+    along the columns (zr, t_1 … t_m, p): the section start's derivative
+    (as :func:`exact_monodromy`), the variational flow between the events
+    (:func:`_flow_tangent`, error control on the sensitivities too with
+    ``err_all``), and at event i with time t_i
+
+        T[:, t_i] += f⁻ (the interval's end moves with t_i),
+        guard row i = ∇g_{k_i} · T (+ ∂_p g in the parameter columns),
+        T ← R T (+ R_p),
+        T[:, t_i] −= f⁺ (the next interval's start moves with t_i; not
+        after the last event, which only the section end follows),
+
+    then the section end's derivative. ``info`` = [index of the failing
+    interval or event, handler code, steps]. Returns 0, or a code of
+    :func:`stride_tangent` / :func:`exact_monodromy`.
+    """
+    d = zr.shape[0]
+    mev = times.shape[0]
+    npar = p.shape[0]
+    nf = npar if with_p else 0
+    nc = d + mev + nf
+    info[:] = 0.0
+    x = zr.copy()
+    q = p.copy()
+    y = np.empty(N_STATE)
+    z = np.zeros(N_DISC)
+    y0 = np.empty(N_STATE)
+    z0 = np.zeros(N_DISC)
+    wa = np.empty(N_W)
+    wb = np.empty(N_W)
+    wc = np.empty(N_W)
+    wd = np.empty(N_W)
+    if section_start(x, q, cfg, y0, z0) != 0:
+        return BAD_START_STATE
+    T = np.zeros((N_W, nc))
+    if not _start_jacobian(x, q, cfg, T, y, z, z0, wa, wb, wc, wd, 0, False):
+        return START_NOT_DIFFERENTIABLE
+    if with_p:
+        if not _start_jacobian(x, q, cfg, T, y, z, z0, wa, wb, wc, wd, d + mev, True):
+            return START_NOT_DIFFERENTIABLE
+    work = np.empty(work_size(nc))
+    R = np.empty((N_W, N_W))
+    Rp = np.zeros((N_W, max(N_PARAM, 1)))
+    dg = np.empty(N_W)
+    dgp = np.zeros(max(N_PARAM, 1))
+    f = np.empty(N_STATE)
+    RT = np.empty((N_W, nc))
+    t = 0.0
+    total = 0
+    for i in range(mev):
+        ti = times[i]
+        st, steps = _shoot_interval(t, ti, y0, z0, p, rtol, atol, T, nf, err_all, work)
+        total += steps
+        if st != OK:
+            info[0] = i
+            info[2] = total
+            return st
+        t = ti
+        k = kinds[i]
+        col = d + i
+        rhs(t, y0, z0, p, f)
+        for r in range(N_STATE):
+            T[r, col] += f[r]
+        event_gradient(k, t, y0, z0, p, dg)
+        if nf > 0:
+            event_param_gradient(k, t, y0, z0, p, dgp)
+            handle_param_jacobian(k, t, y0, z0, p, Rp)
+        for c in range(nc):
+            acc = 0.0
+            for j in range(N_W):
+                acc += dg[j] * T[j, c]
+            if c < d + mev:
+                jac[d + i, c] = acc
+            else:
+                jac_p[d + i, c - d - mev] = acc + dgp[c - d - mev]
+        handle_jacobian(k, t, y0, z0, p, R)
+        code = handle(k, t, y0, z0, p)
+        if code == 0:
+            gd = group_done(t, y0, z0, p)
+            code = gd if gd > 0 else 0
+        if code != 0:
+            info[0] = i
+            info[1] = code
+            info[2] = total
+            return HANDLER_FAILED
+        for r in range(N_W):
+            for c in range(nc):
+                acc = 0.0
+                for j in range(N_W):
+                    acc += R[r, j] * T[j, c]
+                RT[r, c] = acc
+            for qq in range(nf):
+                RT[r, d + mev + qq] += Rp[r, qq]
+        for r in range(N_W):
+            for c in range(nc):
+                T[r, c] = RT[r, c]
+        if i < mev - 1:
+            rhs(t, y0, z0, p, f)
+            for r in range(N_STATE):
+                T[r, col] -= f[r]
+    info[2] = total
+    w = np.empty(N_W)
+    for i in range(N_STATE):
+        w[i] = y0[i]
+    for j in range(N_ZC):
+        w[N_STATE + j] = z0[ZC[j]]
+    E = np.zeros((d, N_W))
+    oa = np.empty(d)
+    ob = np.empty(d)
+    oc = np.empty(d)
+    od = np.empty(d)
+    if not _end_p(w, z0, p, cfg, y, z, image):
+        return END_NOT_DIFFERENTIABLE
+    if not _end_jacobian(w, z0, q, cfg, E, y, z, oa, ob, oc, od, False):
+        return END_NOT_DIFFERENTIABLE
+    for r in range(d):
+        for c in range(d + mev):
+            acc = 0.0
+            for j in range(N_W):
+                acc += E[r, j] * T[j, c]
+            jac[r, c] = acc
+    if with_p:
+        Ep = np.zeros((d, npar))
+        if not _end_jacobian(w, z0, q, cfg, Ep, y, z, oa, ob, oc, od, True):
+            return END_NOT_DIFFERENTIABLE
+        for r in range(d):
+            for qq in range(npar):
+                acc = Ep[r, qq]
+                for j in range(N_W):
+                    acc += E[r, j] * T[j, d + mev + qq]
+                jac_p[r, qq] = acc
+    return OK
