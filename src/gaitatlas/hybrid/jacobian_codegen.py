@@ -132,8 +132,27 @@ def _traced(fn, cache: dict):
             inner = getattr(value, "py_func", None)
             if inner is not None and callable(inner) and name != "np":
                 g[name] = _traced(value, cache)
+            elif isinstance(value, types.ModuleType) and value.__name__.startswith("gaitatlas.models"):
+                # a shared dynamics module called as ``module.function`` (a
+                # model built on a shared physics package): its compiled
+                # functions traced too, its constants as they are
+                g[name] = _traced_module(value, cache)
     return types.FunctionType(py.__code__, cache[key], py.__name__, py.__defaults__,
                               py.__closure__)
+
+
+def _traced_module(mod: types.ModuleType, cache: dict) -> types.SimpleNamespace:
+    """A stand-in for a model dynamics module another one calls into: each
+    compiled function traced (:func:`_traced`), every other name as it is."""
+    key = ("module", mod.__name__)
+    if key not in cache:
+        ns = types.SimpleNamespace()
+        cache[key] = ns
+        for name, value in vars(mod).items():
+            inner = getattr(value, "py_func", None)
+            setattr(ns, name, _traced(value, cache) if inner is not None and callable(inner)
+                    else value)
+    return cache[key]
 
 
 # -- printing -----------------------------------------------------------------------

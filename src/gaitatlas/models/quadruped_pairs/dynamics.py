@@ -57,6 +57,10 @@ AH, AF = ANG, ANG + 1
 XD, YD, PHID, RATE = velocity_slots(N_LEGS)
 AHD, AFD = RATE, RATE + 1
 FOOT, LOCK, DOWN = 2, 4, 6
+#: the discrete entries that are real functions of the state at events (the stance
+#: feet's x-positions, set at touch-down): sensitivity coordinates of the exact
+#: derivatives (docs/models.md M9, ``jacobians.py``)
+CONTINUOUS_DISC = tuple(FOOT + i for i in range(N_LEGS))
 STOP_RULE, STOP, ARM_TOL, PASSING = range(8, 12)   # the section's flags, in the shared order
 
 TOUCHDOWN_H, LIFTOFF_H, ARM_H, COMPRESSED_H, GROUND_H, GROUND_F, APEX, OVERSWING_H = \

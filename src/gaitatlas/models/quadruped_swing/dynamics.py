@@ -60,6 +60,10 @@ N_EVENTS = 23
 
 XD, YD, PHID, RATE = velocity_slots(N_LEGS)   # leg i's rate is y[RATE + i]
 FOOT, DOWN, GROUP = 4, 8, 12
+#: the discrete entries that are real functions of the state at events (the stance
+#: feet's x-positions, set at touch-down): sensitivity coordinates of the exact
+#: derivatives (docs/models.md M9, ``jacobians.py``)
+CONTINUOUS_DISC = tuple(FOOT + i for i in range(N_LEGS))
 N_GROUPS = 16
 STOP_RULE, STOP, ARM_TOL, PASSING = range(17, 21)  # the section's flags, in the shared order
 HOLD_ALL = -1
