@@ -114,8 +114,8 @@ def test_replayed_jacobian_is_smooth_in_the_step():
     pm, z = event_driven_gait("running")
     sched = EventSchedule.from_map(pm, z)
     u = np.concatenate([z, sched.times])
-    a = ShootingProblem(pm, sched, fd_step=1e-5).residual_and_jacobian(u)[1]
-    b = ShootingProblem(pm, sched, fd_step=1e-6).residual_and_jacobian(u)[1]
+    a = ShootingProblem(pm, sched, fd_step=1e-5, jacobian="fd").residual_and_jacobian(u)[1]
+    b = ShootingProblem(pm, sched, fd_step=1e-6, jacobian="fd").residual_and_jacobian(u)[1]
     assert np.max(np.abs(a - b)) <= 1e-7
 
 
@@ -252,14 +252,15 @@ TWO_FLIGHT_GALLOP = [3.2870, -1.47e-4, 0.78963, -0.79031, -2.31311]
 
 @pytest.mark.parametrize("case", sorted(BIPED_GAITS) + ["two-flight gallop"])
 def test_shooting_multipliers_equal_the_exact_event_driven_ones(case):
-    """Two formulations, two derivatives: the multiple-shooting equations'
-    implicit-function monodromy (replayed differences) and the event-driven
-    map's variational equations with saltation matrices (docs/models.md M8, M9)
-    give the same multipliers to 1e-7 on forward gaits of four patterns, also
-    where both legs lift off and land at one instant (hopping). (Not yet in
-    place: on hopping in place the two differ by 3.4e-3 in the rows of the
-    leg angles — the event-driven map's exact and central-difference
-    derivatives agree with each other there, to 4e-7; docs/models.md M9.)"""
+    """Two formulations: the multiple-shooting equations' implicit-function
+    monodromy and the event-driven map's variational equations with
+    saltation matrices (docs/models.md M8, M9) give the same multipliers to
+    1e-7 on forward gaits of four patterns, also where both legs lift off and
+    land at one instant (hopping), with the shooting Jacobian's replayed
+    differences (``jacobian="fd"``) as with its exact one (the default). In
+    place only the exact one does (tests/test_shooting_exact.py): there the
+    replayed differences step a perturbation of the leg angles with the steps
+    of a vertical motion and miss by 5e-3 and more."""
     if case == "two-flight gallop":
         pm = PoincareMap("biped", "asymmetric-single-stance", rtol=1e-12, atol=1e-12)
         sol = find_periodic(pm, TWO_FLIGHT_GALLOP, fix="xd", tol=1e-11)
@@ -267,7 +268,8 @@ def test_shooting_multipliers_equal_the_exact_event_driven_ones(case):
         z = sol.z
     else:
         pm, z = event_driven_gait(case)
-    res = shoot_gait(pm, z, energy=pm.energy(z))
-    assert res.converged and res.feasibility.ok, res.feasibility.reason
     J, _ = pm.jacobian(z, method="exact")
-    assert _matched_gap(res.multipliers, np.linalg.eigvals(J)) <= 1e-7
+    for jacobian in ("exact", "fd"):
+        res = shoot_gait(pm, z, energy=pm.energy(z), jacobian=jacobian)
+        assert res.converged and res.feasibility.ok, res.feasibility.reason
+        assert _matched_gap(res.multipliers, np.linalg.eigvals(J)) <= 1e-7, jacobian

@@ -142,8 +142,10 @@ class TimedStride:
             raise EvaluationFailure(exc.outcome.reason) from None
 
     def jacobian(self, u) -> np.ndarray:
+        """∂r/∂u, exact (:meth:`ShootingProblem.jacobian`; replayed
+        differences for a model without exact Jacobians)."""
         try:
-            return self.problem.residual_and_jacobian(u)[1]
+            return self.problem.jacobian(u)
         except (ShootingFailure, MapFailure) as exc:
             raise EvaluationFailure(exc.outcome.reason) from None
 
