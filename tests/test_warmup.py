@@ -75,9 +75,13 @@ def test_entry_types_are_those_of_the_callers():
     sched = EventSchedule.from_map(pm, z)
     prob = ShootingProblem(pm, sched)
     prob.residual_and_jacobian(prob.unknowns(z, sched.times))
+    prob.monodromy(prob.unknowns(z, sched.times))
     k = pm.kernel
     for name, codes in warmup.ENTRIES.items():
         assert getattr(k, name).signatures == [warmup.argtypes(codes)], name
+    var = warmup.variational_module(pm.spec.module, pm.layer.section_module)
+    for name, codes in warmup.VARIATIONAL_ENTRIES.items():
+        assert getattr(var, name).signatures == [warmup.argtypes(codes)], name
     # and the warm-up sees them in the cache: nothing left to compile ahead
     model, section = warmup.kernel_modules("biped")
     assert (model, section) == (pm.spec.module, pm.layer.section_module)
@@ -181,3 +185,33 @@ def test_a_claim_of_an_ended_unreaped_worker_is_not_waited_for():
     assert warmup._alive(os.getpid())
     child.wait()
     assert not warmup._alive(child.pid)
+
+
+def test_the_late_worker_compiles_the_exact_shooting_jacobian_of_the_first_model(monkeypatch):
+    # the explorer's timed stage calls the shooting equations' exact Jacobian
+    # after the queue: on a cold cache the low-priority worker compiles it
+    # after the shooting pass, for the explored model only
+    plans = []
+
+    class Recorder:
+        def __init__(self, plan, nice=False):
+            plans.append((plan, nice))
+
+        def wait_for(self, label, timeout):
+            return True
+
+    monkeypatch.setenv("GAITATLAS_WARMUP", "1")
+    monkeypatch.setattr(warmup, "_Worker", Recorder)
+    monkeypatch.setattr(warmup, "_started", [])
+    monkeypatch.setattr(warmup, "_run", lambda step: None)
+    monkeypatch.setattr(warmup, "missing_entries",
+                        lambda m, s, first=True: [n for n in (*warmup.ENTRIES, *warmup.VARIATIONAL_ENTRIES)
+                                                  if first or n not in warmup.FIRST_ONLY])
+    assert warmup.compile_ahead(("biped", "hopper")) is True
+    late = [step for plan, nice in plans if nice for step in plan]
+    first = [s for s in late if s.get("label") == "first-late"]
+    assert first and first[0]["entries"][-2:] == ["shoot", "shoot_jacobian"]
+    assert all("shoot_jacobian" not in s.get("entries", ()) for s in late if s is not first[0])
+    # the worker claims it under the exact-derivative module's dispatcher
+    keys = warmup._plan_keys(first)
+    assert any(k.endswith(".shoot_jacobian") and "varsection" in k for k in keys), keys

@@ -20,7 +20,9 @@ process and two worker processes (forked), all filling numba's on-disk cache:
 4. the second worker, at the lowest priority (it runs only on a core that
    nobody else wants: while this process compiles the first map, between
    the explorer's tasks), compiles the helpers of the other models' engines,
-   the first kernel's multiple-shooting pass (``shoot``, for the explorer's
+   the first kernel's multiple-shooting pass (``shoot``) and the shooting
+   equations' exact Jacobian (``shoot_jacobian`` of the pair's
+   exact-derivative module, ``VARIATIONAL_ENTRIES``; for the explorer's
    timed stage after the queue) and then the other kernels' entry points
    (``ENTRIES``): a second model is ready when the caller reaches it.
 
@@ -115,9 +117,16 @@ ENTRIES = {
 }
 #: the entry points the explorer's pool needs right after the first map
 URGENT_ENTRIES = ("map_jacobian", "integrate")
+#: the entry points of the (model, section) pair's exact-derivative module
+#: (``compile.load_variational_section``) with their callers' argument types:
+#: the shooting equations' exact Jacobian (``ShootingProblem.jacobian``)
+VARIATIONAL_ENTRIES = {
+    "shoot_jacobian": "aaaanffbbAAaa",
+}
 #: the entry points compiled ahead for the first (explored) model only: the
-#: explorer's timed stage shoots; the demo's other models' gaits do not
-FIRST_ONLY = ("shoot",)
+#: explorer's timed stage shoots (its pass and its exact Jacobian); the demo's
+#: other models' gaits do not
+FIRST_ONLY = ("shoot", "shoot_jacobian")
 
 
 def demo_models() -> tuple[str, ...]:
@@ -177,6 +186,28 @@ def compile_entries(model_module: str, section_module: str | None,
         compile_codes(getattr(kernel, name), ENTRIES[name])
 
 
+def variational_module(model_module: str, section_module: str | None):
+    """The pair's exact-derivative module (compiled on demand), or None for
+    a model without exact Jacobians or a pair without a section."""
+    from .compile import load_variational_section
+
+    if section_module in (None, NO_SECTION):
+        return None
+    try:
+        return load_variational_section(model_module, section_module)
+    except ImportError:
+        return None
+
+
+def _dispatcher(model_module: str, section_module: str | None, name: str):
+    """The compiled entry point ``name`` of the pair (an engine kernel entry
+    or an exact-derivative one) and its argument codes."""
+    if name in VARIATIONAL_ENTRIES:
+        return getattr(variational_module(model_module, section_module), name), \
+            VARIATIONAL_ENTRIES[name]
+    return getattr(load_kernel(model_module, section_module), name), ENTRIES[name]
+
+
 def _run(step: dict) -> None:
     """One step of a plan (see :func:`compile_ahead`)."""
     model, section = step["model"], step.get("section")
@@ -193,20 +224,27 @@ def _run(step: dict) -> None:
         for name, codes in SECTION_FUNCTIONS.items():
             compile_codes(getattr(kernel, name), codes)
     if step.get("entries"):
-        kernel = load_kernel(model, section)
         for name in step["entries"]:
+            dispatcher, codes = _dispatcher(model, section, name)
             try:
-                compile_codes(getattr(kernel, name), ENTRIES[name])
+                compile_codes(dispatcher, codes)
             finally:  # whoever waits for it may go on (and compile it, if this failed)
-                _release(_entry_key(getattr(kernel, name)))
+                _release(_entry_key(dispatcher))
 
 
 def missing_entries(model_module: str, section_module: str, first: bool = True) -> list[str]:
-    """The entry points of the kernel not yet in the cache (``first``: of the
-    explored model, else without :data:`FIRST_ONLY`)."""
+    """The entry points of the kernel (and of its exact-derivative module,
+    :data:`VARIATIONAL_ENTRIES`, where the model has exact Jacobians) not yet
+    in the cache (``first``: of the explored model, else without
+    :data:`FIRST_ONLY`)."""
     kernel = load_kernel(model_module, section_module)
-    return [name for name, codes in ENTRIES.items()
-            if (first or name not in FIRST_ONLY) and not is_cached(getattr(kernel, name), codes)]
+    out = [name for name, codes in ENTRIES.items()
+           if (first or name not in FIRST_ONLY) and not is_cached(getattr(kernel, name), codes)]
+    wanted = [name for name in VARIATIONAL_ENTRIES if first or name not in FIRST_ONLY]
+    var = variational_module(model_module, section_module) if wanted else None
+    if var is not None:
+        out += [name for name in wanted if not is_cached(getattr(var, name), VARIATIONAL_ENTRIES[name])]
+    return out
 
 
 def _wait_until_cached(dispatcher, codes: str, end: float) -> None:
@@ -306,9 +344,8 @@ def await_entry(dispatcher, timeout: float = 300.0) -> None:
 def _plan_keys(plan: list[dict]) -> list[str]:
     keys = []
     for step in plan:
-        if step.get("entries"):
-            kernel = load_kernel(step["model"], step.get("section"))
-            keys += [_entry_key(getattr(kernel, name)) for name in step["entries"]]
+        for name in step.get("entries", ()):
+            keys.append(_entry_key(_dispatcher(step["model"], step.get("section"), name)[0]))
     return keys
 
 
