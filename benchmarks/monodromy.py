@@ -15,9 +15,26 @@ every repeat), with the ratios exact / map and fd / exact, and the largest
 difference between the two matrices (the finite differences' own error at
 these tolerances is ~1e-5; hopping and skipping land both legs at the
 section, where the map is only piecewise smooth and central differences
-give the mean of its pieces). The last line,
-``exact_over_map=<float> fd_over_exact=<float>``, gives the medians over the
+give the mean of its pieces). The line
+``exact_over_map=<float> fd_over_exact=<float>`` gives the medians over the
 points.
+
+Then the multiple-shooting equations with the event times as unknowns
+(docs/models.md M8, M14: ``ShootingProblem``, as the timed stage solves
+them, rtol = atol = 1e-12), at the same points with the events the map
+fires there, per point the median CPU time of
+
+- one map ``P(z)`` at the same tolerances,
+- one shooting pass (the residual, ``ShootingProblem.residual``),
+- the exact shooting Jacobian (``ShootingProblem.jacobian``: one compiled
+  pass of the variational equations, d + m tangent columns),
+- its replayed central differences (``jacobian="fd"``: 2 (d + m) + 2 passes),
+
+with the ratios exact / map, fd / exact and the largest difference of the
+two Jacobians (in place the replayed differences are wrong, see
+tests/test_shooting_exact.py). The last line,
+``shooting_exact_over_map=<float> shooting_fd_over_exact=<float>``, gives
+the medians over the points.
 
 Run: ``.venv/bin/python benchmarks/monodromy.py [--repeats N]``
 """
@@ -32,6 +49,7 @@ import numpy as np
 
 from gaitatlas.gaits import PoincareMap, find_gait
 from gaitatlas.gaits.monodromy import exact_jacobian
+from gaitatlas.gaits.shooting import EventSchedule, ShootingProblem
 
 GAITS = [
     ("forward running", "symmetric-single-stance",
@@ -98,6 +116,27 @@ def main() -> None:
               f"{t_ex / t_map:9.2f} {t_fd / t_ex:8.2f} {diff:9.1e}")
     print(f"exact_over_map={statistics.median(r_map):.2f} "
           f"fd_over_exact={statistics.median(r_fd):.2f}")
+    print()
+    print(f"{'shooting':18s} {'d+m':>4s} {'map us':>8s} {'pass us':>8s} {'exact us':>9s} "
+          f"{'fd us':>8s} {'exact/map':>9s} {'fd/exact':>8s} {'max|diff|':>9s}")
+    s_map, s_fd = [], []
+    for name, pattern, state in points:
+        pm = PoincareMap("biped", pattern, rtol=1e-12, atol=1e-12)
+        z = pm.vector(state)
+        sched = EventSchedule.from_map(pm, z)
+        ex = ShootingProblem(pm, sched)
+        fd = ShootingProblem(pm, sched, jacobian="fd")
+        u = ex.unknowns(z)
+        t_map, t_pass, t_ex, t_fd = _medians([lambda: pm(z), lambda: ex.residual(u),
+                                              lambda: ex.jacobian(u), lambda: fd.jacobian(u)],
+                                             args.repeats, 5)
+        diff = float(np.max(np.abs(ex.jacobian(u) - fd.jacobian(u))))
+        s_map.append(t_ex / t_map)
+        s_fd.append(t_fd / t_ex)
+        print(f"{name:18s} {u.size:4d} {t_map * 1e6:8.1f} {t_pass * 1e6:8.1f} {t_ex * 1e6:9.1f} "
+              f"{t_fd * 1e6:8.1f} {t_ex / t_map:9.2f} {t_fd / t_ex:8.2f} {diff:9.1e}")
+    print(f"shooting_exact_over_map={statistics.median(s_map):.2f} "
+          f"shooting_fd_over_exact={statistics.median(s_fd):.2f}")
 
 
 if __name__ == "__main__":

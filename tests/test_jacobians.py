@@ -12,11 +12,14 @@ from gaitatlas.models import get_model
 
 # one xdist group per model, beside the model's other tests; the head-and-neck
 # quadruped's generated Jacobians (8000 lines) take minutes to compile: a heavy
-# test, run by `make test-heavy`, not by `make test` (CI's 30 minutes)
+# test, run by `make test-heavy`, not by `make test` (CI's 30 minutes); the
+# swing-leg quadruped's (16 modes, 300 kB) alike
+HEAVY = ("quadruped_headed", "quadruped_swing")
+ALL_MODELS = ("biped", "hopper", "biped_slip", "bouncing_ball", "quadruped_aoa", "quadruped_headed",
+              "quadruped_pairs", "quadruped_swing")
 MODELS = [pytest.param(name, marks=[pytest.mark.xdist_group(name)]
-                       + ([pytest.mark.heavy] if name == "quadruped_headed" else []))
-          for name in ("biped", "hopper", "biped_slip", "bouncing_ball", "quadruped_aoa",
-                       "quadruped_headed")]
+                       + ([pytest.mark.heavy] if name in HEAVY else []))
+          for name in ALL_MODELS]
 H = 1e-6
 TOL = 1e-7
 
@@ -148,8 +151,7 @@ def test_models_declare_their_sensitivity_coordinates():
     model's CONTINUOUS_DISC, named by the model (Model.continuous_disc)."""
     from gaitatlas.models import get_model
 
-    for name in ("biped", "hopper", "biped_slip", "bouncing_ball", "quadruped_aoa",
-                 "quadruped_headed"):
+    for name in ALL_MODELS:
         model = get_model(name)
         jac = importlib.import_module(model.jacobians)
         assert tuple(jac.ZC) == model.continuous_disc
@@ -159,11 +161,12 @@ def test_models_declare_their_sensitivity_coordinates():
     assert [feet[i] for i in get_model("biped").continuous_disc] == ["foot_l", "foot_r"]
 
 
-@pytest.mark.parametrize("name", ["biped", "hopper", "biped_slip", "bouncing_ball"])
+@pytest.mark.parametrize("name", ["biped", "hopper", "biped_slip", "bouncing_ball", "quadruped_pairs"])
 def test_checked_in_jacobians_are_what_the_generator_writes(name, monkeypatch):
     """The generated files are current: the generator, run on today's
     dynamics, writes the checked-in jacobians.py byte for byte (the
-    quadrupeds' take minutes of sympy and are left to their FD tests)."""
+    quadrupeds' take minutes of sympy and are left to their FD tests; the leg
+    pairs' 15 s)."""
     from pathlib import Path
 
     gen = importlib.import_module(f"gaitatlas.models.{name}._generate_jacobians")
