@@ -215,3 +215,10 @@ def test_the_late_worker_compiles_the_exact_shooting_jacobian_of_the_first_model
     # the worker claims it under the exact-derivative module's dispatcher
     keys = warmup._plan_keys(first)
     assert any(k.endswith(".shoot_jacobian") and "varsection" in k for k in keys), keys
+    # a model whose timed stage shoots nothing (no timed starts, the base
+    # class's timed rule) gets no exact shooting Jacobian compiled ahead
+    assert warmup.shoots_exactly("biped") and not warmup.shoots_exactly("quadruped_swing")
+    plans.clear()
+    assert warmup.compile_ahead(("quadruped_swing",)) is True
+    names = [n for plan, _ in plans for step in plan for n in step.get("entries", ())]
+    assert "shoot" in names and "shoot_jacobian" not in names

@@ -138,6 +138,24 @@ def demo_models() -> tuple[str, ...]:
     return tuple(dict.fromkeys((model.name, *(ex.model for ex in model.demo_extras))))
 
 
+def shoots_exactly(model: str) -> bool:
+    """Whether the explorer's timed stage of ``model`` (a name) solves
+    shooting equations with their exact Jacobian (docs/models.md M14): the
+    model has timed starts, or its own timed feasibility rule (under the base
+    class's no landing graze can turn, and the stage skips its graze search).
+    Its exact Jacobian is compiled ahead only then: the swing-leg quadruped's
+    takes minutes to compile, for a stage that shoots nothing."""
+    from gaitatlas.models import get_model
+    from gaitatlas.models.base import Model
+
+    m = get_model(model)
+    try:
+        starts = bool(m.timed_starts(m.spec.params_dict(m.spec.params(None))))
+    except Exception:  # a model whose starts need more than its defaults
+        starts = True
+    return starts or type(m).timed_event_check is not Model.timed_event_check
+
+
 def argtypes(codes: str) -> tuple:
     """The numba argument types of a code string (see ``_CODES``)."""
     return tuple(_CODES[c] for c in codes)
@@ -440,6 +458,8 @@ def compile_ahead(models: Sequence[str] | None = None, *, timeout: float = 600.0
     # processes never rewrite one (a rewritten file would make numba's cache
     # entries of it stale)
     cold = [(m, s, missing_entries(m, s, first=(i == 0))) for i, (m, s) in enumerate(pairs)]
+    if not shoots_exactly(models[0]):
+        cold = [(m, s, [n for n in names if n not in VARIATIONAL_ENTRIES]) for m, s, names in cold]
     cold = [c for c in cold if c[2]]
     if not cold:
         return False
