@@ -226,10 +226,13 @@ QUADRUPED_CASES = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(QUADRUPED_CASES))
+@pytest.mark.parametrize("case", [pytest.param(c, marks=[pytest.mark.heavy] if c.startswith("quadruped_swing")
+                                                else []) for c in sorted(QUADRUPED_CASES)])
 def test_exact_shooting_on_the_quadrupeds(case):
     """The same on a leg-pairs and a swing-leg quadruped pattern (their
-    generated Jacobians, models/<name>/jacobians.py): the exact shooting
+    generated Jacobians, models/<name>/jacobians.py; the swing-leg
+    quadruped's 16 modes compile for many minutes: heavy, `make
+    test-heavy`, as its Jacobians' own test): the exact shooting
     Jacobian against the replayed differences, and its monodromy against the
     event-driven map's exact one, to ≤ 1e-7."""
     model, pattern, params, state = QUADRUPED_CASES[case]

@@ -250,6 +250,23 @@ def least_squares_step(u, F, J) -> Step:
     return Step(du, float(np.linalg.norm(du)), float(np.linalg.norm(u)), "least-squares step")
 
 
+class TruncatedStep:
+    """The Gauss–Newton step with the singular values of J below ``rcond``
+    times the largest left out (the minimum-norm step of the well-posed
+    part). Near a branch point the equations' Jacobian is nearly singular
+    (σ_min ~ 1e-6 σ_max): the full step's component along the near-null
+    direction is the residual's rounding divided by σ_min, and Newton wanders
+    along it instead of converging; the truncated step converges
+    quadratically to the point of the solution set nearest the start."""
+
+    def __init__(self, rcond: float = 1e-7):
+        self.rcond = float(rcond)
+
+    def __call__(self, u, F, J) -> Step:
+        du, *_ = np.linalg.lstsq(J, -F, rcond=self.rcond)
+        return Step(du, float(np.linalg.norm(du)), float(np.linalg.norm(u)), "truncated least-squares step")
+
+
 class NearestStep:
     """The step to the point nearest to ``origin`` on the linearised equations.
 
@@ -437,5 +454,5 @@ def damped_newton(
 __all__ = [
     "ENERGY_STEP", "FD_STEP", "NearestStep", "NewtonResult", "Step", "Unknowns", "at_params",
     "damped_newton", "energy_gradient", "family_condition", "free_unknowns", "least_squares_step",
-    "redundancy_basis", "residual", "residual_and_jacobian",
+    "redundancy_basis", "residual", "residual_and_jacobian", "TruncatedStep",
 ]

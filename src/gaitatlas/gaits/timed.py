@@ -543,7 +543,7 @@ def locate_crossing(stride: TimedStride, u_a, u_b, i: int, j: int, *, tol: float
     and ``u_b`` (after) where t_i = t_j: the footfall change itself. Newton
     from the linear interpolation in t_j − t_i, with t_i − t_j = 0 as the
     family condition. None if it does not converge."""
-    from .periodicity import damped_newton
+    from .periodicity import TruncatedStep, damped_newton
 
     u_a, u_b = np.asarray(u_a, float), np.asarray(u_b, float)
     d = stride.dim
@@ -557,9 +557,11 @@ def locate_crossing(stride: TimedStride, u_a, u_b, i: int, j: int, *, tol: float
         return np.array([u[d + i] - u[d + j]]), C
 
     try:
+        # (truncated steps: next to a branch point, where two branches' events
+        # meet, the equations are nearly singular and full steps wander)
         nr = damped_newton(lambda u: stride.problem.residual_and_jacobian(u), u0,
                            residual=stride.problem.residual, condition=condition, tol=tol, max_iter=20,
-                           stop="residual", accept_floor=1e-15)
+                           stop="residual", accept_floor=1e-15, step=TruncatedStep())
     except (ShootingFailure, MapFailure, ParameterError, np.linalg.LinAlgError):
         return None
     return np.array(nr.u, float) if nr.converged else None
