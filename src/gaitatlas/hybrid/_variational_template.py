@@ -807,29 +807,22 @@ def _fixed_tangent(t0, t1, n_steps, y, z, p, T, nf, work):
 
 
 @njit(**_OPTS)
-def _skipped(t0, t1):
-    """Whether the shooting kernel leaves the interval [t0, t1] out: a tiny
-    positive one (≤ 1e-9 of max(1, |t0|)) gets no step there
-    (``_kernel_template._flow``: its backward-step count rounds to 0), so
-    the state at t1 is the state at t0 whatever the two times are. The
-    exact Jacobian follows the kernel's pass, the equations Newton solves:
-    change both together."""
-    span = t1 - t0
-    return span > 0.0 and span <= 1e-9 * max(1.0, abs(t0))
-
-
-@njit(**_OPTS)
 def _shoot_interval(t0, t1, y, z, p, rtol, atol, T, nf, err_all, work):
     """One interval of a shooting pass with its tangent, as the shooting
-    kernel integrates it: nothing for a zero or a left-out tiny one
-    (:func:`_skipped`); equal backward steps of at most SHOOT_BACK_STEP for
-    a negative one; the error-controlled flow otherwise. Returns (status,
-    steps)."""
+    kernel integrates it: nothing for a zero interval; equal backward steps
+    of at most SHOOT_BACK_STEP for a negative one; one step for a tiny
+    positive one (≤ 1e-9 of max(1, |t0|): the kernel's ``_flow`` means to
+    take one, but its step count rounds to 0 there and it leaves the
+    interval out, an O(1e-9) error of its pass; the tangent is the true
+    equations' derivative); the error-controlled flow otherwise. Returns
+    (status, steps)."""
     span = t1 - t0
-    if span == 0.0 or _skipped(t0, t1):
+    if span == 0.0:
         return OK, 0
-    if span < 0.0:
-        n_steps = min(int(np.ceil(-span / SHOOT_BACK_STEP)), SHOOT_BACK_CAP)
+    if span < 0.0 or span <= 1e-9 * max(1.0, abs(t0)):
+        n_steps = 1
+        if span < 0.0:
+            n_steps = min(int(np.ceil(-span / SHOOT_BACK_STEP)), SHOOT_BACK_CAP)
         return _fixed_tangent(t0, t1, n_steps, y, z, p, T, nf, work), n_steps
     st, steps, _ = _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, 0.0, work)
     return st, steps
@@ -848,8 +841,7 @@ def shoot_jacobian(zr, p, cfg, times, kinds, rtol, atol, err_all, with_p, jac, j
 
     One pass in the shooting kernel's way (``shoot``: the events in the
     order given, each interval in the mode the events before it left, a
-    negative interval backwards, a tiny positive one left out as the kernel
-    leaves it out), carrying the tangent T of w = (y, zc)
+    negative interval backwards), carrying the tangent T of w = (y, zc)
     along the columns (zr, t_1 … t_m, p): the section start's derivative
     (as :func:`exact_monodromy`), the variational flow between the events
     (:func:`_flow_tangent`, error control on the sensitivities too with
@@ -906,14 +898,12 @@ def shoot_jacobian(zr, p, cfg, times, kinds, rtol, atol, err_all, with_p, jac, j
             info[0] = i
             info[2] = total
             return st
-        t_prev = t
         t = ti
         k = kinds[i]
         col = d + i
-        if not _skipped(t_prev, t):
-            rhs(t, y0, z0, p, f)
-            for r in range(N_STATE):
-                T[r, col] += f[r]
+        rhs(t, y0, z0, p, f)
+        for r in range(N_STATE):
+            T[r, col] += f[r]
         event_gradient(k, t, y0, z0, p, dg)
         if nf > 0:
             event_param_gradient(k, t, y0, z0, p, dgp)
@@ -947,7 +937,7 @@ def shoot_jacobian(zr, p, cfg, times, kinds, rtol, atol, err_all, with_p, jac, j
         for r in range(N_W):
             for c in range(nc):
                 T[r, c] = RT[r, c]
-        if i < mev - 1 and not _skipped(t, times[i + 1]):
+        if i < mev - 1:
             rhs(t, y0, z0, p, f)
             for r in range(N_STATE):
                 T[r, col] -= f[r]
