@@ -174,6 +174,22 @@ def independent_crossing(cur, omega: float = 5.0) -> dict:
 
 
 def main(out: Path) -> dict:
+    """The records and curves, written to ``out``. With the shooting
+    equations' replayed-difference Jacobians, as committed: with the exact
+    ones (the default since session 12) the ill-conditioned parts move —
+    walking's margin end to ω 4.871, the second grounded-running branch's
+    grazes_merge to ω 6.6334702, the two curves' limit records come in the
+    other order — and the results are not yet regenerated so."""
+    from gaitatlas.gaits import shooting
+
+    saved, shooting.DEFAULT_JACOBIAN = shooting.DEFAULT_JACOBIAN, "fd"
+    try:
+        return _main(out)
+    finally:
+        shooting.DEFAULT_JACOBIAN = saved
+
+
+def _main(out: Path) -> dict:
     t0 = time.time()
     records, curves = [], []
     cross = TimedCondition("crossing", (0, 1))

@@ -72,6 +72,9 @@ STEPS_PER_INTERVAL = 4096
 #: the shooting Jacobian's methods: the variational equations, or central
 #: differences of replayed passes
 JACOBIANS = ("exact", "fd")
+#: the method of a ShootingProblem that names none (a script that must
+#: reproduce results computed before the exact Jacobian may set "fd")
+DEFAULT_JACOBIAN = "exact"
 #: the compiled exact Jacobian's failure codes (hybrid/_variational_template.shoot_jacobian)
 EXACT_REASONS = {
     1: "variational flow: too many steps",
@@ -173,7 +176,7 @@ class ShootingProblem:
     u = (z, t) with z the pattern's section coordinates and t one time per
     scheduled event (the last event's time is the stride time). Integration
     tolerances ``rtol``/``atol`` (default 1e-12) are those of the fixed-mode
-    DOP853 flows. ``jacobian``: ``"exact"`` (the variational equations,
+    DOP853 flows. ``jacobian``: ``"exact"`` (default, :data:`DEFAULT_JACOBIAN`; the variational equations,
     module docstring; a model without generated Jacobians,
     ``models/<name>/jacobians.py``, falls back to ``"fd"``: see
     :attr:`jacobian_method`) or ``"fd"`` (central differences of replayed
@@ -181,11 +184,12 @@ class ShootingProblem:
     """
 
     def __init__(self, pmap: PoincareMap, schedule: EventSchedule, *, rtol: float = 1e-12,
-                 atol: float = 1e-12, fd_step: float = SHOOT_FD_STEP, jacobian: str = "exact"):
+                 atol: float = 1e-12, fd_step: float = SHOOT_FD_STEP, jacobian: str | None = None):
         if len(schedule) < 1:
             raise ParameterError("a shooting schedule needs at least one event (the section's)")
         if not (1e-12 < fd_step < 1e-2):
             raise ParameterError(f"fd_step={fd_step:g} is outside its allowed range (1e-12, 0.01)")
+        jacobian = DEFAULT_JACOBIAN if jacobian is None else jacobian
         if jacobian not in JACOBIANS:
             raise ParameterError(f"jacobian={jacobian!r} must be one of: {', '.join(JACOBIANS)}")
         self.pmap = pmap
@@ -482,7 +486,7 @@ def shooting_monodromy(pmap: PoincareMap, z, *, rtol: float = 1e-12, atol: float
     return prob.monodromy(prob.unknowns(z))
 
 
-def shoot_gait(pmap: PoincareMap, z0, *, jacobian: str = "exact", **kwargs) -> ShootingResult:
+def shoot_gait(pmap: PoincareMap, z0, *, jacobian: str | None = None, **kwargs) -> ShootingResult:
     """Multiple shooting from the event-driven map's stride at z0: its event
     schedule gives the events and starting times (``jacobian`` as for
     :class:`ShootingProblem`; see :func:`solve_shooting` for the other

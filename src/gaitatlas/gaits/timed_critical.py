@@ -263,7 +263,8 @@ def follow_timed_condition(stride: TimedStride, param: str, cond: TimedCondition
                            param_step: float = 1e-5, point_check=None) -> TimedCurve:
     """The curve of ``cond`` in (E, ``param``) through the point of
     ``stride``'s branch near ``u0`` (corrected first at the stride's value
-    of the parameter), both ways, within ``param_range`` and
+    of the parameter), both ways (``both_directions``; else towards the
+    larger parameter), within ``param_range`` and
     ``energy_range``; its turning points in the parameter (the
     codimension-two points, ``TURNING_KIND``) and its ends (``limit``) as
     records. ``point_check(stride_at_q, u) -> None | str`` ends the curve
@@ -280,6 +281,8 @@ def follow_timed_condition(stride: TimedStride, param: str, cond: TimedCondition
     J = prob.full_jacobian(U0)
     t0 = np.linalg.svd(J)[2][-1]
     t0 = t0 / np.linalg.norm(t0)
+    if not both_directions and t0[-1] < 0:
+        t0 = -t0        # one half: towards the larger parameter (the null vector's sign is arbitrary)
     opts = ContinuationOptions(ds=ds, ds_max=ds_max, ds_min=1e-8, max_points=max_points, newton_tol=newton_tol,
                                newton_max_iter=12, detect_folds=(param,), detect_branch_points=False,
                                detect_events=False, limits={param: tuple(param_range), "energy": tuple(energy_range)})
