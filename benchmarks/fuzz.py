@@ -2,7 +2,7 @@
 each checked for its invariants, a subset against the ``solve_ivp`` oracle.
 
     python benchmarks/fuzz.py [--strides 2000] [--oracle 200] [--seed 0] [--models biped hopper ...]
-                              [--max-minutes M]
+                              [--max-minutes M] [--checkpoint FILE [--allow-code-change]]
 
 Per model (every registered model with a gait layer) each stride is one
 application of a Poincaré map of one of the model's patterns, from a random
@@ -45,17 +45,38 @@ parameters, to turn into a regression test), and ends with the line
 disagreements plus invariant violations; crashes: Python exceptions out of
 the engine, or a stride reported as reaching its section with a non-finite
 state).
+
+A long run can be accumulated over several invocations (sessions):
+``--checkpoint FILE`` writes, at least once a minute and at the end, each
+model's run so far to the JSON file FILE (atomically: a temporary file
+renamed over it): the arguments (seed, strides, oracle), the index of the
+next stride, the random generator's state at it, every count, outcome,
+violation and mismatch so far, and the segments run (each with its code
+fingerprint, the strides it covered and its wall time). Run again with the
+same FILE and arguments, each model goes on from its last checkpoint, at
+the same random generator state: the accumulated run draws exactly the
+strides of an uninterrupted one, and the strides since the last checkpoint
+of a killed run are redone, not counted twice. A model whose run is
+complete in FILE is reported from it. The code fingerprint is a SHA-256 of
+the sources that decide a stride (``src/gaitatlas/hybrid``,
+``src/gaitatlas/models``, ``src/gaitatlas/gaits`` and this script); a resume
+on other code is refused (exit 2) unless ``--allow-code-change``, and then
+the segments list which strides ran on which code.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import math
+import os
 import sys
 import time
 import traceback
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -304,18 +325,135 @@ class Fuzzer:
                 return f"end states differ by {dz:.2e}"
         return ""
 
-    def run(self, n: int, n_oracle: int, deadline: float | None = None) -> Report:
+    def run(self, n: int, n_oracle: int, deadline: float | None = None, start: int = 0,
+            checkpoint=None, every: float = 60.0) -> Report:
         """``n`` strides (``n_oracle`` of them against the oracle, spread over
         the run); at ``deadline`` (a ``time.perf_counter()`` value) the run
-        ends early with the strides done (``report.strides`` says how many)."""
-        for i in range(n):
+        ends early with the strides done (``report.strides`` says how many).
+
+        ``start``: the index of the first stride (a resumed run, its report
+        and random generator restored by :meth:`restore`); ``checkpoint``:
+        called as ``checkpoint(i)`` with the index of the next stride, between
+        two strides, at least every ``every`` seconds and when the run ends
+        (``self.next`` holds that index too)."""
+        self.next = start
+        last = time.perf_counter()
+        for i in range(start, n):
             if deadline is not None and i % 64 == 0 and time.perf_counter() > deadline:
                 break
+            if checkpoint is not None and i > start and time.perf_counter() - last > every:
+                checkpoint(i)
+                last = time.perf_counter()
             pattern, z, params = self.case()
             # spread over the run; a stride that does not start does not use up its turn
             due = self.report.oracle < n_oracle and self.report.oracle * n <= i * n_oracle
             self.stride(pattern, z, params, oracle=due)
+            self.next = i + 1
+        if checkpoint is not None:
+            checkpoint(self.next)
         return self.report
+
+    # -- checkpoints ------------------------------------------------------------------
+    def state(self) -> dict:
+        """The run so far as JSON-able data: the index of the next stride, the
+        random generator's state there and the report."""
+        rep = asdict(self.report)
+        rep["outcomes"] = dict(self.report.outcomes)
+        return {"next": int(self.next), "rng": _jsonable(self.rng.bit_generator.state), "report": rep}
+
+    def restore(self, state: dict) -> int:
+        """Go on from ``state`` (:meth:`state`'s): the report and the random
+        generator as they were; returns the index of the next stride."""
+        self.rng.bit_generator.state = state["rng"]
+        rep = dict(state["report"])
+        rep["outcomes"] = Counter(rep["outcomes"])
+        rep["violations"] = [tuple(v) for v in rep["violations"]]
+        rep["mismatches"] = [tuple(v) for v in rep["mismatches"]]
+        self.report = Report(**rep)
+        self.next = int(state["next"])
+        return self.next
+
+
+def _jsonable(x):
+    """``x`` with numpy integers as Python ints (a bit generator's state)."""
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+#: the sources whose content decides a stride (the code fingerprint of a checkpoint)
+FINGERPRINTED = ("src/gaitatlas/hybrid", "src/gaitatlas/models", "src/gaitatlas/gaits", "benchmarks/fuzz.py")
+
+
+def code_fingerprint(root: Path | None = None) -> str:
+    """SHA-256 (first 16 hex digits) of the FINGERPRINTED sources' paths and bytes."""
+    root = root or Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for rel in FINGERPRINTED:
+        p = root / rel
+        files = sorted(p.rglob("*.py")) if p.is_dir() else [p]
+        for f in files:
+            h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+class CheckpointError(Exception):
+    """A checkpoint file that does not fit the run asked for."""
+
+
+class Checkpoint:
+    """One JSON file holding each model's run so far (see the module's docstring)."""
+
+    VERSION = 1
+
+    def __init__(self, path, allow_code_change: bool = False):
+        self.path = Path(path)
+        self.allow_code_change = allow_code_change
+        self.fingerprint = code_fingerprint()
+        if self.path.exists():
+            try:
+                self.data = json.loads(self.path.read_text())
+            except (OSError, ValueError) as exc:
+                raise CheckpointError(f"cannot read checkpoint {self.path}: {exc}") from None
+            if not isinstance(self.data, dict) or self.data.get("version") != self.VERSION:
+                raise CheckpointError(f"{self.path} is not a fuzz.py checkpoint of version {self.VERSION}")
+        else:
+            self.data = {"version": self.VERSION, "models": {}}
+
+    def entry(self, model: str, seed: int, n: int, n_oracle: int) -> dict | None:
+        """The stored run of ``model`` if there is one (refused if its
+        arguments or, unless allowed, its code differ); None for a new one."""
+        e = self.data["models"].get(model)
+        if e is None:
+            return None
+        args = {"seed": seed, "strides": n, "oracle": n_oracle}
+        if e["args"] != args:
+            raise CheckpointError(f"checkpoint {self.path} holds {model} with {e['args']}, not {args}")
+        last = e["segments"][-1]["code"] if e["segments"] else None
+        if last != self.fingerprint and not self.allow_code_change and e["state"]["next"] < n:
+            raise CheckpointError(f"checkpoint {self.path}: {model} ran on code {last}, this is "
+                                  f"{self.fingerprint} (--allow-code-change to go on, listed per segment)")
+        return e
+
+    def begin(self, model: str, seed: int, n: int, n_oracle: int, start: int) -> dict:
+        e = self.data["models"].setdefault(model, {"args": {"seed": seed, "strides": n, "oracle": n_oracle},
+                                                   "segments": [], "state": None})
+        e["segments"].append({"code": self.fingerprint, "from": start, "to": start, "wall_s": 0.0,
+                              "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+        return e
+
+    def save(self, model: str, fuzzer: "Fuzzer", wall: float) -> None:
+        e = self.data["models"][model]
+        e["state"] = fuzzer.state()
+        e["segments"][-1]["to"] = int(fuzzer.next)
+        e["segments"][-1]["wall_s"] = round(wall, 1)
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        tmp.write_text(json.dumps(self.data, allow_nan=True))
+        os.replace(tmp, self.path)
 
 
 #: the missed crossings of one stride listed in full (the rest counted)
@@ -439,12 +577,36 @@ def main(argv=None) -> int:
     ap.add_argument("--models", nargs="*", default=None)
     ap.add_argument("--max-minutes", type=float, default=None,
                     help="wall-clock budget per model: a model's run ends early (its strides counted) after it")
+    ap.add_argument("--checkpoint", default=None, metavar="FILE",
+                    help="write each model's run so far to FILE; with FILE there, go on from it")
+    ap.add_argument("--allow-code-change", action="store_true",
+                    help="go on from a checkpoint written by other code (listed per segment)")
     a = ap.parse_args(argv)
+    try:
+        ck = None if a.checkpoint is None else Checkpoint(a.checkpoint, a.allow_code_change)
+    except CheckpointError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     total = crashes = mismatches = 0
     for i, name in enumerate(fuzz_models(a.models)):
+        seed = a.seed + 1000 * i
+        f = Fuzzer(name, seed=seed)
+        start, save = 0, None
+        if ck is not None:
+            try:
+                e = ck.entry(name, seed, a.strides, a.oracle)
+            except CheckpointError as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
+            if e is not None and e["state"] is not None:
+                start = f.restore(e["state"])
+                print(f"== {name}: going on from {a.checkpoint} at stride {start} of {a.strides}")
         t0 = time.perf_counter()
+        if ck is not None and start < a.strides:
+            ck.begin(name, seed, a.strides, a.oracle, start)
+            save = lambda _i, name=name, f=f, t0=t0: ck.save(name, f, time.perf_counter() - t0)  # noqa: E731
         deadline = None if a.max_minutes is None else t0 + 60.0 * a.max_minutes
-        rep = Fuzzer(name, seed=a.seed + 1000 * i).run(a.strides, a.oracle, deadline)
+        rep = f.run(a.strides, a.oracle, deadline, start=start, checkpoint=save) if start < a.strides else f.report
         wall = time.perf_counter() - t0
         total += rep.strides
         crashes += rep.crashes
@@ -453,6 +615,10 @@ def main(argv=None) -> int:
         print(f"== {name}: {rep.strides} strides ({rep.oracle} against the oracle) in {wall:.1f} s, "
               f"{rep.crashes} crashes, {len(rep.violations)} invariant violations, "
               f"{len(rep.mismatches)} oracle mismatches")
+        if ck is not None:
+            for seg in ck.data["models"][name]["segments"]:
+                print(f"   segment: strides {seg['from']}..{seg['to']} on code {seg['code']} "
+                      f"({seg['wall_s']:.0f} s from {seg['started']})")
         print("   largest: " + ", ".join(f"{k} {v:.1e}" for k, v in rep.worst.items()))
         for reason, k in rep.outcomes.most_common():
             print(f"   {k:7d}  {reason}")
