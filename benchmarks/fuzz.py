@@ -34,10 +34,11 @@ ended, resampled every T/400):
 The oracle subset integrates the same stride with
 :func:`gaitatlas.hybrid.reference.reference_integrate` at
 rtol = atol = 1e-12 (the engine too): the same status, model failure code
-and section code (the same failure reason), the same event sequence (events
-within 2e-9 of each other compared as a group: the two list such near-ties
-in different orders), event times within 1e-8 and section end states within
-1e-8.
+and section code (the same failure reason), the same events (each event's
+k-th occurrence paired with the oracle's, its time within 1e-8, and no two
+events more than 2e-9 apart in one list in the other order in the other:
+the two integrators list near-ties in different orders, :func:`compare_events`)
+and section end states within 1e-8.
 
 Prints the counts per model and outcome, every mismatch (state and
 parameters, to turn into a regression test), and ends with the line
@@ -282,17 +283,18 @@ class Fuzzer:
         return reference_integrate(m.spec, y, d, m.p, t_max=m.t_max, rtol=rtol, atol=atol,
                                    stop_event=stop_event, stop_count=stop_count, max_events=m.max_events)
 
-    def _log_clusters(self, log):
+    def _log_events(self, log):
         names = self.spec.event_names
-        return clusters([(tt, names[k]) for tt, k in log])
+        return [(tt, names[k]) for tt, k in log]
 
     def _oracle_moves(self, run, other) -> bool:
-        """Whether two oracle runs of one stride differ in outcome, event
-        sequence or event times (beyond TIME_TOL)."""
-        a, b = self._log_clusters(run[5]), self._log_clusters(other[5])
-        if run[:2] != other[:2] or not same_sequence(a, b, stopped=other[0] == STOPPED):
+        """Whether two oracle runs of one stride differ in outcome, events or
+        event times (beyond TIME_TOL)."""
+        if run[:2] != other[:2]:
             return True
-        return max((abs(x[0] - w[0]) for x, w in zip(a, b)), default=0.0) > TIME_TOL
+        text, _ = compare_events(self._log_events(run[5]), self._log_events(other[5]),
+                                 stopped=other[0] == STOPPED)
+        return bool(text)
 
     def _compare(self, m, z, r, run) -> str:
         """What differs between the engine's stride ``r`` and the oracle's ``run`` ('' if nothing)."""
@@ -309,15 +311,11 @@ class Fuzzer:
             return (f"outcome differs: engine ({o.status}, model code {o.model_code}, section {o.section_code}: "
                     f"{o.reason}) vs oracle ({status}, model code {code}, section {scode})")
         tr = m.trajectory(z, dt_out=0)
-        ev_engine = clusters([(e.t, e.name) for e in tr.events])
-        ev_ref = self._log_clusters(log)
-        if not same_sequence(ev_engine, ev_ref, stopped=status == STOPPED):
-            return (f"event sequences differ: engine {[c[1] for c in ev_engine]} vs oracle "
-                    f"{[c[1] for c in ev_ref]}")
-        dt = max((abs(a[0] - b[0]) for a, b in zip(ev_engine, ev_ref)), default=0.0)
+        text, dt = compare_events([(e.t, e.name) for e in tr.events], self._log_events(log),
+                                  stopped=status == STOPPED)
         self.report.worst["oracle_dt"] = max(self.report.worst["oracle_dt"], dt)
-        if dt > TIME_TOL:
-            return f"event times differ by {dt:.2e}"
+        if text:
+            return text
         if o.ok:
             dz = float(np.max(np.abs(r.z - z_ref)))
             self.report.worst["oracle_dz"] = max(self.report.worst["oracle_dz"], dz)
@@ -521,15 +519,75 @@ def _check_trajectory(energy, events, directions, T, Y, Z, p, ne, ev_t, ev_k, cr
     return de, e0, n_missed
 
 
-#: events closer in time than this are one group: the two integrators may
-#: list them in different orders (the engine by time, the oracle by index
-#: within its simultaneity tolerance 1e-9)
+#: events closer in time than this may be listed in either order: the two
+#: integrators order near-ties differently (the engine by time, the oracle by
+#: index within its simultaneity tolerance 1e-9, at the first one's time)
 CLUSTER_DT = 2e-9
+
+
+def compare_events(engine, oracle, stopped: bool):
+    """('', largest time difference) if the two lists of (time, name) hold the
+    same events, else (what differs, that difference so far).
+
+    The k-th occurrence of each event name in the engine's list (in time
+    order) is paired with the k-th in the oracle's; every event must have
+    its partner, each pair's times must agree to TIME_TOL, and two events
+    more than CLUSTER_DT apart in one list must not come in the other order
+    in the other list (near-ties may: the oracle fires events within 1e-9 of
+    the first of a group at the first's time, the engine each at its own
+    root). Where the stride ended at its section (``stopped``) the oracle
+    may log events within CLUSTER_DT of the engine's last one that the
+    engine's last group ended before (they lie outside the stride). The
+    comparison does not cluster each list on its own: a chain of near-ties
+    (the engine's four touch-downs 1.4e-10, 2.9e-10 and 1.6e-9 apart, the
+    oracle's three at one time and the fourth 2.1e-9 later) then made
+    groups on one side that the other split."""
+    e = sorted(engine, key=lambda ev: ev[0])
+    o = sorted(oracle, key=lambda ev: ev[0])
+    where: dict = {}
+    for j, (_, name) in enumerate(o):
+        where.setdefault(name, []).append(j)
+    seen: Counter = Counter()
+    pairs = []
+    for i, (t, name) in enumerate(e):
+        k = seen[name]
+        seen[name] += 1
+        if k >= len(where.get(name, ())):
+            return (f"event sequences differ: the engine fires {name} at t={t:.12g} (its occurrence "
+                    f"{k + 1}), the oracle does not: engine {_names(e)} vs oracle {_names(o)}", 0.0)
+        pairs.append((i, where[name][k]))
+    used = {j for _, j in pairs}
+    t_last = e[-1][0] if e else 0.0
+    for j, (t, name) in enumerate(o):
+        if j not in used and not (stopped and e and abs(t - t_last) <= CLUSTER_DT):
+            return (f"event sequences differ: the oracle fires {name} at t={t:.12g}, the engine does "
+                    f"not: engine {_names(e)} vs oracle {_names(o)}", 0.0)
+    if not pairs:
+        return "", 0.0
+    te = np.array([e[i][0] for i, _ in pairs])
+    to = np.array([o[j][0] for _, j in pairs])
+    dts = np.abs(te - to)
+    dt = float(dts.max())
+    if dt > TIME_TOL:
+        q = int(np.argmax(dts))
+        return f"event times differ by {dt:.2e} ({e[pairs[q][0]][1]} at t={te[q]:.12g})", dt
+    de = te[None, :] - te[:, None]
+    do = to[None, :] - to[:, None]
+    bad = ((de > CLUSTER_DT) & (do < 0.0)) | ((do > CLUSTER_DT) & (de < 0.0))
+    if bad.any():
+        a, b = (int(v) for v in np.argwhere(bad)[0])
+        return (f"event sequences differ: {e[pairs[a][0]][1]} and {e[pairs[b][0]][1]} in another order "
+                f"(engine {te[a]:.12g}, {te[b]:.12g}; oracle {to[a]:.12g}, {to[b]:.12g})"), dt
+    return "", dt
+
+
+def _names(events):
+    return [name for _, name in events]
 
 
 def clusters(events):
     """[(time of the first, sorted names)] of runs of events each within
-    CLUSTER_DT of the one before."""
+    CLUSTER_DT of the one before (for reading a stride's events)."""
     out = []
     for t, name in sorted(events, key=lambda e: e[0]):
         if out and t - out[-1][2] <= CLUSTER_DT:
@@ -538,21 +596,6 @@ def clusters(events):
         else:
             out.append([t, [name], t])
     return [(t0, tuple(sorted(names))) for t0, names, _ in out]
-
-
-def same_sequence(engine, oracle, stopped: bool) -> bool:
-    """The same groups of events in the same order; where the stride ended
-    at its section (``stopped``) the engine may end its last group before a
-    simultaneous event that the oracle still logs (it lies outside the
-    stride)."""
-    if len(engine) != len(oracle):
-        return False
-    if [c[1] for c in engine[:-1]] != [c[1] for c in oracle[:-1]]:
-        return False
-    if not engine:
-        return True
-    a, b = set(engine[-1][1]), set(oracle[-1][1])
-    return a == b or (stopped and bool(a) and a <= b)
 
 
 def _short(exc) -> str:

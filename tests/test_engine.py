@@ -135,6 +135,28 @@ def test_start_on_the_apex_surface_does_not_fire_at_t0():
     assert tr.events[0].t > 1.4
 
 
+def test_start_on_the_impact_surface_moving_down_bounces_at_t0():
+    """docs/models.md M15: an event on its surface at the start that moves in
+    its firing direction and whose handler changes the state fires at t = 0
+    (the apex, a marker whose handler changes nothing, does not: above).
+    From y0 = 0, ẏ0 = -1: the impact at t = 0 reverses ẏ, the apex follows
+    at t = 1 (height 1/2), the next impact at t = 2; the oracle (solve_ivp)
+    fires the same events at the same times."""
+    from gaitatlas.hybrid.reference import reference_integrate
+    from gaitatlas.models import get_model
+
+    for y0 in (0.0, -1e-13, 1e-13):        # on the surface within its tolerance, either side
+        tr = ball(y0=y0, yd0=-1.0, t_max=2.5)
+        assert [e.name for e in tr.events] == ["impact", "apex", "impact"]
+        assert tr.events[0].t == 0.0
+        assert abs(tr.events[1].t - 1.0) <= 1e-12 and abs(tr.events[2].t - 2.0) <= 1e-12
+        spec = get_model("bouncing_ball").spec
+        status, code, t, y, z, log = reference_integrate(spec, [y0, -1.0], [0.0], [1.0], t_max=2.5,
+                                                         rtol=1e-12, atol=1e-12)
+        assert [spec.event_names[k] for _, k in log] == ["impact", "apex", "impact"]
+        assert log[0][0] == 0.0 and abs(log[2][0] - 2.0) <= 1e-10
+
+
 # --- run limits are results with reasons ---------------------------------
 
 def test_time_limit_is_an_outcome_with_reason_not_an_exception():

@@ -511,9 +511,11 @@ def test_an_overswing_of_a_driven_leg_pair_is_located_to_1e_9_in_time(fuzz):
 
 #: biped (fuzzing, session 11: 10⁶ strides, 10⁴ of them against the oracle): the 7 oracle mismatches,
 #: all strides whose section state has the stance leg exactly at rest length (its lift-off guard
-#: -1.1e-16, rounding) with the leg lengthening (ẏ0 = -0.02 … 0.09): the engine sees the sign change
-#: and lifts the leg off 2e-15 after the start; the oracle counts a guard on its surface at a
-#: (re)start as crossed already and keeps the leg in stance, stretched, so the two strides part
+#: -1.1e-16, rounding) with the leg lengthening (ẏ0 = -0.02 … 0.09): the engine saw the sign change
+#: and lifted the leg off 2e-15 after the start; the oracle counted a guard on its surface at a
+#: (re)start as crossed already and kept the leg in stance, stretched, so the two strides parted.
+#: docs/models.md M15 (session 12) says what such a start means: the lift-off crosses at t = 0 and,
+#: its handler changing the state, fires there, in both integrators
 START_ON_LIFTOFF = [
     ('symmetric-single-stance', [0.17671378934288443, 0.014477412687441696, -0.2019138392912447, -0.09014312038276563, -0.21199027194152456], {'k_leg': 20.0, 'omega_swing': 3.3826424875218915, 'zeta_swing': -0.6138797005149428}),
     ('symmetric-single-double-stance', [0.1420610528654447, 0.08435097575311463, -0.1708531229420227, 0.16773244149111077], {'k_leg': 38.93051225130812, 'omega_swing': 2.23606797749979, 'zeta_swing': -0.24891865527183288}),
@@ -525,45 +527,120 @@ START_ON_LIFTOFF = [
 ]
 
 
-@pytest.mark.xfail(strict=True, reason="open (session 11): a stride that starts with its stance leg on the "
-                                       "lift-off surface and lengthening: the engine lifts off at once, the "
-                                       "oracle does not (docs/reliability.md)")
 @pytest.mark.parametrize("pattern, z, params", START_ON_LIFTOFF)
-def test_a_stride_starting_with_its_stance_leg_on_the_lift_off_surface_agrees_with_the_oracle(
+def test_a_stride_starting_with_its_stance_leg_on_the_lift_off_surface_lifts_off_at_t0_as_the_oracle(
         fuzz, pattern, z, params):
-    """Open: which answer is the model's is a rule of docs/models.md (a start
-    state on a guard's surface moving into its firing direction: lift off at
-    once, or refuse it as a bad start); the engine's answer also hangs on the
-    sign of a rounding error (a guard at +1e-16 would not fire). The test
-    first checks that the engine's first event is that lift-off, within
-    1e-14 of the start (the case as the fuzzing found it)."""
+    """M15: the stance leg at rest length (|l - 1| <= the surface tolerance)
+    and lengthening lifts off at t = 0 exactly, whatever the sign of the
+    guard's rounding error (the same events from the state moved so that
+    the guard is +2e-16 or -2e-16: the leg's foot moved along the leg), and
+    the oracle agrees (events, times, end state)."""
     f = fuzz.Fuzzer("biped")
     m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
     zz = np.array(z)
+    y0, d0 = m.full_state(zz)
+    g = np.zeros(f.mod.N_EVENTS)
+    f.mod.events(0.0, y0, d0, m.p, g)
+    dirs = np.zeros(f.mod.N_EVENTS, np.int64)
+    f.mod.directions(d0, m.p, dirs)
+    lift = [k for k in range(f.mod.N_EVENTS)
+            if f.spec.event_names[k].startswith("liftoff_") and dirs[k] == 1 and abs(g[k]) < 1e-15]
+    assert len(lift) == 1                     # the case as the fuzzing found it
     r = m(zz)
-    first = m.trajectory(zz, dt_out=0).events[0]
-    assert first.name.startswith("liftoff_") and 0.0 < first.t < 1e-14
+    tr = m.trajectory(zz, dt_out=0)
+    assert tr.events[0].name == f.spec.event_names[lift[0]] and tr.events[0].t == 0.0
     assert f.against_oracle(m, zz, r) == ""
+    # the same start with the rounding error of the other sign, by the engine alone
+    from gaitatlas.hybrid.simulate import simulate
+
+    names = None
+    signs = set()
+    for shift in (-3e-16, 0.0, 3e-16):
+        y = y0.copy()
+        y[1] += shift               # the trunk's height: l - 1 moves by about shift * cos(alpha)
+        f.mod.events(0.0, y, d0, m.p, g)
+        assert abs(g[lift[0]]) <= 1e-15
+        signs.add(np.sign(g[lift[0]]))
+        run = simulate("biped", y, d0, f.spec.params_dict(m.p), t_max=3.0, dt_out=0, rtol=1e-12, atol=1e-12)
+        got = [e.name for e in run.events[:2]]
+        assert run.events[0].t == 0.0
+        names = names or got
+        assert got == names
+    assert {-1.0, 1.0} <= signs
 
 
-@pytest.mark.xfail(strict=True, reason="open (session 11): a near-simultaneous group (the fore legs' lift-off and "
-                                       "the hind legs' arming) grouped differently by the engine and the oracle")
-def test_a_bounding_stride_s_lift_off_and_arming_group_agrees_with_the_oracle(fuzz):
-    """quadruped_swing (fuzzing, session 11, 4.5·10⁵ strides, 452 against
-    the oracle: this one mismatch): after the fore legs' touch-down the
-    engine fires arm_LH, arm_RH, liftoff_LF, liftoff_RF as one group, the
-    oracle fires the lift-offs first and the armings as a later group (more
-    than the comparison's 2e-9 apart). Not analysed yet: a near-tie of two
-    timed events (the swing timer's arming and the spring's lift-off) at
-    ζ = 0, k = 5.1."""
-    case = {"pattern": "bounding",
-            "z": [4.129376205071293e-06, 2.1499935810410564, -1.3108837542545452e-05, 4.036661189491655e-06,
-                  7.804531134039187e-06, 4.435718573573383e-06, 1.4213644485087345e-05, 3.5171613250403333e-06,
-                  2.202216633429511e-08, 1.3004875773722447e-05],
-            "params": {"k_leg": 5.137984582717775, "omega_swing": 2.23606797749979, "J": float("inf"),
-                       "l_b": 0.31977196210225184, "zeta_swing": 0.0}}
+#: quadruped_swing (fuzzing: session 11, 4.5·10⁵ strides, 452 against the oracle: the first; session
+#: 12, the first 9·10⁴ of a 10⁶ run, 923 against the oracle: the other four): near-ties of four or six
+#: events (touch-downs and lift-offs of a pronk, a bound's lift-offs and armings) that the engine fires
+#: one by one at their own roots, 3e-11 … 2e-9 apart, and the oracle in groups at the first one's time
+#: (its simultaneity tolerance 1e-9), the rest at their own: every event's time the same to 1e-9. The
+#: old comparison clustered each list on its own (a chain of events each within 2e-9 of the one
+#: before): the engine's chain held one event more than the oracle's group, whose next event came
+#: 2.1e-9 … 2.4e-9 after it, so the groups differed. Not an engine or oracle error: the comparison
+#: now pairs the events (fuzz.compare_events)
+NEAR_TIES = [
+    ("bounding",
+     [4.129376205071293e-06, 2.1499935810410564, -1.3108837542545452e-05, 4.036661189491655e-06,
+      7.804531134039187e-06, 4.435718573573383e-06, 1.4213644485087345e-05, 3.5171613250403333e-06,
+      2.202216633429511e-08, 1.3004875773722447e-05],
+     {"k_leg": 5.137984582717775, "omega_swing": 2.23606797749979, "J": float("inf"),
+      "l_b": 0.31977196210225184, "zeta_swing": 0.0}),
+    ("pronking",
+     [2.118290908668743e-05, 1.4499947528854162, -4.870669851282737e-05, -1.9883445593999662e-05,
+      -4.594613368878806e-05, -4.844040045822274e-05, 5.3041818390726887e-05, -3.356167963848538e-05,
+      -4.798946061772648e-05, -3.769155351046614e-05],
+     {"k_leg": 13.919024427710623, "omega_swing": 2.23606797749979, "J": float("inf"),
+      "l_b": 0.1380404652724426, "zeta_swing": -0.1502154654567769}),
+    ("pronking",
+     [4.2621633608416606e-05, 1.450051299789432, -4.661819453739361e-05, -3.020779218413631e-05,
+      -3.853067732062008e-05, 3.8587494288066506e-05, 4.256823910191035e-05, -3.065143812290636e-05,
+      -5.6683342402652244e-05, -2.8869473277489797e-06],
+     {"k_leg": 11.691389380291724, "omega_swing": 2.23606797749979, "J": float("inf"), "l_b": 0.5,
+      "zeta_swing": -0.2759068149098072}),
+    ("bounding",
+     [-8.310140210775735e-05, 2.5001121667562747, -8.832134883751803e-05, 3.566158758498106e-05,
+      7.323158502716836e-05, 9.144574263978965e-05, 7.054723752190262e-05, -2.6374562306463655e-05,
+      8.580673189724893e-05, -8.233381590248957e-05],
+     {"k_leg": 6.992482688795974, "omega_swing": 2.1802223424134173, "J": float("inf"), "l_b": 0.5,
+      "zeta_swing": 0.0}),
+    ("pronking",
+     [-1.155251001920122e-05, 1.799917549818938, 2.0676334062091377e-06, -2.6102440635301143e-05,
+      3.415471226550086e-05, 1.5889291738224917e-05, -7.818801490550723e-05, 6.549460344827741e-05,
+      -8.102004386761898e-05, -5.99382480634509e-05],
+     {"k_leg": 11.165192456786537, "omega_swing": 1.917395088905504, "J": float("inf"), "l_b": 0.5,
+      "zeta_swing": 0.0}),
+]
+
+
+@pytest.mark.parametrize("pattern, z, params", NEAR_TIES)
+def test_near_ties_that_the_oracle_groups_and_the_engine_does_not_agree_event_by_event(
+        fuzz, pattern, z, params):
+    """The case as the fuzzing found it (the per-list clusters differ), every
+    event's time the same in both integrators to 1e-9 (the oracle's grouping
+    tolerance), and the comparison agrees; a real difference in one of these
+    strides is still seen (an event dropped, two events more than 2e-9
+    apart swapped, a time moved by 2e-8)."""
     f = fuzz.Fuzzer("quadruped_swing")
-    z = np.array(case["z"])
-    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
-    r = m(z)
-    assert f.against_oracle(m, z, r) == ""
+    zz = np.array(z)
+    m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
+    r = m(zz)
+    eng = [(e.t, e.name) for e in m.trajectory(zz, dt_out=0).events]
+    run = f._oracle_run(m, zz, m.rtol, m.atol)
+    ref = f._log_events(run[5])
+    assert [c[1] for c in fuzz.clusters(eng)] != [c[1] for c in fuzz.clusters(ref)]
+    assert sorted(n for _, n in eng) == sorted(n for _, n in ref)
+    times = {}
+    for t, n in ref:
+        times.setdefault(n, []).append(t)
+    for t, n in eng:
+        assert min(abs(t - u) for u in times[n]) <= 1e-9
+    assert f.against_oracle(m, zz, r) == ""
+    stopped = run[0] == fuzz.STOPPED
+    assert fuzz.compare_events(eng, ref, stopped)[0] == ""
+    assert "differ" in fuzz.compare_events(eng[:3] + eng[4:], ref, stopped)[0]
+    moved = eng[:2] + [(eng[2][0] + 2e-8, eng[2][1])] + eng[3:]
+    assert "event times differ" in fuzz.compare_events(moved, ref, stopped)[0]
+    far = next(q for q in range(len(eng) - 1) if eng[q + 1][0] - eng[q][0] > 1e-3)
+    swapped = list(eng)
+    swapped[far], swapped[far + 1] = (eng[far + 1][0], eng[far][1]), (eng[far][0], eng[far + 1][1])
+    assert "differ" in fuzz.compare_events(swapped, ref, stopped)[0]

@@ -52,7 +52,11 @@ Numerics (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4–II.6):
   fire together, handlers applied in event order;
 - a fired event that stays active keeps its pre-crossing sign clamped to 0, so
   it cannot fire twice on the same crossing; an event switched on beyond its
-  surface (on the firing side) fires only after it has come back and crossed.
+  surface (on the firing side) fires only after it has come back and crossed;
+- a start on an event's surface (docs/models.md M15): an event moving in its
+  firing direction there fires at t0 if it is not the stop event and its
+  handler changes the state; every other one on its surface counts as
+  crossed (its guard clamped to 0, whatever the sign of its rounding).
 """
 
 import numpy as np
@@ -858,7 +862,7 @@ def _record_point(t, y, z, out_t, out_y, out_z, n_out):
 
 
 # one float and one int workspace per run instead of ~20 small allocations
-WORK_SIZE = (N_STAGES + 4 + 7 + 7) * N_STATE + (N_SAMPLES + 8) * N_EVENTS + N_STATE + N_DISC
+WORK_SIZE = (N_STAGES + 4 + 7 + 7) * N_STATE + (N_SAMPLES + 8) * N_EVENTS + N_STATE + 2 * N_DISC
 IWORK_SIZE = 3 * N_EVENTS + 2
 
 
@@ -911,6 +915,8 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     G = work[o:o + (N_SAMPLES + 2) * ne].reshape((N_SAMPLES + 2, ne))
     o += (N_SAMPLES + 2) * ne
     gx = work[o:o + 2 * ne].reshape((2, ne))
+    o += 2 * ne
+    zbuf = work[o:o + N_DISC]
     dirs = iwork[0:ne]
     fired = iwork[ne:2 * ne]
     was_active = iwork[2 * ne:3 * ne]
@@ -946,8 +952,93 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     h = _initial_step(t, y, f, z, p, rtol, atol, t_max, ytmp, kbuf)
     n_rhs += 1
     h = min(h, h_max)
+    h_next = h
     rejected = False
+    # a start on a guard's surface (docs/models.md M15): an active event with
+    # |g| <= surface_tol that moves in its firing direction (the follow-up
+    # rule's test) crosses at t0: it fires there, as one group, if its
+    # handler changes the state (y or z, or reports a failure); the run's
+    # stop event (a stride map starts at its section, after the section's
+    # group) and a marker (a handler that changes nothing) count as crossed,
+    # as does every other event on its surface, whatever the sign of its
+    # rounding error
+    for k in range(ne):
+        was_active[k] = 0
+    if stop_event >= 0:
+        was_active[stop_event] = 1
+    fire_now = _fire_immediately(t, y, z, p, f, dirs, was_active, g_prev,
+                                 fired, ybuf, gbuf, surface_tol)
+    if fire_now:
+        fire_now = False
+        for k in range(ne):
+            if not fired[k]:
+                continue
+            for i in range(n):
+                ybuf[i] = y[i]
+            for i in range(z.shape[0]):
+                zbuf[i] = z[i]
+            changes = handle(k, t, ybuf, zbuf, p) != 0
+            for i in range(n):
+                if ybuf[i] != y[i]:
+                    changes = True
+            for i in range(z.shape[0]):
+                if zbuf[i] != z[i]:
+                    changes = True
+            if changes:
+                fire_now = True
+            else:
+                fired[k] = 0
+    for k in range(ne):
+        if (dirs[k] != 0 and not fired[k]
+                and abs(g_prev[k]) <= surface_tol):
+            g_prev[k] = 0.0
     while True:
+        if fire_now:
+            # --- fire the group at t, and its follow-up groups ------------
+            fire_now = False
+            pending = False
+            for rep in range(MAX_IMMEDIATE + 1):
+                code, n_events, stops, stop_hit = _fire(
+                    fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events,
+                    stop_event, stop_count, stops)
+                if recording:
+                    n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
+                if code > 0:
+                    return (MODEL_FAILURE, code, t, min(n_events, cap_ev),
+                            n_out, n_steps, n_rhs)
+                if stop_hit:
+                    return (STOPPED, 0, t, min(n_events, cap_ev), n_out,
+                            n_steps, n_rhs)
+                if n_events >= cap_ev:
+                    return MAX_EVENTS, 0, t, cap_ev, n_out, n_steps, n_rhs
+                for k in range(ne):
+                    # fired events count as active: only events the group
+                    # switched on are candidates for firing at once
+                    was_active[k] = 1 if (dirs[k] != 0 or fired[k] != 0) else 0
+                directions(z, p, dirs)
+                _rhs_inl(t, y, z, p, f)
+                n_rhs += 1
+                _events_inl(t, y, z, p, g_prev)
+                for k in range(ne):
+                    # a fired event still armed in the same direction must
+                    # not fire again on the crossing it just made
+                    if fired[k] and dirs[k] != 0 and dirs[k] * g_prev[k] < 0.0:
+                        g_prev[k] = 0.0
+                # an event that the group switched on exactly on its surface
+                # and that moves in its firing direction at once fires now
+                # (e.g. a touch-down whose leg lengthens from the start lifts
+                # off again)
+                pending = _fire_immediately(t, y, z, p, f, dirs, was_active,
+                                            g_prev, fired, ybuf, gbuf,
+                                            surface_tol)
+                if not pending:
+                    break
+            if pending:
+                # MAX_IMMEDIATE follow-up groups and one more is due: the
+                # events chatter at this instant (status.CHATTER)
+                return (CHATTER, 0, t, min(n_events, cap_ev), n_out, n_steps,
+                        n_rhs)
+            h = h_next
         if n_steps >= MAX_STEPS:
             return MAX_STEPS_REACHED, 0, t, n_events, n_out, n_steps, n_rhs
         if t >= t_max:
@@ -1085,46 +1176,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                 fired[k] = True
         if recording:
             n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
-        pending = False
-        for rep in range(MAX_IMMEDIATE + 1):
-            code, n_events, stops, stop_hit = _fire(
-                fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events, stop_event,
-                stop_count, stops)
-            if recording:
-                n_out = _record_point(t, y, z, out_t, out_y, out_z, n_out)
-            if code > 0:
-                return (MODEL_FAILURE, code, t, min(n_events, cap_ev), n_out,
-                        n_steps, n_rhs)
-            if stop_hit:
-                return (STOPPED, 0, t, min(n_events, cap_ev), n_out, n_steps,
-                        n_rhs)
-            if n_events >= cap_ev:
-                return MAX_EVENTS, 0, t, cap_ev, n_out, n_steps, n_rhs
-            for k in range(ne):
-                # fired events count as active: only events the group
-                # switched on are candidates for firing at once
-                was_active[k] = 1 if (dirs[k] != 0 or fired[k] != 0) else 0
-            directions(z, p, dirs)
-            _rhs_inl(t, y, z, p, f)
-            n_rhs += 1
-            _events_inl(t, y, z, p, g_prev)
-            for k in range(ne):
-                # a fired event still armed in the same direction must not
-                # fire again on the crossing it just made
-                if fired[k] and dirs[k] != 0 and dirs[k] * g_prev[k] < 0.0:
-                    g_prev[k] = 0.0
-            # an event that the group switched on exactly on its surface and
-            # that moves in its firing direction at once fires now (e.g. a
-            # touch-down whose leg lengthens from the start lifts off again)
-            pending = _fire_immediately(t, y, z, p, f, dirs, was_active, g_prev,
-                                        fired, ybuf, gbuf, surface_tol)
-            if not pending:
-                break
-        if pending:
-            # MAX_IMMEDIATE follow-up groups and one more is due: the events
-            # chatter at this instant (status.CHATTER)
-            return CHATTER, 0, t, min(n_events, cap_ev), n_out, n_steps, n_rhs
-        h = h_next
+        fire_now = True
 
 
 # --- SECTION HALF ---

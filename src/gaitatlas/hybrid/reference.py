@@ -54,6 +54,76 @@ def reference_integrate(
         mod.rhs(tt, yy, z, p, out)
         return out
 
+    def moving_in(cand):
+        """The events of ``cand`` (on their surface) that move in their firing
+        direction (a forward difference along the vector field, as the engine)."""
+        if not cand:
+            return []
+        mod.events(t, y, z, p, g)
+        g0 = g.copy()
+        dt = 1e-7
+        mod.events(t + dt, y + dt * f(t, y), z, p, g)
+        return [k for k in cand if dirs[k] * (g[k] - g0[k]) > 1e-3 * dt]
+
+    def fire(group):
+        """Apply ``group`` at t and its follow-up groups: the run's end
+        (status, code, t, y, z, log) or None to go on."""
+        nonlocal stops
+        pending = False
+        for _rep in range(MAX_IMMEDIATE + 1):
+            pending = False
+            stop_hit = False
+            for k in group:
+                code = mod.handle(k, t, y, z, p)
+                log.append((t, k))
+                if code != 0:
+                    return MODEL_FAILURE, int(code), t, y, z, log
+                if k == stop_event:
+                    stops += 1
+                    if stops >= stop_count:
+                        stop_hit = True
+            code = mod.group_done(t, y, z, p)
+            if code > 0:
+                return MODEL_FAILURE, int(code), t, y, z, log
+            if code < 0 or stop_hit:
+                return STOPPED, 0, t, y, z, log
+            if len(log) >= max_events:
+                return MAX_EVENTS, 0, t, y, z, log
+            # events the group switched on at their surface that move in
+            # their firing direction at once fire now (as in the engine)
+            was = {k for k in range(ne) if dirs[k] != 0} | set(group)
+            mod.directions(z, p, dirs)
+            mod.events(t, y, z, p, g)
+            cand = [k for k in range(ne) if dirs[k] != 0 and k not in was and abs(g[k]) <= surface_tol]
+            group = moving_in(cand)
+            if not group:
+                break
+            pending = True
+        if pending:
+            # one more follow-up group due after MAX_IMMEDIATE of them: the
+            # events chatter at this instant (as in the engine)
+            return CHATTER, 0, t, y, z, log
+        return None
+
+    def changes(k):
+        """Whether event k's handler changes the state (y or z) or reports a failure."""
+        yy, zz = y.copy(), z.copy()
+        return mod.handle(k, t, yy, zz, p) != 0 or not (np.array_equal(yy, y) and np.array_equal(zz, z))
+
+    # a start on a guard's surface (docs/models.md M15, as in the engine): an
+    # active event on its surface that moves in its firing direction fires at
+    # t = 0 if its handler changes the state; the stop event and a marker
+    # count as crossed, as does every other event on its surface (the restart
+    # below treats a guard on its surface as crossed)
+    mod.directions(z, p, dirs)
+    mod.events(t, y, z, p, g)
+    start = [k for k in moving_in([k for k in range(ne) if dirs[k] != 0 and k != stop_event
+                                   and abs(g[k]) <= surface_tol]) if changes(k)]
+    if start:
+        end = fire(start)
+        if end is not None:
+            return end
+
     while True:
         mod.directions(z, p, dirs)
         t_start = t
@@ -115,45 +185,9 @@ def reference_integrate(
             sol2 = solve_ivp(f, (t_start, t_star), y, method="DOP853", rtol=rtol, atol=atol)
             y = sol2.y[:, -1].copy()
         t = t_star
-        pending = False
-        for _rep in range(MAX_IMMEDIATE + 1):
-            pending = False
-            stop_hit = False
-            for k in group:
-                code = mod.handle(k, t, y, z, p)
-                log.append((t, k))
-                if code != 0:
-                    return MODEL_FAILURE, int(code), t, y, z, log
-                if k == stop_event:
-                    stops += 1
-                    if stops >= stop_count:
-                        stop_hit = True
-            code = mod.group_done(t, y, z, p)
-            if code > 0:
-                return MODEL_FAILURE, int(code), t, y, z, log
-            if code < 0 or stop_hit:
-                return STOPPED, 0, t, y, z, log
-            if len(log) >= max_events:
-                return MAX_EVENTS, 0, t, y, z, log
-            # events the group switched on at their surface that move in
-            # their firing direction at once fire now (as in the engine)
-            was = {k for k in range(ne) if dirs[k] != 0} | set(group)
-            mod.directions(z, p, dirs)
-            mod.events(t, y, z, p, g)
-            g0 = g.copy()
-            cand = [k for k in range(ne) if dirs[k] != 0 and k not in was and abs(g0[k]) <= surface_tol]
-            if not cand:
-                break
-            dt = 1e-7
-            mod.events(t + dt, y + dt * f(t, y), z, p, g)
-            group = [k for k in cand if dirs[k] * (g[k] - g0[k]) > 1e-3 * dt]
-            if not group:
-                break
-            pending = True
-        if pending:
-            # one more follow-up group due after MAX_IMMEDIATE of them: the
-            # events chatter at this instant (as in the engine)
-            return CHATTER, 0, t, y, z, log
+        end = fire(group)
+        if end is not None:
+            return end
 
 
 def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, samples: int = 24):
