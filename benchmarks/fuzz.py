@@ -20,7 +20,7 @@ section state at random parameters:
 
 Invariants of every stride that ran, whether it ends at its section or
 fails on the way (checked on the engine's own trajectory up to where it
-ended, resampled every T/400):
+ended, resampled about every T/400, no sample at T: :func:`sample_dt`):
 
 - energy: |E(t) - E(0)| <= 1e-7 (M g l0) at every sample; passive models
   with a section conserve energy (docs/models.md M5);
@@ -202,7 +202,7 @@ class Fuzzer:
                 return
             # the invariants of every stride that ran, up to where it ended
             # (a fall hides a missed touch-down as well as a section does)
-            tr = m.trajectory(z, dt_out=max(r.time / SAMPLES, m.t_max / 2e5)) if r.time > 0 else None
+            tr = m.trajectory(z, dt_out=sample_dt(m, r)) if r.time > 0 else None
         except Exception as exc:  # noqa: BLE001 - a crash is what we count
             rep.crashes += 1
             rep.violations.append(("crash", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}", case))
@@ -452,6 +452,20 @@ class Checkpoint:
         tmp = self.path.with_name(self.path.name + ".tmp")
         tmp.write_text(json.dumps(self.data, allow_nan=True))
         os.replace(tmp, self.path)
+
+
+def sample_dt(m, r) -> float:
+    """The resampling interval of stride ``r`` of map ``m``: about T/400, with
+    no sample at T itself. (At T/400 the last sample fell on the stride's
+    end, an event's time, where the recorded dense sample is the
+    interpolant's state at the event's polished time: for a guard moving at
+    10–65 rad per time unit — a swing leg driven by negative damping — that
+    is 1e-8 … 6e-8 off the surface, the interpolant's own root lying 5e-10 …
+    1e-9 later, while the state the engine fired the event at is within
+    3e-15 of it. "The first sample at its time" was then that dense sample,
+    not the event's state: session 9–11's "swing-over guards off their
+    surface", tests/test_fuzz.py::test_an_overswing_*.)"""
+    return max(r.time / (SAMPLES + 0.5), m.t_max / 2e5)
 
 
 #: the missed crossings of one stride listed in full (the rest counted)

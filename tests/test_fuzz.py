@@ -6,6 +6,7 @@ missed crossing, a wrong parameter as an oracle mismatch)."""
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -64,6 +65,53 @@ def test_the_script_ends_with_its_counts(fuzz, capsys):
     assert fuzz.main(["--strides", "5", "--oracle", "1", "--models", "hopper"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last == "strides=5 crashes=0 mismatches=0"
+
+
+def test_a_run_resumed_from_a_checkpoint_draws_and_counts_what_an_uninterrupted_one_does(fuzz):
+    """A long run accumulated over sessions (--checkpoint): going on from the
+    state saved at stride 17 of 40 (as after a kill) gives the report of the
+    uninterrupted run, every count, outcome, finding and largest deviation."""
+    full = fuzz.Fuzzer("hopper", seed=3).run(40, 8)
+    f = fuzz.Fuzzer("hopper", seed=3)
+    saved = {}
+    f.run(40, 8, checkpoint=lambda i: saved.setdefault(i, json.loads(json.dumps(f.state()))), every=0.0)
+    assert 17 in saved and 40 in saved
+    g = fuzz.Fuzzer("hopper", seed=3)
+    assert g.restore(saved[17]) == 17 and g.report.strides == 17
+    rep = g.run(40, 8, start=17)
+    assert dataclasses.asdict(rep) == dataclasses.asdict(full)
+    assert rep.strides == 40 and rep.oracle == 8
+
+
+def test_the_script_goes_on_from_its_checkpoint_file_and_refuses_another_run_s(fuzz, tmp_path, capsys):
+    ck = tmp_path / "ck.json"
+    args = ["--strides", "6", "--oracle", "1", "--models", "hopper", "--checkpoint", str(ck)]
+    assert fuzz.main(args) == 0
+    first = capsys.readouterr().out.strip().splitlines()
+    assert first[-1] == "strides=6 crashes=0 mismatches=0"
+    data = json.loads(ck.read_text())
+    seg = data["models"]["hopper"]["segments"]
+    assert [(s["from"], s["to"]) for s in seg] == [(0, 6)] and seg[0]["code"] == fuzz.code_fingerprint()
+    # complete: reported from the file, nothing run again
+    assert fuzz.main(args) == 0
+    again = capsys.readouterr().out
+    assert "going on from" in again and again.strip().splitlines()[-1] == first[-1]
+    assert json.loads(ck.read_text())["models"]["hopper"]["segments"] == seg
+    # other arguments, or (for a run not complete) other code: one error line, exit 2, the file kept
+    before = ck.read_bytes()
+    assert fuzz.main(args[:1] + ["7"] + args[2:]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and ck.read_bytes() == before
+    data["models"]["hopper"]["args"]["strides"] = 7
+    data["models"]["hopper"]["segments"][0]["code"] = "0" * 16
+    ck.write_text(json.dumps(data))
+    assert fuzz.main(args[:1] + ["7"] + args[2:]) == 2
+    assert "--allow-code-change" in capsys.readouterr().err
+    assert fuzz.main(args[:1] + ["7"] + args[2:] + ["--allow-code-change"]) == 0
+    out = capsys.readouterr().out
+    assert "going on from" in out and out.strip().splitlines()[-1].startswith("strides=7 ")
+    seg = json.loads(ck.read_text())["models"]["hopper"]["segments"]
+    assert [(s["from"], s["to"], s["code"]) for s in seg] == [(0, 6, "0" * 16), (6, 7, fuzz.code_fingerprint())]
 
 
 # --- regressions: every mismatch the fuzzing found ---------------------------------
@@ -397,14 +445,28 @@ def test_an_energy_drift_on_a_steep_landing_that_falls_is_step_size_error_not_an
     assert runs[1e-11][3] < 1e-9 and runs[1e-12][3] < 1e-9       # and it is the step size's
 
 
-def test_an_overswing_of_a_fast_driven_leg_is_located_to_1e_9_in_time(fuzz):
-    """quadruped_swing (fuzzing, session 10, 2·10⁵ strides, its first run): one
-    guard at its event 1.07e-8 off its surface (the bound is 1e-8): the
-    swing-over of LH driven by negative damping (ζ = −0.86) at 11.7 rad per
-    time unit, 5.6 time units into the run, at rtol 1e-10. Classified, not
-    fixed: in time that is |g| / |α̇| < 1e-9 (the root is polished by one
-    secant step on a guard that fast); at rtol 1e-12 every invariant holds
-    and the oracle agrees. Pinned: only that guard, and only by that much."""
+def _event_samples(f, m, tr, name):
+    """|guard| of event ``name`` at every sample at its time, in order."""
+    ev = [e for e in tr.events if e.name == name][0]
+    g = np.empty(f.mod.N_EVENTS)
+    out = []
+    for q in np.flatnonzero(tr.t == ev.t):
+        f.mod.events(ev.t, tr.y[q], tr.z[q], m.p, g)
+        out.append(abs(float(g[ev.index])))
+    return ev, out
+
+
+def test_an_overswing_of_a_fast_driven_leg_is_fired_on_its_surface_the_interpolant_is_not(fuzz):
+    """quadruped_swing (fuzzing, session 10, 2·10⁵ strides, its first run):
+    a swing-over guard seemed 1.07e-8 off its surface (the bound is 1e-8) at
+    rtol 1e-10: LH driven by negative damping (ζ = −0.86) at 11.7 rad per
+    time unit, 5.6 time units into the run. Session 12: the state the engine
+    fires the event at is on its surface to 1e-12 (2.9e-15); the 1.07e-8 was
+    the *dense sample* the old resampling (T/400) put at the run's end, the
+    event's own time, where the 7th-order interpolant's root lies 9e-10
+    later; the invariants took that sample for the event's state. With the
+    fuzzer's resampling (no sample at T, fuzz.sample_dt) every invariant
+    holds; at rtol 1e-12 too, and the oracle agrees."""
     case = {"pattern": "bounding",
             "z": [4.638476331152062e-05, 1.7999714424485385, -5.8914101297971e-05, 1.5654129499598246e-05,
                   -2.7374345875342144e-06, -1.0396751772974608e-05, 3.595285993545284e-05,
@@ -416,16 +478,19 @@ def test_an_overswing_of_a_fast_driven_leg_is_located_to_1e_9_in_time(fuzz):
     m = f.pmap(case["pattern"], 1e-10).with_params(case["params"])
     r = m(z)
     assert "swung over" in r.outcome.reason
-    tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
-    bad = f.invariants(m, tr)
-    assert [k for k, _ in bad] == ["guard"] and "overswing_LH" in bad[0][1], bad
-    g = float(bad[0][1].split("= ")[-1])
-    rate = 11.7362
-    assert fuzz.GUARD_TOL < g < 2e-8 and g / rate < 2e-9
-    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
-    r = m(z)
-    assert f.invariants(m, m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))) == []
-    assert f.against_oracle(m, z, r) == ""
+    old = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
+    ev, gs = _event_samples(f, m, old, "overswing_LH")
+    # the dense sample at the event's time, the event's state, the state after the handler
+    assert len(gs) == 3 and fuzz.GUARD_TOL < gs[0] < 2e-8 and gs[1] <= 1e-12
+    assert [k for k, _ in f.invariants(m, old)] == ["guard"]
+    new = m.trajectory(z, dt_out=fuzz.sample_dt(m, r))
+    assert _event_samples(f, m, new, "overswing_LH")[1][0] <= 1e-12
+    assert f.invariants(m, new) == []
+    m12 = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    r12 = m12(z)
+    assert abs(r12.time - ev.t) < 5e-8     # the integration's own error (1.5e-8) over 5.6 time units
+    assert f.invariants(m12, m12.trajectory(z, dt_out=fuzz.sample_dt(m12, r12))) == []
+    assert f.against_oracle(m12, z, r12) == ""
 
 
 def test_a_leg_armed_below_the_ground_that_comes_back_in_a_flight_lands_at_rtol_1e_10(fuzz):
@@ -460,19 +525,18 @@ def test_a_leg_armed_below_the_ground_that_comes_back_in_a_flight_lands_at_rtol_
         assert t == pytest.approx(3.6000747494, abs=1e-8), h
 
 
-def test_an_overswing_of_a_driven_leg_pair_is_located_to_1e_9_in_time(fuzz):
+def test_an_overswing_of_a_driven_leg_pair_is_fired_on_its_surface_the_interpolant_is_not(fuzz):
     """quadruped_pairs (fuzzing, session 11, 3.4·10⁵ strides, 3390 against the
     oracle: 0 oracle mismatches, 4 invariant violations, all of this kind):
     the front pair, driven by negative damping (ζ = −0.91), swings over its
     shoulder at 65 rad per time unit, 1.23 time units into a pronking
-    stride, and at rtol 1e-10 the state the engine hands to the handler has
-    its overswing guard 3.65e-8 off its surface (the fuzzer's bound is 1e-8;
-    the other three: 1.0e-8 … 2.1e-8 at ζ = −0.57 … −0.96). Classified, not
-    fixed, as quadruped_swing's above: in time that is |g| / |ġ| = 5.6e-10
-    (ġ by central differences along the vector field, independent of the
-    engine); at rtol 1e-11 and 1e-12 every invariant holds, the event time
-    moves by less than 1e-10, and the oracle agrees. Pinned: only that
-    guard, and only by that much."""
+    stride; its guard seemed 3.65e-8 off its surface at rtol 1e-10. As
+    quadruped_swing's above: that was the dense sample at the event's time
+    (the interpolant's root 5.6e-10 later: |g| / |ġ|, ġ by central
+    differences along the vector field, independent of the engine); the
+    state the engine fires the event at is on its surface to 1e-12. With the
+    fuzzer's resampling every invariant holds at rtol 1e-10, 1e-11 and
+    1e-12, the event time moves by less than 1e-10, and the oracle agrees."""
     case = {"pattern": "pronking",
             "z": [0.033013490488521605, 1.3345415779619154, -0.22020465117293372, -0.14870329347466008,
                   -0.20137217824335057, -0.06468536630009442],
@@ -486,13 +550,12 @@ def test_an_overswing_of_a_driven_leg_pair_is_located_to_1e_9_in_time(fuzz):
         r = m(z)
         assert "swung over" in r.outcome.reason
         times[rtol] = r.time
-        tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
-        bad = f.invariants(m, tr)
+        assert f.invariants(m, m.trajectory(z, dt_out=fuzz.sample_dt(m, r))) == [], rtol
         if rtol != 1e-10:
-            assert bad == [], (rtol, bad)
             continue
-        assert [k for k, _ in bad] == ["guard"] and "overswing_F" in bad[0][1], bad
-        ev = [e for e in tr.events if e.name == "overswing_F"][0]
+        tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
+        ev, gs = _event_samples(f, m, tr, "overswing_F")
+        assert len(gs) == 3 and gs[1] <= 1e-12
         i = [j for j, t in enumerate(tr.t) if t == ev.t][0]
         y, zz = tr.y[i].copy(), tr.z[i].copy()
         g, fy = np.empty(f.mod.N_EVENTS), np.empty(y.size)
