@@ -464,9 +464,11 @@ def test_an_overswing_of_a_fast_driven_leg_is_fired_on_its_surface_the_interpola
     fires the event at is on its surface to 1e-12 (2.9e-15); the 1.07e-8 was
     the *dense sample* the old resampling (T/400) put at the run's end, the
     event's own time, where the 7th-order interpolant's root lies 9e-10
-    later; the invariants took that sample for the event's state. With the
-    fuzzer's resampling (no sample at T, fuzz.sample_dt) every invariant
-    holds; at rtol 1e-12 too, and the oracle agrees."""
+    later; the invariants took that sample for the event's state. Now the
+    engine records dense samples up to, not at, an event's polished time
+    (docs/engine.md), and the fuzzer's resampling leaves T out
+    (fuzz.sample_dt): every invariant holds either way; at rtol 1e-12 too,
+    and the oracle agrees."""
     case = {"pattern": "bounding",
             "z": [4.638476331152062e-05, 1.7999714424485385, -5.8914101297971e-05, 1.5654129499598246e-05,
                   -2.7374345875342144e-06, -1.0396751772974608e-05, 3.595285993545284e-05,
@@ -480,9 +482,13 @@ def test_an_overswing_of_a_fast_driven_leg_is_fired_on_its_surface_the_interpola
     assert "swung over" in r.outcome.reason
     old = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
     ev, gs = _event_samples(f, m, old, "overswing_LH")
-    # the dense sample at the event's time, the event's state, the state after the handler
-    assert len(gs) == 3 and fuzz.GUARD_TOL < gs[0] < 2e-8 and gs[1] <= 1e-12
-    assert [k for k, _ in f.invariants(m, old)] == ["guard"]
+    # a grid sample falls on T (the old resampling): the trajectory holds the
+    # event's state there, before and after the handler, not the interpolant's
+    # (the engine records dense samples up to, not at, the polished time), in
+    # time order
+    assert abs(ev.t - r.time) == 0.0 and len(gs) == 2 and gs[0] <= 1e-12
+    assert np.all(np.diff(old.t) >= 0.0)
+    assert f.invariants(m, old) == []
     new = m.trajectory(z, dt_out=fuzz.sample_dt(m, r))
     assert _event_samples(f, m, new, "overswing_LH")[1][0] <= 1e-12
     assert f.invariants(m, new) == []
@@ -534,9 +540,10 @@ def test_an_overswing_of_a_driven_leg_pair_is_fired_on_its_surface_the_interpola
     quadruped_swing's above: that was the dense sample at the event's time
     (the interpolant's root 5.6e-10 later: |g| / |ġ|, ġ by central
     differences along the vector field, independent of the engine); the
-    state the engine fires the event at is on its surface to 1e-12. With the
-    fuzzer's resampling every invariant holds at rtol 1e-10, 1e-11 and
-    1e-12, the event time moves by less than 1e-10, and the oracle agrees."""
+    state the engine fires the event at is on its surface to 1e-12, and now
+    it is the trajectory's only state at that time. Every invariant holds at
+    rtol 1e-10, 1e-11 and 1e-12 (either resampling), the event time moves by
+    less than 1e-10, and the oracle agrees."""
     case = {"pattern": "pronking",
             "z": [0.033013490488521605, 1.3345415779619154, -0.22020465117293372, -0.14870329347466008,
                   -0.20137217824335057, -0.06468536630009442],
@@ -554,8 +561,9 @@ def test_an_overswing_of_a_driven_leg_pair_is_fired_on_its_surface_the_interpola
         if rtol != 1e-10:
             continue
         tr = m.trajectory(z, dt_out=max(r.time / fuzz.SAMPLES, m.t_max / 2e5))
+        assert f.invariants(m, tr) == []
         ev, gs = _event_samples(f, m, tr, "overswing_F")
-        assert len(gs) == 3 and gs[1] <= 1e-12
+        assert len(gs) == 2 and gs[0] <= 1e-12 and np.all(np.diff(tr.t) >= 0.0)
         i = [j for j, t in enumerate(tr.t) if t == ev.t][0]
         y, zz = tr.y[i].copy(), tr.z[i].copy()
         g, fy = np.empty(f.mod.N_EVENTS), np.empty(y.size)
@@ -566,8 +574,8 @@ def test_an_overswing_of_a_driven_leg_pair_is_fired_on_its_surface_the_interpola
         f.mod.events(ev.t, y - d * fy, zz, m.p, g)
         rate = (gp - g[ev.index]) / (2 * d)
         f.mod.events(ev.t, y, zz, m.p, g)
-        assert fuzz.GUARD_TOL < abs(g[ev.index]) < 5e-8 and 50 < abs(rate) < 80
-        assert abs(g[ev.index] / rate) < 1e-9
+        # a guard that fast: the bound 1e-8 on |g| is 1.5e-10 in time
+        assert abs(g[ev.index]) <= 1e-12 and 50 < abs(rate) < 80
     assert max(times.values()) - min(times.values()) < 1e-10
     assert f.against_oracle(m, z, r) == ""
 

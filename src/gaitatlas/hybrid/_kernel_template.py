@@ -1145,10 +1145,6 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
             continue
 
         # --- fire the events at t_star ------------------------------------
-        if recording and not every_step:
-            next_out, n_out = _record_dense(F, y_old, t, h, t, t_star, dt_out,
-                                            next_out, z, out_t, out_y, out_z,
-                                            n_out)
         tol_sim = SIMULTANEOUS_TOL * max(1.0, abs(t_star))
         k_first = np.int64(0)
         for k in range(ne):
@@ -1161,6 +1157,15 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
         n_rhs += N_STAGES
         for i in range(n):
             y[i] = y_new[i]
+        if recording and not every_step:
+            # the dense samples before the event's polished time (not at it:
+            # there the event's own stepped state is recorded, the
+            # interpolant's may be 1e-8 off a fast guard's surface; nor after
+            # it, from the pre-event flow, as up to the interpolant's root)
+            next_out, n_out = _record_dense(F, y_old, t, h, t,
+                                            np.nextafter(t + h_star, -np.inf),
+                                            dt_out, next_out, z, out_t, out_y,
+                                            out_z, n_out)
         t = t + h_star
         t_star = t
         # an event whose interpolated root lies just after t_star but whose
