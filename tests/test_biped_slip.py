@@ -1,6 +1,15 @@
 """``biped_slip`` (docs/models.md §3): self-stable running at the apex section,
 walking with double-humped forces at the mid-stance section, conservation
-laws, the relabelled half stride, the reference integrator, bad input."""
+laws, the relabelled half stride, the reference integrator, bad input.
+
+Two kinds of number (issue 18, item 6): *independent checks* — the mean
+vertical force of a periodic stride is one body weight, the energy family's
+multiplier is 1, the symmetric running stride lands and lifts off at the same
+height, the relabelled half stride and the reference integrator agree — and
+*regression pins*, marked so: the gaits' section states, speeds, duty factors
+and the non-trivial multipliers (0.704, 1.463, 1.309) were measured from this
+code (docs/models.md §3, Decision 4, "measured"), not taken from a
+publication; they catch a change, they do not show it right."""
 
 from __future__ import annotations
 
@@ -37,20 +46,20 @@ def walk():
 
 
 def test_running_is_self_stable_at_large_angle_of_attack(run):
-    assert run.z == pytest.approx([1.79383, 1.0], abs=1e-5)
+    assert run.z == pytest.approx([1.79383, 1.0], abs=1e-5)          # regression pin
     fl = run.floquet()
     mu = sorted(abs(m.value) for m in fl.multipliers)
     assert mu[1] == pytest.approx(1.0, abs=1e-6)     # the energy family
-    assert mu[0] == pytest.approx(0.704, abs=0.005)  # self-stable
+    assert mu[0] == pytest.approx(0.704, abs=0.005)  # self-stable (regression pin)
     assert fl.stable
 
 
 def test_running_unstable_at_small_angle_of_attack():
     g = find_gait("biped_slip", "running", {"xd": 1.0, "y": 1.0}, fix="y",
                   params={"alpha0": 0.35})
-    assert g.z[0] == pytest.approx(1.01055, abs=1e-4)
+    assert g.z[0] == pytest.approx(1.01055, abs=1e-4)                 # regression pin
     mu = sorted(abs(m.value) for m in g.floquet().multipliers)
-    assert mu[1] == pytest.approx(1.463, abs=0.005)
+    assert mu[1] == pytest.approx(1.463, abs=0.005)                  # regression pin
     assert not g.floquet().stable
 
 
@@ -67,18 +76,18 @@ def test_running_metrics(run):
 
 def test_walking_has_double_humped_forces(walk):
     assert walk.state["yd"] == pytest.approx(0.0, abs=1e-8)  # symmetric about mid-stance
-    assert walk.z[:2] == pytest.approx([0.30149, 0.95743], abs=1e-4)
+    assert walk.z[:2] == pytest.approx([0.30149, 0.95743], abs=1e-4)  # regression pin
     m = walk.metrics()
-    assert m.speed == pytest.approx(0.3271, abs=1e-3)
+    assert m.speed == pytest.approx(0.3271, abs=1e-3)                 # regression pin
     assert m.humps == {"l": 2, "r": 2}
-    assert m.duty_factors["r"] == pytest.approx(0.662, abs=0.002)   # double support
+    assert m.duty_factors["r"] == pytest.approx(0.662, abs=0.002)   # double support (regression pin)
     assert m.mean_vertical_grf == pytest.approx(1.0, abs=1e-6)
     feet = {f.leg: f for f in m.footfalls}
     assert len(m.footfalls) == 2   # one (wrapped) stance per leg
     assert feet["r"].liftoff < feet["r"].touchdown   # the stance spans the section
     mu = sorted(abs(mu.value) for mu in walk.floquet().multipliers)
     assert mu[0] == pytest.approx(1.0, abs=1e-6)
-    assert mu[1] == pytest.approx(1.309, abs=0.005)
+    assert mu[1] == pytest.approx(1.309, abs=0.005)                  # regression pin
 
 
 def test_half_stride_relabelling_equals_full_stride(walk, run):
