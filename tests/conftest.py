@@ -9,7 +9,10 @@ per test process; a test that writes copies it first with
   10 branches;
 - ``hopping_atlas14_path``: the same with at most 14 branches;
 - ``docs_atlas_path``: the atlas the documentation's examples read (E ≤ 1.8,
-  at most 6 branches).
+  at most 6 branches);
+- ``pairs_atlas_path``: ``quadruped_pairs`` at J = inf from pronking and
+  bounding in place up to E = 1.72 and |speed| 0.3, short branches (every
+  gait name of the model's default atlas, and folds).
 
 Helpers: :func:`assert_bad_input` (the one check of every bad-input test:
 exit 2, exactly one ``error:`` line, no traceback, the files left as they
@@ -72,6 +75,24 @@ def hopping_atlas14_path(tmp_path_factory) -> Path:
 def docs_atlas_path(tmp_path_factory) -> Path:
     return _build(tmp_path_factory.mktemp("docs-atlas") / "biped.sqlite", patterns=(HOP,), energy_max=1.8,
                   max_branches=6)
+
+
+#: the options of ``pairs_atlas_path``: the energy reaches the split pronking in place (its pitchfork at
+#: E 1.7042) and the bounds with gathered / extended suspension that leave it (E 1.42 … 1.65); short
+#: branches (12 points) within |speed| 0.3 keep it cheap
+PAIRS_ATLAS_OPTIONS = dict(energy_max=1.72, speed_max=0.3, max_points=2000, max_points_per_branch=25,
+                           max_branches=80, scan_points=120, in_place_points=8, scheduled=False)
+
+
+@pytest.fixture(scope="session")
+def pairs_atlas_path(tmp_path_factory) -> Path:
+    import math
+
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    path = tmp_path_factory.mktemp("pairs-atlas") / "pairs.sqlite"
+    explore(path, "quadruped_pairs", {"J": math.inf}, options=ExploreOptions(**PAIRS_ATLAS_OPTIONS)).close()
+    return path
 
 
 def copy_atlas(src: Path, dst: Path) -> Path:

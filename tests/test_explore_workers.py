@@ -87,10 +87,11 @@ def test_the_api_checks_the_worker_count(tmp_path):
 
 def test_an_exploration_that_cannot_seed_leaves_no_file(tmp_path):
     """The leg pairs at J = 1: bounding in place is not reached from J = inf
-    there (docs/models.md §6 Decision 5), so seeding it is refused — in one
-    line, and the new atlas file is removed again."""
+    there (docs/models.md §6 Decision 5), so seeding it, asked for, is
+    refused — in one line, and the new atlas file is removed again (with the
+    default patterns it is left out: test_quadruped_pairs_finite_j)."""
     out = tmp_path / "pairs.sqlite"
     p = subprocess.run(EXE + ["explore", "quadruped_pairs", "--param", "J=1", "--energy-max", "1.3",
-                              "--out", str(out), "-q", "--workers", "1"],
+                              "--pattern", "bounding", "--out", str(out), "-q", "--workers", "1"],
                        capture_output=True, text=True, timeout=900)
     assert_bad_input(p.returncode, p.stderr, before={}, root=tmp_path)

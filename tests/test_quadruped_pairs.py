@@ -458,29 +458,37 @@ def test_stride_map_agrees_with_the_scipy_oracle(pattern, params, state):
 
 # --- the atlas (S6 names) ----------------------------------------------------------
 
-@pytest.mark.slow
-def test_a_small_atlas_has_the_models_names(tmp_path):
+def test_a_small_atlas_has_the_models_names(pairs_atlas_path):
     """The explorer grows the J = inf atlas from pronking and bounding in place
-    (the scan runs along the apex height y, the family's key): below E 1.72 it
-    holds pronking in place with its pitchforks at 1.247, 1.614 (pronking
-    forward and backward) and 1.704 (pronking in place with extended and with
-    gathered suspension), and bounding in place with its branches."""
-    from gaitatlas.explorer import ExploreOptions, explore
+    (the scan runs along the apex height y, the family's key) and names every
+    gait class of the model's default atlas (docs/models.md §6 Decision 6):
+    below E 1.72 and |speed| 0.3 (conftest.PAIRS_ATLAS_OPTIONS, a few CPU
+    seconds; the default atlas, E <= 3, holds the same names) it holds
+    pronking in place with its pitchforks at 1.247, 1.614 (pronking forward
+    and backward) and 1.704 (pronking in place with extended and with
+    gathered suspension, from which the bounds with gathered and with
+    extended suspension leave, forward and backward), and bounding in place
+    with its bounds with two suspensions."""
+    from gaitatlas.atlas.store import Atlas
 
-    opts = ExploreOptions(energy_max=1.72, speed_max=1.0, max_points=400, max_points_per_branch=15,
-                          max_branches=14, scan_points=120, in_place_points=8, scheduled=False)
-    atlas = explore(tmp_path / "pairs.sqlite", MODEL, {"J": math.inf}, options=opts)
-    try:
+    with Atlas.open(pairs_atlas_path) as atlas:
         branches = atlas.branches()
         bifs = atlas.bifurcations()
-    finally:
-        atlas.close()
+        classes = set(atlas.summary()["gait_classes"])
     names = [b["name"] for b in branches]
     assert names[:2] == ["pronking in place (pronking)", "bounding in place (bounding)"]
     for name in ("pronking, forward, 1 swing osc.", "pronking, backward, 1 swing osc.",
-                 "pronking in place, with extended suspension", "pronking in place, with gathered suspension"):
+                 "pronking in place, with extended suspension", "pronking in place, with gathered suspension",
+                 "bounding in place, with extended suspension", "bounding in place, with gathered suspension"):
         assert name in names, names
-    assert any(n.startswith("bounding with two suspensions, forward") for n in names), names
+    for cls in ("bounding with gathered suspension", "bounding with extended suspension",
+                "bounding with two suspensions"):
+        for way in ("forward", "backward"):
+            assert any(n.startswith(f"{cls}, {way}") for n in names), (cls, way, names)
+    # every gait class of the model (quadruped_pairs.classes.CLASSES) is among the points' classes
+    from gaitatlas.models.quadruped_pairs.classes import CLASSES
+
+    assert classes == set(CLASSES), classes
     first = branches[0]
     # the family itself ends at full compression: y0 = 20 (both pairs), 10 (one)
     assert first["stop_reason"] == "energy limit 1.72; the family ends at y = 19.99996 (leg fully compressed)"

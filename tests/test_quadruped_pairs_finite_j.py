@@ -66,6 +66,23 @@ def test_where_bounding_in_place_is_not_reached_explore_is_refused(tmp_path):
     assert not (tmp_path / "j1.sqlite").exists()
 
 
+def test_with_the_default_patterns_bounding_is_left_out_where_it_is_not_reached(tmp_path):
+    """At J = 1 with the model's default patterns (pronking, bounding) the
+    atlas is grown from pronking alone, and its summary says why bounding is
+    not in it (the refusal above); asked for alone, bounding is refused."""
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    opts = ExploreOptions(energy_max=1.1, max_branches=1, in_place_points=8, scheduled=False)
+    with explore(tmp_path / "j1.sqlite", MODEL, {"J": 1.0}, options=opts) as a:
+        s = a.summary()
+        assert [b["name"] for b in a.branches()] == ["pronking in place (pronking)"]
+    assert s["patterns"] == ["pronking"]
+    assert list(s["patterns_skipped"]) == ["bounding"]
+    assert "not reached from J = inf" in s["patterns_skipped"]["bounding"]
+    with explore(tmp_path / "j2.sqlite", MODEL, {"J": 2.0}, options=opts) as a:
+        assert a.summary()["patterns_skipped"] == {}
+
+
 def _mirror(pm, z):
     """The J = inf mirror image (fore–aft reflection with time reversal, no
     relabelling): α → −α, α̇ → α̇ (φ → −φ, φ̇ → φ̇)."""
@@ -165,13 +182,42 @@ def test_bifurcations_json_has_event_times_of_the_model(small_rigid_atlas):
     assert abs(float(row.split()[-1]) - (2 * v + ts)) < 1e-6
 
 
-def test_branches_json_has_folds_and_stop_reasons(small_rigid_atlas):
-    bs = json.loads(_cli("atlas", "branches", str(small_rigid_atlas), "--json"))
+def test_branches_json_has_folds_and_stop_reasons(pairs_atlas_path):
+    """`atlas branches --json` of an atlas with folds (conftest.pairs_atlas_path:
+    the bounds with gathered / extended suspension turn at E 1.5082): every
+    branch has the keys, every fold is ``{energy, speed, state}`` with the
+    J = inf apex keys, its energy is the apex state's y + xd²/2 (no spring
+    energy in flight) and a turning point of the branch (its stored points on
+    both sides lie on one side of it in energy)."""
+    from gaitatlas.atlas.store import Atlas
+
+    bs = json.loads(_cli("atlas", "branches", str(pairs_atlas_path), "--json"))
     assert bs[0]["name"] == "pronking in place (pronking)"
-    for b in bs:
-        assert {"name", "gait_classes", "speed_range", "energy_range", "folds", "stop_reason"} <= set(b)
-        for f in b["folds"]:
-            assert set(f) == {"energy", "speed", "state"}
+    folds = 0
+    with Atlas.open(pairs_atlas_path) as a:
+        stored = a.branches()
+        for b, rec in zip(bs, stored):
+            assert {"name", "gait_classes", "speed_range", "energy_range", "folds", "stop_reason"} <= set(b)
+            assert b["stop_reason"] == rec["stop_reason"] and b["stop_reason"]
+            if not b["folds"]:
+                continue
+            pts = a.points(rec["id"])
+            e = np.array([p["energy"] for p in pts])
+            for f in b["folds"]:
+                folds += 1
+                assert set(f) == {"energy", "speed", "state"}
+                s = f["state"]
+                assert list(s) == ["xd", "y", "alpha_H", "alphad_H", "alpha_F", "alphad_F"]
+                assert f["energy"] == pytest.approx(s["y"] + 0.5 * s["xd"] ** 2, abs=1e-12)
+                # (energy_range is the stored points' range: a fold between two points may lie 1e-4 beyond it)
+                assert b["energy_range"][0] - 1e-3 <= f["energy"] <= b["energy_range"][1] + 1e-3
+                # the stored points nearest the fold in state, before and after it, are both above
+                # (or both below) it in energy
+                X = np.array([[p["state"][k] for k in s] for p in pts])
+                k = int(np.argmin(np.linalg.norm(X - np.array(list(s.values())), axis=1)))
+                nb = [e[i] - f["energy"] for i in (k - 1, k, k + 1) if 0 <= i < len(e)]
+                assert all(d >= -1e-9 for d in nb) or all(d <= 1e-9 for d in nb), (f, nb)
+    assert folds >= 2, "the atlas of this test must hold folds"
 
 
 @pytest.fixture(scope="module")

@@ -628,4 +628,6 @@ class Atlas(SqliteFile):
             "gait_classes": {k: n for k, n in q("SELECT gait_class, COUNT(*) FROM points GROUP BY gait_class")},
             "stop_reasons": stop_reason_counts(r[0] for r in q("SELECT stop_reason FROM branches")),
             "branches_by_period": self._branches_by_period(),
+            # default patterns the explorer left out (their starting family is not found at these parameters)
+            "patterns_skipped": {k.split(":", 1)[1]: v for k, v in m.items() if k.startswith("pattern_skipped:")},
         }

@@ -24,7 +24,7 @@ from __future__ import annotations
 import contextlib
 import time
 from pathlib import Path
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping
 
 import numpy as np
@@ -33,6 +33,7 @@ from gaitatlas.atlas import Atlas, AtlasError, PointRecord
 from gaitatlas.continuation.gaits import GaitFamily
 from gaitatlas.gaits.iterated import IteratedMap, iterate
 from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models import get_model
 from gaitatlas.models.base import StartingFamily
 
@@ -251,15 +252,32 @@ class Explorer(BranchComputer):
             self.report(f"stage {name} failed: {describe_failure(exc)}")
 
 
-def _check_starts(model, params, options: ExploreOptions) -> None:
+#: meta key prefix of a default pattern left out because its starting family is not found at the parameters
+SKIPPED_META = "pattern_skipped:"
+
+
+def _check_starts(model, params, options: ExploreOptions, asked: bool = True) -> dict[str, str]:
     """Every pattern's starting family is an in-place motion at ``params``
-    (ParameterError otherwise), checked before a new atlas file is created."""
+    (ParameterError otherwise), checked before a new atlas file is created.
+    Where the patterns are the model's default set (``asked`` False) a pattern
+    whose family is not found here is left out instead, while another one
+    starts: ``{pattern: reason}`` of those left out (the leg pairs' pitching
+    bounding in place below J = 1.25, docs/models.md §6 Decision 5)."""
     from gaitatlas.gaits.scan import check_in_place_start
 
     ex = BranchComputer(model, params, options)
+    skipped: dict[str, str] = {}
     for pattern in ex.opt.patterns:
         fam = ex.starting_family(pattern)
-        check_in_place_start(ex.context(pattern).pmap, fam.key, fam.start, fam)
+        try:
+            check_in_place_start(ex.context(pattern).pmap, fam.key, fam.start, fam)
+        except ParameterError as exc:
+            if asked:
+                raise
+            skipped[pattern] = str(exc)
+    if skipped and len(skipped) == len(ex.opt.patterns):
+        raise ParameterError(next(iter(skipped.values())))
+    return skipped
 
 
 def _completed(spec, stored):
@@ -291,6 +309,7 @@ def explore(
     check_workers(workers)
     m = get_model(model)
     options = (options or ExploreOptions()).for_model(m)
+    asked = tuple(options.patterns) != tuple(m.explore_patterns)
     spec = m.spec
     p = spec.params_dict(spec.params(params))
     if resume:
@@ -309,8 +328,12 @@ def explore(
         # kernel cache this process compiles the first map there)
         pool = start_pool(spec.name, p, options.as_dict(), workers) if workers > 1 else None
         try:
-            _check_starts(m, p, options)
+            skipped = _check_starts(m, p, options, asked)
+            if skipped:
+                options = replace(options, patterns=tuple(q for q in options.patterns if q not in skipped))
             atlas = Atlas.create(path, spec.name, spec.version, p, options.as_dict())
+            for q, why in skipped.items():
+                atlas.set_meta(SKIPPED_META + q, why)
         except BaseException:
             if pool is not None:
                 pool.shutdown(cancel_futures=True)
