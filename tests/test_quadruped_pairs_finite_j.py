@@ -316,3 +316,41 @@ def test_report_page_data_draws_the_pitching_trunk(small_j2_atlas):
             tilt = max(tilt, abs(sy - hy))
     assert tilt > 0.02
     assert "bounding in place" in render_report(d)
+
+
+@pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
+def test_keyframes_and_animation_draw_the_trunk_at_its_pitch():
+    """Issue 14's figures at J = 2: the key-frame strip and the animation of
+    bounding in place (which pitches) draw the trunk from hip to shoulder,
+    2 l_b long, at the trajectory's pitch angle phi at each frame's time
+    (1e-9), and the pitch they show is not small (max |phi| > 0.05)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from gaitatlas import Gait
+    from gaitatlas.models.quadruped_pairs.families import bounding_in_place
+    from gaitatlas.viz import gait_animation, gait_data, keyframe_times, keyframes_figure
+
+    pm = PoincareMap(MODEL, "bounding", {"J": 2.0}, rtol=1e-12, atol=1e-12)
+    d = gait_data(Gait(MODEL, pm.params, "bounding", pm.vector(bounding_in_place(1.06, {"J": 2.0}))))
+    iphi = d.trajectory.state_names.index("phi")
+
+    def trunk_angle(line):
+        (hx, sx), (hy, sy) = line.get_xdata(), line.get_ydata()
+        assert math.hypot(sx - hx, sy - hy) == pytest.approx(1.0, abs=1e-12)   # 2 l_b, l_b = 0.5
+        return math.atan2(sy - hy, sx - hx)
+
+    n = 8
+    fig = keyframes_figure(d, n)
+    (ax,) = fig.axes
+    times = keyframe_times(d, n)
+    y, _ = d.sample(times)
+    drawn = [trunk_angle(next(a for a in ax.lines if a.get_gid() == f"trunk_{k}")) for k in range(n)]
+    np.testing.assert_allclose(drawn, y[:, iphi], atol=1e-9)
+    assert np.max(np.abs(y[:, iphi])) > 0.05
+    anim = gait_animation(d, 6, strides=1)
+    (trunk,) = [a for a in anim._fig.axes[0].lines if (a.get_gid() or "").startswith("trunk")]
+    ya, _ = d.sample(anim.gaitatlas_times)
+    for k in range(6):
+        anim._func(k)
+        assert trunk_angle(trunk) == pytest.approx(ya[k, iphi], abs=1e-9)
