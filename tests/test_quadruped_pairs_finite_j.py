@@ -264,17 +264,22 @@ def test_bifurcations_json_at_finite_J_has_the_pitch_keys(small_j2_atlas):
         t = b["event_times"]
         assert 0 < t["t_Htd"] < t["t_Hlo"] < t["t_Ftd"] < t["t_Flo"] < t["t_apex"], t
 
-def test_atlas_figure_draws_a_second_atlas_faded_underneath(small_j2_atlas, small_rigid_atlas):
-    """The literature's diagram y0 against energy at J = 2 with the J = inf
-    branches faded under it: the faded collections hold exactly the J = inf
-    points' (energy, y), the J = 2 ones the J = 2 points', opaque."""
+@pytest.mark.parametrize("view", ["energy-y", "energy-xd", "energy-alpha_F"])
+def test_atlas_figure_draws_a_second_atlas_faded_underneath(small_j2_atlas, small_rigid_atlas, view):
+    """The literature's diagrams (apex height y0, forward speed xd0 and front
+    leg angle alpha_F against energy: the model's atlas views) at J = 2 with
+    the J = inf branches faded under it: the faded collections hold exactly
+    the J = inf points' (energy, key), the J = 2 ones the J = 2 points',
+    opaque."""
     import matplotlib
 
     matplotlib.use("Agg")
     from gaitatlas.atlas.store import Atlas
     from gaitatlas.viz.atlas import UNDER_ALPHA, atlas_figure
 
-    fig = atlas_figure(small_j2_atlas, "energy-y", under=small_rigid_atlas, compression=False)
+    key = view.split("-", 1)[1]
+    assert view in get_model(MODEL).atlas_views
+    fig = atlas_figure(small_j2_atlas, view, under=small_rigid_atlas, compression=False)
     ax = fig.axes[0]
     colls = {c.get_gid(): c for c in ax.collections if c.get_gid()}
     for path, prefix, alpha in ((small_rigid_atlas, "under_branch_", UNDER_ALPHA), (small_j2_atlas, "branch_", None)):
@@ -284,7 +289,7 @@ def test_atlas_figure_draws_a_second_atlas_faded_underneath(small_j2_atlas, smal
                 assert c.get_alpha() == alpha
                 pts = a.points(b["id"])
                 ends = np.array([seg[0] for seg in c.get_segments()[::2]] + [c.get_segments()[-1][-1]])
-                want = np.array([[p["energy"], p["state"]["y"]] for p in pts])
+                want = np.array([[p["energy"], p["state"][key]] for p in pts])
                 np.testing.assert_allclose(ends, want, atol=1e-12)
 
 
