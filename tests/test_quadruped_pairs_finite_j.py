@@ -81,6 +81,13 @@ def test_with_the_default_patterns_bounding_is_left_out_where_it_is_not_reached(
     assert "not reached from J = inf" in s["patterns_skipped"]["bounding"]
     with explore(tmp_path / "j2.sqlite", MODEL, {"J": 2.0}, options=opts) as a:
         assert a.summary()["patterns_skipped"] == {}
+    # a study asking for the defaults keeps the J = 1 atlas on --resume (it is the atlas it asked for)
+    from gaitatlas.studies.runner import complete_atlas_summary
+
+    asked = opts.for_model(get_model(MODEL)).as_dict()
+    p1 = get_model(MODEL).spec.params_dict(get_model(MODEL).spec.params({"J": 1.0}))
+    assert complete_atlas_summary(tmp_path / "j1.sqlite", MODEL, p1, asked) == s
+    assert complete_atlas_summary(tmp_path / "j1.sqlite", MODEL, p1, {**asked, "energy_max": 1.2}) is None
 
 
 def _mirror(pm, z):

@@ -120,7 +120,15 @@ def complete_atlas_summary(path: Path, model: str, params: dict, options: dict) 
             summary = a.summary()
     except (AtlasError, OSError):
         return None
-    if meta.get("model") != model or meta.get("params") != params or meta.get("options") != options:
+    stored = meta.get("options")
+    skipped = summary.get("patterns_skipped") or {}
+    if skipped and isinstance(stored, dict) and stored.get("patterns") is not None:
+        # explored with the model's default patterns, of which some were left out (their starting
+        # family is not found at these parameters): the options asked for are the ones it had
+        asked = list(stored["patterns"]) + list(skipped)
+        if sorted(asked) == sorted(options.get("patterns") or []):
+            stored = {**stored, "patterns": options["patterns"]}
+    if meta.get("model") != model or meta.get("params") != params or stored != options:
         return None
     return summary
 
