@@ -46,6 +46,29 @@ def test_pairs_j_study_on_a_coarse_grid(tmp_path):
         assert any(abs(j - want_j) < 1e-6 and abs(e - want_e) < 1e-6 for _, j, e in found)
 
 
+def test_pairs_j_bounding_study_on_a_coarse_grid(tmp_path):
+    """Issue 14's J study with bounding (docs/results/pairs-J/study-j2-4: J = 2 and 4):
+    J = 2 and 3.5 only, pronking (the one-flight bounds' pattern), E <= 1.72,
+    10 branches, folds only. The closed branch of bounds with gathered and
+    extended suspension at J = 2 turns at two folds (E 1.4826, 1.4855) that
+    meet in a cusp as J grows: the committed study's cusp (values 2 and 4,
+    14 branches, 60 points per half curve; checked at J*(1 -+ 1e-3) by
+    check_critical.py: two folds below, none above) is found again to 1e-6."""
+    out = tmp_path / "s"
+    r = subprocess.run([str(BIN / "gaitatlas"), "study", "quadruped_pairs", "--param", "J", "--values", "2,3.5",
+                        "--pattern", "pronking", "--energy-max", "1.72", "--max-branches", "10", "--critical",
+                        "--critical-kinds", "fold", "--critical-points", "40", "--workers", "1", "--out", str(out)],
+                       capture_output=True, text=True, timeout=1200)
+    assert r.returncode == 0, r.stderr
+    coarse = [p for p in _points(read_critical(out / "critical.json"), "J") if p[0] == "cusp"]
+    committed = [p for p in _points(read_critical(RESULTS / "pairs-J" / "study-j2-4" / "critical.json"), "J")
+                 if p[0] == "cusp"]
+    assert len(coarse) == 1, coarse
+    (_, j, e), = coarse
+    assert j == pytest.approx(3.1936, abs=1e-4) and e == pytest.approx(1.4781, abs=1e-4)
+    assert any(abs(jj - j) < 1e-6 and abs(ee - e) < 1e-6 for _, jj, ee in committed), (j, e, committed)
+
+
 def test_zeta_swing_study_on_a_coarse_grid(tmp_path):
     """zeta = 0 and 0.1 only, running in place only, E <= 1.15: its
     pitchforks followed in zeta merge where the committed study says (the
