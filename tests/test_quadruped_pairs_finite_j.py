@@ -16,6 +16,8 @@ from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models import get_model
 
 MODEL = "quadruped_pairs"
+# the figure tests step animations by hand without saving them
+pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
 
 
 @pytest.mark.parametrize("y0", [1.02, 1.06])
@@ -330,7 +332,6 @@ def test_report_page_data_draws_the_pitching_trunk(small_j2_atlas):
     assert "bounding in place" in render_report(d)
 
 
-@pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
 def test_keyframes_and_animation_draw_the_trunk_at_its_pitch():
     """Issue 14's figures at J = 2: the key-frame strip and the animation of
     bounding in place (which pitches) draw the trunk from hip to shoulder,
