@@ -16,6 +16,8 @@ from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models import get_model
 
 MODEL = "quadruped_pairs"
+# the figure tests step animations by hand without saving them
+pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
 
 
 @pytest.mark.parametrize("y0", [1.02, 1.06])
@@ -64,6 +66,30 @@ def test_where_bounding_in_place_is_not_reached_explore_is_refused(tmp_path):
     with pytest.raises(ParameterError, match="not reached from J = inf"):
         explore(tmp_path / "j1.sqlite", MODEL, {"J": 1.0}, ExploreOptions(patterns=("bounding",)))
     assert not (tmp_path / "j1.sqlite").exists()
+
+
+def test_with_the_default_patterns_bounding_is_left_out_where_it_is_not_reached(tmp_path):
+    """At J = 1 with the model's default patterns (pronking, bounding) the
+    atlas is grown from pronking alone, and its summary says why bounding is
+    not in it (the refusal above); asked for alone, bounding is refused."""
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    opts = ExploreOptions(energy_max=1.1, max_branches=1, in_place_points=8, scheduled=False)
+    with explore(tmp_path / "j1.sqlite", MODEL, {"J": 1.0}, options=opts) as a:
+        s = a.summary()
+        assert [b["name"] for b in a.branches()] == ["pronking in place (pronking)"]
+    assert s["patterns"] == ["pronking"]
+    assert list(s["patterns_skipped"]) == ["bounding"]
+    assert "not reached from J = inf" in s["patterns_skipped"]["bounding"]
+    with explore(tmp_path / "j2.sqlite", MODEL, {"J": 2.0}, options=opts) as a:
+        assert a.summary()["patterns_skipped"] == {}
+    # a study asking for the defaults keeps the J = 1 atlas on --resume (it is the atlas it asked for)
+    from gaitatlas.studies.runner import complete_atlas_summary
+
+    asked = opts.for_model(get_model(MODEL)).as_dict()
+    p1 = get_model(MODEL).spec.params_dict(get_model(MODEL).spec.params({"J": 1.0}))
+    assert complete_atlas_summary(tmp_path / "j1.sqlite", MODEL, p1, asked) == s
+    assert complete_atlas_summary(tmp_path / "j1.sqlite", MODEL, p1, {**asked, "energy_max": 1.2}) is None
 
 
 def _mirror(pm, z):
@@ -165,13 +191,42 @@ def test_bifurcations_json_has_event_times_of_the_model(small_rigid_atlas):
     assert abs(float(row.split()[-1]) - (2 * v + ts)) < 1e-6
 
 
-def test_branches_json_has_folds_and_stop_reasons(small_rigid_atlas):
-    bs = json.loads(_cli("atlas", "branches", str(small_rigid_atlas), "--json"))
+def test_branches_json_has_folds_and_stop_reasons(pairs_atlas_path):
+    """`atlas branches --json` of an atlas with folds (conftest.pairs_atlas_path:
+    the bounds with gathered / extended suspension turn at E 1.5082): every
+    branch has the keys, every fold is ``{energy, speed, state}`` with the
+    J = inf apex keys, its energy is the apex state's y + xd²/2 (no spring
+    energy in flight) and a turning point of the branch (its stored points on
+    both sides lie on one side of it in energy)."""
+    from gaitatlas.atlas.store import Atlas
+
+    bs = json.loads(_cli("atlas", "branches", str(pairs_atlas_path), "--json"))
     assert bs[0]["name"] == "pronking in place (pronking)"
-    for b in bs:
-        assert {"name", "gait_classes", "speed_range", "energy_range", "folds", "stop_reason"} <= set(b)
-        for f in b["folds"]:
-            assert set(f) == {"energy", "speed", "state"}
+    folds = 0
+    with Atlas.open(pairs_atlas_path) as a:
+        stored = a.branches()
+        for b, rec in zip(bs, stored):
+            assert {"name", "gait_classes", "speed_range", "energy_range", "folds", "stop_reason"} <= set(b)
+            assert b["stop_reason"] == rec["stop_reason"] and b["stop_reason"]
+            if not b["folds"]:
+                continue
+            pts = a.points(rec["id"])
+            e = np.array([p["energy"] for p in pts])
+            for f in b["folds"]:
+                folds += 1
+                assert set(f) == {"energy", "speed", "state"}
+                s = f["state"]
+                assert list(s) == ["xd", "y", "alpha_H", "alphad_H", "alpha_F", "alphad_F"]
+                assert f["energy"] == pytest.approx(s["y"] + 0.5 * s["xd"] ** 2, abs=1e-12)
+                # (energy_range is the stored points' range: a fold between two points may lie 1e-4 beyond it)
+                assert b["energy_range"][0] - 1e-3 <= f["energy"] <= b["energy_range"][1] + 1e-3
+                # the stored points nearest the fold in state, before and after it, are both above
+                # (or both below) it in energy
+                X = np.array([[p["state"][k] for k in s] for p in pts])
+                k = int(np.argmin(np.linalg.norm(X - np.array(list(s.values())), axis=1)))
+                nb = [e[i] - f["energy"] for i in (k - 1, k, k + 1) if 0 <= i < len(e)]
+                assert all(d >= -1e-9 for d in nb) or all(d <= 1e-9 for d in nb), (f, nb)
+    assert folds >= 2, "the atlas of this test must hold folds"
 
 
 @pytest.fixture(scope="module")
@@ -218,17 +273,22 @@ def test_bifurcations_json_at_finite_J_has_the_pitch_keys(small_j2_atlas):
         t = b["event_times"]
         assert 0 < t["t_Htd"] < t["t_Hlo"] < t["t_Ftd"] < t["t_Flo"] < t["t_apex"], t
 
-def test_atlas_figure_draws_a_second_atlas_faded_underneath(small_j2_atlas, small_rigid_atlas):
-    """The literature's diagram y0 against energy at J = 2 with the J = inf
-    branches faded under it: the faded collections hold exactly the J = inf
-    points' (energy, y), the J = 2 ones the J = 2 points', opaque."""
+@pytest.mark.parametrize("view", ["energy-y", "energy-xd", "energy-alpha_F"])
+def test_atlas_figure_draws_a_second_atlas_faded_underneath(small_j2_atlas, small_rigid_atlas, view):
+    """The literature's diagrams (apex height y0, forward speed xd0 and front
+    leg angle alpha_F against energy: the model's atlas views) at J = 2 with
+    the J = inf branches faded under it: the faded collections hold exactly
+    the J = inf points' (energy, key), the J = 2 ones the J = 2 points',
+    opaque."""
     import matplotlib
 
     matplotlib.use("Agg")
     from gaitatlas.atlas.store import Atlas
     from gaitatlas.viz.atlas import UNDER_ALPHA, atlas_figure
 
-    fig = atlas_figure(small_j2_atlas, "energy-y", under=small_rigid_atlas, compression=False)
+    key = view.split("-", 1)[1]
+    assert view in get_model(MODEL).atlas_views
+    fig = atlas_figure(small_j2_atlas, view, under=small_rigid_atlas, compression=False)
     ax = fig.axes[0]
     colls = {c.get_gid(): c for c in ax.collections if c.get_gid()}
     for path, prefix, alpha in ((small_rigid_atlas, "under_branch_", UNDER_ALPHA), (small_j2_atlas, "branch_", None)):
@@ -238,7 +298,7 @@ def test_atlas_figure_draws_a_second_atlas_faded_underneath(small_j2_atlas, smal
                 assert c.get_alpha() == alpha
                 pts = a.points(b["id"])
                 ends = np.array([seg[0] for seg in c.get_segments()[::2]] + [c.get_segments()[-1][-1]])
-                want = np.array([[p["energy"], p["state"]["y"]] for p in pts])
+                want = np.array([[p["energy"], p["state"][key]] for p in pts])
                 np.testing.assert_allclose(ends, want, atol=1e-12)
 
 
@@ -270,3 +330,40 @@ def test_report_page_data_draws_the_pitching_trunk(small_j2_atlas):
             tilt = max(tilt, abs(sy - hy))
     assert tilt > 0.02
     assert "bounding in place" in render_report(d)
+
+
+def test_keyframes_and_animation_draw_the_trunk_at_its_pitch():
+    """Issue 14's figures at J = 2: the key-frame strip and the animation of
+    bounding in place (which pitches) draw the trunk from hip to shoulder,
+    2 l_b long, at the trajectory's pitch angle phi at each frame's time
+    (1e-9), and the pitch they show is not small (max |phi| > 0.05)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from gaitatlas import Gait
+    from gaitatlas.models.quadruped_pairs.families import bounding_in_place
+    from gaitatlas.viz import gait_animation, gait_data, keyframe_times, keyframes_figure
+
+    pm = PoincareMap(MODEL, "bounding", {"J": 2.0}, rtol=1e-12, atol=1e-12)
+    d = gait_data(Gait(MODEL, pm.params, "bounding", pm.vector(bounding_in_place(1.06, {"J": 2.0}))))
+    iphi = d.trajectory.state_names.index("phi")
+
+    def trunk_angle(line):
+        (hx, sx), (hy, sy) = line.get_xdata(), line.get_ydata()
+        assert math.hypot(sx - hx, sy - hy) == pytest.approx(1.0, abs=1e-12)   # 2 l_b, l_b = 0.5
+        return math.atan2(sy - hy, sx - hx)
+
+    n = 8
+    fig = keyframes_figure(d, n)
+    (ax,) = fig.axes
+    times = keyframe_times(d, n)
+    y, _ = d.sample(times)
+    drawn = [trunk_angle(next(a for a in ax.lines if a.get_gid() == f"trunk_{k}")) for k in range(n)]
+    np.testing.assert_allclose(drawn, y[:, iphi], atol=1e-9)
+    assert np.max(np.abs(y[:, iphi])) > 0.05
+    anim = gait_animation(d, 6, strides=1)
+    (trunk,) = [a for a in anim._fig.axes[0].lines if (a.get_gid() or "").startswith("trunk")]
+    ya, _ = d.sample(anim.gaitatlas_times)
+    for k in range(6):
+        anim._func(k)
+        assert trunk_angle(trunk) == pytest.approx(ya[k, iphi], abs=1e-9)
