@@ -5,7 +5,8 @@ it queue the branches that leave them."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import re
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -325,6 +326,8 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
     seed = np.array(task.seed)
     if seed_is_duplicate(ex, task):
         return
+    if res.outcome == "branch" and section_symmetry(ex, pattern) is not None:
+        computed_results(ex)[task.id] = (task, res)
     if res.outcome == "seed failed":
         if res.evaluation_failure:
             # a seed whose other leg lands after the section leg's touch-down
@@ -453,10 +456,116 @@ def _store_crossing(ex, task: TaskRecord, bid: int, res: BranchResult, last: Poi
 
 def run_task(ex, task: TaskRecord) -> None:
     """Follow the branch of ``task`` and store it (or mark the task a
-    duplicate or failed). ``ex``: the :class:`~gaitatlas.explorer.Explorer`."""
+    duplicate or failed); the mirror image of a branch computed in this run
+    is not followed again (:func:`mirror_partner`). ``ex``: the
+    :class:`~gaitatlas.explorer.Explorer`."""
     if seed_is_duplicate(ex, task):
         return
-    store_result(ex, task, compute_task(ex, task))
+    partner = mirror_partner(ex, task, ())
+    if partner is not None and partner.id in computed_results(ex):
+        res = mirror_result(ex, task, partner, computed_results(ex)[partner.id][1])
+    else:
+        res = compute_task(ex, task)
+    store_result(ex, task, res)
+
+
+# -- mirror images (docs/models.md M15) ------------------------------------------------
+#: a task's seed and direction, mapped by the symmetry, match an earlier task's to this
+MIRROR_TOL = 1e-7
+
+
+def section_symmetry(ex, pattern: str):
+    """The model's symmetry of ``pattern``'s map (``Model.section_symmetry``) or
+    None; None as well where the exploration's ``mirror_images`` is off."""
+    if not getattr(ex.opt, "mirror_images", False):
+        return None
+    cache = ex.ctx.setdefault("section symmetries", {})
+    if pattern not in cache:
+        pmap = ex.context(pattern).pmap
+        spec = ex.model.spec
+        cache[pattern] = ex.model.section_symmetry(pattern, pmap.keys,
+                                                   spec.params_dict(spec.params(ex.params)))
+    return cache[pattern]
+
+
+def computed_results(ex) -> dict:
+    """Task id → (task, BranchResult) of the branches computed (followed or
+    mirrored) in this run, for :func:`mirror_partner`."""
+    return ex.ctx.setdefault("computed results", {})
+
+
+def _close(a, b) -> bool:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return a.shape == b.shape and float(np.max(np.abs(a - b), initial=0.0)) <= MIRROR_TOL * max(
+        1.0, float(np.max(np.abs(b), initial=0.0)))
+
+
+def mirror_partner(ex, task: TaskRecord, candidates) -> TaskRecord | None:
+    """The earlier task (of ``candidates``, tasks not yet stored, and the
+    branches computed in this run) whose seed and direction are those of
+    ``task`` mapped by the pattern's symmetry, or None (no symmetry, none
+    matches, or ``task`` is its own image). A task and its partner follow
+    mirror-image branches: the later one is stored as the image of the
+    earlier one's (:func:`mirror_result`). Depends on the tasks alone, so
+    every run, with any number of workers, pairs the same tasks."""
+    sym = section_symmetry(ex, task.pattern)
+    if sym is None or task.bifurcation_id is None:
+        return None
+    seed, tangent = sym(task.seed), sym(task.tangent)
+    if _close(seed, task.seed) and _close(tangent, task.tangent):
+        return None
+    pool = [t for t, _ in computed_results(ex).values()] + list(candidates)
+    for other in sorted(pool, key=lambda t: t.id):
+        if (other.id < task.id and other.pattern == task.pattern and other.period == task.period
+                and _close(seed, other.seed) and _close(tangent, other.tangent)):
+            return other
+    return None
+
+
+def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: BranchResult) -> BranchResult:
+    """The branch of ``task`` as the image of ``partner``'s computed branch
+    under the pattern's symmetry S: its points S u, the records of those
+    made afresh (each point's residual checks the image), its special points
+    and the footfall change past its end mapped by S (event names
+    relabelled), its stop reason the partner's, naming it. A partner that
+    gave no branch, or a footfall change into a pattern without a symmetry:
+    the task is followed as any other."""
+    sym = section_symmetry(ex, task.pattern)
+    if partner_res.outcome != "branch" or sym is None:
+        return compute_task(ex, task)
+    crossing = partner_res.crossing
+    if crossing is not None:
+        csym = section_symmetry(ex, crossing.pattern)
+        if csym is None:
+            return compute_task(ex, task)
+        crossing = replace(crossing, seed=csym(crossing.seed), tangent=csym(crossing.tangent),
+                           signature_before=tuple(csym.event(e) for e in crossing.signature_before),
+                           signature_after=tuple(csym.event(e) for e in crossing.signature_after),
+                           events=[csym.event(e) for e in crossing.events])
+    ctx = ex.context(task.pattern, task.period)
+    pmap = ctx.pmap
+    points = np.array([sym(u) for u in partner_res.points])
+    records = []
+    for u in points[:len(partner_res.records)]:
+        r = ex.record(ctx, u)
+        records.append(r)
+        if not valid_record(r, ex.opt):
+            break
+    specials = []
+    for sp in partner_res.specials:
+        detail = dict(sp.detail)
+        for key in ("events", "occurrences"):
+            if key in detail:
+                detail[key] = [sym.event(e) for e in detail[key]]
+        specials.append(replace(
+            sp, u=sym(sp.u), tangent=sym(sp.tangent), speed=-sp.speed,
+            eig=[pmap.as_dict(sym(pmap.vector(e))) for e in sp.eig],
+            d_new=None if sp.d_new is None else sym(sp.d_new),
+            u0=None if sp.u0 is None else sym(sp.u0), detail=detail))
+    said = re.sub(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?", lambda m: sym.event(m.group(0)), partner_res.stop_reason)
+    stop = f"{said} (the mirror image of task {partner.id}'s branch)"
+    return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop,
+                        specials=specials, crossing=crossing)
 
 
 def event_change_near(fam: GaitFamily, z: np.ndarray) -> str:

@@ -56,6 +56,11 @@ class ExploreOptions:
     slowly — about 10 % less CPU on the leg-pairs atlas, but its points,
     just within tolerance, move a few of the branches that start next to
     kinks; :class:`~gaitatlas.continuation.ContinuationOptions`).
+    ``mirror_images``: where the model declares a symmetry of a pattern's
+    map (``Model.section_symmetry``, docs/models.md M15), a task whose seed
+    and direction are the image of an earlier task's is not followed: its
+    branch is stored as the image of the earlier one's, with its points'
+    records made afresh (False: every task is followed).
     ``max_period``: the longest period (in maps of the pattern) whose
     branches are followed: every period doubling of a branch of period n
     queues the branch of period 2n if 2n ≤ ``max_period`` (1, the default:
@@ -88,6 +93,7 @@ class ExploreOptions:
     cross_footfall_changes: bool = True
     max_period: int = 1
     corrector: str = "newton"
+    mirror_images: bool = True
 
     def __post_init__(self):
         def bad(name, rng):
@@ -107,7 +113,7 @@ class ExploreOptions:
             bad("max_period", "integers >= 1")
         if self.max_swing_oscillations < 0:
             bad("max_swing_oscillations", "integers >= 0")
-        for name in ("scheduled", "cross_footfall_changes"):
+        for name in ("scheduled", "cross_footfall_changes", "mirror_images"):
             if not isinstance(getattr(self, name), bool):
                 bad(name, "True or False")
         if self.corrector not in ("chord", "newton"):

@@ -11,7 +11,8 @@ queue's order (:meth:`~gaitatlas.atlas.Atlas.pending_tasks`): the atlas is the o
 workers, and an interrupted run resumes from its stored tasks as a
 sequential one does. A task whose seed already lies on a stored branch is
 not computed (it is a duplicate whenever it is stored: stored branches only
-accumulate).
+accumulate); the mirror image of an earlier task's branch (docs/models.md
+M15) is made from that branch once it is stored.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from gaitatlas.hybrid.model import ParameterError
 
 from .follow import (EVALUATION_FAILURES, BranchResult, branch_under_seed, compute_task,
-                     describe_failure, seed_is_duplicate, store_result)
+                     computed_results, describe_failure, mirror_partner, mirror_result,
+                     seed_is_duplicate, store_result)
 
 #: tasks computed ahead per worker
 AHEAD = 2
@@ -86,6 +88,13 @@ def _compute(task):
         return BranchResult(task.id, "evaluation failed", f"evaluation failed: {describe_failure(exc)}")
 
 
+def _mirror(task, partner, partner_res):
+    try:
+        return mirror_result(_worker, task, partner, partner_res)
+    except EVALUATION_FAILURES as exc:
+        return BranchResult(task.id, "evaluation failed", f"evaluation failed: {describe_failure(exc)}")
+
+
 def worker_pool(ex, workers: int) -> ProcessPoolExecutor:
     """``workers`` processes that compute the branches of explorer ``ex``
     (each holds a :class:`~gaitatlas.explorer.driver.BranchComputer`); they
@@ -127,7 +136,20 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
                     break
                 if task.id in inflight:
                     continue
-                fut = None if branch_under_seed(ex, task) is not None else pool.submit(_compute, task)
+                if branch_under_seed(ex, task) is not None:
+                    fut = None
+                else:
+                    # the mirror image of an earlier task's branch waits for that
+                    # one (stored before it: the queue is in task order)
+                    partner = mirror_partner(ex, task, [t for t, _ in inflight.values()])
+                    if partner is not None and partner.id not in computed_results(ex):
+                        if partner.id in inflight and i > 0:
+                            continue
+                        partner = None   # stored before this run, or gave no branch
+                    if partner is not None:
+                        fut = pool.submit(_mirror, task, partner, computed_results(ex)[partner.id][1])
+                    else:
+                        fut = pool.submit(_compute, task)
                 inflight[task.id] = (task, fut)
             if not inflight:
                 break

@@ -33,6 +33,32 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 
 @dataclass(frozen=True)
+class SectionSymmetry:
+    """A symmetry of one pattern's Poincaré map (docs/models.md M15): the
+    signed permutation ``matrix`` S of its section coordinates with
+    P(S z) = S P(z), and ``legs``, the relabelling of the legs that goes with
+    it (leg → the leg whose part it plays; legs not named keep their names),
+    applied to event names ``<kind>_<leg>`` (and ``<kind>_<leg>#<n>``). The
+    explorer follows a branch whose seed and direction are the image of an
+    earlier task's once, and stores its image with the points' records made
+    afresh (:func:`gaitatlas.explorer.follow.mirror_result`)."""
+
+    matrix: np.ndarray
+    legs: Mapping[str, str]
+
+    def __call__(self, z) -> np.ndarray:
+        return self.matrix @ np.asarray(z, float)
+
+    def event(self, name: str) -> str:
+        """The event name ``name`` with its leg relabelled."""
+        base, hash_, count = name.partition("#")
+        kind, sep, leg = base.rpartition("_")
+        if sep and leg in self.legs:
+            base = f"{kind}_{self.legs[leg]}"
+        return base + hash_ + count
+
+
+@dataclass(frozen=True)
 class StartingFamily:
     """A family of in-place motions the explorer grows an atlas from.
 
@@ -204,6 +230,13 @@ class Model:
     def plain_classes(self) -> tuple[str, ...]:
         """Gait classes whose branch names carry no swing-oscillation count."""
         return ()
+
+    def section_symmetry(self, pattern: str, keys: Sequence[str],
+                         params: Mapping[str, float]) -> SectionSymmetry | None:
+        """A symmetry of the map of ``pattern`` with section coordinates
+        ``keys`` at parameters ``params`` (a mirror image: a branch and its
+        image are followed once, M15), or None (the default: none)."""
+        return None
 
     def relabel_seed(self, pmap, z, outcome) -> np.ndarray | None:
         """A seed whose map failed with ``outcome`` may be a gait of the same

@@ -144,6 +144,25 @@ class SpringTrunkModel(Model):
         return trunk_skeleton(y, z, self.spec, p)
 
 
+# -- the mirror image (S7 Decision 11) -----------------------------------------------
+
+def mirror_matrix(keys, legs: Mapping[str, str]) -> np.ndarray:
+    """The signed permutation of the apex section coordinates ``keys`` of the
+    mirror image x → −x: ẋ, φ, φ̇ and every leg's α, α̇ change sign, y stays;
+    leg ``a`` takes the coordinates of ``legs.get(a, a)`` (at finite J the
+    mirror turns the trunk round: hip and shoulder trade places)."""
+    keys = list(keys)
+    index = {k: i for i, k in enumerate(keys)}
+    S = np.zeros((len(keys), len(keys)))
+    for i, k in enumerate(keys):
+        q, _, leg = k.partition("_")
+        if q in ("alpha", "alphad"):
+            S[i, index[f"{q}_{legs.get(leg, leg)}"]] = -1.0
+        else:
+            S[i, i] = 1.0 if k == "y" else -1.0
+    return S
+
+
 # -- gait classes (S6) --------------------------------------------------------------
 
 #: legs whose section angles differ by more than this (rad) are split

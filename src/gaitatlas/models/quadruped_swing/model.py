@@ -5,7 +5,17 @@ place), gait classes and naming, drawing."""
 from __future__ import annotations
 
 from gaitatlas.models._spring_trunk.declare import SpringTrunkModel, in_place_family
-from gaitatlas.models.base import DemoGait
+from gaitatlas.models.base import DemoGait, SectionSymmetry
+
+#: the mirror image at finite J (S7 Decision 11): x → −x turns the trunk round, so each leg
+#: plays the part of the leg of the other girdle that keeps the pattern's groups (the
+#: girdles' events too); bounding's image is bounding-fore-first, another pattern
+_MIRROR_LEGS = {
+    "pronking": {"LH": "LF", "RH": "RF", "LF": "LH", "RF": "RH"},
+    "trotting": {"LH": "RF", "RF": "LH", "RH": "LF", "LF": "RH"},
+    "pacing": {"LH": "LF", "LF": "LH", "RH": "RF", "RF": "RH"},
+}
+_GIRDLES_SWAPPED = {"H": "F", "F": "H"}
 
 
 def _bounding_state(y0: float, params):
@@ -81,6 +91,22 @@ class QuadrupedSwing(SpringTrunkModel):
             in_place_family("pacing", "pacing in place: the lateral pairs alternate, legs vertical "
                             "at rest at the apex height y (its trunk motion is trotting's)"),
         )
+
+    def section_symmetry(self, pattern, keys, params):
+        """The mirror image x → −x (S7 Decision 11): at J = inf every pattern's
+        map commutes with it as it is (the joints are at the COM; ẋ, α, α̇
+        change sign, no leg is relabelled); at finite J with hip and shoulder
+        swapped, for the patterns whose groups that keeps (pronking,
+        trotting, pacing; not the bounds)."""
+        from gaitatlas.models._spring_trunk.declare import mirror_matrix, rigid
+
+        if rigid(params):
+            legs = {}
+        elif pattern in _MIRROR_LEGS:
+            legs = {**_MIRROR_LEGS[pattern], **_GIRDLES_SWAPPED}
+        else:
+            return None
+        return SectionSymmetry(mirror_matrix(keys, legs), legs)
 
     def plain_classes(self):
         return ("pronking in place", "bounding in place", "trotting in place", "pacing in place")
