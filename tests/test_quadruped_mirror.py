@@ -14,6 +14,7 @@ from gaitatlas.explorer import ExploreOptions, explore
 from gaitatlas.gaits import PoincareMap
 from gaitatlas.models import get_model
 from gaitatlas.models.base import SectionSymmetry
+from gaitatlas.models.quadruped_swing.families import bounding_in_place
 
 MODEL = get_model("quadruped_swing")
 J2 = {"k_leg": 10.0, "omega_swing": 4.47213595, "J": 2.0, "l_b": 0.5}
@@ -36,38 +37,45 @@ def _full(params):
     return spec.params_dict(spec.params(params))
 
 
-@pytest.mark.parametrize("params, pattern", [
-    ({}, "pronking"), ({}, "bounding"), ({}, "trotting"), ({}, "pacing"),
-    (J2, "pronking"), (J2, "trotting"), (J2, "pacing")])
-def test_the_mirror_image_commutes_with_the_map(params, pattern):
-    """P(S z) = S P(z) with the same events (relabelled) at random apex states:
-    an independent check of the symmetry the model declares (x → −x; at
-    finite J hip and shoulder trade places)."""
+@pytest.mark.parametrize("params, pattern, n_syms", [
+    ({}, "pronking", 1), ({}, "bounding", 1), ({}, "trotting", 2), ({}, "pacing", 2),
+    (J2, "pronking", 1), (J2, "bounding", 1), (J2, "trotting", 2), (J2, "pacing", 2)])
+def test_the_symmetries_commute_with_the_maps(params, pattern, n_syms):
+    """P'(S z) = S P(z) with the same events (relabelled) at random apex
+    states, P' the map of the symmetry's pattern: an independent check of the
+    symmetries the model declares (x → −x, at finite J with hip and shoulder
+    trading places, the bounds' image in the other bound's pattern; LF ↔ RF
+    between trotting and pacing)."""
     pm = PoincareMap("quadruped_swing", pattern, params)
-    sym = MODEL.section_symmetry(pattern, pm.keys, _full(params))
-    assert sym is not None
-    S = sym.matrix
-    assert np.allclose(S @ S, np.eye(len(pm.keys)))           # an involution
-    assert np.allclose(np.abs(S).sum(axis=0), 1.0) and np.allclose(np.abs(S).sum(axis=1), 1.0)
     fam = GaitFamily(pm, 1e-6, "fd")
-    rng = np.random.default_rng(3)
-    n_ok = 0
-    for z in _random_states(pm, rng, 30):
-        a, b = pm(z), pm(sym(z))
-        assert a.outcome.ok == b.outcome.ok
-        if not a.outcome.ok:
-            continue
-        n_ok += 1
-        assert np.max(np.abs(sym(a.z) - b.z)) < 1e-11
-        assert b.length == pytest.approx(-a.length, abs=1e-11) and b.time == pytest.approx(a.time, abs=1e-11)
-        assert [sym.event(e) for e in fam.signature(z)] == list(fam.signature(sym(z)))
-    assert n_ok >= 8
-
-
-@pytest.mark.parametrize("pattern", ["bounding", "bounding-fore-first"])
-def test_at_finite_J_the_bounds_have_no_image_in_their_own_pattern(pattern):
-    pm = PoincareMap("quadruped_swing", pattern, J2)
-    assert MODEL.section_symmetry(pattern, pm.keys, _full(J2)) is None
+    syms = MODEL.section_symmetries(pattern, pm.keys, _full(params))
+    assert len(syms) == n_syms
+    for sym in syms:
+        other = PoincareMap("quadruped_swing", sym.pattern or pattern, params)
+        assert other.keys == pm.keys
+        ofam = GaitFamily(other, 1e-6, "fd")
+        S = sym.matrix
+        assert np.allclose(np.abs(S).sum(axis=0), 1.0) and np.allclose(np.abs(S).sum(axis=1), 1.0)
+        assert np.allclose(sym.inverse()(sym(np.arange(len(pm.keys)))), np.arange(len(pm.keys)))
+        rng = np.random.default_rng(3)
+        n_ok = 0
+        states = _random_states(pm, rng, 40)
+        if pattern == "bounding" and params:
+            # the pitching bound in place (S7 Decision 9), pushed: random apexes rarely bound
+            base = pm.vector(bounding_in_place(1.05, params))
+            states = (base + rng.uniform(-0.02, 0.02, base.size) for _ in range(20))
+        for z in states:
+            a, b = pm(z), other(sym(z))
+            assert a.outcome.ok == b.outcome.ok
+            if not a.outcome.ok:
+                continue
+            n_ok += 1
+            assert np.max(np.abs(sym(a.z) - b.z)) < 1e-11
+            sign = S[pm.keys.index("xd"), pm.keys.index("xd")]      # -1: a mirror image
+            assert b.length == pytest.approx(sign * a.length, abs=1e-11)
+            assert b.time == pytest.approx(a.time, abs=1e-11)
+            assert [sym.event(e) for e in fam.signature(z)] == list(ofam.signature(sym(z)))
+        assert n_ok >= 4
 
 
 def test_event_names_are_relabelled():
@@ -105,7 +113,7 @@ def test_an_exploration_storing_images_is_the_one_following_every_task(tmp_path)
     mirrored = 0
     for (pa, na, ra, ca, za), (pb, nb, rb, cb, zb) in zip(ours, theirs):
         assert (pa, na) == (pb, nb)
-        mirrored += "mirror image of task" in ra
+        mirrored += "image of task" in ra
         n = min(len(za), len(zb))
         if "not smooth" not in rb:
             assert len(za) == len(zb)

@@ -326,7 +326,7 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
     seed = np.array(task.seed)
     if seed_is_duplicate(ex, task):
         return
-    if res.outcome == "branch" and section_symmetry(ex, pattern) is not None:
+    if res.outcome == "branch" and section_symmetries(ex, pattern):
         computed_results(ex)[task.id] = (task, res)
     if res.outcome == "seed failed":
         if res.evaluation_failure:
@@ -461,9 +461,10 @@ def run_task(ex, task: TaskRecord) -> None:
     :class:`~gaitatlas.explorer.Explorer`."""
     if seed_is_duplicate(ex, task):
         return
-    partner = mirror_partner(ex, task, ())
-    if partner is not None and partner.id in computed_results(ex):
-        res = mirror_result(ex, task, partner, computed_results(ex)[partner.id][1])
+    found = mirror_partner(ex, task, ())
+    if found is not None:
+        partner, sym = found
+        res = mirror_result(ex, task, partner, computed_results(ex)[partner.id][1], sym)
     else:
         res = compute_task(ex, task)
     store_result(ex, task, res)
@@ -474,18 +475,23 @@ def run_task(ex, task: TaskRecord) -> None:
 MIRROR_TOL = 1e-7
 
 
-def section_symmetry(ex, pattern: str):
-    """The model's symmetry of ``pattern``'s map (``Model.section_symmetry``) or
-    None; None as well where the exploration's ``mirror_images`` is off."""
+def section_symmetries(ex, pattern: str) -> tuple:
+    """The model's symmetries of ``pattern``'s map (``Model.section_symmetries``);
+    none where the exploration's ``mirror_images`` is off."""
     if not getattr(ex.opt, "mirror_images", False):
-        return None
+        return ()
     cache = ex.ctx.setdefault("section symmetries", {})
     if pattern not in cache:
         pmap = ex.context(pattern).pmap
         spec = ex.model.spec
-        cache[pattern] = ex.model.section_symmetry(pattern, pmap.keys,
-                                                   spec.params_dict(spec.params(ex.params)))
+        cache[pattern] = tuple(ex.model.section_symmetries(pattern, pmap.keys,
+                                                           spec.params_dict(spec.params(ex.params))))
     return cache[pattern]
+
+
+def _own_mirror(ex, pattern: str):
+    """The symmetry of ``pattern``'s map onto itself, or None."""
+    return next((s for s in section_symmetries(ex, pattern) if s.pattern in (None, pattern)), None)
 
 
 def computed_results(ex) -> dict:
@@ -500,42 +506,49 @@ def _close(a, b) -> bool:
         1.0, float(np.max(np.abs(b), initial=0.0)))
 
 
-def mirror_partner(ex, task: TaskRecord, candidates) -> TaskRecord | None:
-    """The earlier task (of ``candidates``, tasks not yet stored, and the
-    branches computed in this run) whose seed and direction are those of
-    ``task`` mapped by the pattern's symmetry, or None (no symmetry, none
-    matches, or ``task`` is its own image). A task and its partner follow
-    mirror-image branches: the later one is stored as the image of the
-    earlier one's (:func:`mirror_result`). Depends on the tasks alone, so
-    every run, with any number of workers, pairs the same tasks."""
-    sym = section_symmetry(ex, task.pattern)
-    if sym is None or task.bifurcation_id is None:
+def mirror_partner(ex, task: TaskRecord, candidates):
+    """``(partner, S)``: the earliest task (of ``candidates``, tasks not yet
+    stored, and the branches computed in this run) whose seed and direction
+    are those of ``task`` mapped by a symmetry S of the pattern's map (into
+    the partner's pattern), or None (no symmetry, none matches, or ``task``
+    is its own image). A task and its partner follow images of one branch:
+    the later one is stored as the image of the earlier one's
+    (:func:`mirror_result`). Depends on the tasks alone, so every run, with
+    any number of workers, pairs the same tasks."""
+    syms = section_symmetries(ex, task.pattern)
+    if not syms or task.bifurcation_id is None:
         return None
-    seed, tangent = sym(task.seed), sym(task.tangent)
-    if _close(seed, task.seed) and _close(tangent, task.tangent):
-        return None
+    images = []
+    for sym in syms:
+        target = sym.pattern or task.pattern
+        seed, tangent = sym(task.seed), sym(task.tangent)
+        if not (target == task.pattern and _close(seed, task.seed) and _close(tangent, task.tangent)):
+            images.append((target, seed, tangent, sym))
     pool = [t for t, _ in computed_results(ex).values()] + list(candidates)
     for other in sorted(pool, key=lambda t: t.id):
-        if (other.id < task.id and other.pattern == task.pattern and other.period == task.period
-                and _close(seed, other.seed) and _close(tangent, other.tangent)):
-            return other
+        if other.id >= task.id or other.period != task.period:
+            continue
+        for target, seed, tangent, sym in images:
+            if other.pattern == target and _close(seed, other.seed) and _close(tangent, other.tangent):
+                return other, sym
     return None
 
 
-def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: BranchResult) -> BranchResult:
+def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: BranchResult, sym) -> BranchResult:
     """The branch of ``task`` as the image of ``partner``'s computed branch
-    under the pattern's symmetry S: its points S u, the records of those
-    made afresh (each point's residual checks the image), its special points
-    and the footfall change past its end mapped by S (event names
-    relabelled), its stop reason the partner's, naming it. A partner that
-    gave no branch, or a footfall change into a pattern without a symmetry:
-    the task is followed as any other."""
-    sym = section_symmetry(ex, task.pattern)
-    if partner_res.outcome != "branch" or sym is None:
+    (``sym`` maps ``task``'s coordinates to ``partner``'s; its inverse maps
+    the partner's branch back): its points, the records of those made afresh
+    (each point's residual checks the image), its special points and the
+    footfall change past its end mapped (event names relabelled), its stop
+    reason the partner's, naming it. A partner that gave no branch, or a
+    footfall change that cannot be mapped: the task is followed as any
+    other."""
+    if partner_res.outcome != "branch":
         return compute_task(ex, task)
+    inv = sym.inverse()
     crossing = partner_res.crossing
     if crossing is not None:
-        csym = section_symmetry(ex, crossing.pattern)
+        csym = _own_mirror(ex, crossing.pattern) if sym.pattern in (None, task.pattern) else None
         if csym is None:
             return compute_task(ex, task)
         crossing = replace(crossing, seed=csym(crossing.seed), tangent=csym(crossing.tangent),
@@ -544,7 +557,7 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
                            events=[csym.event(e) for e in crossing.events])
     ctx = ex.context(task.pattern, task.period)
     pmap = ctx.pmap
-    points = np.array([sym(u) for u in partner_res.points])
+    points = np.array([inv(u) for u in partner_res.points])
     records = []
     for u in points[:len(partner_res.records)]:
         r = ex.record(ctx, u)
@@ -556,16 +569,23 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
         detail = dict(sp.detail)
         for key in ("events", "occurrences"):
             if key in detail:
-                detail[key] = [sym.event(e) for e in detail[key]]
+                detail[key] = [inv.event(e) for e in detail[key]]
+        u = inv(sp.u)
         specials.append(replace(
-            sp, u=sym(sp.u), tangent=sym(sp.tangent), speed=-sp.speed,
-            eig=[pmap.as_dict(sym(pmap.vector(e))) for e in sp.eig],
-            d_new=None if sp.d_new is None else sym(sp.d_new),
-            u0=None if sp.u0 is None else sym(sp.u0), detail=detail))
-    said = re.sub(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?", lambda m: sym.event(m.group(0)), partner_res.stop_reason)
-    stop = f"{said} (the mirror image of task {partner.id}'s branch)"
+            sp, u=u, tangent=inv(sp.tangent), speed=fam_speed(ctx, u, sp.speed),
+            eig=[pmap.as_dict(inv(pmap.vector(e))) for e in sp.eig],
+            d_new=None if sp.d_new is None else inv(sp.d_new),
+            u0=None if sp.u0 is None else inv(sp.u0), detail=detail))
+    said = re.sub(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?", lambda m: inv.event(m.group(0)), partner_res.stop_reason)
+    stop = f"{said} (the image of task {partner.id}'s branch)"
     return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop,
                         specials=specials, crossing=crossing)
+
+
+def fam_speed(ctx, u, fallback: float) -> float:
+    """The mean forward speed of the gait at ``u`` (its family's), else ``fallback``."""
+    v = ctx.family.speed(u)
+    return float(v) if np.isfinite(v) else float(fallback)
 
 
 def event_change_near(fam: GaitFamily, z: np.ndarray) -> str:

@@ -57,7 +57,7 @@ class ExploreOptions:
     just within tolerance, move a few of the branches that start next to
     kinks; :class:`~gaitatlas.continuation.ContinuationOptions`).
     ``mirror_images``: where the model declares a symmetry of a pattern's
-    map (``Model.section_symmetry``, docs/models.md M15), a task whose seed
+    map (``Model.section_symmetries``, docs/models.md M15), a task whose seed
     and direction are the image of an earlier task's is not followed: its
     branch is stored as the image of the earlier one's, with its points'
     records made afresh (False: every task is followed).

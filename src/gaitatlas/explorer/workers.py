@@ -88,9 +88,9 @@ def _compute(task):
         return BranchResult(task.id, "evaluation failed", f"evaluation failed: {describe_failure(exc)}")
 
 
-def _mirror(task, partner, partner_res):
+def _mirror(task, partner, partner_res, sym):
     try:
-        return mirror_result(_worker, task, partner, partner_res)
+        return mirror_result(_worker, task, partner, partner_res, sym)
     except EVALUATION_FAILURES as exc:
         return BranchResult(task.id, "evaluation failed", f"evaluation failed: {describe_failure(exc)}")
 
@@ -141,13 +141,14 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
                 else:
                     # the mirror image of an earlier task's branch waits for that
                     # one (stored before it: the queue is in task order)
-                    partner = mirror_partner(ex, task, [t for t, _ in inflight.values()])
-                    if partner is not None and partner.id not in computed_results(ex):
-                        if partner.id in inflight and i > 0:
+                    found = mirror_partner(ex, task, [t for t, _ in inflight.values()])
+                    if found is not None and found[0].id not in computed_results(ex):
+                        if found[0].id in inflight and i > 0:
                             continue
-                        partner = None   # stored before this run, or gave no branch
-                    if partner is not None:
-                        fut = pool.submit(_mirror, task, partner, computed_results(ex)[partner.id][1])
+                        found = None   # stored before this run, or gave no branch
+                    if found is not None:
+                        partner, sym = found
+                        fut = pool.submit(_mirror, task, partner, computed_results(ex)[partner.id][1], sym)
                     else:
                         fut = pool.submit(_compute, task)
                 inflight[task.id] = (task, fut)

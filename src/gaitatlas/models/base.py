@@ -36,7 +36,8 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 class SectionSymmetry:
     """A symmetry of one pattern's Poincaré map (docs/models.md M15): the
     signed permutation ``matrix`` S of its section coordinates with
-    P(S z) = S P(z), and ``legs``, the relabelling of the legs that goes with
+    P'(S z) = S P(z), P' the map of ``pattern`` (None: the same pattern, a
+    mirror image), and ``legs``, the relabelling of the legs that goes with
     it (leg → the leg whose part it plays; legs not named keep their names),
     applied to event names ``<kind>_<leg>`` (and ``<kind>_<leg>#<n>``). The
     explorer follows a branch whose seed and direction are the image of an
@@ -45,6 +46,7 @@ class SectionSymmetry:
 
     matrix: np.ndarray
     legs: Mapping[str, str]
+    pattern: str | None = None
 
     def __call__(self, z) -> np.ndarray:
         return self.matrix @ np.asarray(z, float)
@@ -56,6 +58,11 @@ class SectionSymmetry:
         if sep and leg in self.legs:
             base = f"{kind}_{self.legs[leg]}"
         return base + hash_ + count
+
+    def inverse(self, pattern: str | None = None) -> "SectionSymmetry":
+        """The inverse map (S is a signed permutation: its transpose), back to
+        ``pattern`` (None: the same)."""
+        return SectionSymmetry(self.matrix.T.copy(), {b: a for a, b in self.legs.items()}, pattern)
 
 
 @dataclass(frozen=True)
@@ -231,12 +238,13 @@ class Model:
         """Gait classes whose branch names carry no swing-oscillation count."""
         return ()
 
-    def section_symmetry(self, pattern: str, keys: Sequence[str],
-                         params: Mapping[str, float]) -> SectionSymmetry | None:
-        """A symmetry of the map of ``pattern`` with section coordinates
-        ``keys`` at parameters ``params`` (a mirror image: a branch and its
-        image are followed once, M15), or None (the default: none)."""
-        return None
+    def section_symmetries(self, pattern: str, keys: Sequence[str],
+                           params: Mapping[str, float]) -> Sequence[SectionSymmetry]:
+        """Symmetries of the map of ``pattern`` with section coordinates
+        ``keys`` at parameters ``params``: mirror images within the pattern,
+        or maps onto another pattern's map (a relabelling of the legs); a
+        branch and its image are followed once (M15). Default: none."""
+        return ()
 
     def relabel_seed(self, pmap, z, outcome) -> np.ndarray | None:
         """A seed whose map failed with ``outcome`` may be a gait of the same

@@ -163,6 +163,18 @@ def mirror_matrix(keys, legs: Mapping[str, str]) -> np.ndarray:
     return S
 
 
+def relabel_matrix(keys, legs: Mapping[str, str]) -> np.ndarray:
+    """The permutation of the apex section coordinates ``keys`` in which leg
+    ``a`` takes the coordinates of ``legs.get(a, a)`` (nothing changes sign)."""
+    keys = list(keys)
+    index = {k: i for i, k in enumerate(keys)}
+    S = np.zeros((len(keys), len(keys)))
+    for i, k in enumerate(keys):
+        q, _, leg = k.partition("_")
+        S[i, index[f"{q}_{legs.get(leg, leg)}"] if q in ("alpha", "alphad") else i] = 1.0
+    return S
+
+
 # -- gait classes (S6) --------------------------------------------------------------
 
 #: legs whose section angles differ by more than this (rad) are split

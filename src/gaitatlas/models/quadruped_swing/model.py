@@ -16,6 +16,11 @@ _MIRROR_LEGS = {
     "pacing": {"LH": "LF", "LF": "LH", "RH": "RF", "RF": "RH"},
 }
 _GIRDLES_SWAPPED = {"H": "F", "F": "H"}
+#: the bounds' mirror image at finite J is the other bound's map
+_BOUNDS = {"bounding": "bounding-fore-first", "bounding-fore-first": "bounding"}
+#: LF <-> RF maps trotting's map onto pacing's and back (Decision 6)
+_FORE_LEGS = {"LF": "RF", "RF": "LF"}
+_FORE_SWAPPED = {"trotting": "pacing", "pacing": "trotting"}
 
 
 def _bounding_state(y0: float, params):
@@ -92,21 +97,28 @@ class QuadrupedSwing(SpringTrunkModel):
                             "at rest at the apex height y (its trunk motion is trotting's)"),
         )
 
-    def section_symmetry(self, pattern, keys, params):
+    def section_symmetries(self, pattern, keys, params):
         """The mirror image x → −x (S7 Decision 11): at J = inf every pattern's
         map commutes with it as it is (the joints are at the COM; ẋ, α, α̇
         change sign, no leg is relabelled); at finite J with hip and shoulder
         swapped, for the patterns whose groups that keeps (pronking,
-        trotting, pacing; not the bounds)."""
-        from gaitatlas.models._spring_trunk.declare import mirror_matrix, rigid
+        trotting, pacing; bounding's image is bounding-fore-first's map). And
+        LF ↔ RF (Decision 6, the model is planar): pacing's map is
+        trotting's with the fore legs relabelled, at every J."""
+        from gaitatlas.models._spring_trunk.declare import mirror_matrix, relabel_matrix, rigid
 
+        out = []
         if rigid(params):
-            legs = {}
+            out.append(SectionSymmetry(mirror_matrix(keys, {}), {}))
         elif pattern in _MIRROR_LEGS:
             legs = {**_MIRROR_LEGS[pattern], **_GIRDLES_SWAPPED}
-        else:
-            return None
-        return SectionSymmetry(mirror_matrix(keys, legs), legs)
+            out.append(SectionSymmetry(mirror_matrix(keys, legs), legs))
+        elif pattern in _BOUNDS:
+            legs = {**_MIRROR_LEGS["pacing"], **_GIRDLES_SWAPPED}
+            out.append(SectionSymmetry(mirror_matrix(keys, legs), legs, _BOUNDS[pattern]))
+        if pattern in _FORE_SWAPPED:
+            out.append(SectionSymmetry(relabel_matrix(keys, _FORE_LEGS), _FORE_LEGS, _FORE_SWAPPED[pattern]))
+        return tuple(out)
 
     def plain_classes(self):
         return ("pronking in place", "bounding in place", "trotting in place", "pacing in place")
