@@ -38,8 +38,8 @@ def _full(params):
 
 
 @pytest.mark.parametrize("params, pattern, n_syms", [
-    ({}, "pronking", 1), ({}, "bounding", 1), ({}, "trotting", 2), ({}, "pacing", 2),
-    (J2, "pronking", 1), (J2, "bounding", 1), (J2, "trotting", 2), (J2, "pacing", 2)])
+    ({}, "pronking", 7), ({}, "bounding", 7), ({}, "trotting", 2), ({}, "pacing", 2),
+    (J2, "pronking", 7), (J2, "bounding", 7), (J2, "trotting", 2), (J2, "pacing", 2)])
 def test_the_symmetries_commute_with_the_maps(params, pattern, n_syms):
     """P'(S z) = S P(z) with the same events (relabelled) at random apex
     states, P' the map of the symmetry's pattern: an independent check of the
@@ -79,12 +79,16 @@ def test_the_symmetries_commute_with_the_maps(params, pattern, n_syms):
 
 
 def test_event_names_are_relabelled():
-    sym = SectionSymmetry(np.eye(1), {"LH": "RF", "H": "F"})
-    assert sym.event("touchdown_LH") == "touchdown_RF"
-    assert sym.event("liftoff_LH#2") == "liftoff_RF#2"
+    """Leg a plays the part of legs[a]: what legs[a] did in the run from z, a
+    does in the run from S z."""
+    sym = SectionSymmetry(np.eye(1), {"LH": "RF", "RF": "LF", "LF": "LH", "H": "F", "F": "H"})
+    assert sym.event("touchdown_RF") == "touchdown_LH"
+    assert sym.event("liftoff_LH#2") == "liftoff_LF#2"
     assert sym.event("ground_H") == "ground_F"
     assert sym.event("apex") == "apex"
     assert sym.event("touchdown_RH") == "touchdown_RH"
+    inv = sym.inverse()
+    assert inv.event(sym.event("touchdown_LF")) == "touchdown_LF"
 
 
 def _contents(path):
@@ -119,4 +123,4 @@ def test_an_exploration_storing_images_is_the_one_following_every_task(tmp_path)
             assert len(za) == len(zb)
         assert n >= 10 and ca[:n] == cb[:n]
         assert np.max(np.abs(za[:n] - zb[:n])) < 1e-7
-    assert mirrored == 3
+    assert mirrored >= 3

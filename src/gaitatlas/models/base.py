@@ -52,11 +52,13 @@ class SectionSymmetry:
         return self.matrix @ np.asarray(z, float)
 
     def event(self, name: str) -> str:
-        """The event name ``name`` with its leg relabelled."""
+        """The event of the run from S z that is event ``name`` of the run from
+        z: the leg that plays the named leg's part."""
         base, hash_, count = name.partition("#")
         kind, sep, leg = base.rpartition("_")
-        if sep and leg in self.legs:
-            base = f"{kind}_{self.legs[leg]}"
+        played = {b: a for a, b in self.legs.items()}
+        if sep and leg in played:
+            base = f"{kind}_{played[leg]}"
         return base + hash_ + count
 
     def inverse(self, pattern: str | None = None) -> "SectionSymmetry":

@@ -5,6 +5,8 @@ place), gait classes and naming, drawing."""
 from __future__ import annotations
 
 from gaitatlas.models._spring_trunk.declare import SpringTrunkModel, in_place_family
+import numpy as np
+
 from gaitatlas.models.base import DemoGait, SectionSymmetry
 
 #: the mirror image at finite J (S7 Decision 11): x → −x turns the trunk round, so each leg
@@ -21,6 +23,31 @@ _BOUNDS = {"bounding": "bounding-fore-first", "bounding-fore-first": "bounding"}
 #: LF <-> RF maps trotting's map onto pacing's and back (Decision 6)
 _FORE_LEGS = {"LF": "RF", "RF": "LF"}
 _FORE_SWAPPED = {"trotting": "pacing", "pacing": "trotting"}
+#: the full strides relabel a girdle's two legs (one group each); the half strides do not
+_FULL_STRIDES = ("pronking", "bounding", "bounding-fore-first")
+_WITHIN_GIRDLES = ({"LH": "RH", "RH": "LH"}, {"LF": "RF", "RF": "LF"})
+
+
+def _compose(a, b, pattern=None):
+    """The symmetry a ∘ b (b first; None: the identity), into ``pattern``."""
+    if b is None:
+        return SectionSymmetry(a.matrix, dict(a.legs), pattern)
+    legs = {leg: b.legs.get(a.legs.get(leg, leg), a.legs.get(leg, leg))
+            for leg in set(a.legs) | set(b.legs)}
+    return SectionSymmetry(a.matrix @ b.matrix, {k: v for k, v in legs.items() if k != v}, pattern)
+
+
+def _closure(gens):
+    """Every composition of the pattern's own symmetries ``gens`` but the identity."""
+    out = []
+    todo = list(gens)
+    while todo:
+        g = todo.pop(0)
+        if np.allclose(g.matrix, np.eye(len(g.matrix))) or any(np.array_equal(g.matrix, h.matrix) for h in out):
+            continue
+        out.append(g)
+        todo += [_compose(g, h) for h in gens]
+    return out
 
 
 def _bounding_state(y0: float, params):
@@ -98,24 +125,29 @@ class QuadrupedSwing(SpringTrunkModel):
         )
 
     def section_symmetries(self, pattern, keys, params):
-        """The mirror image x → −x (S7 Decision 11): at J = inf every pattern's
-        map commutes with it as it is (the joints are at the COM; ẋ, α, α̇
-        change sign, no leg is relabelled); at finite J with hip and shoulder
-        swapped, for the patterns whose groups that keeps (pronking,
-        trotting, pacing; bounding's image is bounding-fore-first's map). And
-        LF ↔ RF (Decision 6, the model is planar): pacing's map is
-        trotting's with the fore legs relabelled, at every J."""
+        """The symmetries of ``pattern``'s map (S7 Decision 11): the mirror
+        image x → −x — at J = inf as it is (the joints are at the COM; ẋ, α,
+        α̇ change sign, no leg is relabelled), at finite J with hip and
+        shoulder swapped (pronking, trotting, pacing onto themselves, the
+        bounds onto each other) —; for the full strides, whose legs of a
+        girdle are in one group, LH ↔ RH and LF ↔ RF (the model is planar:
+        the legs of a girdle share their joint), and every composition of
+        these; and LF ↔ RF from trotting onto pacing and back (Decision 6)."""
         from gaitatlas.models._spring_trunk.declare import mirror_matrix, relabel_matrix, rigid
 
-        out = []
+        gens = []
         if rigid(params):
-            out.append(SectionSymmetry(mirror_matrix(keys, {}), {}))
+            gens.append(SectionSymmetry(mirror_matrix(keys, {}), {}))
         elif pattern in _MIRROR_LEGS:
             legs = {**_MIRROR_LEGS[pattern], **_GIRDLES_SWAPPED}
-            out.append(SectionSymmetry(mirror_matrix(keys, legs), legs))
-        elif pattern in _BOUNDS:
+            gens.append(SectionSymmetry(mirror_matrix(keys, legs), legs))
+        if pattern in _FULL_STRIDES:
+            gens += [SectionSymmetry(relabel_matrix(keys, legs), legs) for legs in _WITHIN_GIRDLES]
+        out = _closure(gens)
+        if not rigid(params) and pattern in _BOUNDS:
             legs = {**_MIRROR_LEGS["pacing"], **_GIRDLES_SWAPPED}
-            out.append(SectionSymmetry(mirror_matrix(keys, legs), legs, _BOUNDS[pattern]))
+            m = SectionSymmetry(mirror_matrix(keys, legs), legs)
+            out += [_compose(m, g, _BOUNDS[pattern]) for g in [None] + out]
         if pattern in _FORE_SWAPPED:
             out.append(SectionSymmetry(relabel_matrix(keys, _FORE_LEGS), _FORE_LEGS, _FORE_SWAPPED[pattern]))
         return tuple(out)
