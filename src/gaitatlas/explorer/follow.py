@@ -5,7 +5,8 @@ it queue the branches that leave them."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import re
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -325,6 +326,8 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
     seed = np.array(task.seed)
     if seed_is_duplicate(ex, task):
         return
+    if res.outcome == "branch" and section_symmetries(ex, pattern):
+        computed_results(ex)[task.id] = (task, res)
     if res.outcome == "seed failed":
         if res.evaluation_failure:
             # a seed whose other leg lands after the section leg's touch-down
@@ -453,10 +456,136 @@ def _store_crossing(ex, task: TaskRecord, bid: int, res: BranchResult, last: Poi
 
 def run_task(ex, task: TaskRecord) -> None:
     """Follow the branch of ``task`` and store it (or mark the task a
-    duplicate or failed). ``ex``: the :class:`~gaitatlas.explorer.Explorer`."""
+    duplicate or failed); the mirror image of a branch computed in this run
+    is not followed again (:func:`mirror_partner`). ``ex``: the
+    :class:`~gaitatlas.explorer.Explorer`."""
     if seed_is_duplicate(ex, task):
         return
-    store_result(ex, task, compute_task(ex, task))
+    found = mirror_partner(ex, task, ())
+    if found is not None:
+        partner, sym = found
+        res = mirror_result(ex, task, partner, computed_results(ex)[partner.id][1], sym)
+    else:
+        res = compute_task(ex, task)
+    store_result(ex, task, res)
+
+
+# -- mirror images (docs/models.md M16) ------------------------------------------------
+#: a task's seed and direction, mapped by the symmetry, match an earlier task's to this
+MIRROR_TOL = 1e-7
+
+
+def section_symmetries(ex, pattern: str) -> tuple:
+    """The model's symmetries of ``pattern``'s map (``Model.section_symmetries``);
+    none where the exploration's ``mirror_images`` is off."""
+    if not getattr(ex.opt, "mirror_images", False):
+        return ()
+    cache = ex.ctx.setdefault("section symmetries", {})
+    if pattern not in cache:
+        pmap = ex.context(pattern).pmap
+        spec = ex.model.spec
+        cache[pattern] = tuple(ex.model.section_symmetries(pattern, pmap.keys,
+                                                           spec.params_dict(spec.params(ex.params))))
+    return cache[pattern]
+
+
+def _own_mirror(ex, pattern: str):
+    """The symmetry of ``pattern``'s map onto itself, or None."""
+    return next((s for s in section_symmetries(ex, pattern) if s.pattern in (None, pattern)), None)
+
+
+def computed_results(ex) -> dict:
+    """Task id → (task, BranchResult) of the branches computed (followed or
+    mirrored) in this run, for :func:`mirror_partner`."""
+    return ex.ctx.setdefault("computed results", {})
+
+
+def _close(a, b) -> bool:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return a.shape == b.shape and float(np.max(np.abs(a - b), initial=0.0)) <= MIRROR_TOL * max(
+        1.0, float(np.max(np.abs(b), initial=0.0)))
+
+
+def mirror_partner(ex, task: TaskRecord, candidates):
+    """``(partner, S)``: the earliest task (of ``candidates``, tasks not yet
+    stored, and the branches computed in this run) whose seed and direction
+    are those of ``task`` mapped by a symmetry S of the pattern's map (into
+    the partner's pattern), or None (no symmetry, none matches, or ``task``
+    is its own image). A task and its partner follow images of one branch:
+    the later one is stored as the image of the earlier one's
+    (:func:`mirror_result`). Depends on the tasks alone, so every run, with
+    any number of workers, pairs the same tasks."""
+    syms = section_symmetries(ex, task.pattern)
+    if not syms or task.bifurcation_id is None:
+        return None
+    images = []
+    for sym in syms:
+        target = sym.pattern or task.pattern
+        seed, tangent = sym(task.seed), sym(task.tangent)
+        if not (target == task.pattern and _close(seed, task.seed) and _close(tangent, task.tangent)):
+            images.append((target, seed, tangent, sym))
+    pool = [t for t, _ in computed_results(ex).values()] + list(candidates)
+    for other in sorted(pool, key=lambda t: t.id):
+        if other.id >= task.id or other.period != task.period:
+            continue
+        for target, seed, tangent, sym in images:
+            if other.pattern == target and _close(seed, other.seed) and _close(tangent, other.tangent):
+                return other, sym
+    return None
+
+
+def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: BranchResult, sym) -> BranchResult:
+    """The branch of ``task`` as the image of ``partner``'s computed branch
+    (``sym`` maps ``task``'s coordinates to ``partner``'s; its inverse maps
+    the partner's branch back): its points, the records of those made afresh
+    (each point's residual checks the image), its special points and the
+    footfall change past its end mapped (event names relabelled), its stop
+    reason the partner's, naming it. A partner that gave no branch, or a
+    footfall change that cannot be mapped: the task is followed as any
+    other."""
+    if partner_res.outcome != "branch":
+        return compute_task(ex, task)
+    inv = sym.inverse()
+    crossing = partner_res.crossing
+    if crossing is not None:
+        csym = _own_mirror(ex, crossing.pattern) if sym.pattern in (None, task.pattern) else None
+        if csym is None:
+            return compute_task(ex, task)
+        crossing = replace(crossing, seed=csym(crossing.seed), tangent=csym(crossing.tangent),
+                           signature_before=tuple(csym.event(e) for e in crossing.signature_before),
+                           signature_after=tuple(csym.event(e) for e in crossing.signature_after),
+                           events=[csym.event(e) for e in crossing.events])
+    ctx = ex.context(task.pattern, task.period)
+    pmap = ctx.pmap
+    points = np.array([inv(u) for u in partner_res.points])
+    records = []
+    for u in points[:len(partner_res.records)]:
+        r = ex.record(ctx, u)
+        records.append(r)
+        if not valid_record(r, ex.opt):
+            break
+    specials = []
+    for sp in partner_res.specials:
+        detail = dict(sp.detail)
+        for key in ("events", "occurrences"):
+            if key in detail:
+                detail[key] = [inv.event(e) for e in detail[key]]
+        u = inv(sp.u)
+        specials.append(replace(
+            sp, u=u, tangent=inv(sp.tangent), speed=fam_speed(ctx, u, sp.speed),
+            eig=[pmap.as_dict(inv(pmap.vector(e))) for e in sp.eig],
+            d_new=None if sp.d_new is None else inv(sp.d_new),
+            u0=None if sp.u0 is None else inv(sp.u0), detail=detail))
+    said = re.sub(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?", lambda m: inv.event(m.group(0)), partner_res.stop_reason)
+    stop = f"{said} (the image of task {partner.id}'s branch)"
+    return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop,
+                        specials=specials, crossing=crossing)
+
+
+def fam_speed(ctx, u, fallback: float) -> float:
+    """The mean forward speed of the gait at ``u`` (its family's), else ``fallback``."""
+    v = ctx.family.speed(u)
+    return float(v) if np.isfinite(v) else float(fallback)
 
 
 def event_change_near(fam: GaitFamily, z: np.ndarray) -> str:

@@ -33,6 +33,41 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 
 @dataclass(frozen=True)
+class SectionSymmetry:
+    """A symmetry of one pattern's Poincaré map (docs/models.md M16): the
+    signed permutation ``matrix`` S of its section coordinates with
+    P'(S z) = S P(z), P' the map of ``pattern`` (None: the same pattern, a
+    mirror image), and ``legs``, the relabelling of the legs that goes with
+    it (leg → the leg whose part it plays; legs not named keep their names),
+    applied to event names ``<kind>_<leg>`` (and ``<kind>_<leg>#<n>``). The
+    explorer follows a branch whose seed and direction are the image of an
+    earlier task's once, and stores its image with the points' records made
+    afresh (:func:`gaitatlas.explorer.follow.mirror_result`)."""
+
+    matrix: np.ndarray
+    legs: Mapping[str, str]
+    pattern: str | None = None
+
+    def __call__(self, z) -> np.ndarray:
+        return self.matrix @ np.asarray(z, float)
+
+    def event(self, name: str) -> str:
+        """The event of the run from S z that is event ``name`` of the run from
+        z: the leg that plays the named leg's part."""
+        base, hash_, count = name.partition("#")
+        kind, sep, leg = base.rpartition("_")
+        played = {b: a for a, b in self.legs.items()}
+        if sep and leg in played:
+            base = f"{kind}_{played[leg]}"
+        return base + hash_ + count
+
+    def inverse(self, pattern: str | None = None) -> "SectionSymmetry":
+        """The inverse map (S is a signed permutation: its transpose), back to
+        ``pattern`` (None: the same)."""
+        return SectionSymmetry(self.matrix.T.copy(), {b: a for a, b in self.legs.items()}, pattern)
+
+
+@dataclass(frozen=True)
 class StartingFamily:
     """A family of in-place motions the explorer grows an atlas from.
 
@@ -203,6 +238,14 @@ class Model:
 
     def plain_classes(self) -> tuple[str, ...]:
         """Gait classes whose branch names carry no swing-oscillation count."""
+        return ()
+
+    def section_symmetries(self, pattern: str, keys: Sequence[str],
+                           params: Mapping[str, float]) -> Sequence[SectionSymmetry]:
+        """Symmetries of the map of ``pattern`` with section coordinates
+        ``keys`` at parameters ``params``: mirror images within the pattern,
+        or maps onto another pattern's map (a relabelling of the legs); a
+        branch and its image are followed once (M16). Default: none."""
         return ()
 
     def relabel_seed(self, pmap, z, outcome) -> np.ndarray | None:
