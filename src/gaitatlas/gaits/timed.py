@@ -458,6 +458,34 @@ class TimedBranch:
     period_doublings: list[TimedPD]
 
 
+#: the start of the reason of a branch whose stride time grows without bound at fixed energy
+PERIOD_DIVERGES = "the stride time grows without bound at fixed energy"
+#: the window (points) and thresholds of that test: over the window the stride time grows by
+#: more than PERIOD_GROWTH of itself and more than PERIOD_RATIO times the energy's change
+#: (M g l0), and it is more than twice the branch's first stride time
+PERIOD_WINDOW, PERIOD_GROWTH, PERIOD_RATIO = 40, 0.05, 1e4
+
+
+def _period_diverges(history: list, energy: float, stride_time: float) -> TimedCheck:
+    """The test of docs/models.md M14 item 6 on the branch's points so far
+    (``history``, appended to; ``stride_time``: the last unknown, the time
+    from section to section — the half stride's in a half-stride pattern): a branch that approaches an orbit of
+    infinite period (a homoclinic orbit: E → E*, T → ∞, E − E* shrinking
+    like exp(−λT)) would spend its whole point budget crawling at fixed
+    energy, so it ends there, with E* and the stride time reached."""
+    history.append((energy, stride_time))
+    if len(history) <= PERIOD_WINDOW:
+        return TimedCheck(True, "")
+    e0, t0 = history[-1 - PERIOD_WINDOW]
+    growth = (stride_time - t0) / stride_time
+    if (stride_time > 2.0 * history[0][1] and growth > PERIOD_GROWTH
+            and growth > PERIOD_RATIO * abs(energy - e0)):
+        return TimedCheck(False, f"{PERIOD_DIVERGES} (an orbit of infinite period: E → {energy:.7f}, "
+                                 f"section-to-section time {stride_time:.3f} √(l0/g), "
+                                 f"{history[0][1]:.3f} at the branch's start)")
+    return TimedCheck(True, "")
+
+
 def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, speed_max: float = 3.0,
                  max_points: int = 200, ds: float = 0.01, ds_max: float = 0.05,
                  newton_tol: float = 1e-10, pd_tol: float = 1e-4) -> TimedBranch:
@@ -469,9 +497,12 @@ def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, s
     t0 = np.asarray(tangent, float)
     t0 = t0 / np.linalg.norm(t0)
     verdicts: dict[bytes, TimedCheck] = {}   # the rejected points' verdicts, by their bytes
+    history: list[tuple[float, float]] = []  # (energy, stride time) of the points that passed
 
     def point_check(u):
         c = stride.check(u)
+        if c.ok:
+            c = _period_diverges(history, stride.energy(u), float(u[-1]))
         if not c.ok:
             verdicts[np.asarray(u, float).tobytes()] = c
         return None if c.ok else c.reason
@@ -509,7 +540,7 @@ def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, s
         # change) ends the branch only once the step is small: the end is
         # then located to ~RESTART_MIN, and nothing before it is skipped
         if (ended is None or ended.swapped or ended.before_start or h_max <= RESTART_MIN or len(points) >= max_points
-                or len(br.points) < 1):
+                or len(br.points) < 1 or ended.reason.startswith(PERIOD_DIVERGES)):
             break
         u, t, h_max = np.asarray(br.points[-1], float), np.asarray(br.tangents[-1], float), h_max / 5.0
     reason = ended.reason if ended is not None else br.stop_message

@@ -1383,7 +1383,7 @@ def _flow(t0, t1, y, z, p, rtol, atol, fr, n_fr, replay, work):
         # extension of the schedule's equations integrates it backwards, in
         # equal steps of at most 0.02 (recorded for the replay); a tiny
         # interval (coinciding events) is one step
-        n_back = min(int(np.ceil(-span / 0.02)), fr.shape[0])
+        n_back = max(1, min(int(np.ceil(-span / 0.02)), fr.shape[0]))
         t = t0
         for j in range(n_back):
             t_next = t1 if j == n_back - 1 else t0 + (j + 1.0) / n_back * span

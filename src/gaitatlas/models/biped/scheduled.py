@@ -174,6 +174,13 @@ class ScheduledStride:
         if zend[B.PHASE + 1] == B.STANCE:
             y2, z2 = end.copy(), zend.copy()
             self._land_left(y2, z2)
+            dx = z2[B.FOOT + 1] - y2[B.X]
+            if (abs(np.hypot(dx, y2[B.Y]) - 1.0) <= max(1e-12, 2.0 * self.atol)
+                    and y2[B.Y] * y2[B.YD] - dx * y2[B.XD] > 0.0):
+                # the right leg at rest length and lengthening at τ: it lifts off
+                # there (σ = 0); a run from τ would count its stop event, on its
+                # surface at the start, as crossed (docs/models.md M15)
+                return end, 0.0
             st2, code2, t2, _, _ = self._run(y2, z2, tau, tau + POST_STANCE_MAX, stop=B.LIFTOFF_R)
             if st2 != STOPPED:
                 raise EvaluationFailure(self._reason(st2, code2) + " (after the left touch-down)")

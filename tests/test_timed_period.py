@@ -1,0 +1,50 @@
+"""A timed branch that approaches an orbit of infinite period ends there
+(docs/models.md M14 item 6) instead of crawling through its point budget."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitatlas.atlas import Atlas
+from gaitatlas.gaits.timed import PERIOD_DIVERGES, _period_diverges
+
+
+def _first_stop(energies, times):
+    history = []
+    for i, (e, t) in enumerate(zip(energies, times)):
+        if not _period_diverges(history, float(e), float(t)).ok:
+            return i
+    return None
+
+
+def test_a_homoclinic_approach_ends_the_branch_and_a_slowing_gait_does_not():
+    """E − E* = exp(−λT) with T growing along the branch (a homoclinic
+    approach, λ = 1): the test fires once T has doubled and E has settled;
+    a branch whose stride time grows as fast but whose energy moves with it
+    (T = 4 E) never fires, nor does a fixed stride time."""
+    t = np.linspace(3.0, 20.0, 400)
+    i = _first_stop(0.76 + np.exp(-t), t)
+    assert i is not None and t[i] > 6.0
+    assert abs(np.exp(-t[i])) < 1e-3      # the energy has settled to 1e-3 there
+    e = np.linspace(1.0, 5.0, 400)
+    assert _first_stop(e, 4.0 * e) is None
+    assert _first_stop(np.full(400, 1.0), np.full(400, 3.0)) is None
+
+
+def test_skipping_in_place_below_its_graze_ends_at_an_orbit_of_infinite_period(default_atlas_path):
+    """In the default biped atlas the two timed branches of skipping in place
+    end by this rule: the stride time more than tripled along each while the
+    energy settled (the last 40 points within 1e-4); both at one energy."""
+    with Atlas.open(default_atlas_path) as a:
+        ends = [b for b in a.branches() if b["stop_reason"].find(PERIOD_DIVERGES) >= 0]
+        assert len(ends) == 2 and all("skipping in place" in b["name"] for b in ends), \
+            [(b["id"], b["name"]) for b in ends]
+        last = []
+        for b in ends:
+            pts = a.points(b["id"])
+            T = [p["stride_time"] for p in pts]
+            E = [p["energy"] for p in pts]
+            assert T[-1] > 3.0 * T[0], (T[0], T[-1])
+            assert max(E[-40:]) - min(E[-40:]) < 1e-4
+            last.append(E[-1])
+    assert abs(last[0] - last[1]) < 1e-9 and 0.76 < last[0] < 0.77
