@@ -36,6 +36,26 @@ os.environ.setdefault("GAITATLAS_WORKERS", "1")
 HOP = "asymmetric-double-stance"
 
 
+#: periodic forward biped gaits (mid-branch points of the default atlas and the
+#: double-humped walk of tests/test_gaits.py) as (pattern, first guess): the
+#: exact-monodromy tests Newton-correct them
+BIPED_FORWARD = {
+    "running": ("symmetric-single-stance",
+                {"xd": 0.9409372919, "yd": -0.3319767181, "alpha_r": 0.3345536499,
+                 "alpha_l": -0.3762148401, "alphad_l": 0.6782155427}),
+    # both legs lift off at one instant and land at one instant: the other
+    # leg lands with the section's terminal touch-down
+    "hopping": ("asymmetric-double-stance",
+                {"xd": 1.1497378982, "yd": -0.7024814732, "alpha_l": 0.2707956644,
+                 "alpha_r": 0.2707956645}),
+    "skipping": ("symmetric-double-stance",
+                 {"xd": 0.5495676907, "yd": -0.3195480498, "alpha_l": -0.2619914197,
+                  "alpha_r": 0.2620060897}),
+    "walking": ("symmetric-single-double-stance",
+                {"xd": 0.3284, "yd": -0.0587, "alpha_l": -0.2183, "alpha_r": 0.3814}),
+}
+
+
 def load_script(relpath: str, name: str | None = None):
     """The repository's script ``relpath`` (``benchmarks/…``, ``examples/…``)
     imported as a module named ``name`` (default: from its path), registered

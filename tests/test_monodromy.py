@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import BIPED_FORWARD
 
 from gaitatlas.gaits import PoincareMap, find_gait
 from gaitatlas.gaits.poincare import MapFailure
@@ -17,21 +18,7 @@ from gaitatlas.models import get_model
 BIPED = "gaitatlas.models.biped.dynamics"
 PATTERNS = ("symmetric-single-stance", "asymmetric-double-stance", "symmetric-double-stance",
             "symmetric-single-double-stance")
-# periodic forward gaits (mid-branch points of the default atlas and the
-# double-humped walk of tests/test_gaits.py), Newton-corrected below
-FORWARD = {
-    "running": ("symmetric-single-stance",
-                {"xd": 0.9409372919, "yd": -0.3319767181, "alpha_r": 0.3345536499,
-                 "alpha_l": -0.3762148401, "alphad_l": 0.6782155427}),
-    "hopping": ("asymmetric-double-stance",
-                {"xd": 1.1497378982, "yd": -0.7024814732, "alpha_l": 0.2707956644,
-                 "alpha_r": 0.2707956645}),
-    "skipping": ("symmetric-double-stance",
-                 {"xd": 0.5495676907, "yd": -0.3195480498, "alpha_l": -0.2619914197,
-                  "alpha_r": 0.2620060897}),
-    "walking": ("symmetric-single-double-stance",
-                {"xd": 0.3284, "yd": -0.0587, "alpha_l": -0.2183, "alpha_r": 0.3814}),
-}
+FORWARD = BIPED_FORWARD
 pytestmark = pytest.mark.xdist_group("monodromy")   # one worker compiles the variational kernels
 TOL = 1e-12   # map tolerances for the comparisons (finite differences need them)
 

@@ -1,5 +1,7 @@
 """Random-restart gait search: what it returns is periodic, classified, distinct."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -47,15 +49,23 @@ def test_bad_search_options_are_named(running_map, kwargs, message):
         random_gaits(running_map, **kwargs)
 
 
-def test_a_fixed_point_that_takes_no_time_is_not_a_gait():
-    # found by the hopping-section search (seed 3): the right leg lifts off and
-    # lands again at once, so the map returns its start after 1e-14
+def test_a_fixed_point_that_takes_no_time_is_not_a_gait(monkeypatch):
+    # found by the hopping-section search (seed 3): the right leg at rest
+    # length at the section. Before docs/models.md M15 the engine let its
+    # lift-off fire 1e-15 after the start by the guard's rounding, the foot
+    # landed again at once and the map returned its start after 1e-14; under
+    # M15 a guard on its surface counts as crossed: the stride is a real one
     pmap = PoincareMap("biped", "asymmetric-double-stance")
     z = np.array([0.3839190424188802, -0.3809715236099602, -0.10630309174212783, -0.7778862097788065])
     r = pmap(z)
-    assert r.outcome.ok and r.time < 1e-12 and np.max(np.abs(r.z - z)) < 1e-9
+    assert r.outcome.ok and r.time > 1.0 and np.max(np.abs(r.z - z)) > 1e-3
+    # the metrics refuse a fixed point of the map that takes no time: the
+    # same map result with its time set to 1e-14, the old engine's
+    tiny = dataclasses.replace(r, z=z.copy(), time=1e-14)
+    monkeypatch.setattr(PoincareMap, "__call__", lambda self, zz: tiny)
     with pytest.raises(MapFailure, match="takes no time"):
         gait_metrics(pmap, z)
+    monkeypatch.undo()
     # and a recording step too small for the map's time limit is refused, not allocated
     with pytest.raises(ParameterError, match="dt_out=.* is too small"):
         pmap.trajectory(z, dt_out=1e-12)

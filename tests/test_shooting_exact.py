@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import BIPED_FORWARD
 from scipy.optimize import linear_sum_assignment
 
 from gaitatlas.gaits import PoincareMap, find_gait
@@ -24,22 +25,10 @@ from gaitatlas.gaits.shooting import EventSchedule, ShootingProblem, shoot_gait
 pytestmark = pytest.mark.xdist_group("monodromy")   # one worker compiles the variational kernels
 
 TOL = 1e-12
-#: forward biped gaits (those of tests/test_monodromy.py and test_biped_apex.py),
+#: forward biped gaits (conftest.BIPED_FORWARD and test_biped_apex.py's),
 #: Newton-corrected below
 FORWARD = {
-    "running": ("symmetric-single-stance",
-                {"xd": 0.9409372919, "yd": -0.3319767181, "alpha_r": 0.3345536499,
-                 "alpha_l": -0.3762148401, "alphad_l": 0.6782155427}),
-    # both legs lift off at one instant and land at one instant: the other
-    # leg lands with the section's terminal touch-down
-    "hopping": ("asymmetric-double-stance",
-                {"xd": 1.1497378982, "yd": -0.7024814732, "alpha_l": 0.2707956644,
-                 "alpha_r": 0.2707956645}),
-    "skipping": ("symmetric-double-stance",
-                 {"xd": 0.5495676907, "yd": -0.3195480498, "alpha_l": -0.2619914197,
-                  "alpha_r": 0.2620060897}),
-    "walking": ("symmetric-single-double-stance",
-                {"xd": 0.3284, "yd": -0.0587, "alpha_l": -0.2183, "alpha_r": 0.3814}),
+    **BIPED_FORWARD,
     # bipedal galloping with two flight phases (tests/test_shooting.py)
     "two-flight gallop": ("asymmetric-single-stance",
                           [3.2870, -1.47e-4, 0.78963, -0.79031, -2.31311]),

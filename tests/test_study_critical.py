@@ -207,3 +207,24 @@ def test_the_study_page_slides_through_the_atlases(study, tmp_path):
         b.close()
     assert not errors, errors
     assert all(u.startswith("file://") or u.startswith("data:") for u in urls), urls
+
+
+def test_two_workers_follow_curves_of_one_kind_together_with_the_one_worker_result(study, tmp_path):
+    """With two workers a wave holds two branch points of one kind at once
+    (studies/critical.py ``width``); a curve whose start lies on one taken
+    before it is dropped, so the curves and critical.json are the
+    one-worker study's."""
+    root = tmp_path / "s2"
+    r = subprocess.run([str(BIN / "gaitatlas"), "study", "hopper", "--param", "omega_swing", "--values",
+                        ",".join(map(str, VALUES)), *EXPLORE, "--workers", "2", *CRIT, "--out", str(root)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    one = json.loads((study / CURVES_NAME).read_text())["curves"]
+    two = json.loads((root / CURVES_NAME).read_text())["curves"]
+    assert [(c["start"]["atlas"], c["start"]["bifurcation"]) for c in two] == \
+        [(c["start"]["atlas"], c["start"]["bifurcation"]) for c in one]
+    for a, b in zip(one, two):
+        assert np.allclose(a["params"], b["params"], rtol=0, atol=1e-12)
+        assert np.allclose(a["energy"], b["energy"], rtol=0, atol=1e-12)
+    ra, rb = read_critical(study / "critical.json"), read_critical(root / "critical.json")
+    assert [(x["kind"], round(x["energy"], 9)) for x in ra] == [(x["kind"], round(x["energy"], 9)) for x in rb]

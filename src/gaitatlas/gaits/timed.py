@@ -664,14 +664,9 @@ def cross_timed(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | N
             if rot is not None and rot.kinds != kinds:
                 candidates.append((TimedStride(q, rot), np.concatenate([zq, rot.times])))
     for new, guess in candidates:
-        try:
-            sol = solve_shooting(new.problem, guess, energy=energy, tol=tol, max_iter=20)
-        except (ShootingFailure, MapFailure, ParameterError, np.linalg.LinAlgError):
+        sol = _reread(new, guess, guess[:new.dim], energy, tol)
+        if sol is None:
             continue
-        if not sol.converged or not new.check(sol.u).ok:
-            continue
-        if np.max(np.abs(sol.u[:new.dim] - guess[:new.dim])) > CROSS_JUMP:
-            continue        # Newton went to another gait, not the one re-read at the change
         # the direction away from the change: from the re-read last point's
         # side towards the new gait, continued in the same energy direction
         tangent = _away(new, sol.u, energy - st.energy(u_last))
@@ -765,14 +760,8 @@ def _cross_start(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | 
         if np.max(np.abs(yq - y)) > 1e-8:
             continue           # that section does not start from this state (another leg in stance)
         new = TimedStride(q, sched)
-        guess = np.concatenate([zq, times])
-        try:
-            sol = solve_shooting(new.problem, guess, energy=energy, tol=tol, max_iter=20)
-        except (ShootingFailure, MapFailure, ParameterError, np.linalg.LinAlgError):
-            continue
-        if not sol.converged or not new.check(sol.u).ok:
-            continue
-        if np.max(np.abs(sol.u[:new.dim] - zq)) > CROSS_JUMP:
+        sol = _reread(new, np.concatenate([zq, times]), zq, energy, tol)
+        if sol is None:
             continue
         tangent = _away(new, sol.u, energy - st.energy(u_last))
         if tangent is None:
@@ -781,6 +770,22 @@ def _cross_start(branch: TimedBranch, *, tol: float = 1e-10) -> TimedCrossing | 
                              [st.schedule.names[i] for i in moved] + [st.schedule.names[term] + " (section)"], at,
                              change="crossed the section event backwards")
     return None
+
+
+def _reread(stride: TimedStride, guess, anchor, energy: float, tol: float):
+    """The gait of ``stride``'s equations at ``energy`` by Newton from
+    ``guess`` (the gait re-read at a crossing), if it converged to a gait the
+    timed rule accepts within CROSS_JUMP of ``anchor`` (section coordinates);
+    None otherwise — Newton went to another gait, not the re-read one."""
+    try:
+        sol = solve_shooting(stride.problem, guess, energy=energy, tol=tol, max_iter=20)
+    except (ShootingFailure, MapFailure, ParameterError, np.linalg.LinAlgError):
+        return None
+    if not sol.converged or not stride.check(sol.u).ok:
+        return None
+    if np.max(np.abs(sol.u[:stride.dim] - anchor)) > CROSS_JUMP:
+        return None
+    return sol
 
 
 def _rotated_schedule(stride: TimedStride, t, term: int) -> EventSchedule | None:

@@ -289,10 +289,15 @@ class CriticalResult:
 
 
 def study_critical(root: Path, plan, entries, options: CriticalOptions, submit: Callable,
-                   progress: Callable[[str], None] | None = None) -> CriticalResult:
+                   progress: Callable[[str], None] | None = None, width: int = 1) -> CriticalResult:
     """Follow the bifurcations of the complete atlases ``entries`` of the
     study ``plan`` (in ``root``). ``submit(fn, *args) -> future`` runs a task
-    (a Dask client's ``submit``; each future has ``.result()``)."""
+    (a Dask client's ``submit``; each future has ``.result()``); ``width``:
+    how many candidates of one (pattern, kind) a wave may hold (the workers
+    there are). The result does not depend on it: a wave's curves are taken
+    in the candidates' order, and one whose start lies on a curve taken
+    before it is dropped, as the one-at-a-time order would not have
+    followed it."""
     from gaitatlas.atlas import Atlas
     from gaitatlas.continuation.codim2 import merge_records
 
@@ -315,19 +320,22 @@ def study_critical(root: Path, plan, entries, options: CriticalOptions, submit: 
             # tasks go in waves, one per (pattern, kind) at a time, each candidate checked against the
             # curves known when its wave starts
             while cands:
-                wave, rest, seen = [], [], set()
+                wave, rest, seen = [], [], {}
                 for c in cands:
-                    if (c["pattern"], c["kind"]) in seen:
+                    key = (c["pattern"], c["kind"])
+                    if seen.get(key, 0) >= max(1, width):
                         rest.append(c)
                     elif not _on_curve(res.curves, c["pattern"], c["kind"], q, c["energy"], options.on_curve_tol):
                         wave.append(c)
-                        seen.add((c["pattern"], c["kind"]))
+                        seen[key] = seen.get(key, 0) + 1
                 cands = rest
                 futs = [(c, submit(follow_bifurcation, plan.model, dict(e.params), c["pattern"], c["kind"],
                                    c["state"], c["tangent"], asdict(axis), list(erange), options.as_dict()))
                         for c in wave]
                 for c, f in futs:
                     out = f.result()
+                    if _on_curve(res.curves, c["pattern"], c["kind"], q, c["energy"], options.on_curve_tol):
+                        continue    # on a curve of this wave taken before it: not followed one at a time
                     where = {"atlas": e.id, plan.param: p, "bifurcation": c["id"], "energy": c["energy"]}
                     if out["error"] is not None:
                         res.failed.append({**where, "kind": c["kind"], "pattern": c["pattern"],

@@ -386,8 +386,9 @@ def _run_critical(root: Path, index: StudyIndex, plan: StudyPlan, client, copt: 
         if progress is not None:
             progress(StudyProgress(n, n, 0, 0, time.perf_counter() - t0, msg))
 
+    width = max(1, len(client.scheduler_info().get("workers", {})))
     res = study_critical(root, plan, entries, copt,
-                         lambda fn, *a: client.submit(fn, *a, pure=False), progress=tell)
+                         lambda fn, *a: client.submit(fn, *a, pure=False), progress=tell, width=width)
     write_json_atomic(root / CURVES_NAME, json_safe({"param": plan.param, "curves": res.curves,
                                                      "failed": res.failed}))
     write_critical(root / CRITICAL_NAME, res.records)
