@@ -218,8 +218,8 @@ def test_branches_json_has_folds_and_stop_reasons(pairs_atlas_path):
                 s = f["state"]
                 assert list(s) == ["xd", "y", "alpha_H", "alphad_H", "alpha_F", "alphad_F"]
                 assert f["energy"] == pytest.approx(s["y"] + 0.5 * s["xd"] ** 2, abs=1e-12)
-                # (energy_range is the stored points' range: a fold between two points may lie 1e-4 beyond it)
-                assert b["energy_range"][0] - 1e-3 <= f["energy"] <= b["energy_range"][1] + 1e-3
+                # energy_range holds the located folds, which lie beyond the stored points' energies
+                assert b["energy_range"][0] <= f["energy"] <= b["energy_range"][1]
                 # the stored points nearest the fold in state, before and after it, are both above
                 # (or both below) it in energy
                 X = np.array([[p["state"][k] for k in s] for p in pts])

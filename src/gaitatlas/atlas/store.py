@@ -556,12 +556,16 @@ class Atlas(SqliteFile):
                 "SELECT b.energy, b.speed, b.state FROM bifurcations b JOIN connections c ON "
                 "c.bifurcation_id = b.id WHERE c.branch_id=? AND c.role='on' AND b.kind='fold' "
                 "ORDER BY b.id", (b["id"],))]
+            # a fold located between two stored points lies beyond both in energy: the range the
+            # branch spans includes it
+            energies = [e for e in (stats[2], stats[3]) if e is not None] + [f["energy"] for f in folds]
+            e_range = [min(energies), max(energies)] if energies else [None, None]
             out.append({
                 "id": b["id"], "name": b["name"], "pattern": b["pattern"], "period": _period(b),
                 "points": b["n_points"],
                 "status": b["status"], "stop_reason": b["stop_reason"],
                 "gait_classes": classes, "speed_range": [stats[0], stats[1]],
-                "energy_range": [stats[2], stats[3]], "folds": folds, "from": frm, "to": to,
+                "energy_range": e_range, "folds": folds, "from": frm, "to": to,
             })
         return out
 
