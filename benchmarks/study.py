@@ -15,7 +15,12 @@ worker; then whether both studies hold the same atlases; the last line is
 ≥ 1.7 on a 2-core machine that is otherwise idle). The load average is
 printed before and after: on a shared machine it explains a lower figure.
 
-Run: ``.venv/bin/python benchmarks/study.py [--energy-max E] [--repeat N]``
+``--idle``: instead, the CPU seconds a 2-worker local cluster spends on its own housekeeping while
+its workers sit in a task that sleeps for 15 s, with Dask's defaults (spawned workers) and with the
+study's settings (``gaitatlas.studies.runner.LOCAL_CONFIG``): this process (scheduler, nannies,
+client) and each worker.
+
+Run: ``.venv/bin/python benchmarks/study.py [--energy-max E] [--repeat N] [--idle]``
 """
 
 from __future__ import annotations
@@ -65,11 +70,48 @@ def run(workers: int, energy_max: float):
     return wall, atlases
 
 
+def _sleep(seconds: float) -> int:
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def idle(seconds: float = 15.0) -> None:
+    """The housekeeping CPU of a 2-worker local cluster, Dask's defaults against the study's."""
+    import psutil
+
+    from gaitatlas.studies import StudyOptions, runner
+
+    ours = runner.LOCAL_CONFIG
+    for label, cfg in (("Dask's defaults", {"distributed.worker.multiprocessing-method": "spawn"}),
+                       ("the study's settings", ours)):
+        runner.LOCAL_CONFIG = cfg
+        try:
+            client, cluster = runner.connect(StudyOptions(workers=2))
+        finally:
+            runner.LOCAL_CONFIG = ours
+        try:
+            client.run(os.getpid)
+            c0 = time.process_time()
+            w0 = {p: sum(psutil.Process(p).cpu_times()[:2]) for p in client.run(os.getpid).values()}
+            pids = client.gather([client.submit(_sleep, seconds, pure=False) for _ in range(2)])
+            parent = time.process_time() - c0
+            work = [sum(psutil.Process(p).cpu_times()[:2]) - w0[p] for p in pids]
+        finally:
+            runner._close(client, cluster)
+        print(f"{label}: in {seconds:g} s idle, this process {parent:.2f} CPU s "
+              f"({100 * parent / seconds:.1f} % of a core), the workers "
+              + ", ".join(f"{w:.2f}" for w in work) + " CPU s", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--energy-max", type=float, default=8.0)
     ap.add_argument("--repeat", type=int, default=1, help="runs per worker count (the median is compared)")
+    ap.add_argument("--idle", action="store_true", help="the cluster's own CPU while idle (and nothing else)")
     args = ap.parse_args()
+    if args.idle:
+        idle()
+        return
     from gaitatlas.explorer import explore
 
     with tempfile.TemporaryDirectory() as d:  # compile / load the kernels before timing

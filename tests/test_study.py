@@ -245,6 +245,34 @@ def test_a_local_study_equals_single_process_explorations(tmp_path, reference):
     check_study(tmp_path / "s", reference, values)
 
 
+def test_local_workers_start_with_the_study_process_imports_and_not_its_locks(tmp_path):
+    """docs/models.md M18: a local cluster's workers are forked from the study's process (Linux),
+    so they have the explorer imported before their first task; a lock fd that process holds
+    is closed in them, so the lock ends with the study's process, not with its workers."""
+    from gaitatlas.atlas._files import exclusive_lock, release
+    from gaitatlas.studies import StudyOptions
+    from gaitatlas.studies.runner import _close, connect
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("local workers are forked on Linux only")
+    held = tmp_path / "held"
+    held.write_text("")
+    fd = exclusive_lock(held, RuntimeError("refused"))
+    client, cluster = connect(StudyOptions(workers=2))
+    try:
+        has = client.run(eval, "'gaitatlas.explorer' in __import__('sys').modules")
+        assert list(has.values()) == [True, True]
+        # the parent releases the lock while its forked workers live: it is free at once
+        release(None, fd)
+        fd = None
+        again = exclusive_lock(held, RuntimeError("still held by a worker"))
+        release(None, again)
+    finally:
+        if fd is not None:
+            release(None, fd)
+        _close(client, cluster)
+
+
 def test_two_parameters_give_one_atlas_per_pair(tmp_path):
     from gaitatlas.studies import StudyPlan
 

@@ -10,6 +10,26 @@ from pathlib import Path
 from typing import Any, Callable
 
 
+#: the lock fds this process holds (:func:`exclusive_lock`), closed in a forked child
+_HELD: set[int] = set()
+
+
+def _close_inherited() -> None:
+    """In a forked child (a study's local worker, a warm-up worker): close its
+    copies of the parent's lock fds, so that the lock ends with the parent
+    (an flock belongs to the open file, shared by every copy of the fd);
+    closing a copy does not release the parent's lock."""
+    for fd in list(_HELD):
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _HELD.clear()
+
+
+os.register_at_fork(after_in_child=_close_inherited)
+
+
 def exclusive_lock(path: Path, refused: Exception) -> int:
     """An exclusive, non-blocking ``flock`` on ``path`` (SQLite's own locks are
     POSIX record locks, which flock does not touch; the lock goes with the
@@ -23,6 +43,7 @@ def exclusive_lock(path: Path, refused: Exception) -> int:
     except OSError:
         os.close(fd)
         raise refused from None
+    _HELD.add(fd)
     return fd
 
 
@@ -31,6 +52,7 @@ def release(conn: sqlite3.Connection | None, lock: int | None) -> None:
     if conn is not None:
         conn.close()
     if lock is not None:
+        _HELD.discard(lock)
         os.close(lock)
 
 

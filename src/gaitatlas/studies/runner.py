@@ -25,6 +25,7 @@ import contextlib
 import json
 import logging
 import os
+import sys
 import time
 import uuid
 from dataclasses import dataclass
@@ -47,6 +48,28 @@ from .task import explore_atlas
 
 #: environment variables a local cluster's workers get from this process: the on-disk kernel caches
 CACHE_ENV = ("GAITATLAS_CACHE", "NUMBA_CACHE_DIR")
+
+#: how a local cluster's workers start (docs/models.md M18): forked from this process where the
+#: platform allows (Linux), so that a worker begins with the study's imports done — the task's
+#: modules are imported here first (:func:`_preload`) — instead of spawning a fresh interpreter
+#: that imports numpy, scipy, numba, distributed and gaitatlas again (3–4 CPU s per worker,
+#: measured in session 13, about 20 % of a 2-worker run of ``benchmarks/study.py``). A worker
+#: that the cluster restarts later (one that died) is spawned: the setting holds only while the
+#: cluster starts. The other keys quiet Dask's periodic housekeeping, which on a local cluster
+#: runs on the cores the atlases need (the nannies and the scheduler live in this process): idle,
+#: a 2-worker cluster's defaults cost this process 4.2 % of a core and each worker 4 % (the event
+#: loops' 20 ms ticks, the workers' 10 ms statistical profiler, the nannies' 100 ms memory polls,
+#: work stealing), 0.8 % and 0.3 % with these (session 13, ``benchmarks/study.py --idle``). None
+#: of them changes what is computed: the profiler feeds only the dashboard (which is off), and a
+#: study's tasks are queued on the scheduler until a worker is free, so there is nothing to steal.
+LOCAL_CONFIG = {
+    "distributed.worker.multiprocessing-method": "fork" if sys.platform.startswith("linux") else "spawn",
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.scheduler.work-stealing": False,
+    "distributed.admin.system-monitor.interval": "5s",
+}
 
 
 @dataclass
@@ -167,6 +190,8 @@ def connect(options: StudyOptions):
 
     from gaitatlas.explorer.workers import default_workers
 
+    if options.scheduler is None:
+        _preload()
     if options.scheduler is not None:
         try:
             with _quiet():
@@ -176,13 +201,24 @@ def connect(options: StudyOptions):
             raise StudyError(f"cannot reach the Dask scheduler {options.scheduler} within "
                              f"{options.timeout:g} s ({why})") from None
         return client, None
+    import dask
+
     n = options.workers or default_workers()
     env = {k: os.environ[k] for k in CACHE_ENV if os.environ.get(k)}
-    with _quiet(logging.ERROR):
+    with _quiet(logging.ERROR), dask.config.set(LOCAL_CONFIG):
+        # no dashboard; the scheduler's small HTTP server (health, metrics) on a free port, not 8787
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                silence_logs=logging.ERROR, env=env)
         client = Client(cluster)
     return client, cluster
+
+
+def _preload() -> None:
+    """Import what a study's task runs (the explorer), so that forked local
+    workers have it (:data:`LOCAL_CONFIG`); a no-op where it is imported."""
+    import gaitatlas.explorer  # noqa: F401
+    import gaitatlas.studies.task  # noqa: F401
 
 
 def _close(client, cluster) -> None:
