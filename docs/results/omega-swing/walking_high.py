@@ -4,7 +4,9 @@ carried from ω = 3.5 at E = 1 (Newton at fixed energy, ω in steps of 0.05), th
 (:func:`gaitatlas.gaits.timed.follow_through`, which inserts a pair of events where one appears,
 M14 item 4). At each branch's end the pair insertion is tried by hand as
 :func:`gaitatlas.gaits.timed_pairs.pair_appears` does it (the pair at the missed event's two
-roots, Newton at the rejected point's energy) and its result printed: the times of the pair.
+roots, Newton at the rejected point's energy) and its result printed: the times of the pair;
+and the events that the event-driven map fires from gaits of the old equations a little past
+the end (where the flow goes once the pair has appeared).
 
 Writes DIR/walking-high.json (default: this folder)::
 
@@ -25,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import timed_ends as te  # noqa: E402
 
 from gaitatlas.gaits import timed_pairs as tp  # noqa: E402
-from gaitatlas.gaits.shooting import solve_shooting  # noqa: E402
+from gaitatlas.gaits.shooting import EventSchedule, solve_shooting  # noqa: E402
 from gaitatlas.gaits.timed import TimedStride, follow_through, follow_timed  # noqa: E402
 from gaitatlas.jsonsafe import json_safe  # noqa: E402
 
@@ -58,7 +60,34 @@ def try_pair(br) -> dict | None:
     out.update({"converged": bool(sol.converged), "times": list(map(float, sol.u[d:])),
                 "pair_length": float(sol.u[d + i + 1] - sol.u[d + i]),
                 "verdict": new.check(sol.u).reason if sol.converged else None})
+    out["event_driven"] = event_driven_past(br)
     return out
+
+
+def event_driven_past(br, steps=(2e-4, 1e-3, 3e-3)) -> list[dict]:
+    """The events the event-driven map fires from the section state of the old equations'
+    gait a little past the branch's end (``steps`` in energy, M g l0): where the flow goes
+    once the pair has appeared, and how far that stride is from closing (its residual on the
+    timed equations of the schedule it fired)."""
+    st, u_last = br.stride, np.asarray(br.points[-1], float)
+    e_last = st.energy(u_last)
+    t = np.linalg.svd(st.jacobian(u_last))[2][-1]
+    if st.energy(u_last + 1e-5 * t) < e_last:
+        t = -t
+    rate = (st.energy(u_last + 1e-6 * t) - e_last) / 1e-6
+    names, d, rows = st.pmap.spec.event_names, st.dim, []
+    for de in steps:
+        sol = solve_shooting(st.problem, u_last + t * de / rate, energy=e_last + de, tol=1e-11)
+        if not sol.converged:
+            continue
+        tr = st.pmap.trajectory(sol.u[:d], dt_out=0)
+        evs = [(names[int(e.kind)] if not hasattr(e, "name") else e.name, float(e.t)) for e in tr.events]
+        sched = EventSchedule(tuple(names.index(n) for n, _ in evs), tuple(n for n, _ in evs),
+                              np.array([x for _, x in evs]))
+        res = TimedStride(st.pmap, sched).residual(np.concatenate([sol.u[:d], sched.times]))
+        rows.append({"energy_step": de, "events": evs, "outcome": tr.outcome.reason,
+                     "residual": float(np.max(np.abs(res)))})
+    return rows
 
 
 def main(out: Path) -> dict:
@@ -104,5 +133,9 @@ if __name__ == "__main__":
             print(f"omega {w}: {p['schedule']} fold E {p['fold_energy']:.5f} (v {p['speed_at_fold']:.4f}), last E "
                   f"{p['last_energy']:.5f} v {p['last_speed']:.4f}: {p['stop']}")
             if p["pair_by_hand"]:
-                print("   pair by hand:", json.dumps(json_safe(p["pair_by_hand"]))[:300])
+                q = {k: v for k, v in p["pair_by_hand"].items() if k != "event_driven"}
+                print("   pair by hand:", json.dumps(json_safe(q))[:300])
+                for r in p["pair_by_hand"]["event_driven"]:
+                    print(f"   event-driven map {r['energy_step']:g} past the end: "
+                          + ", ".join(f"{n} {t:.4f}" for n, t in r["events"]) + f" (residual {r['residual']:.2f})")
     print(f"{res['seconds']:.0f} s")
