@@ -105,12 +105,14 @@ def test_the_committed_timed_ends_are_regenerated(tmp_path):
     for a, b in zip(new, old):
         assert a["residual"] < 1e-8
         if a["on"] == "walking-end" and a["kind"] != "grazes_merge":
-            # ill-conditioned past the loading limit's margin end (README): where the
-            # margin ends moves by ~3e-3 in omega with the last bits of the FD
-            # Jacobians, and where the curve's pieces stop is not a result
+            # the margin end is the root of the landing's second derivative, interpolated from
+            # curve points on both sides of the singular point (README: 4.804 +- 0.002; the
+            # one-sided fits agree to 1.5e-3); where the curve's pieces stop past it is not a result
             if a["kind"] == "margin_end":
-                assert a["params"]["omega_swing"] == pytest.approx(b["params"]["omega_swing"], abs=5e-3)
-                assert a["energy"] == pytest.approx(b["energy"], abs=1e-5)
+                assert a["params"]["omega_swing"] == pytest.approx(b["params"]["omega_swing"], abs=1e-4)
+                assert a["energy"] == pytest.approx(b["energy"], abs=1e-6)
+                assert a["refined"] and a["points"] >= 8
+                assert all(abs(x - a["params"]["omega_swing"]) < 2e-3 for x in a["one_sided_roots"].values())
             continue
         assert a["params"]["omega_swing"] == pytest.approx(b["params"]["omega_swing"], abs=1e-6)
         assert a["energy"] == pytest.approx(b["energy"], abs=1e-6)

@@ -21,7 +21,7 @@ Writes DIR/margin-end.json (default: this folder)::
     python docs/results/omega-swing/margin_end.py [DIR] [--jacobian fd]
 
 ``--jacobian fd`` follows the curve with the replayed-difference Jacobians instead (as
-``timed_ends.py`` does), for comparison, and writes nothing: above ω ≈ 4.82 that curve is
+``timed_ends.py`` did until session 13), for comparison, and writes nothing: above ω ≈ 4.82 that curve is
 another one, on which the landing's margin is no longer the held rate.
 """
 
@@ -39,18 +39,12 @@ sys.path.insert(0, str(Path(__file__).parent))
 import timed_ends as te  # noqa: E402
 
 from gaitatlas.gaits.timed_critical import TimedCondition, event_margin, follow_timed_condition  # noqa: E402
-from gaitatlas.gaits.timed_pairs import GuardProbe  # noqa: E402
 from gaitatlas.jsonsafe import json_safe  # noqa: E402
 
-BELOW, ABOVE = (4.60, 4.79), (4.83, 5.00)
+BELOW, ABOVE = te.BELOW, te.ABOVE
 
 
-def landing_acceleration(st, u) -> tuple[float, dict]:
-    """a: the section leg's lift-off function's second time derivative right after its landing
-    (the function is 0 there and its rate ~1e-7 drops out of the second difference)."""
-    pr = GuardProbe(st, 0, st.pmap.spec.event_names.index("liftoff_r"))
-    est = {h: (pr(u, 2 * h) - 2 * pr(u, h) + pr(u, 0.0)) / h ** 2 for h in (1e-3, 5e-4)}
-    return 2 * est[5e-4] - est[1e-3], est
+landing_acceleration = te.landing_acceleration
 
 
 def main(out: Path) -> dict:

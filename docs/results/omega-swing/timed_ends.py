@@ -25,9 +25,11 @@ The starts are points of the three branches (17 digits, Newton corrects
 them): grounded running's from ``examples/grounded_running.py`` at √5,
 walking's from the timed continuation of the ω = 3.5 atlas's walking
 branch. Along walking's curve the point where the landing leg of the
-section starts to lengthen at once (the timed rule reports a lift-off at
-t ≈ 0) is located by bisection: past it the loading limit is no longer
-walking's end. Independent check: at ω = 5 the flight-vanishing point is
+section starts to lengthen at once (``margin_end``) is the zero of that
+leg's second derivative right after the landing (:func:`walking_end`; at it
+the curve's augmented system is singular, so the derivative is taken on
+both sides away from it and the root interpolated): past it the loading
+limit is no longer walking's end. Independent check: at ω = 5 the flight-vanishing point is
 located again by a one-parameter timed continuation at fixed ω and
 :func:`~gaitatlas.gaits.timed.locate_crossing`.
 
@@ -40,7 +42,6 @@ and DIR/timed-curves.json (default: this folder)::
 from __future__ import annotations
 
 import json
-import re
 import sys
 import time
 from pathlib import Path
@@ -99,48 +100,80 @@ def curve_json(name, cur, make):
             "pattern": cur.pattern, "ends": cur.stops, "points": rows}
 
 
-#: a missed event this much (√(l0/g)) before the scheduled one is a new lift-off, not the scheduled one's echo
-EARLY = 1e-3
-_MISSED = re.compile(r"event missed: (\S+) at t ([-0-9.e+]+) before (\S+) at ([-0-9.e+]+)")
+#: the sides of walking's margin end whose curve points give the landing's second derivative
+#: (away from the singular point at a = 0, where the augmented system is singular)
+BELOW, ABOVE = (4.60, 4.79), (4.83, 5.00)
+#: a curve point on the time-reversible solutions has its landing's margin equal to the held
+#: rate (to ~3e-7); past the singular point another curve of the same condition does not
+REVERSIBLE = 1e-6
 
 
-def early_liftoff(st, u) -> bool:
-    """The timed rule finds an event (a stance leg back at rest length)
-    more than EARLY before the next scheduled one."""
-    m = _MISSED.search(st.check(u).reason)
-    return m is not None and float(m.group(4)) - float(m.group(2)) > EARLY
+def landing_acceleration(st, u) -> tuple[float, dict]:
+    """a: the section leg's lift-off function's second time derivative right after its
+    landing (√(g/l0)² l0 units of the guard), a second difference in time (one shooting pass
+    per time, ``GuardProbe``) Richardson-extrapolated from steps 1e-3 and 5e-4 √(l0/g); the
+    function is 0 at the landing and its rate (~1e-7) drops out of the difference."""
+    from gaitatlas.gaits.timed_pairs import GuardProbe
+
+    pr = GuardProbe(st, 0, st.pmap.spec.event_names.index("liftoff_r"))
+    est = {h: (pr(u, 2 * h) - 2 * pr(u, h) + pr(u, 0.0)) / h ** 2 for h in (1e-3, 5e-4)}
+    return 2 * est[5e-4] - est[1e-3], est
+
+
+def margin_rows(cur, make) -> list[dict]:
+    """a at walking's curve points (forward side) on both sides of its margin end, those on
+    the time-reversible solutions only (landing margin below :data:`REVERSIBLE`)."""
+    rows = []
+    for U in cur.points:
+        w, u = float(U[-1]), U[:-1]
+        side = "below" if BELOW[0] <= w <= BELOW[1] else "above" if ABOVE[0] <= w <= ABOVE[1] else None
+        st = make(w, u)
+        if side is None or st.speed(u) <= 0:
+            continue
+        margin = event_margin(st, u, 1)
+        a, est = landing_acceleration(st, u)
+        rows.append({"omega_swing": w, "side": side, "energy": st.energy(u), "speed": st.speed(u), "a": a,
+                     "landing_margin": margin, "reversible": abs(margin) < REVERSIBLE, "U": U})
+    return rows
 
 
 def walking_end(cur, make, cond):
-    """The point of walking's curve (forward side) where a stance leg first
-    comes back to rest length before the scheduled lift-off (bisection in
-    the arclength between curve points, each point corrected at its ω)."""
-    pts = [U for U in cur.points if U[-1] > 3.5 and make(U[-1], U[:-1]).speed(U[:-1]) > 0]
-    pts.sort(key=lambda U: U[-1])
-    flags = [early_liftoff(make(U[-1], U[:-1]), U[:-1]) for U in pts]
-    if not any(flags):
+    """Walking's margin end: where a, the landing leg's second derivative right after the
+    landing, changes sign on walking's loading-limit curve (a < 0: the leg is loaded; a > 0: it
+    lengthens at once). a is singular for the curve's augmented system there, so it is taken at
+    the curve's reversible points away from it (:func:`margin_rows`), a cubic through them
+    (a straight line if fewer than 5) gives its root, and the state is the curve located at the
+    root's ω from the nearest point (or, if Newton fails on the singular system there, that
+    nearest point's, said in ``state_at``)."""
+    rows = [r for r in margin_rows(cur, make) if r["reversible"]]
+    if len(rows) < 2 or not any(r["a"] < 0 for r in rows) or not any(r["a"] > 0 for r in rows):
         return None
-    k = flags.index(True)
-    a, b = pts[k - 1], pts[k]
-    for _ in range(40):
-        m = 0.5 * (a + b)
-        fam = TimedParameterStride(make(m[-1], m[:-1]), "omega_swing")
-        u = locate_condition(fam, cond, m[:-1], float(m[-1]))
-        if u is None:
-            break
-        m = np.append(u, m[-1])
-        if early_liftoff(make(m[-1], u), u):
-            b = m
-        else:
-            a = m
-        if abs(b[-1] - a[-1]) < 1e-9:
-            break
-    st = make(a[-1], a[:-1])
-    u = a[:-1]
-    return {"params": {"omega_swing": float(a[-1])}, "kind": "margin_end", "energy": st.energy(u),
+    w, a = np.array([(r["omega_swing"], r["a"]) for r in rows]).T
+    p = np.polyfit(w, a, 3 if len(rows) >= 5 else 1)
+    lo, hi = max(w[a < 0]), min(w[a > 0])
+    roots = [float(x.real) for x in np.roots(p) if abs(x.imag) < 1e-12 and lo <= x.real <= hi]
+    if len(roots) != 1:
+        return None
+    root = roots[0]
+    near = min(rows, key=lambda r: abs(r["omega_swing"] - root))
+    U = near["U"]
+    fam = TimedParameterStride(make(root, U[:-1]), "omega_swing")
+    u = locate_condition(fam, cond, U[:-1], root)
+    state_at = "root"
+    if u is None:
+        u, root_state = U[:-1], float(U[-1])
+        state_at = f"the curve point at omega {root_state:.5f}"
+    st = make(root if state_at == "root" else float(U[-1]), u)
+    fits = {}
+    for side in ("below", "above"):
+        ws, as_ = np.array([(r["omega_swing"], r["a"]) for r in rows if r["side"] == side]).T
+        if ws.size >= 2:
+            sl, ic = np.polyfit(ws, as_, 1)
+            fits[side] = float(-ic / sl)
+    return {"params": {"omega_swing": root}, "kind": "margin_end", "energy": st.energy(u),
             "state": st.as_dict(u), "speed": st.speed(u), "curve": "rate", "pattern": st.pmap.pattern.name,
-            "refined": True, "bracket": [float(a[-1]), float(b[-1])],
-            "reason_past": make(b[-1], b[:-1]).check(b[:-1]).reason,
+            "refined": state_at == "root", "state_at": state_at, "one_sided_roots": fits,
+            "points": len(rows), "max_deviation": float(np.max(np.abs(np.polyval(p, w) - a))),
             "residual": float(np.max(np.abs(st.residual(u)))), "margin": event_margin(st, u, 1)}
 
 
@@ -174,19 +207,8 @@ def independent_crossing(cur, omega: float = 5.0) -> dict:
 
 
 def main(out: Path) -> dict:
-    """The records and curves, written to ``out``. With the shooting
-    equations' replayed-difference Jacobians, as committed: with the exact
-    ones (the default since session 12) the ill-conditioned parts move —
-    walking's margin end to ω 4.871, the second grounded-running branch's
-    grazes_merge to ω 6.6334702, the two curves' limit records come in the
-    other order — and the results are not yet regenerated so."""
-    from gaitatlas.gaits import shooting
-
-    saved, shooting.DEFAULT_JACOBIAN = shooting.DEFAULT_JACOBIAN, "fd"
-    try:
-        return _main(out)
-    finally:
-        shooting.DEFAULT_JACOBIAN = saved
+    """The records and curves, written to ``out`` (the exact shooting Jacobians, the default)."""
+    return _main(out)
 
 
 def _main(out: Path) -> dict:
