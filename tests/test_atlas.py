@@ -590,3 +590,54 @@ def test_no_sql_outside_the_atlas_package():
     planted = ast.parse("import sqlite3\nc = sqlite3.connect('x')\n")
     assert any(isinstance(n, ast.Attribute) and n.attr == "connect" for n in ast.walk(planted))
     assert (root / "atlas" / "study_index.py").exists()
+
+
+def test_novelty_order_runs_the_branches_leaving_each_gait_class_in_turns(tmp_path):
+    """``pending_tasks(order="novelty")`` (S7 Decision 13): within a period the
+    tasks whose parent class (the gait class of the parent branch's point at
+    the task's bifurcation) has had the fewest tasks run go first; "queue"
+    keeps the oldest first; the key is the stored atlas's alone."""
+    from gaitatlas.atlas import BifurcationRecord, BranchRecord
+
+    a = Atlas.create(tmp_path / "nov.sqlite", "m", "1", {}, {})
+    keys = ("xd", "yd")
+    with a.transaction():
+        # an in-place family whose point 1 is of class "in place", a forward branch of class "hopping"
+        fam = a.add_branch(BranchRecord("p", "in place", keys, "scan end"),
+                           [_rec({"xd": 0.0, "yd": -0.1}, "in place"), _rec({"xd": 0.0, "yd": -0.2}, "in place")])
+        fwd = a.add_branch(BranchRecord("p", "hopping", keys, "limit", parent_task=1),
+                           [_rec({"xd": 0.1, "yd": -0.2}), _rec({"xd": 0.2, "yd": -0.2})])
+        f_in = [a.add_bifurcation(BifurcationRecord("branch_point", "p", {"xd": 0.0, "yd": -0.2}, 1.0 + i, 0.0,
+                                                    branch_id=fam, point_idx=1.0)) for i in range(3)]
+        f_fw = a.add_bifurcation(BifurcationRecord("branch_point", "p", {"xd": 0.2, "yd": -0.2}, 2.0, 0.2,
+                                                   branch_id=fwd, point_idx=0.9))
+        done = [a.add_task("p", f, [0.0, -0.2], [1.0, 0.0], status="done") for f in f_in[:2]]
+        t_in = a.add_task("p", f_in[2], [0.0, -0.3], [1.0, 0.0])          # a third split of the family
+        t_fw = [a.add_task("p", f_fw, [0.2, -0.2], [s, 0.0]) for s in (1.0, -1.0)]
+        t_p2 = a.add_task("p", f_fw, [0.2, -0.2], [0.0, 1.0], period=2)
+        t_root = a.add_task("p", None, [0.0, -0.5], [0.0, 1.0])
+    assert done == [1, 2]
+    assert [t.id for t in a.pending_tasks()] == [t_in, *t_fw, t_root, t_p2]
+    # two "in place" tasks have run, none of "hopping" (point 0.9 rounds to point 1) nor of ""
+    assert [t.id for t in a.pending_tasks(order="novelty")] == [*t_fw, t_root, t_in, t_p2]
+    with a.transaction():
+        a.finish_task(t_fw[0], "done")
+        a.finish_task(t_root, "failed")
+    # "hopping" has had one, "" one, "in place" two: the oldest of the first two first
+    assert [t.id for t in a.pending_tasks(order="novelty")] == [t_fw[1], t_in, t_p2]
+    assert [t.id for t in a.pending_tasks(max_period=1, order="novelty")] == [t_fw[1], t_in]
+    with pytest.raises(ValueError, match="task order 'newest'"):
+        a.pending_tasks(order="newest")
+    a.close()
+
+
+def test_task_order_option_is_checked_and_taken_from_the_model():
+    from gaitatlas.explorer import ExploreOptions
+    from gaitatlas.hybrid.model import ParameterError
+    from gaitatlas.models import get_model
+
+    with pytest.raises(ParameterError, match="task_order"):
+        ExploreOptions(task_order="newest")
+    assert ExploreOptions().for_model(get_model("biped")).task_order == "queue"
+    assert ExploreOptions().for_model(get_model("quadruped_swing")).task_order == "novelty"
+    assert ExploreOptions(task_order="queue").for_model(get_model("quadruped_swing")).task_order == "queue"

@@ -76,6 +76,8 @@ import numpy as np
 from ._files import SqliteFile, connect, create_by_link, exclusive_lock, release, schema_version
 
 SCHEMA_VERSION = 3
+#: the orders in which :meth:`Atlas.pending_tasks` runs the queue
+TASK_ORDERS = ("queue", "novelty")
 #: older schema versions this code reads (and upgrades when writing)
 READABLE_VERSIONS = (1, 2, 3)
 
@@ -470,11 +472,44 @@ class Atlas(SqliteFile):
         """The number of pending tasks."""
         return self.conn.execute("SELECT COUNT(*) FROM tasks WHERE status='pending'").fetchone()[0]
 
-    def pending_tasks(self, max_period: int | None = None) -> list[TaskRecord]:
+    def pending_tasks(self, max_period: int | None = None, order: str = "queue") -> list[TaskRecord]:
         """The pending tasks (of period ≤ ``max_period`` only, if given) in the
         order the explorer runs them: shortest period first (every branch of
         period 1 before those of period 2, …: the budgets cut the longer
-        periods), oldest first within a period."""
+        periods), oldest first within a period (``order`` "queue").
+
+        ``order`` "novelty": within a period, the tasks whose parent class —
+        the gait class of the parent branch's point at the task's bifurcation
+        ("" for a task that no bifurcation started) — has had the fewest of
+        its tasks run (status other than pending) go first, the oldest first
+        among those: the branches leaving each gait class of the atlas are
+        followed in turns, so that one class with many bifurcations (an
+        in-place family's chain of splits) does not fill the budgets before
+        the branches leaving the other classes start. The key depends on the
+        stored atlas alone, so every run, with any number of workers, runs
+        the tasks in one order."""
+        if order not in TASK_ORDERS:
+            raise ValueError(f"task order {order!r} is not one of {', '.join(TASK_ORDERS)}")
+        tasks = self._pending_tasks(max_period)
+        if order == "queue" or len(tasks) < 2:
+            return tasks
+        parent = self._task_parent_classes()
+        runs: dict[str, int] = {}
+        for r in self.conn.execute("SELECT id FROM tasks WHERE status != 'pending'"):
+            key = parent.get(r[0], "")
+            runs[key] = runs.get(key, 0) + 1
+        return sorted(tasks, key=lambda t: (t.period, runs.get(parent.get(t.id, ""), 0), t.id))
+
+    def _task_parent_classes(self) -> dict[int, str]:
+        """Task id → the gait class of its parent branch's point nearest its
+        bifurcation ("" where none is stored)."""
+        rows = self.conn.execute(
+            "SELECT t.id, p.gait_class FROM tasks t JOIN bifurcations b ON t.bifurcation_id = b.id"
+            " LEFT JOIN points p ON p.branch_id = b.branch_id"
+            " AND p.idx = CAST(ROUND(COALESCE(b.point_idx, 0)) AS INTEGER)")
+        return {int(r[0]): (r[1] or "") for r in rows}
+
+    def _pending_tasks(self, max_period: int | None = None) -> list[TaskRecord]:
         has_period = "period" in self._columns("tasks")
         order = "period, id" if has_period else "id"
         where = "status='pending'"

@@ -31,6 +31,7 @@ class ExploreArgs:
     jacobian: str
     max_period: int = 1
     corrector: str = "newton"
+    task_order: Optional[str] = None
 
     def options(self, model):
         """The :class:`~gaitatlas.explorer.ExploreOptions` for ``model`` (a
@@ -49,12 +50,17 @@ class ExploreArgs:
             raise CliError(f"--jacobian {self.jacobian!r} must be one of: {', '.join(JACOBIANS)}")
         if self.corrector not in ("chord", "newton"):
             raise CliError(f"--corrector {self.corrector!r} must be one of: chord, newton")
+        from gaitatlas.atlas.store import TASK_ORDERS
+
+        if self.task_order is not None and self.task_order not in TASK_ORDERS:
+            raise CliError(f"--task-order {self.task_order!r} must be one of: {', '.join(TASK_ORDERS)}")
         pats = tuple(self.pattern) if self.pattern else tuple(model.explore_patterns)
         return ExploreOptions(patterns=pats, energy_max=self.energy_max, speed_max=self.speed_max,
                               max_swing_oscillations=self.max_swing, max_points=self.max_points,
                               max_branches=self.max_branches, scheduled=self.scheduled,
                               jacobian=self.jacobian, cross_footfall_changes=self.cross,
-                              max_period=self.max_period, corrector=self.corrector)
+                              max_period=self.max_period, corrector=self.corrector,
+                              task_order=self.task_order)
 
 
 #: (name, type, typer option) of every explorer option, in the order of the help
@@ -87,6 +93,10 @@ _OPTIONS = (
                                     help="continuation corrector: a new monodromy every Newton iteration "
                                          "(newton), or the last point's kept, Newton where that converges "
                                          "slowly (chord)")),
+    ("task_order", Optional[str], typer.Option(None, "--task-order",
+                                               help="the queue's order: oldest first (queue), or the branches "
+                                                    "leaving each gait class in turns (novelty); default: "
+                                                    "the model's")),
 )
 
 

@@ -204,7 +204,7 @@ class Explorer(BranchComputer):
             run_parallel(self, self.workers, max_period, getattr(self, "pool", None))
             return
         while True:
-            tasks = self.atlas.pending_tasks(max_period)
+            tasks = self.atlas.pending_tasks(max_period, self.opt.task_order or "queue")
             if not tasks:
                 break
             if self.budget_reached():

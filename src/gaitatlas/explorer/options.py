@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from gaitatlas.atlas.store import TASK_ORDERS
 from gaitatlas.continuation.gaits import JACOBIANS
 from gaitatlas.hybrid.model import ParameterError
 
@@ -56,6 +57,12 @@ class ExploreOptions:
     slowly — about 10 % less CPU on the leg-pairs atlas, but its points,
     just within tolerance, move a few of the branches that start next to
     kinks; :class:`~gaitatlas.continuation.ContinuationOptions`).
+    ``task_order``: the order the queue's tasks run in
+    (:meth:`~gaitatlas.atlas.Atlas.pending_tasks`): ``"queue"``, oldest
+    first; ``"novelty"``, the branches leaving each gait class in turns
+    (the tasks whose parent class has had the fewest tasks run first), so
+    that a budget cuts every class's offspring rather than the last classes
+    reached; None: the model's ``explore_task_order``.
     ``mirror_images``: where the model declares a symmetry of a pattern's
     map (``Model.section_symmetries``, docs/models.md M16), a task whose seed
     and direction are the image of an earlier task's is not followed: its
@@ -94,6 +101,7 @@ class ExploreOptions:
     max_period: int = 1
     corrector: str = "newton"
     mirror_images: bool = True
+    task_order: str | None = None
 
     def __post_init__(self):
         def bad(name, rng):
@@ -116,6 +124,8 @@ class ExploreOptions:
         for name in ("scheduled", "cross_footfall_changes", "mirror_images"):
             if not isinstance(getattr(self, name), bool):
                 bad(name, "True or False")
+        if self.task_order is not None and self.task_order not in TASK_ORDERS:
+            bad("task_order", "{" + ", ".join(TASK_ORDERS) + "} or None")
         if self.corrector not in ("chord", "newton"):
             bad("corrector", "{chord, newton}")
         if self.jacobian not in JACOBIANS:
@@ -139,7 +149,8 @@ class ExploreOptions:
         for p in patterns:
             if p not in known:
                 raise ParameterError(f"unknown pattern {p!r}; known: {', '.join(known)}")
-        return replace(self, patterns=patterns)
+        order = self.task_order if self.task_order is not None else getattr(model, "explore_task_order", "queue")
+        return replace(self, patterns=patterns, task_order=order)
 
     def as_dict(self) -> dict:
         d = asdict(self)

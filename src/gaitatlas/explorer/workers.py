@@ -129,7 +129,7 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
     inflight: dict[int, tuple[object, Future | None]] = {}
     try:
         while True:
-            pending = ex.atlas.pending_tasks(max_period)
+            pending = ex.atlas.pending_tasks(max_period, ex.opt.task_order or "queue")
             for i, task in enumerate(pending):
                 # the head of the queue is always computed (it is stored next)
                 if len(inflight) >= AHEAD * workers and i > 0:
@@ -157,7 +157,7 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
             if ex.budget_reached():
                 break
             # stored in the order a single process runs them: the queue's head
-            # (pending_tasks: shortest period first, then oldest)
+            # (pending_tasks: shortest period first, then oldest, or by the option task_order)
             task, fut = inflight.pop(pending[0].id)
             try:
                 if fut is None:

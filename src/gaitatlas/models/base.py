@@ -162,6 +162,9 @@ class Model:
     demo_extras: tuple[DemoExtra, ...] = ()
     #: footfall patterns the explorer uses by default
     explore_patterns: tuple[str, ...] = ()
+    #: the order the explorer runs its queue in (``ExploreOptions.task_order``): "queue"
+    #: (oldest first) or "novelty" (the branches leaving each gait class in turns)
+    explore_task_order: str = "queue"
     #: True for models only the engine tests use (hidden from the CLI's lists)
     engine_only: bool = False
     #: the key of the section event's time (the stride time) in event-time tables

@@ -96,9 +96,13 @@ class QuadrupedSwing(SpringTrunkModel):
     atlas_views = ("energy-y", "energy-xd", "energy-alpha_LF", "speed-energy")
     demo_gaits = (DemoGait("trotting", "trot", "trotting"),
                   DemoGait("bounding", "bounding with two suspensions", "bounding"))
-    #: pacing is trotting with LF <-> RF relabelled (the model is planar: S7 Decision 6): it is
-    #: explored when asked (--pattern pacing)
-    explore_patterns = ("pronking", "bounding", "trotting")
+    #: pacing is trotting with LF <-> RF relabelled (the model is planar: S7 Decision 6); with
+    #: trotting explored before it its branches are the trots' images (M16), stored, not
+    #: followed (S7 Decision 13)
+    explore_patterns = ("pronking", "bounding", "trotting", "pacing")
+    #: S7 Decision 13: the branches leaving each gait class in turns (the in-place families'
+    #: chains of splits would otherwise fill the branch budget before the half-bounds' gallops)
+    explore_task_order = "novelty"
 
     def gait_layer(self):
         from .patterns import LAYER
