@@ -38,14 +38,16 @@ def _full(params):
 
 
 @pytest.mark.parametrize("params, pattern, n_syms", [
-    ({}, "pronking", 7), ({}, "bounding", 7), ({}, "trotting", 2), ({}, "pacing", 2),
+    ({}, "pronking", 47), ({}, "bounding", 7), ({}, "trotting", 4), ({}, "pacing", 4),
     (J2, "pronking", 7), (J2, "bounding", 7), (J2, "trotting", 2), (J2, "pacing", 2)])
 def test_the_symmetries_commute_with_the_maps(params, pattern, n_syms):
     """P'(S z) = S P(z) with the same events (relabelled) at random apex
     states, P' the map of the symmetry's pattern: an independent check of the
     symmetries the model declares (x → −x, at finite J with hip and shoulder
     trading places, the bounds' image in the other bound's pattern; LF ↔ RF
-    between trotting and pacing)."""
+    between trotting and pacing; at J = inf the relabellings of legs between
+    the girdles that keep the pattern's groups, S7 Decision 14: for pronking
+    every permutation of the four legs)."""
     pm = PoincareMap("quadruped_swing", pattern, params)
     fam = GaitFamily(pm, 1e-6, "fd")
     syms = MODEL.section_symmetries(pattern, pm.keys, _full(params))

@@ -26,6 +26,16 @@ _FORE_SWAPPED = {"trotting": "pacing", "pacing": "trotting"}
 #: the full strides relabel a girdle's two legs (one group each); the half strides do not
 _FULL_STRIDES = ("pronking", "bounding", "bounding-fore-first")
 _WITHIN_GIRDLES = ({"LH": "RH", "RH": "LH"}, {"LF": "RF", "RF": "LF"})
+#: at J = inf every joint moves with the COM (S7 Decision 1), so a relabelling of legs that
+#: keeps the pattern's groups maps its map onto itself (S7 Decision 14): for pronking one
+#: hind leg with one fore leg (with the girdles' swaps above: every permutation of the four
+#: legs), for trotting and pacing the legs of the other girdle as the finite-J mirror
+#: relabels them (the lateral and the diagonal running walks of a trot's split are images)
+_RIGID_RELABELS = {
+    "pronking": ({"LH": "LF", "LF": "LH"},),
+    "trotting": (dict(_MIRROR_LEGS["trotting"]),),
+    "pacing": (dict(_MIRROR_LEGS["pacing"]),),
+}
 
 
 def _compose(a, b, pattern=None):
@@ -136,12 +146,16 @@ class QuadrupedSwing(SpringTrunkModel):
         bounds onto each other) —; for the full strides, whose legs of a
         girdle are in one group, LH ↔ RH and LF ↔ RF (the model is planar:
         the legs of a girdle share their joint), and every composition of
-        these; and LF ↔ RF from trotting onto pacing and back (Decision 6)."""
+        these; at J = inf the relabellings of legs between the girdles that
+        keep the pattern's groups (every joint moves with the COM: S7
+        Decision 14; for pronking every permutation of the four legs); and
+        LF ↔ RF from trotting onto pacing and back (Decision 6)."""
         from gaitatlas.models._spring_trunk.declare import mirror_matrix, relabel_matrix, rigid
 
         gens = []
         if rigid(params):
             gens.append(SectionSymmetry(mirror_matrix(keys, {}), {}))
+            gens += [SectionSymmetry(relabel_matrix(keys, legs), legs) for legs in _RIGID_RELABELS.get(pattern, ())]
         elif pattern in _MIRROR_LEGS:
             legs = {**_MIRROR_LEGS[pattern], **_GIRDLES_SWAPPED}
             gens.append(SectionSymmetry(mirror_matrix(keys, legs), legs))
