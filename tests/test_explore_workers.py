@@ -95,3 +95,22 @@ def test_an_exploration_that_cannot_seed_leaves_no_file(tmp_path):
                               "--pattern", "bounding", "--out", str(out), "-q", "--workers", "1"],
                        capture_output=True, text=True, timeout=900)
     assert_bad_input(p.returncode, p.stderr, before={}, root=tmp_path)
+
+
+@pytest.mark.slow
+def test_two_workers_write_the_one_worker_atlas_in_the_novelty_order(tmp_path):
+    """The "novelty" task order (quadruped_swing's, S7 Decision 13) changes as
+    tasks are stored, and mirror images (M16) pair tasks across the queue: two
+    workers still store what one stores (pronking at J = inf: S4 and the
+    mirror, Decision 14)."""
+    args = ["explore", "quadruped_swing", "--pattern", "pronking", "--no-scheduled", "--max-branches", "10",
+            "--task-order", "novelty", "-q"]
+    out = {}
+    for n in (1, 2):
+        out[n] = tmp_path / f"w{n}.sqlite"
+        p = subprocess.run(EXE + args + ["--out", str(out[n]), "--workers", str(n)], capture_output=True,
+                           text=True, timeout=1800)
+        assert p.returncode == 0, p.stderr
+    one, two = listing(out[1]), listing(out[2])
+    assert len(one[0]) == 10 and sum("the image of task" in (b[3] or "") for b in one[0]) >= 3
+    assert two == one

@@ -127,6 +127,7 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
             run_parallel(ex, workers, max_period, own)
         return
     inflight: dict[int, tuple[object, Future | None]] = {}
+    followed: set[int] = set()   # the tasks submitted to be followed (not as images)
     try:
         while True:
             pending = ex.atlas.pending_tasks(max_period, ex.opt.task_order or "queue")
@@ -151,6 +152,7 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
                         fut = pool.submit(_mirror, task, partner, computed_results(ex)[partner.id][1], sym)
                     else:
                         fut = pool.submit(_compute, task)
+                        followed.add(task.id)
                 inflight[task.id] = (task, fut)
             if not inflight:
                 break
@@ -162,8 +164,22 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
             try:
                 if fut is None:
                     seed_is_duplicate(ex, task)
-                else:
-                    store_result(ex, task, fut.result())
+                    continue
+                res = None
+                if task.id in followed:
+                    # a partner stored since this task was submitted (the queue's order
+                    # may change as tasks are stored: ExploreOptions.task_order): its
+                    # image, as one process makes it (run_task)
+                    found = mirror_partner(ex, task, ())
+                    if found is not None:
+                        fut.cancel()
+                        partner, sym = found
+                        try:
+                            res = mirror_result(ex, task, partner, computed_results(ex)[partner.id][1], sym)
+                        except EVALUATION_FAILURES as exc:
+                            res = BranchResult(task.id, "evaluation failed",
+                                               f"evaluation failed: {describe_failure(exc)}")
+                store_result(ex, task, fut.result() if res is None else res)
             except EVALUATION_FAILURES as exc:
                 ex.task_failed(task, exc)
     finally:
