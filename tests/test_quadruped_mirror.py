@@ -110,7 +110,9 @@ def test_an_exploration_storing_images_is_the_one_following_every_task(tmp_path)
     tolerance), with the same names, classes and bifurcations. (A branch
     that ends where its map is not smooth may end a few points apart: the
     steps that fail there are not mirror images to the last digit.)"""
-    opts = dict(patterns=("pronking",), scheduled=False, max_branches=7)
+    # (the queue oldest first: the first seven branches are the in-place family and its
+    # mirror pairs; the model's own "novelty" order takes branches of other classes first)
+    opts = dict(patterns=("pronking",), scheduled=False, max_branches=7, task_order="queue")
     explore(tmp_path / "a.sqlite", "quadruped_swing", options=ExploreOptions(**opts))
     explore(tmp_path / "b.sqlite", "quadruped_swing", options=ExploreOptions(mirror_images=False, **opts))
     (ours, sum_a), (theirs, sum_b) = _contents(tmp_path / "a.sqlite"), _contents(tmp_path / "b.sqlite")
