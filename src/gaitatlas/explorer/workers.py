@@ -166,7 +166,7 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
                     seed_is_duplicate(ex, task)
                     continue
                 res = None
-                if task.id in followed:
+                if task.id in followed and branch_under_seed(ex, task) is None:
                     # a partner stored since this task was submitted (the queue's order
                     # may change as tasks are stored: ExploreOptions.task_order): its
                     # image, as one process makes it (run_task)
