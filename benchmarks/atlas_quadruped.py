@@ -58,6 +58,17 @@ the image of a branch instead of following it again (docs/models.md M16, S7 Deci
 CPU 308 s (main 6e45591: 491 s), 9350 points, 101 tasks pending; on a machine at load
 15–20 the wall time (22 min) says nothing about the 300 s target.
 
+Session 13 (docs/models.md S7 Decisions 13, 14): the queue runs in the model's
+"novelty" order (the branches leaving each gait class in turns), pacing is a default
+pattern (its branches the trots' images) and at J = inf the girdles' legs trade places
+(more images). The default atlas, ``gaitatlas explore quadruped_swing`` with two
+workers on a machine at load 15–20: wall 2388 s, CPU 358 s (user + system, /usr/bin/time),
+stopped at the 150-branch budget, 9804 points, 89 of the branches images, 300 tasks
+pending, 16 gait classes (session 12: 12; now with pace, pacing in place, rotary and
+transverse gallops). ``--param k_leg=10,omega_swing=4.47213595,J=2,l_b=0.5``: after 51
+branches 3095 points and CPU 325 s (105 ms a point; J = inf 37 ms), 12 classes with both
+gallops and the paces; not finished within the session on this machine.
+
 Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]
 [--baseline REV] [--max-branches N]``
 """
