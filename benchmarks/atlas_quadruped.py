@@ -65,9 +65,9 @@ pattern (its branches the trots' images) and at J = inf the girdles' legs trade 
 workers on a machine at load 15–20: wall 2388 s, CPU 358 s (user + system, /usr/bin/time),
 stopped at the 150-branch budget, 9804 points, 89 of the branches images, 300 tasks
 pending, 16 gait classes (session 12: 12; now with pace, pacing in place, rotary and
-transverse gallops). ``--param k_leg=10,omega_swing=4.47213595,J=2,l_b=0.5``: after 51
-branches 3095 points and CPU 325 s (105 ms a point; J = inf 37 ms), 12 classes with both
-gallops and the paces; not finished within the session on this machine.
+transverse gallops). ``--param k_leg=10,omega_swing=4.47213595,J=2,l_b=0.5``: stopped after 81
+branches, 5362 points, CPU 580 s (108 ms a point; J = inf 37 ms), 14 classes with both
+gallops and the paces (no running walks yet); not finished within the session here.
 
 Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]
 [--baseline REV] [--max-branches N]``
