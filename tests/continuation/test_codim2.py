@@ -184,6 +184,43 @@ def test_bordered_test_vanishes_exactly_where_the_matrix_is_singular():
         assert abs(bordered_test(As, b, d) + smin) < 1e-12
 
 
+def _smooth_family():
+    """A smooth family on R^3 (no symmetry, not at a singular point): F: R^3 x R -> R^2, an energy,
+    and a map P(u; p) of R^3 whose Jacobian is the map_jacobian."""
+    def F(u, p):
+        x, y, z = u
+        return [np.sin(x) + p * y ** 2 - z, x * y + np.cos(p * z) - 0.3 * x ** 3]
+
+    def P(u, p):
+        x, y, z = u
+        return np.array([np.cos(y) + p * x * z, x ** 2 - p * np.sin(z), y * z + 0.5 * x])
+
+    def DP(u, p, h=1e-6):
+        return np.column_stack([(P(u + h * e, p) - P(u - h * e, p)) / (2 * h) for e in np.eye(3)])
+
+    return ParameterFamily(F, energy=lambda u, p: u[0] ** 2 + np.exp(0.3 * u[1]) + u[1] * u[2] + p * u[2] ** 2,
+                           map_jacobian=DP, param="p", g_step=1e-4)
+
+
+@pytest.mark.parametrize("kind", ["fold", "branch_point", "period_doubling"])
+def test_directional_gradient_of_the_test_function_is_the_coordinate_one(kind):
+    """The test function's row of the augmented Jacobian from one difference of A along v
+    (g_x = -w^T A_x v, symmetric second derivatives: the default) equals the central
+    differences of g itself in each coordinate and in p (independent check), at a point
+    away from the curve, for each kind."""
+    fam = _smooth_family()
+    u0, p0 = np.array([0.4, -0.7, 1.1]), 0.8
+    rows = {}
+    for gradient in ("directional", "coordinates"):
+        prob = Codim2Problem(fam, kind, u0, p0, gradient=gradient)
+        U = prob.u0 + 0.01 * np.arange(1, prob.dim + 1)    # off the borders' point, so g != 0 there
+        rows[gradient] = prob.jacobian(U)[prob.n - 1]
+        assert abs(prob.g(U[:prob.n], U[prob.ip])) > 1e-3
+    d, c = rows["directional"], rows["coordinates"]
+    assert np.max(np.abs(d)) > 1e-2
+    assert np.max(np.abs(d - c)) < 1e-5 * np.max(np.abs(c))
+
+
 def test_write_critical_is_atomic_and_round_trips(tmp_path):
     recs = [{"params": {"J": float("inf")}, "kind": "cusp", "energy": 1.5, "state": {"y": np.float64(2.0)}}]
     path = write_critical(tmp_path / "out" / "critical.json", recs)

@@ -110,6 +110,10 @@ class ParameterFamily:
     jacobian:
         Optional ``(u, p) -> (F_u (n-1, n), F_p (n-1,))``; default central
         differences (relative step ``fd_step``).
+    state_jacobian:
+        Optional ``(u, p) -> F_u`` alone (where ``F_p`` costs extra
+        evaluations, e.g. a map at p +- h): the test functions and their
+        gradients need only ``F_u``. Default ``jacobian(u, p)[0]``.
     energy_gradient:
         Optional ``(u, p) -> grad_u E (n,)``; default central differences.
     map_jacobian:
@@ -141,6 +145,7 @@ class ParameterFamily:
         *,
         energy: Callable,
         jacobian: Optional[Callable] = None,
+        state_jacobian: Optional[Callable] = None,
         energy_gradient: Optional[Callable] = None,
         map_jacobian: Optional[Callable] = None,
         state: Optional[Callable] = None,
@@ -159,6 +164,7 @@ class ParameterFamily:
         self._F = F
         self._energy = energy
         self._jacobian = jacobian
+        self._state_jacobian = state_jacobian
         self._energy_gradient = energy_gradient
         self._map_jacobian = map_jacobian
         self._state = state
@@ -183,6 +189,12 @@ class ParameterFamily:
         h = self.fd_step * max(1.0, abs(float(p)))
         Fp = (self.residual(u, p + h) - self.residual(u, p - h)) / (2 * h)
         return Fu, Fp
+
+    def state_jacobian(self, u, p) -> np.ndarray:
+        """``F_u`` at ``(u, p)`` (without ``F_p``)."""
+        if self._state_jacobian is not None:
+            return np.asarray(self._state_jacobian(np.asarray(u, float), float(p)), float)
+        return self.jacobians(u, p)[0]
 
     def energy(self, u, p) -> float:
         return float(self._energy(np.asarray(u, float), float(p)))
@@ -311,12 +323,29 @@ class Codim2Problem(ContinuationProblem):
     the other codimension-one conditions (``fold``, ``branch_point``,
     ``period_doubling`` where the family has a map), with kinds of
     `MEETING_KIND`.
+
+    ``gradient``: how the row of the test function ``g`` in the Jacobian is
+    computed. ``"directional"`` (default): ``g_x = -w^T A_x v`` with ``v``,
+    ``w`` the right and left solutions of the bordered system; the square
+    matrix ``A`` is the Jacobian of a map of ``u`` (``[F; E]``, ``[F; c.u]``,
+    ``P + u``), so ``w^T (dA/du_j) v = (w^T dA/dv)_j`` (symmetric second
+    derivatives) and the whole u-row is one central difference of ``A``
+    along ``v``; with one in p, four evaluations of ``A`` instead of
+    ``2 (n + 1)`` (step ``family.g_step``). A period doubling whose map's
+    state is only part of u (``map_jacobian`` smaller than n x n) keeps the
+    coordinate differences. ``"coordinates"``: central differences of
+    ``g`` in each coordinate of ``u`` and in ``p``.
     """
 
+    GRADIENTS = ("directional", "coordinates")
+
     def __init__(self, family: ParameterFamily, kind: str, u0, p0: float, *, tangent=None,
-                 null_space=None, beta_tol: float = 1e-6):
+                 null_space=None, beta_tol: float = 1e-6, gradient: str = "directional"):
         if kind not in KINDS:
             raise ValueError(f"kind {kind!r} must be one of {', '.join(KINDS)}")
+        if gradient not in self.GRADIENTS:
+            raise ValueError(f"gradient {gradient!r} must be one of {', '.join(self.GRADIENTS)}")
+        self.gradient = gradient
         if kind == "period_doubling" and not family.has_map:
             raise ValueError("a period doubling needs a family with map_jacobian")
         self.family = family
@@ -328,7 +357,7 @@ class Codim2Problem(ContinuationProblem):
         self.ip = n + (1 if self.has_beta else 0)     # index of p in U
         U0 = np.concatenate([u0, [0.0] if self.has_beta else [], [float(p0)]])
 
-        Fu, _ = family.jacobians(u0, p0)
+        Fu = family.state_jacobian(u0, p0)
         if Fu.shape != (n - 1, n):
             raise ValueError(f"F_u must have shape {(n - 1, n)}, got {Fu.shape}")
         # the one-parameter tangent (reference orientation) and, for a branch
@@ -372,7 +401,7 @@ class Codim2Problem(ContinuationProblem):
             M = self.family.map_jacobian(u, p)
             return M + np.eye(M.shape[0])
         if Fu is None:
-            Fu = self.family.jacobians(u, p)[0]
+            Fu = self.family.state_jacobian(u, p)
         row = self.family.energy_gradient(u, p) if self.kind == "fold" else self.c
         return np.vstack([Fu, row[None, :]])
 
@@ -389,7 +418,7 @@ class Codim2Problem(ContinuationProblem):
         oriented like the reference; on a branch-point curve the parent
         curve's direction within the 2-D null space."""
         if Fu is None:
-            Fu = self.family.jacobians(u, p)[0]
+            Fu = self.family.state_jacobian(u, p)
         if self.kind == "branch_point":
             N = _null_basis(Fu, 2)
             t = N @ (N.T @ self.c)
@@ -405,7 +434,7 @@ class Codim2Problem(ContinuationProblem):
             try:
                 if other == "period_doubling":
                     return _det_plus_normalised(fam.map_jacobian(u, p))
-                Fu = fam.jacobians(u, p)[0]
+                Fu = fam.state_jacobian(u, p)
                 t = self.one_parameter_tangent(u, p, Fu)
                 if other == "fold":
                     gE = fam.energy_gradient(u, p)
@@ -437,8 +466,15 @@ class Codim2Problem(ContinuationProblem):
         rows[:self.n - 1, self.ip] = Fp
         if self.has_beta:
             rows[:self.n - 1, self.n] = self.psi
-        # the test function's gradient: central differences of g in u and p
         r = self.n - 1
+        if self.gradient == "directional":
+            grad = self._g_gradient(u, p, Fu)
+            if grad is not None:
+                rows[r, :self.n], rows[r, self.ip] = grad
+                if self.has_beta:
+                    rows[r + 1, :self.n] = self.v
+                return rows
+        # the test function's gradient: central differences of g in u and p
         for j in list(range(self.n)) + [self.ip]:
             x = u if j < self.n else np.array([p])
             k = j if j < self.n else 0
@@ -456,6 +492,41 @@ class Codim2Problem(ContinuationProblem):
             rows[r + 1, :self.n] = self.v
         return rows
 
+    def _g_gradient(self, u, p, Fu=None) -> Optional[tuple[np.ndarray, float]]:
+        """(g_u, g_p) by the bordered system's left and right solutions
+        (``gradient="directional"``): ``g_x = -w^T A_x v``, the u-row from
+        one central difference of ``A`` along ``v``, the p-entry from one in
+        p (relative step ``family.g_step``). None where ``A`` is not a
+        Jacobian in all of u (a period doubling of a map whose state is
+        only part of u: ``M`` smaller than n x n)."""
+        A = self.matrix(u, p, Fu)
+        k = A.shape[0]
+        if k != self.n:
+            return None
+        M = np.zeros((k + 1, k + 1))
+        M[:k, :k] = A
+        M[:k, k] = self.b
+        M[k, :k] = self.d
+        rhs = np.zeros(k + 1)
+        rhs[k] = 1.0
+        try:
+            v = np.linalg.solve(M, rhs)[:k]
+            w = np.linalg.solve(M.T, rhs)[:k]
+        except np.linalg.LinAlgError as exc:
+            raise EvaluationFailure("singular bordered matrix of the test function") from exc
+        step = self.family.g_step
+        nv = float(np.linalg.norm(v))
+        gu = np.zeros(self.n)
+        if nv > 0.0:
+            h = step * max(1.0, float(np.linalg.norm(u)))
+            e = v / nv
+            dA = (self.matrix(u + h * e, p) - self.matrix(u - h * e, p)) / (2.0 * h)
+            gu = -(w @ dA) * nv
+        hp = step * max(1.0, abs(float(p)))
+        dAp = (self.matrix(u, p + hp) - self.matrix(u, p - hp)) / (2.0 * hp)
+        gp = -float(w @ (dAp @ v))
+        return gu, gp
+
     def _check(self, U) -> Optional[str]:
         u, beta, p = self.split(U)
         if self.has_beta and abs(beta) > self.beta_tol:
@@ -468,7 +539,7 @@ class Codim2Problem(ContinuationProblem):
         parent direction, the pin, the left null vector); the family's own hook."""
         u, beta, p = self.split(U)
         changed = self.family.update(u, p)
-        Fu = self.family.jacobians(u, p)[0]
+        Fu = self.family.state_jacobian(u, p)
         if self.kind == "branch_point":
             N = _null_basis(Fu, 2)
             c = N @ (N.T @ self.c)
@@ -607,6 +678,7 @@ def follow_codim2(
     null_space=None,
     both_directions: bool = True,
     beta_tol: float = 1e-6,
+    gradient: str = "directional",
 ) -> Codim2Curve:
     """Follow the codimension-one point of ``kind`` at ``(u0, p0)`` in
     (energy, p): the augmented `Codim2Problem` traced by
@@ -620,6 +692,8 @@ def follow_codim2(
     system; the start may be a point of a nearby problem, such as the state
     at J = inf used at a large finite J), then the curve is traced. Folds of the options other than the parameter's are ignored in the
     records (a curve turning in energy is no codimension-two point).
+    ``gradient``: the test function's row in the augmented Jacobian
+    (`Codim2Problem`: ``"directional"`` or ``"coordinates"``).
     Raises `ContinuationError` if the start cannot be corrected.
     """
     algorithm = Palc() if algorithm is None else algorithm
@@ -628,7 +702,8 @@ def follow_codim2(
     halves = []
     directions = (-1.0, 1.0) if both_directions else (1.0,)
     for sign in directions:
-        problem = Codim2Problem(family, kind, u0, p0, tangent=tangent, null_space=null_space, beta_tol=beta_tol)
+        problem = Codim2Problem(family, kind, u0, p0, tangent=tangent, null_space=null_space, beta_tol=beta_tol,
+                                gradient=gradient)
         _correct_at_fixed_param(problem, options)
         opts = options if sign > 0 else replace(options, ds=-options.ds)
         branch = continuation(problem, algorithm, opts)

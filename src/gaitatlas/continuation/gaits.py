@@ -421,7 +421,8 @@ class GaitParameterFamily:
         self.reference_signature = reference_signature
         self._ref_counts = ref_counts
         self.family = ParameterFamily(
-            self._F, energy=self._energy, jacobian=self._jacobians, energy_gradient=self._energy_gradient,
+            self._F, energy=self._energy, jacobian=self._jacobians, state_jacobian=self._state_jacobian,
+            energy_gradient=self._energy_gradient,
             map_jacobian=self._monodromy, state=lambda z, q: self.pmap.as_dict(z),
             params_of=lambda q: {param: float(self.to_model(q))}, point_check=self._check,
             update=self._update, param=name or param, fd_step=fd_step, g_step=g_step,
@@ -461,6 +462,9 @@ class GaitParameterFamily:
         h = self.fd_step * max(1.0, abs(float(q)))
         Fp = Q.T @ (self.at(q + h).evaluate(z).image - self.at(q - h).evaluate(z).image) / (2 * h)
         return Fu, Fp
+
+    def _state_jacobian(self, z, q):
+        return self._projection(z, q).T @ self.at(q).G_jacobian(z)
 
     def _energy(self, z, q):
         return self.at(q).energy(z)

@@ -67,7 +67,12 @@ class CriticalOptions:
     (lo, hi) of the curves (None: from the lowest energy of the atlases'
     points to the explorer's ``energy_max``); ``from_atlases``: ``"each"``
     (every atlas, skipping points on curves already followed) or
-    ``"first"`` (the first atlas that can start curves only).
+    ``"first"`` (the first atlas that can start curves only);
+    ``jacobian``: the maps' monodromies, ``"exact"`` (the variational
+    equations; central differences for a model without exact Jacobians) or
+    ``"fd"``; ``gradient``: the test function's row of the augmented
+    Jacobian (:class:`~gaitatlas.continuation.codim2.Codim2Problem`,
+    ``"directional"`` or ``"coordinates"``).
     """
 
     kinds: tuple[str, ...] = CONTINUED_KINDS
@@ -79,6 +84,8 @@ class CriticalOptions:
     on_curve_tol: float = 2e-4
     energy_range: tuple[float, float] | None = None
     from_atlases: str = "each"
+    jacobian: str = "exact"
+    gradient: str = "directional"
 
     def __post_init__(self):
         bad = [k for k in self.kinds if k not in CONTINUED_KINDS]
@@ -98,6 +105,10 @@ class CriticalOptions:
                 raise ParameterError(f"critical energy_range={self.energy_range!r} must be (lo, hi), lo < hi")
         if self.from_atlases not in ("each", "first"):
             raise ParameterError(f"critical from_atlases={self.from_atlases!r} must be 'each' or 'first'")
+        if self.jacobian not in ("exact", "fd"):
+            raise ParameterError(f"critical jacobian={self.jacobian!r} must be 'exact' or 'fd'")
+        if self.gradient not in ("directional", "coordinates"):
+            raise ParameterError(f"critical gradient={self.gradient!r} must be 'directional' or 'coordinates'")
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -170,14 +181,16 @@ def follow_bifurcation(model: str, params: dict, pattern: str, kind: str, state:
         z = pmap.vector(state)
         sig = fam.signature(z)
         gp = GaitParameterFamily(pmap, ax.param, to_model=ax.p if ax.reciprocal else None,
-                                 name=ax.name if ax.reciprocal else None, reference_signature=sig)
+                                 name=ax.name if ax.reciprocal else None, reference_signature=sig,
+                                 jacobian=_jacobian_method(pmap, opt.jacobian))
         t = None if tangent is None else pmap.vector(tangent)
         copts = ContinuationOptions(
             ds=opt.ds, ds_max=opt.ds_max, newton_tol=1e-9, newton_max_iter=12, detect_folds=(ax.name,),
             detect_branch_points=False, limits={ax.name: tuple(ax.q_range), "energy": tuple(energy_range)},
             max_points=opt.max_points)
         q0 = ax.q(float(params[ax.param]))
-        curve = follow_codim2(gp.family, kind, z, q0, options=copts, tangent=t, beta_tol=opt.beta_tol)
+        curve = follow_codim2(gp.family, kind, z, q0, options=copts, tangent=t, beta_tol=opt.beta_tol,
+                              gradient=opt.gradient)
     except (ContinuationError, EvaluationFailure, ValueError, KeyError, np.linalg.LinAlgError) as exc:
         # (a pattern without a Poincaré map of its own, e.g. scheduled events, raises here too)
         out["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"[:300]
@@ -190,6 +203,20 @@ def follow_bifurcation(model: str, params: dict, pattern: str, kind: str, state:
     out["energy"] = [float(x) for x in curve.energy]
     out["stop"] = list(curve.stop)
     return out
+
+
+def _jacobian_method(pmap, asked: str) -> str:
+    """``asked``, or ``"fd"`` where ``"exact"`` is asked for on a model
+    without exact Jacobians."""
+    if asked != "exact":
+        return asked
+    from gaitatlas.gaits.monodromy import exact_kernel
+
+    try:
+        exact_kernel(pmap)
+    except ImportError:     # no exact Jacobians of this model
+        return "fd"
+    return "exact"
 
 
 # -- which bifurcations start curves ---------------------------------------------------
