@@ -150,3 +150,42 @@ def test_zeta_loop_vanishes_where_its_two_folds_meet():
     assert abs(z_meet - zc) < 1e-7, (z_meet, zc)
     pm = PoincareMap("biped", z.PATTERN, {"zeta_swing": zc + 1e-4}, rtol=1e-12, atol=1e-12)
     assert not find_periodic(pm, cusp["state"], fix="energy", tol=1e-10).converged
+
+
+def test_pairs_gathered_bound_fold_ends_in_a_cusp():
+    """Issue 14's J study to its end (docs/results/pairs-J/study-full): the fold
+    of the bounds leaving forward pronking (E 2.5831 at J = 2, the extended
+    backward / gathered forward bound) followed in (E, 1/J) turns in J at a
+    cusp, J 0.719651, E 2.303347: a pair of folds born as J rises. Regenerated
+    from another point of that fold curve (the committed record where it meets
+    a period doubling, J 0.7294) by the study's own task with a coarse step:
+    the same cusp to 1e-6. Checked without the two-parameter continuation
+    (one-parameter runs in E, docs/results/pairs-J/check_critical.py): at
+    J*(1 + 1e-3) two folds within 2e-3 of E*, at J*(1 - 1e-3) none."""
+    from dataclasses import asdict
+
+    from gaitatlas.studies.critical import Axis, CriticalOptions, follow_bifurcation
+
+    check = load_script("docs/results/pairs-J/check_critical.py")
+    recs = read_critical(RESULTS / "pairs-J" / "study-full" / "critical.json")
+    (cusp,) = [r for r in recs if r["kind"] == "cusp" and 0.70 < r["params"]["J"] < 0.74
+               and 2.28 < r["energy"] < 2.33]
+    j, e = cusp["params"]["J"], cusp["energy"]
+    assert j == pytest.approx(0.719651, abs=1e-6) and e == pytest.approx(2.303347, abs=1e-6)
+    (start,) = [r for r in recs if r["kind"] == "fold_period_doubling" and r["pattern"] == "pronking"
+                and j + 0.005 < r["params"]["J"] < j + 0.02 and abs(r["energy"] - e) < 0.03][:1]
+    params = {"J": start["params"]["J"]}
+    axis = Axis("J", True, (1 / 0.76, 1 / 0.70))
+    out = follow_bifurcation("quadruped_pairs", params, "pronking", "fold", start["state"], None, asdict(axis),
+                             [2.2, 2.5], CriticalOptions(kinds=("fold",), max_points=25, ds=0.04).as_dict())
+    assert out["error"] is None, out["error"]
+    found = [r for r in out["records"] if r["kind"] == "cusp"]
+    assert len(found) == 1, out["records"]
+    assert found[0]["params"]["J"] == pytest.approx(j, abs=1e-6) and found[0]["energy"] == pytest.approx(e, abs=1e-6)
+    fixed = {"k_leg": 20.0, "omega_swing": 5 ** 0.5, "l_b": 0.5, "zeta_swing": 0.0}
+    folds_above, _, stops = check.specials("quadruped_pairs", {**fixed, "J": j * (1 + 1e-3)}, "pronking",
+                                           cusp["state"], e - 0.01, e + 0.01)
+    assert len(folds_above) == 2 and all(abs(f - e) < 2e-3 for f in folds_above), folds_above
+    folds_below, _, stops = check.specials("quadruped_pairs", {**fixed, "J": j * (1 - 1e-3)}, "pronking",
+                                           cusp["state"], e - 0.01, e + 0.01)
+    assert folds_below == [] and stops == ["limit reached", "limit reached"], (folds_below, stops)
