@@ -51,9 +51,12 @@ def test_pairs_j_bounding_study_on_a_coarse_grid(tmp_path):
     J = 2 and 3.5 only, pronking (the one-flight bounds' pattern), E <= 1.72,
     10 branches, folds only. The closed branch of bounds with gathered and
     extended suspension at J = 2 turns at two folds (E 1.4826, 1.4855) that
-    meet in a cusp as J grows: the committed study's cusp (values 2 and 4,
-    14 branches, 60 points per half curve; checked at J*(1 -+ 1e-3) by
-    check_critical.py: two folds below, none above) is found again to 1e-6."""
+    meet in a cusp as J grows: the cusp of issue 14's command run to its end
+    (docs/results/pairs-J/study-full: nine values, both patterns, every kind;
+    checked at J*(1 -+ 1e-3) by check_critical.py: two folds below, none
+    above) is found again to 1e-6. (study-j2-4's cusp, 3.193555, was located
+    with finite-difference monodromies and coordinate differences of the
+    test function, 2e-5 lower in J: docs/results/pairs-J/README.md.)"""
     out = tmp_path / "s"
     r = subprocess.run([str(BIN / "gaitatlas"), "study", "quadruped_pairs", "--param", "J", "--values", "2,3.5",
                         "--pattern", "pronking", "--energy-max", "1.72", "--max-branches", "10", "--critical",
@@ -61,7 +64,7 @@ def test_pairs_j_bounding_study_on_a_coarse_grid(tmp_path):
                        capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stderr
     coarse = [p for p in _points(read_critical(out / "critical.json"), "J") if p[0] == "cusp"]
-    committed = [p for p in _points(read_critical(RESULTS / "pairs-J" / "study-j2-4" / "critical.json"), "J")
+    committed = [p for p in _points(read_critical(RESULTS / "pairs-J" / "study-full" / "critical.json"), "J")
                  if p[0] == "cusp"]
     assert len(coarse) == 1, coarse
     (_, j, e), = coarse
