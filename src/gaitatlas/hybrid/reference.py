@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 
 from .model import ModelSpec
@@ -158,7 +159,9 @@ def reference_integrate(
         # and comes back within one step (a swing foot that rises briefly
         # above the ground in a long ballistic step) is missed (scipy #9228)
         hidden = _hidden_crossings(sol, active, dirs, funcs, t_start,
-                                   min(roots.values()) if roots else float(sol.t[-1]))
+                                   min(roots.values()) if roots else float(sol.t[-1]),
+                                   guards=lambda T, Y: _guard_table(mod.events, T, Y, z, p, ne),
+                                   on_surface=[abs(g_start[k]) <= surface_tol for k in active])
         if hidden:
             roots = hidden
         elif sol.status == 0:
@@ -190,38 +193,83 @@ def reference_integrate(
             return end
 
 
-def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, samples: int = 24):
+@njit(cache=False)
+def _guard_table(events, T, Y, z, p, ne):
+    """Every guard at each sample (T[i], Y[:, i]): an (n, ne) table, the
+    model's compiled ``events`` called once per sample."""
+    n = T.shape[0]
+    out = np.empty((n, ne))
+    g = np.empty(ne)
+    y = np.empty(Y.shape[0])
+    for i in range(n):
+        for c in range(Y.shape[0]):
+            y[c] = Y[c, i]
+        events(T[i], y, z, p, g)
+        for k in range(ne):
+            out[i, k] = g[k]
+    return out
+
+
+def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, guards, on_surface, samples: int = 24):
     """{event: root} of the guards that cross in their firing direction inside
     an integration step of ``sol`` before ``t_until`` (and come back before
     the step's end, so scipy saw no sign change), the earliest one and those
     within 1e-9 of it; {} if there is none. Each step's dense output is
     sampled ``samples`` times and a sign change is located by Brent's method
-    on it (the caller integrates again to the root for the state)."""
+    on it (the caller integrates again to the root for the state); the
+    first step holding such a sign change gives the roots.
+
+    ``guards(T, Y)`` gives every guard at the samples (T[i], Y[:, i]) at
+    once as an (n, number of events) table (the model's compiled ``events``
+    in one compiled pass, :func:`_guard_table`: the same function on the
+    same states as ``funcs``, so the same values), and ``on_surface`` which
+    of ``active`` count as crossed at ``t_start`` (where ``funcs`` give
+    their firing direction). The samples of all the steps are evaluated in
+    one call of the dense output; ``funcs`` locate the roots.
+    (Before, ``funcs`` were called once per sample and active event: half
+    an oracle run's time, the results bitwise the same.)"""
     from scipy.optimize import brentq
 
+    ts = np.asarray(sol.t, dtype=np.float64)
+    a_all = ts[:-1]
+    b_all = np.minimum(ts[1:], t_until)
+    stop = np.flatnonzero(~(b_all > a_all))
+    n_steps = int(stop[0]) if stop.size else a_all.size
+    if n_steps == 0:
+        return {}
+    d_act = np.array([int(dirs[k]) for k in active], dtype=np.float64)
+    grids = np.linspace(a_all[:n_steps], b_all[:n_steps], samples + 1, axis=1)   # (steps, samples + 1)
+    flat = grids.ravel()
+    ys = sol.sol(flat)
+    # vals[i, q, j]: active event j's guard at sample q of step i, times its direction
+    table = guards(flat, np.ascontiguousarray(ys))
+    vals = table[:, np.asarray(active, dtype=np.int64)] * d_act
+    at_start = flat == t_start
+    if at_start.any():
+        vals[np.ix_(at_start, np.asarray(on_surface, dtype=bool))] = 1.0
+    vals = vals.reshape(n_steps, samples + 1, len(active))
+    cross = (vals[:, :-1, :] < 0.0) & (vals[:, 1:, :] >= 0.0) & (grids[:, 1:] < t_until)[:, :, None]
+    steps = np.flatnonzero(cross.any(axis=(1, 2)))
+    if not steps.size:
+        return {}
+    i = int(steps[0])
+    grid = grids[i]
     found: dict[int, float] = {}
-    ts = sol.t
-    for i in range(len(ts) - 1):
-        a, b = float(ts[i]), min(float(ts[i + 1]), t_until)
-        if not b > a:
-            break
-        grid = np.linspace(a, b, samples + 1)
-        ys = sol.sol(grid)
-        for j, k in enumerate(active):
-            d = int(dirs[k])
-            fn = funcs[j]
-            vals = np.array([d * fn(tt, ys[:, q]) for q, tt in enumerate(grid)])
-            for q in range(samples):
-                if vals[q] < 0.0 <= vals[q + 1] and grid[q + 1] < t_until:
-                    root = brentq(lambda tt: d * fn(tt, sol.sol(tt)), grid[q], grid[q + 1], xtol=1e-14,
-                                  rtol=4 * np.finfo(float).eps)
-                    if root < t_until and (k not in found or root < found[k]):
-                        found[k] = float(root)
-                    break
-        if found:
-            first = min(found.values())
-            return {k: r for k, r in found.items() if r <= first + 1e-9}
-    return {}
+    for j, k in enumerate(active):
+        qs = np.flatnonzero(cross[i, :, j])
+        if not qs.size:
+            continue
+        q = int(qs[0])
+        d = int(dirs[k])
+        fn = funcs[j]
+        root = brentq(lambda tt: d * fn(tt, sol.sol(tt)), grid[q], grid[q + 1], xtol=1e-14,
+                      rtol=4 * np.finfo(float).eps)
+        if root < t_until and (k not in found or root < found[k]):
+            found[k] = float(root)
+    if not found:
+        return {}
+    first = min(found.values())
+    return {k: r for k, r in found.items() if r <= first + 1e-9}
 
 
 def reference_poincare_map(pmap, zr, **kw):
