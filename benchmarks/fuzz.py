@@ -232,9 +232,8 @@ class Fuzzer:
         Z = np.ascontiguousarray(tr.z, dtype=np.float64)
         guard_at = np.empty(ev_t.size)
         missed = np.empty((MAX_MISSED, 2), np.int64)
-        de, e0, n_missed = _check_trajectory(mod.energy, mod.events, mod.directions, T, Y, Z,
-                                             np.ascontiguousarray(m.p, dtype=np.float64), ne, ev_t, ev_k,
-                                             CROSS_TOL, guard_at, missed)
+        de, e0, n_missed = _checker(mod)(T, Y, Z, np.ascontiguousarray(m.p, dtype=np.float64), ne, ev_t, ev_k,
+                                         CROSS_TOL, guard_at, missed)
         out = []
         self.report.worst["energy"] = max(self.report.worst["energy"], de)
         if de > ENERGY_TOL * max(1.0, abs(e0)):
@@ -466,6 +465,28 @@ def sample_dt(m, r) -> float:
     not the event's state: session 9–11's "swing-over guards off their
     surface", tests/test_fuzz.py::test_an_overswing_*.)"""
     return max(r.time / (SAMPLES + 0.5), m.t_max / 2e5)
+
+
+#: per model module: :func:`_check_trajectory` bound to its energy, events and directions
+_CHECKERS: dict = {}
+
+
+def _checker(mod):
+    """:func:`_check_trajectory` with ``mod``'s compiled energy, events and
+    directions bound at compile time: the same compiled check, without
+    typing three dispatcher arguments at every call (a seventh of a
+    stride's time in numba's argument typing)."""
+    fn = _CHECKERS.get(mod.__name__)
+    if fn is None:
+        energy, events, directions = mod.energy, mod.events, mod.directions
+
+        @njit(cache=False)
+        def fn(T, Y, Z, p, ne, ev_t, ev_k, cross_tol, guard_at, missed):
+            return _check_trajectory(energy, events, directions, T, Y, Z, p, ne, ev_t, ev_k, cross_tol,
+                                     guard_at, missed)
+
+        _CHECKERS[mod.__name__] = fn
+    return fn
 
 
 #: the missed crossings of one stride listed in full (the rest counted)
