@@ -51,6 +51,88 @@ def test_a_dropped_event_is_a_missed_crossing_and_a_guard_off_its_surface(fuzz):
     assert "guard" in {k for k, _ in f.invariants(m, shifted)}
 
 
+def test_an_energy_drift_planted_in_one_sample_is_seen_and_one_below_the_tolerance_is_not(fuzz):
+    """The compiled trajectory check (bound per model, fuzz._checker) sees
+    an energy change put into one sample mid-stride, by its size: 10 times
+    ENERGY_TOL (relative to the stride's energy) flagged, half of it not."""
+    f = fuzz.Fuzzer("hopper", seed=1)
+    m = f.pmap("hop", 1e-10)
+    z = m.vector({"yd": -1.0, "xd": 0.3, "alpha_leg": 0.1})
+    tr = m.trajectory(z, dt_out=0.005)
+    assert f.invariants(m, tr) == []
+    i = len(tr.t) // 2
+    e0 = f.mod.energy(tr.y[0], tr.z[0], m.p)
+    tol = fuzz.ENERGY_TOL * max(1.0, abs(e0))
+    v = list(m.spec.state_names).index("xd")
+    found = {}
+    for factor in (10.0, 0.5):
+        y = tr.y.copy()
+        # kinetic energy xd^2 / 2 (M = 1): xd -> xd + dv changes E by xd dv + dv^2 / 2
+        xd = y[i, v]
+        dv = -xd + np.sign(xd) * np.sqrt(xd * xd + 2 * factor * tol)
+        y[i, v] += dv
+        de = f.mod.energy(y[i], tr.z[i], m.p) - f.mod.energy(tr.y[i], tr.z[i], m.p)
+        assert de == pytest.approx(factor * tol, rel=1e-3)
+        found[factor] = [k for k, _ in f.invariants(m, dataclasses.replace(tr, y=y))]
+    assert found == {10.0: ["energy"], 0.5: []}, found
+    assert f.report.worst["energy"] == pytest.approx(10.0 * tol, rel=1e-3)
+
+
+def test_the_oracle_s_compiled_guard_table_gives_what_the_per_event_guards_gave(monkeypatch):
+    """The oracle's scan for crossings hidden inside one step (scipy #9228)
+    evaluates every guard at every sample of every step in one compiled
+    pass (reference._guard_table); before, a Python call per sample and
+    active event. The same strides with the table built the old way, one
+    ``events`` call from Python per sample on the dense output's column:
+    bitwise the same runs, the hidden crossing of the double-crossing case
+    found in both (and its events those of the engine)."""
+    from gaitatlas.gaits.poincare import PoincareMap
+    from gaitatlas.hybrid import reference
+
+    def per_sample(events, T, Y, z, p, ne):
+        out = np.empty((T.size, ne))
+        g = np.empty(ne)
+        for i in range(T.size):
+            events(T[i], Y[:, i], z, p, g)
+            out[i] = g
+        return out
+
+    hidden = []
+    scan = reference._hidden_crossings
+
+    def counted(*a, **kw):
+        r = scan(*a, **kw)
+        hidden.append(bool(r))
+        return r
+
+    cases = [FOUND[k] for k in sorted(FOUND)]
+    runs = {}
+    for how in ("compiled", "per sample"):
+        with monkeypatch.context() as mp:
+            mp.setattr(reference, "_hidden_crossings", counted)
+            if how == "per sample":
+                mp.setattr(reference, "_guard_table", per_sample)
+            hidden.clear()
+            out = []
+            for pattern, z, params in cases:
+                m = PoincareMap("biped", pattern, params, rtol=1e-12, atol=1e-12)
+                y, d = m.full_state(np.array(z))
+                se, sc = m.kernel.section_stop(m.cfg)
+                out.append(reference.reference_integrate(m.spec, y, d, m.p, t_max=m.t_max, rtol=1e-12,
+                                                         atol=1e-12, stop_event=se, stop_count=sc,
+                                                         max_events=m.max_events))
+            runs[how] = (out, list(hidden))
+    (a, ha), (b, hb) = runs["compiled"], runs["per sample"]
+    assert ha == hb and sum(ha) >= 1
+    for ra, rb in zip(a, b):
+        assert ra[:3] == rb[:3] and ra[5] == rb[5]
+        assert np.array_equal(ra[3], rb[3]) and np.array_equal(ra[4], rb[4])
+    double = sorted(FOUND).index("double crossing within one oracle step")
+    names = [PoincareMap("biped", FOUND["double crossing within one oracle step"][0]).spec.event_names[k]
+             for _, k in a[double][5]]
+    assert names == ["liftoff_r", "arm_l", "touchdown_l"], names
+
+
 def test_the_oracle_comparison_sees_a_different_stride(fuzz):
     f = fuzz.Fuzzer("hopper", seed=1)
     m = f.pmap("hop", fuzz.ORACLE_RTOL)
