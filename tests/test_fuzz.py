@@ -797,3 +797,55 @@ def test_near_ties_that_the_oracle_groups_and_the_engine_does_not_agree_event_by
     swapped = list(eng)
     swapped[far], swapped[far + 1] = (eng[far + 1][0], eng[far][1]), (eng[far][0], eng[far + 1][1])
     assert "differ" in fuzz.compare_events(swapped, ref, stopped)[0]
+
+
+#: quadruped_headed (fuzzing, session 13: the one oracle mismatch in its first 1.8·10⁵ strides, 1820
+#: against the oracle): RH lands with its leg nearly tangent to its touch-down, compresses by 5.6e-5
+#: and lifts off again 8.5e-3 later, 2.6e-4 before LF's swing-over ends the oracle's step
+SHALLOW_TOUCH_DOWN = {
+    "pattern": "asymmetric-1133",
+    "z": [0.41395346146135986, 1.0237385504687024, 0.16842045107899875, -0.05610714308303754,
+          0.3325000411180216, -6.216265634547472e-05, 0.00012731358478140228, 2.5740943082790447e-05],
+    "params": {"l_a": 4.772383914140742, "j": 0.6430098153691248, "k_F": 13.561226987597884,
+               "k_H": 17.184232686563817, "alpha_LH": 0.09, "alpha_RH": -0.3669699292461972,
+               "alpha_LF": 0.11, "alpha_RF": 0.11, "d_COM": 0.5, "t_swing": 0.61, "m_head": 0.1,
+               "j_head": 0.0050516383457512104, "l_head": 4.316128186335913, "k_head": 5.0,
+               "theta_rest": 0.12327962909745915}}
+
+
+def test_a_shallow_touch_down_that_lifts_off_just_before_another_event_lifts_off_in_the_oracle(fuzz):
+    """The oracle's miss, not the engine's: after RH's touch-down its
+    lift-off guard sits on its surface (the leg at rest length), which the
+    restart counts as crossed; the guard dips to -5.6e-5 and comes back up
+    through zero at t = 0.60972, inside scipy's one step that LF's
+    swing-over ends at 0.60997 — no sign change between the step's ends, and
+    the oracle's scan for hidden crossings left out the step's last sample
+    interval, which held it. The oracle then kept RH in stance and fell at
+    2.53 instead of the engine's lift-off. Now the last interval is searched
+    for the events scipy found no root of. Both integrators lift RH off at
+    0.6097170643 (to 1e-9) at rtol 1e-11 … 1e-13, and the strides agree."""
+    case = SHALLOW_TOUCH_DOWN
+    f = fuzz.Fuzzer("quadruped_headed")
+    z = np.array(case["z"])
+    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    r = m(z)
+    eng = [(e.name, e.t) for e in m.trajectory(z, dt_out=0).events]
+    assert [n for n, _ in eng[:4]] == ["touchdown_LH", "touchdown_RH", "liftoff_RH", "swingover_LF"]
+    assert eng[2][1] == pytest.approx(0.6097170643, abs=1e-9)
+    # the dip: RH's lift-off guard (leg length minus rest length) in stance between the two events
+    tr = m.trajectory(z, dt_out=1e-4)
+    k = f.spec.event_names.index("liftoff_RH")
+    g = np.empty(f.mod.N_EVENTS)
+    inside = [i for i in range(len(tr.t)) if eng[1][1] < tr.t[i] < eng[2][1]]
+    dip = []
+    for i in inside:
+        f.mod.events(tr.t[i], tr.y[i], tr.z[i], m.p, g)
+        dip.append(g[k])
+    assert -6e-5 < min(dip) < -5e-5 and max(dip) < 0
+    for rtol in (1e-11, 1e-12, 1e-13):
+        run = f._oracle_run(m, z, rtol, rtol)
+        ref = f._log_events(run[5])
+        assert [n for _, n in ref[:4]] == [n for n, _ in eng[:4]], rtol
+        assert ref[2][0] == pytest.approx(eng[2][1], abs=1e-9), rtol
+    assert r.outcome.reason == "fell (a hip or shoulder hit the ground)"
+    assert f.against_oracle(m, z, r) == ""

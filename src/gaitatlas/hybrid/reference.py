@@ -161,7 +161,8 @@ def reference_integrate(
         hidden = _hidden_crossings(sol, active, dirs, funcs, t_start,
                                    min(roots.values()) if roots else float(sol.t[-1]),
                                    guards=lambda T, Y: _guard_table(mod.events, T, Y, z, p, ne),
-                                   on_surface=[abs(g_start[k]) <= surface_tol for k in active])
+                                   on_surface=[abs(g_start[k]) <= surface_tol for k in active],
+                                   seen=set(roots))
         if hidden:
             roots = hidden
         elif sol.status == 0:
@@ -210,7 +211,8 @@ def _guard_table(events, T, Y, z, p, ne):
     return out
 
 
-def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, guards, on_surface, samples: int = 24):
+def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, guards, on_surface, seen=(),
+                      samples: int = 24):
     """{event: root} of the guards that cross in their firing direction inside
     an integration step of ``sol`` before ``t_until`` (and come back before
     the step's end, so scipy saw no sign change), the earliest one and those
@@ -227,7 +229,17 @@ def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, guards, on_sur
     their firing direction). The samples of all the steps are evaluated in
     one call of the dense output; ``funcs`` locate the roots.
     (Before, ``funcs`` were called once per sample and active event: half
-    an oracle run's time, the results bitwise the same.)"""
+    an oracle run's time, the results bitwise the same.)
+
+    The last sample interval, ending at ``t_until``, is searched for the
+    events not in ``seen`` (those scipy found no root of: the ones it found
+    cross there, at ``t_until``). Before it was left out for every event,
+    and a crossing in it was missed when scipy saw no sign change over the
+    step: a leg whose touch-down left its lift-off guard on its surface
+    (counted as crossed at the restart, so positive at the step's start)
+    compressed by 6e-5 and lifted off 2.6e-4 before the step's end, cut
+    there by another event (quadruped_headed, session 13's fuzzing:
+    ``tests/test_fuzz.py::test_a_shallow_touch_down_that_lifts_off_just_before_another_event``)."""
     from scipy.optimize import brentq
 
     ts = np.asarray(sol.t, dtype=np.float64)
@@ -248,7 +260,9 @@ def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, guards, on_sur
     if at_start.any():
         vals[np.ix_(at_start, np.asarray(on_surface, dtype=bool))] = 1.0
     vals = vals.reshape(n_steps, samples + 1, len(active))
-    cross = (vals[:, :-1, :] < 0.0) & (vals[:, 1:, :] >= 0.0) & (grids[:, 1:] < t_until)[:, :, None]
+    before = (grids[:, 1:] < t_until)[:, :, None]
+    unseen = np.array([k not in seen for k in active], dtype=bool)
+    cross = (vals[:, :-1, :] < 0.0) & (vals[:, 1:, :] >= 0.0) & (before | unseen[None, None, :])
     steps = np.flatnonzero(cross.any(axis=(1, 2)))
     if not steps.size:
         return {}
