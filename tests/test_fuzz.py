@@ -855,3 +855,80 @@ def test_a_shallow_touch_down_that_lifts_off_just_before_another_event_lifts_off
         assert ref[2][0] == pytest.approx(eng[2][1], abs=1e-9), rtol
     assert r.outcome.reason == "fell (a hip or shoulder hit the ground)"
     assert f.against_oracle(m, z, r) == ""
+
+
+#: quadruped_aoa (fuzzing, session 13: an oracle mismatch in its first 1.2·10⁵ strides, 1228 against
+#: the oracle): RF lands with its leg moving into compression at only 4.66e-4 (l0 per time unit), dips
+#: 8.3e-8 and lifts off 7.3e-4 later
+GRAZING_STANCE = {
+    "pattern": "asymmetric-3323",
+    "z": [1.4742165139931338, 0.9408679302228288, 0.3033733067043225, -0.07244155146087385,
+          0.128703183068792, 0.24142909327615275, 0.34151693143549083, 0.37033233446584773],
+    "params": {"l_a": 1.0, "j": 0.5988861245273828, "k_F": 25.014088843898847, "k_H": 21.620718010015413,
+               "alpha_LH": 0.34, "alpha_RH": 0.22, "alpha_LF": 0.42, "alpha_RF": -0.1672430638874154,
+               "d_COM": 0.53, "t_swing": 0.577122748409932}}
+GRAZING_LIFTOFF = 1.2554743663      # the lift-off after the 8.3e-8 dip (oracle at rtol 1e-13, engine at 3e-13)
+
+
+def _rf_events(f, m, z):
+    return [(e.name, e.t) for e in m.trajectory(z, dt_out=0).events if e.name.endswith("_RF") and e.t > 1.2]
+
+
+def test_a_grazing_stance_lifts_off_after_its_dip_in_both_integrators_at_their_tightest(fuzz):
+    """The stride's answer, from independent checks: at RF's touch-down its
+    lift-off guard (leg length minus rest length) is 0 to 2e-16 and moves
+    into compression at 4.66e-4 (a forward difference along the vector
+    field), dips to -8.3e-8 and comes back through zero 7.3e-4 later; the
+    oracle at rtol 1e-13 and the engine at 3e-13 and 3e-12 both lift RF off
+    there, at 1.2554743663 (to 1e-9)."""
+    case = GRAZING_STANCE
+    f = fuzz.Fuzzer("quadruped_aoa")
+    z = np.array(case["z"])
+    k = f.spec.event_names.index("liftoff_RF")
+    g = np.empty(f.mod.N_EVENTS)
+    m = f.pmap(case["pattern"], 3e-13).with_params(case["params"])
+    tr = m.trajectory(z, dt_out=2e-5)
+    td = next(e for e in tr.events if e.name == "touchdown_RF")
+    f.mod.events(td.t, td.y, td.z, m.p, g)
+    g0 = g[k]
+    dy = np.empty_like(td.y)
+    f.mod.rhs(td.t, td.y, td.z, m.p, dy)
+    f.mod.events(td.t + 1e-7, td.y + 1e-7 * dy, td.z, m.p, g)
+    assert abs(g0) <= 3e-16 and (g[k] - g0) / 1e-7 == pytest.approx(-4.66e-4, rel=1e-2)
+    dip = []
+    for i in np.flatnonzero((tr.t > td.t) & (tr.t < GRAZING_LIFTOFF - 1e-6)):
+        f.mod.events(tr.t[i], tr.y[i], tr.z[i], m.p, g)
+        dip.append(g[k])
+    assert -8.5e-8 < min(dip) < -8.2e-8 and max(dip) < 0
+    for rtol in (3e-13, 3e-12):
+        ev = _rf_events(f, f.pmap(case["pattern"], rtol).with_params(case["params"]), z)
+        assert [n for n, _ in ev] == ["touchdown_RF", "liftoff_RF"], rtol
+        assert ev[1][1] == pytest.approx(GRAZING_LIFTOFF, abs=1e-9), rtol
+    m13 = f.pmap(case["pattern"], 1e-12).with_params(case["params"])
+    run = f._oracle_run(m13, z, 1e-13, 1e-13)
+    ref = [(n, t) for t, n in f._log_events(run[5]) if n.endswith("_RF") and t > 1.2]
+    assert [n for n, _ in ref] == ["touchdown_RF", "liftoff_RF"]
+    assert ref[1][1] == pytest.approx(GRAZING_LIFTOFF, abs=1e-9)
+
+
+@pytest.mark.xfail(strict=True, reason="open (session 13): at rtol 1e-11 and 1e-12 the engine lifts RF off "
+                   "1e-14 after its touch-down (a root located at the start of the dip), and the oracle at "
+                   "1e-11 and 1e-12 never lifts it off: its first step after the touch-down is 0.0193 long, "
+                   "its samples 8.0e-4 apart, and the 7.3e-4 dip lies between the restart's sample, where "
+                   "the guard on its surface counts as crossed, and the next, beyond the lift-off (at "
+                   "1e-13: 6.0e-4 apart, the dip seen)")
+def test_a_grazing_stance_lifts_off_after_its_dip_at_the_fuzzing_tolerance(fuzz):
+    case = GRAZING_STANCE
+    f = fuzz.Fuzzer("quadruped_aoa")
+    z = np.array(case["z"])
+    for rtol in (1e-11, 1e-12):
+        m = f.pmap(case["pattern"], rtol).with_params(case["params"])
+        ev = _rf_events(f, m, z)
+        run = f._oracle_run(m, z, rtol, rtol)
+        ref = [(n, t) for t, n in f._log_events(run[5]) if n.endswith("_RF") and t > 1.2]
+        assert [n for n, _ in ev][:2] == ["touchdown_RF", "liftoff_RF"], rtol
+        assert ev[1][1] == pytest.approx(GRAZING_LIFTOFF, abs=1e-8), rtol
+        assert [n for n, _ in ref][:2] == ["touchdown_RF", "liftoff_RF"], rtol
+        assert ref[1][1] == pytest.approx(GRAZING_LIFTOFF, abs=1e-8), rtol
+    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    assert f.against_oracle(m, z, m(z)) == ""
