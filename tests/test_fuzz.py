@@ -932,3 +932,65 @@ def test_a_grazing_stance_lifts_off_after_its_dip_at_the_fuzzing_tolerance(fuzz)
         assert ref[1][1] == pytest.approx(GRAZING_LIFTOFF, abs=1e-8), rtol
     m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
     assert f.against_oracle(m, z, m(z)) == ""
+
+
+#: quadruped_aoa (fuzzing, session 13: its second oracle mismatch, in 6.7·10⁵ strides): RF lands with
+#: its leg already lengthening, at 9.4e-5 (l0 per time unit), below the 1e-3 of the rule that fires an
+#: event switched on at its surface and moving in its firing direction at once
+SLOW_TOUCH_AND_GO = {
+    "pattern": "asymmetric-1133",
+    "z": [0.4138570603027577, 1.0236426482054797, 0.16831020731114568, -0.05604692137053985,
+          0.33253570725485, -4.639998761594296e-05],
+    "params": {"l_a": 1.0, "j": 0.6, "k_F": 20.0, "k_H": 20.0, "alpha_LH": 0.09,
+               "alpha_RH": -0.8435968896948789, "alpha_LF": -1.444348774623956,
+               "alpha_RF": -1.2458104806960253, "d_COM": 0.5, "t_swing": 0.61}}
+
+
+def test_a_touch_down_with_the_leg_lengthening_slowly_is_the_rounding_s_call(fuzz):
+    """What the integrators do (pinned, the open case of the strict xfail
+    below): at RF's touch-down (t = 2.0674499885) its lift-off guard is on
+    its surface (|g| <= 6e-16) and moves in its firing direction at 9.4e-5,
+    under the 1e-3 at which it would fire at once. It then counts as crossed
+    wherever the rounding leaves it at or above zero: the oracle (rtol 1e-11,
+    1e-12) and the engine at 1e-10 (g = +2.2e-16) keep RF in stance, its
+    leg growing past its rest length (g = 4.3e-7 after 8e-4), and fall at
+    2.3178; where the rounding leaves it below zero the engine (1e-12:
+    -5.6e-16, 1e-13: -1.1e-16) sees a crossing and lifts RF off at once."""
+    case = SLOW_TOUCH_AND_GO
+    f = fuzz.Fuzzer("quadruped_aoa")
+    z = np.array(case["z"])
+    k = f.spec.event_names.index("liftoff_RF")
+    g = np.empty(f.mod.N_EVENTS)
+    seen = {}
+    for rtol in (1e-10, 1e-12, 1e-13):
+        m = f.pmap(case["pattern"], rtol).with_params(case["params"])
+        tr = m.trajectory(z, dt_out=1e-4)
+        td = next(e for e in tr.events if e.name == "touchdown_RF")
+        assert td.t == pytest.approx(2.0674499885, abs=1e-9)
+        f.mod.events(td.t, td.y, td.z, m.p, g)
+        g0 = g[k]
+        dy = np.empty_like(td.y)
+        f.mod.rhs(td.t, td.y, td.z, m.p, dy)
+        f.mod.events(td.t + 1e-7, td.y + 1e-7 * dy, td.z, m.p, g)
+        assert abs(g0) <= 6e-16 and (g[k] - g0) / 1e-7 == pytest.approx(9.43e-5, rel=1e-2), rtol
+        names = [e.name for e in tr.events if e.t >= td.t]
+        seen[rtol] = (np.sign(g0), names[1])
+    assert seen == {1e-10: (1.0, "touchdown_RH"), 1e-12: (-1.0, "liftoff_RF"), 1e-13: (-1.0, "liftoff_RF")}
+    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    for rtol in (1e-11, 1e-12):
+        run = f._oracle_run(m, z, rtol, rtol)
+        after = [n for t, n in f._log_events(run[5]) if t >= 2.06]
+        assert after[:2] == ["touchdown_RF", "touchdown_RH"] and after[-1] == "fall_shoulder", rtol
+        assert run[2] == pytest.approx(2.3177810017, abs=1e-8)
+
+
+@pytest.mark.xfail(strict=True, reason="open (session 13): a leg that lands lengthening slower than the "
+                   "1e-3 of the fire-at-once rule stays in stance, stretched, or lifts off at once, by the "
+                   "sign of its lift-off guard's rounding at the touch-down (docs/models.md states no rule "
+                   "for it; engine and oracle then part)")
+def test_a_touch_down_with_the_leg_lengthening_slowly_agrees_with_the_oracle(fuzz):
+    case = SLOW_TOUCH_AND_GO
+    f = fuzz.Fuzzer("quadruped_aoa")
+    z = np.array(case["z"])
+    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    assert f.against_oracle(m, z, m(z)) == ""
