@@ -85,7 +85,7 @@ from numba import njit
 from gaitatlas.gaits.poincare import PoincareMap
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.reference import reference_integrate
-from gaitatlas.hybrid.status import STOPPED
+from gaitatlas.hybrid.status import MAX_EVENTS, STOPPED
 from gaitatlas.models import get_model, model_names
 
 ENERGY_TOL = 1e-7
@@ -310,6 +310,10 @@ class Fuzzer:
             return (f"outcome differs: engine ({o.status}, model code {o.model_code}, section {o.section_code}: "
                     f"{o.reason}) vs oracle ({status}, model code {code}, section {scode})")
         tr = m.trajectory(z, dt_out=0)
+        if status == MAX_EVENTS:
+            # the engine records the first max_events events of the group that
+            # reaches the limit (it applies them all); the oracle logs the group
+            log = log[:m.max_events]
         text, dt = compare_events([(e.t, e.name) for e in tr.events], self._log_events(log),
                                   stopped=status == STOPPED)
         self.report.worst["oracle_dt"] = max(self.report.worst["oracle_dt"], dt)

@@ -994,3 +994,96 @@ def test_a_touch_down_with_the_leg_lengthening_slowly_agrees_with_the_oracle(fuz
     z = np.array(case["z"])
     m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
     assert f.against_oracle(m, z, m(z)) == ""
+
+
+#: quadruped_aoa (fuzzing, session 13): a stride that reaches the event limit (64) in a group of two
+#: touch-downs at one instant
+AT_THE_EVENT_LIMIT = {
+    "pattern": "asymmetric-1133",
+    "z": [0.47309840987058593, 1.0333901843681936, 0.1056485614025803, -0.09053664654218219,
+          0.37650531341439786, 0.056959223606505766],
+    "params": {"l_a": 1.2957204446314559, "j": 0.3945633999826148, "k_F": 25.89555963040311,
+               "k_H": 20.0, "alpha_LH": 0.09, "alpha_RH": 0.09, "alpha_LF": 0.11,
+               "alpha_RF": 0.43749955280835895, "d_COM": 0.5, "t_swing": 0.4858285230852817}}
+
+
+def test_a_stride_that_reaches_the_event_limit_in_a_group_is_compared_up_to_the_limit(fuzz):
+    """Both integrators stop at the event limit (MAX_EVENTS) at t = 7.8122413705
+    in a group of LH's and RH's touch-downs; the engine applies the group
+    but records its first 64 events, the oracle logs the group (65). The
+    comparison takes the oracle's first 64: they agree; one event of them
+    dropped or moved is still seen."""
+    case = AT_THE_EVENT_LIMIT
+    f = fuzz.Fuzzer("quadruped_aoa")
+    z = np.array(case["z"])
+    m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+    r = m(z)
+    eng = [(e.t, e.name) for e in m.trajectory(z, dt_out=0).events]
+    run = f._oracle_run(m, z, m.rtol, m.atol)
+    ref = f._log_events(run[5])
+    assert r.outcome.status == run[0] == fuzz.MAX_EVENTS and m.max_events == 64
+    assert len(eng) == 64 and len(ref) == 65 and [n for _, n in ref[-2:]] == ["touchdown_LH", "touchdown_RH"]
+    assert ref[-1][0] == ref[-2][0] == pytest.approx(7.8122413705, abs=1e-9)
+    assert f.against_oracle(m, z, r) == ""
+    assert "differ" in fuzz.compare_events(eng[:30] + eng[31:], ref[:64], False)[0]
+    moved = eng[:30] + [(eng[30][0] + 2e-8, eng[30][1])] + eng[31:]
+    assert "event times differ" in fuzz.compare_events(moved, ref[:64], False)[0]
+
+
+#: quadruped_aoa (fuzzing, session 13, 10⁶ strides): two more touch-downs of the two open classes
+#: above, (pattern, z, params, the touch-down, its time, the lift-off guard's rate there)
+SLOW_AT_THEIR_SURFACE = [
+    ("asymmetric-3323",
+     [1.3974007277540934, 0.862678544422512, 0.3459718697890687, -0.11593518477857861, 0.18005616462930446,
+      0.3070180434934821, 0.4627290691794145, 0.4469844811184989],
+     {"l_a": 1.0, "j": 0.49, "k_F": 12.54, "k_H": 6.552454791273959, "alpha_LH": -0.4896161754808448,
+      "alpha_RH": 0.5338612331955535, "alpha_LF": -0.20074914126768828, "alpha_RF": 0.35, "d_COM": 0.53,
+      "t_swing": 0.7617223390963496},
+     "touchdown_LF", 1.7339150417, 8.77e-4),
+    ("asymmetric-3323",
+     [1.4883537220880916, 0.9654339805927724, 0.2645245977034396, -0.061132246500060994, 0.1422574788416462,
+      0.2387591787630485, 0.3629627951192754, 0.4025203613598461],
+     {"l_a": 1.0, "j": 0.49, "k_F": 12.54, "k_H": 14.525910644293166, "alpha_LH": 0.8688716739816265,
+      "alpha_RH": -0.45655548111790756, "alpha_LF": 0.42, "alpha_RF": 1.0234497281340653, "d_COM": 0.53,
+      "t_swing": 0.48578213931499714},
+     "touchdown_RF", 10.9532279352, -4.08e-4),
+]
+
+
+@pytest.mark.parametrize("pattern, z, params, touch, t_touch, rate", SLOW_AT_THEIR_SURFACE)
+def test_touch_downs_with_a_slow_lift_off_guard_are_where_engine_and_oracle_part(
+        fuzz, pattern, z, params, touch, t_touch, rate):
+    """Where they part, the leg has just landed with its lift-off guard on
+    its surface moving slower than the fire-at-once rule's 1e-3 (lengthening
+    at 8.8e-4: the slow touch-and-go; compressing at 4.1e-4: the grazing
+    stance). Pinned: that touch-down, its time and rate; the engine lifts
+    that leg off next (at once, or after the dip), the oracle does not."""
+    f = fuzz.Fuzzer("quadruped_aoa")
+    zz = np.array(z)
+    m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
+    ev = m.trajectory(zz, dt_out=0).events
+    q = next(i for i, e in enumerate(ev) if e.name == touch and abs(e.t - t_touch) < 1e-8)
+    leg = touch.split("_", 1)[1]
+    k = f.spec.event_names.index("liftoff_" + leg)
+    g = np.empty(f.mod.N_EVENTS)
+    e = ev[q]
+    f.mod.events(e.t, e.y, e.z, m.p, g)
+    g0 = g[k]
+    dy = np.empty_like(e.y)
+    f.mod.rhs(e.t, e.y, e.z, m.p, dy)
+    f.mod.events(e.t + 1e-7, e.y + 1e-7 * dy, e.z, m.p, g)
+    assert abs(g0) <= 2e-13 and (g[k] - g0) / 1e-7 == pytest.approx(rate, rel=2e-2)
+    assert ev[q + 1].name == "liftoff_" + leg
+    run = f._oracle_run(m, zz, m.rtol, m.atol)
+    after = [n for t, n in f._log_events(run[5]) if t >= t_touch - 1e-9]
+    assert after[0] == touch and "liftoff_" + leg not in after[1:2]
+
+
+@pytest.mark.xfail(strict=True, reason="open (session 13): the slow touch-and-go and the grazing stance")
+@pytest.mark.parametrize("pattern, z, params, touch, t_touch, rate", SLOW_AT_THEIR_SURFACE)
+def test_touch_downs_with_a_slow_lift_off_guard_agree_with_the_oracle(fuzz, pattern, z, params, touch,
+                                                                      t_touch, rate):
+    f = fuzz.Fuzzer("quadruped_aoa")
+    zz = np.array(z)
+    m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
+    assert f.against_oracle(m, zz, m(zz)) == ""
