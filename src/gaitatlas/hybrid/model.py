@@ -19,6 +19,8 @@ import numpy as np
 from numba import njit
 from numba.core.caching import FunctionCache
 
+from . import _cache_lock  # noqa: F401  (numba's cache index saved under a file lock)
+
 #: numba's fast-math flags of the engine and of every model function:
 #: fused multiply-adds only (the engine template's ``CONTRACT``)
 ENGINE_FASTMATH = frozenset({"contract"})
