@@ -82,10 +82,11 @@ _OPTIONS = (
                                  help="go on past footfall changes where a branch's map stops being smooth "
                                       "(a graze becomes a touch-down, an event crosses the section), in the "
                                       "same or another pattern")),
-    ("jacobian", str, typer.Option("fd", "--jacobian",
-                                   help="monodromies by central differences of the event-driven map (fd), "
-                                        "from its multiple-shooting equations (shooting) or exact, from the "
-                                        "variational equations (exact)")),
+    ("jacobian", str, typer.Option("auto", "--jacobian",
+                                   help="monodromies by central differences of the event-driven map, exact "
+                                        "where a perturbed map fails (auto), by central differences only "
+                                        "(fd), from its multiple-shooting equations (shooting) or exact, "
+                                        "from the variational equations (exact)")),
     ("max_period", int, typer.Option(1, "--max-period",
                                      help="longest period (maps of the pattern) of the branches followed "
                                           "from period doublings (1: none)")),

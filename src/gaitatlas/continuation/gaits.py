@@ -27,6 +27,7 @@ import numpy as np
 from gaitatlas.gaits.iterated import period_of
 from gaitatlas.gaits.periodicity import ENERGY_STEP, energy_gradient
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
+from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.gaits.shooting import shooting_monodromy
 
 from .problem import EvaluationFailure, TestFunction, period_doubling_test
@@ -93,7 +94,7 @@ def same_events_up_to_phases(a, b) -> bool:
 JACOBIAN_CACHE = 1024
 
 #: how a GaitFamily computes the monodromy
-JACOBIANS = ("fd", "shooting", "exact")
+JACOBIANS = ("auto", "fd", "shooting", "exact")
 
 
 class GaitFamily:
@@ -107,7 +108,15 @@ class GaitFamily:
     trade places, where central differences of the map mix two pieces),
     ``"exact"`` from the variational equations and saltation matrices
     (:func:`gaitatlas.gaits.monodromy.exact_jacobian`; the model must supply
-    its Jacobians).
+    its Jacobians), ``"auto"`` central differences, and the exact monodromy
+    where one of the differences' perturbed maps fails (the step straddles a
+    footfall change past which the pattern's map fails: a fall, a broken
+    footfall sequence; docs/models.md M17) and the model supplies its
+    Jacobians. Exact everywhere is not better: where a branch lies on a kink
+    of the map (hopping: both legs' lift-offs at one instant), the one-sided
+    exact monodromy jumps between the kink's pieces from point to point and
+    the continuation stalls, where the central differences' mean of the
+    pieces follows the branch.
     """
 
     def __init__(self, pmap: PoincareMap, fd_step: float = 1e-6, jacobian: str = "fd"):
@@ -123,6 +132,7 @@ class GaitFamily:
         self.last_failure: str | None = None
         self.last_outcome = None  # the engine Outcome of the last failed map
         self.n_maps = 0
+        self.n_exact = 0  # monodromies "auto" computed exactly
 
     def evaluate(self, z, need_jacobian: bool = False) -> MapEvaluation:
         z = np.asarray(z, float)
@@ -140,7 +150,10 @@ class GaitFamily:
         # residual before its Jacobian): only the monodromy is new
         same = last if last is not None and last.jac is None and np.array_equal(last.z, z) else None
         try:
-            if need_jacobian and period_of(self.pmap) > 1:
+            if need_jacobian and period_of(self.pmap) > 1 and self.jacobian == "auto":
+                jac = self._fd_or_exact(z)
+                self.n_maps += (period_of(self.pmap) - 1) * (2 * z.size + 2)
+            elif need_jacobian and period_of(self.pmap) > 1:
                 # the product rule over the n maps (IteratedMap.jacobian)
                 jac, _ = self.pmap.jacobian(z, self.fd_step, method=self.jacobian)
                 self.n_maps += period_of(self.pmap) * (2 * z.size + 2)
@@ -151,6 +164,8 @@ class GaitFamily:
             elif need_jacobian and self.jacobian == "exact":
                 jac, _ = self.pmap.jacobian(z, method="exact")
                 self.n_maps += 5
+            elif need_jacobian and self.jacobian == "auto":
+                jac = self._fd_or_exact(z)
             elif need_jacobian:
                 jac, _ = self.pmap.jacobian(z, self.fd_step)
                 self.n_maps += 2 * z.size + 2
@@ -182,6 +197,27 @@ class GaitFamily:
         self._last = MapEvaluation(z.copy(), r.z.copy(), jac, r.time, r.length, evs, per_map)
         self._remember(key, self._last)
         return self._last
+
+    def _fd_or_exact(self, z) -> np.ndarray:
+        """``"auto"``: the central-difference monodromy, or the exact one
+        where a perturbed map fails (MapFailure if that fails too, or the
+        model has no exact Jacobians: the differences' failure; an n-fold
+        map's product of the n maps' differences falls back on any failure).
+        Counted in ``n_exact``."""
+        self.n_maps += 2 * z.size + 2
+        try:
+            return self.pmap.jacobian(z, self.fd_step)[0]
+        except MapFailure as exc:
+            if period_of(self.pmap) == 1 and "(at the perturbed " not in exc.outcome.reason:
+                raise
+            first = exc
+        try:
+            jac = self.pmap.jacobian(z, method="exact")[0]
+        except (MapFailure, ParameterError, ImportError):   # (ImportError: no models/<name>/jacobians.py)
+            raise first from None
+        self.n_maps += 5
+        self.n_exact += 1
+        return jac
 
     def _remember(self, key: bytes, ev: MapEvaluation) -> None:
         if ev.jac is not None:

@@ -41,8 +41,10 @@ class ExploreOptions:
     that ended at a landing graze goes on with the event times as unknowns,
     and the model's timed starts are followed (the biped's: running into
     grounded running, where the flight vanishes).
-    ``jacobian``: how the branches' monodromies are computed (``"fd"``:
-    central differences of the event-driven map; ``"shooting"``: from the
+    ``jacobian``: how the branches' monodromies are computed (``"auto"``,
+    the default: central differences of the event-driven map, exact where a
+    difference's perturbed map fails, docs/models.md M17; ``"fd"``:
+    central differences only; ``"shooting"``: from the
     multiple-shooting equations of its events, smooth where events coincide;
     ``"exact"``: variational equations and saltation matrices;
     :class:`~gaitatlas.continuation.gaits.GaitFamily`).
@@ -96,7 +98,7 @@ class ExploreOptions:
     duplicate_tol: float = 2e-3
     fd_step: float = 1e-6
     scheduled: bool = True
-    jacobian: str = "fd"
+    jacobian: str = "auto"
     cross_footfall_changes: bool = True
     max_period: int = 1
     corrector: str = "newton"

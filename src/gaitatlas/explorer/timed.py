@@ -512,9 +512,10 @@ def timed_stage(ex) -> None:
                 break
             _past_graze(ex, b, budget, stored)
         for pattern, state in ex.model.timed_starts(ex.params):
+            # (not cut by the branch budget, like the in-place starting
+            # families: a budget spent on the branches before does not leave
+            # the model's own starts out, the biped's grounded running)
             if pattern not in ex.opt.patterns:
                 continue        # (a start of a pattern that is not explored)
-            if ex.atlas.n_branches() >= ex.opt.max_branches:
-                break
             _from_start(ex, pattern, dict(state), budget, stored)
         ex.atlas.set_meta(DONE_FLAG, "1")

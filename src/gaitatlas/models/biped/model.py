@@ -105,6 +105,21 @@ class Biped(Model):
     def plain_classes(self):
         return ("hopping in place", "running in place")
 
+    def section_symmetries(self, pattern, keys, params):
+        """The mirror image x → −x of every pattern's map (docs/models.md M16,
+        M17): ẋ and every leg's α, α̇ change sign, ẏ and y stay, no leg is
+        relabelled (the swing spring pulls towards the vertical, B3: the
+        model has no preferred direction at any parameters). A backward
+        branch is the image of its forward twin, a "right leg in front" in-place
+        branch that of its "left leg in front" twin."""
+        import numpy as np
+
+        from gaitatlas.models.base import SectionSymmetry
+
+        keys = list(keys)
+        S = np.diag([1.0 if k in ("y", "yd") else -1.0 for k in keys])
+        return (SectionSymmetry(S, {}),)
+
     def relabel_seed(self, pmap, z, outcome):
         from .relabel import relabelled_state
         from .section import LEFT_NOT_IN_STANCE, RIGHT_NOT_IN_STANCE
