@@ -521,6 +521,12 @@ class Atlas(SqliteFile):
                            json.loads(r["tangent"]), r["status"], r["branch_id"], r["note"], _period(r))
                 for r in self.conn.execute(f"SELECT * FROM tasks WHERE {where} ORDER BY {order}", args)]
 
+    def finished_tasks(self) -> list[TaskRecord]:
+        """The tasks that are not pending (done, duplicate, failed), oldest first."""
+        return [TaskRecord(r["id"], r["pattern"], r["bifurcation_id"], json.loads(r["seed"]),
+                           json.loads(r["tangent"]), r["status"], r["branch_id"], r["note"], _period(r))
+                for r in self.conn.execute("SELECT * FROM tasks WHERE status != 'pending' ORDER BY id")]
+
     def _columns(self, table: str) -> list[str]:
         return [r[1] for r in self.conn.execute(f"PRAGMA table_info({table})")]
 

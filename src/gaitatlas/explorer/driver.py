@@ -37,7 +37,7 @@ from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models import get_model
 from gaitatlas.models.base import StartingFamily
 
-from .follow import EVALUATION_FAILURES, describe_failure, run_task
+from .follow import EVALUATION_FAILURES, describe_failure, remember_stored_partners, run_task
 from .geometry import OrbitPolylines, orbit_images
 from .workers import check_workers, run_parallel, start_pool, worker_pool
 from .naming import branch_name
@@ -151,6 +151,7 @@ class Explorer(BranchComputer):
         for b in atlas.branch_records(tuple(self.model.gait_layer().patterns)):
             pts = [list(p["state"].values()) for p in atlas.points(b.id)]
             self.context(b.pattern, b.period).branch_points[b.id] = np.array(pts)
+        remember_stored_partners(self)   # (a resumed run: the images of branches stored before it)
 
     def report(self, message: str = "") -> None:
         if self.progress_cb:

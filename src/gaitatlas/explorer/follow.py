@@ -461,7 +461,9 @@ def run_task(ex, task: TaskRecord) -> None:
     :class:`~gaitatlas.explorer.Explorer`."""
     if seed_is_duplicate(ex, task):
         return
-    found = mirror_partner(ex, task, ())
+    found = mirror_partner(ex, task, stored_partners(ex))
+    while found is not None and found[0].id not in computed_results(ex) and not recomputed_partner(ex, found[0]):
+        found = mirror_partner(ex, task, stored_partners(ex))
     if found is not None:
         partner, sym = found
         res = mirror_result(ex, task, partner, computed_results(ex)[partner.id][1], sym)
@@ -498,6 +500,37 @@ def computed_results(ex) -> dict:
     """Task id → (task, BranchResult) of the branches computed (followed or
     mirrored) in this run, for :func:`mirror_partner`."""
     return ex.ctx.setdefault("computed results", {})
+
+
+def stored_partners(ex) -> list[TaskRecord]:
+    """The tasks finished before this run (a resumed one; :func:`remember_stored_partners`)
+    whose branch the run that computed them kept for its images — every one
+    but those whose seed lay on a stored branch (never computed) — less those
+    computed again here: candidates of :func:`mirror_partner` besides the
+    branches computed in this run."""
+    return ex.ctx.setdefault("stored partners", [])
+
+
+def remember_stored_partners(ex) -> None:
+    """At the start of a run: the finished tasks of :func:`stored_partners`."""
+    ex.ctx["stored partners"] = [t for t in ex.atlas.finished_tasks()
+                                 if not (t.note or "").startswith("seed lies on branch")]
+
+
+def recomputed_partner(ex, partner: TaskRecord) -> bool:
+    """A partner finished before this run (resumed): its branch computed again
+    (the computation depends on the task alone: it is the result the
+    interrupted run kept) and kept for its images, as that run did where it
+    gave a branch; True if it did. Either way it is no longer a stored
+    partner. So a resumed run stores the images the uninterrupted one stores."""
+    stored = stored_partners(ex)
+    stored[:] = [t for t in stored if t.id != partner.id]
+    if partner.id not in computed_results(ex):
+        res = compute_task(ex, partner)
+        if res.outcome != "branch":
+            return False
+        computed_results(ex)[partner.id] = (partner, res)
+    return True
 
 
 def _close(a, b) -> bool:

@@ -468,6 +468,13 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
         if not ends:
             return
         swapped, sign, pts = min(ends, key=lambda e: e[0])
+        through = [e for e in ends if e[0]]
+        if not swapped and len(pts) >= budget and through:
+            # that end is the point budget's (no energy cap: the biped's
+            # timed running runs up to E 118 in 1000 points), and the way back
+            # through the start would spend the budget again: from the start
+            # through the other end's footfall change (M17)
+            swapped, sign, pts = through[0]
         if swapped:       # every end is a footfall change (or the start is at a limit): through it
             pieces = follow_through(stride, sol.u, sign * t, **_limits(ex, budget))
         else:

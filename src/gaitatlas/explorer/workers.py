@@ -26,7 +26,8 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from gaitatlas.hybrid.model import ParameterError
 
 from .follow import (EVALUATION_FAILURES, BranchResult, branch_under_seed, compute_task,
-                     computed_results, describe_failure, mirror_partner, mirror_result,
+                     computed_results, describe_failure, mirror_partner, mirror_result, recomputed_partner,
+                     stored_partners,
                      seed_is_duplicate, store_result)
 
 #: tasks computed ahead per worker
@@ -142,11 +143,17 @@ def run_parallel(ex, workers: int, max_period: int | None = None, pool: ProcessP
                 else:
                     # the mirror image of an earlier task's branch waits for that
                     # one (stored before it: the queue is in task order)
-                    found = mirror_partner(ex, task, [t for t, _ in inflight.values()])
+                    found = mirror_partner(ex, task, [t for t, _ in inflight.values()] + stored_partners(ex))
                     if found is not None and found[0].id not in computed_results(ex):
                         if found[0].id in inflight and i > 0:
                             continue
-                        found = None   # stored before this run, or gave no branch
+                        while (found is not None and found[0].id not in computed_results(ex)
+                               and any(t.id == found[0].id for t in stored_partners(ex))
+                               and not recomputed_partner(ex, found[0])):
+                            # (stored before this run, resumed, and gave no branch)
+                            found = mirror_partner(ex, task, [t for t, _ in inflight.values()] + stored_partners(ex))
+                        if found is not None and found[0].id not in computed_results(ex):
+                            found = None   # gave no branch
                     if found is not None:
                         partner, sym = found
                         fut = pool.submit(_mirror, task, partner, computed_results(ex)[partner.id][1], sym)
