@@ -48,7 +48,15 @@ at a branch's first invalid point once it has 8 points). ``--baseline REV``
 runs git revision REV of the package in the same run and prints the ratios
 this/baseline (``--workers-only``: only the run with ``--workers``).
 
-Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV]``
+Measured (session 13, load 10–20, 2 workers; docs/models.md M17): the default (E ≤ 3)
+with the biped's mirror images 94 branches, 4090 points, 252 bifurcations, CPU 45.7 s
+at load ≈ 17 (session 12, quiet: 91 branches, 47.9 CPU s; the saving of the images is to
+be measured on the quiet machine);
+``--full-range`` with ``--jacobian exact``: 184 branches, 23 479 points, 610
+bifurcations, CPU 351 s (wall 1640 s at load ≈ 17), about 190 CPU s of it in the timed
+stage, which runs in the writing process alone.
+
+Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV] [--full-range]``
 """
 
 from __future__ import annotations
@@ -70,6 +78,9 @@ from pathlib import Path  # noqa: E402
 from gaitatlas.explorer.workers import default_workers  # noqa: E402
 
 BIN = Path(sys.executable).with_name("gaitatlas")
+#: ``--full-range``: no energy or speed cap a biped branch reaches, a branch budget the
+#: full range does not reach (docs/models.md M17: 184 branches)
+FULL_RANGE = ("--energy-max", "1000", "--speed-max", "100", "--max-branches", "1000")
 
 
 def run(workers: int, extra=(), label: str = "", env=None):
@@ -101,7 +112,10 @@ def main() -> None:
     ap.add_argument("--chord", action="store_true", help="also the chord corrector (--corrector chord)")
     ap.add_argument("--baseline", metavar="REV", default=None,
                     help="also run git revision REV of the package (the old path) and print the ratios")
+    ap.add_argument("--full-range", action="store_true",
+                    help=f"the full range instead of the defaults ({' '.join(FULL_RANGE)})")
     args = ap.parse_args()
+    scope = FULL_RANGE if args.full_range else ()
     benv = None
     if args.baseline:
         sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -118,9 +132,9 @@ def main() -> None:
               [1] if args.one_only or args.workers == 1 else [1, args.workers])
     res, base = {}, {}
     for n in counts:   # the two versions alternate
-        res[n] = run(n)
+        res[n] = run(n, scope)
         if benv is not None:
-            base[n] = run(n, (), f" (baseline {args.baseline})", benv)
+            base[n] = run(n, scope, f" (baseline {args.baseline})", benv)
     first = counts[0]
     wall, cpu, s, names = res[first]
     line = (f"wall_s={wall:.2f} cpu_s={cpu:.1f} branches={s['branches']} points={s['points']} "
@@ -139,7 +153,7 @@ def main() -> None:
         line += f" baseline_wall_s={base[first][0]:.2f} baseline_cpu_s={base[first][1]:.1f} " \
                 f"cpu_ratio={res[first][1] / base[first][1]:.2f}"
     if args.chord:
-        other = {n: run(n, ("--corrector", "chord"), " (chord corrector)") for n in counts}
+        other = {n: run(n, (*scope, "--corrector", "chord"), " (chord corrector)") for n in counts}
         for n in counts:
             w, c, sb, nb = other[n]
             print(f"{n} worker(s): chord/newton wall {w / res[n][0]:.2f}, cpu {c / res[n][1]:.2f}; "
