@@ -36,6 +36,14 @@ tests/test_shooting_exact.py). The last line,
 ``shooting_exact_over_map=<float> shooting_fd_over_exact=<float>``, gives
 the medians over the points.
 
+Measured (session 13, load 10–20): exact_over_map=4.94 fd_over_exact=1.67 (per point 3.9–6.4);
+shooting_exact_over_map=3.46. Profile of the 3× target (issue 13): the variational replay
+takes as many DOP853 steps as the map (forward running 17 against 16, hopping 23/20,
+skipping 19/17, walking 28/19), so the cost is the tangent's per step (8 (1 + m)
+components and the Jacobian products, m = 4, 5), not its step control; error control on
+the state alone (``err_all=False``) brings the ratio only to 3.6–4.8 (Jacobians within
+2e-8). Reaching 3× needs a cheaper tangent per step, not fewer steps.
+
 Run: ``.venv/bin/python benchmarks/monodromy.py [--repeats N]``
 """
 
