@@ -277,3 +277,34 @@ def test_the_timed_start_is_carried_to_other_parameters(tmp_path):
                 # 0.3) the two differ by up to 8e-7
                 assert abs(r[6]) < 1e-5
                 assert st.loading_margin(u) > 0
+
+
+def test_without_an_energy_cap_the_timed_start_still_reaches_grounded_running(tmp_path):
+    """At full range (E ≤ 1000) the timed running through the model's start
+    runs up in energy to the per-branch budget; the start is then followed
+    through its other end, the flight vanishing (v 0.348, E 1.0445, the
+    independent scheduled formulation's number above), into grounded running
+    to its physical end (a pulling leg) — not back from the budget's end,
+    which spent the budget again before reaching the start (docs/models.md
+    M17 item 6)."""
+    from gaitatlas.atlas import Atlas
+    from gaitatlas.explorer import ExploreOptions
+    from gaitatlas.explorer import timed as T
+    from gaitatlas.explorer.driver import Explorer
+    from gaitatlas.models import get_model
+
+    m = get_model("biped")
+    opt = ExploreOptions(patterns=("symmetric-single-stance",), energy_max=1000.0, speed_max=100.0)
+    p = m.spec.params_dict(m.spec.params(None))
+    a = Atlas.create(tmp_path / "start.sqlite", m.spec.name, m.spec.version, p, opt.as_dict())
+    ex = Explorer(a, m, p, opt)
+    with a.transaction():
+        for pattern, state in m.timed_starts(p):      # (forward and backward)
+            T._from_start(ex, pattern, dict(state), 1000, {})
+    grounded = [b for b in a.branches() if "grounded running" in b["name"]]
+    assert len(grounded) == 2 and all("pulling leg" in b["stop_reason"] for b in grounded)
+    bifs = [b for b in a.bifurcations() if b["kind"] == "footfall_change"]
+    assert len(bifs) == 2
+    for b in bifs:
+        assert abs(b["speed"]) == pytest.approx(0.348, abs=1e-3) and b["energy"] == pytest.approx(1.0445, abs=1e-4)
+    a.close()
