@@ -28,7 +28,7 @@ class ExploreArgs:
     max_branches: int
     scheduled: bool
     cross: bool
-    jacobian: str
+    jacobian: Optional[str]
     max_period: int = 1
     corrector: str = "newton"
     task_order: Optional[str] = None
@@ -46,7 +46,7 @@ class ExploreArgs:
             raise CliError(f"--max-swing-oscillations {self.max_swing} must be >= 0")
         if self.max_period < 1:
             raise CliError(f"--max-period {self.max_period} must be >= 1")
-        if self.jacobian not in JACOBIANS:
+        if self.jacobian is not None and self.jacobian not in JACOBIANS:
             raise CliError(f"--jacobian {self.jacobian!r} must be one of: {', '.join(JACOBIANS)}")
         if self.corrector not in ("chord", "newton"):
             raise CliError(f"--corrector {self.corrector!r} must be one of: chord, newton")
@@ -82,11 +82,12 @@ _OPTIONS = (
                                  help="go on past footfall changes where a branch's map stops being smooth "
                                       "(a graze becomes a touch-down, an event crosses the section), in the "
                                       "same or another pattern")),
-    ("jacobian", str, typer.Option("auto", "--jacobian",
-                                   help="monodromies by central differences of the event-driven map, exact "
-                                        "where a perturbed map fails (auto), by central differences only "
-                                        "(fd), from its multiple-shooting equations (shooting) or exact, "
-                                        "from the variational equations (exact)")),
+    ("jacobian", Optional[str], typer.Option(None, "--jacobian",
+                                             help="monodromies by central differences of the event-driven map, "
+                                                  "exact where a perturbed map fails (auto), by central "
+                                                  "differences only (fd), from its multiple-shooting equations "
+                                                  "(shooting) or exact, from the variational equations (exact); "
+                                                  "default: the model's")),
     ("max_period", int, typer.Option(1, "--max-period",
                                      help="longest period (maps of the pattern) of the branches followed "
                                           "from period doublings (1: none)")),

@@ -41,9 +41,10 @@ class ExploreOptions:
     that ended at a landing graze goes on with the event times as unknowns,
     and the model's timed starts are followed (the biped's: running into
     grounded running, where the flight vanishes).
-    ``jacobian``: how the branches' monodromies are computed (``"auto"``,
-    the default: central differences of the event-driven map, exact where a
-    difference's perturbed map fails, docs/models.md M17; ``"fd"``:
+    ``jacobian``: how the branches' monodromies are computed (None: the
+    model's ``explore_jacobian``, the biped's ``"auto"``: central differences
+    of the event-driven map, exact where a difference's perturbed map fails,
+    docs/models.md M17; ``"fd"``, the other models':
     central differences only; ``"shooting"``: from the
     multiple-shooting equations of its events, smooth where events coincide;
     ``"exact"``: variational equations and saltation matrices;
@@ -98,7 +99,7 @@ class ExploreOptions:
     duplicate_tol: float = 2e-3
     fd_step: float = 1e-6
     scheduled: bool = True
-    jacobian: str = "auto"
+    jacobian: str | None = None
     cross_footfall_changes: bool = True
     max_period: int = 1
     corrector: str = "newton"
@@ -130,8 +131,8 @@ class ExploreOptions:
             bad("task_order", "{" + ", ".join(TASK_ORDERS) + "} or None")
         if self.corrector not in ("chord", "newton"):
             bad("corrector", "{chord, newton}")
-        if self.jacobian not in JACOBIANS:
-            bad("jacobian", "{" + ", ".join(JACOBIANS) + "}")
+        if self.jacobian is not None and self.jacobian not in JACOBIANS:
+            bad("jacobian", "{" + ", ".join(JACOBIANS) + "} or None")
         if self.ds > self.ds_max:
             raise ParameterError(f"option ds={self.ds} must not exceed ds_max={self.ds_max}")
         if self.patterns is not None:
@@ -152,7 +153,8 @@ class ExploreOptions:
             if p not in known:
                 raise ParameterError(f"unknown pattern {p!r}; known: {', '.join(known)}")
         order = self.task_order if self.task_order is not None else getattr(model, "explore_task_order", "queue")
-        return replace(self, patterns=patterns, task_order=order)
+        jac = self.jacobian if self.jacobian is not None else getattr(model, "explore_jacobian", "fd")
+        return replace(self, patterns=patterns, task_order=order, jacobian=jac)
 
     def as_dict(self) -> dict:
         d = asdict(self)

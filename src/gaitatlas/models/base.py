@@ -165,6 +165,9 @@ class Model:
     #: the order the explorer runs its queue in (``ExploreOptions.task_order``): "queue"
     #: (oldest first) or "novelty" (the branches leaving each gait class in turns)
     explore_task_order: str = "queue"
+    #: how the explorer computes monodromies by default (``ExploreOptions.jacobian``):
+    #: "fd" (central differences) or "auto" (exact where a difference's map fails, M17)
+    explore_jacobian: str = "fd"
     #: True for models only the engine tests use (hidden from the CLI's lists)
     engine_only: bool = False
     #: the key of the section event's time (the stride time) in event-time tables

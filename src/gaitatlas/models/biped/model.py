@@ -70,6 +70,7 @@ class Biped(Model):
     # the classic SLIP walk, for comparison with the swing-leg biped's walks
     demo_extras = (DemoExtra("walking-slip", "biped_slip", "walk", fix="xd"),)
     explore_patterns = PATTERN_NAMES
+    explore_jacobian = "auto"   # docs/models.md M17
 
     def gait_layer(self):
         from .patterns import LAYER
