@@ -54,7 +54,9 @@ at load ≈ 17 (session 12, quiet: 91 branches, 47.9 CPU s; the saving of the im
 be measured on the quiet machine);
 ``--full-range`` with ``--jacobian exact``: 184 branches, 23 479 points, 610
 bifurcations, CPU 351 s (wall 1640 s at load ≈ 17), about 190 CPU s of it in the timed
-stage, which runs in the writing process alone.
+stage, which runs in the writing process alone; with the biped's defaults of this code
+(``auto``): 207 branches, 23 578 points, 1238 bifurcations, CPU 379 s (wall 1315 s at
+load 5–12).
 
 Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV] [--full-range]``
 """
