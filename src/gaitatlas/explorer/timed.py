@@ -468,6 +468,13 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
         if not ends:
             return
         swapped, sign, pts = min(ends, key=lambda e: e[0])
+        through = [e for e in ends if e[0]]
+        if not swapped and len(pts) >= budget and through:
+            # that end is the point budget's (no energy cap: the biped's
+            # timed running runs up to E 118 in 1000 points), and the way back
+            # through the start would spend the budget again: from the start
+            # through the other end's footfall change (M17)
+            swapped, sign, pts = through[0]
         if swapped:       # every end is a footfall change (or the start is at a limit): through it
             pieces = follow_through(stride, sol.u, sign * t, **_limits(ex, budget))
         else:
@@ -512,9 +519,10 @@ def timed_stage(ex) -> None:
                 break
             _past_graze(ex, b, budget, stored)
         for pattern, state in ex.model.timed_starts(ex.params):
+            # (not cut by the branch budget, like the in-place starting
+            # families: a budget spent on the branches before does not leave
+            # the model's own starts out, the biped's grounded running)
             if pattern not in ex.opt.patterns:
                 continue        # (a start of a pattern that is not explored)
-            if ex.atlas.n_branches() >= ex.opt.max_branches:
-                break
             _from_start(ex, pattern, dict(state), budget, stored)
         ex.atlas.set_meta(DONE_FLAG, "1")
