@@ -149,6 +149,20 @@ def assert_bad_input(code: int, stderr: str, needle: str | None = None, *, befor
     return lines[0]
 
 
+def footfall_beats(metrics) -> list[tuple[str, ...]]:
+    """Legs in footfall order from the first touch-down after the stride's
+    start; legs landing within 1e-4 of the stride of each other share a beat."""
+    T = metrics.stride_time
+    td = sorted((f.touchdown / T, f.leg) for f in metrics.footfalls)
+    beats: list[list] = []
+    for t, leg in td:
+        if beats and t - beats[-1][0] < 1e-4:
+            beats[-1][1].append(leg)
+        else:
+            beats.append([t, [leg]])
+    return [tuple(sorted(b[1])) for b in beats]
+
+
 def assert_bad_result(result, needle: str | None = None, *, before: dict | None = None,
                       root: Path | None = None) -> str:
     """:func:`assert_bad_input` for a ``typer.testing.CliRunner`` result (and no

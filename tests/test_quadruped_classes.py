@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import footfall_beats
 from gaitatlas.gaits import Gait, PoincareMap
 from gaitatlas.models import get_model
 
@@ -73,18 +74,6 @@ STORED = [
 ]
 
 
-def _order(m):
-    T = m.stride_time
-    td = sorted((f.touchdown / T, f.leg) for f in m.footfalls)
-    beats: list[list] = []
-    for t, leg in td:
-        if beats and t - beats[-1][0] < 1e-4:
-            beats[-1][1].append(leg)
-        else:
-            beats.append([t, [leg]])
-    return [tuple(sorted(b[1])) for b in beats]
-
-
 def test_every_class_of_the_default_atlas_is_pinned():
     """The default atlas's classes (S7 Decision 13): all of Hildebrand's
     classes of the model's rules but the walks (Decision 15)."""
@@ -101,4 +90,4 @@ def test_a_stored_gait_of_each_class_keeps_its_footfall_order(cls, pattern, stat
     assert r.outcome.ok and np.max(np.abs(r.z - z)) < 1e-10
     m = Gait(MODEL, pm.params, pattern, z).metrics()
     assert MODEL.classify(pattern, m, pm.as_dict(z)) == cls
-    assert _order(m) == [tuple(b) for b in order]
+    assert footfall_beats(m) == [tuple(b) for b in order]

@@ -15,7 +15,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import assert_bad_result
+from conftest import assert_bad_result, footfall_beats
 
 from gaitatlas.gaits import PoincareMap
 from gaitatlas.gaits.metrics import Footfall
@@ -442,20 +442,6 @@ def _split_gait(pattern, point, vector, eps):
     return m, get_model(MODEL).classify(pattern, m, pm.as_dict(z))
 
 
-def _order(m):
-    """Legs in footfall order from the first touch-down after the stride's
-    start; legs landing within 1e-4 of the stride of each other share a beat."""
-    T = m.stride_time
-    td = sorted((f.touchdown / T, f.leg) for f in m.footfalls)
-    beats: list[list] = []
-    for t, leg in td:
-        if beats and t - beats[-1][0] < 1e-4:
-            beats[-1][1].append(leg)
-        else:
-            beats.append([t, [leg]])
-    return [tuple(sorted(b[1])) for b in beats]
-
-
 #: forward pronking's (E 2.6035, J = inf) branch point where the girdles split
 #: (located by the explorer with --pattern pronking; regression pin from this
 #: code), and two vectors of its null space
@@ -483,7 +469,7 @@ def test_half_bound_and_gallop_split_from_forward_pronking(which, eps, cls, orde
     name a half-bound and gallops, with these footfall orders (small splits:
     0.003 of the stride; where the branches go is the explorer's)."""
     m, name = _split_gait("pronking", PRONK_BRANCH_POINT, PRONK_NULL[which], eps)
-    assert name == cls and _order(m) == order
+    assert name == cls and footfall_beats(m) == order
     assert m.speed == pytest.approx(1.42, abs=0.03)
 
 
