@@ -258,3 +258,26 @@ def test_kill_9_at_random_moments_then_resume_gives_the_uninterrupted_atlas(faul
     counts = faults.kill_and_resume(n, seed=18, workdir=tmp_path, log=print)
     print(counts)
     assert counts["kills"] == n and counts["different"] == 0 and counts["equal"] == n
+
+
+def test_a_closed_writer_leaves_no_lock_for_a_forked_child_to_close(hop_atlas, tmp_path):
+    """A forked child closes its copies of the parent's lock fds (M18), in
+    ``subprocess`` with ``preexec_fn`` too. An atlas writer closed before
+    must leave none behind: its fd number is reused by the child's pipes,
+    and closing one there failed the child before exec (EBADF, exit 255,
+    found by the full-disk test in session 13's fresh-clone run)."""
+    from gaitatlas.atlas import _files
+
+    path = tmp_path / "w.sqlite"
+    shutil.copyfile(hop_atlas, path)
+    Atlas.open(path, writable=True).close()
+    assert _files._HELD == {}
+    p = subprocess.run([sys.executable, "-c", "print('child ran')"], capture_output=True, text=True,
+                       timeout=120, preexec_fn=lambda: None)
+    assert p.returncode == 0 and p.stdout == "child ran\n", (p.returncode, p.stderr)
+    with Atlas.open(path, writable=True) as a:           # a held lock is still the child's to close
+        fd = a._lock_fd
+        assert fd in _files._HELD
+        p = subprocess.run([sys.executable, "-c", f"import os; os.fstat({fd})"], capture_output=True,
+                           text=True, timeout=120, preexec_fn=lambda: None, close_fds=False, pass_fds=())
+        assert p.returncode != 0 and "Bad file descriptor" in p.stderr

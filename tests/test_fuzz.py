@@ -1033,32 +1033,42 @@ def test_a_stride_that_reaches_the_event_limit_in_a_group_is_compared_up_to_the_
 #: quadruped_aoa (fuzzing, session 13, 10⁶ strides): two more touch-downs of the two open classes
 #: above, (pattern, z, params, the touch-down, its time, the lift-off guard's rate there)
 SLOW_AT_THEIR_SURFACE = [
-    ("asymmetric-3323",
+    ("quadruped_aoa", "asymmetric-3323",
      [1.3974007277540934, 0.862678544422512, 0.3459718697890687, -0.11593518477857861, 0.18005616462930446,
       0.3070180434934821, 0.4627290691794145, 0.4469844811184989],
      {"l_a": 1.0, "j": 0.49, "k_F": 12.54, "k_H": 6.552454791273959, "alpha_LH": -0.4896161754808448,
       "alpha_RH": 0.5338612331955535, "alpha_LF": -0.20074914126768828, "alpha_RF": 0.35, "d_COM": 0.53,
       "t_swing": 0.7617223390963496},
      "touchdown_LF", 1.7339150417, 8.77e-4),
-    ("asymmetric-3323",
+    ("quadruped_aoa", "asymmetric-3323",
      [1.4883537220880916, 0.9654339805927724, 0.2645245977034396, -0.061132246500060994, 0.1422574788416462,
       0.2387591787630485, 0.3629627951192754, 0.4025203613598461],
      {"l_a": 1.0, "j": 0.49, "k_F": 12.54, "k_H": 14.525910644293166, "alpha_LH": 0.8688716739816265,
       "alpha_RH": -0.45655548111790756, "alpha_LF": 0.42, "alpha_RF": 1.0234497281340653, "d_COM": 0.53,
       "t_swing": 0.48578213931499714},
      "touchdown_RF", 10.9532279352, -4.08e-4),
+    # the 10^6 run of quadruped_headed (session 13, second segment): RF lands lengthening at
+    # 1.5e-4; the engine lifts it off at once, the oracle keeps it in stance and falls at 1.6755
+    ("quadruped_headed", "asymmetric-1133",
+     [0.4138039315014007, 1.0237031885416, 0.16830545270809796, -0.05600396209155936, 0.33251235758690534,
+      -4.229316913463529e-06, -1.1106423026709277e-05, 5.023180174196407e-06],
+     {"l_a": 1.0, "j": 1.1435881234622978, "k_F": 20.0, "k_H": 22.90928843115635, "alpha_LH": 0.09,
+      "alpha_RH": -1.2530812855206257, "alpha_LF": 0.11, "alpha_RF": -1.117641271875334,
+      "d_COM": 0.04723785846545194, "t_swing": 0.61, "m_head": 0.22764366312130077,
+      "j_head": 0.007310895636727084, "l_head": 0.4, "k_head": 5.0, "theta_rest": 0.5},
+     "touchdown_RF", 1.6628184393, 1.46e-4),
 ]
 
 
-@pytest.mark.parametrize("pattern, z, params, touch, t_touch, rate", SLOW_AT_THEIR_SURFACE)
+@pytest.mark.parametrize("model, pattern, z, params, touch, t_touch, rate", SLOW_AT_THEIR_SURFACE)
 def test_touch_downs_with_a_slow_lift_off_guard_are_where_engine_and_oracle_part(
-        fuzz, pattern, z, params, touch, t_touch, rate):
+        fuzz, model, pattern, z, params, touch, t_touch, rate):
     """Where they part, the leg has just landed with its lift-off guard on
     its surface moving slower than the fire-at-once rule's 1e-3 (lengthening
     at 8.8e-4: the slow touch-and-go; compressing at 4.1e-4: the grazing
     stance). Pinned: that touch-down, its time and rate; the engine lifts
     that leg off next (at once, or after the dip), the oracle does not."""
-    f = fuzz.Fuzzer("quadruped_aoa")
+    f = fuzz.Fuzzer(model)
     zz = np.array(z)
     m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
     ev = m.trajectory(zz, dt_out=0).events
@@ -1080,10 +1090,10 @@ def test_touch_downs_with_a_slow_lift_off_guard_are_where_engine_and_oracle_part
 
 
 @pytest.mark.xfail(strict=True, reason="open (session 13): the slow touch-and-go and the grazing stance")
-@pytest.mark.parametrize("pattern, z, params, touch, t_touch, rate", SLOW_AT_THEIR_SURFACE)
-def test_touch_downs_with_a_slow_lift_off_guard_agree_with_the_oracle(fuzz, pattern, z, params, touch,
+@pytest.mark.parametrize("model, pattern, z, params, touch, t_touch, rate", SLOW_AT_THEIR_SURFACE)
+def test_touch_downs_with_a_slow_lift_off_guard_agree_with_the_oracle(fuzz, model, pattern, z, params, touch,
                                                                       t_touch, rate):
-    f = fuzz.Fuzzer("quadruped_aoa")
+    f = fuzz.Fuzzer(model)
     zz = np.array(z)
     m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
     assert f.against_oracle(m, zz, m(zz)) == ""

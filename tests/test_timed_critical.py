@@ -109,7 +109,9 @@ def test_the_committed_timed_ends_are_regenerated(tmp_path):
             # curve points on both sides of the singular point (README: 4.804 +- 0.002; the
             # one-sided fits agree to 1.5e-3); where the curve's pieces stop past it is not a result
             if a["kind"] == "margin_end":
-                assert a["params"]["omega_swing"] == pytest.approx(b["params"]["omega_swing"], abs=1e-4)
+                # (a fresh clone's run gave 4.80300 against the committed 4.80360: the curve points
+                # the fit takes move with the last bits of the continuation; the README's 2e-3)
+                assert a["params"]["omega_swing"] == pytest.approx(b["params"]["omega_swing"], abs=2e-3)
                 assert a["energy"] == pytest.approx(b["energy"], abs=1e-6)
                 assert a["refined"] and a["points"] >= 8
                 assert all(abs(x - a["params"]["omega_swing"]) < 2e-3 for x in a["one_sided_roots"].values())

@@ -10,18 +10,24 @@ from pathlib import Path
 from typing import Any, Callable
 
 
-#: the lock fds this process holds (:func:`exclusive_lock`), closed in a forked child
-_HELD: set[int] = set()
+#: the lock fds this process holds (:func:`exclusive_lock`), closed in a forked
+#: child: fd -> (device, inode) of the locked file
+_HELD: dict[int, tuple[int, int]] = {}
 
 
 def _close_inherited() -> None:
     """In a forked child (a study's local worker, a warm-up worker): close its
     copies of the parent's lock fds, so that the lock ends with the parent
     (an flock belongs to the open file, shared by every copy of the fd);
-    closing a copy does not release the parent's lock."""
-    for fd in list(_HELD):
+    closing a copy does not release the parent's lock. An fd is closed only
+    if it is still the locked file: a number left here by mistake may name a
+    pipe of the child by now (``subprocess`` with ``preexec_fn`` runs this
+    hook too, before ``exec``)."""
+    for fd, ident in list(_HELD.items()):
         try:
-            os.close(fd)
+            st = os.fstat(fd)
+            if (st.st_dev, st.st_ino) == ident:
+                os.close(fd)
         except OSError:
             pass
     _HELD.clear()
@@ -34,7 +40,7 @@ def exclusive_lock(path: Path, refused: Exception) -> int:
     """An exclusive, non-blocking ``flock`` on ``path`` (SQLite's own locks are
     POSIX record locks, which flock does not touch; the lock goes with the
     process, kill -9 included): the fd, or ``refused`` raised if another
-    process holds it."""
+    process holds it. Give it back with :func:`close_lock`."""
     import fcntl
 
     fd = os.open(path, os.O_RDONLY)
@@ -43,8 +49,15 @@ def exclusive_lock(path: Path, refused: Exception) -> int:
     except OSError:
         os.close(fd)
         raise refused from None
-    _HELD.add(fd)
+    st = os.fstat(fd)
+    _HELD[fd] = (st.st_dev, st.st_ino)
     return fd
+
+
+def close_lock(lock: int) -> None:
+    """Close a lock fd of :func:`exclusive_lock` (which releases the lock)."""
+    _HELD.pop(lock, None)
+    os.close(lock)
 
 
 def release(conn: sqlite3.Connection | None, lock: int | None) -> None:
@@ -52,8 +65,7 @@ def release(conn: sqlite3.Connection | None, lock: int | None) -> None:
     if conn is not None:
         conn.close()
     if lock is not None:
-        _HELD.discard(lock)
-        os.close(lock)
+        close_lock(lock)
 
 
 def connect(path: Path, writable: bool) -> sqlite3.Connection:

@@ -73,7 +73,7 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
-from ._files import SqliteFile, connect, create_by_link, exclusive_lock, release, schema_version
+from ._files import SqliteFile, close_lock, connect, create_by_link, exclusive_lock, release, schema_version
 
 SCHEMA_VERSION = 3
 #: the orders in which :meth:`Atlas.pending_tasks` runs the queue
@@ -380,7 +380,7 @@ class Atlas(SqliteFile):
                 pass
         self.conn.close()
         if fd is not None:
-            os.close(fd)
+            close_lock(fd)
             self._lock_fd = None
 
     # -- metadata ---------------------------------------------------------
