@@ -270,8 +270,11 @@ def test_a_closed_writer_leaves_no_lock_for_a_forked_child_to_close(hop_atlas, t
 
     path = tmp_path / "w.sqlite"
     shutil.copyfile(hop_atlas, path)
-    Atlas.open(path, writable=True).close()
-    assert _files._HELD == {}
+    a = Atlas.open(path, writable=True)
+    fd = a._lock_fd
+    assert fd in _files._HELD
+    a.close()
+    assert fd not in _files._HELD          # (another test's writer may still hold its own)
     p = subprocess.run([sys.executable, "-c", "print('child ran')"], capture_output=True, text=True,
                        timeout=120, preexec_fn=lambda: None)
     assert p.returncode == 0 and p.stdout == "child ran\n", (p.returncode, p.stderr)

@@ -75,7 +75,23 @@ def assert_same_atlas(path: Path, ref: Path) -> None:
     got, want = atlas_tables(path), atlas_tables(ref)
     assert got["status"] == want["status"]  # "running" where max_branches ended it
     assert got["branches"], "an empty atlas compares equal to anything"
-    # the same compiled kernels, the same arithmetic: equal to the last bit
+    # the continuation's numbers (states, energies, multipliers, branches, bifurcations) equal to
+    # the last bit; the stride metrics that the compiled samplers read off a gait (stride time and
+    # length, footfalls) to 1e-12: a sampler compiled in another process may round its last bits
+    # otherwise (session 13's fresh clone: 2 of 85 stride times 1.1e-14 apart; the compile-order
+    # question of session 11, open)
+    metrics = ("stride_time", "stride_length", "footfalls")
+    for bid in want["points"]:
+        for a, b in zip(got["points"][bid], want["points"][bid], strict=True):
+            assert {k: v for k, v in a.items() if k not in metrics} == \
+                {k: v for k, v in b.items() if k not in metrics}
+            assert a["stride_time"] == pytest.approx(b["stride_time"], rel=1e-12, abs=1e-12)
+            assert a["stride_length"] == pytest.approx(b["stride_length"], rel=1e-12, abs=1e-12)
+            assert [f["leg"] for f in a["footfalls"]] == [f["leg"] for f in b["footfalls"]]
+            for f, g in zip(a["footfalls"], b["footfalls"]):
+                assert f["touchdown"] == pytest.approx(g["touchdown"], abs=1e-12)
+                assert f["liftoff"] == pytest.approx(g["liftoff"], abs=1e-12)
+    got.pop("points"), want.pop("points")
     assert got == want
 
 
