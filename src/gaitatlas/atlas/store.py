@@ -112,6 +112,12 @@ CREATE TABLE IF NOT EXISTS tasks(
 _PERIOD_TABLES = ("branches", "points", "bifurcations", "tasks")
 
 
+def _task_record(r) -> TaskRecord:
+    """A row of the tasks table as a :class:`TaskRecord`."""
+    return TaskRecord(r["id"], r["pattern"], r["bifurcation_id"], json.loads(r["seed"]),
+                      json.loads(r["tangent"]), r["status"], r["branch_id"], r["note"], _period(r))
+
+
 def _period(row) -> int:
     """The ``period`` of a row (1 in a file of schema version 1 or 2, read as it is)."""
     return int(row["period"]) if "period" in row.keys() else 1
@@ -517,15 +523,11 @@ class Atlas(SqliteFile):
         if max_period is not None and has_period:
             where += " AND period <= ?"
             args = (int(max_period),)
-        return [TaskRecord(r["id"], r["pattern"], r["bifurcation_id"], json.loads(r["seed"]),
-                           json.loads(r["tangent"]), r["status"], r["branch_id"], r["note"], _period(r))
-                for r in self.conn.execute(f"SELECT * FROM tasks WHERE {where} ORDER BY {order}", args)]
+        return [_task_record(r) for r in self.conn.execute(f"SELECT * FROM tasks WHERE {where} ORDER BY {order}", args)]
 
     def finished_tasks(self) -> list[TaskRecord]:
         """The tasks that are not pending (done, duplicate, failed), oldest first."""
-        return [TaskRecord(r["id"], r["pattern"], r["bifurcation_id"], json.loads(r["seed"]),
-                           json.loads(r["tangent"]), r["status"], r["branch_id"], r["note"], _period(r))
-                for r in self.conn.execute("SELECT * FROM tasks WHERE status != 'pending' ORDER BY id")]
+        return [_task_record(r) for r in self.conn.execute("SELECT * FROM tasks WHERE status != 'pending' ORDER BY id")]
 
     def _columns(self, table: str) -> list[str]:
         return [r[1] for r in self.conn.execute(f"PRAGMA table_info({table})")]

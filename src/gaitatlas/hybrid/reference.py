@@ -238,7 +238,7 @@ def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, guards, on_sur
     step: a leg whose touch-down left its lift-off guard on its surface
     (counted as crossed at the restart, so positive at the step's start)
     compressed by 6e-5 and lifted off 2.6e-4 before the step's end, cut
-    there by another event (quadruped_headed, session 13's fuzzing:
+    there by another event (a four-legged model's fuzzed stride, session 13:
     ``tests/test_fuzz.py::test_a_shallow_touch_down_that_lifts_off_just_before_another_event``)."""
     from scipy.optimize import brentq
 
