@@ -802,8 +802,18 @@ def _rotated_schedule(stride: TimedStride, t, term: int) -> EventSchedule | None
     if all(t[i] <= T for _, i in moved):
         return None
     moved.sort()
-    kinds = tuple(int(stride.schedule.kinds[i]) for _, i in moved) + (int(stride.schedule.kinds[term]),)
-    names = tuple(stride.schedule.names[i] for _, i in moved) + (stride.schedule.names[term],)
+    half = stride.pmap.pattern.half_stride
+    past = {i for i in range(stride.m) if i != term and t[i] > T}
+
+    def kind(i):
+        # an event past the terminal one belongs to the next stride: for a
+        # half stride that is the other leg's (the legs swap at the section,
+        # Model.timed_relabelled_event), as in _cross_start
+        k = int(stride.schedule.kinds[i])
+        return int(stride.model.timed_relabelled_event(k)) if half and i in past else k
+
+    kinds = tuple(kind(i) for _, i in moved) + (int(stride.schedule.kinds[term]),)
+    names = tuple(stride.pmap.spec.event_names[k] for k in kinds)
     return EventSchedule(kinds, names, np.array([x for x, _ in moved] + [T]))
 
 
