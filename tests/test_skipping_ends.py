@@ -134,3 +134,81 @@ def test_no_skipping_branch_comes_near_forward_hopping():
     # pins (this atlas): every skipping gait is at least 0.38 from every hopping gait
     # in (ẋ, ẏ, α_l, α_r); the legs stay split (α_l ≈ −α_r at the crossings)
     assert min(r["hopping_distance_min"] for r in rows) > 0.3
+
+
+# -- the hopping side: where a skipping branch would leave forward hopping ------------------------
+
+@pytest.fixture(scope="module")
+def script():
+    from conftest import load_script
+
+    return load_script("docs/results/skipping_ends.py")
+
+
+def test_the_split_mode_is_minus_one_exactly_at_the_stored_galloping_points(script):
+    """Independent of how the explorer located them (det(J + I) of the whole
+    monodromy): at every period doubling stored on forward hopping either the
+    split mode's own multiplier is −1 (a galloping branch point: the lead
+    stays) or the split mode is not the one that doubles. The galloping ones
+    are those docs/atlas.md names (the boundary-value problem's σ₂: F34 at
+    E 2.604, the two-oscillation loop at E 4.009 and 21.380; the loop's
+    meeting point past the fold, E 48.37)."""
+    galloping = []
+    for g in DATA["galloping_points"]:
+        pattern = "symmetric-double-stance+times" if any(k.startswith("t_") for k in g["state"]) \
+            else "symmetric-double-stance"
+        c = script.split_multiplier(pattern, g["state"])
+        if abs(c + 1) < 1e-4:
+            galloping.append(round(g["energy"], 3))
+        else:
+            assert abs(c + 1) > 0.05                      # clearly another mode
+    assert sorted(galloping) == [2.603, 4.009, 21.38, 48.368]
+
+
+def test_the_split_mode_from_differences_of_the_map_and_from_the_timed_exact_monodromy_agree(script):
+    row = next(h for h in DATA["hopping_split"] if h["id"] == 5)
+    state = row["state_first"]
+    c_fd = script.split_multiplier("symmetric-double-stance", state)
+    pm = PoincareMap("biped", "symmetric-double-stance", rtol=1e-12, atol=1e-12)
+    z = np.array([state[k] for k in pm.keys])
+    sched = EventSchedule.from_map(pm, z)
+    st = TimedStride(pm, sched)
+    sol = solve_shooting(st.problem, np.concatenate([z, sched.times]), tol=1e-11)
+    M, Mi = script._split_matrix()
+    c_exact = float((Mi @ st.monodromy(sol.u) @ M)[3, 3])
+    assert c_exact == pytest.approx(c_fd, abs=1e-6)
+    assert c_fd == pytest.approx(row["samples"][0][2], abs=1e-6)
+
+
+def test_no_forward_hopping_branch_has_a_skipping_branch_point(script):
+    """A skipping branch (the lead alternates) leaves hopping where the split
+    mode's multiplier of the half-stride map is +1. Along the event-driven
+    forward-hopping branches of the half-stride pattern (1, 2, 3 swing
+    oscillations) and the timed one past its fold it stays below 1 (pins of
+    this atlas: the 2-oscillation branch's samples past its landing graze at
+    E 20.86, where the section places the landing leg, excepted)."""
+    rows = {h["id"]: np.array(h["samples"]) for h in DATA["hopping_split"]}
+    assert rows[5][:, 2].max() < -0.7 and rows[5][:, 2].min() > -2.2         # 1 osc., E 1.614 … 57.5
+    assert rows[95][:, 2].max() < 0.61                                       # its timed stretch, to E 20.003
+    two = rows[9][rows[9][:, 0] > 20.9]
+    assert two[:, 2].max() < 0.6                                             # 2 osc., before its landing graze
+    assert rows[13][:, 2].max() < 0.77                                       # 3 osc.
+
+
+def test_the_half_period_flight_families_are_neutral_for_the_split_on_one_side():
+    """Forward hopping from the first hopping-in-place branch point (E 1.247,
+    ẏ0 = −π/(2√5), docs/models.md §2): the flight lasts exactly half a swing
+    period π/ω (analytic), so the free swing legs' split is mirrored exactly
+    and the split mode is neutral on one side of the map's kink (+1 of the
+    half-stride map: skipping gaits of every small split to first order, not
+    a branch point) and 1.0 … 13.5 on the other."""
+    row = next(h for h in DATA["hopping_split"] if h["id"] == 17)
+    s = np.array(row["samples"])
+    assert np.abs(s[:, 2] - 1).max() < 5e-3
+    assert s[:, 3].max() > 10
+    state = row["state_last"]
+    pm = PoincareMap("biped", "asymmetric-double-stance", rtol=1e-12, atol=1e-12)
+    tr = pm.trajectory(np.array([state[k] for k in pm.keys]), dt_out=0.0)
+    lo = max(e.t for e in tr.events if e.name.startswith("liftoff"))
+    td = min(e.t for e in tr.events if e.name.startswith("touchdown"))
+    assert td - lo == pytest.approx(np.pi / np.sqrt(5), abs=1e-8)

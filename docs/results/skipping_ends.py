@@ -90,6 +90,72 @@ def _slow_skipping(points: list[dict]) -> dict:
     return out
 
 
+H_SPLIT = 1e-6
+
+
+def _split_matrix() -> tuple[np.ndarray, np.ndarray]:
+    """(M, M⁻¹): z = M w with w = (ẋ, ẏ, (α_l + α_r)/2, α_l − α_r) (keys xd, yd, alpha_l, alpha_r)."""
+    M = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.5], [0, 0, 1, -0.5]], float)
+    return M, np.linalg.inv(M)
+
+
+def split_multiplier(pattern: str, state: dict, side: int = 0) -> float:
+    """The multiplier of the split mode δ = α_l − α_r of a hopping gait (legs
+    together: α_l = α_r is invariant, so the monodromy in w = (ẋ, ẏ, σ, δ) has
+    the block form [[A, b], [0, c]] and c is the mode's multiplier) of the
+    half-stride map of ``symmetric-double-stance``: event-driven, a central
+    difference in δ (``side`` 0) or the second-order one-sided one towards
+    δ > 0 or < 0 (``side`` ±1: the map has a kink where the legs part); timed
+    (``+times``), the timed map's exact monodromy. c = +1: a skipping branch
+    (the lead alternates) leaves hopping; c = −1: a galloping one (the same lead)."""
+    M, Mi = _split_matrix()
+    if pattern.endswith("+times"):
+        g = TimedGait("biped", pattern, state)
+        return float((Mi @ g.stride.monodromy(g.u) @ M)[3, 3])
+    pm = PoincareMap("biped", "symmetric-double-stance", rtol=1e-12, atol=1e-12)
+    z = np.array([state[k] for k in pm.keys])
+    e = M[:, 3] * H_SPLIT
+
+    def d(zz):
+        r = pm(zz)
+        if not r.outcome.ok:
+            raise RuntimeError(r.outcome.reason)
+        return float((Mi @ r.z)[3])
+    if side == 0:
+        return (d(z + e) - d(z - e)) / (2 * H_SPLIT)
+    return side * (-3 * d(z) + 4 * d(z + side * e) - d(z + 2 * side * e)) / (2 * H_SPLIT)
+
+
+def hopping_split(brs: dict, pts: dict) -> list[dict]:
+    """The split-mode multiplier along every forward-hopping branch of the
+    half-stride hopping pattern (event-driven and timed) and along the
+    full-stride branches whose gaits that pattern does not hold."""
+    out = []
+    for i, b in sorted(brs.items()):
+        p = pts[i]
+        if b["gait_classes"][:1] != ["hopping"] or max(q["speed"] for q in p) < 0.05:
+            continue
+        if b["pattern"] not in ("symmetric-double-stance", "symmetric-double-stance+times",
+                                "asymmetric-double-stance"):
+            continue
+        if b["pattern"] == "asymmetric-double-stance" and not str(b["name"]).startswith("hopping"):
+            continue
+        sides = (1, -1) if b["pattern"] == "asymmetric-double-stance" else (0,)
+        rows = []
+        for q in p[::max(1, len(p) // 40)] + [p[-1]]:
+            if abs(q["state"]["alpha_l"] - q["state"]["alpha_r"]) > 1e-8:
+                continue                                   # past a landing graze: split by the section's placement
+            try:
+                cs = [split_multiplier(b["pattern"], q["state"], s) for s in sides]
+            except (RuntimeError, Exception):
+                continue
+            rows.append([q["energy"], q["speed"]] + cs)
+        if rows:
+            out.append({"id": i, "name": b["name"], "pattern": b["pattern"], "sides": list(sides),
+                        "samples": rows, "state_first": p[0]["state"], "state_last": p[-1]["state"]})
+    return out
+
+
 def ends(path: str) -> dict:
     with Atlas.open(path) as a:
         brs = {b["id"]: b for b in a.branches()}
@@ -125,7 +191,13 @@ def ends(path: str) -> dict:
         meta = a.meta()
     return {"atlas": {"options": {k: meta["options"][k] for k in ("patterns", "energy_max", "speed_max")},
                       "branches": len(brs), "points": sum(len(v) for v in pts.values())},
-            "branches": rows, "slow_skipping": {"branch": slow, **_slow_skipping(pts[slow])}}
+            "branches": rows, "slow_skipping": {"branch": slow, **_slow_skipping(pts[slow])},
+            "hopping_split": hopping_split(brs, pts),
+            "galloping_points": [{"id": f["id"], "energy": f["energy"], "speed": f["speed"], "state": f["state"],
+                                  "branches": f["branches"]} for f in bifs
+                                 if f["kind"] == "period_doubling" and f["pattern"].startswith("symmetric-double-stance")
+                                 and any(b for b in f["branches"] if brs[b]["gait_classes"][:1] == ["hopping"])
+                                 and (f["speed"] or 0) > 0.05]}
 
 
 def main(argv=None) -> None:
@@ -142,6 +214,10 @@ def main(argv=None) -> None:
         print(f"B{r['id']} {r['pattern']} {r['name']}: v {r['speed_range'][0]:.3f}..{r['speed_range'][1]:.3f} "
               f"E {r['energy_range'][0]:.3f}..{r['energy_range'][1]:.3f}; min y {r['min_height_last']:.4g}; "
               f"hop dist {r.get('hopping_distance_min', float('nan')):.3g}; {r['stop_class']}")
+    for h in out["hopping_split"]:
+        c = np.array([r[2:] for r in h["samples"]])
+        print(f"B{h['id']} {h['pattern']} {h['name']}: split multiplier {c.min():+.4f}..{c.max():+.4f} "
+              f"(sides {h['sides']}; E {h['samples'][0][0]:.3f}..{h['samples'][-1][0]:.3f})")
     for pc in out["slow_skipping"]["pieces"]:
         print(pc["pattern"], pc["schedule"], pc["points"], "v", pc["speed"], "E", pc["energy"], pc["stop_reason"][:120])
     if not args.write:
