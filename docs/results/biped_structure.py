@@ -137,7 +137,8 @@ def rows(branches: list[dict], bifs: list[dict], points_of) -> list[tuple[str, s
              and by_id.get(int(b["stop_reason"].split()[2]), {}).get("name", "").startswith("hopping")]
     out.append(("skipping in place and forward skipping; skipping meeting hopping", f"{_ids(sip)}; {_ids(skip)}",
                 (f"skipping v ≤ {_max_speed(skip):.2f}; " if skip else "")
-                + (f"meets hopping: {_ids(meets)}" if meets else "meeting hopping: not in this atlas")))
+                + (f"meets hopping: {_ids(meets)}" if meets else
+                   "meeting hopping: not in this atlas (nor up to E 100, v 20: docs/results/skipping-ends.json)")))
     # 7. walking: 4-beat hopping through double-humped, level and triple-humped walking
     walk = named(lambda n: "walking" in n)
     tri = has_class("triple-humped walking")
