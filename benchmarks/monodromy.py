@@ -43,6 +43,13 @@ skipping 19/17, walking 28/19), so the cost is the tangent's per step (8 (1 + m)
 components and the Jacobian products, m = 4, 5), not its step control; error control on
 the state alone (``err_all=False``) brings the ratio only to 3.6–4.8 (Jacobians within
 2e-8). Reaching 3× needs a cheaper tangent per step, not fewer steps.
+Session 14 (``benchmarks/variational_stage.py``): a stage of the augmented system costs
+238 ns against 40 ns for the vector field and 50 for its Jacobian — the Jacobian products
+with the tangent, whose loops over the m columns the kernels know only at run time; with m a
+compile-time constant the stage takes 137 ns and a step 2.2 µs instead of 3.4 (bitwise the
+same), about a third of the replay. Not done: kernels specialised on m (one compilation per
+distinct m) would bring exact/map to ≈ 4.0 (≈ 3.7 with the error on the state alone); 3×
+needs the products generated per model over the structural non-zeros as well.
 
 Run: ``.venv/bin/python benchmarks/monodromy.py [--repeats N]``
 """
