@@ -37,7 +37,8 @@ import numpy as np
 
 from gaitatlas.atlas import Atlas
 from gaitatlas.atlas.store import stop_reason_class
-from gaitatlas.gaits.poincare import PoincareMap
+from gaitatlas.continuation import EvaluationFailure
+from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.shooting import EventSchedule, solve_shooting
 from gaitatlas.gaits.timed import TimedGait, TimedStride, follow_through, footfall_schedule
 
@@ -147,8 +148,8 @@ def hopping_split(brs: dict, pts: dict) -> list[dict]:
                 continue                                   # past a landing graze: split by the section's placement
             try:
                 cs = [split_multiplier(b["pattern"], q["state"], s) for s in sides]
-            except (RuntimeError, Exception):
-                continue
+            except (RuntimeError, EvaluationFailure, MapFailure):
+                continue                                   # the map fails there (a fall just past the end)
             rows.append([q["energy"], q["speed"]] + cs)
         if rows:
             out.append({"id": i, "name": b["name"], "pattern": b["pattern"], "sides": list(sides),
