@@ -28,6 +28,8 @@ derivative a central difference of replayed passes (step
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from gaitatlas.continuation import EvaluationFailure
@@ -223,7 +225,7 @@ def _pair_roots(stride, u, i: int, k: int, te: float) -> tuple[float, float] | N
 MAX_PAIRS = 4
 
 
-def pair_appears(branch, *, tol: float = 1e-10):
+def _appear_at_energy(branch, *, tol: float = 1e-10):
     """Where ``branch`` (a :class:`~gaitatlas.gaits.timed.TimedBranch`) ends
     with an event missed between scheduled ones and the model names its
     partner: the branch with the pair inserted at the missed event's two
@@ -286,6 +288,67 @@ def pair_appears(branch, *, tol: float = 1e-10):
     at = locate_between(st, u_last, u_r, *first)
     return TimedCrossing(cur, u, tangent, events, None if at is None else at[0], change="appeared",
                          at_time=None if at is None else at[1])
+
+
+def pair_appears(branch, *, tol: float = 1e-10):
+    """Where ``branch`` (a :class:`~gaitatlas.gaits.timed.TimedBranch`) ends
+    with an event missed between scheduled ones and the model names its
+    partner: the branch with the pair (docs/models.md M14 item 4). First the
+    pair is inserted at the missed event's two roots at the rejected point
+    and Newton run at that point's energy (:func:`_appear_at_energy`; where
+    the result misses another such event, that pair is inserted too); where
+    that fails — Newton falls onto the pair of length zero that solves the
+    equations at every energy, or the pair's flight is far from the old
+    stance geometry — the branch is started from its birth instead
+    (:func:`pair_branch_start`, §2 Decision 16): the tangency located on the
+    old stride, its touching pairs (all of them, then each alone), the first
+    pair's length held at :data:`START_LENGTHS` in turn, each pair's first
+    event guessed at the fractions :data:`SPLITS` of the length before its
+    double root. A :class:`~gaitatlas.gaits.timed.TimedCrossing` (``change``
+    "appeared", ``events`` the inserted pairs' in order, ``at`` the located
+    tangency), or None."""
+    cr = _appear_at_energy(branch, tol=tol)
+    return cr if cr is not None else _appear_by_length(branch, tol=tol)
+
+
+def _appear_by_length(branch, *, tol: float = 1e-10):
+    from .timed import TimedCrossing
+
+    end = branch.ended_by
+    if end is None or end.missed is None or branch.rejected is None or len(branch.points) < 1:
+        return None
+    st = branch.stride
+    i, k, te = end.missed
+    if st.model.timed_event_partner(k) is None:
+        return None
+    u_r, u_last = np.asarray(branch.rejected, float), np.asarray(branch.points[-1], float)
+    try:
+        probe = GuardProbe(st, i, k)
+        ts, gs = probe.samples(u_r, 4 * ROOT_SAMPLES)
+    except _FAIL:
+        return None
+    at = locate_between(st, u_last, u_r, i, k, float(ts[int(np.argmax(gs))]))
+    if at is None:
+        return None
+    u_at, t_at = at
+    pairs = touching_pairs(st, u_at)
+    if not any(p[0] == i and p[1] == k and abs(p[2] - t_at) < 1e-6 for p in pairs):
+        pairs = [(int(i), int(k), float(t_at))] + pairs
+    first = [p for p in pairs if p[0] == i and p[1] == k and abs(p[2] - t_at) < 1e-6][:1]
+    others = [p for p in pairs if p not in first]
+    subsets = [first + others] + ([first] if others else []) + [[p] for p in others]
+    names = st.pmap.spec.event_names
+    for L in START_LENGTHS:
+        for sub in subsets:
+            splits = list(SPLITS) + ([tuple([f] + [1.0 - f] * (len(sub) - 1)) for f in SPLITS] if len(sub) > 1 else [])
+            ps = pair_branch_start(st, u_at, sub, L, splits=splits, tol=tol)
+            if ps is None:
+                continue
+            events = [e for (_, kk, _) in sorted(sub, key=lambda p: p[2])
+                      for e in (names[kk], names[int(st.model.timed_event_partner(kk))])]
+            return TimedCrossing(ps.stride, ps.u, ps.tangent, events, np.array(u_at, float), change="appeared",
+                                 at_time=float(t_at))
+    return None
 
 
 def pair_vanishes(branch, *, tol: float = 1e-10):
@@ -372,5 +435,241 @@ def pair_vanishes(branch, *, tol: float = 1e-10):
     return None
 
 
-__all__ = ["GuardProbe", "ROOT_SAMPLES", "TANGENCY_STEP", "VANISH_STEPS", "locate_between", "locate_tangency",
-           "pair_appears", "pair_vanishes"]
+# -- the branch with the pairs, from its birth ------------------------------------------
+#: a partnered guard whose maximum over an interval is within this of zero at a
+#: located tangency touches zero there too (a time-symmetric stride's mirror-image
+#: pair, possibly of the other leg, is born at the same point)
+TOUCH_TOL = 1e-7
+#: where a pair's first event is guessed, as the fraction of the pair's length before
+#: its double root (tried in order: the short flight of a massless leg is not centred
+#: on the double root where its swing differs from the stance geometry)
+SPLITS = (0.5, 0.9, 0.98, 0.1, 0.02)
+#: the pair lengths (√(l0/g)) :func:`pair_branch_start` tries, in order
+START_LENGTHS = (1e-3, 3e-3, 1e-2)
+
+
+def _peak(probe: GuardProbe, u, a: float, b: float) -> tuple[float, float]:
+    """The maximum of the guard between a and b (golden section): (t, g)."""
+    r = 0.5 * (np.sqrt(5.0) - 1.0)
+    c, d = b - r * (b - a), a + r * (b - a)
+    gc, gd = probe(u, c), probe(u, d)
+    for _ in range(80):
+        if b - a < 1e-12:
+            break
+        if gc > gd:
+            b, d, gd = d, c, gc
+            c = b - r * (b - a)
+            gc = probe(u, c)
+        else:
+            a, c, gc = c, d, gd
+            d = a + r * (b - a)
+            gd = probe(u, d)
+    t = 0.5 * (a + b)
+    return float(t), float(probe(u, t))
+
+
+def touching_pairs(stride, u, *, tol: float = TOUCH_TOL) -> list[tuple[int, int, float]]:
+    """Every double root at gait u of ``stride``: (i, k, t_g) where the guard
+    of an event k that the model gives a partner reaches a maximum within
+    ``tol`` of zero at t_g inside interval i (between scheduled events i − 1
+    and i). At a located tangency (:func:`locate_tangency`) the first pair is
+    one; a time-symmetric stride's mirror-image pair is another."""
+    u = np.asarray(u, float)
+    names = stride.pmap.spec.event_names
+    out = []
+    for k in range(len(names)):
+        if stride.model.timed_event_partner(k) is None:
+            continue
+        for i in range(stride.m):
+            try:
+                probe = GuardProbe(stride, i, k)
+                ts, gs = probe.samples(u, 4 * ROOT_SAMPLES)
+            except _FAIL:
+                continue
+            for j in range(1, ts.size - 1):
+                if gs[j] > gs[j - 1] and gs[j] > gs[j + 1] and gs[j] > -1e3 * tol:
+                    try:
+                        t, g = _peak(probe, u, ts[j - 1], ts[j + 1])
+                    except _FAIL:
+                        continue
+                    if abs(g) <= tol:
+                        out.append((int(i), int(k), t))
+    return sorted(out, key=lambda x: x[2])
+
+
+@dataclass
+class PairStart:
+    """A gait on the branch with the pairs near its birth: the stride with the
+    pairs inserted, its unknowns ``u``, the unit direction along the branch
+    away from the birth (the held pair growing), the held pair's ``length``
+    and the rule's verdict."""
+
+    stride: object
+    u: np.ndarray
+    tangent: np.ndarray
+    length: float
+    verdict: object
+    residual: float
+
+
+def _pair_schedule(stride, u_at, pairs, length: float, split):
+    """The schedule with every pair of ``pairs`` inserted around its double
+    root (the first event ``split``·``length`` before it), sorted by time,
+    the guess of its unknowns and the positions of the first pair's events."""
+    u_at = np.asarray(u_at, float)
+    names = stride.pmap.spec.event_names
+    d, s = stride.dim, stride.schedule
+    rows = [(float(u_at[d + n]), 2 * n + 1, int(s.kinds[n]), -1) for n in range(stride.m)]
+    splits = tuple(split) if np.ndim(split) else (float(split),) * len(pairs)
+    for p, ((i, k, t), f) in enumerate(zip(pairs, splits)):
+        j = stride.model.timed_event_partner(k)
+        if j is None:
+            return None
+        rows.append((t - f * length, 2 * i, int(k), 2 * p))
+        rows.append((t + (1 - f) * length, 2 * i, int(j), 2 * p + 1))
+    rows.sort(key=lambda r: (r[1], r[0]))            # by interval, then time
+    kinds = tuple(r[2] for r in rows)
+    sched = EventSchedule(kinds, tuple(names[k] for k in kinds), np.array([r[0] for r in rows]))
+    first = ([n for n, r in enumerate(rows) if r[3] == 0][0], [n for n, r in enumerate(rows) if r[3] == 1][0])
+    return sched, np.concatenate([u_at[:d], sched.times]), first
+
+
+def pair_branch_start(stride, u_at, pairs, length: float, *, splits=SPLITS, tol: float = 1e-10,
+                      max_iter: int = 30) -> PairStart | None:
+    """The gait of the branch with ``pairs`` (from :func:`touching_pairs` at
+    the tangency ``u_at`` of ``stride``) whose first pair is ``length``
+    long (√(l0/g)): docs/models.md M14 item 4, §2 Decision 16. At the
+    tangency a pair is born with zero length, and its length grows like the
+    square root of the distance along the branch, so the branch is
+    parametrised by the length, not the energy: Newton (energy free) on the
+    shooting equations of the stride with the pairs inserted plus t₂ − t₁ =
+    ``length`` for the first pair, from the tangency's section state, the
+    pairs' events around their double roots (``splits``: the fraction of the
+    length before it; each tried in turn). Holding the length keeps Newton
+    off the pairs of length zero (a lift-off and a touch-down at one root of
+    the old gait's guard solve the equations at every energy). The first
+    solution that the timed feasibility rule accepts, or None."""
+    from .periodicity import damped_newton
+    from .timed import TIME_TOL, TimedStride
+
+    for split in splits:
+        made = _pair_schedule(stride, u_at, pairs, float(length), split)
+        if made is None:
+            return None
+        sched, guess, (j1, j2) = made
+        new = TimedStride(stride.pmap, sched)
+        d = new.dim
+
+        def condition(u, j1=j1, j2=j2):
+            C = np.zeros((1, u.size))
+            C[0, d + j1], C[0, d + j2] = -1.0, 1.0
+            return np.array([u[d + j2] - u[d + j1] - float(length)]), C
+
+        try:
+            nr = damped_newton(lambda u: (new.residual(u), new.jacobian(u)), guess, residual=new.residual,
+                               condition=condition, tol=tol, max_iter=max_iter)
+        except _FAIL:
+            continue
+        if not nr.converged:
+            continue
+        u = np.asarray(nr.u, float)
+        t = u[d:]
+        if np.any(np.diff(t) <= 2 * TIME_TOL):
+            continue                                    # a pair of length zero, or events out of order
+        verdict = new.check(u)
+        if not verdict.ok:
+            continue
+        try:
+            J = new.jacobian(u)
+        except _FAIL:
+            continue
+        tan = np.linalg.svd(J)[2][-1]
+        if tan[d + j2] - tan[d + j1] < 0:
+            tan = -tan
+        res = float(np.max(np.abs(new.residual(u))))
+        return PairStart(new, u, tan / np.linalg.norm(tan), float(length), verdict, res)
+    return None
+
+
+@dataclass
+class FlightReturn:
+    """The first flight of a pair just past its birth (:func:`flight_return`):
+    the guard's roots ``t_first`` < ``t_second`` and its peak ``t_peak`` on
+    the old stride, the time ``t_return`` at which the partner's guard comes
+    back to zero after event k fired at ``t_first`` (None: not within the
+    interval), ``ratio`` = (t_return − t_peak) / (t_peak − t_first), and the
+    model's verdict on the partner event there (None: the rule accepts it)."""
+
+    t_first: float
+    t_peak: float
+    t_second: float
+    t_return: float | None
+    ratio: float | None
+    verdict: str | None
+
+
+def flight_return(stride, u, i: int, k: int, *, samples: int = 400, span: float = 0.5) -> FlightReturn | None:
+    """Where the pair that event k's guard opens in interval ``i`` of gait
+    ``u`` of ``stride`` (just past the tangency: the guard has two roots
+    there) closes at leading order: k fired at the guard's first root on the
+    old stride, the partner's guard followed after it (``samples`` times on a
+    geometric grid up to ``span`` √(l0/g) later) to its first root. Near the
+    birth the pair's state effect is of second order in its length while the
+    flight's times are of first order, so the ratio of the return's distance
+    from the guard's peak to the first root's is the pair's shape at its
+    birth, and whether the model's rule accepts the partner event there
+    decides whether a branch with the pair is born at all (§2 Decision 16).
+    None where the guard has no two roots in the interval."""
+    from .timed import RATE_STEP, TimedStride
+
+    u = np.asarray(u, float)
+    j = stride.model.timed_event_partner(k)
+    if j is None:
+        return None
+    try:
+        probe = GuardProbe(stride, i, k)
+        ts, gs = probe.samples(u, 4 * ROOT_SAMPLES)
+        peaks = [_peak(probe, u, ts[n - 1], ts[n + 1]) for n in range(1, ts.size - 1)
+                 if gs[n] > gs[n - 1] and gs[n] > gs[n + 1]]
+        if not peaks:
+            return None
+        tp, gp = max(peaks, key=lambda x: x[1])
+        if gp <= 0.0:
+            return None
+        left, right = ts[(ts < tp) & (gs < 0.0)], ts[(ts > tp) & (gs < 0.0)]
+        if left.size == 0 or right.size == 0:
+            return None
+        ta, tb = probe.root(u, float(left[-1]), tp), probe.root(u, tp, float(right[0]))
+    except _FAIL:
+        return None
+    names = stride.pmap.spec.event_names
+    d = stride.dim
+    new = TimedStride(stride.pmap, _with_pair(stride.schedule, i, k, j, ta, tb, names))
+    uu = np.concatenate([u[:d], u[d:d + i], [ta, tb], u[d + i:]])
+    back = GuardProbe(new, i + 1, j)
+    end = min(ta + span, float(uu[d + i + 2]) if i + 2 < new.m else ta + span)
+    try:
+        grid = ta + np.geomspace(1e-7, end - ta, samples)
+        fs = np.array([back(uu, x) for x in grid])
+    except _FAIL:
+        return None
+    below = np.nonzero(fs <= 0.0)[0]
+    if below.size == 0 or below[0] == 0:
+        return FlightReturn(ta, tp, tb, None, None, None)
+    tf = back.root(uu, float(grid[below[0] - 1]), float(grid[below[0]]))
+    uu[d + i + 1] = tf
+    try:
+        ps = new.problem.evaluate(uu)
+        rate = (back(uu, tf) - back(uu, tf - RATE_STEP)) / RATE_STEP
+    except _FAIL:
+        return None
+    dirs = np.zeros(len(names))
+    new.mod.directions(ps.ev_z[i], new.pmap.p, dirs)
+    fires = dirs[j] != 0 and np.sign(rate) == np.sign(dirs[j])
+    why = new.model.timed_event_check(int(j), ps.ev_y[i + 1], ps.ev_z[i + 1], new.pmap.p, not fires)
+    return FlightReturn(ta, tp, tb, tf, (tf - tp) / (tp - ta), why)
+
+
+__all__ = ["FlightReturn", "GuardProbe", "PairStart", "ROOT_SAMPLES", "SPLITS", "START_LENGTHS", "TANGENCY_STEP", "TOUCH_TOL",
+           "VANISH_STEPS", "flight_return", "locate_between", "locate_tangency", "pair_appears", "pair_branch_start", "pair_vanishes",
+           "touching_pairs"]
