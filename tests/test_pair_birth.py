@@ -25,6 +25,9 @@ lengthen the leg at once: no branch with the flight is born).
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -147,4 +150,94 @@ def test_the_landing_legs_first_flight_lands_loaded_at_omega_5_and_refused_at_5_
     else:
         # it comes back before the peak, while the old leg still lengthens: the landing is refused
         assert fr.ratio == pytest.approx(-0.0074, abs=2e-3)   # regression pin (this code)
+        assert fr.ratio < 0 and "not loaded" in fr.verdict
+
+
+# -- walking at ω = 5 past its mid-stance lift-off (docs/results/omega-swing/walking-pair.json) ------------
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "omega-swing" / "walking-pair.json"
+
+
+def _right_leg_peak(u, names, times, omega):
+    """The oracle's (scipy, bvp.py) right-leg length peak in double stance near its mid-stance tangency."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import minimize_scalar
+
+    xd, yd, al, ar = u[:4]
+    s = np.zeros(8)
+    s[1], s[2], s[3], s[4], s[5] = np.cos(ar), xd, yd, al, ar
+    feet = [s[1] * np.tan(al), np.sin(ar)]
+    s[6], s[7] = bvp.stance_rate(s, feet[0]), bvp.stance_rate(s, feet[1])
+    w2 = bvp.W2
+    bvp.W2 = omega ** 2
+    try:
+        sol = solve_ivp(bvp.rhs, (0.0, times[0]), s, method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True,
+                        args=([True, True], feet))
+    finally:
+        bvp.W2 = w2
+
+    def length(t):
+        x = sol.sol(t)
+        return float(np.hypot(feet[1] - x[0], x[1]))
+
+    r = minimize_scalar(lambda t: -length(t), bounds=(0.6, 0.9), method="bounded", options={"xatol": 1e-10})
+    return float(r.x), -float(r.fun)
+
+
+def test_walking_at_omega_5_goes_on_through_the_landing_legs_flight_onto_a_second_walking_branch(monkeypatch):
+    from gaitatlas.gaits.timed import _away, follow_timed
+
+    ref = json.loads(RESULTS.read_text())["at_5"]
+    names = tuple(ref["start"]["schedule"])
+    u0 = np.array(ref["start"]["state"])
+    pm = PoincareMap("biped", "symmetric-single-double-stance", {"omega_swing": 5.0, "k_leg": 20.0},
+                     rtol=1e-12, atol=1e-12)
+    st = TimedStride(pm, EventSchedule(tuple(pm.spec.event_names.index(n) for n in names), names, u0[4:]))
+    assert np.max(np.abs(st.residual(u0))) < 1e-10 and st.check(u0).ok
+    t = _away(st, u0, 1.0)
+    if t[5] - t[4] < 0:
+        t = -t
+    arc = follow_timed(st, u0, t, energy_max=1.3, speed_max=2.0, max_points=400, ds=0.002, ds_max=0.01)
+    P = np.asarray(arc.points)
+    length = P[:, 5] - P[:, 4]
+    assert length.max() == pytest.approx(ref["arc"]["max_length"], rel=0.01)     # regression pin: 0.0076
+    assert length[-1] < 1e-5                                                        # the flight closes again
+    monkeypatch.setattr(bvp, "W2", 25.0)
+    for u in P[1:-1:4]:
+        r, drift = bvp.half_stride(*u[:4], list(zip(names, u[4:])))
+        assert np.max(np.abs(r)) < 1e-8 and drift < 1e-9
+    # where it closes: a tangency of walking's own equations, the oracle's right leg at rest length there
+    old = TimedStride(pm, EventSchedule(tuple(pm.spec.event_names.index(n) for n in ("liftoff_l", "touchdown_l")),
+                                        ("liftoff_l", "touchdown_l"), P[-1][6:]))
+    at = tp.locate_tangency(old, np.concatenate([P[-1][:4], P[-1][6:]]), 0, D.LIFTOFF_R, float(P[-1][4]))
+    assert at is not None
+    ua, ta = at
+    assert old.energy(ua) == pytest.approx(ref["vanishes"]["energy"], abs=1e-8)     # 0.99677989
+    monkeypatch.undo()
+    tpk, lpk = _right_leg_peak(ua, ("liftoff_l", "touchdown_l"), ua[4:], 5.0)
+    assert abs(lpk - 1.0) < 1e-9 and abs(tpk - ta) < 1e-4
+    # walking's schedule goes on past it, on the side of lower energy, accepted by the rule
+    d = _away(old, ua, -1.0)
+    sol = solve_shooting(old.problem, ua + 1e-3 * d, energy=old.energy(ua + 1e-3 * d), tol=1e-11)
+    assert sol.converged and old.check(sol.u).ok
+    assert old.energy(sol.u) < old.energy(ua)
+    # ... and ends at the landing leg's bounce below grounded running's graze speed (regression pin)
+    br = follow_timed(old, sol.u, d, energy_max=1.3, speed_max=2.0, max_points=300, ds=0.002, ds_max=0.01)
+    v_end = old.speed(br.points[-1])
+    past = ref["walking_past"]["pieces"][0]
+    assert v_end == pytest.approx(past["last"]["speed"], abs=2e-3)                  # 0.36415
+    assert v_end < 0.364908                                                          # the graze (README)
+    assert "liftoff_r" in br.stop_reason
+
+
+def test_the_stored_first_flights_are_refused_from_omega_5_5_to_sqrt_50():
+    ref = json.loads(RESULTS.read_text())["omega"]
+    for w, row in ref.items():
+        w = float(w)
+        st = _stride("symmetric-single-double-stance", w, row["state"][4:])
+        u0 = np.array(row["state"])
+        assert np.max(np.abs(st.residual(u0))) < 1e-10
+        if w < 5.4:
+            continue
+        fr = tp.flight_return(st, _past(st, u0, row["time"]), 0, D.LIFTOFF_R)
+        assert fr.ratio == pytest.approx(row["flight"]["ratio"], abs=1e-5)
         assert fr.ratio < 0 and "not loaded" in fr.verdict

@@ -24,6 +24,16 @@ t in the stride's fixed contact configuration (one shooting pass of the
 events before the interval and then k at t, :func:`guard_at`), its time
 derivative a central difference of replayed passes (step
 :data:`TANGENCY_STEP`). Nothing here knows a model.
+
+Past the tangency the pair's length grows like the square root of the
+distance along the branch, and a pair of length zero (both events at one
+root of the old guard) solves the equations at every energy: where Newton at
+the rejected point's energy falls onto it, the branch is started from its
+birth (:func:`pair_branch_start`, docs/models.md §2 Decision 16), the pair's
+length held and the energy free. Whether a branch with the pair is born at
+all is read off the pair's first flight at leading order
+(:func:`flight_return`): the rule's verdict on the partner event where it
+comes back.
 """
 
 from __future__ import annotations
@@ -225,6 +235,10 @@ def _pair_roots(stride, u, i: int, k: int, te: float) -> tuple[float, float] | N
 MAX_PAIRS = 4
 
 
+#: what :func:`_appear_at_energy` returns where its Newton step fell onto the pair of length zero
+COLLAPSED = object()
+
+
 def _appear_at_energy(branch, *, tol: float = 1e-10):
     """Where ``branch`` (a :class:`~gaitatlas.gaits.timed.TimedBranch`) ends
     with an event missed between scheduled ones and the model names its
@@ -271,7 +285,9 @@ def _appear_at_energy(branch, *, tol: float = 1e-10):
             verdict = new.check(sol.u) if sol.converged else None
         except _FAIL:
             return None
-        if verdict is None or not sol.u[d + i + 1] - sol.u[d + i] > 2 * TIME_TOL:
+        if sol.converged and not sol.u[d + i + 1] - sol.u[d + i] > 2 * TIME_TOL:
+            return COLLAPSED     # Newton fell onto the pair of length zero
+        if verdict is None:
             return None
         events += [names[k], names[j]]
         cur, u = new, np.array(sol.u, float)
@@ -297,9 +313,8 @@ def pair_appears(branch, *, tol: float = 1e-10):
     pair is inserted at the missed event's two roots at the rejected point
     and Newton run at that point's energy (:func:`_appear_at_energy`; where
     the result misses another such event, that pair is inserted too); where
-    that fails — Newton falls onto the pair of length zero that solves the
-    equations at every energy, or the pair's flight is far from the old
-    stance geometry — the branch is started from its birth instead
+    Newton falls onto the pair of length zero (which solves the equations at
+    every energy) the branch is started from its birth instead
     (:func:`pair_branch_start`, §2 Decision 16): the tangency located on the
     old stride, its touching pairs (all of them, then each alone), the first
     pair's length held at :data:`START_LENGTHS` in turn, each pair's first
@@ -308,7 +323,9 @@ def pair_appears(branch, *, tol: float = 1e-10):
     "appeared", ``events`` the inserted pairs' in order, ``at`` the located
     tangency), or None."""
     cr = _appear_at_energy(branch, tol=tol)
-    return cr if cr is not None else _appear_by_length(branch, tol=tol)
+    if cr is COLLAPSED:
+        return _appear_by_length(branch, tol=tol)
+    return cr
 
 
 def _appear_by_length(branch, *, tol: float = 1e-10):
@@ -670,6 +687,6 @@ def flight_return(stride, u, i: int, k: int, *, samples: int = 400, span: float 
     return FlightReturn(ta, tp, tb, tf, (tf - tp) / (tp - ta), why)
 
 
-__all__ = ["FlightReturn", "GuardProbe", "PairStart", "ROOT_SAMPLES", "SPLITS", "START_LENGTHS", "TANGENCY_STEP", "TOUCH_TOL",
-           "VANISH_STEPS", "flight_return", "locate_between", "locate_tangency", "pair_appears", "pair_branch_start", "pair_vanishes",
-           "touching_pairs"]
+__all__ = ["COLLAPSED", "FlightReturn", "GuardProbe", "PairStart", "ROOT_SAMPLES", "SPLITS", "START_LENGTHS",
+           "TANGENCY_STEP", "TOUCH_TOL", "VANISH_STEPS", "flight_return", "locate_between", "locate_tangency",
+           "pair_appears", "pair_branch_start", "pair_vanishes", "touching_pairs"]
