@@ -241,3 +241,28 @@ def test_the_stored_first_flights_are_refused_from_omega_5_5_to_sqrt_50():
         fr = tp.flight_return(st, _past(st, u0, row["time"]), 0, D.LIFTOFF_R)
         assert fr.ratio == pytest.approx(row["flight"]["ratio"], abs=1e-5)
         assert fr.ratio < 0 and "not loaded" in fr.verdict
+
+
+def test_at_omega_4_5_walkings_low_speed_end_is_a_corner_onto_the_branch_ending_at_the_grounded_running_graze(
+        monkeypatch):
+    """walking-pair.json's ``junction_4.5``: walking's loading-limit graze, located from walking's
+    end and from the second branch's, is one point; the second branch's gaits solve the oracle."""
+    ref = json.loads(RESULTS.read_text())["junction_4.5"]
+    st = _stride("symmetric-single-double-stance", 4.5, ref["walking_down"]["graze"]["state"][4:])
+    a = np.array(ref["walking_down"]["graze"]["state"])
+    b = np.array(ref["between_down"]["graze"]["state"])
+    c = np.array(ref["between_up"]["graze"]["state"])
+    for u in (a, b, c):
+        assert np.max(np.abs(st.residual(u))) < 1e-10
+    assert np.max(np.abs(a - b)) < 1e-6                        # one graze (measured 1.6e-7)
+    assert st.check(a).ok and st.check(b).ok
+    assert np.max(np.abs(a - c)) > 0.1                         # the branch's other end, far away
+    assert st.speed(c) == pytest.approx(0.364241, abs=1e-5)    # the table's grounded-running end at 4.5
+    from gaitatlas.gaits.timed_critical import event_margin
+    assert abs(event_margin(st, c, 1)) < 1e-5                  # a graze of the landing (the loading limit)
+    monkeypatch.setattr(bvp, "W2", 4.5 ** 2)
+    u = np.array(ref["between_up"]["sample"])
+    r, drift = bvp.half_stride(*u[:4], list(zip(("liftoff_l", "touchdown_l"), u[4:])))
+    assert np.max(np.abs(r)) < 1e-8 and drift < 1e-9
+    classes = [x["class"] for x in ref["between_down"]["classes"] + ref["between_up"]["classes"]]
+    assert "level walking" in classes and "grounded running" in classes

@@ -61,6 +61,13 @@ PASTS = (1e-4, 1e-5, 1e-6)
 START_LENGTH = 3e-3
 #: grounded running is carried to ω = 5 at this energy (M g l0)
 GR_ENERGY = 1.0442
+#: ω = 4.5: a gait of the branch between walking's and grounded running's low-speed ends
+#: (found at ω 5 past the flight's arc, carried at fixed energy) and a walking gait at E = 1
+#: (walking_high.py's carried start), both solving walking's timed equations
+SEG2_45 = (0.25845694027317756, 0.030706014697307465, -0.08864271850363309, 0.32116454791588567,
+           0.8545687258143436, 1.5341838207133285)
+WALK_45 = (0.23784860068438052, 0.025997995926701458, -0.08883300184509753, 0.31776925966708763,
+           0.9100613847457082, 1.6561807112050022)
 
 
 def tangency(omega: float, guess, t_guess: float):
@@ -183,6 +190,39 @@ def grounded_running_five() -> dict:
     return out
 
 
+def junction_45() -> dict:
+    """ω = 4.5: walking (from E = 1 down) and the branch SEG2_45 (down and up) followed to their
+    ends; the lift-off graze (rate 0 of the section's lift-off, held at te.OFFSET) located from
+    each end; the gait classes along SEG2_45's branch."""
+    from gaitatlas.gaits.timed import timed_record
+    from gaitatlas.gaits.timed_critical import TimedCondition, TimedParameterStride, locate_condition
+
+    w = 4.5
+    rate = TimedCondition("rate", (0,), te.OFFSET)
+    out = {}
+    for name, u0, sides in (("walking", WALK_45, (-1.0,)), ("between", SEG2_45, (-1.0, 1.0))):
+        st = te.walking(w, u0)
+        u0 = solve_shooting(st.problem, np.array(u0), tol=1e-12).u
+        fam = TimedParameterStride(st, "omega_swing")
+        for sgn in sides:
+            br = follow_timed(st, u0, _away(st, u0, sgn), energy_max=1.3, speed_max=2.0, max_points=300,
+                              ds=0.002, ds_max=0.01)
+            g = locate_condition(fam, rate, br.points[-1], w)
+            classes = []
+            for p in br.points[::max(1, len(br.points) // 8)]:
+                r = timed_record(st, p)
+                classes.append({"energy": st.energy(p), "speed": st.speed(p), "class": r.gait_class})
+            key = f"{name}_{'down' if sgn < 0 else 'up'}"
+            out[key] = {"points": len(br.points), "stop": br.stop_reason,
+                        "last": {"energy": st.energy(br.points[-1]), "speed": st.speed(br.points[-1])},
+                        "graze": {"energy": st.energy(g), "speed": st.speed(g), "state": list(g),
+                                  "residual": float(np.max(np.abs(st.residual(g)))), "verdict": st.check(g).reason},
+                        "classes": classes, "sample": list(br.points[len(br.points) // 2])}
+    a, b = np.array(out["walking_down"]["graze"]["state"]), np.array(out["between_down"]["graze"]["state"])
+    out["walking_graze_difference"] = float(np.max(np.abs(a - b)))
+    return out
+
+
 def main(out: Path) -> dict:
     t0 = time.time()
     result = {"omega": {}}
@@ -206,6 +246,7 @@ def main(out: Path) -> dict:
         result["ratio_zero"][repr(step)] = sign_change(*ends, step)
     result["at_5"] = at_five()
     result["grounded_running_5"] = grounded_running_five()
+    result["junction_4.5"] = junction_45()
     result["seconds"] = time.time() - t0
     out.mkdir(parents=True, exist_ok=True)
     (out / "walking-pair.json").write_text(json.dumps(json_safe(result), indent=1, sort_keys=True) + "\n")
@@ -237,4 +278,13 @@ if __name__ == "__main__":
     for p in g["down"]:
         print(f"   {p['schedule']} {p['points']} points, E {p['energy']}, v {p['speed']}, last E "
               f"{p['last']['energy']:.7f} v {p['last']['speed']:.5f}: {p['stop']} {p['crossing']}")
+    j = res["junction_4.5"]
+    for k in ("walking_down", "between_down", "between_up"):
+        r = j[k]
+        print(f"omega 4.5 {k}: {r['points']} points, last E {r['last']['energy']:.7f} v {r['last']['speed']:.5f} "
+              f"({r['stop'][:60]}); graze E {r['graze']['energy']:.9f} v {r['graze']['speed']:.7f}: "
+              f"{r['graze']['verdict'][:60]}")
+        print("    classes: " + ", ".join(f"v {c['speed']:.3f} {c['class']}" for c in r["classes"]))
+    print(f"omega 4.5: walking's graze and the lower graze of the branch between differ by "
+          f"{j['walking_graze_difference']:.1e} in state")
     print(f"{res['seconds']:.0f} s")
