@@ -223,6 +223,35 @@ def junction_45() -> dict:
     return out
 
 
+#: the ω grid on which grounded running's low-speed end is classified (the exchange lies in it)
+EXCHANGE_GRID = (4.0, 4.4, 4.405, 4.41, 4.415, 4.42, 4.425, 4.45, 4.5)
+
+
+def exchange() -> dict:
+    """Grounded running (carried from √5 at E 1.0442, in ω steps of at most 0.05) followed down
+    in speed at each ω of EXCHANGE_GRID: whether it ends at the lift-off graze (the landing's
+    loading limit, `graze`) or at a mid-stance lift-off of its landing leg (`flight`)."""
+    st = te.walking(te.RANGE[0], te.GR_END)
+    u = solve_shooting(st.problem, np.array(te.GR_END), tol=1e-11).u
+    br = follow_timed(st, u, _away(st, u, 1.0), energy_max=GR_ENERGY + 0.002, max_points=200, ds=0.002, ds_max=0.005)
+    Es = np.array([st.energy(p) for p in br.points])
+    u = solve_shooting(st.problem, br.points[int(np.argmin(np.abs(Es - GR_ENERGY)))], energy=GR_ENERGY, tol=1e-11).u
+    w, rows = te.RANGE[0], []
+    for target in EXCHANGE_GRID:
+        while w < target - 1e-12:
+            w = min(round(w + 0.05, 10), target)
+            u = solve_shooting(te.walking(w, u).problem, u, energy=GR_ENERGY, tol=1e-11, max_iter=30).u
+        st = te.walking(w, u)
+        br = follow_timed(st, u, _away(st, u, -1.0), energy_max=1.3, speed_max=2.0, max_points=300, ds=0.001,
+                          ds_max=0.005)
+        last = br.points[-1]
+        missed = br.ended_by.missed if br.ended_by is not None else None
+        kind = "flight" if missed is not None and missed[2] > 0.5 else "graze"
+        rows.append({"omega": w, "end": kind, "energy": st.energy(last), "speed": st.speed(last),
+                     "speed_min": float(min(st.speed(p) for p in br.points)), "stop": br.stop_reason})
+    return {"rows": rows}
+
+
 def main(out: Path) -> dict:
     t0 = time.time()
     result = {"omega": {}}
@@ -247,6 +276,7 @@ def main(out: Path) -> dict:
     result["at_5"] = at_five()
     result["grounded_running_5"] = grounded_running_five()
     result["junction_4.5"] = junction_45()
+    result["exchange"] = exchange()
     result["seconds"] = time.time() - t0
     out.mkdir(parents=True, exist_ok=True)
     (out / "walking-pair.json").write_text(json.dumps(json_safe(result), indent=1, sort_keys=True) + "\n")
@@ -287,4 +317,7 @@ if __name__ == "__main__":
         print("    classes: " + ", ".join(f"v {c['speed']:.3f} {c['class']}" for c in r["classes"]))
     print(f"omega 4.5: walking's graze and the lower graze of the branch between differ by "
           f"{j['walking_graze_difference']:.1e} in state")
+    for r in res["exchange"]["rows"]:
+        print(f"omega {r['omega']:.3f}: grounded running down to v {r['speed_min']:.5f}, ends at v {r['speed']:.5f} "
+              f"E {r['energy']:.7f} ({r['end']}: {r['stop'][:70]})")
     print(f"{res['seconds']:.0f} s")
