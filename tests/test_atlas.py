@@ -642,3 +642,30 @@ def test_task_order_option_is_checked_and_taken_from_the_model():
     assert ExploreOptions().for_model(get_model("biped")).task_order == "queue"
     assert ExploreOptions().for_model(get_model("quadruped_swing")).task_order == "novelty"
     assert ExploreOptions(task_order="queue").for_model(get_model("quadruped_swing")).task_order == "queue"
+
+
+def test_branch_budget_option_is_checked_and_taken_from_the_model(tmp_path):
+    """S7 Decision 17: quadruped_swing's budget counts the followed branches;
+    Atlas.n_branches("followed") leaves out the branches stored as images."""
+    from gaitatlas.atlas import Atlas, BranchRecord, PointRecord
+    from gaitatlas.explorer import ExploreOptions
+    from gaitatlas.hybrid.model import ParameterError
+    from gaitatlas.models import get_model
+
+    with pytest.raises(ParameterError, match="branch_budget"):
+        ExploreOptions(branch_budget="images")
+    assert ExploreOptions().for_model(get_model("biped")).branch_budget == "stored"
+    assert ExploreOptions().for_model(get_model("quadruped_swing")).branch_budget == "followed"
+    assert ExploreOptions(branch_budget="stored").for_model(get_model("quadruped_swing")).branch_budget == "stored"
+    a = Atlas.create(tmp_path / "b.sqlite", "biped", 1, {}, {})
+    rec = PointRecord(state={"y": 1.0}, energy=1.0, speed=0.0, stride_time=1.0, stride_length=0.0,
+                      residual=0.0, multipliers=[[1.0, 0.0]], stable=False, footfalls=[], gait_class="x",
+                      swing_oscillations=0, humps={}, signature="")
+    with a.transaction():
+        for reason in ("energy limit", "energy limit (the image of task 1's branch)",
+                       "stalled (the image of task 2's branch); goes on past a footfall change (a, b)"):
+            a.add_branch(BranchRecord("p", "n", ["y"], reason), [rec])
+    assert a.n_branches() == a.n_branches("stored") == 3 and a.n_branches("followed") == 1
+    with pytest.raises(ValueError, match="branch budget"):
+        a.n_branches("images")
+    a.close()

@@ -102,7 +102,8 @@ def test_two_workers_write_the_one_worker_atlas_in_the_novelty_order(tmp_path):
     """The "novelty" task order (quadruped_swing's, S7 Decision 13) changes as
     tasks are stored, and mirror images (M16) pair tasks across the queue: two
     workers still store what one stores (pronking at J = inf: S4 and the
-    mirror, Decision 14)."""
+    mirror, Decision 14), with the budget counting the followed branches
+    (Decision 17)."""
     args = ["explore", "quadruped_swing", "--pattern", "pronking", "--no-scheduled", "--max-branches", "10",
             "--task-order", "novelty", "-q"]
     out = {}
@@ -112,5 +113,7 @@ def test_two_workers_write_the_one_worker_atlas_in_the_novelty_order(tmp_path):
                            text=True, timeout=1800)
         assert p.returncode == 0, p.stderr
     one, two = listing(out[1]), listing(out[2])
-    assert len(one[0]) == 10 and sum("the image of task" in (b[3] or "") for b in one[0]) >= 3
+    # (S7 Decision 17: the budget counts the followed branches; the images come on top)
+    images = sum("the image of task" in (b[3] or "") for b in one[0])
+    assert len(one[0]) - images == 10 and images >= 3
     assert two == one

@@ -112,7 +112,10 @@ def test_an_exploration_storing_images_is_the_one_following_every_task(tmp_path)
     steps that fail there are not mirror images to the last digit.)"""
     # (the queue oldest first: the first seven branches are the in-place family and its
     # mirror pairs; the model's own "novelty" order takes branches of other classes first)
-    opts = dict(patterns=("pronking",), scheduled=False, max_branches=7, task_order="queue")
+    # (the budget counts every stored branch here, images too: S7 Decision 17's "followed" count
+    # would store more branches with images than without)
+    opts = dict(patterns=("pronking",), scheduled=False, max_branches=7, task_order="queue",
+                branch_budget="stored")
     explore(tmp_path / "a.sqlite", "quadruped_swing", options=ExploreOptions(**opts))
     explore(tmp_path / "b.sqlite", "quadruped_swing", options=ExploreOptions(mirror_images=False, **opts))
     (ours, sum_a), (theirs, sum_b) = _contents(tmp_path / "a.sqlite"), _contents(tmp_path / "b.sqlite")

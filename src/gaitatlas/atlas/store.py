@@ -78,6 +78,11 @@ from ._files import SqliteFile, close_lock, connect, create_by_link, exclusive_l
 SCHEMA_VERSION = 3
 #: the orders in which :meth:`Atlas.pending_tasks` runs the queue
 TASK_ORDERS = ("queue", "novelty")
+#: what ``ExploreOptions.max_branches`` counts (``Atlas.n_branches(budget)``): every stored
+#: branch, or only the followed ones (a mirror image, stored from its partner's branch, is free)
+BRANCH_BUDGETS = ("stored", "followed")
+#: the mark of a branch stored as a mirror image (docs/models.md M16) in its stop reason
+IMAGE_NOTE = "(the image of task "
 #: older schema versions this code reads (and upgrades when writing)
 READABLE_VERSIONS = (1, 2, 3)
 
@@ -471,8 +476,15 @@ class Atlas(SqliteFile):
     def n_points(self) -> int:
         return self.conn.execute("SELECT COUNT(*) FROM points").fetchone()[0]
 
-    def n_branches(self) -> int:
-        return self.conn.execute("SELECT COUNT(*) FROM branches").fetchone()[0]
+    def n_branches(self, budget: str = "stored") -> int:
+        """The number of stored branches; ``budget`` "followed": of those not
+        stored as mirror images (their stop reason does not hold IMAGE_NOTE)."""
+        if budget == "stored":
+            return self.conn.execute("SELECT COUNT(*) FROM branches").fetchone()[0]
+        if budget != "followed":
+            raise ValueError(f"branch budget {budget!r} is not one of {', '.join(BRANCH_BUDGETS)}")
+        return self.conn.execute("SELECT COUNT(*) FROM branches WHERE instr(stop_reason, ?) = 0",
+                                 (IMAGE_NOTE,)).fetchone()[0]
 
     def pending_count(self) -> int:
         """The number of pending tasks."""

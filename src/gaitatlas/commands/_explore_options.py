@@ -32,6 +32,7 @@ class ExploreArgs:
     max_period: int = 1
     corrector: str = "newton"
     task_order: Optional[str] = None
+    branch_budget: Optional[str] = None
 
     def options(self, model):
         """The :class:`~gaitatlas.explorer.ExploreOptions` for ``model`` (a
@@ -50,17 +51,19 @@ class ExploreArgs:
             raise CliError(f"--jacobian {self.jacobian!r} must be one of: {', '.join(JACOBIANS)}")
         if self.corrector not in ("chord", "newton"):
             raise CliError(f"--corrector {self.corrector!r} must be one of: chord, newton")
-        from gaitatlas.atlas.store import TASK_ORDERS
+        from gaitatlas.atlas.store import BRANCH_BUDGETS, TASK_ORDERS
 
         if self.task_order is not None and self.task_order not in TASK_ORDERS:
             raise CliError(f"--task-order {self.task_order!r} must be one of: {', '.join(TASK_ORDERS)}")
+        if self.branch_budget is not None and self.branch_budget not in BRANCH_BUDGETS:
+            raise CliError(f"--branch-budget {self.branch_budget!r} must be one of: {', '.join(BRANCH_BUDGETS)}")
         pats = tuple(self.pattern) if self.pattern else tuple(model.explore_patterns)
         return ExploreOptions(patterns=pats, energy_max=self.energy_max, speed_max=self.speed_max,
                               max_swing_oscillations=self.max_swing, max_points=self.max_points,
                               max_branches=self.max_branches, scheduled=self.scheduled,
                               jacobian=self.jacobian, cross_footfall_changes=self.cross,
                               max_period=self.max_period, corrector=self.corrector,
-                              task_order=self.task_order)
+                              task_order=self.task_order, branch_budget=self.branch_budget)
 
 
 #: (name, type, typer option) of every explorer option, in the order of the help
@@ -99,6 +102,10 @@ _OPTIONS = (
                                                help="the queue's order: oldest first (queue), or the branches "
                                                     "leaving each gait class in turns (novelty); default: "
                                                     "the model's")),
+    ("branch_budget", Optional[str], typer.Option(None, "--branch-budget",
+                                                  help="what --max-branches counts: every stored branch "
+                                                       "(stored) or the followed ones, mirror images free "
+                                                       "(followed); default: the model's")),
 )
 
 

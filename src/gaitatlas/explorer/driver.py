@@ -159,7 +159,8 @@ class Explorer(BranchComputer):
                                       time.perf_counter() - self.t0, message))
 
     def budget_reached(self) -> bool:
-        if self.atlas.n_points() >= self.opt.max_points or self.atlas.n_branches() >= self.opt.max_branches:
+        if (self.atlas.n_points() >= self.opt.max_points
+                or self.atlas.n_branches(self.opt.branch_budget or "stored") >= self.opt.max_branches):
             self.report("budget reached")
             return True
         return False

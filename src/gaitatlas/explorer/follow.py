@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from gaitatlas.atlas import BifurcationRecord, BranchRecord, PointRecord, TaskRecord
+from gaitatlas.atlas.store import IMAGE_NOTE
 from gaitatlas.continuation import (BranchSwitchError, ContinuationError, ContinuationOptions,
                                     ContinuationStop, EvaluationFailure, Palc, Seed, StopReason,
                                     bifurcation_directions, continuation)
@@ -610,7 +611,7 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
             d_new=None if sp.d_new is None else inv(sp.d_new),
             u0=None if sp.u0 is None else inv(sp.u0), detail=detail))
     said = re.sub(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?", lambda m: inv.event(m.group(0)), partner_res.stop_reason)
-    stop = f"{said} (the image of task {partner.id}'s branch)"
+    stop = f"{said} {IMAGE_NOTE}{partner.id}'s branch)"
     return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop,
                         specials=specials, crossing=crossing)
 

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from gaitatlas.atlas.store import TASK_ORDERS
+from gaitatlas.atlas.store import BRANCH_BUDGETS, TASK_ORDERS
 from gaitatlas.continuation.gaits import JACOBIANS
 from gaitatlas.hybrid.model import ParameterError
 
@@ -71,6 +71,12 @@ class ExploreOptions:
     and direction are the image of an earlier task's is not followed: its
     branch is stored as the image of the earlier one's, with its points'
     records made afresh (False: every task is followed).
+    ``branch_budget``: what ``max_branches`` counts: ``"stored"``, every
+    stored branch; ``"followed"``, the branches computed by continuation — a
+    mirror image (``mirror_images``), stored from its partner's branch at the
+    cost of its records, does not spend the budget (docs/models.md S7
+    Decision 17); None: the model's ``explore_branch_budget``. The count is
+    the stored atlas's, so any number of workers stores the same atlas.
     ``max_period``: the longest period (in maps of the pattern) whose
     branches are followed: every period doubling of a branch of period n
     queues the branch of period 2n if 2n ≤ ``max_period`` (1, the default:
@@ -105,6 +111,7 @@ class ExploreOptions:
     corrector: str = "newton"
     mirror_images: bool = True
     task_order: str | None = None
+    branch_budget: str | None = None
 
     def __post_init__(self):
         def bad(name, rng):
@@ -129,6 +136,8 @@ class ExploreOptions:
                 bad(name, "True or False")
         if self.task_order is not None and self.task_order not in TASK_ORDERS:
             bad("task_order", "{" + ", ".join(TASK_ORDERS) + "} or None")
+        if self.branch_budget is not None and self.branch_budget not in BRANCH_BUDGETS:
+            bad("branch_budget", "{" + ", ".join(BRANCH_BUDGETS) + "} or None")
         if self.corrector not in ("chord", "newton"):
             bad("corrector", "{chord, newton}")
         if self.jacobian is not None and self.jacobian not in JACOBIANS:
@@ -154,7 +163,9 @@ class ExploreOptions:
                 raise ParameterError(f"unknown pattern {p!r}; known: {', '.join(known)}")
         order = self.task_order if self.task_order is not None else getattr(model, "explore_task_order", "queue")
         jac = self.jacobian if self.jacobian is not None else getattr(model, "explore_jacobian", "fd")
-        return replace(self, patterns=patterns, task_order=order, jacobian=jac)
+        budget = (self.branch_budget if self.branch_budget is not None
+                  else getattr(model, "explore_branch_budget", "stored"))
+        return replace(self, patterns=patterns, task_order=order, jacobian=jac, branch_budget=budget)
 
     def as_dict(self) -> dict:
         d = asdict(self)

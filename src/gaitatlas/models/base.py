@@ -168,6 +168,9 @@ class Model:
     #: how the explorer computes monodromies by default (``ExploreOptions.jacobian``):
     #: "fd" (central differences) or "auto" (exact where a difference's map fails, M17)
     explore_jacobian: str = "fd"
+    #: what the explorer's branch budget counts by default (``ExploreOptions.branch_budget``):
+    #: "stored" (every stored branch) or "followed" (mirror images are free)
+    explore_branch_budget: str = "stored"
     #: True for models only the engine tests use (hidden from the CLI's lists)
     engine_only: bool = False
     #: the key of the section event's time (the stride time) in event-time tables

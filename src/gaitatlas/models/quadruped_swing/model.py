@@ -113,6 +113,9 @@ class QuadrupedSwing(SpringTrunkModel):
     #: S7 Decision 13: the branches leaving each gait class in turns (the in-place families'
     #: chains of splits would otherwise fill the branch budget before the half-bounds' gallops)
     explore_task_order = "novelty"
+    #: S7 Decision 17: the branch budget counts the followed branches (most of this model's
+    #: branches are mirror images and leg relabellings, stored at the cost of their records)
+    explore_branch_budget = "followed"
 
     def gait_layer(self):
         from .patterns import LAYER
