@@ -79,6 +79,7 @@ import argparse
 import json
 import os
 import resource
+import signal
 import sqlite3
 import statistics
 import subprocess
@@ -92,29 +93,63 @@ BIN = Path(sys.executable).with_name("gaitatlas")
 RUNS = {"default": None, "J2": "k_leg=10,omega_swing=4.47213595,J=2,l_b=0.5"}
 
 
-def _run(out: Path, param: str | None, extra=(), env=None) -> tuple[float, float]:
+def _group_cpu(pgid: int) -> float:
+    """CPU seconds (user + system, with their reaped children's) of the live
+    processes of process group ``pgid``, from /proc."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            fields = (d / "stat").read_text().rpartition(")")[2].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid:   # (fields from the state on: pgrp is the third)
+            total += sum(int(x) for x in fields[11:15])   # utime stime cutime cstime
+    return total / tick
+
+
+def _run(out: Path, param: str | None, extra=(), env=None,
+         time_limit: float | None = None) -> tuple[float, float, bool]:
+    """(wall s, CPU s, stopped): the command, stopped (its process group
+    killed; the atlas holds the branches stored until then, one transaction
+    each) if it runs longer than ``time_limit`` seconds."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     cmd = [str(BIN), "explore", "quadruped_swing", "--out", str(out), "-q", *extra]
     if param:
         cmd += ["--param", param]
-    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, start_new_session=True)
+    try:
+        proc.wait(timeout=time_limit)
+    except subprocess.TimeoutExpired:
+        cpu = _group_cpu(proc.pid)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        return time.perf_counter() - t0, cpu, True
     wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise subprocess.CalledProcessError(proc.returncode, cmd)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return wall, cpu
+    return wall, cpu, False
 
 
-def _contents(path: Path) -> tuple[int, int, dict[str, int], tuple[str, dict] | None]:
-    """Branches, points, points per gait class, and one stored (pattern, state)."""
+def _contents(path: Path) -> tuple[int, int, dict[str, int], tuple[str, dict] | None, int, int]:
+    """Branches, points, points per gait class, one stored (pattern, state),
+    branches stored as mirror images, pending tasks."""
     con = sqlite3.connect(path)
     try:
         nb = con.execute("SELECT COUNT(*) FROM branches").fetchone()[0]
+        images = con.execute("SELECT COUNT(*) FROM branches WHERE instr(stop_reason, '(the image of task') > 0"
+                             ).fetchone()[0]
+        pending = con.execute("SELECT COUNT(*) FROM tasks WHERE status = 'pending'").fetchone()[0]
         npts = con.execute("SELECT COUNT(*) FROM points").fetchone()[0]
         classes = dict(con.execute("SELECT gait_class, COUNT(*) FROM points GROUP BY gait_class"))
         row = con.execute("SELECT b.pattern, p.state FROM points p JOIN branches b ON p.branch_id = b.id "
                           "WHERE b.pattern = 'trotting' AND ABS(p.speed) > 0.1 LIMIT 1 OFFSET 20").fetchone()
-        return nb, npts, classes, (None if row is None else (row[0], json.loads(row[1])))
+        return nb, npts, classes, (None if row is None else (row[0], json.loads(row[1]))), images, pending
     finally:
         con.close()
 
@@ -147,7 +182,15 @@ def main() -> None:
                          "the ratios")
     ap.add_argument("--max-branches", type=int, default=None,
                     help="a smaller exploration (the command's --max-branches), e.g. for --baseline")
+    ap.add_argument("--time-limit", type=float, default=TARGET_S,
+                    help="stop each timed run after this many seconds of wall time (its atlas keeps what "
+                         "it stored; the line says 'stopped'); 0: no limit")
+    ap.add_argument("--no-warm", action="store_true",
+                    help="no untimed --max-branches 1 run first (the kernel cache is warm already): with "
+                         "the default --time-limit the whole benchmark then ends within about 2 x 300 s")
     args = ap.parse_args()
+    limit = args.time_limit or None
+    t_start = time.perf_counter()
     env = dict(os.environ)
     env["GAITATLAS_WORKERS"] = str(args.workers)
     versions = {"this": env}
@@ -164,8 +207,8 @@ def main() -> None:
         for label, param in RUNS.items():
             if args.only and label != args.only:
                 continue
-            for e in versions.values():
-                _run(Path(d) / f"warm-{label}.sqlite", param, ("--max-branches", "1"), e)
+            for e in (() if args.no_warm else versions.values()):
+                _run(Path(d) / f"warm-{label}.sqlite", param, ("--max-branches", "1", "--no-scheduled"), e)
                 (Path(d) / f"warm-{label}.sqlite").unlink()
             walls = {v: [] for v in versions}
             cpus = {v: [] for v in versions}
@@ -176,19 +219,21 @@ def main() -> None:
                     out = where / (name if v == "this" else f"baseline-{name}")
                     if out.exists():
                         out.unlink()
-                    wall, cpu = _run(out, param, extra, e)
-                    nb, npts, classes, sample = _contents(out)
+                    wall, cpu, stopped = _run(out, param, extra, e, limit)
+                    nb, npts, classes, sample, images, pending = _contents(out)
                     counts[v] = (npts, sample)
                     walls[v].append(wall)
                     cpus[v].append(cpu)
                     tag = "" if v == "this" else " (baseline)"
-                    print(f"{label} run {i + 1}{tag}: wall {wall:.1f} s  cpu {cpu:.1f} s  {nb} branches  "
-                          f"{npts} points", flush=True)
+                    end = f"stopped at the {limit:g} s limit, {pending} tasks pending" if stopped else "complete"
+                    print(f"{label} run {i + 1}{tag}: wall {wall:.1f} s  cpu {cpu:.1f} s  {nb} branches "
+                          f"({images} images)  {npts} points  [{end}]", flush=True)
                     print(f"  classes: {', '.join(f'{k} {n}' for k, n in sorted(classes.items()))}", flush=True)
             w, c = statistics.median(walls["this"]), statistics.median(cpus["this"])
             npts, sample = counts["this"]
             per_map = _map_time(*sample, param) if sample else float("nan")
             line = (f"{label}: wall_s={w:.1f} cpu_s={c:.1f} target_s={TARGET_S:g} ratio={w / TARGET_S:.2f} "
+                    f"stopped={int(stopped)} "
                     f"map_ms={1e3 * per_map:.3f} cpu_per_point_ms={1e3 * c / max(npts, 1):.1f} "
                     f"maps_per_point={c / max(npts, 1) / per_map:.0f}")
             if "baseline" in versions:
@@ -197,6 +242,7 @@ def main() -> None:
                 line += (f" baseline_wall_s={wb:.1f} baseline_cpu_s={cb:.1f} cpu_ratio={c / cb:.2f} "
                          f"baseline_maps_per_point={cb / max(nb_pts, 1) / per_map:.0f}")
             print(line, flush=True)
+    print(f"benchmark wall: {time.perf_counter() - t_start:.1f} s", flush=True)
 
 
 if __name__ == "__main__":

@@ -43,7 +43,8 @@ from .problem import (
     period_doubling_test,
 )
 from .redundant import RedundantSystem
-from .switching import FD2_STEP, BranchSwitchError, bifurcation_directions, second_derivative, switch_branch
+from .switching import (FD2_STEP, BranchSwitchError, bifurcation_directions, isotropy_directions,
+                        second_derivative, switch_branch)
 
 __all__ = [
     "write_critical",
@@ -70,6 +71,7 @@ __all__ = [
     "StopReason",
     "TestFunction",
     "bifurcation_directions",
+    "isotropy_directions",
     "bordered_determinant",
     "component_name",
     "continuation",

@@ -152,3 +152,102 @@ def switch_branch(
             raise BranchSwitchError(f"could not correct a point on the new branch: {exc}") from exc
         seeds.append(Seed(u, unit_tangent(problem.jacobian(u), orient=d)))
     return seeds[0], seeds[1]
+
+
+# -- branch points with a null space of more than two dimensions (docs/models.md M21) -----------
+#: two unit directions are one line when |d1 . d2| exceeds 1 - LINE_TOL
+LINE_TOL = 1e-6
+
+
+def _orth(A: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """An orthonormal basis of the columns of ``A`` (rank by ``tol``)."""
+    if A.size == 0:
+        return A.reshape(A.shape[0], 0)
+    u, s, _ = np.linalg.svd(A, full_matrices=False)
+    return u[:, s > tol * max(1.0, float(s[0]) if s.size else 1.0)]
+
+
+def _intersection(A: np.ndarray, B: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+    """An orthonormal basis of the intersection of the spans of the orthonormal ``A`` and ``B``."""
+    if A.shape[1] == 0 or B.shape[1] == 0:
+        return A[:, :0]
+    u, s, _ = np.linalg.svd(A.T @ B)
+    return A @ u[:, : int(np.sum(s > 1.0 - tol))]
+
+
+def _add_line(lines: list, d: np.ndarray) -> bool:
+    d = d / np.linalg.norm(d)
+    if any(abs(float(d @ e)) > 1.0 - LINE_TOL for e in lines):
+        return False
+    lines.append(d)
+    return True
+
+
+def isotropy_directions(null: np.ndarray, tangent: np.ndarray, symmetries=(), *,
+                        tol: float = 1e-6) -> list[np.ndarray]:
+    """The directions of the new branches at a branch point whose null space
+    has more than two dimensions (docs/models.md M21).
+
+    ``null`` (m, k): an orthonormal basis of the null space of ``F'(u*)``,
+    k ≥ 2; ``tangent``: the known branch's tangent (in that null space);
+    ``symmetries``: matrices S (m, m; orthogonal, e.g. signed permutations)
+    with F(S u) = S F(u) that fix the point, S u* = u*: the isotropy
+    subgroup of u* (with the identity left out; closed under composition).
+
+    The new directions lie in K, the null space less the tangent (k − 1
+    dimensions). With symmetries, K is first made exactly invariant (its
+    projector averaged over the group) and the equivariant branching
+    lemma's directions are returned: the lines of K fixed by a subgroup —
+    the one-dimensional +1 eigenspaces of each S on K and the
+    one-dimensional intersections of its larger ones, two at a time — each
+    line's images under the symmetries added exactly (S d, so that tasks
+    along them pair as mirror images, M16). Without symmetries (or where
+    none gives a line): K's basis vectors and their sums and differences
+    in pairs, (e_i ± e_j)/√2. Unit vectors, one per line (the sign
+    arbitrary: a branch leaves along ±d), orthogonal to the tangent."""
+    N = np.asarray(null, float)
+    t = np.asarray(tangent, float)
+    a = N.T @ t
+    if not np.linalg.norm(a) > 0.5 * np.linalg.norm(t):
+        raise BranchSwitchError("the tangent is not in the null space of the Jacobian: not at a branch point")
+    a = a / np.linalg.norm(a)
+    # K: the null space's complement of the tangent
+    C = np.linalg.svd(np.eye(N.shape[1]) - np.outer(a, a))[0][:, : N.shape[1] - 1]
+    K = N @ C
+    syms = [np.asarray(S, float) for S in symmetries]
+    lines: list[np.ndarray] = []
+    if syms and K.shape[1] >= 1:
+        P = K @ K.T
+        Pbar = (P + sum(S @ P @ S.T for S in syms)) / (1 + len(syms))
+        w, V = np.linalg.eigh(Pbar)
+        if w[-K.shape[1]] > 1.0 - 1e-3:   # (K is invariant up to the null space's accuracy)
+            K = V[:, -K.shape[1]:]
+            spaces = []
+            for S in syms:
+                M = K.T @ S @ K
+                if np.max(np.abs(M - M.T), initial=0.0) > 10 * tol:
+                    continue   # S acts on K as a rotation: it fixes no line there
+                mw, mv = np.linalg.eigh(0.5 * (M + M.T))
+                fixed = K @ mv[:, mw > 0.5]
+                if 0 < fixed.shape[1] < K.shape[1]:
+                    spaces.append(fixed)
+            candidates = [F[:, 0] for F in spaces if F.shape[1] == 1]
+            big = [F for F in spaces if F.shape[1] > 1]
+            for i in range(len(big)):
+                for j in range(i + 1, len(big)):
+                    X = _intersection(big[i], big[j], tol)
+                    if X.shape[1] == 1:
+                        candidates.append(X[:, 0])
+            for d in candidates:
+                if _add_line(lines, d):
+                    d0 = lines[-1]
+                    for S in syms:
+                        _add_line(lines, S @ d0)
+    if not lines:
+        for i in range(K.shape[1]):
+            _add_line(lines, K[:, i])
+        for i in range(K.shape[1]):
+            for j in range(i + 1, K.shape[1]):
+                for sign in (1.0, -1.0):
+                    _add_line(lines, (K[:, i] + sign * K[:, j]) / np.sqrt(2.0))
+    return lines

@@ -14,7 +14,7 @@ from gaitatlas.atlas import BifurcationRecord, BranchRecord, PointRecord, TaskRe
 from gaitatlas.atlas.store import IMAGE_NOTE
 from gaitatlas.continuation import (BranchSwitchError, ContinuationError, ContinuationOptions,
                                     ContinuationStop, EvaluationFailure, Palc, Seed, StopReason,
-                                    bifurcation_directions, continuation)
+                                    bifurcation_directions, continuation, isotropy_directions)
 from gaitatlas.continuation.gaits import GaitFamily
 from gaitatlas.continuation.corrector import NewtonFailure
 from gaitatlas.gaits.iterated import IteratedMap, base_of, period_of
@@ -76,6 +76,9 @@ class SpecialResult:
     kind0: str = ""                 # the continuation's kind, before the checks
     u0: np.ndarray | None = None    # the continuation's location, before refinement
     detail: dict = field(default_factory=dict)
+    #: at a branch point whose null space has more than two dimensions (M21): every
+    #: direction of a new branch (:func:`multiple_null_directions`), d_new the first
+    directions: list = field(default_factory=list)
 
 
 @dataclass
@@ -251,6 +254,7 @@ def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | No
                              float(v), [], float("nan"), kind0=kind0, u0=u0,
                              detail={"events": [a, b], "occurrences": sp.name.split()[1:3]})
     eig = []
+    J_bp, secant = None, None
     if sp.null_space is not None:
         eig = [pmap.as_dict(sp.null_space[:, j]) for j in range(sp.null_space.shape[1])]
     if kind == "branch_point":
@@ -291,7 +295,15 @@ def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | No
     out = SpecialResult(kind, int(sp.index), u, np.array(sp.tangent, float), mu, float(e), float(v),
                         eig, float(sigma2), kind0=kind0, u0=u0)
     if kind == "branch_point":
-        out.d_new, out.note = switch_direction(prob, sp)
+        dirs, null_dim = multiple_null_directions(ex, pmap, J_bp, u, secant)
+        if dirs:
+            out.directions = dirs
+            out.d_new = dirs[0]
+            out.note = (f"switched (M21: a {null_dim}-dimensional null space, {len(dirs)} directions, "
+                        "the isotropy lines of its symmetries)")
+            out.detail = {**out.detail, "null_dimension": null_dim, "directions": len(dirs)}
+        else:
+            out.d_new, out.note = switch_direction(prob, sp)
     if kind == "period_doubling" and d_pd is not None:
         out.d_new = d_pd
     return out
@@ -429,10 +441,12 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
                     atlas.add_task(pattern, bif, sp.u, sp.tangent, note=f"switching failed: {sp.note}",
                                    status="failed", period=task.period)
                     continue
-                for sign in (1.0, -1.0):
-                    t_new = sign * sp.d_new / np.linalg.norm(sp.d_new)
-                    atlas.add_task(pattern, bif, sp.u + opt.seed_amplitude * t_new, t_new, note=sp.note,
-                                   period=task.period)
+                # (M21: every direction of a null space of more than two dimensions)
+                for d in (sp.directions or [sp.d_new]):
+                    for sign in (1.0, -1.0):
+                        t_new = sign * d / np.linalg.norm(d)
+                        atlas.add_task(pattern, bif, sp.u + opt.seed_amplitude * t_new, t_new, note=sp.note,
+                                       period=task.period)
         if res.crossing is not None and joined is None and kept == len(res.points):
             _store_crossing(ex, task, bid, res, recs[-1])
         atlas.finish_task(task.id, "done", bid, "")
@@ -608,7 +622,7 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
         specials.append(replace(
             sp, u=u, tangent=inv(sp.tangent), speed=fam_speed(ctx, u, sp.speed),
             eig=[pmap.as_dict(inv(pmap.vector(e))) for e in sp.eig],
-            d_new=None if sp.d_new is None else inv(sp.d_new),
+            d_new=None if sp.d_new is None else inv(sp.d_new), directions=[inv(d) for d in sp.directions],
             u0=None if sp.u0 is None else inv(sp.u0), detail=detail))
     said = re.sub(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?", lambda m: inv.event(m.group(0)), partner_res.stop_reason)
     stop = f"{said} {IMAGE_NOTE}{partner.id}'s branch)"
@@ -644,6 +658,38 @@ def event_change_near(fam: GaitFamily, z: np.ndarray) -> str:
             return (f"; the events change within {fam.fd_step:g} of the last point "
                     f"({key} {side}: {' '.join(ref)} -> {' '.join(ev)}): the map is not smooth there")
     return ""
+
+
+#: a branch point's null space has more than two dimensions where J − I of the
+#: accurate map has that many singular values at most this (BRANCH_POINT_SV: σ₂'s bound)
+MULTIPLE_NULL_SV = BRANCH_POINT_SV
+
+
+def multiple_null_directions(ex, pmap, J, u, secant) -> tuple[list, int]:
+    """(directions, null dimension) of the new branches at a branch point
+    whose null space of J − I (``J`` the accurate monodromy at the located
+    point ``u``) has k > 2 dimensions (docs/models.md M21): the isotropy
+    lines of the model's symmetries of the pattern that fix ``u`` (to
+    MIRROR_TOL; ``Model.section_symmetries``, M16), else the null space's
+    basis and their pairwise sums and differences
+    (:func:`gaitatlas.continuation.isotropy_directions`); the known branch's
+    direction is the parent's ``secant`` across the point. ([], k) where k ≤ 2
+    (a simple branch point: the algebraic bifurcation equation,
+    :func:`switch_direction`) or nothing can be said."""
+    if J is None or secant is None or not np.linalg.norm(secant) > 0:
+        return [], 0
+    _, sv, vt = np.linalg.svd(J - np.eye(J.shape[0]))
+    k = int(np.sum(sv <= MULTIPLE_NULL_SV))
+    if k <= 2:
+        return [], k
+    u = np.asarray(u, float)
+    fixing = [S.matrix for S in section_symmetries(ex, pmap.pattern.name)
+              if S.pattern in (None, pmap.pattern.name) and _close(S(u), u)]
+    try:
+        dirs = isotropy_directions(vt[-k:].T, np.asarray(secant, float), fixing)
+    except BranchSwitchError:
+        return [], k
+    return dirs, k
 
 
 def switch_direction(prob, sp):
