@@ -69,8 +69,36 @@ transverse gallops). ``--param k_leg=10,omega_swing=4.47213595,J=2,l_b=0.5``: st
 branches, 5362 points, CPU 580 s (108 ms a point; J = inf 37 ms), 14 classes with both
 gallops and the paces (no running walks yet); not finished within the session here.
 
+Session 14 (docs/models.md S7 Decision 17, M21). Each timed run stops at
+``--time-limit`` seconds of wall time (default: the 300 s target; its process
+group is killed, its CPU time read from /proc, and the line says "stopped"
+with the tasks still pending), so that with ``--no-warm`` (a warm kernel
+cache) the whole benchmark ends within about 2 × 300 s. The branch budget now
+counts the followed branches (images free), so a default exploration that
+runs to its budget follows more branches than before.
+Why J = 2 costs more per point than J = inf (cProfile, CPU time, one worker,
+``--no-scheduled --branch-budget stored``): the first 15 branches cost the same,
+52 ms a stored point at both (J = 2: 44.8 s, 859 points; J = inf: 35.9 s, 693;
+a central-difference monodromy 3.4 against 2.3 ms: 12 section coordinates
+against 10, 28 maps each with the split events). Over 40 branches at J = 2
+(192 s CPU, 2410 points, 16 of them images with 853 points): 58 % in 23 993
+central-difference monodromies (10 per stored point, 4.6 ms each), and half of
+the CPU in locating special points — the continuation's zero location of its
+test functions (208 zeros, 46 s: 46 footfall changes and 29 folds where the
+J = inf run had none and 6) and the branch points' refinement with the
+accurate maps (36 branch points, 53 s, 1.5 s each); the records 20 s (8 ms a
+point, 6 of it the stride's metrics), the images 9.5 s (11 ms a point). The
+later branches at J = 2 (half-bounds and gallops with four separate
+footfalls, at ω √20) carry many more located events per point. Measured and
+not adopted here: the exact monodromy (``--jacobian exact``, generated
+jacobians.py) costs 6 maps against the differences' 28 at J = 2's moving gaits
+(4.1–5.2 times cheaper; 2.5–4 times in place; Jacobians 1e-7…4e-5 apart, 3.7e-3
+on one bound), which would cut that 58 %; M17's caution (it changes a pronking
+exploration: the one-sided derivative at coinciding touch-downs) is still to
+be checked at J = 2 before it is the default.
+
 Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]
-[--baseline REV] [--max-branches N]``
+[--baseline REV] [--max-branches N] [--time-limit S] [--no-warm]``
 """
 
 from __future__ import annotations
@@ -149,6 +177,9 @@ def _contents(path: Path) -> tuple[int, int, dict[str, int], tuple[str, dict] | 
         classes = dict(con.execute("SELECT gait_class, COUNT(*) FROM points GROUP BY gait_class"))
         row = con.execute("SELECT b.pattern, p.state FROM points p JOIN branches b ON p.branch_id = b.id "
                           "WHERE b.pattern = 'trotting' AND ABS(p.speed) > 0.1 LIMIT 1 OFFSET 20").fetchone()
+        if row is None:   # (a short run: a point of the first branch of trotting or any pattern)
+            row = con.execute("SELECT b.pattern, p.state FROM points p JOIN branches b ON p.branch_id = b.id "
+                              "ORDER BY b.pattern != 'trotting', b.id LIMIT 1 OFFSET 10").fetchone()
         return nb, npts, classes, (None if row is None else (row[0], json.loads(row[1]))), images, pending
     finally:
         con.close()
