@@ -81,7 +81,7 @@ Why J = 2 costs more per point than J = inf (cProfile, CPU time, one worker,
 52 ms a stored point at both (J = 2: 44.8 s, 859 points; J = inf: 35.9 s, 693;
 a central-difference monodromy 3.4 against 2.3 ms: 12 section coordinates
 against 10, 28 maps each with the split events). Over 40 branches at J = 2
-(192 s CPU, 2410 points, 16 of them images with 853 points): 58 % in 23 993
+(192 s CPU, 2410 points; 16 of the 40 branches images, with 853 points): 58 % in 23 993
 central-difference monodromies (10 per stored point, 4.6 ms each), and half of
 the CPU in locating special points — the continuation's zero location of its
 test functions (208 zeros, 46 s: 46 footfall changes and 29 folds where the
