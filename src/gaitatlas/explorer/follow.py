@@ -492,10 +492,11 @@ def run_task(ex, task: TaskRecord) -> None:
 MIRROR_TOL = 1e-7
 
 
-def section_symmetries(ex, pattern: str) -> tuple:
+def section_symmetries(ex, pattern: str, *, always: bool = False) -> tuple:
     """The model's symmetries of ``pattern``'s map (``Model.section_symmetries``);
-    none where the exploration's ``mirror_images`` is off."""
-    if not getattr(ex.opt, "mirror_images", False):
+    none where the exploration's ``mirror_images`` is off (unless ``always``:
+    M21's directions depend on the model alone)."""
+    if not (always or getattr(ex.opt, "mirror_images", False)):
         return ()
     cache = ex.ctx.setdefault("section symmetries", {})
     if pattern not in cache:
@@ -683,7 +684,7 @@ def multiple_null_directions(ex, pmap, J, u, secant) -> tuple[list, int]:
     if k <= 2:
         return [], k
     u = np.asarray(u, float)
-    fixing = [S.matrix for S in section_symmetries(ex, pmap.pattern.name)
+    fixing = [S.matrix for S in section_symmetries(ex, pmap.pattern.name, always=True)
               if S.pattern in (None, pmap.pattern.name) and _close(S(u), u)]
     try:
         dirs = isotropy_directions(vt[-k:].T, np.asarray(secant, float), fixing)
