@@ -186,6 +186,7 @@ def test_resume_after_a_kill_gives_the_same_atlas(tmp_path):
     (["--pattern", "trotting"], "unknown pattern"),
     (["--energy-max", "-1"], "energy_max"),
     (["--task-order", "newest"], "--task-order"),
+    (["--branch-budget", "images"], "--branch-budget"),
 ])
 def test_bad_explore_options_get_one_line_and_nothing_is_written(tmp_path, extra, needle):
     out = tmp_path / "bad.sqlite"
