@@ -95,7 +95,14 @@ jacobians.py) costs 6 maps against the differences' 28 at J = 2's moving gaits
 (4.1–5.2 times cheaper; 2.5–4 times in place; Jacobians 1e-7…4e-5 apart, 3.7e-3
 on one bound), which would cut that 58 %; M17's caution (it changes a pronking
 exploration: the one-sided derivative at coinciding touch-downs) is still to
-be checked at J = 2 before it is the default.
+be checked at J = 2 before it is the default. A first check, ``explore
+quadruped_swing --param …,J=2,… --pattern pronking --pattern bounding
+--max-branches 10 --branch-budget stored --task-order queue --no-scheduled -j 1``
+with ``--jacobian fd`` and ``exact``: CPU 17.9 s against 14.1 s (the in-place
+scans, which keep their differences, are most of it), the same ten branch
+names and the same bifurcations (20: kinds and counts), three branches ending
+two points earlier with the exact monodromies (48 points against 50, 31
+against 33: the map fails, "fell", a step sooner).
 
 Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]
 [--baseline REV] [--max-branches N] [--time-limit S] [--no-warm]``
