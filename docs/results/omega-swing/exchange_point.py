@@ -140,6 +140,40 @@ def branch_point_arms(w: float, u: np.ndarray, h: float = 3e-3) -> dict:
     return {"branch_point": r, "arms": arms}
 
 
+#: ω at which the gap between grounded running and the branch from walking's graze is measured
+GAP_OMEGAS = (4.41, 4.405, 4.402, 4.399, 4.395, 4.39)
+
+
+def gaps(u_lo: np.ndarray) -> list[dict]:
+    """The closest approach (max-norm over the section state and the event times, between the points of
+    the two branches, steps ≤ 1e-3) of grounded running (followed down from E wp.GR_ENERGY) and the branch
+    from walking's graze (``walking_pair.SEG2_45`` carried from ω 4.5 at its energy, followed up in
+    speed) at each ω of GAP_OMEGAS."""
+    st = te.walking(4.5, wp.SEG2_45)
+    us = solve_shooting(st.problem, np.array(wp.SEG2_45), tol=1e-12).u
+    e0, ws, rows = st.energy(us), 4.5, []
+    for w in GAP_OMEGAS:
+        while ws > w + 1e-12:
+            ws = round(max(ws - 0.01, w), 10)
+            us = solve_shooting(te.walking(ws, us).problem, us, energy=e0, tol=1e-11, max_iter=30).u
+        s1 = te.walking(w, us)
+        t = _away(s1, us, 1.0)
+        if s1.speed(us + 1e-4 * t) < s1.speed(us):
+            t = -t
+        bs = follow_timed(s1, us, t, energy_max=1.3, speed_max=2.0, max_points=500, ds=5e-4, ds_max=1e-3)
+        ug = solve_shooting(te.walking(w, u_lo).problem, u_lo, energy=wp.GR_ENERGY, tol=1e-11, max_iter=30).u
+        s2 = te.walking(w, ug)
+        bg = follow_timed(s2, ug, _away(s2, ug, -1.0), energy_max=1.3, speed_max=2.0, max_points=500, ds=5e-4,
+                          ds_max=1e-3)
+        A, B = np.array(bs.points), np.array(bg.points)
+        D = np.max(np.abs(A[:, None, :] - B[None, :, :]), axis=2)
+        i, j = np.unravel_index(int(np.argmin(D)), D.shape)
+        rows.append({"omega": w, "gap": float(D[i, j]), "component": int(np.argmax(np.abs(A[i] - B[j]))),
+                     "energy": s1.energy(A[i]), "speed": s1.speed(A[i]), "walking_side": list(A[i]),
+                     "grounded_running": list(B[j])})
+    return rows
+
+
 def past_flight(w: float, u_lo: np.ndarray) -> dict:
     """Grounded running at ω w followed down in speed and on past its mid-stance lift-off
     (``follow_through``: the pair inserted by ``pair_appears``, from its birth where Newton falls onto
@@ -181,6 +215,7 @@ def main(out: Path, tol: float = 1e-4) -> dict:
         r = neck(w, carry(u_lo, BRACKET[0], w))
         res["neck"].append({k: v for k, v in r.items() if k not in ("sigma2", "E")})
     res["arms"] = {repr(w): branch_point_arms(w, carry(u_lo, BRACKET[0], w)) for w in ARMS_OMEGAS}
+    res["gap"] = gaps(u_lo)
     res["past_flight_4.5"] = past_flight(4.5, u_lo)
     res["seconds"] = time.time() - t0
     out.mkdir(parents=True, exist_ok=True)
@@ -205,6 +240,9 @@ if __name__ == "__main__":
             if arm["converged"]:
                 print(f"omega {w} arm {arm['sign']:+.0f}: {arm['points']} points to v {arm['speed']:.5f} "
                       f"E {arm['energy']:.6f} ({arm['stop'][:60]}); " + " -> ".join(c["class"] for c in arm["classes"]))
+    for r in res["gap"]:
+        print(f"omega {r['omega']:.3f}: gap between the branches {r['gap']:.2e} (component {r['component']}) at "
+              f"E {r['energy']:.5f} v {r['speed']:.5f}")
     for p in res["past_flight_4.5"]["pieces"]:
         print(f"omega 4.5 grounded running: {p['schedule']} {p['points']} points, E {p['energy']}, v {p['speed']}, "
               f"{p['stop'][:70]}")
