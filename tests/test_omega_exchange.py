@@ -81,22 +81,28 @@ def test_the_exchange_is_bracketed_and_the_arms_end_at_the_graze_and_at_the_mid_
     assert checks[(4.40025, 0.001)]["end"] == "open" and checks[(4.40025, 0.001)]["speed"] < 0.2
 
 
-def test_the_gap_between_the_two_branches_is_narrowest_at_the_exchange(ref):
-    """The stored closest points solve the oracle; the gap falls towards the exchange from both sides
-    and stays open (regression pins: 1.66e-2 at 4.39, 5.95e-3 at 4.399, 6.83e-3 at 4.402)."""
-    rows = {r["omega"]: r for r in ref["gap"]}
-    for w in (4.399, 4.402):
+def test_the_gap_between_the_two_branches_closes_like_a_square_root_at_the_crossing(ref):
+    """The stored closest points solve the oracle; the gap follows c √|ω − ω*| on both sides (the two
+    halves of a hyperbola: a transversal crossing at ω*), and ω* from either side agrees; the record in
+    critical.json is that point."""
+    rows = {r["omega"]: r for r in ref["gap"] + ref["gap_fine"]}
+    for w in (4.399, 4.4002, 4.40025, 4.4003):
         for key in ("walking_side", "grounded_running"):
             r, drift = _oracle(np.array(rows[w][key]), w)
             assert np.max(np.abs(r)) < 1e-8 and drift < 1e-9
         a, b = np.array(rows[w]["walking_side"]), np.array(rows[w]["grounded_running"])
         assert np.max(np.abs(a - b)) == pytest.approx(rows[w]["gap"], rel=1e-12)
-    g = [rows[w]["gap"] for w in (4.39, 4.395, 4.399)]
-    h = [rows[w]["gap"] for w in (4.41, 4.405, 4.402)]
-    assert g[0] > g[1] > g[2] and h[0] > h[1] > h[2]
-    assert min(g[2], h[2]) > 4e-3                      # it does not close at the sampled ω
-    # the lines through the outer pairs cross inside the exchange's bracket (to its width)
-    sl, sr = (g[1] - g[0]) / 0.005, (h[0] - h[1]) / 0.005
-    w_x = (g[0] - h[0] + sr * 4.41 - sl * 4.39) / (sr - sl)
-    assert 4.4000 < w_x < 4.4006
-
+    c = ref["crossing"]
+    w_star = c["omega"]
+    assert abs(c["roots"]["below"]["omega"] - c["roots"]["above"]["omega"]) < 2e-5
+    assert 4.4002 < w_star < 4.4003125                      # inside the continuation's own bracket
+    # the square-root law over the coarse ω too (fitted on the fine ones only): to 5 %
+    k = np.median([rows[w]["gap"] / np.sqrt(abs(w - w_star)) for w in (4.4, 4.4001, 4.4004, 4.4006)])
+    for w in (4.39, 4.395, 4.399, 4.402, 4.405, 4.41):
+        assert rows[w]["gap"] == pytest.approx(k * np.sqrt(abs(w - w_star)), rel=0.05)
+    crit = json.loads((RESULTS.parent / "critical.json").read_text())
+    (rec,) = [r for r in crit if r["kind"] == "walking_grounded_running_crossing"]
+    assert rec["params"]["omega_swing"] == pytest.approx(w_star, abs=1e-9)
+    assert rec["energy"] == pytest.approx(c["nearest"]["energy"], abs=1e-3)
+    u = np.array([rec["state"][k] for k in ("xd", "yd", "alpha_l", "alpha_r", "t_liftoff_l", "t_touchdown_l")])
+    assert np.max(np.abs(_oracle(u, rec["params"]["omega_swing"])[0])) < 1e-3   # a midpoint: to the gap

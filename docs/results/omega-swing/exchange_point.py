@@ -7,7 +7,8 @@ limit) and ends at a mid-stance lift-off of its landing leg instead: (4.400, 4.4
 bisected: grounded running is carried to 4.400 once, then to each bisection ω in one Newton step at fixed
 energy, and followed down in speed (``follow_timed``, as in ``exchange``) to its end.
 
-Writes DIR/exchange-point.json (default: this folder)::
+Writes DIR/exchange-point.json and adds the crossing's record (kind ``walking_grounded_running_crossing``)
+to DIR/critical.json (default: this folder)::
 
     python docs/results/omega-swing/exchange_point.py [DIR] [--tol 1e-4]
 """
@@ -144,34 +145,90 @@ def branch_point_arms(w: float, u: np.ndarray, h: float = 3e-3) -> dict:
 GAP_OMEGAS = (4.41, 4.405, 4.402, 4.399, 4.395, 4.39)
 
 
-def gaps(u_lo: np.ndarray) -> list[dict]:
+#: ω close to the exchange at which the gap is measured with steps ≤ 5e-4 (the fit of ω*)
+GAP_FINE = (4.4006, 4.4004, 4.4003, 4.40025, 4.4002, 4.4001, 4.4)
+
+
+def _closest(A: np.ndarray, B: np.ndarray) -> tuple[float, int, int]:
+    best = (np.inf, 0, 0)
+    for j0 in range(0, len(B), 300):
+        D = np.max(np.abs(A[:, None, :] - B[None, j0:j0 + 300, :]), axis=2)
+        i, j = np.unravel_index(int(np.argmin(D)), D.shape)
+        if D[i, j] < best[0]:
+            best = (float(D[i, j]), int(i), int(j0 + j))
+    return best
+
+
+def gaps(u_lo: np.ndarray, omegas=GAP_OMEGAS, ds_max: float = 1e-3, points: int = 500) -> list[dict]:
     """The closest approach (max-norm over the section state and the event times, between the points of
     the two branches, steps ≤ 1e-3) of grounded running (followed down from E wp.GR_ENERGY) and the branch
     from walking's graze (``walking_pair.SEG2_45`` carried from ω 4.5 at its energy, followed up in
-    speed) at each ω of GAP_OMEGAS."""
+    speed) at each ω of ``omegas`` (in decreasing order)."""
     st = te.walking(4.5, wp.SEG2_45)
     us = solve_shooting(st.problem, np.array(wp.SEG2_45), tol=1e-12).u
     e0, ws, rows = st.energy(us), 4.5, []
-    for w in GAP_OMEGAS:
+    for w in omegas:
         while ws > w + 1e-12:
-            ws = round(max(ws - 0.01, w), 10)
+            ws = round(max(ws - 0.002, w), 10)
             us = solve_shooting(te.walking(ws, us).problem, us, energy=e0, tol=1e-11, max_iter=30).u
         s1 = te.walking(w, us)
         t = _away(s1, us, 1.0)
         if s1.speed(us + 1e-4 * t) < s1.speed(us):
             t = -t
-        bs = follow_timed(s1, us, t, energy_max=1.3, speed_max=2.0, max_points=500, ds=5e-4, ds_max=1e-3)
+        bs = follow_timed(s1, us, t, energy_max=1.3, speed_max=2.0, max_points=points, ds=0.5 * ds_max,
+                          ds_max=ds_max)
         ug = solve_shooting(te.walking(w, u_lo).problem, u_lo, energy=wp.GR_ENERGY, tol=1e-11, max_iter=30).u
         s2 = te.walking(w, ug)
-        bg = follow_timed(s2, ug, _away(s2, ug, -1.0), energy_max=1.3, speed_max=2.0, max_points=500, ds=5e-4,
-                          ds_max=1e-3)
+        bg = follow_timed(s2, ug, _away(s2, ug, -1.0), energy_max=1.3, speed_max=2.0, max_points=3 * points // 2,
+                          ds=0.5 * ds_max, ds_max=ds_max)
         A, B = np.array(bs.points), np.array(bg.points)
-        D = np.max(np.abs(A[:, None, :] - B[None, :, :]), axis=2)
-        i, j = np.unravel_index(int(np.argmin(D)), D.shape)
-        rows.append({"omega": w, "gap": float(D[i, j]), "component": int(np.argmax(np.abs(A[i] - B[j]))),
+        g, i, j = _closest(A, B)
+        rows.append({"omega": w, "ds_max": ds_max, "gap": g, "grounded_running_end": s2.speed(B[-1]), "component": int(np.argmax(np.abs(A[i] - B[j]))),
                      "energy": s1.energy(A[i]), "speed": s1.speed(A[i]), "walking_side": list(A[i]),
                      "grounded_running": list(B[j])})
     return rows
+
+
+def crossing(rows: list[dict]) -> dict:
+    """ω* from the fine gaps: near a transversal crossing of two branches the two halves of the
+    hyperbola are sqrt(c |ω − ω*|) apart, so gap² is linear in ω on either side; a straight line
+    through gap² on each side (the three ω nearest on that side) and where each reaches zero. The
+    crossing's state: the midpoint of the closest pair at the ω nearest ω*."""
+    w = np.array([r["omega"] for r in rows])
+    g2 = np.array([r["gap"] for r in rows]) ** 2
+    k = int(np.argmin(g2))
+    roots = {}
+    for side, sel in (("below", w < w[k]), ("above", w > w[k])):
+        ws, gs = w[sel], g2[sel]
+        o = np.argsort(np.abs(ws - w[k]))[:3]
+        a, b = np.polyfit(ws[o], gs[o], 1)
+        roots[side] = {"omega": float(-b / a), "slope": float(a), "points": ws[o].tolist()}
+    r = rows[k]
+    mid = 0.5 * (np.array(r["walking_side"]) + np.array(r["grounded_running"]))
+    return {"omega": 0.5 * (roots["below"]["omega"] + roots["above"]["omega"]), "roots": roots,
+            "nearest": {"omega": r["omega"], "gap": r["gap"], "energy": r["energy"], "speed": r["speed"],
+                        "state": list(mid)}}
+
+
+#: the record's kind in critical.json
+KIND = "walking_grounded_running_crossing"
+UNKNOWNS = ("xd", "yd", "alpha_l", "alpha_r", "t_liftoff_l", "t_touchdown_l")
+
+
+def record(res: dict, out: Path) -> None:
+    """Add (or replace) the crossing's record in out/critical.json (the study's file, the schema
+    ``{params, kind, energy, state}`` plus ``pattern``, ``refined`` and how it was ``located``)."""
+    path = out / "critical.json"
+    crit = json.loads(path.read_text()) if path.exists() else []
+    c = res["crossing"]
+    rec = {"params": {"omega_swing": c["omega"]}, "kind": KIND, "energy": c["nearest"]["energy"],
+           "state": dict(zip(UNKNOWNS, c["nearest"]["state"])), "pattern": "symmetric-single-double-stance",
+           "refined": True,
+           "located": {"by": "exchange_point.py: gap**2 linear in omega on either side, roots",
+                       "roots": [c["roots"]["below"]["omega"], c["roots"]["above"]["omega"]], "precision": 2e-5,
+                       "state_at_omega": c["nearest"]["omega"], "state_gap": c["nearest"]["gap"]}}
+    crit = [r for r in crit if r.get("kind") != KIND] + [rec]
+    path.write_text(json.dumps(json_safe(crit), indent=1, sort_keys=True) + "\n")
 
 
 def past_flight(w: float, u_lo: np.ndarray) -> dict:
@@ -216,10 +273,13 @@ def main(out: Path, tol: float = 1e-4) -> dict:
         res["neck"].append({k: v for k, v in r.items() if k not in ("sigma2", "E")})
     res["arms"] = {repr(w): branch_point_arms(w, carry(u_lo, BRACKET[0], w)) for w in ARMS_OMEGAS}
     res["gap"] = gaps(u_lo)
+    res["gap_fine"] = gaps(u_lo, GAP_FINE, ds_max=5e-4, points=1000)
+    res["crossing"] = crossing(res["gap_fine"])
     res["past_flight_4.5"] = past_flight(4.5, u_lo)
     res["seconds"] = time.time() - t0
     out.mkdir(parents=True, exist_ok=True)
     (out / "exchange-point.json").write_text(json.dumps(json_safe(res), indent=1, sort_keys=True) + "\n")
+    record(res, out)
     return res
 
 
@@ -243,6 +303,13 @@ if __name__ == "__main__":
     for r in res["gap"]:
         print(f"omega {r['omega']:.3f}: gap between the branches {r['gap']:.2e} (component {r['component']}) at "
               f"E {r['energy']:.5f} v {r['speed']:.5f}")
+    for r in res["gap_fine"]:
+        print(f"omega {r['omega']:.5f}: gap (steps <= 5e-4) {r['gap']:.2e} at E {r['energy']:.5f} v {r['speed']:.5f}; "
+              f"grounded running ends at v {r['grounded_running_end']:.5f}")
+    c = res["crossing"]
+    print(f"the gap squared reaches zero at omega {c['roots']['below']['omega']:.6f} (from below) and "
+          f"{c['roots']['above']['omega']:.6f} (from above): the crossing at omega {c['omega']:.6f}, "
+          f"E {c['nearest']['energy']:.5f} v {c['nearest']['speed']:.5f}")
     for p in res["past_flight_4.5"]["pieces"]:
         print(f"omega 4.5 grounded running: {p['schedule']} {p['points']} points, E {p['energy']}, v {p['speed']}, "
               f"{p['stop'][:70]}")
