@@ -117,6 +117,8 @@ class Report:
     worst: dict = field(default_factory=lambda: {"energy": 0.0, "guard": 0.0, "oracle_dz": 0.0,
                                                  "oracle_dt": 0.0})
     mismatches: list = field(default_factory=list)   # (text, case)
+    # the stride (case) of the largest oracle deviations, "oracle_dt" and "oracle_dz"
+    worst_case: dict = field(default_factory=dict)
 
 
 def bases(model) -> list[Base]:
@@ -182,6 +184,7 @@ class Fuzzer:
         rep = self.report
         rep.strides += 1
         case = {"model": self.spec.name, "pattern": pattern, "z": [float(v) for v in z], "params": params}
+        self._case = case
         try:
             m = self.pmap(pattern, ORACLE_RTOL if oracle else 1e-10).with_params(params)
             if m.layer.check is not None:  # what the pattern allows (with_params does not ask)
@@ -316,12 +319,16 @@ class Fuzzer:
             log = log[:m.max_events]
         text, dt = compare_events([(e.t, e.name) for e in tr.events], self._log_events(log),
                                   stopped=status == STOPPED)
-        self.report.worst["oracle_dt"] = max(self.report.worst["oracle_dt"], dt)
+        if dt > self.report.worst["oracle_dt"]:
+            self.report.worst["oracle_dt"] = dt
+            self.report.worst_case["oracle_dt"] = getattr(self, "_case", None)
         if text:
             return text
         if o.ok:
             dz = float(np.max(np.abs(r.z - z_ref)))
-            self.report.worst["oracle_dz"] = max(self.report.worst["oracle_dz"], dz)
+            if dz > self.report.worst["oracle_dz"]:
+                self.report.worst["oracle_dz"] = dz
+                self.report.worst_case["oracle_dz"] = getattr(self, "_case", None)
             if dz > STATE_TOL * max(1.0, float(np.max(np.abs(z_ref)))):
                 return f"end states differ by {dz:.2e}"
         return ""

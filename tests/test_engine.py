@@ -157,6 +157,45 @@ def test_start_on_the_impact_surface_moving_down_bounces_at_t0():
         assert log[0][0] == 0.0 and abs(log[2][0] - 2.0) <= 1e-10
 
 
+
+def test_start_on_the_impact_surface_moving_down_slowly_bounces_at_t0():
+    """docs/models.md M19 (and M15): any rate in the firing direction fires
+    at once, however small. A ball on the ground moving down at 1e-4 (under
+    the 1e-3 that the rule asked for before session 14: the impact then
+    counted as crossed and the ball fell through the ground, y -> -t²/2)
+    bounces at t = 0: apex at t = 1e-4 (height 5e-9), the next impact at
+    2e-4 (closed form ẏ0 = +1e-4, g = 1, from y0 within the surface
+    tolerance); the oracle the same. Moving up
+    at 1e-4 it does not fire at t = 0."""
+    from gaitatlas.hybrid.reference import reference_integrate
+    from gaitatlas.models import get_model
+
+    spec = get_model("bouncing_ball").spec
+    for y0 in (0.0, -1e-13, 1e-13):
+        tr = ball(y0=y0, yd0=-1e-4, t_max=2.5e-4)
+        assert [e.name for e in tr.events] == ["impact", "apex", "impact"], y0
+        assert tr.events[0].t == 0.0
+        t2 = 1e-4 + np.sqrt(1e-8 + 2 * y0)     # back on the ground from y0 at +1e-4
+        assert abs(tr.events[1].t - 1e-4) <= 1e-12 and abs(tr.events[2].t - t2) <= 1e-11
+        status, code, t, y, z, log = reference_integrate(spec, [y0, -1e-4], [0.0], [1.0], t_max=2.5e-4,
+                                                         rtol=1e-12, atol=1e-12)
+        assert [spec.event_names[k] for _, k in log] == ["impact", "apex", "impact"], y0
+        assert log[0][0] == 0.0 and abs(log[2][0] - t2) <= 1e-11
+    tr = ball(y0=0.0, yd0=1e-4, t_max=1.5e-4)
+    assert [e.name for e in tr.events] == ["apex"] and abs(tr.events[0].t - 1e-4) <= 1e-12
+    # the rule before M19, planted in the oracle: no bounce, the ball falls through the ground
+    from gaitatlas.hybrid import reference
+
+    old_rule = reference.surface_rule
+    reference.surface_rule = lambda d, rate: "fire" if d * rate > 1e-3 else "crossed"
+    try:
+        status, code, t, y, z, log = reference_integrate(spec, [0.0, -1e-4], [0.0], [1.0], t_max=3e-4,
+                                                         rtol=1e-12, atol=1e-12)
+    finally:
+        reference.surface_rule = old_rule
+    assert log == [] and y[0] < -4e-8
+
+
 # --- run limits are results with reasons ---------------------------------
 
 def test_time_limit_is_an_outcome_with_reason_not_an_exception():

@@ -446,7 +446,7 @@ def _one_step_crossing(f, m, z, after: str, event: str, h: float) -> float:
         K._dense_eval(F, y0, j / (ns + 1.0), ybuf)
         mod.events(t0 + h * j / (ns + 1.0), ybuf, z0, m.p, G[j])
     th = K._find_crossing(k, G, F, y0, t0, h, z0, m.p, ybuf, gbuf, float(dirs[k]), 2e-12,
-                          np.zeros((2, ne)), np.zeros(2, np.int64))
+                          np.zeros((2, ne)), np.zeros(2, np.int64), 0)
     return t0 + th * h
 
 
@@ -911,13 +911,16 @@ def test_a_grazing_stance_lifts_off_after_its_dip_in_both_integrators_at_their_t
     assert ref[1][1] == pytest.approx(GRAZING_LIFTOFF, abs=1e-9)
 
 
-@pytest.mark.xfail(strict=True, reason="open (session 13): at rtol 1e-11 and 1e-12 the engine lifts RF off "
-                   "1e-14 after its touch-down (a root located at the start of the dip), and the oracle at "
-                   "1e-11 and 1e-12 never lifts it off: its first step after the touch-down is 0.0193 long, "
-                   "its samples 8.0e-4 apart, and the 7.3e-4 dip lies between the restart's sample, where "
-                   "the guard on its surface counts as crossed, and the next, beyond the lift-off (at "
-                   "1e-13: 6.0e-4 apart, the dip seen)")
 def test_a_grazing_stance_lifts_off_after_its_dip_at_the_fuzzing_tolerance(fuzz):
+    """docs/models.md M19 (a strict xfail in session 13): at rtol 1e-11 and
+    1e-12 the engine lifted RF off 1e-14 after its touch-down (its lift-off
+    guard's rounding, -1.1e-16, made a root at the start of the dip) and
+    the oracle never did (its first step after the touch-down, 0.0193 long,
+    sampled 8.0e-4 apart, held the 7.3e-4 dip between the restart's sample,
+    where the guard counted as crossed, and the next). Now the guard of a
+    landing leg that does not lengthen starts at 0, not crossed, and its
+    first crossing is searched however shallow the dip: both lift RF off
+    after the dip, at the tightest tolerances' time."""
     case = GRAZING_STANCE
     f = fuzz.Fuzzer("quadruped_aoa")
     z = np.array(case["z"])
@@ -946,54 +949,114 @@ SLOW_TOUCH_AND_GO = {
                "alpha_RF": -1.2458104806960253, "d_COM": 0.5, "t_swing": 0.61}}
 
 
-def test_a_touch_down_with_the_leg_lengthening_slowly_is_the_rounding_s_call(fuzz):
-    """What the integrators do (pinned, the open case of the strict xfail
-    below): at RF's touch-down (t = 2.0674499885) its lift-off guard is on
-    its surface (|g| <= 6e-16) and moves in its firing direction at 9.4e-5,
-    under the 1e-3 at which it would fire at once. It then counts as crossed
-    wherever the rounding leaves it at or above zero: the oracle (rtol 1e-11,
-    1e-12) and the engine at 1e-10 (g = +2.2e-16) keep RF in stance, its
-    leg growing past its rest length (g = 4.3e-7 after 8e-4), and fall at
-    2.3178; where the rounding leaves it below zero the engine (1e-12:
-    -5.6e-16, 1e-13: -1.1e-16) sees a crossing and lifts RF off at once."""
+def _stance_guard(f, e, p, k, tau):
+    """The lift-off guard k along the post-touch-down flow from the event
+    ``e``'s state, at the times ``tau`` after it: solve_ivp's DOP853 at
+    rtol = atol = 1e-13 with steps of at most 1e-6 (an independent,
+    tiny-step reference, the discrete state held)."""
+    from scipy.integrate import solve_ivp
+
+    mod = f.mod
+    g = np.empty(mod.N_EVENTS)
+
+    def rhs(t, y):
+        dy = np.empty_like(y)
+        mod.rhs(e.t + t, y, e.z, p, dy)
+        return dy
+
+    sol = solve_ivp(rhs, (0.0, float(tau[-1])), e.y, method="DOP853", rtol=1e-13, atol=1e-13,
+                    max_step=1e-6, dense_output=True)
+    out = []
+    for s in tau:
+        mod.events(e.t + s, sol.sol(s), e.z, p, g)
+        out.append(g[k])
+    return np.array(out)
+
+
+def _guard_rate(f, e, p, k):
+    """d g_k / dt at the event ``e``'s state along its vector field: central
+    differences over 1e-5 (independent of the engine's RATE_STEP)."""
+    g = np.empty(f.mod.N_EVENTS)
+    dy = np.empty_like(e.y)
+    f.mod.rhs(e.t, e.y, e.z, p, dy)
+    f.mod.events(e.t + 1e-5, e.y + 1e-5 * dy, e.z, p, g)
+    gp = g[k]
+    f.mod.events(e.t - 1e-5, e.y - 1e-5 * dy, e.z, p, g)
+    return (gp - g[k]) / 2e-5
+
+
+def test_a_touch_down_with_the_leg_lengthening_slowly_lifts_off_at_once_whatever_the_rounding(fuzz):
+    """docs/models.md M19. At RF's touch-down (t = 2.0674499885) its lift-off
+    guard l - 1 is on its surface (|g| <= 6e-16, of either sign by the
+    tolerance) and lengthens at 9.43e-5: along the stance flow (a tiny-step
+    reference) the leg is longer than its rest length at once (g = 9.4e-12
+    after 1e-7, growing), so a stance there would pull on the ground
+    (F = k (1 - l) < 0, Q2): the leg leaves at once. Before (pinned in
+    session 13) the sign of the guard's rounding decided: the oracle and
+    the engine at 1e-10 (g = +2.2e-16) kept RF in stance, stretched, and
+    fell at 2.3178. Now the engine at 1e-10, 1e-12, 1e-13 and the oracle at
+    1e-11, 1e-12 lift RF off at the touch-down's instant."""
     case = SLOW_TOUCH_AND_GO
     f = fuzz.Fuzzer("quadruped_aoa")
     z = np.array(case["z"])
     k = f.spec.event_names.index("liftoff_RF")
     g = np.empty(f.mod.N_EVENTS)
-    seen = {}
+    signs = set()
     for rtol in (1e-10, 1e-12, 1e-13):
         m = f.pmap(case["pattern"], rtol).with_params(case["params"])
-        tr = m.trajectory(z, dt_out=1e-4)
-        td = next(e for e in tr.events if e.name == "touchdown_RF")
+        ev = m.trajectory(z, dt_out=0).events
+        q = next(i for i, e in enumerate(ev) if e.name == "touchdown_RF")
+        td = ev[q]
         assert td.t == pytest.approx(2.0674499885, abs=1e-9)
         f.mod.events(td.t, td.y, td.z, m.p, g)
-        g0 = g[k]
-        dy = np.empty_like(td.y)
-        f.mod.rhs(td.t, td.y, td.z, m.p, dy)
-        f.mod.events(td.t + 1e-7, td.y + 1e-7 * dy, td.z, m.p, g)
-        assert abs(g0) <= 6e-16 and (g[k] - g0) / 1e-7 == pytest.approx(9.43e-5, rel=1e-2), rtol
-        names = [e.name for e in tr.events if e.t >= td.t]
-        seen[rtol] = (np.sign(g0), names[1])
-    assert seen == {1e-10: (1.0, "touchdown_RH"), 1e-12: (-1.0, "liftoff_RF"), 1e-13: (-1.0, "liftoff_RF")}
+        assert abs(g[k]) <= 6e-16
+        signs.add(np.sign(g[k]))
+        assert _guard_rate(f, td, m.p, k) == pytest.approx(9.427e-5, rel=1e-3), rtol
+        assert (ev[q + 1].name, ev[q + 1].t) == ("liftoff_RF", td.t), rtol
+    assert signs == {1.0, -1.0}      # the rounding of either sign, one answer
+    gs = _stance_guard(f, td, m.p, k, np.array([1e-7, 1e-6, 1e-5, 1e-4, 1e-3]))
+    assert np.all(gs > 0) and np.all(np.diff(gs) > 0) and gs[0] == pytest.approx(9.43e-12, rel=1e-2)
     m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
     for rtol in (1e-11, 1e-12):
         run = f._oracle_run(m, z, rtol, rtol)
-        after = [n for t, n in f._log_events(run[5]) if t >= 2.06]
-        assert after[:2] == ["touchdown_RF", "touchdown_RH"] and after[-1] == "fall_shoulder", rtol
-        assert run[2] == pytest.approx(2.3177810017, abs=1e-8)
+        after = [(t, n) for t, n in f._log_events(run[5]) if t >= 2.06]
+        assert [n for _, n in after[:2]] == ["touchdown_RF", "liftoff_RF"], rtol
+        assert after[1][0] == after[0][0], rtol
 
 
-@pytest.mark.xfail(strict=True, reason="open (session 13): a leg that lands lengthening slower than the "
-                   "1e-3 of the fire-at-once rule stays in stance, stretched, or lifts off at once, by the "
-                   "sign of its lift-off guard's rounding at the touch-down (docs/models.md states no rule "
-                   "for it; engine and oracle then part)")
 def test_a_touch_down_with_the_leg_lengthening_slowly_agrees_with_the_oracle(fuzz):
+    """(a strict xfail in session 13, before M19)"""
     case = SLOW_TOUCH_AND_GO
     f = fuzz.Fuzzer("quadruped_aoa")
     z = np.array(case["z"])
     m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
     assert f.against_oracle(m, z, m(z)) == ""
+
+
+def test_an_oracle_that_drops_the_slow_touch_and_go_is_caught_by_the_comparison(fuzz, monkeypatch):
+    """A planted fault: the oracle with the rule before M19 (an event on its
+    surface fires at once only faster than 1e-3, a slower one counts as
+    crossed) keeps the slow touch-and-go's leg in stance and falls; the
+    comparison with the engine (and the oracle's own second opinion at a
+    looser tolerance, which drops it too) reports the mismatch. The same
+    with the fault in a grazing stance's landing (its dip counted as
+    crossed): its lift-off is dropped and seen."""
+    from gaitatlas.hybrid import reference
+
+    def before_m19(d, rate):
+        return "fire" if d * rate > 1e-3 else "crossed"
+
+    f = fuzz.Fuzzer("quadruped_aoa")
+    for case in (SLOW_TOUCH_AND_GO, GRAZING_STANCE):
+        z = np.array(case["z"])
+        m = f.pmap(case["pattern"], fuzz.ORACLE_RTOL).with_params(case["params"])
+        r = m(z)
+        assert f.against_oracle(m, z, r) == ""
+        with monkeypatch.context() as mp:
+            mp.setattr(reference, "surface_rule", before_m19)
+            text = f.against_oracle(m, z, r)
+        assert "differ" in text, text
+    assert f.against_oracle(m, z, r) == ""
 
 
 #: quadruped_aoa (fuzzing, session 13): a stride that reaches the event limit (64) in a group of two
@@ -1030,8 +1093,8 @@ def test_a_stride_that_reaches_the_event_limit_in_a_group_is_compared_up_to_the_
     assert "event times differ" in fuzz.compare_events(moved, ref[:64], False)[0]
 
 
-#: quadruped_aoa (fuzzing, session 13, 10⁶ strides): two more touch-downs of the two open classes
-#: above, (pattern, z, params, the touch-down, its time, the lift-off guard's rate there)
+#: quadruped_aoa (fuzzing, session 13, 10⁶ strides): two more touch-downs of the two classes above
+#: (open then, M19 since), (pattern, z, params, the touch-down, its time, the lift-off guard's rate there)
 SLOW_AT_THEIR_SURFACE = [
     ("quadruped_aoa", "asymmetric-3323",
      [1.3974007277540934, 0.862678544422512, 0.3459718697890687, -0.11593518477857861, 0.18005616462930446,
@@ -1048,7 +1111,7 @@ SLOW_AT_THEIR_SURFACE = [
       "t_swing": 0.48578213931499714},
      "touchdown_RF", 10.9532279352, -4.08e-4),
     # the 10^6 run of quadruped_headed (session 13, second segment): RF lands lengthening at
-    # 1.5e-4; the engine lifts it off at once, the oracle keeps it in stance and falls at 1.6755
+    # 1.5e-4; the engine lifted it off at once, the oracle kept it in stance and fell at 1.6755
     ("quadruped_headed", "asymmetric-1133",
      [0.4138039315014007, 1.0237031885416, 0.16830545270809796, -0.05600396209155936, 0.33251235758690534,
       -4.229316913463529e-06, -1.1106423026709277e-05, 5.023180174196407e-06],
@@ -1061,13 +1124,18 @@ SLOW_AT_THEIR_SURFACE = [
 
 
 @pytest.mark.parametrize("model, pattern, z, params, touch, t_touch, rate", SLOW_AT_THEIR_SURFACE)
-def test_touch_downs_with_a_slow_lift_off_guard_are_where_engine_and_oracle_part(
+def test_touch_downs_with_a_slow_lift_off_guard_lift_off_as_the_tiny_step_reference_says(
         fuzz, model, pattern, z, params, touch, t_touch, rate):
-    """Where they part, the leg has just landed with its lift-off guard on
-    its surface moving slower than the fire-at-once rule's 1e-3 (lengthening
-    at 8.8e-4: the slow touch-and-go; compressing at 4.1e-4: the grazing
-    stance). Pinned: that touch-down, its time and rate; the engine lifts
-    that leg off next (at once, or after the dip), the oracle does not."""
+    """docs/models.md M19; where engine and oracle parted in session 13 (the
+    engine lifted the leg off next, the oracle kept it in stance). The leg
+    has just landed with its lift-off guard on its surface moving slower
+    than the old fire-at-once rule's 1e-3. Lengthening (8.8e-4, 1.5e-4):
+    along the stance flow (a tiny-step reference) the leg is longer than
+    its rest length at once (it would pull, Q2), so it lifts off at the
+    touch-down's instant (quadruped_headed's leg would shorten again
+    7.9e-5 later, g'' = -3.7, after pulling for that long). Compressing
+    (4.1e-4): the reference dips 1.6e-8 and comes back through zero 1.585e-4
+    later; the lift-off is there. Both integrators now do that."""
     f = fuzz.Fuzzer(model)
     zz = np.array(z)
     m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
@@ -1078,22 +1146,44 @@ def test_touch_downs_with_a_slow_lift_off_guard_are_where_engine_and_oracle_part
     g = np.empty(f.mod.N_EVENTS)
     e = ev[q]
     f.mod.events(e.t, e.y, e.z, m.p, g)
-    g0 = g[k]
-    dy = np.empty_like(e.y)
-    f.mod.rhs(e.t, e.y, e.z, m.p, dy)
-    f.mod.events(e.t + 1e-7, e.y + 1e-7 * dy, e.z, m.p, g)
-    assert abs(g0) <= 2e-13 and (g[k] - g0) / 1e-7 == pytest.approx(rate, rel=2e-2)
+    assert abs(g[k]) <= 2e-13 and _guard_rate(f, e, m.p, k) == pytest.approx(rate, rel=5e-3)
+    tau = np.linspace(0.0, 4e-4, 4001)[1:]
+    gs = _stance_guard(f, e, m.p, k, tau)
+    if rate > 0:
+        assert np.all(gs[:100] > 0) and gs[0] == pytest.approx(rate * 1e-7, rel=2e-2)
+        t_lift = e.t
+    else:
+        # the reference's return through zero after its dip, to the grid's 1e-7
+        assert np.all(gs[:100] < 0) and gs.min() < -1e-8
+        i_up = int(np.flatnonzero(gs > 0)[0])
+        t_lift = e.t + tau[i_up]
     assert ev[q + 1].name == "liftoff_" + leg
+    assert ev[q + 1].t == pytest.approx(t_lift, abs=1.1e-7)
+    if rate > 0:
+        assert ev[q + 1].t == e.t
     run = f._oracle_run(m, zz, m.rtol, m.atol)
-    after = [n for t, n in f._log_events(run[5]) if t >= t_touch - 1e-9]
-    assert after[0] == touch and "liftoff_" + leg not in after[1:2]
+    after = [(t, n) for t, n in f._log_events(run[5]) if t >= t_touch - 1e-9]
+    assert after[0][1] == touch and after[1][1] == "liftoff_" + leg
+    assert after[1][0] == pytest.approx(ev[q + 1].t, abs=1e-9)
 
 
-@pytest.mark.xfail(strict=True, reason="open (session 13): the slow touch-and-go and the grazing stance")
 @pytest.mark.parametrize("model, pattern, z, params, touch, t_touch, rate", SLOW_AT_THEIR_SURFACE)
 def test_touch_downs_with_a_slow_lift_off_guard_agree_with_the_oracle(fuzz, model, pattern, z, params, touch,
                                                                       t_touch, rate):
+    """(strict xfails in session 13, before M19)"""
     f = fuzz.Fuzzer(model)
     zz = np.array(z)
     m = f.pmap(pattern, fuzz.ORACLE_RTOL).with_params(params)
     assert f.against_oracle(m, zz, m(zz)) == ""
+
+
+def test_the_oracle_and_the_engine_take_a_guard_on_its_surface_alike():
+    """docs/models.md M19: one rate step, and the rule's sign: any rate in
+    the firing direction fires at once; none (or a rate away from it) leaves
+    the event not crossed yet (fresh)."""
+    from gaitatlas.hybrid import _kernel_template as engine
+    from gaitatlas.hybrid import reference
+
+    assert reference.RATE_STEP == engine.RATE_STEP == 1e-6
+    assert [reference.surface_rule(d, r) for d, r in ((1, 1e-12), (-1, -1e-12), (1, 0.0), (1, -1e-12),
+                                                        (-1, 2e-3))] == ["fire", "fire", "fresh", "fresh", "fresh"]

@@ -56,7 +56,12 @@ Numerics (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4–II.6):
 - a start on an event's surface (docs/models.md M15): an event moving in its
   firing direction there fires at t0 if it is not the stop event and its
   handler changes the state; every other one on its surface counts as
-  crossed (its guard clamped to 0, whatever the sign of its rounding).
+  crossed (its guard clamped to 0, whatever the sign of its rounding);
+- an event switched on at its surface by a group, or on it at the start
+  (M19, a leg that has just landed: its lift-off guard): moving in its
+  firing direction at any rate (a central difference > 0) it fires at once;
+  otherwise its guard starts at 0, not crossed, and in its first step its
+  first crossing is found however shallow the dip before it.
 """
 
 import numpy as np
@@ -141,6 +146,10 @@ N_SAMPLES = 3
 ROOT_TOL = 4e-16          # relative, in time
 SIMULTANEOUS_TOL = 1e-12  # relative to max(1, |t|)
 SURFACE_TOL = 1e-12       # |g| below which an event function is on its surface
+# the time step of the central difference that gives the rate of a guard on
+# its surface (docs/models.md M19): rounding of the guard (~2e-16 of its
+# terms) makes it ~1e-10 wrong, the third derivative ~2e-13 |g'''|
+RATE_STEP = 1e-6
 MAX_STEPS = 1_000_000
 
 
@@ -607,7 +616,7 @@ def _edge_signed(slot, theta, k, F, y_old, t, h, z, p, ybuf, gx, gx_ok, d):
 
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
-                   gx_ok):
+                   gx_ok, fresh):
     """First crossing of event k (direction d) inside the step, as theta in
     (0, 1], or -1. G holds the event values at the samples theta_j =
     j / (N_SAMPLES + 1), j = 0 … N_SAMPLES + 1, on the 7th-order extension.
@@ -623,6 +632,15 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
     start: events are located to the absolute tolerance). Maxima are found
     by a golden-section search on the interpolant. The edge samples for
     the extremum checks are shared by all events of the step (gx, gx_ok).
+
+    ``fresh`` (docs/models.md M19): the event was switched on at its
+    surface, not moving in its firing direction (a leg that has just landed:
+    its lift-off guard), and this is its first step; its guard sits at 0
+    (not yet crossed). Its first crossing fires it however shallow the dip
+    before it: a dip to any value below 0 (not only below the surface
+    tolerance) brackets the root with the first sample; with no dip seen at
+    all and the guard beyond its surface at the first sample, it crossed at
+    once (a dip within rounding) and fires at the lowest point found.
     """
     m = N_SAMPLES + 1
     # an event armed beyond its surface (switched on with s > 0: a leg made
@@ -733,9 +751,11 @@ def _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, d, surface_tol, gx,
         if j == 0 and sb >= 0.0 and abs(sa) <= surface_tol:
             th_m, s_m = _golden_max(k, a, b, F, y_old, t, h, z, p, ybuf, gbuf,
                                     -d, 10.0 * surface_tol)
-            if -s_m < -surface_tol:
+            if -s_m < (0.0 if fresh else -surface_tol):
                 return _locate_root(k, th_m, -s_m, b, sb, F, y_old, t, h, z,
                                     p, ybuf, gbuf, d)
+            if fresh and sb > surface_tol:
+                return th_m
     return -1.0
 
 
@@ -776,11 +796,20 @@ def _fire(fired, t, y, z, p, ev_t, ev_k, ev_y, ev_z, n_events, stop_event,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
-def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, ybuf, gbuf,
-                      surface_tol):
+def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, fresh, ybuf,
+                      gbuf, gbuf2, surface_tol):
     """Mark in ``fired`` the newly active events that sit on their surface
-    and move in their firing direction (judged by a forward difference along
-    the new vector field f); True if there is any."""
+    and move in their firing direction, and in ``fresh`` the other newly
+    active events on their surface (docs/models.md M15, M19); True if any
+    is fired.
+
+    The rate is the central difference d*(g(y + s f) - g(y - s f)) / (2 s)
+    along the new vector field f, s = RATE_STEP, and an event moves in its
+    firing direction when it is > 0, whatever its size (M19: a leg that
+    lands lengthening has left the ground at once). Before, a forward
+    difference over 1e-7 had to exceed 1e-3 (a margin over that difference's
+    own error, 5e-8 |g''|), and an event slower than that fired or not by
+    the sign of its guard's rounding."""
     cand = False
     for k in range(N_EVENTS):
         fired[k] = False
@@ -788,16 +817,22 @@ def _fire_immediately(t, y, z, p, f, dirs, was_active, g, fired, ybuf, gbuf,
             cand = True
     if not cand:
         return False
-    dt = 1e-7
+    dt = RATE_STEP
     for i in range(N_STATE):
         ybuf[i] = y[i] + dt * f[i]
     _events_inl(t + dt, ybuf, z, p, gbuf)
+    for i in range(N_STATE):
+        ybuf[i] = y[i] - dt * f[i]
+    _events_inl(t - dt, ybuf, z, p, gbuf2)
     anyf = False
     for k in range(N_EVENTS):
         if dirs[k] != 0 and not was_active[k] and abs(g[k]) <= surface_tol:
-            if dirs[k] * (gbuf[k] - g[k]) > 1e-3 * dt:
+            if dirs[k] * (gbuf[k] - gbuf2[k]) > 0.0:
                 fired[k] = True
+                fresh[k] = 0
                 anyf = True
+            else:
+                fresh[k] = 1
     return anyf
 
 
@@ -863,7 +898,7 @@ def _record_point(t, y, z, out_t, out_y, out_z, n_out):
 
 # one float and one int workspace per run instead of ~20 small allocations
 WORK_SIZE = (N_STAGES + 4 + 7 + 7) * N_STATE + (N_SAMPLES + 8) * N_EVENTS + N_STATE + 2 * N_DISC
-IWORK_SIZE = 3 * N_EVENTS + 2
+IWORK_SIZE = 4 * N_EVENTS + 2
 
 
 @njit(cache=True, error_model="numpy", fastmath=CONTRACT)
@@ -921,10 +956,12 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     fired = iwork[ne:2 * ne]
     was_active = iwork[2 * ne:3 * ne]
     gx_ok = iwork[3 * ne:3 * ne + 2]
+    fresh = iwork[3 * ne + 2:4 * ne + 2]
     for k in range(ne):
         dirs[k] = 0
         fired[k] = 0
         was_active[k] = 0
+        fresh[k] = 0
     cap_ev = ev_t.shape[0]
     surface_tol = max(SURFACE_TOL, 2.0 * atol)
     recording = dt_out != 0.0
@@ -967,7 +1004,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     if stop_event >= 0:
         was_active[stop_event] = 1
     fire_now = _fire_immediately(t, y, z, p, f, dirs, was_active, g_prev,
-                                 fired, ybuf, gbuf, surface_tol)
+                                 fired, fresh, ybuf, gbuf, roots, surface_tol)
     if fire_now:
         fire_now = False
         for k in range(ne):
@@ -991,6 +1028,7 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
     for k in range(ne):
         if (dirs[k] != 0 and not fired[k]
                 and abs(g_prev[k]) <= surface_tol):
+            # (a fresh one, M19, not crossed yet: _find_crossing knows it)
             g_prev[k] = 0.0
     while True:
         if fire_now:
@@ -1029,8 +1067,8 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                 # (e.g. a touch-down whose leg lengthens from the start lifts
                 # off again)
                 pending = _fire_immediately(t, y, z, p, f, dirs, was_active,
-                                            g_prev, fired, ybuf, gbuf,
-                                            surface_tol)
+                                            g_prev, fired, fresh, ybuf, gbuf,
+                                            roots, surface_tol)
                 if not pending:
                     break
             if pending:
@@ -1038,6 +1076,13 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                 # events chatter at this instant (status.CHATTER)
                 return (CHATTER, 0, t, min(n_events, cap_ev), n_out, n_steps,
                         n_rhs)
+            for k in range(ne):
+                # an event the groups switched on at its surface, not moving
+                # in its firing direction (M19), has not crossed yet: its
+                # guard starts at 0 whatever the sign of its rounding, and its
+                # first crossing is searched however shallow its dip
+                if fresh[k] and dirs[k] != 0:
+                    g_prev[k] = 0.0
             h = h_next
         if n_steps >= MAX_STEPS:
             return MAX_STEPS_REACHED, 0, t, n_events, n_out, n_steps, n_rhs
@@ -1118,13 +1163,16 @@ def _integrate(t0, y, z, p, t_max, rtol, atol, h_max, stop_event, stop_count,
                 continue
             dd = float(d)
             th = _find_crossing(k, G, F, y_old, t, h, z, p, ybuf, gbuf, dd,
-                                surface_tol, gx, gx_ok)
+                                surface_tol, gx, gx_ok, fresh[k])
             if th >= 0.0:
                 roots[k] = t + th * h
             if roots[k] < t_star:
                 t_star = roots[k]
                 any_root = True
 
+        for k in range(ne):
+            # an event is fresh for its first accepted step only (M19)
+            fresh[k] = 0
         if not any_root:
             if recording and not every_step:
                 next_out, n_out = _record_dense(F, y_old, t, h, t, t_new,

@@ -19,6 +19,22 @@ from scipy.integrate import solve_ivp
 from .model import ModelSpec
 from .status import CHATTER, MAX_EVENTS, MAX_IMMEDIATE, MODEL_FAILURE, STOPPED, T_MAX
 
+#: the time step of the central difference that gives the rate of a guard on
+#: its surface (docs/models.md M19; the engine's ``RATE_STEP``, a test checks)
+RATE_STEP = 1e-6
+
+
+def surface_rule(d: int, rate: float) -> str:
+    """docs/models.md M19: what an event switched on at its surface (or
+    active on it at a run's start) does, from its firing direction d and its
+    guard's rate there: "fire" (it moves in its firing direction: it fires
+    at once, whatever the rate's size) or "fresh" (it has not crossed yet:
+    its first crossing fires it, however shallow the dip before it). A
+    third answer, "crossed" (the guard counts as crossed: it fires at its
+    next crossing only), is what events slower than 1e-3 got before M19
+    (tests plant that rule to see the comparison catch what it drops)."""
+    return "fire" if d * rate > 0.0 else "fresh"
+
 
 def reference_integrate(
     spec: ModelSpec,
@@ -55,16 +71,26 @@ def reference_integrate(
         mod.rhs(tt, yy, z, p, out)
         return out
 
+    # events switched on at their surface that do not move in their firing
+    # direction (docs/models.md M19): not crossed yet at the next restart
+    fresh: set[int] = set()
+
     def moving_in(cand):
         """The events of ``cand`` (on their surface) that move in their firing
-        direction (a forward difference along the vector field, as the engine)."""
+        direction (M19: a central difference along the vector field > 0, as
+        the engine); the others of ``cand`` join ``fresh``."""
         if not cand:
             return []
-        mod.events(t, y, z, p, g)
-        g0 = g.copy()
-        dt = 1e-7
-        mod.events(t + dt, y + dt * f(t, y), z, p, g)
-        return [k for k in cand if dirs[k] * (g[k] - g0[k]) > 1e-3 * dt]
+        dt = RATE_STEP
+        yf = f(t, y)
+        mod.events(t + dt, y + dt * yf, z, p, g)
+        g_plus = g.copy()
+        mod.events(t - dt, y - dt * yf, z, p, g)
+        side = {k: surface_rule(int(dirs[k]), (g_plus[k] - g[k]) / (2.0 * dt)) for k in cand}
+        moving = [k for k in cand if side[k] == "fire"]
+        fresh.update(k for k in cand if side[k] == "fresh")
+        fresh.difference_update(k for k in cand if side[k] != "fresh")
+        return moving
 
     def fire(group):
         """Apply ``group`` at t and its follow-up groups: the run's end
@@ -120,6 +146,7 @@ def reference_integrate(
     mod.events(t, y, z, p, g)
     start = [k for k in moving_in([k for k in range(ne) if dirs[k] != 0 and k != stop_event
                                    and abs(g[k]) <= surface_tol]) if changes(k)]
+    # (a marker moving in its firing direction counts as crossed: not fresh)
     if start:
         end = fire(start)
         if end is not None:
@@ -131,16 +158,22 @@ def reference_integrate(
         mod.events(t, y, z, p, g)
         g_start = g.copy()
         active = [k for k in range(ne) if dirs[k] != 0]
+        # +1: on its surface at the restart, counted as crossed; -1: on its
+        # surface and fresh (M19: switched on there, not moving in its firing
+        # direction, not crossed yet: its first crossing fires it however
+        # shallow its dip); 0: off its surface
+        start_side = [0 if abs(g_start[k]) > surface_tol else (-1 if k in fresh else 1) for k in active]
+        fresh.clear()
         funcs = []
-        for k in active:
+        for k, side in zip(active, start_side):
             d = int(dirs[k])
-            on_surface = abs(g_start[k]) <= surface_tol
 
-            def ev(tt, yy, k=k, d=d, on_surface=on_surface):
+            def ev(tt, yy, k=k, d=d, side=side):
                 # an event on its surface at the restart counts as having
-                # crossed already (the engine clamps it the same way)
-                if on_surface and tt == t_start:
-                    return float(d)
+                # crossed already (the engine clamps it the same way), a
+                # fresh one as just before its surface
+                if side and tt == t_start:
+                    return float(side * d)
                 mod.events(tt, yy, z, p, g)
                 return g[k]
 
@@ -161,7 +194,7 @@ def reference_integrate(
         hidden = _hidden_crossings(sol, active, dirs, funcs, t_start,
                                    min(roots.values()) if roots else float(sol.t[-1]),
                                    guards=lambda T, Y: _guard_table(mod.events, T, Y, z, p, ne),
-                                   on_surface=[abs(g_start[k]) <= surface_tol for k in active],
+                                   on_surface=start_side,
                                    seen=set(roots))
         if hidden:
             roots = hidden
@@ -224,9 +257,11 @@ def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, guards, on_sur
     ``guards(T, Y)`` gives every guard at the samples (T[i], Y[:, i]) at
     once as an (n, number of events) table (the model's compiled ``events``
     in one compiled pass, :func:`_guard_table`: the same function on the
-    same states as ``funcs``, so the same values), and ``on_surface`` which
-    of ``active`` count as crossed at ``t_start`` (where ``funcs`` give
-    their firing direction). The samples of all the steps are evaluated in
+    same states as ``funcs``, so the same values), and ``on_surface`` per
+    event of ``active`` +1 where it counts as crossed at ``t_start`` (where
+    ``funcs`` give its firing direction), -1 where it is fresh there (not
+    crossed yet, docs/models.md M19: ``funcs`` give the pre-crossing side),
+    0 elsewhere (booleans: True = +1). The samples of all the steps are evaluated in
     one call of the dense output; ``funcs`` locate the roots.
     (Before, ``funcs`` were called once per sample and active event: half
     an oracle run's time, the results bitwise the same.)
@@ -258,7 +293,8 @@ def _hidden_crossings(sol, active, dirs, funcs, t_start, t_until, guards, on_sur
     vals = table[:, np.asarray(active, dtype=np.int64)] * d_act
     at_start = flat == t_start
     if at_start.any():
-        vals[np.ix_(at_start, np.asarray(on_surface, dtype=bool))] = 1.0
+        side = np.asarray(on_surface, dtype=np.float64)
+        vals[np.ix_(at_start, side != 0)] = side[side != 0]
     vals = vals.reshape(n_steps, samples + 1, len(active))
     before = (grids[:, 1:] < t_until)[:, :, None]
     unseen = np.array([k not in seen for k in active], dtype=bool)

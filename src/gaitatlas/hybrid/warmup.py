@@ -83,7 +83,7 @@ HELPERS = {
     "_dense_coefficients": "faaaafaaAAaa",
     "_initial_step": "faaaafffaa",
     "_fire": "nfaaaanAAiiii",
-    "_fire_immediately": "faaaannanaaf",
+    "_fire_immediately": "faaaannannaaaf",
     "_error_norm": "aafAff",
     "_inv_eighth_root": "f",
     "_hermite_coefficients": "aaaafA",
@@ -92,7 +92,7 @@ HELPERS = {
     "_record_dense": "AaffffffaaAAi",
     "_record_point": "faaaAAi",
     "_dense_eval": "Aafa",
-    "_find_crossing": "iAAaffaaaaffAn",
+    "_find_crossing": "iAAaffaaaaffAni",
 }
 #: the worker's share of the helpers (the RK step, the step to a root, which
 #: calls it, and the dense-output coefficients: ~5 CPU s for the biped) ...
