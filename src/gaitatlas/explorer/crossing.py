@@ -26,6 +26,12 @@ just after the terminal event, just after the first event past it, or just
 before the last event before it (at a crossing those events are within a
 continuation step of the section event); the pattern's own ``section_end``
 packs it, or refuses it with a section code. Nothing here knows a model.
+
+A pattern may also name patterns of *another* section (``Pattern.rereads``):
+where its branch ends because its own section event vanishes (a flight apex
+as the flight vanishes) the gait goes on in one of those, re-read from the
+state at that section's leg's touch-down inside the map (just after the
+leg's own event, and after every event at that instant).
 """
 
 from __future__ import annotations
@@ -79,13 +85,30 @@ class Crossing:
 
 def compatible_patterns(layer, pattern: str) -> list[str]:
     """``pattern`` first, then the patterns of ``layer`` whose map ends at
-    the same event (same half- or full-stride map, same section leg)."""
+    the same event (same half- or full-stride map, same section leg), then
+    the patterns of another section it names (``Pattern.rereads``)."""
     p = layer.patterns[pattern]
     out = [pattern]
     for name, q in layer.patterns.items():
         if name != pattern and q.half_stride == p.half_stride \
                 and q.section_touchdown_leg == p.section_touchdown_leg:
             out.append(name)
+    return out + [name for name in p.rereads if name in layer.patterns and name not in out]
+
+
+def _touchdown_states(pmap: PoincareMap, z, leg: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Full states (y, z_discrete) at ``leg``'s touch-downs in the map from
+    ``z``: just after its own event, and after every event at that instant."""
+    tr = pmap.trajectory(z, dt_out=1e3)
+    if not tr.outcome.ok:
+        return []
+    out = []
+    for e in tr.events:
+        if e.name == f"touchdown_{leg}":
+            out.append((np.array(e.y, float), np.array(e.z, float)))
+            idx = np.flatnonzero(tr.t == e.t)
+            if idx.size:
+                out.append((tr.y[idx[-1]].copy(), tr.z[idx[-1]].copy()))
     return out
 
 
@@ -189,14 +212,20 @@ def cross_footfall_change(ex, pattern: str, points: np.ndarray, log: list | None
     de = (e_n - e_back) / length
     layer = ex.model.gait_layer()
     states: dict[int, list] = {}   # the full states near the section event, per point, once
+    own = layer.patterns[pattern]
     for name in compatible_patterns(layer, pattern):
         qctx = ex.context(name)
         qmap, qfam = qctx.pmap, qctx.family
         try:
-            if name != pattern and not states:
-                states = {0: _section_states(pmap, z_n), 1: _section_states(pmap, back)}
-            c_n = reread(pmap, qmap, z_n, states.get(0))
-            c_back = reread(pmap, qmap, back, states.get(1))
+            if name in own.rereads:
+                leg = qmap.pattern.section_touchdown_leg
+                c_n = reread(pmap, qmap, z_n, _touchdown_states(pmap, z_n, leg))
+                c_back = reread(pmap, qmap, back, _touchdown_states(pmap, back, leg))
+            else:
+                if name != pattern and not states:
+                    states = {0: _section_states(pmap, z_n), 1: _section_states(pmap, back)}
+                c_n = reread(pmap, qmap, z_n, states.get(0))
+                c_back = reread(pmap, qmap, back, states.get(1))
         except (MapFailure, ParameterError) as exc:
             note(f"{name}: cannot re-read the gait ({exc})")
             continue

@@ -40,7 +40,12 @@ class Pattern:
     stance starts at t = 0), or None; ``lands_at_section``, a leg that may
     still be in the air, about to land, at the map's terminal event because the
     section places it there (a double-stance section): its touch-down counts
-    as part of the terminal group of events, or None.
+    as part of the terminal group of events, or None; ``rereads``, patterns
+    of another section (with a ``section_touchdown_leg``) in which a gait of
+    this one goes on where its branch ends because the section's own event
+    vanishes (a flight apex as the flight vanishes, M10): the explorer's
+    footfall-change crossing re-reads the branch's end there, from the state
+    at that leg's touch-down in the map.
     """
 
     name: str
@@ -56,6 +61,7 @@ class Pattern:
     flow_zero: str = ""
     section_touchdown_leg: str | None = None
     lands_at_section: str | None = None
+    rereads: tuple[str, ...] = ()
 
     @property
     def single_stance(self) -> bool:

@@ -147,8 +147,8 @@ class SpringTrunkModel(Model):
 # -- the mirror image (S7 Decision 11) -----------------------------------------------
 
 def mirror_matrix(keys, legs: Mapping[str, str]) -> np.ndarray:
-    """The signed permutation of the apex section coordinates ``keys`` of the
-    mirror image x → −x: ẋ, φ, φ̇ and every leg's α, α̇ change sign, y stays;
+    """The signed permutation of the section coordinates ``keys`` of the
+    mirror image x → −x: ẋ, φ, φ̇ and every leg's α, α̇ change sign, y and ẏ stay;
     leg ``a`` takes the coordinates of ``legs.get(a, a)`` (at finite J the
     mirror turns the trunk round: hip and shoulder trade places)."""
     keys = list(keys)
@@ -159,19 +159,22 @@ def mirror_matrix(keys, legs: Mapping[str, str]) -> np.ndarray:
         if q in ("alpha", "alphad"):
             S[i, index[f"{q}_{legs.get(leg, leg)}"]] = -1.0
         else:
-            S[i, i] = 1.0 if k == "y" else -1.0
+            S[i, i] = 1.0 if k in ("y", "yd") else -1.0
     return S
 
 
-def relabel_matrix(keys, legs: Mapping[str, str]) -> np.ndarray:
-    """The permutation of the apex section coordinates ``keys`` in which leg
-    ``a`` takes the coordinates of ``legs.get(a, a)`` (nothing changes sign)."""
+def relabel_matrix(keys, legs: Mapping[str, str], target=None) -> np.ndarray:
+    """The permutation of the section coordinates ``keys`` in which leg ``a``
+    takes the coordinates of ``legs.get(a, a)`` (nothing changes sign), into
+    the coordinates ``target`` of another pattern (None: ``keys``; a leg
+    standing at a touch-down section has no α̇ among them)."""
     keys = list(keys)
+    target = keys if target is None else list(target)
     index = {k: i for i, k in enumerate(keys)}
-    S = np.zeros((len(keys), len(keys)))
-    for i, k in enumerate(keys):
+    S = np.zeros((len(target), len(keys)))
+    for i, k in enumerate(target):
         q, _, leg = k.partition("_")
-        S[i, index[f"{q}_{legs.get(leg, leg)}"] if q in ("alpha", "alphad") else i] = 1.0
+        S[i, index[f"{q}_{legs.get(leg, leg)}"] if q in ("alpha", "alphad") else index[k]] = 1.0
     return S
 
 

@@ -67,6 +67,35 @@ def _bounding_state(y0: float, params):
     return bounding_in_place(y0, params)
 
 
+def _touchdown_symmetries(pattern, keys, params):
+    """The symmetries of a pattern of LH's touch-down section (S7 Decision
+    16): at J = inf the mirror image x → −x (ẋ, α, α̇ change sign, ẏ stays;
+    onto the same pattern: the same legs stand); at every J LF ↔ RF (the
+    fore legs share their joint, Decision 6), onto the pattern with LF's
+    and RF's parts in stance swapped (lateral-sequence walks onto
+    diagonal-sequence ones); and their composition. The finite-J mirror and
+    S7 Decision 14's relabellings move LH's part to another leg: they map
+    this section onto another leg's touch-down, no symmetry here."""
+    from gaitatlas.models._spring_trunk.declare import mirror_matrix, relabel_matrix, rigid
+
+    from .patterns import TOUCHDOWN_LEGS, touchdown_keys
+
+    stance = TOUCHDOWN_LEGS[pattern]
+    swapped = {_FORE_LEGS.get(leg, leg) for leg in stance}
+    other = next(n for n, legs in TOUCHDOWN_LEGS.items() if set(legs) == swapped)
+    gens = []
+    if rigid(params):
+        gens.append(SectionSymmetry(mirror_matrix(keys, {}), {}))
+    if other == pattern:
+        gens.append(SectionSymmetry(relabel_matrix(keys, _FORE_LEGS), dict(_FORE_LEGS)))
+    out = _closure(gens)
+    if other != pattern:
+        target = touchdown_keys(TOUCHDOWN_LEGS[other], rigid(params))
+        m = SectionSymmetry(relabel_matrix(keys, _FORE_LEGS, target), dict(_FORE_LEGS), other)
+        out += [_compose(m, g, other) for g in [None] + out]
+    return tuple(out)
+
+
 class QuadrupedSwing(SpringTrunkModel):
     name = "quadruped_swing"
     dynamics = "gaitatlas.models.quadruped_swing.dynamics"
@@ -155,6 +184,9 @@ class QuadrupedSwing(SpringTrunkModel):
         LF ↔ RF from trotting onto pacing and back (Decision 6)."""
         from gaitatlas.models._spring_trunk.declare import mirror_matrix, relabel_matrix, rigid
 
+        from .patterns import TOUCHDOWN_LEGS
+        if pattern in TOUCHDOWN_LEGS:
+            return _touchdown_symmetries(pattern, keys, params)
         gens = []
         if rigid(params):
             gens.append(SectionSymmetry(mirror_matrix(keys, {}), {}))
