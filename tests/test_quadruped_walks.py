@@ -1,0 +1,237 @@
+"""LH's touch-down section of ``quadruped_swing`` (docs/models.md S7
+Decisions 12, 16): its maps conserve energy, a gait of the flight-apex
+section is re-read there as a fixed point with the same multipliers (M10),
+the model's symmetries commute with its maps (M16), and the running walk
+whose flight vanishes (the end of its apex branch, S7 Decision 15) goes on
+on it (the explorer's crossing into another section's patterns)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitatlas.continuation.gaits import GaitFamily
+from gaitatlas.gaits import Gait, PoincareMap
+from gaitatlas.gaits.periodic import find_periodic
+from gaitatlas.models import get_model
+from gaitatlas.models._spring_trunk.declare import flights
+from gaitatlas.models.quadruped_swing.patterns import TOUCHDOWN_LEGS
+from test_quadruped_classes import STORED
+
+MODEL_NAME = "quadruped_swing"
+MODEL = get_model(MODEL_NAME)
+TOL = {"rtol": 1e-12, "atol": 1e-12}
+#: the stored running walks (session-13 default atlas, flight-apex trotting / pacing
+#: pattern) and the touch-down pattern that holds them: the fore leg that landed
+#: just before LH stands at LH's touch-down
+WALKS = {"lateral": ("running walk, lateral sequence", "touchdown-RF"),
+         "diagonal": ("running walk, diagonal sequence", "touchdown-LF")}
+
+
+def _stored(cls):
+    return next((pattern, state) for c, pattern, state, _ in STORED if c == cls)
+
+
+def _at_lh_touchdown(pm, z, target):
+    """The apex map's gait at z read on ``target`` at LH's touch-down inside the map."""
+    tr = pm.trajectory(z, dt_out=1e3)
+    ev = next(e for e in tr.events if e.name == "touchdown_LH")
+    zr = np.zeros(target.dim)
+    code, _ = target.kernel.section_end(ev.y, ev.z, target.p, target.cfg, zr)
+    assert code == 0
+    return zr
+
+
+@pytest.fixture(scope="module", params=sorted(WALKS))
+def reread(request):
+    """(sequence, apex map, apex gait, touch-down map, touch-down gait): the
+    stored running walk refined by Newton on its apex map and re-read."""
+    cls, td = WALKS[request.param]
+    pattern, state = _stored(cls)
+    pm = PoincareMap(MODEL_NAME, pattern, {}, **TOL)
+    sol = find_periodic(pm, pm.vector(state), tol=1e-12)
+    assert sol.converged
+    q = PoincareMap(MODEL_NAME, td, {}, **TOL)
+    return request.param, pm, sol.z, q, _at_lh_touchdown(pm, sol.z, q)
+
+
+def test_the_section_state_is_lh_landing(reread):
+    """An independent reading of the full state a touch-down coordinate
+    vector stands for: LH's foot on the ground at rest length, the standing
+    legs' feet on the ground no longer than rest length, a swing foot below
+    it unarmed (B6), the COM at x = 0."""
+    _, _, _, q, zr = reread
+    y, d = q.full_state(zr)
+    spec = q.spec
+    s = {n: y[i] for i, n in enumerate(spec.state_names)}
+    disc = {n: d[i] for i, n in enumerate(spec.discrete_names)}
+    lb = q.params["l_b"]
+    assert s["x"] == 0.0 and disc["phase_LH"] == 2.0
+    hip = (-lb, s["y"])
+    psi = s["alpha_LH"]
+    assert hip[1] - np.cos(psi) == pytest.approx(0.0, abs=1e-15)
+    assert disc["foot_LH"] == pytest.approx(hip[0] + np.sin(psi), abs=1e-15)
+    for leg in ("RH", "LF", "RF"):
+        joint = (-lb if leg.endswith("H") else lb, s["y"])
+        if leg in TOUCHDOWN_LEGS[q.pattern.name]:
+            assert disc[f"phase_{leg}"] == 2.0
+            length = np.hypot(disc[f"foot_{leg}"] - joint[0], joint[1])
+            assert length <= 1.0 + 1e-12
+            assert np.arctan2(disc[f"foot_{leg}"] - joint[0], joint[1]) == pytest.approx(s[f"alpha_{leg}"], abs=1e-14)
+        else:
+            assert disc[f"phase_{leg}"] != 2.0
+            if joint[1] - np.cos(s[f"alpha_{leg}"]) <= 0.0:
+                # a swing foot through the ground (no knee; held on the apex map) passes it
+                assert disc[f"phase_{leg}"] == 0.0
+
+
+def test_a_running_walk_is_re_read_as_a_fixed_point_with_the_same_multipliers(reread):
+    """M10's re-reading: the apex gait's state at LH's touch-down is a fixed
+    point of the touch-down map (1e-8; measured ≈ 1e-12), the same gait
+    (stride time and length, duty factors, class), and the half-stride maps'
+    multipliers other than the structural zeros agree (conjugate maps): to
+    1e-7 with central differences of step 1e-5 at tolerances 1e-12 (their
+    rounding error)."""
+    seq, pm, z, q, zr = reread
+    r = q(zr)
+    assert r.outcome.ok and np.max(np.abs(r.z - zr)) < 1e-8
+    ga, gt = Gait(MODEL_NAME, {}, pm.pattern.name, z), Gait(MODEL_NAME, {}, q.pattern.name, zr)
+    ma, mt = ga.metrics(), gt.metrics()
+    assert mt.stride_time == pytest.approx(ma.stride_time, abs=1e-9)
+    assert mt.stride_length == pytest.approx(ma.stride_length, abs=1e-9)
+    for leg, dfac in ma.duty_factors.items():
+        assert mt.duty_factors[leg] == pytest.approx(dfac, abs=1e-9)
+    assert MODEL.classify(q.pattern.name, mt, q.as_dict(zr)) == f"running walk, {seq} sequence"
+    Ja, _ = pm.jacobian(z, 1e-5)
+    Jt, _ = q.jacobian(zr, 1e-5)
+    mua = np.linalg.eigvals(Ja)
+    mut = np.linalg.eigvals(Jt)
+    big_a = sorted(mua[np.abs(mua) > 1e-3], key=lambda c: (c.real, c.imag))
+    big_t = sorted(mut[np.abs(mut) > 1e-3], key=lambda c: (c.real, c.imag))
+    assert len(big_a) == len(big_t) == q.dim - 2
+    np.testing.assert_allclose(big_t, big_a, atol=1e-7)
+    # the touch-down map's structural zeros: the two legs swinging at LH's touch-down
+    # that land in the half stride (RH and the other fore leg)
+    assert len(MODEL.gait_layer().zeros(q, zr, Jt)) == 2
+    assert np.sort(np.abs(mut))[:2].max() < 1e-7
+
+
+def test_energy_is_conserved_over_a_stride(reread):
+    """|E(P(z)) − E(z)| ≤ 1e-10 at states near the re-read gait (the map's
+    state is a function of its coordinates: no placement), and the energy is
+    constant along the trajectory."""
+    _, _, _, q, zr = reread
+    rng = np.random.default_rng(5)
+    n = 0
+    for _ in range(12):
+        z = zr + 2e-3 * rng.standard_normal(zr.size)
+        try:
+            r = q(z)
+        except Exception:  # noqa: BLE001 - a perturbed state off the section
+            continue
+        if not r.outcome.ok:
+            continue
+        n += 1
+        assert abs(q.energy(r.z) - q.energy(z)) <= 1e-10
+        tr = q.trajectory(z, dt_out=0.05)
+        e = np.array([q.model_module.energy(yy, dd, q.p) for yy, dd in zip(tr.y, tr.z)])
+        assert len(e) > 20 and np.ptp(e) <= 1e-10
+    assert n >= 6
+
+
+def _symmetry_states(q, zr, rng, n, finite_j):
+    for _ in range(n):
+        z = zr + 1e-2 * rng.standard_normal(zr.size)
+        if finite_j:
+            z = np.insert(z, 3, [rng.uniform(-0.05, 0.05), rng.uniform(-0.2, 0.2)])
+        yield z
+
+
+@pytest.mark.parametrize("params, n_syms", [({}, 3), ({"J": 2.0}, 1)])
+def test_the_symmetries_commute_with_the_touchdown_maps(reread, params, n_syms):
+    """P'(S z) = S P(z) to 1e-10 with the events relabelled at states near
+    the re-read gait: at J = inf the mirror x → −x (same pattern) and LF ↔ RF
+    (onto the pattern with the other fore leg standing: lateral onto
+    diagonal), and their composition; at J = 2 LF ↔ RF only (S7 Decision 16)."""
+    seq, _, _, q0, zr = reread
+    q = PoincareMap(MODEL_NAME, q0.pattern.name, params, **TOL)
+    fam = GaitFamily(q, 1e-6, "fd")
+    full = q.spec.params_dict(q.spec.params(params))
+    syms = MODEL.section_symmetries(q.pattern.name, q.keys, full)
+    assert len(syms) == n_syms
+    other = {"touchdown-RF": "touchdown-LF", "touchdown-LF": "touchdown-RF"}[q.pattern.name]
+    assert {s.pattern or q.pattern.name for s in syms} == ({q.pattern.name, other} if not params else {other})
+    rng = np.random.default_rng(11)
+    for sym in syms:
+        p2 = PoincareMap(MODEL_NAME, sym.pattern or q.pattern.name, params, **TOL)
+        fam2 = GaitFamily(p2, 1e-6, "fd")
+        S = sym.matrix
+        assert np.allclose(np.abs(S).sum(axis=0), 1.0) and np.allclose(np.abs(S).sum(axis=1), 1.0)
+        n_ok = 0
+        for z in _symmetry_states(q, zr, rng, 16, bool(params)):
+            a, b = q(z), p2(sym(z))
+            assert a.outcome.ok == b.outcome.ok
+            if not a.outcome.ok:
+                continue
+            n_ok += 1
+            assert np.max(np.abs(sym(a.z) - b.z)) < 1e-10
+            sign = S[q.keys.index("xd"), q.keys.index("xd")]
+            assert b.length == pytest.approx(sign * a.length, abs=1e-10)
+            assert b.time == pytest.approx(a.time, abs=1e-10)
+            assert [sym.event(e) for e in fam.signature(z)] == list(fam2.signature(sym(z)))
+        assert n_ok >= 4
+
+
+#: two points of the lateral running walk's flight-apex branch (trotting pattern, J = inf)
+#: at its end, where the flight vanishes (S7 Decision 15; the last is 1e-8 from the
+#: corrector's failure), 4.3e-3 apart: regression pins from this code's continuation,
+#: checked periodic below
+APEX_END = (
+    [1.0809336510625387, 0.9156892980916768, 0.5106547178010492, 0.8346726599607088, -0.4146335808792016,
+     -0.9871579517826712, -0.510654717802715, 0.8346726599341243, 0.41463358089064783, -0.9871579517459722],
+    [1.0811423447305795, 0.9153802452537506, 0.5102786284750626, 0.8363808537287641, -0.4143498866171968,
+     -0.9896439304777768, -0.5102786284759491, 0.8363808537020663, 0.41434988662782846,
+     -0.9896439304386812],
+)
+
+
+def _flight_fraction(g):
+    m = g.metrics()
+    T = m.stride_time
+    ts = np.linspace(0.0, T, 20001)[:-1]
+    down = np.zeros(ts.size, bool)
+    for f in m.footfalls:
+        a, b = f.touchdown, f.liftoff
+        down |= ((ts >= a) & (ts < b)) if b >= a else ((ts >= a) | (ts < b))
+    return float(np.mean(~down))
+
+
+def test_the_running_walk_goes_on_past_its_flight_on_the_touchdown_section():
+    """The apex branch's end (its flight 5e-4 of the stride) is re-read on
+    LH's touch-down section (``Pattern.rereads``) and continued past it by
+    the explorer's leap: a gait of ``touchdown-RF`` (periodic to 1e-9) with
+    no flight at all — the lift-off of RF and the touch-down of LF, a flight
+    apart on the apex branch, now overlap — which the flight-apex map cannot
+    hold (its section event is gone)."""
+    from gaitatlas.explorer.crossing import cross_footfall_change
+    from gaitatlas.explorer.driver import BranchComputer
+    from gaitatlas.explorer.options import ExploreOptions
+
+    pm = PoincareMap(MODEL_NAME, "trotting", {})
+    pts = np.array(APEX_END)
+    for z in pts:
+        assert np.max(np.abs(pm(z).z - z)) < 1e-9
+    assert 0 < _flight_fraction(Gait(MODEL_NAME, {}, "trotting", pts[-1])) < 1e-3
+    ex = BranchComputer(MODEL_NAME, {}, ExploreOptions())
+    log = []
+    cr = cross_footfall_change(ex, "trotting", pts, log)
+    assert cr is not None, log
+    assert cr.pattern == "touchdown-RF"
+    q = ex.context(cr.pattern).pmap
+    assert np.max(np.abs(q(cr.seed).z - cr.seed)) < 1e-9
+    g = Gait(MODEL_NAME, {}, cr.pattern, cr.seed)
+    assert _flight_fraction(g) == 0.0
+    m = g.metrics()
+    assert not flights(m.footfalls, m.stride_time)
+    assert q.energy(cr.seed) == pytest.approx(pm.energy(pts[-1]), abs=5e-3)
+    assert MODEL.classify(cr.pattern, m, q.as_dict(cr.seed)) == "running walk, lateral sequence"
