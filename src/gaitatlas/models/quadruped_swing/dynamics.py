@@ -29,7 +29,10 @@ Discrete state z:
                   other half of a half-stride pattern)
     n_groups      the number of groups ≥ 0
     stop_rule     1: a flight apex after every leg of a group ≥ 0 has
-                  touched down ends the run (set by the section, S5)
+                  touched down ends the run (set by the section, S5);
+                  2: RH's first loading touch-down ends it, a graze (§2
+                  Decision 3) does not (LH's touch-down section, S7
+                  Decision 16); 0: nothing does (free runs)
     stop          set by the apex handler; read by group_done
     arm_tol       a released foot within this height (l0) is unarmed
     passing       1: a released foot moving down is unarmed (§2 Decision 2)
@@ -67,6 +70,9 @@ CONTINUOUS_DISC = tuple(FOOT + i for i in range(N_LEGS))
 N_GROUPS = 16
 STOP_RULE, STOP, ARM_TOL, PASSING = range(17, 21)  # the section's flags, in the shared order
 HOLD_ALL = -1
+#: the section's stop rules (``stop_rule``): the first flight apex after every leg of a
+#: group >= 0 has landed (S5), or RH's first loading touch-down (S7 Decision 16)
+APEX_RULE, TOUCHDOWN_RULE = 1.0, 2.0
 
 TOUCHDOWN, LIFTOFF, ARM, COMPRESSED, GROUND_H, GROUND_F, APEX, OVERSWING = event_slots(N_LEGS)
 
@@ -105,7 +111,7 @@ def events(t, y, z, p, g):
 
 @model_function
 def directions(z, p, d):
-    trunk.directions(N_LEGS, z, z[STOP_RULE] != 0.0, d)
+    trunk.directions(N_LEGS, z, z[STOP_RULE] == APEX_RULE, d)
 
 
 @model_function
@@ -113,7 +119,10 @@ def handle(k, t, y, z, p):
     if k < LIFTOFF:                                              # touch-down, S4 (B4)
         i = k - TOUCHDOWN
         g = z[GROUP + i]
-        if trunk.touch_down(i, N_LEGS, y, z, p, DOWN) and g >= 0.0:
+        loaded = trunk.touch_down(i, N_LEGS, y, z, p, DOWN)
+        if loaded and i == 1 and z[STOP_RULE] == TOUCHDOWN_RULE:
+            z[STOP] = 1.0                                        # S7 D16: RH's loading touch-down
+        if loaded and g >= 0.0:
             # S7: release the held legs of the next group (not yet down) and
             # of the group before (held after their lift-off), B6 from now on
             for j in range(N_LEGS):
@@ -124,12 +133,12 @@ def handle(k, t, y, z, p):
         i = k - LIFTOFF
         trunk.lift_off(i, N_LEGS, y, z, p)
         g = z[GROUP + i]
-        if z[STOP_RULE] != 0.0 and (g < 0.0 or g < z[N_GROUPS] - 1.0):
+        if z[STOP_RULE] == APEX_RULE and (g < 0.0 or g < z[N_GROUPS] - 1.0):
             z[PHASE + i] = HELD
         else:
             z[PHASE + i] = ARMED
     elif k == APEX:                                              # S5
-        if z[STOP_RULE] != 0.0 and not trunk.any_stance(N_LEGS, z):
+        if z[STOP_RULE] == APEX_RULE and not trunk.any_stance(N_LEGS, z):
             done = True
             for i in range(N_LEGS):
                 if z[GROUP + i] >= 0.0 and z[DOWN + i] == 0.0:

@@ -146,7 +146,6 @@ def at_params(pattern: Pattern, params) -> Pattern:
 SECTION_REASONS = {
     **section_reasons(N_LEGS, "leg"),
     _sec.BAD_ANGLE: "a leg standing at LH's touch-down has |alpha + phi| >= pi/2",
-    _sec.LEG_TOO_LONG: "a leg standing at LH's touch-down is longer than its rest length",
     _sec.NOT_AT_TOUCHDOWN: "the map does not end at a hind leg's loading touch-down",
     _sec.FOOTFALLS_CHANGED: "footfall sequence changed: other legs stand at RH's touch-down than "
                             "the pattern's at LH's",

@@ -20,7 +20,8 @@ of the next map.
 
 **LH's touch-down** (codes ≥ ``TOUCHDOWN_CODE``, S7 Decision 16): LH's foot
 reaches the ground (its stance starts at t = 0), the COM at x = 0; a half
-stride (M6) to RH's next touch-down, relabelled left ↔ right. Every leg is
+stride (M6) to RH's next loading touch-down (a graze, §2 Decision 3, goes
+on), relabelled left ↔ right. Every leg is
 free (B6 with ``arm_tolerance``; no holds: a leg lands once in half a
 stride of a symmetric gait; RH, which lands at the map's end, is unarmed
 at the start if its foot moves down there: the passing rule, §2 Decision 2,
@@ -34,8 +35,13 @@ sequence changed: a section code). The reduced coordinates are
 
 with LH's hip at the ground's height cos ψ_LH (ψ = α + φ, so
 y = cos ψ_LH + l_b sin φ), LH's foot at x_hip + sin ψ_LH, a stance leg's
-foot at x_j + y_j tan ψ (its length y_j / cos ψ at most 1) and the stance
-legs' α̇ from the foot kinematics (S4). The state is a function of these
+foot at x_j + y_j tan ψ and the stance legs' α̇ from the foot kinematics
+(S4). A "standing" leg longer than its rest length (y_j > cos ψ) is past
+its lift-off: it swings from there with the lift-off's rate (B5), so that
+the state, its energy and the map are continuous across the pattern's edge
+where that lift-off crosses LH's touch-down (a reading there is the other
+pattern's: such a state is no fixed point, since the map's end reads a
+standing leg from its foot, shorter than rest length). The state is a function of these
 coordinates, so the energy of the map is exact. ``section_end`` reads the
 hind leg that touched down in the map (``down_<leg>``): RH at the map's own
 end (relabelled), LH when a state of another map is re-read here (M10).
@@ -50,8 +56,8 @@ from gaitatlas.models._spring_trunk.section import (  # noqa: F401
 )
 
 from .dynamics import (
-    ANG, DOWN, FOOT, GROUP, HELD, J_PITCH, L_B, N_GROUPS, N_LEGS, PHASE, PHI, STANCE, STOP_RULE,
-    TOUCHDOWN, X, Y, ARM_TOL, PASSING, XD, YD, PHID, RATE,
+    ANG, ARM_TOL, DOWN, FOOT, GROUP, HELD, J_PITCH, L_B, N_GROUPS, N_LEGS, PASSING, PHASE, PHI, PHID,
+    RATE, STANCE, STOP_RULE, TOUCHDOWN_RULE, X, XD, Y, YD,
 )
 
 N_REDUCED = 12
@@ -60,7 +66,6 @@ TOUCHDOWN_CODE = 8
 
 # the touch-down section's codes (after the apex section's 1-4)
 BAD_ANGLE = 5          # a stance leg's |ψ| ≥ π/2
-LEG_TOO_LONG = 6       # a stance leg longer than its rest length at the section
 NOT_AT_TOUCHDOWN = 7   # no hind leg's touch-down (or both) in the map read
 FOOTFALLS_CHANGED = 8  # another set of legs in stance at the end than the pattern's
 SWING_HIP_BELOW = 9    # a joint at or below the ground
@@ -68,10 +73,9 @@ SWING_HIP_BELOW = 9    # a joint at or below the ground
 
 @model_function
 def section_stop(cfg):
-    """The apex patterns: the apex handler and group_done end the map; the
-    touch-down patterns: RH's first touch-down event."""
-    if cfg[0] >= TOUCHDOWN_CODE:
-        return TOUCHDOWN + 1, 1
+    """The handlers and group_done end the map: at the apex (the apex
+    patterns), or at RH's first loading touch-down (the touch-down
+    patterns: the stop rule ``TOUCHDOWN_RULE``; a graze goes on)."""
     return -1, 1
 
 
@@ -125,10 +129,15 @@ def touchdown_start(zr, p, cfg, y, z):
             ps = y[ANG + i] + phi
             if not abs(ps) < 0.5 * np.pi:
                 return BAD_ANGLE
-            if yj > np.cos(ps) * (1.0 + 1e-9):
-                return LEG_TOO_LONG
             z[FOOT + i] = xj + yj * np.tan(ps)
             z[PHASE + i] = STANCE
+            if yj > np.cos(ps):
+                # longer than its rest length: past its lift-off (the edge of the
+                # pattern, where that lift-off crosses LH's touch-down), it swings
+                # from there with the lift-off's rate (B5): the state, its energy
+                # and the map go on continuously across the edge
+                y[RATE + i] = stance_rate(i, N_LEGS, y, z, p)
+                z[PHASE + i] = free_phase(i, N_LEGS, y, p, cfg[1])
         elif i == 1:
             # RH lands at the end of the half stride (M6): its foot moving down
             # at the section passes the ground (the passing rule, §2 Decision 2)
@@ -139,6 +148,7 @@ def touchdown_start(zr, p, cfg, y, z):
         if z[PHASE + i] == STANCE:
             y[RATE + i] = stance_rate(i, N_LEGS, y, z, p)
     z[N_GROUPS] = 1.0
+    z[STOP_RULE] = TOUCHDOWN_RULE
     z[ARM_TOL] = cfg[1]
     z[PASSING] = cfg[2]
     return 0
