@@ -235,3 +235,44 @@ def test_the_running_walk_goes_on_past_its_flight_on_the_touchdown_section():
     assert not flights(m.footfalls, m.stride_time)
     assert q.energy(cr.seed) == pytest.approx(pm.energy(pts[-1]), abs=5e-3)
     assert MODEL.classify(cr.pattern, m, q.as_dict(cr.seed)) == "running walk, lateral sequence"
+
+
+#: a point of the no-flight 4-beat branch of touchdown-RF (J = inf) that leaves the
+#: running walk's continuation past its flight at a branch point (E 1.4726) and runs down
+#: in speed with the duty factors growing to ½ (S7 Decision 16): E 1.0709, speed 0.482,
+#: duty factors 0.487; a regression pin from this code's continuation, checked below
+NO_FLIGHT = [0.4847394998654116, -0.005435942055600251, 0.38610665822307216, -0.40259162164069173,
+             -0.35423050922412974, 0.021628642114829077, 1.0510475766619372, -0.010756874895848294]
+
+
+def test_a_four_beat_gait_without_flight_near_duty_one_half_and_its_image():
+    """The pinned gait is periodic (1e-9) with no flight, a 4-beat lateral
+    sequence (LH, LF, RH, RF) at duty factors 0.487 (the hind stances nearly
+    tile the stride: its branch ends at ½, where LH's lift-off reaches RH's
+    touch-down, S7 Decision 16); LF ↔ RF maps it onto a periodic gait of
+    touchdown-LF with the diagonal sequence (LH, RF, RH, LF): the symmetry at
+    a gait, and the two sequences at J = inf one branch and its image."""
+    from gaitatlas.models.quadruped_swing.classes import fore_lag
+
+    q = PoincareMap(MODEL_NAME, "touchdown-RF", {}, **TOL)
+    z = np.array(NO_FLIGHT)
+    assert np.max(np.abs(q(z).z - z)) < 1e-9
+    g = Gait(MODEL_NAME, {}, "touchdown-RF", z)
+    m = g.metrics()
+    T = m.stride_time
+    assert _flight_fraction(g) == 0.0
+    assert m.duty_factors["LH"] == pytest.approx(0.4872, abs=1e-3)
+    assert m.speed == pytest.approx(0.4824, abs=1e-3)
+    order = sorted(("LH", "LF", "RH", "RF"), key=lambda leg: next(f.touchdown for f in m.footfalls if f.leg == leg))
+    assert order == ["LH", "LF", "RH", "RF"] and fore_lag(m.footfalls, T) < 0.5
+    assert MODEL.classify("touchdown-RF", m, q.as_dict(z)) == "running walk, lateral sequence"
+    full = q.spec.params_dict(q.spec.params({}))
+    swap = next(s for s in MODEL.section_symmetries("touchdown-RF", q.keys, full)
+                if s.pattern == "touchdown-LF" and s.matrix[0, 0] == 1.0)
+    d = PoincareMap(MODEL_NAME, "touchdown-LF", {}, **TOL)
+    zd = swap(z)
+    assert np.max(np.abs(d(zd).z - zd)) < 1e-9
+    md = Gait(MODEL_NAME, {}, "touchdown-LF", zd).metrics()
+    order = sorted(("LH", "LF", "RH", "RF"), key=lambda leg: next(f.touchdown for f in md.footfalls if f.leg == leg))
+    assert order == ["LH", "RF", "RH", "LF"] and fore_lag(md.footfalls, T) > 0.5
+    assert MODEL.classify("touchdown-LF", md, d.as_dict(zd)) == "running walk, diagonal sequence"

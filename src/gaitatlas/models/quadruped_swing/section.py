@@ -44,13 +44,16 @@ pattern's: such a state is no fixed point, since the map's end reads a
 standing leg from its foot, shorter than rest length). The state is a function of these
 coordinates, so the energy of the map is exact. ``section_end`` reads the
 hind leg that touched down in the map (``down_<leg>``): RH at the map's own
-end (relabelled), LH when a state of another map is re-read here (M10).
+end (relabelled), LH when a state of another map is re-read here (M10); a
+state in which neither has landed and RH's swing foot is within
+``PLACEMENT`` of the ground is read as at RH's touch-down (the re-reading
+just before an event at the section instant, as the biped's placement, B7).
 """
 
 import numpy as np
 
 from gaitatlas.hybrid.model import model_function
-from gaitatlas.models._spring_trunk.dynamics import arming, joint, stance_rate
+from gaitatlas.models._spring_trunk.dynamics import arming, foot_height, joint, stance_rate
 from gaitatlas.models._spring_trunk.section import (  # noqa: F401
     BAD_LENGTH, BELOW_GROUND, NOT_FINITE, STANCE_AT_END, _wrap, apex_end, apex_start, free_phase,
 )
@@ -63,6 +66,9 @@ from .dynamics import (
 N_REDUCED = 12
 #: the first pattern code on LH's touch-down section
 TOUCHDOWN_CODE = 8
+
+#: a re-read state whose RH foot is this close (l0) to the ground is read at RH's touch-down
+PLACEMENT = 1e-3
 
 # the touch-down section's codes (after the apex section's 1-4)
 BAD_ANGLE = 5          # a stance leg's |ψ| ≥ π/2
@@ -162,10 +168,15 @@ def touchdown_end(y, z, p, cfg, zr_out):
     stride = y[X]
     rh, lh = z[DOWN + 1] != 0.0, z[DOWN] != 0.0
     if rh == lh:
-        return NOT_AT_TOUCHDOWN, stride
-    s = 1 if rh else 0
-    if z[PHASE + s] != STANCE:
-        return NOT_AT_TOUCHDOWN, stride
+        if rh or z[PHASE + 1] == STANCE or abs(foot_height(1, N_LEGS, y, p)) > PLACEMENT:
+            return NOT_AT_TOUCHDOWN, stride
+        # a state of this map just before an event at RH's touch-down, RH's foot
+        # within PLACEMENT of the ground (M10's re-reading): read as at the touch-down
+        s = 1
+    else:
+        s = 1 if rh else 0
+        if z[PHASE + s] != STANCE:
+            return NOT_AT_TOUCHDOWN, stride
     for k in range(1, N_LEGS):
         src = k ^ s
         if (z[PHASE + src] == STANCE) != (cfg[3 + k] != 0.0):
