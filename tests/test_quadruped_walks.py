@@ -59,7 +59,7 @@ def test_the_section_state_is_lh_landing(reread):
     """An independent reading of the full state a touch-down coordinate
     vector stands for: LH's foot on the ground at rest length, the standing
     legs' feet on the ground no longer than rest length, a swing foot below
-    it unarmed (B6), the COM at x = 0."""
+    it unarmed (B6) or held (RH, S7 Decision 16), the COM at x = 0."""
     _, _, _, q, zr = reread
     y, d = q.full_state(zr)
     spec = q.spec
@@ -81,8 +81,9 @@ def test_the_section_state_is_lh_landing(reread):
         else:
             assert disc[f"phase_{leg}"] != 2.0
             if joint[1] - np.cos(s[f"alpha_{leg}"]) <= 0.0:
-                # a swing foot through the ground (no knee; held on the apex map) passes it
-                assert disc[f"phase_{leg}"] == 0.0
+                # a swing foot through the ground (no knee; held on the apex map) passes it:
+                # unarmed, or RH held until the sequence's fore leg lands (S7 Decision 16)
+                assert disc[f"phase_{leg}"] == (3.0 if leg == "RH" else 0.0)
 
 
 def test_a_running_walk_is_re_read_as_a_fixed_point_with_the_same_multipliers(reread):

@@ -32,7 +32,10 @@ Discrete state z:
                   touched down ends the run (set by the section, S5);
                   2: RH's first loading touch-down ends it, a graze (§2
                   Decision 3) does not (LH's touch-down section, S7
-                  Decision 16); 0: nothing does (free runs)
+                  Decision 16), and a leg of a group other than 0 is held
+                  after its lift-off (released as above: group 1 when a
+                  leg of group 0 lands, group −1 never); 0: nothing does
+                  (free runs)
     stop          set by the apex handler; read by group_done
     arm_tol       a released foot within this height (l0) is unarmed
     passing       1: a released foot moving down is unarmed (§2 Decision 2)
@@ -133,7 +136,8 @@ def handle(k, t, y, z, p):
         i = k - LIFTOFF
         trunk.lift_off(i, N_LEGS, y, z, p)
         g = z[GROUP + i]
-        if z[STOP_RULE] == APEX_RULE and (g < 0.0 or g < z[N_GROUPS] - 1.0):
+        if (z[STOP_RULE] == APEX_RULE and (g < 0.0 or g < z[N_GROUPS] - 1.0)) \
+                or (z[STOP_RULE] == TOUCHDOWN_RULE and g != 0.0):
             z[PHASE + i] = HELD
         else:
             z[PHASE + i] = ARMED

@@ -88,6 +88,11 @@ _TABLE = {
 }
 GROUPS = {name: row[1] for name, row in _TABLE.items()}
 
+#: the fore legs free in a touch-down pattern's half stride (group 0; S7 Decision 16): the
+#: fore leg of the footfall sequence where the legs standing at LH's touch-down tell it
+_SEQUENCE_FORE = {"touchdown-RH-RF": ("LF",), "touchdown-RH-LF": ("RF",), "touchdown-RF": ("LF",),
+                  "touchdown-LF": ("RF",)}
+
 #: LH's touch-down section (S7 Decision 16): name → (the legs RH, LF, RF in stance at
 #: LH's touch-down, doc); the pattern code is TOUCHDOWN_CODE + a bit per stance leg
 _TOUCHDOWN = {
@@ -126,8 +131,10 @@ def touchdown_keys(stance, rigid: bool) -> tuple[str, ...]:
 def _touchdown_pattern(name: str, rigid: bool) -> Pattern:
     stance, doc = _TOUCHDOWN[name]
     code = TOUCHDOWN_CODE + sum(1 << i for i, leg in enumerate(_OTHER_LEGS) if leg in stance)
+    fore = _SEQUENCE_FORE.get(name, ("LF", "RF"))
+    groups = (-1.0, 1.0) + tuple(0.0 if leg in fore else -1.0 for leg in ("LF", "RF"))
     cfg = (float(code), 0.0, 0.0, 1.0) + tuple(1.0 if leg in stance else 0.0 for leg in _OTHER_LEGS) \
-        + (1.0, 1.0)
+        + (2.0, 1.0) + groups
     return Pattern(name, code, touchdown_keys(stance, rigid), True, doc, model="quadruped_swing", cfg=cfg,
                    swing_zero=False, full_stride_multipliers=False, section_touchdown_leg="LH")
 
@@ -155,7 +162,9 @@ SECTION_REASONS = {
 
 def section_config(pattern: Pattern, options: dict) -> np.ndarray:
     """[pattern code, arm tolerance, passing, groups of LH, RH, LF, RF, number
-    of groups, half stride] (:mod:`.section`)."""
+    of groups, half stride] (:mod:`.section`); on the touch-down section
+    [code, arm tolerance, passing, 1 and the stance flags of RH, LF, RF, 2, 1,
+    groups of LH, RH, LF, RF]."""
     cfg = np.array(pattern.cfg, float)
     cfg[1] = float(options["arm_tolerance"])
     cfg[2] = 1.0 if options["arming"] == "passing" else 0.0

@@ -21,14 +21,24 @@ of the next map.
 **LH's touch-down** (codes ≥ ``TOUCHDOWN_CODE``, S7 Decision 16): LH's foot
 reaches the ground (its stance starts at t = 0), the COM at x = 0; a half
 stride (M6) to RH's next loading touch-down (a graze, §2 Decision 3, goes
-on), relabelled left ↔ right. Every leg is
-free (B6 with ``arm_tolerance``; no holds: a leg lands once in half a
-stride of a symmetric gait; RH, which lands at the map's end, is unarmed
-at the start if its foot moves down there: the passing rule, §2 Decision 2,
-as a released leg of the apex maps). A pattern is the set of the other legs in
+on), relabelled left ↔ right. The legs' groups (``cfg[9:13]``, the
+dynamics' ``group_<leg>`` under stop rule 2) say which legs land in the
+half stride, as the apex patterns' holds do: group 0, the fore leg of the
+footfall sequence (LF for lateral, RF for diagonal; both fore legs where
+the legs standing do not tell), is free (B6 with ``arm_tolerance``); RH,
+group 1, is held (from the start if it swings, else after its lift-off)
+until a leg of group 0 lands, and released then by B6 alone (mid-swing:
+no passing rule); LH and the other fore leg, group −1, are held after
+their lift-off to the map's end. So a kneeless swing leg whose foot passes
+through the ground mid-swing (a hip below rest length: walks) does not
+land there (as the biped's locked leg, §2 Decision 4). A pattern is the set of the other legs in
 stance at the section (``cfg[4:7]`` = 1 for RH, LF, RF in stance), and the
 map's end must find the relabelled set in stance (else the footfall
-sequence changed: a section code). The reduced coordinates are
+sequence changed: a section code), but for a leg that lifted off just
+before, its foot within ``PLACEMENT`` of the ground, which is read standing
+at its swing angle (the biped's placement, B7: exact where the lift-off is
+at the section instant, so that the map goes on continuously across the
+pattern's edge there; the energy then only to that order, as the biped's). The reduced coordinates are
 
 - finite J:  zr = (ẋ, ẏ, α_LH, φ, φ̇, then per leg RH, LF, RF: α, α̇ in swing, α in stance)
 - J = inf:   zr = (ẋ, ẏ, α_LH, then the legs)
@@ -53,7 +63,7 @@ just before an event at the section instant, as the biped's placement, B7).
 import numpy as np
 
 from gaitatlas.hybrid.model import model_function
-from gaitatlas.models._spring_trunk.dynamics import arming, foot_height, joint, stance_rate
+from gaitatlas.models._spring_trunk.dynamics import foot_height, joint, stance_rate
 from gaitatlas.models._spring_trunk.section import (  # noqa: F401
     BAD_LENGTH, BELOW_GROUND, NOT_FINITE, STANCE_AT_END, _wrap, apex_end, apex_start, free_phase,
 )
@@ -143,20 +153,20 @@ def touchdown_start(zr, p, cfg, y, z):
                 # from there with the lift-off's rate (B5): the state, its energy
                 # and the map go on continuously across the edge
                 y[RATE + i] = stance_rate(i, N_LEGS, y, z, p)
-                z[PHASE + i] = free_phase(i, N_LEGS, y, p, cfg[1])
-        elif i == 1:
-            # RH lands at the end of the half stride (M6): its foot moving down
-            # at the section passes the ground (the passing rule, §2 Decision 2)
-            z[PHASE + i] = arming(i, N_LEGS, y, p, cfg[1], cfg[2] != 0.0)
+                z[PHASE + i] = HELD if cfg[9 + i] != 0.0 else free_phase(i, N_LEGS, y, p, cfg[1])
+        elif cfg[9 + i] != 0.0:
+            z[PHASE + i] = HELD        # RH swinging: held until a leg of group 0 lands
         else:
             z[PHASE + i] = free_phase(i, N_LEGS, y, p, cfg[1])
     for i in range(N_LEGS):
         if z[PHASE + i] == STANCE:
             y[RATE + i] = stance_rate(i, N_LEGS, y, z, p)
-    z[N_GROUPS] = 1.0
+    for i in range(N_LEGS):
+        z[GROUP + i] = cfg[9 + i]
+    z[N_GROUPS] = 2.0
     z[STOP_RULE] = TOUCHDOWN_RULE
     z[ARM_TOL] = cfg[1]
-    z[PASSING] = cfg[2]
+    z[PASSING] = 0.0               # RH's release is mid-swing: B6 with the tolerance alone
     return 0
 
 
@@ -180,7 +190,10 @@ def touchdown_end(y, z, p, cfg, zr_out):
     for k in range(1, N_LEGS):
         src = k ^ s
         if (z[PHASE + src] == STANCE) != (cfg[3 + k] != 0.0):
-            return FOOTFALLS_CHANGED, stride
+            # a leg the pattern has standing may have lifted off just before, its
+            # foot within PLACEMENT of the ground (B7's placement): read standing
+            if z[PHASE + src] == STANCE or abs(foot_height(src, N_LEGS, y, p)) > PLACEMENT:
+                return FOOTFALLS_CHANGED, stride
     phi = 0.0
     zr_out[0] = y[XD]
     zr_out[1] = y[YD]
@@ -202,7 +215,7 @@ def touchdown_end(y, z, p, cfg, zr_out):
             continue
         zr_out[o] = a
         o += 1
-        if z[PHASE + src] != STANCE:
+        if cfg[3 + k] == 0.0:
             zr_out[o] = y[RATE + src]
             o += 1
     return 0, stride
