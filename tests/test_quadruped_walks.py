@@ -277,3 +277,46 @@ def test_a_four_beat_gait_without_flight_near_duty_one_half_and_its_image():
     order = sorted(("LH", "LF", "RH", "RF"), key=lambda leg: next(f.touchdown for f in md.footfalls if f.leg == leg))
     assert order == ["LH", "RF", "RH", "LF"] and fore_lag(md.footfalls, T) > 0.5
     assert MODEL.classify("touchdown-LF", md, d.as_dict(zd)) == "running walk, diagonal sequence"
+
+
+#: a lateral-sequence walk of touchdown-RH-RF (J = inf; E 1.05659, speed 0.448, duty
+#: factors 0.5037), past the no-flight branch's end at duty ½ (S7 Decision 16): Newton
+#: from the explorer's crossing there; a regression pin from this code, checked below
+WALK = [0.45249459239869355, 0.0016632476263435715, 0.37917161627638346, -0.37399658855527534,
+        -0.006274768867933792, 1.021422575609673, 0.002992166844801346]
+
+
+def test_a_lateral_sequence_walk_and_its_diagonal_image():
+    """The pinned walk is periodic (1e-10) with hind duty factor above ½ and
+    Hildebrand's lateral sequence (LH, LF, RH, RF a quarter stride apart), no
+    flight; the scipy oracle (hybrid/reference.py) maps it to the same state
+    (1e-8) and the energy of its stride is conserved (1e-10); LF ↔ RF maps it
+    onto a periodic walk of touchdown-RH-LF with the diagonal sequence (LH,
+    RF, RH, LF): at J = inf the two sequences are one branch and its image."""
+    from conftest import footfall_beats
+    from gaitatlas.hybrid.reference import reference_poincare_map
+
+    q = PoincareMap(MODEL_NAME, "touchdown-RH-RF", {}, **TOL)
+    z = np.array(WALK)
+    r = q(z)
+    assert r.outcome.ok and np.max(np.abs(r.z - z)) < 1e-10
+    assert abs(q.energy(r.z) - q.energy(z)) < 1e-10
+    g = Gait(MODEL_NAME, {}, q.pattern.name, z)
+    m = g.metrics()
+    assert _flight_fraction(g) == 0.0
+    assert m.duty_factors["LH"] == pytest.approx(0.5037, abs=1e-3) and m.duty_factors["LH"] > 0.5
+    assert footfall_beats(m) == [("LH",), ("LF",), ("RH",), ("RF",)]
+    assert MODEL.classify(q.pattern.name, m, q.as_dict(z)) == "walk, lateral sequence"
+    loose = PoincareMap(MODEL_NAME, "touchdown-RH-RF", {}, rtol=1e-10, atol=1e-10)
+    out, _, status, code, _ = reference_poincare_map(loose, z)
+    assert code == 0 and out is not None
+    assert np.max(np.abs(out - loose(z).z)) < 1e-8
+    full = q.spec.params_dict(q.spec.params({}))
+    swap = next(s for s in MODEL.section_symmetries(q.pattern.name, q.keys, full)
+                if s.pattern == "touchdown-RH-LF" and s.matrix[0, 0] == 1.0)
+    d = PoincareMap(MODEL_NAME, "touchdown-RH-LF", {}, **TOL)
+    zd = swap(z)
+    assert np.max(np.abs(d(zd).z - zd)) < 1e-10
+    md = Gait(MODEL_NAME, {}, d.pattern.name, zd).metrics()
+    assert footfall_beats(md) == [("LH",), ("RF",), ("RH",), ("LF",)]
+    assert MODEL.classify(d.pattern.name, md, d.as_dict(zd)) == "walk, diagonal sequence"
