@@ -507,9 +507,24 @@ def section_symmetries(ex, pattern: str, *, always: bool = False) -> tuple:
     return cache[pattern]
 
 
-def _own_mirror(ex, pattern: str):
-    """The symmetry of ``pattern``'s map onto itself, or None."""
-    return next((s for s in section_symmetries(ex, pattern) if s.pattern in (None, pattern)), None)
+def _crossing_symmetry(ex, pattern: str, sym, sym_keys):
+    """The symmetry of ``pattern``'s map (the pattern a branch goes on in past a
+    footfall change) that is ``sym`` of the branch's (coordinates ``sym_keys``):
+    the same relabelling of the legs and the same sign of the forward speed
+    (a mirror image or not), or None. With several symmetries of a map the
+    image of a crossing is not always the crossing pattern's own mirror: a
+    relabelling of the legs that moves a section's leg has none there."""
+    def forward(s, keys):
+        k = list(keys).index("xd") if "xd" in keys else 0
+        return float(np.sign(s.matrix[k, k]))
+
+    legs = {k: v for k, v in sym.legs.items() if k != v}
+    own = forward(sym, sym_keys)
+    keys = ex.context(pattern).pmap.keys
+    for s in section_symmetries(ex, pattern):
+        if {k: v for k, v in s.legs.items() if k != v} == legs and forward(s, keys) == own:
+            return s
+    return None
 
 
 def computed_results(ex) -> dict:
@@ -597,10 +612,12 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
     inv = sym.inverse()
     crossing = partner_res.crossing
     if crossing is not None:
-        csym = _own_mirror(ex, crossing.pattern) if sym.pattern in (None, task.pattern) else None
+        csym = (_crossing_symmetry(ex, crossing.pattern, inv, ex.context(task.pattern, task.period).pmap.keys)
+                if sym.pattern in (None, task.pattern) else None)
         if csym is None:
             return compute_task(ex, task)
-        crossing = replace(crossing, seed=csym(crossing.seed), tangent=csym(crossing.tangent),
+        crossing = replace(crossing, pattern=csym.pattern or crossing.pattern,
+                           seed=csym(crossing.seed), tangent=csym(crossing.tangent),
                            signature_before=tuple(csym.event(e) for e in crossing.signature_before),
                            signature_after=tuple(csym.event(e) for e in crossing.signature_after),
                            events=[csym.event(e) for e in crossing.events])
