@@ -623,6 +623,8 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
                            events=[csym.event(e) for e in crossing.events])
     ctx = ex.context(task.pattern, task.period)
     pmap = ctx.pmap
+    # the partner's coordinates (another pattern's may be other keys: a leg standing)
+    ppmap = ex.context(partner.pattern, task.period).pmap
     points = np.array([inv(u) for u in partner_res.points])
     records = []
     for u in points[:len(partner_res.records)]:
@@ -639,7 +641,7 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
         u = inv(sp.u)
         specials.append(replace(
             sp, u=u, tangent=inv(sp.tangent), speed=fam_speed(ctx, u, sp.speed),
-            eig=[pmap.as_dict(inv(pmap.vector(e))) for e in sp.eig],
+            eig=[pmap.as_dict(inv(ppmap.vector(e))) for e in sp.eig],
             d_new=None if sp.d_new is None else inv(sp.d_new), directions=[inv(d) for d in sp.directions],
             u0=None if sp.u0 is None else inv(sp.u0), detail=detail))
     said = re.sub(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?", lambda m: inv.event(m.group(0)), partner_res.stop_reason)
