@@ -1,10 +1,12 @@
 """Every gait class of the default ``quadruped_swing`` atlas (J = inf,
-docs/models.md S7 Decisions 4, 13), pinned on one stored gait: its footfall
-order from the stride's start (the flight apex), legs landing within 1e-4 of
-the stride of each other sharing a beat.
+docs/models.md S7 Decisions 4, 13, 16), pinned on one stored gait: its
+footfall order from the stride's start (the flight apex; LH's touch-down for
+the walks), legs landing within 1e-4 of the stride of each other sharing a
+beat.
 
 The states are points of the session-13 default exploration (``gaitatlas
-explore quadruped_swing``; regression pins of this code). Checked here
+explore quadruped_swing``; the walks of session 14's; regression pins of
+this code). Checked here
 independently of the explorer: each is periodic on the event-driven map to
 1e-10, and the model's rules (``classify``, Hildebrand's conventions) name it
 the class it was stored with.
@@ -71,15 +73,21 @@ STORED = [
     ("trotting in place", "trotting",
      {"xd": 0.0, "y": 2.429491525423729, "alpha_LH": 0.0, "alphad_LH": 0.0, "alpha_RH": 0.0, "alphad_RH": 0.0, "alpha_LF": 0.0, "alphad_LF": 0.0, "alpha_RF": 0.0, "alphad_RF": 0.0},
      [('LH', 'RF'), ('LF', 'RH')]),
+    ("walk, diagonal sequence", "touchdown-RH-LF",
+     {"xd": 0.18999419170368237, "yd": -0.05489252752641473, "alpha_LH": 0.316859314337507, "alpha_RH": -0.1443343437171057, "alpha_LF": 0.03972766972543128, "alpha_RF": -0.15160495767208088, "alphad_RF": 0.6844665962291037},
+     [('LH',), ('RF',), ('RH',), ('LF',)]),
+    ("walk, lateral sequence", "touchdown-RH-RF",
+     {"xd": 0.18999419170368237, "yd": -0.05489252752641473, "alpha_LH": 0.316859314337507, "alpha_RH": -0.1443343437171057, "alpha_LF": -0.15160495767208088, "alphad_LF": 0.6844665962291037, "alpha_RF": 0.03972766972543128},
+     [('LH',), ('LF',), ('RH',), ('RF',)]),
 ]
 
 
 def test_every_class_of_the_default_atlas_is_pinned():
-    """The default atlas's classes (S7 Decision 13): all of Hildebrand's
-    classes of the model's rules but the walks (Decision 15)."""
+    """The default atlas's classes (S7 Decisions 13, 16): all of Hildebrand's
+    classes of the model's rules but the half-bound with two suspensions,
+    the walks on LH's touch-down section."""
     names = {c for c, *_ in STORED}
-    assert names == set(MODEL.gait_classes) - {"walk, lateral sequence", "walk, diagonal sequence",
-                                               "half-bound with two suspensions"}
+    assert names == set(MODEL.gait_classes) - {"half-bound with two suspensions"}
 
 
 @pytest.mark.parametrize("cls, pattern, state, order", STORED, ids=[s[0] for s in STORED])
