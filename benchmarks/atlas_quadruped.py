@@ -104,6 +104,14 @@ names and the same bifurcations (20: kinds and counts), three branches ending
 two points earlier with the exact monodromies (48 points against 50, 31
 against 33: the map fails, "fell", a step sooner).
 
+Session 14, the walks (docs/models.md S7 Decision 16: LH's touch-down section, reached
+by crossings from the running walks' apex ends): ``gaitatlas explore quadruped_swing -j 2``
+before the budget counted followed branches (Decision 17 came later the same day),
+/usr/bin/time, machine at load about 10: wall 8 min 31 s, CPU 291 s, the 150-branch
+budget with 73 images, 7855 points, 270 tasks pending, 18 classes (the walks of both
+sequences, 82 points each; 28 branches and 626 points on the touch-down section).
+Session 13's run of the same command: CPU 358 s, 89 images, 9804 points, 16 classes.
+
 Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]
 [--baseline REV] [--max-branches N] [--time-limit S] [--no-warm]``
 """
