@@ -507,9 +507,24 @@ def section_symmetries(ex, pattern: str, *, always: bool = False) -> tuple:
     return cache[pattern]
 
 
-def _own_mirror(ex, pattern: str):
-    """The symmetry of ``pattern``'s map onto itself, or None."""
-    return next((s for s in section_symmetries(ex, pattern) if s.pattern in (None, pattern)), None)
+def _crossing_symmetry(ex, pattern: str, sym, sym_keys):
+    """The symmetry of ``pattern``'s map (the pattern a branch goes on in past a
+    footfall change) that is ``sym`` of the branch's (coordinates ``sym_keys``):
+    the same relabelling of the legs and the same sign of the forward speed
+    (a mirror image or not), or None. With several symmetries of a map the
+    image of a crossing is not always the crossing pattern's own mirror: a
+    relabelling of the legs that moves a section's leg has none there."""
+    def forward(s, keys):
+        k = list(keys).index("xd") if "xd" in keys else 0
+        return float(np.sign(s.matrix[k, k]))
+
+    legs = {k: v for k, v in sym.legs.items() if k != v}
+    own = forward(sym, sym_keys)
+    keys = ex.context(pattern).pmap.keys
+    for s in section_symmetries(ex, pattern):
+        if {k: v for k, v in s.legs.items() if k != v} == legs and forward(s, keys) == own:
+            return s
+    return None
 
 
 def computed_results(ex) -> dict:
@@ -597,15 +612,19 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
     inv = sym.inverse()
     crossing = partner_res.crossing
     if crossing is not None:
-        csym = _own_mirror(ex, crossing.pattern) if sym.pattern in (None, task.pattern) else None
+        csym = (_crossing_symmetry(ex, crossing.pattern, inv, ex.context(task.pattern, task.period).pmap.keys)
+                if sym.pattern in (None, task.pattern) else None)
         if csym is None:
             return compute_task(ex, task)
-        crossing = replace(crossing, seed=csym(crossing.seed), tangent=csym(crossing.tangent),
+        crossing = replace(crossing, pattern=csym.pattern or crossing.pattern,
+                           seed=csym(crossing.seed), tangent=csym(crossing.tangent),
                            signature_before=tuple(csym.event(e) for e in crossing.signature_before),
                            signature_after=tuple(csym.event(e) for e in crossing.signature_after),
                            events=[csym.event(e) for e in crossing.events])
     ctx = ex.context(task.pattern, task.period)
     pmap = ctx.pmap
+    # the partner's coordinates (another pattern's may be other keys: a leg standing)
+    ppmap = ex.context(partner.pattern, task.period).pmap
     points = np.array([inv(u) for u in partner_res.points])
     records = []
     for u in points[:len(partner_res.records)]:
@@ -622,7 +641,7 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
         u = inv(sp.u)
         specials.append(replace(
             sp, u=u, tangent=inv(sp.tangent), speed=fam_speed(ctx, u, sp.speed),
-            eig=[pmap.as_dict(inv(pmap.vector(e))) for e in sp.eig],
+            eig=[pmap.as_dict(inv(ppmap.vector(e))) for e in sp.eig],
             d_new=None if sp.d_new is None else inv(sp.d_new), directions=[inv(d) for d in sp.directions],
             u0=None if sp.u0 is None else inv(sp.u0), detail=detail))
     said = re.sub(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?", lambda m: inv.event(m.group(0)), partner_res.stop_reason)
