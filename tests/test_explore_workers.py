@@ -117,3 +117,26 @@ def test_two_workers_write_the_one_worker_atlas_in_the_novelty_order(tmp_path):
     images = sum("the image of task" in (b[3] or "") for b in one[0])
     assert len(one[0]) - images == 10 and images >= 3
     assert two == one
+
+
+@pytest.mark.slow
+def test_two_workers_write_the_one_worker_timed_stage(tmp_path):
+    """The timed stage (explorer/timed.py, docs/models.md M14) computes its
+    branches on the worker pool and stores them in order: two workers store
+    what one stores — the swing grazes past walking's triple-humped ends,
+    their footfall changes, and grounded running through the model's timed
+    starts (single/double-stance and single-stance patterns, E ≤ 1.2)."""
+    args = ["explore", "biped", "--pattern", "symmetric-single-double-stance", "--pattern",
+            "symmetric-single-stance", "--energy-max", "1.2", "-q"]
+    out = {}
+    for n in (1, 2):
+        out[n] = tmp_path / f"w{n}.sqlite"
+        p = subprocess.run(EXE + args + ["--out", str(out[n]), "--workers", str(n)], capture_output=True,
+                           text=True, timeout=1800)
+        assert p.returncode == 0, p.stderr
+    one, two = listing(out[1]), listing(out[2])
+    kinds = [b[0] for b in one[1]]
+    timed = [b for b in one[0] if b[1].endswith("+times")]
+    assert kinds.count("swing_graze") >= 2 and kinds.count("footfall_change") >= 3
+    assert any("grounded running" in b[2] for b in timed) and len(timed) >= 6
+    assert two == one

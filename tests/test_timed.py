@@ -308,3 +308,36 @@ def test_without_an_energy_cap_the_timed_start_still_reaches_grounded_running(tm
     for b in bifs:
         assert abs(b["speed"]) == pytest.approx(0.348, abs=1e-3) and b["energy"] == pytest.approx(1.0445, abs=1e-4)
     a.close()
+
+
+def test_a_timed_stride_pickles_and_its_mirror_image_solves_the_mirrored_equations():
+    """The timed stage's worker processes return timed branches (pickled
+    strides: the map rebuilt from model, pattern, parameters and
+    tolerances); the mirror image (M16) of a timed gait u = (z, t) is (S z,
+    t) with the events relabelled: it solves the image stride's shooting
+    equations as u solves its own (independent: the residual is evaluated
+    afresh by the engine)."""
+    import pickle
+
+    from gaitatlas.gaits.poincare import PoincareMap
+    from gaitatlas.gaits.shooting import EventSchedule, solve_shooting
+    from gaitatlas.gaits.timed import TIME_KEY, TimedStride
+    from gaitatlas.models import get_model
+
+    m = get_model("biped")
+    p = m.spec.params_dict(m.spec.params(None))
+    pattern, state = next(iter(m.timed_starts(p)))
+    pmap = PoincareMap("biped", pattern, p, rtol=1e-12, atol=1e-12)
+    names = tuple(k[len(TIME_KEY):] for k in state if k.startswith(TIME_KEY))
+    st = TimedStride(pmap, EventSchedule(tuple(pmap.spec.event_names.index(n) for n in names), names,
+                                         np.array([state[TIME_KEY + n] for n in names])))
+    u = solve_shooting(st.problem, np.array([state[k] for k in st.keys]), tol=1e-11).u
+    back = pickle.loads(pickle.dumps(st))
+    assert back.keys == st.keys and back.schedule.names == st.schedule.names
+    assert np.array_equal(back.residual(u), st.residual(u))
+    (sym,) = m.section_symmetries(pattern, pmap.keys, p)
+    img = st.image(sym)
+    v = st.image_point(sym, u)
+    assert np.max(np.abs(st.residual(u))) < 1e-10 and np.max(np.abs(img.residual(v))) < 1e-10
+    assert img.speed(v) == pytest.approx(-st.speed(u), abs=1e-10) and img.energy(v) == pytest.approx(st.energy(u))
+    assert v[0] == -u[0] and np.array_equal(v[st.dim:], u[st.dim:])

@@ -30,7 +30,9 @@ run redoes an interrupted stage. Nothing here knows a model.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
+
+import re
 
 import numpy as np
 
@@ -38,8 +40,8 @@ from gaitatlas.atlas import BifurcationRecord, BranchRecord
 from gaitatlas.continuation import ContinuationError, EvaluationFailure
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.shooting import EventSchedule, ShootingFailure, solve_shooting
-from gaitatlas.gaits.timed import (TIME_KEY, TimedStride, follow_through, follow_timed, footfall_schedule,
-                                   locate_crossing, timed_record)
+from gaitatlas.gaits.timed import (TIME_KEY, TimedPD, TimedStride, follow_through, follow_timed,
+                                   footfall_schedule, locate_crossing, timed_record)
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models.base import Model
 
@@ -111,17 +113,26 @@ def _near_stored(stored: dict, pattern: str, u, tol: float) -> bool:
                for pts in stored.get(pattern, []))
 
 
-def _store_piece(ex, br, note: str, stored: dict):
-    """One timed branch piece: (branch id, its records), or None if fewer than two points are valid."""
-    st = br.stride
-    pattern = ex.model.timed_pattern_name(st.pmap.pattern.name)
-    recs, keep = [], []
-    for i, u in enumerate(br.points):
-        r = timed_record(st, u)
+def piece_records(br) -> list:
+    """The records of the first points of timed branch ``br``, up to the
+    first one that cannot be evaluated or is not a gait to MAX_RESIDUAL."""
+    recs = []
+    for u in br.points:
+        r = timed_record(br.stride, u)
         if r is None or not r.residual <= MAX_RESIDUAL:
             break
         recs.append(r)
-        keep.append(i)
+    return recs
+
+
+def _store_piece(ex, br, note: str, stored: dict, records: list):
+    """One timed branch piece (``records``: :func:`piece_records` of its
+    points, or of a branch it is the start of): (branch id, its records), or
+    None if fewer than two points are valid."""
+    st = br.stride
+    pattern = ex.model.timed_pattern_name(st.pmap.pattern.name)
+    recs = list(records[:len(br.points)])
+    keep = range(len(recs))
     if len(recs) < 2:
         return None
     name = ex.branch_name(recs)
@@ -259,18 +270,39 @@ def _what(cr) -> str:
     return what if cr.change == "traded places" else f"{what} {cr.change}"
 
 
-def _store_through(ex, pieces, first_note: str, stored: dict, origin: tuple[int, ...] = ()) -> list[int]:
-    """The pieces of :func:`~gaitatlas.gaits.timed.follow_through`, each
+@dataclass
+class TimedPieces:
+    """What storing :func:`~gaitatlas.gaits.timed.follow_through`'s pieces
+    needs of the atlas-free work (a worker process computes it): the pieces
+    (branch, crossing) in order, each one's located end
+    (:func:`_end_crossing`) and its points' records (:func:`piece_records`)."""
+
+    pieces: list
+    ends: list
+    records: list
+
+
+def through_pieces(pieces) -> TimedPieces:
+    """:class:`TimedPieces` of ``pieces`` (those of :func:`~gaitatlas.gaits.timed.follow_through`)."""
+    return TimedPieces(list(pieces), [_end_crossing(br, cr) for br, cr in pieces],
+                       [piece_records(br) for br, _ in pieces])
+
+
+def _store_through(ex, through: TimedPieces, first_note: str, stored: dict,
+                   origin: tuple[int, ...] = ()) -> list[int]:
+    """The pieces of :func:`~gaitatlas.gaits.timed.follow_through`
+    (``through``: with their ends and records), each
     joined to the next by a ``footfall_change`` bifurcation, up to the first
     place where one rejoins a stored event-driven branch (not those in
     ``origin``, :func:`rejoin_point`); their ids."""
     ids: list[int] = []
     prev = None
+    pieces = through.pieces
     for k, (br, cr) in enumerate(pieces):
         st = br.stride
         note = first_note if k == 0 else f"past a footfall change ({_what(pieces[k - 1][1])})"
         meet = rejoin_point(ex, st, br.points, tuple(origin) + tuple(ids), skip=3 if k == 0 else 0,
-                            at=_end_crossing(br, cr), rejected=br.rejected)
+                            at=through.ends[k], rejected=br.rejected)
         if meet is not None:
             try:
                 where = f" at v {st.speed(meet[3]):.4f}, E {st.energy(meet[3]):.4f}"
@@ -280,7 +312,7 @@ def _store_through(ex, pieces, first_note: str, stored: dict, origin: tuple[int,
                 pd for pd in br.period_doublings if pd.index <= meet[0]],
                 stop_reason=f"rejoins branch {meet[1]}{where} (distance {meet[2]:.1e} in the section state)")
             cr = None
-        got = _store_piece(ex, br, note, stored)
+        got = _store_piece(ex, br, note, stored, through.records[k])
         if got is None:
             break
         bid, recs = got
@@ -319,31 +351,50 @@ def _store_through(ex, pieces, first_note: str, stored: dict, origin: tuple[int,
     return ids
 
 
-def _past_graze(ex, b, budget: int, stored: dict) -> None:
-    pts = np.array([list(p["state"].values()) for p in ex.atlas.points(b.id)])
+@dataclass
+class GrazeResult:
+    """The atlas-free work past one event-driven branch's end
+    (:func:`graze_result`): the probe's third point (the writer's duplicate
+    test), the kind of graze, the events that turned, the timed branch's
+    first point (state, energy, speed) and its pieces (None if following
+    them failed)."""
+
+    probe: np.ndarray
+    kind: str
+    what: str
+    turned: list
+    start: tuple
+    through: TimedPieces | None
+    u0: np.ndarray | None = None
+
+
+def graze_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
+    """Past the end of an event-driven branch of ``pattern`` (its points
+    ``pts``, rows): the timed branch through a landing or swing graze there,
+    followed through its footfall changes, or None where there is none.
+    Depends on the branch alone (a worker process may compute it)."""
     try:
-        start = graze_start(ex, b.pattern, pts)
+        start = graze_start(ex, pattern, pts)
         if start is None:
-            return
+            return None
         stride, un, ub = start
         if not stride.check(un).ok or not np.max(np.abs(stride.residual(un))) < 1e-7:
-            return
+            return None
         # whether the branch goes on past a landing graze is told by its
         # first PROBE_POINTS points: they are followed first, and the whole
         # branch only where it does (the continuation's points do not depend
         # on its budget, so these are the whole branch's first points)
         first = follow_timed(stride, un, un - ub, **_limits(ex, min(budget, PROBE_POINTS)))
     except FAILURES:
-        return
-    if len(first.points) < 3 or _near_stored(stored, ex.model.timed_pattern_name(b.pattern), first.points[2],
-                                              ex.opt.duplicate_tol):
-        return
+        return None
+    if len(first.points) < 3:
+        return None
     try:
         if stride.problem.check(first.points[2]).ok:
-            return        # the event-driven map goes on there itself: no graze
+            return None       # the event-driven map goes on there itself: no graze
         a0, a1 = stride.check(first.points[0]).against, stride.check(first.points[2]).against
     except FAILURES:
-        return
+        return None
     turned = [stride.schedule.names[i] for i, (x, y) in enumerate(zip(a0, a1)) if x != y]
     kind, what = "landing_graze", "turns at zero (a landing graze"
     if not turned:
@@ -353,18 +404,107 @@ def _past_graze(ex, b, budget: int, stored: dict) -> None:
         turned = swing_graze_events(stride, first.points[2])
         kind, what = "swing_graze", "is fired by the event-driven map where the timed stride passes it (a swing graze"
         if not turned:
-            return
+            return None
+    u0 = first.points[0]
     try:
-        pieces = follow_through(stride, un, un - ub, **_limits(ex, budget))
+        at = (stride.as_dict(u0), stride.energy(u0), stride.speed(u0))
+        pieces = through_pieces(follow_through(stride, un, un - ub, **_limits(ex, budget)))
     except FAILURES:
+        pieces = None
+        at = None
+    return GrazeResult(np.asarray(first.points[2], float), kind, what, turned, at, pieces,
+                       np.asarray(u0, float))
+
+
+_EVENT_NAME = re.compile(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?")
+
+
+def _relabel(text, sym):
+    """``text`` with its event names relabelled by ``sym`` (as :func:`~.follow.mirror_result` does)."""
+    return None if text is None else _EVENT_NAME.sub(lambda m: sym.event(m.group(0)), text)
+
+
+def image_through(ex, through: TimedPieces, sym) -> TimedPieces:
+    """The mirror images (docs/models.md M16) of a timed branch's pieces:
+    the first piece's under ``sym`` (a symmetry of its pattern's map onto
+    itself), each later one's under its own pattern's own mirror; the
+    points, the rejected points, the located ends and footfall changes and
+    the period doublings mapped (each a gait of the mirrored stride,
+    :meth:`~gaitatlas.gaits.timed.TimedStride.image`), the event names
+    relabelled, the records made afresh at the images (each one's
+    periodicity residual checks it). A piece whose pattern has no own
+    mirror: EvaluationFailure (the branch is followed instead)."""
+    from .follow import _own_mirror
+
+    syms, strides = [], []
+    for k, (br, cr) in enumerate(through.pieces):
+        sk = sym if k == 0 else _own_mirror(ex, br.stride.pmap.pattern.name)
+        if sk is None:
+            raise EvaluationFailure("a timed piece whose pattern has no mirror image")
+        syms.append(sk)
+        strides.append(br.stride.image(sk))
+    pieces, ends = [], []
+    for k, (br, cr) in enumerate(through.pieces):
+        sk, old, st = syms[k], br.stride, strides[k]
+
+        def f(u, old=old, sk=sk):
+            return None if u is None else old.image_point(sk, u)
+
+        pts = np.array([f(u) for u in br.points]) if len(br.points) else br.points
+        pds = [TimedPD(f(pd.u), pd.multipliers, st.speed(f(pd.u)), pd.index) for pd in br.period_doublings]
+        ended = None if br.ended_by is None else replace(br.ended_by, reason=_relabel(br.ended_by.reason, sk))
+        nb = replace(br, stride=st, points=pts, stop_reason=_relabel(br.stop_reason, sk), ended_by=ended,
+                     rejected=f(br.rejected), period_doublings=pds)
+        ncr = None
+        if cr is not None:
+            if k + 1 < len(strides):
+                s2, nst = syms[k + 1], strides[k + 1]
+            else:
+                s2 = _own_mirror(ex, cr.stride.pmap.pattern.name)
+                if s2 is None:
+                    raise EvaluationFailure("a timed crossing whose pattern has no mirror image")
+                nst = cr.stride.image(s2)
+
+            def g(u, s2=s2):
+                return None if u is None else cr.stride.image_point(s2, u)
+
+            at = None if cr.at is None else (g(cr.at) if cr.change == "vanished" else f(cr.at))
+            ncr = replace(cr, stride=nst, u=g(cr.u), tangent=g(cr.tangent), events=[sk.event(e) for e in cr.events],
+                          at=at)
+        pieces.append((nb, ncr))
+        ends.append(f(through.ends[k]))
+    return TimedPieces(pieces, ends, [piece_records(br) for br, _ in pieces])
+
+
+def image_graze(ex, res: GrazeResult | None, sym) -> GrazeResult | None:
+    """The mirror image of :func:`graze_result` ``res`` under ``sym`` (its pieces: :func:`image_through`)."""
+    if res is None:
+        return None
+    st = res.through.pieces[0][0].stride if res.through is not None and res.through.pieces else None
+    if st is None or res.u0 is None:
+        raise EvaluationFailure("nothing to map")
+    img = st.image(sym)
+    u0 = st.image_point(sym, res.u0)
+    through = image_through(ex, res.through, sym)
+    return GrazeResult(st.image_point(sym, res.probe), res.kind, res.what, [_relabel(t, sym) for t in res.turned],
+                       (img.as_dict(u0), img.energy(u0), img.speed(u0)), through, u0)
+
+
+def _store_graze(ex, b, res: GrazeResult | None, stored: dict, note: str = "") -> None:
+    """Store :func:`graze_result` ``res`` past event-driven branch ``b``."""
+    if res is None or _near_stored(stored, ex.model.timed_pattern_name(b.pattern), res.probe,
+                                   ex.opt.duplicate_tol):
         return
-    ids = _store_through(ex, pieces, f"past the {kind.replace('_', ' ')} of branch {b.id}", stored, (b.id,))
+    if res.through is None:
+        return
+    kind, what, turned = res.kind, res.what, res.turned
+    ids = _store_through(ex, res.through, f"past the {kind.replace('_', ' ')} of branch {b.id}{note}", stored,
+                         (b.id,))
     if not ids:
         return
-    u0 = first.points[0]
+    state, energy, speed = res.start
     bif = ex.atlas.add_bifurcation(BifurcationRecord(
-        kind, ex.model.timed_pattern_name(b.pattern), stride.as_dict(u0), stride.energy(u0),
-        stride.speed(u0), [], [], ids[0], 0.0, None,
+        kind, ex.model.timed_pattern_name(b.pattern), state, energy, speed, [], [], ids[0], 0.0, None,
         detail={"events": turned, "from_pattern": b.pattern}))
     ex.atlas.connect(bif, b.id, "on")
     ex.atlas.connect(bif, ids[0], "start")
@@ -418,8 +558,24 @@ def _carry(stride: TimedStride, u, p, s: float) -> np.ndarray:
     return np.array(nr.u, float)
 
 
-def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> None:
+@dataclass
+class StartResult:
+    """The atlas-free work on one of the model's timed starts
+    (:func:`start_result`): the timed pattern, the converged start (the
+    writer's duplicate test) and the pieces through it, or the reason it failed."""
+
+    pattern: str
+    u: np.ndarray | None = None
+    through: TimedPieces | None = None
+    failed: str | None = None
+
+
+def start_result(ex, pattern: str, state: dict, budget: int) -> StartResult:
+    """The whole timed branch through the model's timed start ``state`` of
+    ``pattern`` (module docstring). Depends on the start alone (a worker
+    process may compute it)."""
     pmap = _accurate(ex, pattern)
+    tp = ex.model.timed_pattern_name(pattern)
     names = tuple(k[len(TIME_KEY):] for k in state if k.startswith(TIME_KEY))
     try:
         kinds = tuple(pmap.spec.event_names.index(n) for n in names)
@@ -454,9 +610,6 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
         if not verdict.ok:
             raise EvaluationFailure(f"the start is not a timed gait: {verdict.reason}")
         t = np.linalg.svd(stride.jacobian(sol.u))[2][-1]
-        tp = ex.model.timed_pattern_name(pattern)
-        if _near_stored(stored, tp, sol.u, ex.opt.duplicate_tol):
-            return
         # the whole branch through the start as one: to one of its ends (one
         # the rule or a limit ends, not a footfall change, if there is one),
         # and from there back through the start and on past its changes
@@ -466,7 +619,7 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
             if len(br.points) >= 2:
                 ends.append((br.ended_by is not None and bool(br.ended_by.swapped), sign, br.points))
         if not ends:
-            return
+            return StartResult(tp, np.asarray(sol.u, float))
         swapped, sign, pts = min(ends, key=lambda e: e[0])
         through = [e for e in ends if e[0]]
         if not swapped and len(pts) >= budget and through:
@@ -479,13 +632,31 @@ def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> Non
             pieces = follow_through(stride, sol.u, sign * t, **_limits(ex, budget))
         else:
             pieces = follow_through(stride, pts[-1], pts[-2] - pts[-1], **_limits(ex, budget))
-        _store_through(ex, pieces, "through the model's timed start", stored)
+        return StartResult(tp, np.asarray(sol.u, float), through_pieces(pieces))
     except FAILURES as exc:
-        note = f"the timed branch through the model's start failed: {exc}"
+        return StartResult(tp, failed=str(exc))
+
+
+def _store_start(ex, state: dict, res: StartResult, stored: dict, note: str = "") -> None:
+    """Store :func:`start_result` ``res`` (of the model's timed start ``state``)."""
+    failed = res.failed
+    if failed is None and res.u is not None and _near_stored(stored, res.pattern, res.u, ex.opt.duplicate_tol):
+        return
+    if failed is None and res.through is not None:
+        try:
+            _store_through(ex, res.through, f"through the model's timed start{note}", stored)
+        except FAILURES as exc:
+            failed = str(exc)
+    if failed is not None:
+        note = f"the timed branch through the model's start failed: {failed}"
         u = np.array([float(v) for v in state.values()])
-        ex.atlas.add_task(ex.model.timed_pattern_name(pattern), None, u, np.zeros_like(u), note=note,
-                          status="failed")
+        ex.atlas.add_task(res.pattern, None, u, np.zeros_like(u), note=note, status="failed")
         ex.report(note)
+
+
+def _from_start(ex, pattern: str, state: dict, budget: int, stored: dict) -> None:
+    """The model's timed start ``state`` of ``pattern``, computed and stored here."""
+    _store_start(ex, state, start_result(ex, pattern, state, budget), stored)
 
 
 def admits_grazes(model) -> bool:
@@ -501,8 +672,125 @@ def admits_grazes(model) -> bool:
     return type(model).timed_event_check is not Model.timed_event_check
 
 
+def image_start(ex, res: StartResult, sym) -> StartResult:
+    """The mirror image of :func:`start_result` ``res`` under ``sym``
+    (EvaluationFailure where there is nothing to map: the start is followed)."""
+    if res.failed is not None or res.u is None or res.through is None or not res.through.pieces:
+        raise EvaluationFailure("nothing to map")
+    st = res.through.pieces[0][0].stride
+    # (the first piece's stride is the start's: u is one of its gaits)
+    return StartResult(res.pattern, st.image_point(sym, res.u), image_through(ex, res.through, sym))
+
+
+def compute_job(ex, job, budget: int):
+    """The atlas-free work of one job of the stage: ``(what, pattern, data,
+    images)`` with ``what`` "graze" (``data`` an event-driven branch's
+    points, :func:`graze_result`) or "start" (``data`` a timed start's state,
+    :func:`start_result`), and ``images`` the symmetries (M16) whose images
+    of it are jobs too (:func:`_pair_images`): (its result, the images'
+    results in order), each image mapped from the result (:func:`image_graze`,
+    :func:`image_start`) or, where that fails, computed as any other job
+    (``data`` mapped)."""
+    what, pattern, data, images = job
+    compute = graze_result if what == "graze" else start_result
+    res = compute(ex, pattern, data, budget)
+    out = []
+    for sym, own in images:
+        try:
+            out.append((image_graze if what == "graze" else image_start)(ex, res, sym))
+        except FAILURES:
+            out.append(compute(ex, pattern, own, budget))
+    return res, out
+
+
+def _branch_image(ex, pattern: str, pts: np.ndarray, earlier: list):
+    """(index in ``earlier``, S): the first of the ``earlier`` (pattern,
+    points) that ``pts`` (an event-driven branch of ``pattern``) is the
+    image of, S z' = z point by point to 1e-12 for a symmetry S of
+    ``pattern``'s map onto itself (M16), or None."""
+    from .follow import section_symmetries
+
+    syms = [q for q in section_symmetries(ex, pattern) if q.pattern in (None, pattern)]
+    for i, (pat, other) in enumerate(earlier):
+        if pat != pattern or other.shape != pts.shape:
+            continue
+        for q in syms:
+            if np.allclose(q.matrix @ other.T, pts.T, rtol=0, atol=1e-12):
+                return i, q
+    return None
+
+
+def _start_image(ex, pattern: str, state: dict, earlier: list):
+    """As :func:`_branch_image` for a timed start's state (the section
+    coordinates mapped, each event time that of the relabelled event)."""
+    from .follow import section_symmetries
+
+    syms = [q for q in section_symmetries(ex, pattern) if q.pattern in (None, pattern)]
+    keys = list(ex.context(pattern).pmap.keys)
+    z = np.array([state.get(k, np.nan) for k in keys], float)
+    for i, (pat, other) in enumerate(earlier):
+        if pat != pattern or set(other) != set(state):
+            continue
+        zo = np.array([other.get(k, np.nan) for k in keys], float)
+        for q in syms:
+            if not np.allclose(q(zo), z, rtol=0, atol=1e-12):
+                continue
+            times = [(k, v) for k, v in other.items() if k.startswith(TIME_KEY)]
+            if all(abs(state.get(TIME_KEY + q.event(k[len(TIME_KEY):]), np.nan) - v) <= 1e-12 for k, v in times):
+                return i, q
+    return None
+
+
+class _Jobs:
+    """The results of the stage's ``jobs`` (:func:`compute_job`), asked for
+    in order (:meth:`result`): computed here one by one as they are asked
+    for, or on the explorer's worker pool (``ex.pool``), at most AHEAD per
+    worker ahead of the one asked for; :meth:`skip` leaves jobs out (not
+    computed, or cancelled)."""
+
+    def __init__(self, ex, jobs: list, budget: int):
+        self.ex, self.jobs, self.budget = ex, jobs, budget
+        self.pool = getattr(ex, "pool", None)
+        self.futs: dict = {}
+        self.done: dict = {}
+        self.skipped: set = set()
+        from .workers import AHEAD
+
+        self.ahead = max(1, AHEAD * int(getattr(ex, "workers", 1)))
+
+    def result(self, k: int):
+        if k in self.done:
+            return self.done[k]
+        if self.pool is None:
+            self.done[k] = compute_job(self.ex, self.jobs[k], self.budget)
+            return self.done[k]
+        from .workers import _timed_job
+
+        todo = [i for i in range(k, len(self.jobs)) if i not in self.skipped and i not in self.done][:self.ahead]
+        for i in todo:
+            if i not in self.futs:
+                self.futs[i] = self.pool.submit(_timed_job, self.jobs[i], self.budget)
+        self.done[k] = self.futs.pop(k).result()
+        return self.done[k]
+
+    def skip(self, ks) -> None:
+        for k in ks:
+            self.skipped.add(k)
+            f = self.futs.pop(k, None)
+            if f is not None:
+                f.cancel()
+
+    def close(self) -> None:
+        self.skip(list(self.futs))
+
+
 def timed_stage(ex) -> None:
-    """The stage (module docstring); runs with ``options.scheduled`` once per atlas."""
+    """The stage (module docstring); runs with ``options.scheduled`` once per
+    atlas. Its branches and starts are computed on the explorer's worker pool
+    if it has one (:func:`compute_job`: the work that depends on the branch
+    or start alone) and stored here in order (the duplicate and rejoin
+    tests against what is stored): the atlas is the same for any number of
+    workers."""
     if not ex.opt.scheduled or ex.atlas.meta().get(DONE_FLAG) == "1":
         return
     layer = ex.model.gait_layer()
@@ -511,18 +799,55 @@ def timed_stage(ex) -> None:
     scale = max(1.0, ex.opt.ds_max / TIMED_DS_MAX)
     budget = max(3, min(int(round(ex.opt.max_points_per_branch * scale)), ex.opt.max_points - ex.atlas.n_points()))
     stored: dict = {}
-    with ex.atlas.transaction():
-        for b in list(ex.atlas.branch_records(tuple(layer.patterns))) if admits_grazes(ex.model) else ():
-            if b.period != 1 or b.n_points < 3 or any(w in (b.stop_reason or "") for w in FINAL_ENDS):
-                continue
-            if ex.atlas.n_branches() >= ex.opt.max_branches:
-                break
-            _past_graze(ex, b, budget, stored)
-        for pattern, state in ex.model.timed_starts(ex.params):
-            # (not cut by the branch budget, like the in-place starting
-            # families: a budget spent on the branches before does not leave
-            # the model's own starts out, the biped's grounded running)
-            if pattern not in ex.opt.patterns:
-                continue        # (a start of a pattern that is not explored)
-            _from_start(ex, pattern, dict(state), budget, stored)
-        ex.atlas.set_meta(DONE_FLAG, "1")
+    grazes = [b for b in (list(ex.atlas.branch_records(tuple(layer.patterns))) if admits_grazes(ex.model) else ())
+              if not (b.period != 1 or b.n_points < 3 or any(w in (b.stop_reason or "") for w in FINAL_ENDS))]
+    # (the model's starts are not cut by the branch budget, like the in-place
+    # starting families: a budget spent on the branches before does not leave
+    # the model's own starts out, the biped's grounded running; nor a start
+    # of a pattern that is not explored)
+    starts = [(pattern, dict(state)) for pattern, state in ex.model.timed_starts(ex.params)
+              if pattern in ex.opt.patterns]
+    # the jobs (compute_job), one per branch or start that is not the mirror
+    # image of an earlier one (M16); an image is mapped from its partner's
+    # result in the partner's job. ``where``: per branch and start, (job, image
+    # index or None)
+    jobs: list = []
+    where: list = []
+    for what, items in (("graze", [(b.pattern, np.array([list(p["state"].values()) for p in ex.atlas.points(b.id)]))
+                                   for b in grazes]),
+                        ("start", starts)):
+        bases: list = []       # (pattern, data) of this kind's jobs, and the jobs' indices
+        for pattern, data in items:
+            found = (_branch_image if what == "graze" else _start_image)(ex, pattern, data, [x[:2] for x in bases])
+            if found is not None:
+                j, sym = bases[found[0]][2], found[1]
+                jobs[j][3].append((sym, data))
+                where.append((j, len(jobs[j][3]) - 1))
+            else:
+                bases.append((pattern, data, len(jobs)))
+                jobs.append((what, pattern, data, []))
+                where.append((len(jobs) - 1, None))
+    results = _Jobs(ex, jobs, budget)
+
+    def result(k):
+        j, img = where[k]
+        res, images = results.result(j)
+        return res if img is None else images[img]
+
+    try:
+        with ex.atlas.transaction():
+            for k, b in enumerate(grazes):
+                if ex.atlas.n_branches() >= ex.opt.max_branches:
+                    # (the graze jobs the branch budget leaves out are not computed)
+                    results.skip([j for j in range(where[k][0], len(jobs)) if jobs[j][0] == "graze"])
+                    break
+                j, img = where[k]
+                _store_graze(ex, b, result(k), stored, "" if img is None else
+                             f" (the mirror image of the one past branch {grazes[where.index((j, None))].id})")
+            for k, (pattern, state) in enumerate(starts):
+                j, img = where[len(grazes) + k]
+                _store_start(ex, state, result(len(grazes) + k), stored, "" if img is None else
+                             " (the mirror image of the branch through an earlier start)")
+            ex.atlas.set_meta(DONE_FLAG, "1")
+    finally:
+        results.close()

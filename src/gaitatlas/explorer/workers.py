@@ -96,10 +96,18 @@ def _mirror(task, partner, partner_res, sym):
         return BranchResult(task.id, "evaluation failed", f"evaluation failed: {describe_failure(exc)}")
 
 
+def _timed_job(job, budget: int):
+    """One job of the timed stage (:func:`~gaitatlas.explorer.timed.compute_job`)."""
+    from .timed import compute_job
+
+    return compute_job(_worker, job, budget)
+
+
 def worker_pool(ex, workers: int) -> ProcessPoolExecutor:
     """``workers`` processes that compute the branches of explorer ``ex``
     (each holds a :class:`~gaitatlas.explorer.driver.BranchComputer`); they
-    also run the in-place scans (:func:`~gaitatlas.explorer.seeding.scans_in_parallel`)."""
+    also run the in-place scans (:func:`~gaitatlas.explorer.seeding.scans_in_parallel`)
+    and the timed stage's branches (:func:`~gaitatlas.explorer.timed.compute_job`)."""
     return start_pool(ex.model_name, ex.params, ex.opt.as_dict(), workers)
 
 

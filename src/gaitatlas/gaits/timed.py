@@ -107,6 +107,24 @@ class TimedCheck:
     before_start: list[int] = field(default_factory=list)
 
 
+_MAPS: dict = {}
+
+
+def _stride_map(key) -> PoincareMap:
+    """The map of a pickled :class:`TimedStride` (``key``: model, pattern,
+    parameters as sorted items, rtol, atol), one per process."""
+    if key not in _MAPS:
+        model, pattern, params, rtol, atol = key
+        _MAPS[key] = PoincareMap(model, pattern, dict(params), rtol=rtol, atol=atol)
+    return _MAPS[key]
+
+
+def _rebuilt_stride(key, schedule, rtol, atol) -> "TimedStride":
+    kinds, names, times = schedule
+    return TimedStride(_stride_map(key), EventSchedule(tuple(kinds), tuple(names), np.asarray(times, float)),
+                       rtol=rtol, atol=atol)
+
+
 class TimedStride:
     """The shooting equations of one pattern and event schedule with the
     timed feasibility rule (module docstring). ``pmap``: the pattern's map
@@ -127,6 +145,32 @@ class TimedStride:
         self._cap = 4
         self._ev = (np.empty(self._cap), np.empty(self._cap, np.int64),
                     np.empty((self._cap, self.mod.N_STATE)), np.empty((self._cap, self.mod.N_DISC)))
+
+    def __reduce__(self):
+        # picklable (the timed stage's worker processes return branches): the
+        # map by its model, pattern, parameters and tolerances, rebuilt once
+        # per process (:func:`_stride_map`)
+        pm, s = self.pmap, self.schedule
+        return (_rebuilt_stride, ((pm.spec.name, pm.pattern.name, tuple(sorted(pm.params.items())),
+                                   float(pm.rtol), float(pm.atol)),
+                                  (tuple(s.kinds), tuple(s.names), np.asarray(s.times, float)),
+                                  self.problem.rtol, self.problem.atol))
+
+    def image(self, sym) -> "TimedStride":
+        """The stride of the mirror images under ``sym`` (a
+        :class:`~gaitatlas.models.base.SectionSymmetry` of this pattern's map
+        onto itself, docs/models.md M16): the same event times, each event
+        relabelled (the event of the run from S z that is the named one of
+        the run from z). Its gaits are :meth:`image_point` of this one's."""
+        names = tuple(sym.event(n) for n in self.schedule.names)
+        kinds = tuple(self.pmap.spec.event_names.index(n) for n in names)
+        return TimedStride(self.pmap, EventSchedule(kinds, names, np.asarray(self.schedule.times, float)),
+                           rtol=self.problem.rtol, atol=self.problem.atol)
+
+    def image_point(self, sym, u) -> np.ndarray:
+        """u = (z, t) of this stride mapped to (S z, t), a gait of :meth:`image`'s (a direction maps alike)."""
+        u = np.asarray(u, float)
+        return np.concatenate([sym(u[:self.dim]), u[self.dim:]])
 
     # -- the equations --------------------------------------------------------
     @property
