@@ -171,10 +171,18 @@ def assert_bad_result(result, needle: str | None = None, *, before: dict | None 
     return assert_bad_input(result.exit_code, result.stderr, needle, before=before, root=root)
 
 
+#: the scope of the suite's "default" biped atlas: the explorer's defaults of
+#: session 13 (E ≤ 3, |ẋ| ≤ 3, 150 branches). The biped's own default limits
+#: (docs/models.md M20, §2 Decision 15) are the full range, several CPU
+#: minutes: too dear for a fixture every such test shares
+SMALL_DEFAULT = {"energy_max": 3.0, "speed_max": 3.0, "max_branches": 150}
+
+
 @pytest.fixture(scope="session")
 def default_atlas_path(tmp_path_factory) -> Path:
-    """``gaitatlas explore biped`` with the default options (slow: minutes;
-    ``GAITATLAS_DEFAULT_ATLAS`` names one built before, to reuse)."""
+    """``gaitatlas explore biped --energy-max 3 --speed-max 3 --max-branches
+    150`` (:data:`SMALL_DEFAULT`; slow: a minute; ``GAITATLAS_DEFAULT_ATLAS``
+    names one built before, to reuse)."""
     import os
 
     from gaitatlas.explorer import ExploreOptions, explore
@@ -183,7 +191,7 @@ def default_atlas_path(tmp_path_factory) -> Path:
     if given:
         return Path(given)
     path = tmp_path_factory.mktemp("default-atlas") / "biped.sqlite"
-    explore(path, "biped", options=ExploreOptions()).close()
+    explore(path, "biped", options=ExploreOptions(**SMALL_DEFAULT)).close()
     return path
 
 

@@ -670,3 +670,30 @@ def test_branch_budget_option_is_checked_and_taken_from_the_model(tmp_path):
     with pytest.raises(ValueError, match="branch budget"):
         a.n_branches("images")
     a.close()
+
+
+def test_the_limits_not_given_are_the_model_s(tmp_path):
+    """docs/models.md M20: the explorer's energy and speed caps and branch
+    budget default to the model's (the biped's: none it reaches, §2 Decision
+    15), to E ≤ 3, |ẋ| ≤ 3 and 150 branches where it declares none; a given
+    one wins, and the atlas keeps the limits it was explored with."""
+    import json
+
+    from gaitatlas.explorer import ExploreOptions
+    from gaitatlas.explorer.options import DEFAULT_LIMITS
+    from gaitatlas.models import get_model
+
+    biped = ExploreOptions().for_model(get_model("biped"))
+    assert (biped.energy_max, biped.speed_max, biped.max_branches) == (1000.0, 100.0, 1000)
+    other = ExploreOptions().for_model(get_model("quadruped_swing"))
+    assert (other.energy_max, other.speed_max, other.max_branches) == (3.0, 3.0, 150) == tuple(DEFAULT_LIMITS.values())
+    given = ExploreOptions(energy_max=1.2, max_branches=7).for_model(get_model("biped"))
+    assert (given.energy_max, given.speed_max, given.max_branches) == (1.2, 100.0, 7)
+    path = tmp_path / "a.sqlite"
+    p = subprocess.run(EXE + ["explore", "biped", "--out", str(path), "-q", "-p", "asymmetric-double-stance",
+                              "--energy-max", "1.2", "--max-branches", "2"], capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0, p.stderr
+    with Atlas.open(path) as a:
+        opts = a.meta()["options"]
+    assert (opts["energy_max"], opts["speed_max"], opts["max_branches"]) == (1.2, 100.0, 2), json.dumps(opts)

@@ -9,8 +9,11 @@ from gaitatlas.atlas import Atlas
 
 
 def test_demo_writes_atlas_report_and_figures(tmp_path):
+    # (the biped's default limits, M20, make the demo's atlas the full range:
+    # minutes on one core; the suite's demo is the session-13 default, E ≤ 3)
     out = tmp_path / "out"
-    p = subprocess.run([sys.executable, "-m", "gaitatlas.cli", "demo", "--out", str(out), "-q"],
+    p = subprocess.run([sys.executable, "-m", "gaitatlas.cli", "demo", "--out", str(out), "-q",
+                        "--energy-max", "3", "--speed-max", "3", "--max-branches", "150"],
                        capture_output=True, text=True, timeout=900)
     assert p.returncode == 0, p.stderr[-3000:]
     with Atlas.open(out / "atlas.sqlite") as a:

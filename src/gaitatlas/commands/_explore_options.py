@@ -21,11 +21,11 @@ class ExploreArgs:
     """The explorer's options as given on the command line."""
 
     pattern: Optional[List[str]]
-    energy_max: float
-    speed_max: float
+    energy_max: Optional[float]
+    speed_max: Optional[float]
     max_swing: int
     max_points: int
-    max_branches: int
+    max_branches: Optional[int]
     scheduled: bool
     cross: bool
     jacobian: Optional[str]
@@ -41,7 +41,7 @@ class ExploreArgs:
         from gaitatlas.explorer import ExploreOptions
 
         for name, v in (("--max-points", self.max_points), ("--max-branches", self.max_branches)):
-            if v < 1:
+            if v is not None and v < 1:
                 raise CliError(f"{name} {v} must be >= 1")
         if self.max_swing < 0:
             raise CliError(f"--max-swing-oscillations {self.max_swing} must be >= 0")
@@ -71,12 +71,18 @@ _OPTIONS = (
     ("pattern", Optional[List[str]],
      typer.Option(None, "--pattern", "-p", help="footfall pattern(s) to start from (default: the model's "
                                                 "explore patterns)")),
-    ("energy_max", float, typer.Option(3.0, "--energy-max", help="upper energy limit (M g l0)")),
-    ("speed_max", float, typer.Option(3.0, "--speed-max", help="limit on |xd| at the section (sqrt(g l0))")),
+    ("energy_max", Optional[float], typer.Option(None, "--energy-max",
+                                                 help="upper energy limit (M g l0); default: the model's "
+                                                      "(biped: none it reaches, 1000; others: 3)")),
+    ("speed_max", Optional[float], typer.Option(None, "--speed-max",
+                                                help="limit on |xd| at the section (sqrt(g l0)); default: the "
+                                                     "model's (biped: 100; others: 3)")),
     ("max_swing", int, typer.Option(3, "--max-swing-oscillations",
                                     help="swing-leg oscillations per swing phase")),
     ("max_points", int, typer.Option(20000, "--max-points", help="total point budget")),
-    ("max_branches", int, typer.Option(150, "--max-branches", help="branch budget")),
+    ("max_branches", Optional[int], typer.Option(None, "--max-branches",
+                                                 help="branch budget; default: the model's (biped: 1000; "
+                                                      "others: 150)")),
     ("scheduled", bool, typer.Option(True, "--scheduled/--no-scheduled",
                                      help="the timed stage: go on past landing grazes with the event times "
                                           "as unknowns and follow the model's timed starts (grounded "

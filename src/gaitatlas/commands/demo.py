@@ -50,8 +50,16 @@ def demo(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
     workers: Optional[int] = typer.Option(None, "--workers", "-j",
                                           help="processes computing branches (default: all cores)"),
+    energy_max: Optional[float] = typer.Option(None, "--energy-max",
+                                               help="upper energy limit (M g l0); default: the model's"),
+    speed_max: Optional[float] = typer.Option(None, "--speed-max",
+                                              help="limit on |xd| at the section (sqrt(g l0)); default: the "
+                                                   "model's"),
+    max_branches: Optional[int] = typer.Option(None, "--max-branches",
+                                               help="branch budget; default: the model's"),
 ):
-    """Explore the default model's atlas; write the atlas, its report page and figures."""
+    """Explore the default model's atlas (its default limits, docs/models.md
+    M20, unless given); write the atlas, its report page and figures."""
 
     def go():
         from gaitatlas.explorer.workers import default_workers
@@ -61,6 +69,12 @@ def demo(
             raise CliError(f"--workers {n_workers} must be >= 1")
         from gaitatlas.explorer import ExploreOptions, explore
         from gaitatlas.gaits import PoincareMap, find_gait
+        from gaitatlas.hybrid.model import ParameterError
+
+        try:
+            options = ExploreOptions(energy_max=energy_max, speed_max=speed_max, max_branches=max_branches)
+        except ParameterError as exc:
+            raise CliError(str(exc)) from None
         from gaitatlas.gaits.gait import Gait
         from gaitatlas.models import default_model, get_model
         from gaitatlas.viz import footfall_figure, keyframes_figure, save_figure
@@ -90,7 +104,7 @@ def demo(
                 typer.echo(f"  [{p.elapsed:5.1f} s] branches {p.branches_done}, queued {p.queued}, "
                            f"points {p.points}", err=True)
 
-        atlas = explore(tmp, model.name, options=ExploreOptions(), progress=progress,
+        atlas = explore(tmp, model.name, options=options, progress=progress,
                         workers=n_workers)
         s = atlas.summary()
         atlas.checkpoint()

@@ -26,6 +26,10 @@ MAX_RESIDUAL = 1e-9
 ACCURATE_FD_STEP = 1e-6
 
 
+#: the limits of an exploration of a model that declares none (``Model.explore_limits``, M20)
+DEFAULT_LIMITS = {"energy_max": 3.0, "speed_max": 3.0, "max_branches": 150}
+
+
 @dataclass(frozen=True)
 class ExploreOptions:
     """Limits and numerics of an exploration (units: docs/models.md §0).
@@ -36,6 +40,10 @@ class ExploreOptions:
     ``max_swing_oscillations`` ends a branch where the swing leg oscillates
     more often per swing phase; ``max_points`` is the total point budget,
     ``max_points_per_branch`` and ``max_branches`` the other budgets.
+    ``energy_max``, ``speed_max`` and ``max_branches`` None: the model's
+    default limits (``Model.explore_limits``, docs/models.md M20; the
+    generic ones, :data:`DEFAULT_LIMITS`, where it declares none —
+    :meth:`for_model` fills them in).
     ``scheduled``: after the queue and the model's stages, run the timed
     stage (:mod:`gaitatlas.explorer.timed`, docs/models.md M14): every branch
     that ended at a landing graze goes on with the event times as unknowns,
@@ -91,12 +99,12 @@ class ExploreOptions:
     """
 
     patterns: tuple[str, ...] | None = None
-    energy_max: float = 3.0
-    speed_max: float = 3.0
+    energy_max: float | None = None
+    speed_max: float | None = None
     max_swing_oscillations: int = 3
     max_points: int = 20000
     max_points_per_branch: int = 250
-    max_branches: int = 150
+    max_branches: int | None = None
     scan_points: int = 300
     in_place_points: int = 60
     ds: float = 0.02
@@ -119,11 +127,15 @@ class ExploreOptions:
 
         for name in ("energy_max", "speed_max", "ds", "ds_max", "seed_amplitude", "duplicate_tol"):
             v = getattr(self, name)
+            if v is None and name in DEFAULT_LIMITS:
+                continue
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 bad(name, "(0, inf)")
         for name in ("max_points", "max_points_per_branch", "max_branches", "scan_points",
                      "in_place_points"):
             v = getattr(self, name)
+            if v is None and name in DEFAULT_LIMITS:
+                continue
             if not (isinstance(v, int) and v >= 1):
                 bad(name, "integers >= 1")
         if not (isinstance(self.max_period, int) and not isinstance(self.max_period, bool)
@@ -152,7 +164,8 @@ class ExploreOptions:
     def for_model(self, model) -> "ExploreOptions":
         """These options with the patterns of ``model`` (a
         :class:`~gaitatlas.models.base.Model`) filled in and checked against
-        its gait layer (ParameterError for an unknown one)."""
+        its gait layer (ParameterError for an unknown one), and the limits
+        not given its default ones (M20)."""
         layer = model.gait_layer()
         known = tuple(layer.patterns) if layer is not None else ()
         patterns = tuple(model.explore_patterns) if self.patterns is None else self.patterns
@@ -165,7 +178,10 @@ class ExploreOptions:
         jac = self.jacobian if self.jacobian is not None else getattr(model, "explore_jacobian", "fd")
         budget = (self.branch_budget if self.branch_budget is not None
                   else getattr(model, "explore_branch_budget", "stored"))
-        return replace(self, patterns=patterns, task_order=order, jacobian=jac, branch_budget=budget)
+        own = dict(getattr(model, "explore_limits", None) or {})
+        limits = {k: getattr(self, k) if getattr(self, k) is not None else own.get(k, v)
+                  for k, v in DEFAULT_LIMITS.items()}
+        return replace(self, patterns=patterns, task_order=order, jacobian=jac, branch_budget=budget, **limits)
 
     def as_dict(self) -> dict:
         d = asdict(self)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -171,6 +172,10 @@ class Model:
     #: what the explorer's branch budget counts by default (``ExploreOptions.branch_budget``):
     #: "stored" (every stored branch) or "followed" (mirror images are free)
     explore_branch_budget: str = "stored"
+    #: the explorer's default limits (docs/models.md M20): any of ``energy_max``,
+    #: ``speed_max``, ``max_branches`` (``ExploreOptions``); those not given are
+    #: the generic ones (E ≤ 3, |ẋ| ≤ 3, 150 branches)
+    explore_limits: Mapping[str, float] = MappingProxyType({})
     #: True for models only the engine tests use (hidden from the CLI's lists)
     engine_only: bool = False
     #: the key of the section event's time (the stride time) in event-time tables

@@ -3,6 +3,8 @@ families, gait classes and naming, drawing, fitting."""
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 from gaitatlas.models.base import DemoExtra, DemoGait, Model, StartingFamily
 
 PATTERN_NAMES = ("symmetric-single-stance", "asymmetric-double-stance", "symmetric-double-stance",
@@ -71,6 +73,10 @@ class Biped(Model):
     demo_extras = (DemoExtra("walking-slip", "biped_slip", "walk", fix="xd"),)
     explore_patterns = PATTERN_NAMES
     explore_jacobian = "auto"   # docs/models.md M17
+    # §2 Decision 15 (M20): every starting family to full compression and every
+    # branch to its physical end — caps no biped branch reaches (the fastest,
+    # running, ends below |ẋ| 12, E 120) and a branch budget the atlas does not spend
+    explore_limits = MappingProxyType({"energy_max": 1000.0, "speed_max": 100.0, "max_branches": 1000})
 
     def gait_layer(self):
         from .patterns import LAYER
