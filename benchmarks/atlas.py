@@ -1,7 +1,7 @@
 """Wall and CPU time of the full default biped exploration, with 1 and with N workers.
 
 Runs ``gaitatlas explore biped`` (default options: all four footfall
-patterns, energy ≤ 3) into a fresh temporary file, once with one process and
+patterns, the biped's default limits — the full range, docs/models.md M20) into a fresh temporary file, once with one process and
 once with ``--workers N`` worker processes (default: all cores), each in a
 subprocess with numba's compiled kernels taken from the on-disk cache (one
 untimed ``--max-branches 1`` run first), and prints for each the wall time,
@@ -58,7 +58,7 @@ stage, which runs in the writing process alone; with the biped's defaults of thi
 (``auto``): 207 branches, 23 578 points, 1238 bifurcations, CPU 379 s (wall 1315 s at
 load 5–12).
 
-Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV] [--full-range]``
+Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV] [--full-range | --small]``
 """
 
 from __future__ import annotations
@@ -81,8 +81,12 @@ from gaitatlas.explorer.workers import default_workers  # noqa: E402
 
 BIN = Path(sys.executable).with_name("gaitatlas")
 #: ``--full-range``: no energy or speed cap a biped branch reaches, a branch budget the
-#: full range does not reach (docs/models.md M17: 184 branches)
+#: full range does not reach (docs/models.md M17: 184 branches) — the biped's default
+#: limits since session 14 (M20, §2 Decision 15), given explicitly (a ``--baseline`` REV
+#: before them has E ≤ 3 as its default)
 FULL_RANGE = ("--energy-max", "1000", "--speed-max", "100", "--max-branches", "1000")
+#: ``--small``: the default limits before session 14 (E ≤ 3, |ẋ| ≤ 3, 150 branches)
+SMALL = ("--energy-max", "3", "--speed-max", "3", "--max-branches", "150")
 
 
 def run(workers: int, extra=(), label: str = "", env=None):
@@ -115,9 +119,11 @@ def main() -> None:
     ap.add_argument("--baseline", metavar="REV", default=None,
                     help="also run git revision REV of the package (the old path) and print the ratios")
     ap.add_argument("--full-range", action="store_true",
-                    help=f"the full range instead of the defaults ({' '.join(FULL_RANGE)})")
+                    help=f"the full range, explicitly ({' '.join(FULL_RANGE)}; the biped's defaults)")
+    ap.add_argument("--small", action="store_true",
+                    help=f"the defaults before session 14 ({' '.join(SMALL)})")
     args = ap.parse_args()
-    scope = FULL_RANGE if args.full_range else ()
+    scope = FULL_RANGE if args.full_range else SMALL if args.small else ()
     benv = None
     if args.baseline:
         sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -341,3 +341,36 @@ def test_a_timed_stride_pickles_and_its_mirror_image_solves_the_mirrored_equatio
     assert np.max(np.abs(st.residual(u))) < 1e-10 and np.max(np.abs(img.residual(v))) < 1e-10
     assert img.speed(v) == pytest.approx(-st.speed(u), abs=1e-10) and img.energy(v) == pytest.approx(st.energy(u))
     assert v[0] == -u[0] and np.array_equal(v[st.dim:], u[st.dim:])
+
+
+def test_a_multiplier_held_at_minus_one_is_no_period_doubling_of_a_timed_branch():
+    """gaits/timed.timed_pd_test (docs/models.md M20): a multiplier held at −1
+    by the gait's symmetry (timed forward hopping: −1 to 1e-11 along the
+    whole branch) gives det(M + I) of random sign; the test leaves it out,
+    while a real multiplier crossing −1 still changes its sign, and a
+    complex pair on the unit circle leaves it positive."""
+    from gaitatlas.gaits.timed import PD_HELD_TOL, timed_pd_test
+
+    rng = np.random.default_rng(3)
+
+    def mono(mus):
+        Q = np.linalg.qr(rng.normal(size=(len(mus), len(mus))))[0]
+        return lambda u: Q @ np.diag(mus) @ Q.T
+
+    signs = set()
+    for k in range(40):   # held at −1 (noise 1e-11), the other multipliers fixed
+        held = [-1.0 + 1e-11 * rng.normal(), 0.3, 2.0, 1.0]
+        full = np.linalg.det(mono(held)(None) + np.eye(4))
+        signs.add(np.sign(full))
+        assert timed_pd_test(mono(held)).fn(None) > 0
+    assert signs == {-1.0, 1.0}             # det(M + I) alone flips at random
+    # a conservative period doubling: a pair on the unit circle (positive)
+    # meets at −1 and leaves along the negative axis (μ, 1/μ: negative), the
+    # held multiplier beside it
+    th = 3.0
+    pair = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    M = np.block([[pair, np.zeros((2, 2))], [np.zeros((2, 2)), np.diag([-1.0 + 1e-12, 0.5])]])
+    assert timed_pd_test(lambda u: M).fn(None) > 0
+    assert timed_pd_test(mono([-1.0 + 1e-12, -0.9, -1 / 0.9, 0.5])).fn(None) < 0
+    cross = [timed_pd_test(mono([mu, 1.0, 0.5])).fn(None) for mu in (-0.98, -1.02)]
+    assert cross[0] > 0 > cross[1] and PD_HELD_TOL < 1e-6

@@ -47,8 +47,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from gaitatlas.continuation import (ContinuationError, ContinuationOptions, EvaluationFailure, Palc,
-                                    RedundantSystem, Seed, StopReason, continuation,
-                                    period_doubling_test)
+                                    RedundantSystem, Seed, StopReason, TestFunction, continuation)
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.hybrid.status import MODEL_FAILURE, T_MAX
 
@@ -71,6 +70,38 @@ DOUBLE_ROOT_TOL = 1e-5
 CROSS_JUMP = 0.05
 #: the prefix of the event-time keys of a timed gait's stored state
 TIME_KEY = "t_"
+#: a multiplier this close to −1 is held there (by a symmetry of the gait: forward
+#: hopping's legs in step keep one at −1 to 1e-11 along the whole timed branch), not
+#: crossing it: the period-doubling test of a timed branch leaves it out
+#: (docs/models.md M20; a multiplier that crosses −1 is this close to it over an arc
+#: length of order PD_HELD_TOL², none of the continuation's points)
+PD_HELD_TOL = 1e-8
+
+
+def _not_held(mu: np.ndarray) -> np.ndarray:
+    """The multipliers of ``mu`` not held at −1 (:data:`PD_HELD_TOL`)."""
+    mu = np.asarray(mu)
+    return mu[np.abs(mu + 1.0) > PD_HELD_TOL]
+
+
+def timed_pd_test(monodromy) -> TestFunction:
+    """The period-doubling test of a timed branch: ∏ (1 + μ) over the
+    multipliers μ of ``monodromy(u)`` not held at −1 (:func:`_not_held`) —
+    det(M + I) where none is. With a multiplier held at −1 det(M + I) is
+    rounding noise whose sign changes at nearly every step, and each change
+    was located (a root search of Newton corrections and monodromies) and
+    stored as a period doubling: 299 on each timed forward-hopping branch of
+    the full range, two thirds of its cost (M20). NaN where the monodromy
+    cannot be evaluated."""
+
+    def fn(u):
+        try:
+            M = monodromy(u)
+        except EvaluationFailure:
+            return float("nan")
+        return float(np.real(np.prod(1.0 + _not_held(np.linalg.eigvals(M)))))
+
+    return TestFunction(fn, "period_doubling")
 
 
 def _model_of(pmap: PoincareMap):
@@ -556,7 +587,7 @@ def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, s
     while True:
         prob = RedundantSystem(stride.residual, u, jacobian=stride.jacobian,
                                monitors={"energy": stride.energy, "speed": stride.speed},
-                               point_check=point_check, test_functions={"pd": period_doubling_test(stride.monodromy)})
+                               point_check=point_check, test_functions={"pd": timed_pd_test(stride.monodromy)})
         opts = ContinuationOptions(ds=min(ds, h_max), ds_max=h_max, ds_min=1e-7,
                                    max_points=max(2, max_points - len(points) + (1 if points else 0)),
                                    newton_tol=newton_tol, newton_max_iter=12, detect_folds=("energy",),
@@ -574,7 +605,8 @@ def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, s
                 v = stride.speed(sp.u)
             except EvaluationFailure:
                 continue
-            if np.min(np.abs(mu + 1.0)) <= pd_tol:
+            free = _not_held(mu)
+            if free.size and np.min(np.abs(free + 1.0)) <= pd_tol:
                 pds.append(TimedPD(np.array(sp.u, float), mu, v, int(sp.index) + offset))
         ended, rejected = None, None
         if br.stop_reason is StopReason.POINT_CHECK and br.stop_point is not None:
