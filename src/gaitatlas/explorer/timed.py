@@ -185,6 +185,28 @@ def _segment_distance(pts: np.ndarray, z: np.ndarray) -> float:
     return float(np.min(np.linalg.norm(a + w[:, None] * ab - z, axis=1)))
 
 
+def _distances(pts: np.ndarray, Z: np.ndarray) -> np.ndarray:
+    """:func:`_segment_distance` of each row of ``Z`` to the polyline
+    through ``pts``, vectorised (the same arithmetic per row), in chunks of
+    about 10^6 numbers."""
+    Z = np.atleast_2d(np.asarray(Z, float))
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    abab = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    s, dim = a.shape
+    out = np.empty(len(Z))
+    step = max(1, 10**6 // max(1, a.size))
+    for k in range(0, len(Z), step):
+        z = Z[k:k + step]
+        m = len(z)
+        d = (z[:, None, :] - a[None, :, :]).reshape(m * s, dim)
+        abt = np.broadcast_to(ab, (m, s, dim)).reshape(m * s, dim)
+        w = np.clip(np.einsum("ij,ij->i", d, abt) / np.tile(abab, m), 0.0, 1.0)
+        r = np.broadcast_to(a, (m, s, dim)).reshape(m * s, dim) + w[:, None] * abt - np.repeat(z, s, axis=0)
+        out[k:k + step] = np.min(np.linalg.norm(r, axis=1).reshape(m, s), axis=1)
+    return out
+
+
 def _end_crossing(br, cr):
     """The located footfall change that ends timed branch ``br`` (unknowns u), or None."""
     if cr is not None and cr.at is not None:
@@ -230,22 +252,23 @@ def rejoin_point(ex, stride, points, exclude=(), skip: int = 3, at=None, rejecte
         # last gait as the meeting point
         last = np.asarray(points[-1], float)
         seg = last + np.linspace(0.0, 1.0, 41)[:, None] * (np.asarray(rejected, float) - last)
-        dist, bid = min((min(_segment_distance(pts, v[idx]) for v in seg), bid) for bid, idx, pts in lines)
+        dist, bid = min((float(np.min(_distances(pts, seg[:, idx]))), bid) for bid, idx, pts in lines)
         if dist < REJOIN_TOL / 4:
             return len(points) - 1, bid, dist, last
-    for i in range(skip, len(points)):
-        u = np.asarray(points[i], float)
-        for bid, idx, pts in lines:
-            dist = _segment_distance(pts, u[idx])
-            if dist < REJOIN_TOL:
+    P = np.asarray(points, float)
+    if len(P) <= skip:
+        return None
+    # each line's distance to every point (:func:`_distances`), the first
+    # point below REJOIN_TOL of any line (the first such line in order)
+    dists = [_distances(pts, P[:, idx]) for _, idx, pts in lines]
+    for i in range(skip, len(P)):
+        for (bid, idx, pts), D in zip(lines, dists):
+            if D[i] < REJOIN_TOL:
                 # the nearest point of the approach (the branch goes on past it)
-                j, best = i, dist
-                while j + 1 < len(points):
-                    nd = _segment_distance(pts, np.asarray(points[j + 1], float)[idx])
-                    if nd >= best:
-                        break
-                    j, best = j + 1, nd
-                return j, bid, best, np.asarray(points[j], float)
+                j, best = i, float(D[i])
+                while j + 1 < len(P) and D[j + 1] < best:
+                    j, best = j + 1, float(D[j + 1])
+                return j, bid, best, P[j]
     return None
 
 
