@@ -195,6 +195,25 @@ def default_atlas_path(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.fixture(scope="session")
+def full_default_atlas_path(tmp_path_factory) -> Path:
+    """``gaitatlas explore biped`` with no options: the biped's default limits,
+    the full range (docs/models.md M20; slow: CPU minutes, the one test that
+    reads it is docs/atlas.md's structure table; ``GAITATLAS_FULL_ATLAS``
+    names one built before, to reuse)."""
+    import os
+
+    from gaitatlas.explorer import ExploreOptions, explore
+    from gaitatlas.explorer.workers import default_workers
+
+    given = os.environ.get("GAITATLAS_FULL_ATLAS")
+    if given:
+        return Path(given)
+    path = tmp_path_factory.mktemp("full-atlas") / "biped.sqlite"
+    explore(path, "biped", options=ExploreOptions(), workers=default_workers()).close()
+    return path
+
+
 def kill_after_tasks(proc, path: Path, n_done: int, timeout: float = 600.0) -> None:
     """Wait until the exploration ``proc`` writing ``path`` has finished
     ``n_done`` tasks, then kill it with SIGKILL (no clean-up of any kind). The

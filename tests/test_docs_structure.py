@@ -1,21 +1,24 @@
 """docs/atlas.md's table of the literature's branch structure is the one
-``docs/results/biped_structure.py`` reads off the default biped atlas: the
-page cannot keep branch numbers or values of an older atlas."""
+``docs/results/biped_structure.py`` reads off the default biped atlas (the
+full range, docs/models.md M20): the page cannot keep branch numbers or
+values of an older atlas."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from conftest import load_script
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "atlas.md"
 
 
-def test_the_structure_table_of_docs_atlas_is_the_default_atlas_s(default_atlas_path):
+@pytest.mark.slow
+def test_the_structure_table_of_docs_atlas_is_the_default_atlas_s(full_default_atlas_path):
     script = load_script("docs/results/biped_structure.py")
     page = DOC.read_text()
     committed = page.split(script.BEGIN, 1)[1].split(script.END, 1)[0].strip()
-    assert committed == script.table(default_atlas_path).strip(), (
+    assert committed == script.table(full_default_atlas_path).strip(), (
         "regenerate it: python docs/results/biped_structure.py ATLAS --write docs/atlas.md")
 
 

@@ -13,7 +13,8 @@ from collections import Counter
 from gaitatlas.atlas import Atlas
 
 
-DEFAULT_MADE_BY = "`gaitatlas demo` (the default exploration: all four footfall patterns, energy ≤ 3)"
+DEFAULT_MADE_BY = ("`gaitatlas explore biped` (the default exploration: all four footfall patterns, the "
+                   "biped's default limits — the full range, docs/models.md M20)")
 
 
 def main(path: str, title: str = "The default biped atlas", made_by: str = DEFAULT_MADE_BY,

@@ -74,8 +74,9 @@ class Biped(Model):
     explore_patterns = PATTERN_NAMES
     explore_jacobian = "auto"   # docs/models.md M17
     # §2 Decision 15 (M20): every starting family to full compression and every
-    # branch to its physical end — caps no biped branch reaches (the fastest,
-    # running, ends below |ẋ| 12, E 120) and a branch budget the atlas does not spend
+    # branch to its physical end — caps no biped branch reaches (the fastest and most
+    # energetic, timed forward hopping: |v| 14.9, E 112 at its point budget) and a
+    # branch budget the atlas does not spend (208 branches)
     explore_limits = MappingProxyType({"energy_max": 1000.0, "speed_max": 100.0, "max_branches": 1000})
 
     def gait_layer(self):
