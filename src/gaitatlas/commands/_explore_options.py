@@ -72,17 +72,17 @@ _OPTIONS = (
      typer.Option(None, "--pattern", "-p", help="footfall pattern(s) to start from (default: the model's "
                                                 "explore patterns)")),
     ("energy_max", Optional[float], typer.Option(None, "--energy-max",
-                                                 help="upper energy limit (M g l0); default: the model's "
-                                                      "(biped: none it reaches, 1000; others: 3)")),
+                                                 help="upper energy limit (M g l0); default: the model's own "
+                                                      "(docs/models.md M20; 3 where it declares none)")),
     ("speed_max", Optional[float], typer.Option(None, "--speed-max",
                                                 help="limit on |xd| at the section (sqrt(g l0)); default: the "
-                                                     "model's (biped: 100; others: 3)")),
+                                                     "model's own (3 where it declares none)")),
     ("max_swing", int, typer.Option(3, "--max-swing-oscillations",
                                     help="swing-leg oscillations per swing phase")),
     ("max_points", int, typer.Option(20000, "--max-points", help="total point budget")),
     ("max_branches", Optional[int], typer.Option(None, "--max-branches",
-                                                 help="branch budget; default: the model's (biped: 1000; "
-                                                      "others: 150)")),
+                                                 help="branch budget; default: the model's own (150 where "
+                                                      "it declares none)")),
     ("scheduled", bool, typer.Option(True, "--scheduled/--no-scheduled",
                                      help="the timed stage: go on past landing grazes with the event times "
                                           "as unknowns and follow the model's timed starts (grounded "
