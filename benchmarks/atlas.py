@@ -58,6 +58,13 @@ stage, which runs in the writing process alone; with the biped's defaults of thi
 (``auto``): 207 branches, 23 578 points, 1238 bifurcations, CPU 379 s (wall 1315 s at
 load 5–12).
 
+Measured (session 14, load 4–7; the default is now the full range, docs/models.md M20,
+with the timed stage on the worker pool and its mirror images; the explorer API in a
+process that prints its own and its children's CPU): 2 workers 208 branches, 23 670
+points, 634 bifurcations, CPU 229.5 s (writer 20.7, workers 208.8), wall 395 s; 1 worker
+the same atlas bit for bit, CPU 230.7 s, wall 694.5 s (CPU ratio 0.995, speed-up 1.76 at
+that load). Session 13's full range: 379 CPU s.
+
 Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV] [--full-range | --small]``
 """
 
