@@ -122,7 +122,12 @@ def demo(
         # 2. the interactive page
         from gaitatlas.viz.report import write_report
 
-        rep = write_report(final, out)
+        # (animation frames for every DEFAULT_EVERY-th point, fewer in a large
+        # atlas — the default biped atlas, the full range, has 23 670 points:
+        # about 2500 animated keep the page below 20 MiB)
+        from gaitatlas.viz.report import DEFAULT_EVERY
+
+        rep = write_report(final, out, every=max(DEFAULT_EVERY, -(-s["points"] // 2500)))
         html = rep["path"]
         typer.echo(f"report: {html} ({rep['bytes'] / 1e6:.1f} MB, {rep['animated']} animated points)")
 
