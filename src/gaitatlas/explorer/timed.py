@@ -860,7 +860,7 @@ def timed_stage(ex) -> None:
     try:
         with ex.atlas.transaction():
             for k, b in enumerate(grazes):
-                if ex.atlas.n_branches() >= ex.opt.max_branches:
+                if ex.atlas.n_branches(ex.opt.branch_budget or "stored") >= ex.opt.max_branches:
                     # (the graze jobs the branch budget leaves out are not computed)
                     results.skip([j for j in range(where[k][0], len(jobs)) if jobs[j][0] == "graze"])
                     break
