@@ -447,6 +447,14 @@ def _relabel(text, sym):
     return None if text is None else _EVENT_NAME.sub(lambda m: sym.event(m.group(0)), text)
 
 
+def _own_mirror(ex, pattern: str):
+    """The first symmetry of ``pattern``'s map onto itself (M16), or None (where a
+    map has several, a later piece's may not be the first piece's: open)."""
+    from .follow import section_symmetries
+
+    return next((q for q in section_symmetries(ex, pattern) if q.pattern in (None, pattern)), None)
+
+
 def image_through(ex, through: TimedPieces, sym) -> TimedPieces:
     """The mirror images (docs/models.md M16) of a timed branch's pieces:
     the first piece's under ``sym`` (a symmetry of its pattern's map onto
@@ -457,8 +465,6 @@ def image_through(ex, through: TimedPieces, sym) -> TimedPieces:
     relabelled, the records made afresh at the images (each one's
     periodicity residual checks it). A piece whose pattern has no own
     mirror: EvaluationFailure (the branch is followed instead)."""
-    from .follow import _own_mirror
-
     syms, strides = [], []
     for k, (br, cr) in enumerate(through.pieces):
         sk = sym if k == 0 else _own_mirror(ex, br.stride.pmap.pattern.name)
