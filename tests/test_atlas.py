@@ -685,8 +685,10 @@ def test_the_limits_not_given_are_the_model_s(tmp_path):
 
     biped = ExploreOptions().for_model(get_model("biped"))
     assert (biped.energy_max, biped.speed_max, biped.max_branches) == (1000.0, 100.0, 1000)
-    other = ExploreOptions().for_model(get_model("quadruped_swing"))
+    other = ExploreOptions().for_model(get_model("quadruped_pairs"))
     assert (other.energy_max, other.speed_max, other.max_branches) == (3.0, 3.0, 150) == tuple(DEFAULT_LIMITS.values())
+    swing = ExploreOptions().for_model(get_model("quadruped_swing"))
+    assert (swing.energy_max, swing.speed_max, swing.max_branches) == (3.0, 3.0, 100)
     given = ExploreOptions(energy_max=1.2, max_branches=7).for_model(get_model("biped"))
     assert (given.energy_max, given.speed_max, given.max_branches) == (1.2, 100.0, 7)
     path = tmp_path / "a.sqlite"

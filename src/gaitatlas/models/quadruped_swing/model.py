@@ -4,6 +4,8 @@ place), gait classes and naming, drawing."""
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 from gaitatlas.models._spring_trunk.declare import SpringTrunkModel, in_place_family
 import numpy as np
 
@@ -145,6 +147,10 @@ class QuadrupedSwing(SpringTrunkModel):
     #: S7 Decision 17: the branch budget counts the followed branches (most of this model's
     #: branches are mirror images and leg relabellings, stored at the cost of their records)
     explore_branch_budget = "followed"
+    #: S7 Decision 17: 100 followed branches hold every class of the default atlas (the walks
+    #: from the 66th and 72nd, the half-bound with two suspensions from the 99th) at about
+    #: two thirds of the cost of 150
+    explore_limits = MappingProxyType({"max_branches": 100})
 
     def gait_layer(self):
         from .patterns import LAYER
