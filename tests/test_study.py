@@ -443,5 +443,7 @@ def test_explore_and_study_take_the_same_explorer_options():
               "cross", "jacobian"]
     for name in shared:
         assert explore[name] == study[name], name
-    assert explore["energy_max"][1] == 3.0 and explore["max_branches"][1] == 150
+    # the limits not given are the model's (M20): no fixed default on the command line
+    for name in ("energy_max", "speed_max", "max_branches"):
+        assert explore[name][1] is None and "model's own" in explore[name][2], name
     assert "explore_args" not in explore and "explore_args" not in study
