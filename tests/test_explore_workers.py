@@ -32,6 +32,18 @@ def listing(path):
     return brs, bifs
 
 
+def one_and_two_workers(args, tmp_path):
+    """The listings of the atlases ``explore`` ARGS writes with one and with
+    two workers."""
+    out = {}
+    for n in (1, 2):
+        out[n] = tmp_path / f"w{n}.sqlite"
+        p = subprocess.run(EXE + args + ["--out", str(out[n]), "--workers", str(n)], capture_output=True,
+                           text=True, timeout=1800)
+        assert p.returncode == 0, p.stderr
+    return listing(out[1]), listing(out[2])
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     path = tmp_path_factory.mktemp("ref") / "one.sqlite"
@@ -106,13 +118,7 @@ def test_two_workers_write_the_one_worker_atlas_in_the_novelty_order(tmp_path):
     (Decision 17)."""
     args = ["explore", "quadruped_swing", "--pattern", "pronking", "--no-scheduled", "--max-branches", "10",
             "--task-order", "novelty", "-q"]
-    out = {}
-    for n in (1, 2):
-        out[n] = tmp_path / f"w{n}.sqlite"
-        p = subprocess.run(EXE + args + ["--out", str(out[n]), "--workers", str(n)], capture_output=True,
-                           text=True, timeout=1800)
-        assert p.returncode == 0, p.stderr
-    one, two = listing(out[1]), listing(out[2])
+    one, two = one_and_two_workers(args, tmp_path)
     # (S7 Decision 17: the budget counts the followed branches; the images come on top)
     images = sum("the image of task" in (b[3] or "") for b in one[0])
     assert len(one[0]) - images == 10 and images >= 3
@@ -128,13 +134,7 @@ def test_two_workers_write_the_one_worker_timed_stage(tmp_path):
     starts (single/double-stance and single-stance patterns, E ≤ 1.2)."""
     args = ["explore", "biped", "--pattern", "symmetric-single-double-stance", "--pattern",
             "symmetric-single-stance", "--energy-max", "1.2", "-q"]
-    out = {}
-    for n in (1, 2):
-        out[n] = tmp_path / f"w{n}.sqlite"
-        p = subprocess.run(EXE + args + ["--out", str(out[n]), "--workers", str(n)], capture_output=True,
-                           text=True, timeout=1800)
-        assert p.returncode == 0, p.stderr
-    one, two = listing(out[1]), listing(out[2])
+    one, two = one_and_two_workers(args, tmp_path)
     kinds = [b[0] for b in one[1]]
     timed = [b for b in one[0] if b[1].endswith("+times")]
     assert kinds.count("swing_graze") >= 2 and kinds.count("footfall_change") >= 3
