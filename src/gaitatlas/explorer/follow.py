@@ -507,6 +507,20 @@ def section_symmetries(ex, pattern: str, *, always: bool = False) -> tuple:
     return cache[pattern]
 
 
+def own_symmetries(ex, pattern: str, *, always: bool = False) -> list:
+    """The symmetries of ``pattern``'s map onto itself (not onto another
+    pattern's: :func:`section_symmetries` with ``pattern`` None or its own)."""
+    return [q for q in section_symmetries(ex, pattern, always=always) if q.pattern in (None, pattern)]
+
+
+_EVENT_NAME = re.compile(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?")
+
+
+def relabel_events(text, sym):
+    """``text`` with every event name in it relabelled by ``sym`` (None stays None)."""
+    return None if text is None else _EVENT_NAME.sub(lambda m: sym.event(m.group(0)), text)
+
+
 def _crossing_symmetry(ex, pattern: str, sym, sym_keys):
     """The symmetry of ``pattern``'s map (the pattern a branch goes on in past a
     footfall change) that is ``sym`` of the branch's (coordinates ``sym_keys``):
@@ -644,7 +658,7 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
             eig=[pmap.as_dict(inv(ppmap.vector(e))) for e in sp.eig],
             d_new=None if sp.d_new is None else inv(sp.d_new), directions=[inv(d) for d in sp.directions],
             u0=None if sp.u0 is None else inv(sp.u0), detail=detail))
-    said = re.sub(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?", lambda m: inv.event(m.group(0)), partner_res.stop_reason)
+    said = relabel_events(partner_res.stop_reason, inv)
     stop = f"{said} {IMAGE_NOTE}{partner.id}'s branch)"
     return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop,
                         specials=specials, crossing=crossing)
@@ -703,8 +717,7 @@ def multiple_null_directions(ex, pmap, J, u, secant) -> tuple[list, int]:
     if k <= 2:
         return [], k
     u = np.asarray(u, float)
-    fixing = [S.matrix for S in section_symmetries(ex, pmap.pattern.name, always=True)
-              if S.pattern in (None, pmap.pattern.name) and _close(S(u), u)]
+    fixing = [S.matrix for S in own_symmetries(ex, pmap.pattern.name, always=True) if _close(S(u), u)]
     try:
         dirs = isotropy_directions(vt[-k:].T, np.asarray(secant, float), fixing)
     except BranchSwitchError:

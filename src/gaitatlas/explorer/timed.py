@@ -32,8 +32,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import re
-
 import numpy as np
 
 from gaitatlas.atlas import BifurcationRecord, BranchRecord
@@ -45,6 +43,7 @@ from gaitatlas.gaits.timed import (TIME_KEY, TimedPD, TimedStride, follow_throug
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models.base import Model
 
+from .follow import own_symmetries, relabel_events
 from .options import MAX_RESIDUAL
 
 #: the atlas ``meta`` flag set when the stage is done
@@ -439,20 +438,10 @@ def graze_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult 
                        np.asarray(u0, float))
 
 
-_EVENT_NAME = re.compile(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?")
-
-
-def _relabel(text, sym):
-    """``text`` with its event names relabelled by ``sym`` (as :func:`~.follow.mirror_result` does)."""
-    return None if text is None else _EVENT_NAME.sub(lambda m: sym.event(m.group(0)), text)
-
-
 def _own_mirror(ex, pattern: str):
     """The first symmetry of ``pattern``'s map onto itself (M16), or None (where a
     map has several, a later piece's may not be the first piece's: open)."""
-    from .follow import section_symmetries
-
-    return next((q for q in section_symmetries(ex, pattern) if q.pattern in (None, pattern)), None)
+    return next(iter(own_symmetries(ex, pattern)), None)
 
 
 def image_through(ex, through: TimedPieces, sym) -> TimedPieces:
@@ -481,8 +470,8 @@ def image_through(ex, through: TimedPieces, sym) -> TimedPieces:
 
         pts = np.array([f(u) for u in br.points]) if len(br.points) else br.points
         pds = [TimedPD(f(pd.u), pd.multipliers, st.speed(f(pd.u)), pd.index) for pd in br.period_doublings]
-        ended = None if br.ended_by is None else replace(br.ended_by, reason=_relabel(br.ended_by.reason, sk))
-        nb = replace(br, stride=st, points=pts, stop_reason=_relabel(br.stop_reason, sk), ended_by=ended,
+        ended = None if br.ended_by is None else replace(br.ended_by, reason=relabel_events(br.ended_by.reason, sk))
+        nb = replace(br, stride=st, points=pts, stop_reason=relabel_events(br.stop_reason, sk), ended_by=ended,
                      rejected=f(br.rejected), period_doublings=pds)
         ncr = None
         if cr is not None:
@@ -515,7 +504,7 @@ def image_graze(ex, res: GrazeResult | None, sym) -> GrazeResult | None:
     img = st.image(sym)
     u0 = st.image_point(sym, res.u0)
     through = image_through(ex, res.through, sym)
-    return GrazeResult(st.image_point(sym, res.probe), res.kind, res.what, [_relabel(t, sym) for t in res.turned],
+    return GrazeResult(st.image_point(sym, res.probe), res.kind, res.what, [relabel_events(t, sym) for t in res.turned],
                        (img.as_dict(u0), img.energy(u0), img.speed(u0)), through, u0)
 
 
@@ -737,9 +726,7 @@ def _branch_image(ex, pattern: str, pts: np.ndarray, earlier: list):
     points) that ``pts`` (an event-driven branch of ``pattern``) is the
     image of, S z' = z point by point to 1e-12 for a symmetry S of
     ``pattern``'s map onto itself (M16), or None."""
-    from .follow import section_symmetries
-
-    syms = [q for q in section_symmetries(ex, pattern) if q.pattern in (None, pattern)]
+    syms = own_symmetries(ex, pattern)
     for i, (pat, other) in enumerate(earlier):
         if pat != pattern or other.shape != pts.shape:
             continue
@@ -752,9 +739,7 @@ def _branch_image(ex, pattern: str, pts: np.ndarray, earlier: list):
 def _start_image(ex, pattern: str, state: dict, earlier: list):
     """As :func:`_branch_image` for a timed start's state (the section
     coordinates mapped, each event time that of the relabelled event)."""
-    from .follow import section_symmetries
-
-    syms = [q for q in section_symmetries(ex, pattern) if q.pattern in (None, pattern)]
+    syms = own_symmetries(ex, pattern)
     keys = list(ex.context(pattern).pmap.keys)
     z = np.array([state.get(k, np.nan) for k in keys], float)
     for i, (pat, other) in enumerate(earlier):
