@@ -22,6 +22,7 @@ from gaitatlas.gaits.poincare import MapFailure
 from gaitatlas.hybrid.model import ParameterError
 
 from .crossing import CROSSING_NOTE, Crossing, cross_footfall_change
+from .ends import physical_end
 from .geometry import (bifurcation_on, distance_to_branches, distances_to_branches, find_bifurcation,
                        joins_stored_branch, relabelled_on_branch, retraces_stored_branch)
 from .options import BRANCH_POINT_SV, MAX_RESIDUAL, PERIOD_DOUBLING_TOL
@@ -186,6 +187,9 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
             and task.period == 1 and not cut   # (the leap re-reads one map's gait: period 1 only)
             and len(records) == len(points) and all(r is not None for r in records[-2:])):
         crossing = cross_footfall_change(ex, pattern, points)
+    if crossing is None and br.stop_reason is StopReason.MIN_STEP and not cut:
+        # a numerical end: the pattern's map past the last point tells why (M24)
+        stop_reason = physical_end(pmap, points[:len(records)], stop_reason)
     return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop_reason,
                         specials=specials, crossing=crossing)
 

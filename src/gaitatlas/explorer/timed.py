@@ -43,6 +43,7 @@ from gaitatlas.gaits.timed import (TIME_KEY, TimedPD, TimedStride, follow_throug
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models.base import Model
 
+from .ends import PROBE_REACH, numerical_end, probe_past_end
 from .follow import own_symmetries, relabel_events
 from .options import MAX_RESIDUAL
 
@@ -438,6 +439,67 @@ def graze_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult 
                        np.asarray(u0, float))
 
 
+#: a numerical end's timed continuation starts from the last point of the
+#: branch at least this far back from its end (section units): its last points
+#: creep onto the kink, and from there the timed branch has points before it (M24)
+KINK_BACK = 0.05
+
+
+def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
+    """Past a numerical end of an event-driven branch of ``pattern`` (its
+    points ``pts``, rows) where two events of the stride coincide or trade
+    places (docs/models.md M24): where the pattern's map does not fail within
+    PROBE_REACH past the end (a kink) or fails there by its section (a broken
+    footfall sequence; not a fall or another failure of the model's:
+    :func:`~.ends.probe_past_end`), the timed branch from the branch's last
+    point KINK_BACK back (the footfall schedule its map fires there,
+    :func:`~gaitatlas.gaits.timed.footfall_schedule`), on towards the end
+    and through its footfall changes (:func:`~gaitatlas.gaits.timed.follow_through`):
+    a :class:`GrazeResult` of kind ``footfall_change`` where its first piece
+    ends at a located footfall change within PROBE_REACH of the end (the
+    pieces past it are the branch beyond; the first one, along the
+    event-driven branch, is not stored), else None. Depends on the branch
+    alone (a worker process may compute it)."""
+    pts = np.asarray(pts, float)
+    if len(pts) < 2:
+        return None
+    try:
+        dist, outcome = probe_past_end(ex.context(pattern).pmap, pts[-1], pts[-2])
+        if dist is not None and not outcome.section_code:
+            return None       # a physical end: past it the gait falls (or the like)
+        pmap = _accurate(ex, pattern)
+        back = np.linalg.norm(pts - pts[-1], axis=1)
+        k = max([i for i in range(len(pts)) if back[i] >= KINK_BACK] or [0])
+        z = pts[k]
+        sched = footfall_schedule(pmap, z, EventSchedule.from_map(pmap, z))
+        stride = TimedStride(pmap, sched)
+        u = solve_shooting(stride.problem, np.concatenate([z, sched.times]), tol=1e-11).u
+        t = np.linalg.svd(stride.jacobian(u))[2][-1]
+        if float(np.dot(t[:stride.dim], pts[-1] - z)) < 0:
+            t = -t
+        through = through_pieces(follow_through(stride, u, t, **_limits(ex, budget)))
+    except FAILURES:
+        return None
+    at = through.ends[0]
+    if len(through.pieces) < 2 or at is None or not through.records[1]:
+        return None
+    if not np.linalg.norm(at[:stride.dim] - pts[-1]) <= PROBE_REACH:
+        return None
+    cr = through.pieces[0][1]
+    try:
+        start = (stride.as_dict(at), stride.energy(at), stride.speed(at))
+    except FAILURES:
+        return None
+    return GrazeResult(np.asarray(at, float), "footfall_change",
+                       "trade places (a footfall change at the end, M24", list(cr.events), start, through,
+                       np.asarray(at, float))
+
+
+def end_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
+    """:func:`graze_result` past a branch's numerical end, else :func:`crossing_result` (M24)."""
+    return graze_result(ex, pattern, pts, budget) or crossing_result(ex, pattern, pts, budget)
+
+
 def _own_mirror(ex, pattern: str):
     """The first symmetry of ``pattern``'s map onto itself (M16), or None (where a
     map has several, a later piece's may not be the first piece's: open)."""
@@ -516,6 +578,9 @@ def _store_graze(ex, b, res: GrazeResult | None, stored: dict, note: str = "") -
     if res.through is None:
         return
     kind, what, turned = res.kind, res.what, res.turned
+    if kind == "footfall_change":
+        _store_end_crossing(ex, b, res, stored, note)
+        return
     ids = _store_through(ex, res.through, f"past the {kind.replace('_', ' ')} of branch {b.id}{note}", stored,
                          (b.id,))
     if not ids:
@@ -528,6 +593,32 @@ def _store_graze(ex, b, res: GrazeResult | None, stored: dict, note: str = "") -
     ex.atlas.connect(bif, ids[0], "start")
     ex.atlas.append_stop_reason(b.id, f"; there {', '.join(turned)} {what} {bif}): "
                                       f"continued with event times as unknowns as branch {ids[0]}")
+
+
+def _store_end_crossing(ex, b, res: GrazeResult, stored: dict, note: str = "") -> None:
+    """Store :func:`crossing_result` ``res`` past event-driven branch ``b``'s
+    numerical end (M24): its pieces past the located footfall change (the
+    first piece runs along ``b``), joined to ``b`` by a ``footfall_change``
+    bifurcation there."""
+    pieces = res.through.pieces
+    rest = TimedPieces(pieces[1:], res.through.ends[1:], res.through.records[1:])
+    cr = pieces[0][1]
+    ids = _store_through(ex, rest, f"past the footfall change at the end of branch {b.id}{note}", stored, (b.id,))
+    if not ids:
+        return
+    state, energy, speed = res.start
+    st0, st1 = pieces[0][0].stride, pieces[1][0].stride
+    bif = ex.atlas.add_bifurcation(BifurcationRecord(
+        "footfall_change", ex.model.timed_pattern_name(b.pattern), state, energy, speed, [], [], b.id,
+        float(b.n_points - 1), None,
+        detail={"events": list(cr.events), "from_pattern": b.pattern,
+                "to_pattern": ex.model.timed_pattern_name(st1.pmap.pattern.name),
+                "before": list(st0.schedule.names), "after": list(st1.schedule.names),
+                "found_by": "the timed continuation of a numerical end (M24)"}))
+    ex.atlas.connect(bif, b.id, "on")
+    ex.atlas.connect(bif, ids[0], "start")
+    ex.atlas.append_stop_reason(b.id, f"; goes on past a footfall change ({_what(cr)}) at its end with event "
+                                      f"times as unknowns as branch {ids[0]} (M24, bifurcation {bif})")
 
 
 def swing_graze_events(stride: TimedStride, u) -> list[str]:
@@ -703,19 +794,20 @@ def image_start(ex, res: StartResult, sym) -> StartResult:
 def compute_job(ex, job, budget: int):
     """The atlas-free work of one job of the stage: ``(what, pattern, data,
     images)`` with ``what`` "graze" (``data`` an event-driven branch's
-    points, :func:`graze_result`) or "start" (``data`` a timed start's state,
+    points, :func:`graze_result`), "end" (those of a branch that ends in a
+    numerical failure, :func:`end_result`, M24) or "start" (``data`` a timed start's state,
     :func:`start_result`), and ``images`` the symmetries (M16) whose images
     of it are jobs too (:func:`_pair_images`): (its result, the images'
     results in order), each image mapped from the result (:func:`image_graze`,
     :func:`image_start`) or, where that fails, computed as any other job
     (``data`` mapped)."""
     what, pattern, data, images = job
-    compute = graze_result if what == "graze" else start_result
+    compute = {"graze": graze_result, "end": end_result}.get(what, start_result)
     res = compute(ex, pattern, data, budget)
     out = []
     for sym, own in images:
         try:
-            out.append((image_graze if what == "graze" else image_start)(ex, res, sym))
+            out.append((image_start if what == "start" else image_graze)(ex, res, sym))
         except FAILURES:
             out.append(compute(ex, pattern, own, budget))
     return res, out
@@ -827,12 +919,16 @@ def timed_stage(ex) -> None:
     # index or None)
     jobs: list = []
     where: list = []
-    for what, items in (("graze", [(b.pattern, np.array([list(p["state"].values()) for p in ex.atlas.points(b.id)]))
-                                   for b in grazes]),
-                        ("start", starts)):
-        bases: list = []       # (pattern, data) of this kind's jobs, and the jobs' indices
-        for pattern, data in items:
-            found = (_branch_image if what == "graze" else _start_image)(ex, pattern, data, [x[:2] for x in bases])
+    # a numerical end (M24) is a job of kind "end": a graze, else a footfall change at it (end_result)
+    ends = [(b.pattern, np.array([list(p["state"].values()) for p in ex.atlas.points(b.id)]),
+             "end" if numerical_end(b.stop_reason) else "graze") for b in grazes]
+    for items in (ends, [(pattern, state, "start") for pattern, state in starts]):
+        bases: list = []       # (pattern, data, job) of this kind's jobs
+        for pattern, data, what in items:
+            found = (_branch_image if what != "start" else _start_image)(
+                ex, pattern, data, [x[:2] for x in bases if jobs[x[2]][0] == what])
+            if found is not None:
+                found = ([i for i, x in enumerate(bases) if jobs[x[2]][0] == what][found[0]], found[1])
             if found is not None:
                 j, sym = bases[found[0]][2], found[1]
                 jobs[j][3].append((sym, data))
