@@ -1,19 +1,23 @@
 """List the branches of an atlas that end in a numerical failure, with why
-(issue 13 item 4, docs/models.md M17).
+(issue 13 item 4, docs/models.md M17, M24).
 
 A branch ends in a numerical failure where the continuation's corrector
 fails or stalls ("Newton corrector failed", "stalled") and nothing went on
-past its end (no timed continuation past a graze, no footfall crossing).
-For each such event-driven branch the script prints its last point (state,
-energy, speed) and probes the pattern's map past it, along the secant of
-the last two points: where the map first fails (bisection to 1e-12 in arc
-length, section units) and how (a fall, a broken footfall sequence, a state
-below the ground: a footfall change past which the pattern's map does not
-exist), or that it does not fail within 0.05 (then the failure is the
-corrector's: the branch is nearly singular there, e.g. a kink of two events
-trading places, which the stop reason's "the events change within …"
-names). Timed branches (``<pattern>+times``) are listed with their stop
-reason only.
+past its end (no timed continuation past a graze or a footfall change, no
+footfall crossing). Since M24 the explorer tells these ends apart itself:
+the stop reason names the physical reason first where the pattern's map
+fails past the end (``gaitatlas.explorer.ends``); the script lists them
+all. For each such event-driven branch it prints its last point (state,
+energy, speed) and probes the pattern's map past it again
+(:func:`gaitatlas.explorer.ends.probe_past_end`, as the explorer does),
+along the secant of the last two points: where the map first fails
+(bisection to 1e-12 in arc length, section units) and how (a fall, a broken
+footfall sequence, a state below the ground: a footfall change past which
+the pattern's map does not exist), or that it does not fail within 0.05
+(then the failure is the corrector's: the branch is nearly singular there,
+e.g. a kink of two events trading places, which the stop reason's "the
+events change within …" names). Timed branches (``<pattern>+times``) are
+listed with their stop reason only.
 
 Run: ``.venv/bin/python docs/results/numerical_ends.py ATLAS [--json]``
 """
@@ -23,48 +27,10 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-
 from gaitatlas.atlas import Atlas
 from gaitatlas.atlas.store import stop_reason_class
+from gaitatlas.explorer.ends import PROBE_REACH, numerical_end, probe_past_end
 from gaitatlas.gaits import PoincareMap
-
-NUMERICAL = ("Newton corrector failed", "stalled")
-#: how far past the last point the map is probed (section units)
-PROBE = 0.05
-
-
-def numerical(reason: str) -> bool:
-    """Whether a stop reason is a numerical failure that nothing went on past."""
-    cls = stop_reason_class(reason)
-    return (any(cls.startswith(n) for n in NUMERICAL) and "continued with event times" not in reason
-            and "goes on past" not in reason)
-
-
-def probe(pm: PoincareMap, z1: np.ndarray, z0: np.ndarray) -> tuple[float | None, str]:
-    """(distance past z1 at which the map first fails, its reason), or (None, "")."""
-    d = z1 - z0
-    n = np.linalg.norm(d)
-    if not n > 0:
-        return None, ""
-    d = d / n
-
-    def fails(s):
-        r = pm(z1 + s * d)
-        return None if r.outcome.ok else r.outcome.reason
-
-    lo, hi = 0.0, 1e-7
-    while hi < PROBE and fails(hi) is None:
-        lo, hi = hi, 2 * hi
-    if fails(min(hi, PROBE)) is None:
-        return None, ""
-    hi = min(hi, PROBE)
-    for _ in range(60):
-        if hi - lo < 1e-12:
-            break
-        m = 0.5 * (lo + hi)
-        lo, hi = (lo, m) if fails(m) is not None else (m, hi)
-    return hi, fails(hi) or ""
 
 
 def ends(path: str) -> list[dict]:
@@ -75,7 +41,7 @@ def ends(path: str) -> list[dict]:
         maps: dict[str, PoincareMap] = {}
         for b in a.branches():
             reason = b["stop_reason"] or ""
-            if not numerical(reason):
+            if not numerical_end(reason):
                 continue
             pts = a.points(b["id"])
             last = pts[-1]
@@ -85,9 +51,9 @@ def ends(path: str) -> list[dict]:
             if "+" not in b["pattern"] and len(pts) >= 2:
                 pm = maps.setdefault(b["pattern"], PoincareMap(model, b["pattern"], params))
                 z1, z0 = pm.vector(last["state"]), pm.vector(pts[-2]["state"])
-                dist, why = probe(pm, z1, z0)
+                dist, outcome = probe_past_end(pm, z1, z0)
                 row["map_fails_past_end"] = dist
-                row["map_failure"] = why
+                row["map_failure"] = "" if outcome is None else outcome.reason
             out.append(row)
     return out
 
@@ -104,7 +70,7 @@ def main() -> None:
     for r in rows:
         past = r.get("map_fails_past_end")
         why = (f"map fails {past:.2e} past the end: {r['map_failure']}" if past is not None
-               else ("map does not fail within 0.05 past the end: the corrector's failure"
+               else (f"map does not fail within {PROBE_REACH:g} past the end: the corrector's failure"
                      if "map_fails_past_end" in r else "timed branch"))
         print(f"B{r['branch']} {r['name']} | {r['points']} pts | v {r['speed']:+.4f} | E {r['energy']:.4f} | "
               f"{stop_reason_class(r['stop_reason'])} | {why}")

@@ -599,15 +599,27 @@ def _store_end_crossing(ex, b, res: GrazeResult, stored: dict, note: str = "") -
     """Store :func:`crossing_result` ``res`` past event-driven branch ``b``'s
     numerical end (M24): its pieces past the located footfall change (the
     first piece runs along ``b``), joined to ``b`` by a ``footfall_change``
-    bifurcation there."""
+    bifurcation there; where the branch beyond (its third point) lies on a
+    stored branch (closer than REJOIN_TOL in the section state, not ``b``) that
+    one is connected instead."""
     pieces = res.through.pieces
-    rest = TimedPieces(pieces[1:], res.through.ends[1:], res.through.records[1:])
     cr = pieces[0][1]
-    ids = _store_through(ex, rest, f"past the footfall change at the end of branch {b.id}{note}", stored, (b.id,))
+    st0, st1 = pieces[0][0].stride, pieces[1][0].stride
+    beyond = pieces[1][0].points
+    u = np.asarray(beyond[min(2, len(beyond) - 1)], float)
+    # the branch beyond is one stored already (another end at the same footfall
+    # change, e.g. two branches that meet at a kink, or a timed branch of this stage)
+    met = next((bid for bid, idx, pts in _polylines(ex, st1, (b.id,)) if _segment_distance(pts, u[idx]) < REJOIN_TOL),
+               None)
+    if met is not None:
+        ids = [met]
+    else:
+        rest = TimedPieces(pieces[1:], res.through.ends[1:], res.through.records[1:])
+        ids = _store_through(ex, rest, f"past the footfall change at the end of branch {b.id}{note}", stored,
+                             (b.id,))
     if not ids:
         return
     state, energy, speed = res.start
-    st0, st1 = pieces[0][0].stride, pieces[1][0].stride
     bif = ex.atlas.add_bifurcation(BifurcationRecord(
         "footfall_change", ex.model.timed_pattern_name(b.pattern), state, energy, speed, [], [], b.id,
         float(b.n_points - 1), None,
@@ -616,9 +628,10 @@ def _store_end_crossing(ex, b, res: GrazeResult, stored: dict, note: str = "") -
                 "before": list(st0.schedule.names), "after": list(st1.schedule.names),
                 "found_by": "the timed continuation of a numerical end (M24)"}))
     ex.atlas.connect(bif, b.id, "on")
-    ex.atlas.connect(bif, ids[0], "start")
+    ex.atlas.connect(bif, ids[0], "on" if met is not None else "start")
     ex.atlas.append_stop_reason(b.id, f"; goes on past a footfall change ({_what(cr)}) at its end with event "
-                                      f"times as unknowns as branch {ids[0]} (M24, bifurcation {bif})")
+                                      f"times as unknowns as branch {ids[0]}{' (stored before)' if met else ''} "
+                                      f"(M24, bifurcation {bif})")
 
 
 def swing_graze_events(stride: TimedStride, u) -> list[str]:
