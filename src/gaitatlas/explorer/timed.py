@@ -38,7 +38,7 @@ from gaitatlas.atlas import BifurcationRecord, BranchRecord
 from gaitatlas.continuation import ContinuationError, EvaluationFailure
 from gaitatlas.gaits.poincare import MapFailure, PoincareMap
 from gaitatlas.gaits.shooting import EventSchedule, ShootingFailure, solve_shooting
-from gaitatlas.gaits.timed import (TIME_KEY, TimedPD, TimedStride, follow_through, follow_timed,
+from gaitatlas.gaits.timed import (TIME_KEY, TimedPD, TimedStride, cross_timed, follow_through, follow_timed,
                                    footfall_schedule, locate_crossing, timed_record)
 from gaitatlas.hybrid.model import ParameterError
 from gaitatlas.models.base import Model
@@ -443,6 +443,11 @@ def graze_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult 
 #: branch at least this far back from its end (section units): its last points
 #: creep onto the kink, and from there the timed branch has points before it (M24)
 KINK_BACK = 0.05
+#: the first piece of that timed continuation ends at a footfall change within
+#: this many points (in the default biped atlas: 5 and 9) or is given up
+KINK_POINTS = 40
+#: the footfall changes followed through past a numerical end (follow_through's default)
+FOLLOW_CROSSINGS = 4
 
 
 def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
@@ -477,13 +482,19 @@ def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResu
         t = np.linalg.svd(stride.jacobian(u))[2][-1]
         if float(np.dot(t[:stride.dim], pts[-1] - z)) < 0:
             t = -t
-        through = through_pieces(follow_through(stride, u, t, **_limits(ex, budget)))
+        # the first piece, up to KINK_POINTS points (the continuation's points do
+        # not depend on its budget): on past the change only where it ends there
+        first = follow_timed(stride, u, t, **_limits(ex, min(budget, KINK_POINTS)))
+        cr = cross_timed(first)
+        at = _end_crossing(first, cr)
+        if cr is None or at is None or not np.linalg.norm(at[:stride.dim] - pts[-1]) <= PROBE_REACH:
+            return None
+        rest = follow_through(cr.stride, cr.u, cr.tangent, max_crossings=FOLLOW_CROSSINGS - 1,
+                              **_limits(ex, budget))
+        through = through_pieces([(first, cr)] + rest)
     except FAILURES:
         return None
-    at = through.ends[0]
-    if len(through.pieces) < 2 or at is None or not through.records[1]:
-        return None
-    if not np.linalg.norm(at[:stride.dim] - pts[-1]) <= PROBE_REACH:
+    if len(through.pieces) < 2 or not through.records[1]:
         return None
     cr = through.pieces[0][1]
     try:
