@@ -447,9 +447,10 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
                     continue
                 # (M21: every direction of a null space of more than two dimensions)
                 for d in (sp.directions or [sp.d_new]):
+                    u_start, d = symmetric_start(ex, pattern, sp.u, d)
                     for sign in (1.0, -1.0):
                         t_new = sign * d / np.linalg.norm(d)
-                        atlas.add_task(pattern, bif, sp.u + opt.seed_amplitude * t_new, t_new, note=sp.note,
+                        atlas.add_task(pattern, bif, u_start + opt.seed_amplitude * t_new, t_new, note=sp.note,
                                        period=task.period)
         if res.crossing is not None and joined is None and kept == len(res.points):
             _store_crossing(ex, task, bid, res, recs[-1])
@@ -523,6 +524,56 @@ _EVENT_NAME = re.compile(r"[A-Za-z]+_[A-Za-z]+(#[0-9]+)?")
 def relabel_events(text, sym):
     """``text`` with every event name in it relabelled by ``sym`` (None stays None)."""
     return None if text is None else _EVENT_NAME.sub(lambda m: sym.event(m.group(0)), text)
+
+
+#: S7 Decision 19: a new branch's unit direction d at a branch point u that a symmetry S of
+#: its map fixes (S u = u to MIRROR_TOL) with S d = ±d to this is taken as exactly S's
+SYMMETRIC_DIRECTION_TOL = 0.05
+
+
+def symmetric_start(ex, pattern: str, u, d):
+    """(u, d) of the two tasks ``u ± a d`` leaving a branch point: where an
+    own symmetry S of the pattern's map fixes ``u`` to MIRROR_TOL and maps
+    the unit direction to ±d to SYMMETRIC_DIRECTION_TOL, both made exactly
+    S's (averaged with their images: the branch point and a null vector of
+    a symmetric bifurcation are S's to the continuation's and the finite
+    differences' accuracy only, e.g. a trot's split of its diagonal legs
+    under S7 Decision 14's relabelling, d to 5e-3). Then the two sides'
+    seeds and directions are S-images of each other and the later one is
+    stored as the earlier one's image (M16) instead of being followed again
+    (S7 Decision 19). ``(u, d)`` as given where no symmetry fixes ``u``, none
+    of them holds d to the tolerance, or they are exact already. (The
+    model's symmetries whether or not images are stored: an exploration
+    following every task starts from the same seeds.)"""
+    syms = own_symmetries(ex, pattern, always=True)
+    u0, d0 = np.asarray(u, float), np.asarray(d, float)
+    norm = float(np.linalg.norm(d0))
+    if not syms or not norm > 0:
+        return u, d
+    unit = d0 / norm
+    rel = []
+    for S in syms:
+        if not _close(S(u0), u0):
+            continue
+        for sign in (1.0, -1.0):
+            if float(np.max(np.abs(sign * S(unit) - unit))) <= SYMMETRIC_DIRECTION_TOL:
+                rel.append((S, sign))
+    if not rel or all(np.array_equal(S(u0), u0) and np.array_equal(sign * S(d0), d0) for S, sign in rel):
+        return u, d
+    u1, d1 = u0.copy(), unit.copy()
+    for _ in range(50):
+        before = (u1.copy(), d1.copy())
+        for S, sign in rel:
+            u1 = 0.5 * (u1 + S(u1))
+            d1 = 0.5 * (d1 + sign * S(d1))
+        if np.array_equal(before[0], u1) and np.array_equal(before[1], d1):
+            break
+    size = max(1.0, float(np.max(np.abs(u0))))
+    if not (np.linalg.norm(d1) > 0.5 and all(
+            float(np.max(np.abs(S(u1) - u1))) <= 1e-13 * size
+            and float(np.max(np.abs(sign * S(d1) - d1))) <= 1e-13 for S, sign in rel)):
+        return u, d
+    return u1, d1 / np.linalg.norm(d1)
 
 
 def _crossing_symmetry(ex, pattern: str, sym, sym_keys):
@@ -622,23 +673,31 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
     the partner's branch back): its points, the records of those made afresh
     (each point's residual checks the image), its special points and the
     footfall change past its end mapped (event names relabelled), its stop
-    reason the partner's, naming it. A partner that gave no branch, or a
-    footfall change that cannot be mapped: the task is followed as any
-    other."""
+    reason the partner's, naming it. The footfall change past the partner's
+    end is mapped by the crossing pattern's symmetry with ``sym``'s leg
+    relabelling and forward sign (into another pattern too: LF ↔ RF from a
+    trotting branch's touch-down crossing onto a pacing branch's); where that
+    pattern has none (a relabelling that moves the touch-down section's leg,
+    S7 Decision 14) it is looked for afresh past the image's own last points
+    (:func:`~.crossing.cross_footfall_change`, as :func:`compute_task` does:
+    the image's points are the branch it would follow), not by following the
+    whole branch again (S7 Decision 19). A partner that gave no branch: the
+    task is followed as any other."""
     if partner_res.outcome != "branch":
         return compute_task(ex, task)
     inv = sym.inverse()
     crossing = partner_res.crossing
+    recross = False
     if crossing is not None:
-        csym = (_crossing_symmetry(ex, crossing.pattern, inv, ex.context(task.pattern, task.period).pmap.keys)
-                if sym.pattern in (None, task.pattern) else None)
+        csym = _crossing_symmetry(ex, crossing.pattern, inv, ex.context(task.pattern, task.period).pmap.keys)
         if csym is None:
-            return compute_task(ex, task)
-        crossing = replace(crossing, pattern=csym.pattern or crossing.pattern,
-                           seed=csym(crossing.seed), tangent=csym(crossing.tangent),
-                           signature_before=tuple(csym.event(e) for e in crossing.signature_before),
-                           signature_after=tuple(csym.event(e) for e in crossing.signature_after),
-                           events=[csym.event(e) for e in crossing.events])
+            crossing, recross = None, True
+        else:
+            crossing = replace(crossing, pattern=csym.pattern or crossing.pattern,
+                               seed=csym(crossing.seed), tangent=csym(crossing.tangent),
+                               signature_before=tuple(csym.event(e) for e in crossing.signature_before),
+                               signature_after=tuple(csym.event(e) for e in crossing.signature_after),
+                               events=[csym.event(e) for e in crossing.events])
     ctx = ex.context(task.pattern, task.period)
     pmap = ctx.pmap
     # the partner's coordinates (another pattern's may be other keys: a leg standing)
@@ -662,6 +721,8 @@ def mirror_result(ex, task: TaskRecord, partner: TaskRecord, partner_res: Branch
             eig=[pmap.as_dict(inv(ppmap.vector(e))) for e in sp.eig],
             d_new=None if sp.d_new is None else inv(sp.d_new), directions=[inv(d) for d in sp.directions],
             u0=None if sp.u0 is None else inv(sp.u0), detail=detail))
+    if recross and len(records) == len(points) and all(r is not None for r in records[-2:]):
+        crossing = cross_footfall_change(ex, task.pattern, points)
     said = relabel_events(partner_res.stop_reason, inv)
     stop = f"{said} {IMAGE_NOTE}{partner.id}'s branch)"
     return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop,
