@@ -317,7 +317,7 @@ def test_report_page_data_draws_the_pitching_trunk(small_j2_atlas):
     """The interactive page's data of the J = 2 atlas: the branch named
     bounding in place, and its animation frames' trunk from hip to shoulder,
     of length 2 l_b = 1, tilted (hip and shoulder at different heights)."""
-    from gaitatlas.viz.report import render_report, report_data
+    from gaitatlas.viz.report import anim_frames, render_report, report_data
 
     d = report_data(small_j2_atlas, every=10, frames=8)
     assert d["meta"]["params"]["J"] == 2.0
@@ -325,7 +325,7 @@ def test_report_page_data_draws_the_pitching_trunk(small_j2_atlas):
     assert b["name"] == "bounding in place"
     tilt = 0.0
     for a in d["anims"].values():
-        for hx, hy, sx, sy in a["trunk"]:
+        for hx, hy, sx, sy in anim_frames(a, 8)["trunk"]:
             assert math.hypot(sx - hx, sy - hy) == pytest.approx(1.0, abs=2e-3)
             tilt = max(tilt, abs(sy - hy))
     assert tilt > 0.02

@@ -12,6 +12,7 @@ request. Screenshots go to the tests' tmp output.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 from pathlib import Path
@@ -25,7 +26,8 @@ from gaitatlas.atlas import Atlas
 from gaitatlas.models import get_model
 from gaitatlas.viz.atlas import load_atlas, point_compression
 from gaitatlas.viz.report import (
-    MAX_REPORT_BYTES, REPORT_NAME, report_data, text_label, write_report,
+    MAX_REPORT_BYTES, REPORT_NAME, anim_frames, grf_code, grf_values, report_data, shown_value, text_label,
+    track_code, track_values, write_report,
 )
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -94,15 +96,17 @@ def test_embedded_data_matches_the_atlas(report, atlas, atlas_path):
     for b in d["branches"]:
         pts = atlas["points"][b["id"]]
         assert b["n"] == len(pts)
-        assert b["cols"]["speed"] == [p["speed"] for p in pts]
-        assert b["cols"]["energy"] == [p["energy"] for p in pts]
+        # each value to 10 significant digits where that changes no digit the page shows
+        assert b["cols"]["speed"] == [shown_value(p["speed"]) for p in pts]
+        assert b["cols"]["energy"] == [shown_value(p["energy"]) for p in pts]
+        np.testing.assert_allclose(b["cols"]["energy"], [p["energy"] for p in pts], rtol=1e-9, atol=0)
         assert [classes[c] for c in b["cls"]] == [p["gait_class"] for p in pts]
         assert b["stable"] == [int(p["stable"]) for p in pts]
         for k in pts[0]["state"]:
-            assert b["cols"][k] == [p["state"][k] for p in pts]
+            assert b["cols"][k] == [shown_value(p["state"][k]) for p in pts]
         # every point's GRF was regenerated: its stride mean is body weight
         for p, grf in zip(pts, b["grf"]):
-            total = np.sum([grf[leg] for leg in grf], axis=0)
+            total = np.sum([grf_values(grf[leg], d["meta"]["grfSamples"]) for leg in grf], axis=0)
             t = np.linspace(0, 1, len(total))
             assert np.trapezoid(total, t) == pytest.approx(1.0, abs=0.02), (b["id"], p["idx"])
         # animation frames: every EVERY-th point, the last one and the bifurcations' points
@@ -111,7 +115,7 @@ def test_embedded_data_matches_the_atlas(report, atlas, atlas_path):
         assert set(b["anim"]) == want
         n_anim += len(b["anim"])
         for i in b["anim"][:3]:
-            a = d["anims"][f"{b['id']}:{i}"]
+            a = anim_frames(d["anims"][f"{b['id']}:{i}"], d["meta"]["frames"])
             st = pts[i]["state"]
             # the stride starts at the section: x = 0, right foot landing at y = cos(alpha_r)
             assert a["trunk"][0] == pytest.approx([0.0, np.cos(st["alpha_r"])], abs=2e-3)
@@ -131,6 +135,39 @@ def test_embedded_data_matches_the_atlas(report, atlas, atlas_path):
     assert d["keyLabels"]["alpha_l"] == {"label": "αₗ", "plain": "α_l"}
     assert d["keyLabels"]["alphad_r"] == {"label": "α̇ᵣ", "plain": "α̇_r"}
     assert set(d["keyLabels"]) == set(model.key_labels)
+
+
+def test_grf_code_keeps_the_rounded_samples():
+    """The embedded GRF (integers of 1e-3 M g, the unloaded ends left out)
+    decodes to the samples rounded to 1e-3, zeros inside a stance included."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        v = np.where(rng.random(61) < 0.5, 0.0, rng.uniform(-0.5, 40.0, 61))
+        code = grf_code(v)
+        assert all(isinstance(q, int) for q in code)
+        np.testing.assert_array_equal(grf_values(code, 61), np.round(v, 3))
+    assert grf_code(np.zeros(61)) == [] and grf_values([], 5).tolist() == [0.0] * 5
+    assert grf_code([0, 0, 1.2344, 0, 0.0004, 2.0, 0]) == [2, 1234, 0, 0, 2000]
+    with pytest.raises(ValueError):
+        grf_code([0.0, float("nan")])
+
+
+def test_track_code_and_shown_values():
+    """Animation tracks (first frame, then changes, in 1e-3 l0) decode to the
+    tracks rounded to 1e-3; a value is embedded to 10 significant digits
+    unless that changes a digit the page shows (then unrounded)."""
+    rng = np.random.default_rng(4)
+    for k in (2, 4):
+        tr = np.cumsum(rng.normal(0, 0.05, (40, k)), axis=0) + 3.0
+        np.testing.assert_array_equal(track_values(track_code(tr), 40), np.round(tr, 3))
+    for x in rng.uniform(-1e3, 1e3, 2000).tolist() + rng.uniform(-1e-3, 1e-3, 500).tolist():
+        r = shown_value(x)
+        assert r == x or (r == float(f"{x:.10g}") and all(f"{r:.{nd}f}" == f"{x:.{nd}f}" for nd in (3, 4, 5)))
+        assert abs(r - x) <= 1e-9 * abs(x)
+    # 0.015624999999 shows 0.01562; to 10 digits it is 1/64 exactly, which toFixed(5) rounds up
+    # (JavaScript: a tie away from zero) to 0.01563: kept unrounded
+    assert shown_value(0.015624999999) == 0.015624999999
+    assert shown_value(None) is None and math.isnan(shown_value(float("nan")))
 
 
 def test_page_labels_from_latex():
@@ -280,9 +317,9 @@ def test_click_on_a_point_shows_its_gait(page, report, atlas, tmp_path):
     p = atlas["points"][bid][hit["idx"]]
     panel = _panel(page)
     assert (int(panel["branch"]), int(panel["point"])) == (bid, hit["idx"])
-    assert float(panel["speed"]) == p["speed"]
+    assert float(panel["speed"]) == shown_value(p["speed"])
     assert panel["speedText"].startswith(f"{p['speed']:.5f}")
-    assert float(panel["energy"]) == p["energy"]
+    assert float(panel["energy"]) == shown_value(p["energy"])
     assert panel["cls"] == p["gait_class"]
     assert panel["stable"] == ("stable" if p["stable"] else "unstable")
     assert panel["hash"] == f"#branch={bid}&point={hit['idx']}"
@@ -304,14 +341,14 @@ def test_fragment_selects_and_follows_changes(page, report, atlas):
     panel = _panel(page)
     p = atlas["points"][bid][idx]
     assert (int(panel["branch"]), int(panel["point"])) == (bid, idx)
-    assert float(panel["speed"]) == p["speed"] and panel["cls"] == p["gait_class"]
+    assert float(panel["speed"]) == shown_value(p["speed"]) and panel["cls"] == p["gait_class"]
     # a changed fragment selects the new point (e.g. a shared link pasted)
     other = atlas["branches"][-1]["id"]
     page.evaluate(f"location.hash = '#branch={other}&point=0'")
     page.wait_for_function(f"document.getElementById('panel-body').dataset.branch === '{other}'")
     q = atlas["points"][other][0]
     panel = _panel(page)
-    assert float(panel["speed"]) == q["speed"] and panel["cls"] == q["gait_class"]
+    assert float(panel["speed"]) == shown_value(q["speed"]) and panel["cls"] == q["gait_class"]
     # a fragment naming no point says so
     page.evaluate("location.hash = '#branch=999&point=0'")
     page.wait_for_function("!document.getElementById('panel-error').hidden")

@@ -26,6 +26,14 @@ skeleton, :mod:`gaitatlas.viz.skeleton`) only for every ``every``-th point of
 each branch, its last point and the point of each bifurcation; a point
 without frames plays the nearest sampled point of its branch and the panel
 says so. One stride is stored and looped, shifted by the stride length.
+
+Encoded compactly (the full-range default biped atlas's page, 23 658 points,
+36.1 -> 18.8 MB): a leg's GRF as integers of 1e-3 M g without its unloaded
+ends (:func:`grf_code`), each animation track as integers of 1e-3 l0, the
+first frame and then each frame's change (:func:`track_code`; a leg's joint
+at the trunk's point is not repeated), a real multiplier as one number, and
+a point's values to 10 significant digits where no digit the page shows
+changes (:func:`shown_value`).
 """
 
 from __future__ import annotations
@@ -48,7 +56,8 @@ from .atlas import (
 )
 from .data import GaitData, vertical_grf
 
-__all__ = ["REPORT_NAME", "report_data", "render_report", "write_report", "ReportResult"]
+__all__ = ["REPORT_NAME", "report_data", "render_report", "write_report", "ReportResult", "grf_code",
+           "grf_values", "track_code", "track_values", "anim_frames", "shown_value"]
 
 REPORT_NAME = "atlas.html"
 DEFAULT_EVERY = 3
@@ -56,6 +65,8 @@ DEFAULT_FRAMES = 40
 DEFAULT_GRF_SAMPLES = 61
 SIM_SAMPLES = 256  # output samples per stride of the regenerated trajectory
 MAX_REPORT_BYTES = 20 * 1024 * 1024
+TRACK_SCALE = 1000  # animation tracks: integers of 1/TRACK_SCALE l0 (rounded to 1e-3 l0)
+GRF_SCALE = 1000  # the embedded vertical GRF: integers of 1/GRF_SCALE M g (rounded to 1e-3 M g)
 
 #: plotly marker symbols of the bifurcation kinds in 2-D and in 3-D views (scatter3d
 #: knows fewer symbols), as in the matplotlib figures where possible
@@ -84,6 +95,100 @@ def _r(a, nd: int = 4):
             return None if (isinstance(x, float) and math.isnan(x)) else x
         out = fix(out)
     return out
+
+
+#: the page's number formats (report.js ``fmt(v, nd)``: nd decimals, or nd
+#: significant digits in exponent form below 1e-3 and from 1e5 on) used for a
+#: point's values, in the panel (5), hover (3) and elsewhere (4)
+SHOWN_DIGITS = (3, 4, 5)
+VALUE_DIGITS = 10   # significant digits of an embedded point value
+
+
+def _js_shown(x: float, nd: int):
+    """What JavaScript's toFixed(nd) and toExponential(nd - 1) make of ``x``
+    (its exact binary value rounded half away from zero), as Decimals."""
+    from decimal import ROUND_HALF_UP, Context, Decimal
+
+    ctx = Context(prec=80, rounding=ROUND_HALF_UP)
+    d = Decimal(x)
+    return (d.quantize(Decimal(1).scaleb(-nd), context=ctx),
+            Context(prec=nd, rounding=ROUND_HALF_UP).plus(d))
+
+
+def shown_value(x):
+    """A point's value as embedded: to :data:`VALUE_DIGITS` significant
+    digits, or unrounded where that would change a digit the page shows of
+    it (any of the formats of :data:`SHOWN_DIGITS`): the panel, hover and
+    axes show what they show of the stored value. The stored values'
+    shortest representations take 17-18 digits: this is a third of the
+    values' bytes (the full-range biped atlas: 4.8 -> 3.2 MB)."""
+    if x is None or not math.isfinite(x):
+        return x
+    r = float(f"{x:.{VALUE_DIGITS}g}")
+    if r == x or any(_js_shown(r, nd) != _js_shown(x, nd) for nd in SHOWN_DIGITS):
+        return x
+    return r
+
+
+def grf_code(values) -> list[int]:
+    """A leg's vertical GRF on the page's t/T grid, compactly: the values in
+    integers of 1/:data:`GRF_SCALE` M g (rounded to 1e-3 M g),
+    the zeros before its first and after its last nonzero sample left out:
+    ``[first index, q_first, ..., q_last]`` (``[]``: no load on the stride).
+    :func:`grf_values` (and the page's ``grfValues``) decode it. A leg is
+    unloaded most of a fast stride: 0.29 of the size of the rounded floats
+    (the full-range biped atlas's page, 23 658 points: 12.7 -> 3.7 MB)."""
+    q = np.rint(np.asarray(values, float) * GRF_SCALE)
+    if not np.all(np.isfinite(q)):
+        raise ValueError("a vertical GRF that is not finite")
+    nz = np.flatnonzero(q)
+    if not len(nz):
+        return []
+    return [int(nz[0]), *(int(v) for v in q[nz[0]:nz[-1] + 1])]
+
+
+def grf_values(code: Sequence[int], n: int) -> np.ndarray:
+    """The ``n`` GRF samples of a :func:`grf_code` (M g)."""
+    out = np.zeros(n)
+    if len(code):
+        out[code[0]:code[0] + len(code) - 1] = np.asarray(code[1:], float) / GRF_SCALE
+    return out
+
+
+def _track_ints(track) -> np.ndarray:
+    q = np.rint(np.asarray(track, float) * TRACK_SCALE)
+    if not np.all(np.isfinite(q)):
+        raise ValueError("an animation track that is not finite")
+    return q.astype(np.int64)
+
+
+def track_code(track) -> list[int]:
+    """An animation track (frames x k coordinates, l0) compactly: integers
+    of 1/:data:`TRACK_SCALE` l0 (rounded to 1e-3 l0), the first frame's k
+    values and then each frame's change from the one before, flat. A foot
+    stands still through its stance and the trunk moves a little each
+    frame: the changes are short numbers. :func:`track_values` (and the
+    page's ``trackValues``) decode it."""
+    q = _track_ints(track)
+    return np.concatenate([q[:1], np.diff(q, axis=0)]).ravel().tolist() if len(q) else []
+
+
+def track_values(code: Sequence[int], frames: int) -> np.ndarray:
+    """The (frames x k) track of a :func:`track_code` (l0)."""
+    q = np.asarray(code, np.int64).reshape(frames, -1)
+    return np.cumsum(q, axis=0) / TRACK_SCALE
+
+
+def anim_frames(anim: dict, frames: int) -> dict:
+    """An embedded animation with its tracks decoded (as the page reads it):
+    ``trunk`` (frames x 2k), each leg's ``j`` (its joint: the trunk's first
+    point where not stored) and ``f`` (frames x 2), ``seg``, ``s``, ``r``, ``L``."""
+    trunk = track_values(anim["trunk"], frames)
+    legs = {leg: {**L, "f": track_values(L["f"], frames),
+                  "j": track_values(L["j"], frames) if "j" in L else trunk[:, :2].copy()}
+            for leg, L in anim["legs"].items()}
+    return {**anim, "trunk": trunk, "legs": legs,
+            "seg": {k: track_values(v, frames) for k, v in anim["seg"].items()}}
 
 
 def _animated_indices(data: AtlasData, every: int) -> dict[int, set[int]]:
@@ -119,19 +224,24 @@ def _point_record(data: AtlasData, b: dict, p: dict, pmaps: dict, *, grf_samples
     grid = np.linspace(0.0, 1.0, grf_samples)
     # a time repeated at an event: keep the later sample (np.interp needs increasing x)
     keep = np.concatenate([np.diff(phase) > 0, [True]])
-    rec["grf"] = {leg: _r(np.interp(grid, phase[keep], grf[keep, k]), 3)
+    rec["grf"] = {leg: grf_code(np.interp(grid, phase[keep], grf[keep, k]))
                   for k, leg in enumerate(gd.legs)}
     anim = None
     if frames:
         times = tr.t[0] + T * np.arange(frames) / frames
         pose = gd.pose(times)
+        trunk = pose.trunk.reshape(frames, -1)
+        legs = {}
+        for leg in pose.legs:
+            legs[leg] = {"f": track_code(pose.feet[leg]),
+                         "s": "".join("1" if s else "0" for s in pose.stance[leg]),
+                         "r": float(pose.rest_length[leg])}
+            # a joint at the trunk's (first) point, e.g. a point-mass biped's hip: not repeated
+            if not np.array_equal(_track_ints(pose.joints[leg]), _track_ints(trunk[:, :2])):
+                legs[leg]["j"] = track_code(pose.joints[leg])
         anim = {
-            "trunk": _r(pose.trunk.reshape(frames, -1), 3),
-            "legs": {leg: {"j": _r(pose.joints[leg], 3), "f": _r(pose.feet[leg], 3),
-                           "s": "".join("1" if s else "0" for s in pose.stance[leg]),
-                           "r": float(pose.rest_length[leg])}
-                     for leg in pose.legs},
-            "seg": {name: _r(v.reshape(frames, -1), 3) for name, v in pose.segments.items()},
+            "trunk": track_code(trunk), "legs": legs,
+            "seg": {name: track_code(v.reshape(frames, -1)) for name, v in pose.segments.items()},
             "L": float(p["stride_length"]),
         }
     return rec, anim, True
@@ -164,9 +274,9 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
     for b in data.branches:
         pts = b["points"]
         keys = list(pts[0]["state"]) if pts else []
-        cols = {k: [p["state"][k] for p in pts] for k in keys}
+        cols = {k: [shown_value(p["state"][k]) for p in pts] for k in keys}
         for k in POINT_KEYS:
-            cols[k] = [p[k] for p in pts]
+            cols[k] = [shown_value(p[k]) for p in pts]
         out = {
             "id": b["id"], "name": b["name"], "pattern": b["pattern"], "keys": keys,
             "status": b["status"], "stop": b["stop_reason"], "from": b["from"], "to": b["to"],
@@ -175,7 +285,8 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
             "cls": [class_index[p["gait_class"]] for p in pts],
             "osc": [p["swing_oscillations"] for p in pts],
             "humps": [p["humps"] for p in pts],
-            "mult": [_r(p["multipliers"], 6) for p in pts],
+            # a real multiplier as one number, a complex one as [re, im]
+            "mult": [[m[0] if m[1] == 0 else m for m in _r(p["multipliers"], 6)] for p in pts],
             "foot": [[[f["leg"], round(f["touchdown"] / p["stride_time"], 5),
                        round(f["liftoff"] / p["stride_time"], 5)] for f in p["footfalls"]]
                      for p in pts],
@@ -233,7 +344,8 @@ def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRA
             "file": data.path.name if data.path else "", "status": data.meta.get("status"),
             "created": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
             "points": total, "animated": n_anim, "failed": failed, "every": every,
-            "frames": frames, "grfSamples": grf_samples,
+            "frames": frames, "grfSamples": grf_samples, "grfScale": GRF_SCALE,
+            "trackScale": TRACK_SCALE,
         },
         "keys3d": keys3d, "stateKeys": sk, "pointKeys": list(POINT_KEYS) + ["max_compression"],
         "classes": [{"name": c, "color": col} for c, col in classes.items()],

@@ -41,7 +41,9 @@
     classOn: new Set(CLASS_NAMES),
     patternOn: new Set(D.patterns),
     labels3d: false,
-    labels2d: true,
+    // bifurcation labels in 2-D: on, unless there are so many that they hide
+    // the branches (the full-range biped atlas has 632; hover names each)
+    labels2d: D.bifurcations.length <= 150,
     sel: null,          // {bid, idx, bif}
     keys2d: null,
     anim: { key: null, frame: 0, total: 0, playing: true, timer: null, data: null }
@@ -430,6 +432,7 @@
       st.labels3d = $("opt-labels3d").checked;
       refreshVisibility();
     });
+    $("opt-labels2d").checked = st.labels2d;
     $("opt-labels2d").addEventListener("change", function () {
       st.labels2d = $("opt-labels2d").checked;
       refreshVisibility();
@@ -492,7 +495,11 @@
   }
 
   function multiplierList(b, i) {
-    var mu = b.mult[i].map(function (m) { return { re: m[0], im: m[1], abs: Math.hypot(m[0], m[1]) }; });
+    // a real multiplier is embedded as one number, a complex one as [re, im]
+    var mu = b.mult[i].map(function (m) {
+      if (typeof m === "number") m = [m, 0];
+      return { re: m[0], im: m[1], abs: Math.hypot(m[0], m[1]) };
+    });
     mu.sort(function (a, c) { return c.abs - a.abs; });
     var one = -1, best = Infinity;
     mu.forEach(function (m, k) {
@@ -515,9 +522,22 @@
     $("mult-note").textContent = (b.pattern.indexOf("symmetric") === 0 ? "(half-stride map)" : "(full-stride map)");
   }
 
+  // a leg's GRF as embedded (report.py grf_code): [first nonzero sample,
+  // integers of 1/grfScale M g up to the last nonzero one]; [] = unloaded
+  function grfValues(code) {
+    var n = D.meta.grfSamples, out = [];
+    for (var k = 0; k < n; k++) out.push(0);
+    for (var j = 1; j < code.length; j++) out[code[0] + j - 1] = code[j] / D.meta.grfScale;
+    return out;
+  }
+
   function grfPlot(b, i) {
     var legs = D.legs;
-    var grf = b.grf[i];
+    var grf = null;
+    if (b.grf[i]) {
+      grf = {};
+      Object.keys(b.grf[i]).forEach(function (leg) { grf[leg] = grfValues(b.grf[i][leg]); });
+    }
     var div = $("plot-grf");
     var shapes = [], traces = [];
     var rows = legs.length;
@@ -675,6 +695,31 @@
     return pts;
   }
 
+  // an animation as embedded (report.py track_code/anim_frames): each track
+  // flat integers of 1/trackScale l0, the first frame's values, then each
+  // frame's change; a leg without "j" has its joint at the trunk's first point
+  function trackValues(code) {
+    var n = D.meta.frames, k = code.length / n, s = D.meta.trackScale, out = [], acc = [];
+    for (var c = 0; c < k; c++) acc.push(0);
+    for (var f = 0; f < n; f++) {
+      var row = [];
+      for (var c2 = 0; c2 < k; c2++) { acc[c2] += code[f * k + c2]; row.push(acc[c2] / s); }
+      out.push(row);
+    }
+    return out;
+  }
+
+  function animFrames(a) {
+    var trunk = trackValues(a.trunk), legs = {}, seg = {};
+    Object.keys(a.legs).forEach(function (leg) {
+      var L = a.legs[leg];
+      legs[leg] = { f: trackValues(L.f), s: L.s, r: L.r,
+        j: L.j ? trackValues(L.j) : trunk.map(function (t) { return [t[0], t[1]]; }) };
+    });
+    Object.keys(a.seg || {}).forEach(function (name) { seg[name] = trackValues(a.seg[name]); });
+    return { trunk: trunk, legs: legs, seg: seg, L: a.L };
+  }
+
   function nearestAnimated(b, i) {
     if (!b.anim.length) return null;
     var best = b.anim[0];
@@ -697,7 +742,7 @@
       ordinal(D.meta.every) + " point of a branch and the bifurcations); showing the nearest sampled point " + j + ".";
     note.dataset.shown = j;
     var key = b.id + ":" + j;
-    if (A.key !== key) { A.key = key; A.data = D.anims[key]; A.frame = 0; A.total = 0; }
+    if (A.key !== key) { A.key = key; A.data = animFrames(D.anims[key]); A.frame = 0; A.total = 0; }
     if (!A.timer) A.timer = setInterval(tick, 1000 / 25);
     drawFrame();
   }
