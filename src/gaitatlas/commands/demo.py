@@ -26,6 +26,24 @@ import typer
 
 from ._common import CliError, run
 
+#: the demo page animates about this many points (the full-range default atlas:
+#: 23 658 points, every 10th animated; see :func:`report_every`)
+ANIMATED_TARGET = 2500
+#: bifurcations in an atlas above which the demo's diagrams carry no labels
+#: (the full-range default atlas has 632: piled up they hide the branches;
+#: the page names each on hover)
+MAX_LABELLED = 150
+
+
+def report_every(points: int) -> int:
+    """The page's ``every`` for an atlas of ``points`` points: the report's
+    default, or fewer animated points (about :data:`ANIMATED_TARGET`, plus
+    each branch's last and the bifurcations') in a large atlas."""
+    from gaitatlas.viz.report import DEFAULT_EVERY
+
+    return max(DEFAULT_EVERY, -(-points // ANIMATED_TARGET))
+
+
 def register(app: typer.Typer) -> None:
     app.command()(demo)
 
@@ -122,12 +140,7 @@ def demo(
         # 2. the interactive page
         from gaitatlas.viz.report import write_report
 
-        # (animation frames for every DEFAULT_EVERY-th point, fewer in a large
-        # atlas — the default biped atlas, the full range, has 23 670 points:
-        # about 2500 animated keep the page below 20 MiB)
-        from gaitatlas.viz.report import DEFAULT_EVERY
-
-        rep = write_report(final, out, every=max(DEFAULT_EVERY, -(-s["points"] // 2500)))
+        rep = write_report(final, out, every=report_every(s["points"]))
         html = rep["path"]
         typer.echo(f"report: {html} ({rep['bytes'] / 1e6:.1f} MB, {rep['animated']} animated points)")
 
@@ -135,7 +148,7 @@ def demo(
         written = []
         for view in ("3d", *model.atlas_views):
             name = f"atlas-{view}.png"
-            save_figure(atlas_figure(final, view=view), figs / name)
+            save_figure(atlas_figure(final, view=view, labels=s["bifurcations"] <= MAX_LABELLED), figs / name)
             written.append(figs / name)
         from gaitatlas.atlas import Atlas
 
