@@ -116,6 +116,14 @@ machine). On the quiet machine after the merge (main 8e05691, load ≈ 1.5,
 nothing else running): **wall 39.0 s, CPU 74.9 s**, 70 branches, 3118
 points, 122 bifurcations (ratio 0.65 to the 60 s target).
 
+Measured (session 15, main f342cab against bfdba7b, the end of session
+12/13; ``--baseline bfdba7b --workers 1``, one run each, load 13–22, ``nice
+-n 19``): this tree CPU 93.6 s (wall 840 s), bfdba7b CPU 109.0 s (wall
+1092 s): this/baseline CPU 0.86, both 70 branches, 3118 points, 122
+bifurcations. The 47.7 s -> 57.4 s reported between session 12/13 and the
+end of session 13 is no cost per point (the atlas and the CPU time did not
+grow): wall times on the shared machine.
+
 Run: ``.venv/bin/python benchmarks/atlas_pairs.py [--repeats N] [--param J=inf] [--workers N] [--chord]
 [--baseline REV] [--profile]``
 """
