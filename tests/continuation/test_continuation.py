@@ -143,6 +143,41 @@ def test_user_test_function_located():
     np.testing.assert_allclose(branch.test_values["x_half"], branch.points[:, 0] - 0.5)
 
 
+def test_point_only_zero_located_without_trial_jacobians():
+    """M23: a test function of the point alone is located with Newton's Jacobians only
+    (and the located point's own): the same point, tangent and Jacobian as with a
+    Jacobian at every trial point, at the analytic zero x = 0.5 of the circle."""
+    from gaitatlas.continuation.detection import PointState, locate_zero, unit_tangent
+
+    opts = ContinuationOptions()
+    states = []
+    for a in (0.9, 1.2):
+        prob = circle()
+        u = np.array([np.cos(a), np.sin(a)])
+        J = prob.jacobian(u)
+        states.append(PointState(u=u, t=unit_tangent(J, orient=np.array([-u[1], u[0]])), J=J))
+    left, right = states
+    out = {}
+    for uses in (True, False):
+        prob = circle()
+        trials = []
+
+        def g(u, t, J, trials=trials, uses=uses):
+            assert (t is None and J is None) != uses
+            trials.append(u.copy())
+            return u[0] - 0.5
+
+        loc = locate_zero(prob, opts, left, right, g, left.u[0] - 0.5, right.u[0] - 0.5, uses_jacobian=uses)
+        out[uses] = (loc, len(trials), prob.n_jacobian)
+    (with_j, n_with, jac_with), (without, n_without, jac_without) = out[True], out[False]
+    assert with_j.refined and without.refined and n_with == n_without >= 3
+    assert without.u[0] == pytest.approx(0.5, abs=1e-10) and without.u[1] == pytest.approx(np.sqrt(0.75), abs=1e-10)
+    for a, b in ((with_j.u, without.u), (with_j.t, without.t), (with_j.J, without.J)):
+        np.testing.assert_array_equal(a, b)
+    assert with_j.sigma == without.sigma
+    assert jac_with - jac_without == n_with - 1  # one Jacobian per trial point saved, but the located one's
+
+
 def test_max_points_and_monitor_limit():
     branch = continuation(circle(), Palc(), ContinuationOptions(max_points=7))
     assert len(branch) == 7 and branch.stop_reason is StopReason.MAX_POINTS

@@ -49,7 +49,12 @@ class PointState:
 
 @dataclass(frozen=True)
 class TestSpec:
-    """One test function: its branch-wide name, special-point kind/name and g."""
+    """One test function: its branch-wide name, special-point kind/name and g.
+
+    ``uses_jacobian``: whether ``g`` reads the tangent and the Jacobian (a
+    fold's or a branch point's test) or the point only (the problem's own
+    test functions): a zero of the latter is located without a Jacobian at
+    its trial points (docs/models.md M23)."""
 
     __test__ = False
 
@@ -57,6 +62,7 @@ class TestSpec:
     kind: str
     name: str
     g: TestFn
+    uses_jacobian: bool = True
 
 
 def build_tests(problem: ContinuationProblem, options: ContinuationOptions) -> list[TestSpec]:
@@ -79,7 +85,7 @@ def build_tests(problem: ContinuationProblem, options: ContinuationOptions) -> l
         specs.append(TestSpec("branch_point", "branch_point", "branch_point", lambda u, t, J: bordered_determinant(J, t)))
     if options.detect_events:
         for name, tf in problem.test_functions.items():
-            specs.append(TestSpec(name, tf.kind, name, _user_test(tf.fn)))
+            specs.append(TestSpec(name, tf.kind, name, _user_test(tf.fn), uses_jacobian=False))
     return specs
 
 
@@ -116,21 +122,31 @@ class Located:
 
 
 def point_at(
-    problem: ContinuationProblem, options: ContinuationOptions, left: PointState, right_u: np.ndarray, sigma: float, sigma_right: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    problem: ContinuationProblem, options: ContinuationOptions, left: PointState, right_u: np.ndarray, sigma: float,
+    sigma_right: float, *, with_jacobian: bool = True,
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """The curve point at pseudo-arclength ``sigma`` from ``left`` (Newton from the chord
-    between the two points)."""
+    between the two points), its unit tangent and Jacobian (None, None without
+    ``with_jacobian``)."""
     guess = left.u + (sigma / sigma_right) * (right_u - left.u)
     # Newton's method whichever the corrector: a special point is refined and
     # switched at from this point, which the chord's linear convergence leaves
     # only just within newton_tol (on the biped's galloping in place that sent
     # the refinement of a branch point to its neighbour ΔE 0.007 away)
     u, _ = newton_correct(problem, guess, left.t, left.u, sigma, options.newton_tol, options.newton_max_iter)
+    if not with_jacobian:
+        return u, None, None
+    return (u, *tangent_and_jacobian(problem, u, left.t))
+
+
+def tangent_and_jacobian(problem: ContinuationProblem, u: np.ndarray, orient: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The unit tangent (oriented along ``orient``) and the Jacobian at the curve point ``u``;
+    NewtonFailure where the Jacobian cannot be evaluated."""
     try:
         J = problem.jacobian(u)
     except EvaluationFailure as exc:
         raise NewtonFailure(str(exc)) from exc
-    return u, unit_tangent(J, orient=left.t), J
+    return unit_tangent(J, orient=orient), J
 
 
 def locate_zero(
@@ -141,19 +157,24 @@ def locate_zero(
     g: TestFn,
     g_left: float,
     g_right: float,
+    *,
+    uses_jacobian: bool = True,
 ) -> Located:
     """Locate the zero of ``g`` between ``left`` and ``right`` (a sign change).
 
     The zero is bracketed in ``sigma`` in ``[0, t_left . (u_right - u_left)]``
     and located to ``options.refine_tol``.  If a trial point fails to converge,
-    the secant estimate is returned with ``refined=False``.
+    the secant estimate is returned with ``refined=False``. Without
+    ``uses_jacobian`` (``g`` reads the point only, ``g(u, None, None)``) the
+    trial points get no Jacobian: only the located point does, the same as
+    with it (docs/models.md M23).
     """
     sigma_right = float(left.t @ (right.u - left.u))
     cache: dict[float, tuple] = {0.0: (left.u, left.t, left.J, g_left), sigma_right: (right.u, right.t, right.J, g_right)}
 
     def f(sigma: float) -> float:
         if sigma not in cache:
-            u, t, J = point_at(problem, options, left, right.u, sigma, sigma_right)
+            u, t, J = point_at(problem, options, left, right.u, sigma, sigma_right, with_jacobian=uses_jacobian)
             value = float(g(u, t, J))
             if not np.isfinite(value):
                 # a test function undefined at a trial point (e.g. a failing
@@ -175,6 +196,8 @@ def locate_zero(
         )
         value = f(sigma)
         u, t, J, _ = cache[sigma]
+        if J is None:
+            t, J = tangent_and_jacobian(problem, u, left.t)
         return Located(float(sigma), u, t, J, value, bool(info.converged))
     except NewtonFailure:
         sigma = sigma_right * g_left / (g_left - g_right)

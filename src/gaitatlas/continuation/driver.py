@@ -280,7 +280,7 @@ class _Run:
             located = locate_zero(
                 self.problem, self.opts, prev, right,
                 lambda v, tv, Jv, fn=fn, bound=bound: fn(v) - bound,
-                before - bound, value - bound,
+                before - bound, value - bound, uses_jacobian=False,
             )
             if best is None or located.sigma < best[0].sigma:
                 best = (located, message)
@@ -308,7 +308,7 @@ class _Run:
             a, b = prev.tests[spec.key], new.tests[spec.key]
             if not sign_changed(a, b):
                 continue
-            loc = locate_zero(self.problem, self.opts, prev, new, spec.g, a, b)
+            loc = locate_zero(self.problem, self.opts, prev, new, spec.g, a, b, uses_jacobian=spec.uses_jacobian)
             null = None
             if spec.key == "branch_point":
                 # At the branch point the null space is 2-D and the SVD null vector is an
