@@ -155,6 +155,33 @@ def test_in_place_hop_and_its_checks(hop):
     assert get_model("hopper").classify("hop", m) == "hopping in place"
 
 
+def test_scan_crossings_use_the_monodromies_of_their_root_search(monkeypatch):
+    """M23: every monodromy of an in-place scan is one value of the key's (the grid,
+    the halvings, Brent's trials): a located crossing's eigenvector comes from the
+    block its last trial computed, and equals the one of a fresh monodromy there."""
+    from gaitatlas.gaits import scan as scan_module
+
+    keys = []
+    block = scan_module._odd_block
+
+    def counted(pmap, yd0, step, key="yd"):
+        keys.append(float(yd0))
+        return block(pmap, yd0, step, key)
+
+    monkeypatch.setattr(scan_module, "_odd_block", counted)
+    scan = scan_in_place("hopper", "hop", points=60)
+    assert len(scan.crossings) >= 4 and len(keys) == len(set(keys))
+    pmap = PoincareMap("hopper", "hop", rtol=1e-12, atol=1e-12)
+    for c in scan.crossings:
+        assert c.yd0 in keys
+        w, V = np.linalg.eig(block(pmap, c.yd0, scan.fd_step, scan.key))
+        j = int(np.argmin(np.abs(w - c.multiplier)))
+        assert w[j] == c.eigenvalue
+        v = np.real(V[:, j]) / np.linalg.norm(np.real(V[:, j]))
+        v = v if v[np.argmax(np.abs(v))] > 0 else -v
+        assert list(c.eigenvector.values()) == pytest.approx(v, abs=1e-14)
+
+
 def test_branch_points_of_hopping_in_place_are_odd_half_swing_periods():
     scan = scan_in_place("hopper", "hop", points=200)
     # one spring takes all the energy 1 + ẏ0²/2 at full compression: ½ k = 1 + ẏ0²/2

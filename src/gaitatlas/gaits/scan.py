@@ -229,14 +229,16 @@ def scan_in_place(
     eye = np.eye(m)
 
     seen: dict[float, tuple] = {}
+    blocks: dict[float, np.ndarray] = {}
 
     def evaluate(yd):
         """det(J_odd − I), det(J_odd + I) and the numbers of real multipliers
         beyond +1 and beyond −1 (each value of the key once: Brent's method
-        starts at the grid points, and both tests halve the same intervals)."""
+        starts at the grid points, and both tests halve the same intervals;
+        the odd block kept for the located crossings' eigenvectors)."""
         yd = float(yd)
         if yd not in seen:
-            J = _odd_block(pmap, yd, fd_step, key)
+            J = blocks[yd] = _odd_block(pmap, yd, fd_step, key)
             w = np.linalg.eigvals(J)
             real = w[np.abs(w.imag) <= 1e-9 * np.maximum(1.0, np.abs(w))].real
             seen[yd] = ((np.linalg.det(J - eye), np.linalg.det(J + eye)),
@@ -266,7 +268,10 @@ def scan_in_place(
                                         MAX_SPLIT_DEPTH)
         for a, b in brackets:
             root = brentq(lambda yd: evaluate(yd)[0][col], a, b, xtol=xtol, rtol=1e-15)
-            J = _odd_block(pmap, root, fd_step, key)
+            # Brent's root is its last trial (evaluated): its block is kept
+            J = blocks.get(float(root))
+            if J is None:
+                J = _odd_block(pmap, root, fd_step, key)
             w, V = np.linalg.eig(J)
             j = int(np.argmin(np.abs(w - mult)))
             v = np.real(V[:, j])
