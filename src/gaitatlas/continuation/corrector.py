@@ -88,6 +88,7 @@ def newton_correct(
     max_iter: int,
     *,
     jacobian: Optional[np.ndarray] = None,
+    min_iter: int = 0,
 ) -> tuple[np.ndarray, int]:
     """Solve ``F(u) = 0, border . (u - u_ref) = sigma`` by Newton's method.
 
@@ -108,15 +109,19 @@ def newton_correct(
     as without ``jacobian``. A chord correction reports as ``iterations``
     its iterations divided by `CHORD_PER_NEWTON`, rounded up (what step-size
     control compares with a Newton iteration count).
+
+    ``min_iter``: iterations made even where the residual is within ``tol``
+    before them (a guess already close to the curve, polished by Newton's
+    quadratic step rather than accepted just within the tolerance).
     """
     if jacobian is not None:
         try:
             u, it = _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter,
-                             chord=np.asarray(jacobian, dtype=float))
+                             chord=np.asarray(jacobian, dtype=float), min_iter=min_iter)
             return u, -(-it // CHORD_PER_NEWTON)
         except (NewtonFailure, ContinuationStop):
             pass  # Newton's method starts over from u_guess
-    return _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter)
+    return _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter, min_iter=min_iter)
 
 
 def _evaluate(fn, u: np.ndarray, what: str):
@@ -133,7 +138,7 @@ def _evaluate(fn, u: np.ndarray, what: str):
 
 
 def _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter,
-             chord: Optional[np.ndarray] = None) -> tuple[np.ndarray, int]:
+             chord: Optional[np.ndarray] = None, min_iter: int = 0) -> tuple[np.ndarray, int]:
     """The iteration of `newton_correct`: Newton's method, or with ``chord``
     (a Jacobian kept for every iteration) the chord method, which also gives
     up (NewtonFailure) on an iteration reducing the residual by less than
@@ -147,7 +152,7 @@ def _iterate(problem, u_guess, border, u_ref, sigma, tol, max_iter,
         res = max(float(np.max(np.abs(r))), abs(n))
         if not np.isfinite(res):
             raise NewtonFailure("non-finite residual")
-        if res <= tol:
+        if res <= tol and it >= min_iter:
             return u, it
         if chord is not None:
             if res0 is not None and res > CHORD_SLOW * res0:

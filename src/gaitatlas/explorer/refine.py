@@ -20,6 +20,35 @@ def extra_multiplier_distance(J: np.ndarray) -> float:
     return float(d[1]) if d.size > 1 else float("inf")
 
 
+#: the residual to which a refinement corrects its points (the accurate maps')
+REFINE_NEWTON_TOL = 5e-11
+
+
+def points_along(aprob, u0, t, tol: float = REFINE_NEWTON_TOL, max_iter: int = 30):
+    """``point(sg)``: the point of the branch of ``aprob`` at pseudo-arclength
+    sg from ``u0`` along the unit vector ``t`` (Newton's method to ``tol``),
+    each sg corrected once. Newton starts from ``u0 + sg t``, or between the
+    two points already corrected nearest on either side of sg where there
+    are such: a root search's or a minimisation's later trials lie close to
+    its earlier ones, so one iteration (always made) meets the tolerance
+    there (docs/models.md M23)."""
+    cache: dict[float, np.ndarray] = {}
+
+    def point(sg):
+        sg = float(sg)
+        if sg not in cache:
+            below = max((x for x in cache if x < sg), default=None)
+            above = min((x for x in cache if x > sg), default=None)
+            if below is None or above is None:
+                guess = u0 + sg * t
+            else:
+                guess = cache[below] + ((sg - below) / (above - below)) * (cache[above] - cache[below])
+            cache[sg] = newton_correct(aprob, guess, t, u0, sg, tol, max_iter, min_iter=1)[0]
+        return cache[sg]
+
+    return point
+
+
 def refine_branch_point(afam, sp, seed_amplitude: float, direction=None):
     """The branch point, located with tightly integrated maps.
 
@@ -47,15 +76,8 @@ def refine_branch_point(afam, sp, seed_amplitude: float, direction=None):
     aprob = afam.problem(sp.u)
     t = sp.tangent if direction is None else np.asarray(direction, float)
     t = t / np.linalg.norm(t)
-    cache: dict[float, np.ndarray] = {}
     failures = (NewtonFailure, MapFailure, EvaluationFailure, ContinuationError, np.linalg.LinAlgError)
-
-    def point(sg):
-        """The branch point at pseudo-arclength sg from sp.u along t."""
-        sg = float(sg)
-        if sg not in cache:
-            cache[sg] = newton_correct(aprob, sp.u + sg * t, t, sp.u, sg, 5e-11, 30)[0]
-        return cache[sg]
+    point = points_along(aprob, sp.u, t)
 
     candidates = tau_roots(afam, point, t, (0.0005, 0.002, 4.0 * seed_amplitude),
                            [afam.monodromy], failures)
@@ -170,13 +192,7 @@ def refine_period_doubling(afam, sp, widths=(2e-3, 1e-2)):
     t = np.asarray(sp.tangent, float)
     t = t / np.linalg.norm(t)
     failures = (NewtonFailure, MapFailure, EvaluationFailure, ContinuationError, np.linalg.LinAlgError)
-    cache: dict[float, np.ndarray] = {}
-
-    def point(sg):
-        sg = float(sg)
-        if sg not in cache:
-            cache[sg] = newton_correct(aprob, sp.u + sg * t, t, sp.u, sg, 5e-11, 30)[0]
-        return cache[sg]
+    point = points_along(aprob, sp.u, t)
 
     def g(sg):
         J = afam.monodromy(point(sg))
