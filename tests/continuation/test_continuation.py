@@ -178,6 +178,23 @@ def test_point_only_zero_located_without_trial_jacobians():
     assert jac_with - jac_without == n_with - 1  # one Jacobian per trial point saved, but the located one's
 
 
+def test_branch_point_tol_locates_branch_points_only_that_far():
+    """M23: ``branch_point_tol`` stops a branch point's search at that pseudo-arclength
+    (the explorer refines each one afterwards); the trivial branch x = 0 of
+    x (lam^3 + lam - 0.3) has its branch point at the real root of the cubic, where the
+    normalised bordered determinant jumps from -1 to 1 (Brent's search halves)."""
+    lam_bp = float(np.real(next(r for r in np.roots([1.0, 0.0, 1.0, -0.3]) if abs(r.imag) < 1e-12)))
+    found = {}
+    for tol in (None, 1e-4):
+        prob = ContinuationProblem(lambda u: [u[0] * (u[1] ** 3 + u[1] - 0.3)], [0.0, -1.0])
+        branch = continuation(prob, Palc(), ContinuationOptions(ds=0.05, ds_max=0.05, branch_point_tol=tol,
+                                                                 limits={1: (-1.0, 1.0)}))
+        (bp,) = branch.special("branch_point")
+        found[tol] = (bp.u[1] - lam_bp, prob.n_jacobian)
+    assert abs(found[None][0]) < 1e-9 and 1e-9 < abs(found[1e-4][0]) < 1e-4
+    assert found[None][1] - found[1e-4][1] >= 15        # 2**-17 = 1e-4 / 1.3e-9: that many halvings fewer
+
+
 def test_max_points_and_monitor_limit():
     branch = continuation(circle(), Palc(), ContinuationOptions(max_points=7))
     assert len(branch) == 7 and branch.stop_reason is StopReason.MAX_POINTS
@@ -551,6 +568,7 @@ def test_fewer_points_where_the_curve_is_straight():
         ({"newton_tol": 0.0}, r"newton_tol must be a finite number > 0"),
         ({"newton_max_iter": 0}, r"newton_max_iter must be an integer >= 1"),
         ({"refine_tol": -1e-10}, r"refine_tol must be a finite number > 0"),
+        ({"branch_point_tol": 0.0}, r"branch_point_tol must be a finite number > 0"),
         ({"limits": {"x": (1.0, 0.0)}}, r"limits\['x'\] must be a pair \(lo, hi\) with lo < hi"),
         ({"limits": {"x": 3.0}}, r"limits\['x'\]"),
         ({"loop_tol": 0.0}, r"loop_tol must be a finite number > 0"),

@@ -159,11 +159,12 @@ def locate_zero(
     g_right: float,
     *,
     uses_jacobian: bool = True,
+    xtol: float | None = None,
 ) -> Located:
     """Locate the zero of ``g`` between ``left`` and ``right`` (a sign change).
 
     The zero is bracketed in ``sigma`` in ``[0, t_left . (u_right - u_left)]``
-    and located to ``options.refine_tol``.  If a trial point fails to converge,
+    and located to ``xtol`` (default ``options.refine_tol``).  If a trial point fails to converge,
     the secant estimate is returned with ``refined=False``. Without
     ``uses_jacobian`` (``g`` reads the point only, ``g(u, None, None)``) the
     trial points get no Jacobian: only the located point does, the same as
@@ -191,7 +192,7 @@ def locate_zero(
         if not sigma_right > 0.0:
             raise NewtonFailure("degenerate bracket")
         sigma, info = brentq(
-            f, 0.0, sigma_right, xtol=options.refine_tol, rtol=4 * np.finfo(float).eps,
+            f, 0.0, sigma_right, xtol=options.refine_tol if xtol is None else xtol, rtol=4 * np.finfo(float).eps,
             maxiter=options.refine_max_iter, full_output=True, disp=False,
         )
         value = f(sigma)

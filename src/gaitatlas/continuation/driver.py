@@ -308,7 +308,9 @@ class _Run:
             a, b = prev.tests[spec.key], new.tests[spec.key]
             if not sign_changed(a, b):
                 continue
-            loc = locate_zero(self.problem, self.opts, prev, new, spec.g, a, b, uses_jacobian=spec.uses_jacobian)
+            xtol = self.opts.branch_point_tol if spec.key == "branch_point" else None
+            loc = locate_zero(self.problem, self.opts, prev, new, spec.g, a, b, uses_jacobian=spec.uses_jacobian,
+                              xtol=xtol)
             null = None
             if spec.key == "branch_point":
                 # At the branch point the null space is 2-D and the SVD null vector is an

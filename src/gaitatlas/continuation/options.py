@@ -61,6 +61,12 @@ class ContinuationOptions:
         Special points are located to this pseudo-arclength, ``> 0``.
     refine_max_iter:
         Iterations of the bracketing root finder per special point, ``>= 1``.
+    branch_point_tol:
+        Branch points are located to this pseudo-arclength, ``> 0``; default
+        ``None``: ``refine_tol``. Coarser where a refinement of its own
+        follows every branch point (the explorer's, docs/models.md M23): its
+        test, the bordered determinant of a finite-difference Jacobian, has
+        no sign to 1e-10 and its Brent search halves down to ``refine_tol``.
     limits:
         ``{monitor name or component index: (lo, hi)}`` with ``lo < hi``.  When
         the branch leaves ``[lo, hi]`` the crossing is located, added as last
@@ -89,6 +95,7 @@ class ContinuationOptions:
     detect_events: bool = True
     refine_tol: float = 1e-10
     refine_max_iter: int = 100
+    branch_point_tol: Optional[float] = None
     limits: Mapping[Union[str, int], tuple[float, float]] = field(default_factory=dict)
     detect_loop: bool = True
     loop_tol: Optional[float] = None
@@ -112,6 +119,8 @@ class ContinuationOptions:
             _fail("refine_max_iter", "an integer >= 1", self.refine_max_iter)
         if self.loop_tol is not None:
             _positive("loop_tol", self.loop_tol)
+        if self.branch_point_tol is not None:
+            _positive("branch_point_tol", self.branch_point_tol)
         if not isinstance(self.detect_folds, bool):
             if isinstance(self.detect_folds, str):
                 folds = (self.detect_folds,)

@@ -131,6 +131,9 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
         ds=opt.ds, ds_max=opt.ds_max, ds_min=1e-7, max_points=opt.max_points_per_branch,
         newton_tol=5e-10, newton_max_iter=15, detect_folds=("energy",), corrector=opt.corrector,
         limits={"energy": (0.0, opt.energy_max), "xd": (-opt.speed_max, opt.speed_max)},
+        # every branch point is refined with the accurate maps from the located one, in
+        # windows of ±5e-4 and more (refine_branch_point): located to 1e-6 (M23)
+        branch_point_tol=BRANCH_POINT_LOCATE_TOL,
     )
     followed = records_as_followed(ex, ctx, prob)
     try:
@@ -192,6 +195,11 @@ def compute_task(ex, task: TaskRecord) -> BranchResult:
         stop_reason = physical_end(pmap, points[:len(records)], stop_reason)
     return BranchResult(task.id, "branch", points=points, records=records, stop_reason=stop_reason,
                         specials=specials, crossing=crossing)
+
+
+#: the pseudo-arclength to which the continuation locates a branch point before
+#: :func:`~gaitatlas.explorer.refine.refine_branch_point` refines it (docs/models.md M23)
+BRANCH_POINT_LOCATE_TOL = 1e-6
 
 
 def valid_record(r: PointRecord | None, opt) -> bool:
