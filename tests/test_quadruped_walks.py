@@ -320,3 +320,45 @@ def test_a_lateral_sequence_walk_and_its_diagonal_image():
     md = Gait(MODEL_NAME, {}, d.pattern.name, zd).metrics()
     assert footfall_beats(md) == [("LH",), ("RF",), ("RH",), ("LF",)]
     assert MODEL.classify(d.pattern.name, md, d.as_dict(zd)) == "walk, diagonal sequence"
+
+
+def _touchdown_image(pattern, z):
+    """LF ↔ RF's image of a touch-down gait (S7 Decision 16): (pattern, state)."""
+    q = PoincareMap(MODEL_NAME, pattern, {}, **TOL)
+    full = q.spec.params_dict(q.spec.params({}))
+    swap = next(s for s in MODEL.section_symmetries(pattern, q.keys, full)
+                if s.pattern != pattern and s.matrix[0, 0] == 1.0)
+    return swap.pattern, swap(np.asarray(z, float))
+
+
+@pytest.mark.heavy
+@pytest.mark.parametrize("case", ["walk", "walk image", "no flight", "no flight image"])
+def test_the_exact_monodromy_on_the_touchdown_section(case):
+    """The exact monodromy (variational equations and saltation matrices
+    through the generated jacobians.py, M7/M9, and the touch-down section's
+    start and end maps) against central differences (step 1e-5, maps at
+    1e-12) at the pinned walk of touchdown-RH-RF, the no-flight gait of
+    touchdown-RF and their LF ↔ RF images: the matrices to 1e-6 of their
+    scale (measured 3e-8: the differences' error), the multipliers to 1e-6
+    and the structural zeros (one per leg swinging at LH's touch-down that
+    lands in the half stride: LF for the walk, RH and LF without flight)
+    exact. Compiles the model's exact-derivative kernel (minutes: heavy, as
+    tests/test_jacobians.py's check of the generated file)."""
+    pattern, z, zeros = {"walk": ("touchdown-RH-RF", WALK, 1),
+                         "no flight": ("touchdown-RF", NO_FLIGHT, 2)}[case.removesuffix(" image")]
+    if case.endswith("image"):
+        pattern, z = _touchdown_image(pattern, z)
+    q = PoincareMap(MODEL_NAME, pattern, {}, **TOL)
+    z = np.asarray(z, float)
+    assert np.max(np.abs(q(z).z - z)) < 1e-9
+    Je, _ = q.jacobian(z, method="exact")
+    Jf, _ = q.jacobian(z, 1e-5)
+    scale = max(1.0, float(np.max(np.abs(Jf))))
+    assert float(np.max(np.abs(Je - Jf))) < 1e-6 * scale, case
+    mue = sorted(np.linalg.eigvals(Je), key=lambda c: (abs(c), c.real, c.imag))
+    muf = sorted(np.linalg.eigvals(Jf), key=lambda c: (abs(c), c.real, c.imag))
+    np.testing.assert_allclose(np.abs(mue), np.abs(muf), atol=1e-6)
+    assert len(MODEL.gait_layer().zeros(q, z, Jf)) == zeros
+    assert max(abs(m) for m in mue[:zeros]) < 1e-12 < abs(mue[zeros])
+    # the trivial multiplier (energy conservation)
+    assert min(abs(m - 1.0) for m in mue) < 1e-8
