@@ -167,7 +167,8 @@ class Model:
     #: (oldest first) or "novelty" (the branches leaving each gait class in turns)
     explore_task_order: str = "queue"
     #: how the explorer computes monodromies by default (``ExploreOptions.jacobian``):
-    #: "fd" (central differences) or "auto" (exact where a difference's map fails, M17)
+    #: "fd" (central differences), "auto" (exact where a difference's map fails, M17) or
+    #: "exact" (variational equations; quadruped_swing, S7 Decision 18)
     explore_jacobian: str = "fd"
     #: what the explorer's branch budget counts by default (``ExploreOptions.branch_budget``):
     #: "stored" (every stored branch) or "followed" (mirror images are free)

@@ -147,6 +147,10 @@ class QuadrupedSwing(SpringTrunkModel):
     #: S7 Decision 17: the branch budget counts the followed branches (most of this model's
     #: branches are mirror images and leg relabellings, stored at the cost of their records)
     explore_branch_budget = "followed"
+    #: S7 Decision 18: exact monodromies (generated jacobians.py; M7, M9): 3-4.5 times cheaper
+    #: than central differences here, the same classes, and on past kinks where the
+    #: differences' corrector stops (M17's stall on a kink was not seen on this model)
+    explore_jacobian = "exact"
     #: S7 Decision 17: 100 followed branches hold every class of the default atlas (the walks
     #: from the 66th and 72nd, the half-bound with two suspensions from the 99th) at about
     #: two thirds of the cost of 150
