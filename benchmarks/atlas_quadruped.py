@@ -112,6 +112,17 @@ budget with 73 images, 7855 points, 270 tasks pending, 18 classes (the walks of 
 sequences, 82 points each; 28 branches and 626 points on the touch-down section).
 Session 13's run of the same command: CPU 358 s, 89 images, 9804 points, 16 classes.
 
+Session 15 (docs/models.md S7 Decision 18): the explorer's monodromies of this model are
+the exact ones (``explore_jacobian = "exact"``): 5.0 maps a monodromy against 16.1 for the
+central differences at J = inf, 4.2 against 20.7 at J = 2 (CPU, medians over stored
+points). One worker, machine at load 13-23, CPU: the default exploration (J = inf, 100
+followed branches) completes in 195.8 s (238 branches, 138 images, 11 278 points, 18
+classes); with ``--jacobian fd`` the same command, stopped after 2250 s wall, had used
+395.9 s CPU for 84 followed branches (9438 points). J = 2 (the ``--param`` run): exact
+355.1 s, complete, 130 branches (30 images), 7931 points, 14 classes; fd stopped at 395.2 s
+with 36 followed branches (3214 points, 12 classes). 30 followed branches at J = 2: 134 s exact, 320 s fd (each with about 30 s
+of kernel compilation).
+
 Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]
 [--baseline REV] [--max-branches N] [--time-limit S] [--no-warm]``
 """

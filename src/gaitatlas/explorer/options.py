@@ -52,10 +52,11 @@ class ExploreOptions:
     ``jacobian``: how the branches' monodromies are computed (None: the
     model's ``explore_jacobian``, the biped's ``"auto"``: central differences
     of the event-driven map, exact where a difference's perturbed map fails,
-    docs/models.md M17; ``"fd"``, the other models':
+    docs/models.md M17; ``"fd"``, most other models':
     central differences only; ``"shooting"``: from the
     multiple-shooting equations of its events, smooth where events coincide;
-    ``"exact"``: variational equations and saltation matrices;
+    ``"exact"``, quadruped_swing's (S7 Decision 18): variational equations and
+    saltation matrices;
     :class:`~gaitatlas.continuation.gaits.GaitFamily`).
     ``cross_footfall_changes``: where a branch ends because its footfall
     sequence changes (the map is not smooth there, or the gait no longer
