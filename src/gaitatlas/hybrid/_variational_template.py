@@ -40,7 +40,7 @@ from gaitatlas.hybrid.no_model import group_done  # noqa: F401
 from gaitatlas.hybrid.no_model_jacobians import (  # noqa: F401
     N_DISC, N_EVENTS, N_PARAM, N_STATE, N_W, N_ZC, ZC, event_gradient,
     event_param_gradient, handle, handle_jacobian, handle_param_jacobian, rhs,
-    rhs_jacobian, rhs_param_jacobian,
+    rhs_jacobian_tangent, rhs_param_jacobian,
 )
 # --- END MODEL IMPORTS ---
 
@@ -74,41 +74,29 @@ def _inline(fn):
 
 
 _rhs_inl = _inline(rhs)
-_jac_inl = _inline(rhs_jacobian)
+_tan_inl = _inline(rhs_jacobian_tangent)
 _jacp_inl = _inline(rhs_param_jacobian)
 
 
 @njit(**_OPTS)
-def _aug_rhs(t, U, z, p, C, m, nf, A, B, out):
-    """Derivative of the augmented state U = (y, T_y row-major) (T's zc rows C
-    are constant): f, then A·T (+ B in the last nf columns)."""
+def _aug_rhs(t, U, z, p, C, m, nf, B, out):
+    """Derivative of the augmented state U = (y, T_y row-major) (T's zc rows C,
+    flat row-major, are constant): f, then A·T (the model's generated
+    ``rhs_jacobian_tangent``, docs/models.md M22) (+ B in the last nf columns)."""
     n = N_STATE
     y = U[:n]
     _rhs_inl(t, y, z, p, out[:n])
-    _jac_inl(t, y, z, p, A)
+    _tan_inl(t, y, z, p, U[n:], C, m, out[n:])
     if nf > 0:
         _jacp_inl(t, y, z, p, B)
-    for i in range(n):
-        base = n + i * m
-        for c in range(m):
-            out[base + c] = 0.0
-        for j in range(n):
-            a = A[i, j]
-            if a != 0.0:
-                rj = n + j * m
-                for c in range(m):
-                    out[base + c] += a * U[rj + c]
-        for jj in range(N_ZC):
-            a = A[i, n + jj]
-            if a != 0.0:
-                for c in range(m):
-                    out[base + c] += a * C[jj, c]
-        for q in range(nf):
-            out[base + m - nf + q] += B[i, q]
+        for i in range(n):
+            base = n + i * m + m - nf
+            for q in range(nf):
+                out[base + q] += B[i, q]
 
 
 @njit(**_OPTS)
-def _rk_step(t, U, h, z, p, C, m, nf, A, B, K, Unew, Utmp, nu):
+def _rk_step(t, U, h, z, p, C, m, nf, B, K, Unew, Utmp, nu):
     """One DOP853 step of the augmented system (K[0] holds f at (t, U)); the
     derivative at the new point goes to K[12]."""
     for s in range(1, N_STAGES):
@@ -120,7 +108,7 @@ def _rk_step(t, U, h, z, p, C, m, nf, A, B, K, Unew, Utmp, nu):
                 ha = h * a
                 for i in range(nu):
                     Utmp[i] += ha * K[j, i]
-        _aug_rhs(t + DC[s] * h, Utmp, z, p, C, m, nf, A, B, K[s])
+        _aug_rhs(t + DC[s] * h, Utmp, z, p, C, m, nf, B, K[s])
     for i in range(nu):
         Unew[i] = U[i]
     for j in range(N_STAGES):
@@ -129,7 +117,7 @@ def _rk_step(t, U, h, z, p, C, m, nf, A, B, K, Unew, Utmp, nu):
             hb = h * b
             for i in range(nu):
                 Unew[i] += hb * K[j, i]
-    _aug_rhs(t + h, Unew, z, p, C, m, nf, A, B, K[N_STAGES])
+    _aug_rhs(t + h, Unew, z, p, C, m, nf, B, K[N_STAGES])
 
 
 @njit(**_OPTS)
@@ -185,7 +173,7 @@ def _initial_step(t, y, f, z, p, rtol, atol, span, ytmp, ftmp):
 def work_size(m):
     """Size of :func:`flow_tangent`'s float workspace for m tangent columns."""
     nu = N_STATE * (1 + m)
-    return (N_STAGES + 1 + 3) * nu + N_STATE * N_W + N_STATE * max(N_PARAM, 1) \
+    return (N_STAGES + 1 + 3) * nu + N_STATE * max(N_PARAM, 1) \
         + N_ZC * m + 2 * N_STATE
 
 
@@ -205,11 +193,9 @@ def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work):
     Unew = work[o + nu:o + 2 * nu]
     Utmp = work[o + 2 * nu:o + 3 * nu]
     o += 3 * nu
-    A = work[o:o + n * N_W].reshape((n, N_W))
-    o += n * N_W
     B = work[o:o + n * max(N_PARAM, 1)].reshape((n, max(N_PARAM, 1)))
     o += n * max(N_PARAM, 1)
-    C = work[o:o + N_ZC * m].reshape((N_ZC, m))
+    C = work[o:o + N_ZC * m]
     o += N_ZC * m
     ytmp = work[o:o + n]
     ftmp = work[o + n:o + 2 * n]
@@ -219,10 +205,10 @@ def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work):
             U[n + i * m + c] = T[i, c]
     for jj in range(N_ZC):
         for c in range(m):
-            C[jj, c] = T[n + jj, c]
+            C[jj * m + c] = T[n + jj, c]
     n_err = nu if err_all else n
     t = t0
-    _aug_rhs(t, U, z, p, C, m, nf, A, B, K[0])
+    _aug_rhs(t, U, z, p, C, m, nf, B, K[0])
     span = t1 - t0
     h = h_init if h_init > 0.0 else _initial_step(t, U[:n], K[0, :n], z, p, rtol, atol, span,
                                                   ytmp, ftmp)
@@ -237,7 +223,7 @@ def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work):
         if h >= rest * (1.0 - 1e-12):
             h = rest
             last = True
-        _rk_step(t, U, h, z, p, C, m, nf, A, B, K, Unew, Utmp, nu)
+        _rk_step(t, U, h, z, p, C, m, nf, B, K, Unew, Utmp, nu)
         err = _error_norm(U, Unew, h, K, rtol, atol, n_err)
         if not np.isfinite(err):
             # (written so that a NaN step, from a non-finite state, also ends
@@ -774,24 +760,22 @@ def _fixed_tangent(t0, t1, n_steps, y, z, p, T, nf, work):
     Unew = work[o + nu:o + 2 * nu]
     Utmp = work[o + 2 * nu:o + 3 * nu]
     o += 3 * nu
-    A = work[o:o + n * N_W].reshape((n, N_W))
-    o += n * N_W
     B = work[o:o + n * max(N_PARAM, 1)].reshape((n, max(N_PARAM, 1)))
     o += n * max(N_PARAM, 1)
-    C = work[o:o + N_ZC * m].reshape((N_ZC, m))
+    C = work[o:o + N_ZC * m]
     for i in range(n):
         U[i] = y[i]
         for c in range(m):
             U[n + i * m + c] = T[i, c]
     for jj in range(N_ZC):
         for c in range(m):
-            C[jj, c] = T[n + jj, c]
+            C[jj * m + c] = T[n + jj, c]
     span = t1 - t0
     t = t0
-    _aug_rhs(t, U, z, p, C, m, nf, A, B, K[0])
+    _aug_rhs(t, U, z, p, C, m, nf, B, K[0])
     for j in range(n_steps):
         t_next = t1 if j == n_steps - 1 else t0 + (j + 1.0) / n_steps * span
-        _rk_step(t, U, t_next - t, z, p, C, m, nf, A, B, K, Unew, Utmp, nu)
+        _rk_step(t, U, t_next - t, z, p, C, m, nf, B, K, Unew, Utmp, nu)
         for i in range(nu):
             U[i] = Unew[i]
             K[0, i] = K[N_STAGES, i]

@@ -291,7 +291,7 @@ def variational_source(model_module: str, jac_module: str) -> str:
         "    N_DISC, N_EVENTS, N_STATE, group_done, handle, rhs,\n)\n"
         f"from {jac_module} import (  # noqa: F401\n"
         "    N_PARAM, N_W, N_ZC, ZC, event_gradient, event_param_gradient,\n"
-        "    handle_jacobian, handle_param_jacobian, rhs_jacobian, rhs_param_jacobian,\n)\n"
+        "    handle_jacobian, handle_param_jacobian, rhs_jacobian_tangent, rhs_param_jacobian,\n)\n"
         "# --- END MODEL IMPORTS ---\n"
     )
     return (_VAR_BLOCK.sub(lambda _m: block, template, count=1)

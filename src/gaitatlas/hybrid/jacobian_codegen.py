@@ -28,6 +28,9 @@ The generated module defines, for the sensitivity coordinates
 w = (y, zc) (N_W = N_STATE + N_ZC):
 
 - ``rhs_jacobian(t, y, z, p, A)``: A[i, j] = ∂f_i/∂w_j (N_STATE × N_W);
+- ``rhs_jacobian_tangent(t, y, z, p, Ty, Tc, m, out)``: out = A·T for a tangent of
+  m columns (flat row-major; docs/models.md M22), straight-line code over A's
+  structural non-zeros, which the variational flow evaluates in every stage;
 - ``rhs_param_jacobian(t, y, z, p, B)``: ∂f/∂p (N_STATE × N_PARAM);
 - ``event_gradient(k, t, y, z, p, dg)``: ∂g_k/∂w (N_W);
 - ``event_param_gradient(k, t, y, z, p, dgp)``: ∂g_k/∂p (N_PARAM);
@@ -316,6 +319,23 @@ def generate(module, zc: Sequence[int], mode_tests: Mapping[int, Sequence[tuple[
             first = False
         return lines
 
+    def emit_tangent(blocks):
+        lines = ["", "", "@model_function", "def rhs_jacobian_tangent(t, y, z, p, Ty, Tc, m, out):",
+                 '    """out = A·T (docs/models.md M22): A = ∂f/∂(y, zc) in the mode of z, T the '
+                 'tangent\n    (N_W × m) with its N_STATE y rows in ``Ty`` and its N_ZC zc rows in '
+                 '``Tc``,\n    ``Ty``, ``Tc`` and ``out`` (N_STATE × m) flat row-major; straight '
+                 'line over A\'s\n    structural non-zeros (those of :func:`rhs_jacobian`, the '
+                 'same values, summed in\n    column order)."""']
+        lines += _used(unpack, blocks)
+        groups = _dedupe([(test, _tangent_block(asg, n, "        ")) for test, asg in blocks],
+                         len(modes))
+        for j, (test, body) in enumerate(groups):
+            lines.append(f"    {'if' if j == 0 else 'elif'} {test}:")
+            lines += body
+        if not (len(groups) == 1 and groups[0][0] == "True"):
+            lines += ["    else:", f"        for i in range({n} * m):", "            out[i] = 0.0"]
+        return lines
+
     def emit_events(name, args, target, blocks, doc):
         lines = ["", "", "@model_function", f"def {name}({args}):", f'    """{doc}"""',
                  f"    {target}[:] = 0.0"]
@@ -371,6 +391,7 @@ def generate(module, zc: Sequence[int], mode_tests: Mapping[int, Sequence[tuple[
 
     out += emit_modes("rhs_jacobian", "t, y, z, p, A", "A", rhs_blocks,
                       "A = ∂f/∂(y, zc) in the mode of z (N_STATE × N_W).")
+    out += emit_tangent(rhs_blocks)
     out += emit_modes("rhs_param_jacobian", "t, y, z, p, B", "B", rhsp_blocks,
                       "B = ∂f/∂p in the mode of z (N_STATE × N_PARAM).")
     out += emit_events("event_gradient", "k, t, y, z, p, dg", "dg", ev_blocks,
@@ -384,6 +405,44 @@ def generate(module, zc: Sequence[int], mode_tests: Mapping[int, Sequence[tuple[
     out += emit_handles("handle_param_jacobian", "k, t, y, z, p, Rp", "Rp", hp_blocks,
                         "Rp = ∂(y⁺, zc⁺)/∂p of event k's handler (N_W × N_PARAM).", False)
     return "\n".join(out) + "\n"
+
+
+def _tangent_block(assignments: list[tuple[str, sp.Basic]], n: int, indent: str) -> list[str]:
+    """The body of ``rhs_jacobian_tangent`` in one mode: the non-zero entries of A
+    (``assignments``: ("A[i, j]", expression), row-major, as :func:`_block` gets
+    them: the same common subexpressions, so the same values), then one loop
+    over the m columns with each row of A·T as one sum over the row's
+    non-zeros in column order (a constant ±1 entry adds its tangent entry)."""
+    nz = [(t, e) for t, e in assignments if e != 0]
+    if not nz:
+        return [f"{indent}for i in range({n} * m):", f"{indent}    out[i] = 0.0"]
+    reps, reduced = sp.cse([e for _, e in nz], symbols=sp.numbered_symbols("c_"))
+    lines = [f"{indent}{s} = {_code(v)}" for s, v in reps]
+    rows: dict[int, list[str]] = {i: [] for i in range(n)}
+    for (target, _), e in zip(nz, reduced):
+        i, j = (int(v) for v in target[2:-1].split(","))
+        src = f"Ty[{j} * m + c]" if j < n else f"Tc[{j - n} * m + c]"
+        if j < n and j == 0:
+            src = "Ty[c]"
+        elif j >= n and j == n:
+            src = "Tc[c]"
+        if e == 1:
+            term = src
+        elif e == -1:
+            term = f"(-{src})"
+        else:
+            if not (e.is_Symbol or e.is_Number):
+                name = f"a_{i}_{j}"
+                lines.append(f"{indent}{name} = {_code(e)}")
+            else:
+                name = _code(e)
+            term = f"{name}*{src}"
+        rows[i].append(term)
+    lines.append(f"{indent}for c in range(m):")
+    for i in range(n):
+        dst = "out[c]" if i == 0 else f"out[{i} * m + c]"
+        lines.append(f"{indent}    {dst} = {' + '.join(rows[i]) if rows[i] else '0.0'}")
+    return lines
 
 
 def _handler_paths(handle, k, t, ys, zvec, zv, ps, zc):

@@ -25,6 +25,12 @@ def rhs_jacobian(t, y, z, p, A):
 
 
 @model_function
+def rhs_jacobian_tangent(t, y, z, p, Ty, Tc, m, out):
+    for i in range(N_STATE * m):
+        out[i] = 0.0
+
+
+@model_function
 def rhs_param_jacobian(t, y, z, p, B):
     B[:] = 0.0
 

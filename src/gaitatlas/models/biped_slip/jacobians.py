@@ -102,6 +102,96 @@ def rhs_jacobian(t, y, z, p, A):
 
 
 @model_function
+def rhs_jacobian_tangent(t, y, z, p, Ty, Tc, m, out):
+    """out = A·T (docs/models.md M22): A = ∂f/∂(y, zc) in the mode of z, T the tangent
+    (N_W × m) with its N_STATE y rows in ``Ty`` and its N_ZC zc rows in ``Tc``,
+    ``Ty``, ``Tc`` and ``out`` (N_STATE × m) flat row-major; straight line over A's
+    structural non-zeros (those of :func:`rhs_jacobian`, the same values, summed in
+    column order)."""
+    y_0 = y[0]
+    y_1 = y[1]
+    zc_0 = z[2]
+    zc_1 = z[3]
+    p_0 = p[0]
+    if (z[0] == 2.0) and (z[1] == 2.0):
+        c_0 = (y_1*y_1)
+        c_1 = y_0 - zc_0
+        c_2 = -c_1
+        c_3 = (c_2*c_2)
+        c_4 = c_0 + c_3
+        c_5 = p_0*(-1.0 + 1.0/math.sqrt(c_4))
+        c_6 = y_0 - zc_1
+        c_7 = -c_6
+        c_8 = (c_7*c_7)
+        c_9 = c_0 + c_8
+        c_10 = p_0*(-1.0 + 1.0/math.sqrt(c_9))
+        c_11 = 1.0*p_0
+        c_12 = c_11/(c_4*math.sqrt(c_4))
+        c_13 = c_11/(c_9*math.sqrt(c_9))
+        c_14 = c_12*c_2
+        c_15 = c_13*c_7
+        c_16 = c_14*y_1 + c_15*y_1
+        a_2_0 = c_10 - c_12*c_3 - c_13*c_8 + c_5
+        a_2_4 = -c_1*c_14 - c_5
+        a_2_5 = -c_10 - c_15*c_6
+        a_3_1 = -c_0*c_12 - c_0*c_13 + c_10 + c_5
+        a_3_4 = c_1*c_12*y_1
+        a_3_5 = c_13*c_6*y_1
+        for c in range(m):
+            out[c] = Ty[2 * m + c]
+            out[1 * m + c] = Ty[3 * m + c]
+            out[2 * m + c] = a_2_0*Ty[c] + c_16*Ty[1 * m + c] + a_2_4*Tc[c] + a_2_5*Tc[1 * m + c]
+            out[3 * m + c] = c_16*Ty[c] + a_3_1*Ty[1 * m + c] + a_3_4*Tc[c] + a_3_5*Tc[1 * m + c]
+    elif (z[0] == 2.0) and (z[1] != 2.0):
+        c_0 = (y_1*y_1)
+        c_1 = y_0 - zc_0
+        c_2 = -c_1
+        c_3 = (c_2*c_2)
+        c_4 = c_0 + c_3
+        c_5 = p_0*(-1.0 + 1.0/math.sqrt(c_4))
+        c_6 = 1.0*p_0/(c_4*math.sqrt(c_4))
+        c_7 = c_2*c_6
+        c_8 = c_7*y_1
+        a_2_0 = -c_3*c_6 + c_5
+        a_2_4 = -c_1*c_7 - c_5
+        a_3_1 = -c_0*c_6 + c_5
+        a_3_4 = c_1*c_6*y_1
+        for c in range(m):
+            out[c] = Ty[2 * m + c]
+            out[1 * m + c] = Ty[3 * m + c]
+            out[2 * m + c] = a_2_0*Ty[c] + c_8*Ty[1 * m + c] + a_2_4*Tc[c]
+            out[3 * m + c] = c_8*Ty[c] + a_3_1*Ty[1 * m + c] + a_3_4*Tc[c]
+    elif (z[0] != 2.0) and (z[1] == 2.0):
+        c_0 = (y_1*y_1)
+        c_1 = y_0 - zc_1
+        c_2 = -c_1
+        c_3 = (c_2*c_2)
+        c_4 = c_0 + c_3
+        c_5 = p_0*(-1.0 + 1.0/math.sqrt(c_4))
+        c_6 = 1.0*p_0/(c_4*math.sqrt(c_4))
+        c_7 = c_2*c_6
+        c_8 = c_7*y_1
+        a_2_0 = -c_3*c_6 + c_5
+        a_2_5 = -c_1*c_7 - c_5
+        a_3_1 = -c_0*c_6 + c_5
+        a_3_5 = c_1*c_6*y_1
+        for c in range(m):
+            out[c] = Ty[2 * m + c]
+            out[1 * m + c] = Ty[3 * m + c]
+            out[2 * m + c] = a_2_0*Ty[c] + c_8*Ty[1 * m + c] + a_2_5*Tc[1 * m + c]
+            out[3 * m + c] = c_8*Ty[c] + a_3_1*Ty[1 * m + c] + a_3_5*Tc[1 * m + c]
+    elif (z[0] != 2.0) and (z[1] != 2.0):
+        for c in range(m):
+            out[c] = Ty[2 * m + c]
+            out[1 * m + c] = Ty[3 * m + c]
+            out[2 * m + c] = 0.0
+            out[3 * m + c] = 0.0
+    else:
+        for i in range(4 * m):
+            out[i] = 0.0
+
+
+@model_function
 def rhs_param_jacobian(t, y, z, p, B):
     """B = ∂f/∂p in the mode of z (N_STATE × N_PARAM)."""
     B[:] = 0.0

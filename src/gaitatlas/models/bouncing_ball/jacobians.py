@@ -32,6 +32,19 @@ def rhs_jacobian(t, y, z, p, A):
 
 
 @model_function
+def rhs_jacobian_tangent(t, y, z, p, Ty, Tc, m, out):
+    """out = A·T (docs/models.md M22): A = ∂f/∂(y, zc) in the mode of z, T the tangent
+    (N_W × m) with its N_STATE y rows in ``Ty`` and its N_ZC zc rows in ``Tc``,
+    ``Ty``, ``Tc`` and ``out`` (N_STATE × m) flat row-major; straight line over A's
+    structural non-zeros (those of :func:`rhs_jacobian`, the same values, summed in
+    column order)."""
+    if True:
+        for c in range(m):
+            out[c] = Ty[1 * m + c]
+            out[1 * m + c] = 0.0
+
+
+@model_function
 def rhs_param_jacobian(t, y, z, p, B):
     """B = ∂f/∂p in the mode of z (N_STATE × N_PARAM)."""
     B[:] = 0.0

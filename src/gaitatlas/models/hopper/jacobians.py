@@ -89,6 +89,86 @@ def rhs_jacobian(t, y, z, p, A):
 
 
 @model_function
+def rhs_jacobian_tangent(t, y, z, p, Ty, Tc, m, out):
+    """out = A·T (docs/models.md M22): A = ∂f/∂(y, zc) in the mode of z, T the tangent
+    (N_W × m) with its N_STATE y rows in ``Ty`` and its N_ZC zc rows in ``Tc``,
+    ``Ty``, ``Tc`` and ``out`` (N_STATE × m) flat row-major; straight line over A's
+    structural non-zeros (those of :func:`rhs_jacobian`, the same values, summed in
+    column order)."""
+    y_0 = y[0]
+    y_1 = y[1]
+    y_2 = y[2]
+    y_3 = y[3]
+    zc_0 = z[1]
+    p_0 = p[0]
+    p_1 = p[1]
+    if (z[0] == 2.0):
+        c_0 = (y_1*y_1)
+        c_1 = y_0 - zc_0
+        c_2 = -c_1
+        c_3 = (c_2*c_2)
+        c_4 = c_0 + c_3
+        c_5 = -1.0 + 1.0/math.sqrt(c_4)
+        c_6 = c_5*p_0
+        c_7 = 1.0*p_0/(c_4*math.sqrt(c_4))
+        c_8 = c_2*c_7
+        c_9 = c_8*y_1
+        c_10 = c_0*c_7
+        c_11 = -c_10 + c_6
+        c_12 = (1.0/(c_4))
+        c_13 = 1.0*c_12
+        c_14 = c_13*y_3
+        c_15 = 2.0*y_0 - 2.0*zc_0
+        c_16 = -c_15
+        c_17 = (1.0/(c_4*c_4))
+        c_18 = -c_2*y_3 - y_1*y_2
+        c_19 = c_17*c_18
+        c_20 = 1.0*c_19
+        c_21 = c_16*c_20
+        c_22 = 2.0*y_1
+        c_23 = c_13*y_1
+        c_24 = c_1*c_13
+        c_25 = 2.0*y_2
+        c_26 = -c_2*c_25 + c_22*y_3
+        c_27 = c_13*c_18
+        c_28 = c_17*(c_2*c_5*p_0*y_1 - c_2*(c_6*y_1 - 1.0) - c_26*c_27)
+        c_29 = 1.0*c_28
+        c_30 = c_12*c_18
+        c_31 = c_14*c_26 + c_25*c_30 + 1.0
+        a_2_0 = -c_3*c_7 + c_6
+        a_2_6 = -c_1*c_8 - c_6
+        a_3_6 = c_1*c_7*y_1
+        a_4_0 = c_14 + c_21
+        a_4_1 = -c_13*y_2 - c_19*c_22
+        a_4_2 = -c_23
+        a_4_6 = -c_14 + 1.0*c_15*c_17*c_18
+        a_5_0 = c_13*(-c_21*c_26 - c_31) + c_16*c_29
+        a_5_1 = 1.0*c_12*(-c_10*c_2 - c_11*c_2 + 1.0*c_12*c_26*y_2 + 2.0*c_17*c_18*c_26*y_1 + c_2*c_5*p_0 - 2.0*c_30*y_3) - c_22*c_28
+        a_5_2 = c_13*(c_23*c_26 - c_27*(2.0*y_0 - 2.0*zc_0))
+        a_5_3 = c_13*(-c_22*c_30 - c_24*c_26)
+        a_5_6 = c_13*(-c_15*c_20*c_26 + c_31) + c_15*c_29
+        for c in range(m):
+            out[c] = Ty[2 * m + c]
+            out[1 * m + c] = Ty[3 * m + c]
+            out[2 * m + c] = a_2_0*Ty[c] + c_9*Ty[1 * m + c] + a_2_6*Tc[c]
+            out[3 * m + c] = c_9*Ty[c] + c_11*Ty[1 * m + c] + a_3_6*Tc[c]
+            out[4 * m + c] = a_4_0*Ty[c] + a_4_1*Ty[1 * m + c] + a_4_2*Ty[2 * m + c] + c_24*Ty[3 * m + c] + a_4_6*Tc[c]
+            out[5 * m + c] = a_5_0*Ty[c] + a_5_1*Ty[1 * m + c] + a_5_2*Ty[2 * m + c] + a_5_3*Ty[3 * m + c] + a_5_6*Tc[c]
+    elif (z[0] != 2.0):
+        a_5_4 = -(p_1*p_1)
+        for c in range(m):
+            out[c] = Ty[2 * m + c]
+            out[1 * m + c] = Ty[3 * m + c]
+            out[2 * m + c] = 0.0
+            out[3 * m + c] = 0.0
+            out[4 * m + c] = Ty[5 * m + c]
+            out[5 * m + c] = a_5_4*Ty[4 * m + c]
+    else:
+        for i in range(6 * m):
+            out[i] = 0.0
+
+
+@model_function
 def rhs_param_jacobian(t, y, z, p, B):
     """B = ∂f/∂p in the mode of z (N_STATE × N_PARAM)."""
     B[:] = 0.0
