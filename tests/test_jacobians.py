@@ -146,6 +146,37 @@ def test_model_jacobians_against_finite_differences(name):
     assert checked_handlers > 0
 
 
+@pytest.mark.parametrize("name", MODELS)
+def test_tangent_product_is_the_dense_product(name):
+    """The generated rhs_jacobian_tangent (M22: straight line over A's
+    structural non-zeros, what the variational flow evaluates) gives A·T with
+    A from rhs_jacobian (itself checked against finite differences above) in
+    every mode, at random states and tangents of several widths; a non-zero
+    of A it left out (or a wrong column) shows as an O(1) difference."""
+    mod, jac = _jac_module(name)
+    rng = np.random.default_rng(11)
+    p = mod.SPEC.params()
+    n, nw = mod.N_STATE, jac.N_W
+    zc = np.asarray(jac.ZC)
+    nonzeros = 0
+    for zs in jac.MODE_SAMPLES:
+        for (y0, c0), m in zip(_states(mod, jac, rng), (1, 3, 5, 12)):
+            z0 = np.array(zs, float)
+            z0[zc] = c0
+            A = np.zeros((n, nw))
+            jac.rhs_jacobian(0.0, y0, z0, p, A)
+            T = rng.standard_normal((nw, m))
+            out = np.full(n * m, np.nan)
+            jac.rhs_jacobian_tangent(0.0, y0, z0, p, np.ascontiguousarray(T[:n]).ravel(),
+                                     np.ascontiguousarray(T[n:]).ravel(), m, out)
+            dense = A @ T
+            scale = np.abs(A) @ np.abs(T)
+            assert np.all(np.abs(out.reshape(n, m) - dense) <= 1e-13 * scale + 1e-300), \
+                (zs, m, out.reshape(n, m) - dense)
+            nonzeros += np.count_nonzero(A)
+    assert nonzeros > 0
+
+
 def test_models_declare_their_sensitivity_coordinates():
     """Every registered model has generated Jacobians whose zc are the
     model's CONTINUOUS_DISC, named by the model (Model.continuous_disc)."""
