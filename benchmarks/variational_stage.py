@@ -28,6 +28,7 @@ Run: ``.venv/bin/python benchmarks/variational_stage.py``
 
 from __future__ import annotations
 
+import importlib
 import statistics
 import time
 
@@ -35,7 +36,7 @@ import numpy as np
 from numba import njit
 
 from gaitatlas.gaits import PoincareMap
-from gaitatlas.hybrid.compile import load_variational
+from gaitatlas.hybrid.compile import jacobians_module, load_variational
 
 N_CALLS = 100_000
 
@@ -43,11 +44,34 @@ N_CALLS = 100_000
 def main() -> None:
     pm = PoincareMap("biped", "symmetric-single-stance", rtol=1e-10, atol=1e-10)
     V = load_variational(pm.spec.module)
+    J = importlib.import_module(jacobians_module(pm.spec.module))
     n, n_zc, m = V.N_STATE, V.N_ZC, 5
-    rhs, jac, aug, rk, err = V._rhs_inl, V._jac_inl, V._aug_rhs, V._rk_step, V._error_norm
-    y, d = pm.full_state(pm.vector({"xd": 0.94, "yd": -0.33, "alpha_r": 0.33, "alpha_l": -0.37,
-                                    "alphad_l": 0.68}))
-    p = pm.p
+    rhs, tan, aug, rk, err = V._rhs_inl, V._tan_inl, V._aug_rhs, V._rk_step, V._error_norm
+    jac = njit(inline="always", error_model="numpy", _nrt=False)(J.rhs_jacobian.py_func)
+    nw = V.N_W
+
+    @njit(error_model="numpy", _nrt=False)
+    def dense(t, U, z, p, C, m, A, out):
+        # session 14's _aug_rhs: the dense Jacobian, then its products with the
+        # tangent in loops over the m columns (the baseline of the generated ones)
+        y = U[:n]
+        rhs(t, y, z, p, out[:n])
+        jac(t, y, z, p, A)
+        for i in range(n):
+            base = n + i * m
+            for c in range(m):
+                out[base + c] = 0.0
+            for j in range(n):
+                a = A[i, j]
+                if a != 0.0:
+                    rj = n + j * m
+                    for c in range(m):
+                        out[base + c] += a * U[rj + c]
+            for jj in range(nw - n):
+                a = A[i, n + jj]
+                if a != 0.0:
+                    for c in range(m):
+                        out[base + c] += a * C[jj * m + c]
 
     @njit
     def loop(which, k, mm, U, z, p, C, A, B, out, K, Unew, Utmp):
@@ -59,46 +83,58 @@ def main() -> None:
             elif which == 1:
                 jac(0.0, U[:n], z, p, A)
             elif which == 2:
-                aug(0.0, U, z, p, C, mm, 0, A, B, out)           # m at run time, as in the kernels
+                tan(0.0, U[:n], z, p, U[n:], C, mm, out[n:])
             elif which == 3:
-                aug(0.0, U, z, p, C, 5, 0, A, B, out)            # m a constant at the call
+                dense(0.0, U, z, p, C, mm, A, out)               # session 14's stage
             elif which == 4:
-                rk(0.0, U, 1e-3, z, p, C, mm, 0, A, B, K, Unew, Utmp, U.size)
+                aug(0.0, U, z, p, C, mm, 0, B, out)              # m at run time, as in the kernels
             elif which == 5:
-                rk(0.0, U, 1e-3, z, p, C, 5, 0, A, B, K, Unew, Utmp, U.size)
+                aug(0.0, U, z, p, C, 5, 0, B, out)               # m a constant at the call
             elif which == 6:
-                s += err(U, Unew, 1e-3, K, 1e-10, 1e-10, U.size)
+                rk(0.0, U, 1e-3, z, p, C, mm, 0, B, K, Unew, Utmp, U.size)
+            elif which == 7:
+                rk(0.0, U, 1e-3, z, p, C, 5, 0, B, K, Unew, Utmp, U.size)
+            elif which == 8:
+                s += err(U, Unew, 1e-3, K, 1e-10, 1e-10, U.size, Utmp)
             else:
-                s += err(U, Unew, 1e-3, K, 1e-10, 1e-10, n)
+                s += err(U, Unew, 1e-3, K, 1e-10, 1e-10, n, Utmp)
             s += out[n + 1]
         return s
 
     rng = np.random.default_rng(1)
     U = rng.random(n * (1 + m))
+    y, d = pm.full_state(pm.vector({"xd": 0.94, "yd": -0.33, "alpha_r": 0.33, "alpha_l": -0.37,
+                                    "alphad_l": 0.68}))
     U[:n] = y
-    C = rng.random((n_zc, m))
-    A = np.zeros((n, V.N_W))
+    p = pm.p
+    C = rng.random(n_zc * m)
+    A = np.zeros((n, nw))
     B = np.zeros((n, max(V.N_PARAM, 1)))
     out = np.zeros(U.size)
     K = rng.random((13, U.size))
     Unew, Utmp = np.zeros(U.size), np.zeros(U.size)
-    names = ["rhs", "rhs_jacobian", "_aug_rhs", "_aug_rhs, m constant", "_rk_step", "_rk_step, m constant",
+    names = ["rhs", "rhs_jacobian", "rhs_jacobian_tangent", "stage, dense (session 14)",
+             "_aug_rhs", "_aug_rhs, m constant", "_rk_step", "_rk_step, m constant",
              "error norm (all)", "error norm (state)"]
+    med = []
     for which, name in enumerate(names):
         loop(which, 10, m, U, d, p, C, A, B, out, K, Unew, Utmp)
-        k = N_CALLS // (20 if which in (4, 5) else 1)
+        k = N_CALLS // (20 if which in (6, 7) else 1)
         ts = []
         for _ in range(5):
             t0 = time.process_time()
             loop(which, k, m, U, d, p, C, A, B, out, K, Unew, Utmp)
             ts.append((time.process_time() - t0) / k)
-        print(f"{name:22s} {statistics.median(ts) * 1e9:8.0f} ns")
-    o1, o2 = np.zeros(U.size), np.zeros(U.size)
-    U1, U2 = U.copy(), U.copy()
-    loop(2, 1, m, U1, d, p, C, A, B, o1, K, Unew, Utmp)
-    loop(3, 1, m, U2, d, p, C, A, B, o2, K, Unew, Utmp)
-    nnz = int(np.count_nonzero(A))
-    print(f"bitwise_same={bool(np.array_equal(o1, o2))} jacobian_nonzeros={nnz} of {A.size}")
+        med.append(statistics.median(ts))
+        print(f"{name:26s} {med[-1] * 1e9:8.0f} ns")
+    print(f"stage_dense_over_generated={med[3] / med[4]:.2f}")
+    outs = []
+    for which in (3, 4, 5):
+        o, U1 = np.zeros(U.size), U.copy()
+        loop(which, 1, m, U1, d, p, C, A, B, o, K, Unew, Utmp)
+        outs.append(o)
+    print(f"bitwise_same={bool(np.array_equal(outs[0], outs[1]) and np.array_equal(outs[1], outs[2]))}"
+          f" jacobian_nonzeros={int(np.count_nonzero(A))} of {A.size}")
 
 
 if __name__ == "__main__":

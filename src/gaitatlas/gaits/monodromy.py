@@ -56,9 +56,16 @@ class ExactJacobian:
     n_steps: int
 
 
+_kernels: dict[tuple[str, str], object] = {}
+
+
 def exact_kernel(pmap: PoincareMap):
     """The compiled exact monodromy of the map's model and section (cached)."""
-    return load_variational_section(pmap.spec.module, pmap.layer.section_module)
+    key = (pmap.spec.module, pmap.layer.section_module)
+    kern = _kernels.get(key)
+    if kern is None:
+        _kernels[key] = kern = load_variational_section(*key)
+    return kern
 
 
 def exact_jacobian(pmap: PoincareMap, zr, *, params: bool = False,
@@ -84,16 +91,18 @@ def exact_jacobian(pmap: PoincareMap, zr, *, params: bool = False,
         pmap(zr)   # raises the map's error for a state of the wrong size
     m = pmap.dim
     npar = pmap.p.size
-    jac = np.zeros((m, m))
-    jac_p = np.zeros((m, npar))
-    dT = np.zeros(m + (npar if params else 0))
+    # jac and dT are written in full where the call succeeds (jac_p with params)
+    jac = np.empty((m, m))
+    jac_p = np.empty((m, npar))
+    dT = np.empty(m + (npar if params else 0))
     image = np.zeros(m)
     st, code, steps = kern.map_and_monodromy_packed(zr, pmap.p, image, pmap._buf, pmap._ibuf,
                                                     bool(err_all), bool(params), jac, jac_p, dT)
-    outcome = pmap._outcome()
-    if not outcome.ok:
-        raise MapFailure(outcome)
     if code != 0:
+        # (code 0 only where the map reached its section: its outcome is ok)
+        outcome = pmap._outcome()
+        if not outcome.ok:
+            raise MapFailure(outcome)
         raise MapFailure(Outcome(outcome.status, REPLAY_REASONS.get(code, f"code {code}"), 0, 0))
     info = pmap._info
     return ExactJacobian(jac, image, jac_p if params else None, float(info[3]),

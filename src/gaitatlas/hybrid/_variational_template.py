@@ -121,20 +121,33 @@ def _rk_step(t, U, h, z, p, C, m, nf, B, K, Unew, Utmp, nu):
 
 
 @njit(**_OPTS)
-def _error_norm(U, Unew, h, K, rtol, atol, n_err):
+def _error_norm(U, Unew, h, K, rtol, atol, n_err, acc):
+    """DOP853's error norm of the step over the first ``n_err`` components.
+    The stages' error combinations are summed component-wise into ``acc``
+    (n_err scratch), one pass per estimate, so that the loop over the
+    components is independent from one to the next (the compiler vectorises
+    it; one sum per component carried across the 13 stages is a chain of
+    dependent additions): the same sums in the same order as one component
+    at a time."""
     e5 = 0.0
     e3 = 0.0
-    for i in range(n_err):
-        sc = atol + rtol * max(abs(U[i]), abs(Unew[i]))
-        a5 = 0.0
-        a3 = 0.0
+    for est in range(2):
+        E = E5 if est == 0 else E3
+        for i in range(n_err):
+            acc[i] = 0.0
         for j in range(N_STAGES + 1):
-            a5 += E5[j] * K[j, i]
-            a3 += E3[j] * K[j, i]
-        a5 /= sc
-        a3 /= sc
-        e5 += a5 * a5
-        e3 += a3 * a3
+            ej = E[j]
+            Kj = K[j]
+            for i in range(n_err):
+                acc[i] += ej * Kj[i]
+        e = 0.0
+        for i in range(n_err):
+            a = acc[i] / (atol + rtol * max(abs(U[i]), abs(Unew[i])))
+            e += a * a
+        if est == 0:
+            e5 = e
+        else:
+            e3 = e
     if e5 == 0.0 and e3 == 0.0:
         return 0.0
     return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * n_err)
@@ -224,7 +237,7 @@ def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work):
             h = rest
             last = True
         _rk_step(t, U, h, z, p, C, m, nf, B, K, Unew, Utmp, nu)
-        err = _error_norm(U, Unew, h, K, rtol, atol, n_err)
+        err = _error_norm(U, Unew, h, K, rtol, atol, n_err, Utmp)
         if not np.isfinite(err):
             # (written so that a NaN step, from a non-finite state, also ends
             # the run: every comparison with NaN is false)
