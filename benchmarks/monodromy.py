@@ -36,20 +36,19 @@ tests/test_shooting_exact.py). The last line,
 ``shooting_exact_over_map=<float> shooting_fd_over_exact=<float>``, gives
 the medians over the points.
 
-Measured (session 13, load 10–20): exact_over_map=4.94 fd_over_exact=1.67 (per point 3.9–6.4);
-shooting_exact_over_map=3.46. Profile of the 3× target (issue 13): the variational replay
-takes as many DOP853 steps as the map (forward running 17 against 16, hopping 23/20,
-skipping 19/17, walking 28/19), so the cost is the tangent's per step (8 (1 + m)
-components and the Jacobian products, m = 4, 5), not its step control; error control on
-the state alone (``err_all=False``) brings the ratio only to 3.6–4.8 (Jacobians within
-2e-8). Reaching 3× needs a cheaper tangent per step, not fewer steps.
-Session 14 (``benchmarks/variational_stage.py``): a stage of the augmented system costs
-238 ns against 40 ns for the vector field and 50 for its Jacobian — the Jacobian products
-with the tangent, whose loops over the m columns the kernels know only at run time; with m a
-compile-time constant the stage takes 137 ns and a step 2.2 µs instead of 3.4 (bitwise the
-same), about a third of the replay. Not done: kernels specialised on m (one compilation per
-distinct m) would bring exact/map to ≈ 4.0 (≈ 3.7 with the error on the state alone); 3×
-needs the products generated per model over the structural non-zeros as well.
+Measured (session 13, load 10–20): exact_over_map=4.94 fd_over_exact=1.67;
+shooting_exact_over_map=3.46. The variational replay takes as many DOP853 steps as the map
+(forward running 17 against 16, hopping 22/19, skipping 19/17, walking 28/19), so the cost
+was the tangent's per step, not its step control.
+Session 15 (docs/models.md M22: the products A·T generated per model over A's structural
+non-zeros, the error norm vectorised; results bitwise the same), main and the change run
+side by side at load 20–25: exact_over_map 4.98 → 3.42 (per point 4.3–8.1 → 2.7–4.2),
+fd_over_exact 1.60 → 2.47, shooting_exact_over_map 3.57 → 2.51. Not yet ≤ 3 at the
+median: forward running, skipping and walking are at 2.7–2.9, forward hopping at 3.9 and
+the in-place orbits at 4.0–4.2, where the error control on the tangent takes 33 steps
+against the map's 13. What remains (forward running): the map for the event log (1), the
+replay's 17 steps of ≈ 2.2 µs (≈ 1.8 maps; ``benchmarks/variational_stage.py``), the
+section's differences and the Python call (≈ 0.5 map).
 
 Run: ``.venv/bin/python benchmarks/monodromy.py [--repeats N]``
 """

@@ -4,24 +4,24 @@ augmented system, taken apart (the profile behind ``benchmarks/monodromy.py``'s 
 For the biped (single stance, m = 5 tangent columns, the model's compiled functions as the
 variational module inlines them) prints the median CPU time per call of
 
-- ``rhs`` (the vector field) and ``rhs_jacobian`` (∂f/∂w, N_STATE × N_W),
-- ``_aug_rhs`` (both, plus the products A·T of the tangent: what every stage costs),
-- the same with the tangent's width m a compile-time constant (the products' loops unrolled;
-  the result is checked to be bitwise the same),
-- one ``_rk_step`` (12 stages and the FSAL derivative) and the error norm on the state and
-  tangent (``err_all``) or on the state alone.
+- ``rhs`` (the vector field), ``rhs_jacobian`` (∂f/∂w, N_STATE × N_W) and
+  ``rhs_jacobian_tangent`` (A·T, generated over A's structural non-zeros, docs/models.md M22),
+- a stage as session 14 computed it (the dense A, then its products with the tangent in
+  loops over A's entries and the m columns: the baseline, in the same run),
+- ``_aug_rhs`` (the vector field and the generated products: what every stage costs), and
+  the same with the tangent's width m a compile-time constant at the call,
+- one ``_rk_step`` (12 stages and the FSAL derivative), also with m constant, and the error
+  norm on the state and tangent (``err_all``) or on the state alone;
 
-Measured (session 14, load ≈ 10): rhs 40 ns, rhs_jacobian 50 ns, _aug_rhs 238 ns (the
-products ≈ 150 ns of it), 137 ns with m a constant at the call (bitwise the same result);
-_rk_step 3.4 µs, 2.2 µs with m constant; error norm 470 ns (102 ns on the state alone). So
-the replay's cost is the Jacobian products with the tangent inside every stage (their short
-loops over the m columns, whose length the kernels know only at run time), not the step
-control: 17 steps × 3.4 µs ≈ 58 µs of the exact monodromy's 104 µs against 21 µs for one
-map (forward running, ``exact_jacobian`` timed beside ``PoincareMap.__call__``). Kernels specialised
-on m would save ≈ 1/3 of the replay (exact/map ≈ 4.0 instead of 4.9, ≈ 3.7 with the error
-on the state alone); 3× needs, beyond that, the products generated per model (straight-line
-code over the structural non-zeros, 23 of the 80 entries here) or the map's own run shared
-with the replay.
+then ``stage_dense_over_generated`` and whether the three stages' results are bitwise the same.
+
+Measured (session 14, load ≈ 10, the dense products): _aug_rhs 238 ns (the products ≈ 150 ns
+of it), 137 ns with m constant; _rk_step 3.4 µs; error norm 470 ns (102 on the state alone).
+Session 15 (M22, load ≈ 20): rhs 40 ns, rhs_jacobian 51, rhs_jacobian_tangent 74, the dense
+stage 242 against _aug_rhs 112 (stage_dense_over_generated=2.17, bitwise the same), 102
+with m constant; _rk_step 1.8 µs (1.75 with m constant); error norm 384 ns (130 on the
+state alone). So a replay step is ≈ 2.2 µs, forward running's 17 ≈ 37 µs against ≈ 21 µs
+for one map: m a compile-time constant is now worth ≈ 10 % of a stage, not pursued.
 
 Run: ``.venv/bin/python benchmarks/variational_stage.py``
 """
