@@ -123,6 +123,14 @@ classes); with ``--jacobian fd`` the same command, stopped after 2250 s wall, ha
 with 36 followed branches (3214 points, 12 classes). 30 followed branches at J = 2: 134 s exact, 320 s fd (each with about 30 s
 of kernel compilation).
 
+Session 15, quiet 2-core machine, after docs/models.md S7 Decisions 18 (exact monodromies)
+and 19 (repeated branches stored as images) and M22, M23 (``--workers 2 --keep DIR
+--time-limit 420``): the defaults ran to the budget (100 followed branches) in 199.4 s wall,
+CPU 235.6 s, 301 branches (201 images), 15 608 points, all 19 classes, 15.1 ms CPU a point
+(one map 0.105 ms: 144 maps a point); J = 2 ran to it in 262.2 s wall, CPU 303.5 s, 152
+branches (52 images), 8807 points, 14 classes, 34.5 ms a point (one map 0.086 ms: 399
+maps). Both within the 300 s target, neither stopped.
+
 Run: ``.venv/bin/python benchmarks/atlas_quadruped.py [--repeats N] [--workers N] [--keep DIR] [--only J2]
 [--baseline REV] [--max-branches N] [--time-limit S] [--no-warm]``
 """
