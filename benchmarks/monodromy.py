@@ -48,7 +48,9 @@ median: forward running, skipping and walking are at 2.7–2.9, forward hopping 
 the in-place orbits at 4.0–4.2, where the error control on the tangent takes 33 steps
 against the map's 13. What remains (forward running): the map for the event log (1), the
 replay's 17 steps of ≈ 2.2 µs (≈ 1.8 maps; ``benchmarks/variational_stage.py``), the
-section's differences and the Python call (≈ 0.5 map).
+section's differences and the Python call (≈ 0.5 map). Quiet machine at session 15's end:
+exact_over_map=3.79 (forward running 2.86, skipping 2.89, hopping 3.21, walking 4.37, in place
+4.48 and 4.50), fd_over_exact=2.17, shooting_exact_over_map=3.09.
 
 Run: ``.venv/bin/python benchmarks/monodromy.py [--repeats N]``
 """
