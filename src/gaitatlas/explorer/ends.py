@@ -52,18 +52,28 @@ def probe_past_end(pmap, z1, z0, reach: float = PROBE_REACH):
         r = pmap(z1 + s * d)
         return None if r.outcome.ok else r.outcome
 
-    lo, hi = 0.0, PROBE_FIRST
-    while hi < reach and fails(hi) is None:
+    # each distance is mapped once: ``failed`` is the outcome at ``hi``
+    lo, hi = 0.0, min(PROBE_FIRST, reach)
+    failed = fails(hi)
+    while hi < reach and failed is None:
         lo, hi = hi, 2 * hi
-    hi = min(hi, reach)
-    if fails(hi) is None:
-        return None, None
+        if hi < reach:
+            failed = fails(hi)
+    if failed is None:
+        hi = reach
+        failed = fails(hi)
+        if failed is None:
+            return None, None
     for _ in range(80):
         if hi - lo < PROBE_TOL:
             break
         m = 0.5 * (lo + hi)
-        lo, hi = (lo, m) if fails(m) is not None else (m, hi)
-    return hi, fails(hi)
+        at_m = fails(m)
+        if at_m is not None:
+            hi, failed = m, at_m
+        else:
+            lo = m
+    return hi, failed
 
 
 def split_reason(reason: str) -> tuple[str, str]:
