@@ -506,9 +506,84 @@ def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResu
                        np.asarray(at, float))
 
 
+#: the timed continuation's points past a numerical end that must be fixed
+#: points of the event-driven map for the gait to go on through it (M26)
+THROUGH_POINTS = 3
+#: the bifurcation kind of a numerical end that the gait goes on through (M26)
+THROUGH_KIND = "nonsmooth_end"
+
+
+def _ties(stride: TimedStride, points) -> list[str]:
+    """The pairs of scheduled events whose times agree to 1e-9 at every one of ``points``."""
+    names, d = stride.schedule.names, stride.dim
+    T = np.asarray(points, float)[:, d:]
+    return [f"{names[i]} = {names[j]}" for i in range(len(names)) for j in range(i + 1, len(names))
+            if np.max(np.abs(T[:, i] - T[:, j])) < 1e-9]
+
+
+def through_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
+    """Past a numerical end of an event-driven branch of ``pattern`` (its
+    points ``pts``, rows) where the map does not fail within PROBE_REACH (a
+    kink, M24) and nothing changes (docs/models.md M26): the timed
+    continuation from the branch's last point KINK_BACK back (the footfall
+    schedule its map fires there) reaches the end with no footfall change and
+    runs on past it, its first THROUGH_POINTS points past the end fixed
+    points of the event-driven map (periodicity residual below MAX_RESIDUAL):
+    the gait goes on, the end was the corrector's alone (where two events
+    are simultaneous all along, ``turned``: the map is only piecewise smooth
+    across the branch). A :class:`GrazeResult` of kind THROUGH_KIND, its one
+    piece the timed continuation from its last point before the end, else
+    None. Depends on the branch alone (a worker process may compute it)."""
+    pts = np.asarray(pts, float)
+    if len(pts) < 2:
+        return None
+    try:
+        pm = ex.context(pattern).pmap
+        dist, _ = probe_past_end(pm, pts[-1], pts[-2])
+        if dist is not None:
+            return None       # the map fails past the end: not this kind of end
+        pmap = _accurate(ex, pattern)
+        back = np.linalg.norm(pts - pts[-1], axis=1)
+        k = max([i for i in range(len(pts)) if back[i] >= KINK_BACK] or [0])
+        z = pts[k]
+        sched = footfall_schedule(pmap, z, EventSchedule.from_map(pmap, z))
+        stride = TimedStride(pmap, sched)
+        u = solve_shooting(stride.problem, np.concatenate([z, sched.times]), tol=1e-11).u
+        t = np.linalg.svd(stride.jacobian(u))[2][-1]
+        if float(np.dot(t[:stride.dim], pts[-1] - z)) < 0:
+            t = -t
+        first = follow_timed(stride, u, t, **_limits(ex, min(budget, KINK_POINTS)))
+        if cross_timed(first) is not None:
+            return None       # a footfall change: crossing_result's
+        P = np.asarray(first.points, float)
+        e = (pts[-1] - pts[-2]) / np.linalg.norm(pts[-1] - pts[-2])
+        past = [i for i in range(len(P)) if float(np.dot(P[i, :stride.dim] - pts[-1], e)) > 0]
+        if not past or len(P) < past[0] + THROUGH_POINTS:
+            return None
+        i0 = past[0]
+        # the timed branch passes the end itself (not a parallel curve)
+        if not _segment_distance(P[:, :stride.dim], pts[-1]) <= REJOIN_TOL:
+            return None
+        for i in range(i0, i0 + THROUGH_POINTS):
+            zi = P[i, :stride.dim]
+            if not float(np.max(np.abs(pm.image(zi) - zi))) <= MAX_RESIDUAL:
+                return None
+        piece = replace(first, points=P[max(i0 - 1, 0):], period_doublings=[
+            replace(pd, index=pd.index - max(i0 - 1, 0)) for pd in first.period_doublings if pd.index >= i0 - 1])
+        u0 = P[i0]
+        start = (stride.as_dict(u0), stride.energy(u0), stride.speed(u0))
+        through = through_pieces([(piece, None)])
+    except FAILURES:
+        return None
+    return GrazeResult(np.asarray(u0, float), THROUGH_KIND, "simultaneous all along (the map only piecewise smooth "
+                       "across the branch, M26", _ties(stride, P), start, through, np.asarray(u0, float))
+
+
 def end_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
-    """:func:`graze_result` past a branch's numerical end, else :func:`crossing_result` (M24)."""
-    return graze_result(ex, pattern, pts, budget) or crossing_result(ex, pattern, pts, budget)
+    """:func:`graze_result` past a branch's numerical end, else
+    :func:`crossing_result` (M24), else :func:`through_result` (M26)."""
+    return (graze_result(ex, pattern, pts, budget) or crossing_result(ex, pattern, pts, budget)
+            or through_result(ex, pattern, pts, budget))
 
 
 def _own_mirror(ex, pattern: str):
@@ -592,6 +667,9 @@ def _store_graze(ex, b, res: GrazeResult | None, stored: dict, note: str = "") -
     if kind == "footfall_change":
         _store_end_crossing(ex, b, res, stored, note)
         return
+    if kind == THROUGH_KIND:
+        _store_through_end(ex, b, res, stored, note)
+        return
     ids = _store_through(ex, res.through, f"past the {kind.replace('_', ' ')} of branch {b.id}{note}", stored,
                          (b.id,))
     if not ids:
@@ -643,6 +721,54 @@ def _store_end_crossing(ex, b, res: GrazeResult, stored: dict, note: str = "") -
     ex.atlas.append_stop_reason(b.id, f"; goes on past a footfall change ({_what(cr)}) at its end with event "
                                       f"times as unknowns as branch {ids[0]}{' (stored before)' if met else ''} "
                                       f"(M24, bifurcation {bif})")
+
+
+def _stage_budget(ex) -> int:
+    """The stage's per-branch point budget (as :func:`timed_stage` reckons it)."""
+    scale = max(1.0, ex.opt.ds_max / TIMED_DS_MAX)
+    return max(3, min(int(round(ex.opt.max_points_per_branch * scale)), ex.opt.max_points - ex.atlas.n_points()))
+
+
+def _store_through_end(ex, b, res: GrazeResult, stored: dict, note: str = "") -> None:
+    """Store :func:`through_result` ``res`` past event-driven branch ``b``'s
+    numerical end (M26): where a stored branch (not ``b``; an event-driven one
+    of a compatible pattern, the same gaits in another reading, or a timed
+    one) holds the timed continuation's points on both sides of the end
+    (each closer than REJOIN_TOL to its polyline) that one is the branch
+    beyond; else the timed continuation followed on from the end with the
+    stage's budget (:func:`~gaitatlas.gaits.timed.follow_through`) is stored.
+    Joined to ``b`` by a THROUGH_KIND bifurcation at the first point past the end."""
+    piece = res.through.pieces[0][0]
+    st = piece.stride
+    near = np.asarray(piece.points[:1 + THROUGH_POINTS], float)
+    met = next((bid for bid, idx, pts in _polylines(ex, st, (b.id,))
+                if max(_segment_distance(pts, u[idx]) for u in near) < REJOIN_TOL), None)
+    if met is not None:
+        ids = [met]
+    else:
+        P = np.asarray(piece.points, float)
+        t = (P[2] - P[1]) / np.linalg.norm(P[2] - P[1])
+        try:
+            through = through_pieces(follow_through(st, P[1], t, max_crossings=FOLLOW_CROSSINGS,
+                                                    **_limits(ex, _stage_budget(ex))))
+        except FAILURES:
+            return
+        ids = _store_through(ex, through, f"past the numerical end of branch {b.id}{note} (M26)", stored, (b.id,))
+    if not ids:
+        return
+    state, energy, speed = res.start
+    bif = ex.atlas.add_bifurcation(BifurcationRecord(
+        THROUGH_KIND, ex.model.timed_pattern_name(b.pattern), state, energy, speed, [], [], b.id,
+        float(b.n_points - 1), None,
+        detail={"simultaneous": list(res.turned), "from_pattern": b.pattern, "schedule": list(st.schedule.names),
+                "beyond": ids[0], "stored_before": met is not None,
+                "found_by": "the timed continuation of a numerical end, no footfall change (M26)"}))
+    ex.atlas.connect(bif, b.id, "on")
+    ex.atlas.connect(bif, ids[0], "on" if met is not None else "start")
+    ties = "; ".join(res.turned) or "no events tied"
+    ex.atlas.append_stop_reason(b.id, f"; the gait goes on past the end (the timed continuation passes it with the "
+                                      f"same footfalls, {ties}: a fixed point of the map) as branch {ids[0]}"
+                                      f"{' (stored before)' if met is not None else ''} (M26, bifurcation {bif})")
 
 
 def swing_graze_events(stride: TimedStride, u) -> list[str]:
