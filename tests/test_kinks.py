@@ -127,3 +127,71 @@ def test_the_gaits_past_the_end_solve_the_oracle_and_both_maps(case):
         for pm in maps:
             img = pm(z)
             assert img.outcome.ok and np.max(np.abs(img.z - z)) < 1e-8
+
+
+def _rec(ex, bid):
+    return next(r for r in ex.atlas.branch_records() if r.id == bid)
+
+
+def _atlas_with(tmp_path, ex_opts, branches):
+    """An Explorer on a new atlas holding ``branches`` ((pattern, points) each, stored as event-driven branches)."""
+    from gaitatlas.atlas import Atlas, BranchRecord
+    from gaitatlas.explorer.driver import Explorer
+    from gaitatlas.explorer.options import ExploreOptions
+
+    opts = ExploreOptions(patterns=(PATTERN, "symmetric-double-stance"), **ex_opts)
+    atlas = Atlas.create(tmp_path / "a.sqlite", "biped", "1", {}, opts.as_dict())
+    probe = Explorer(atlas, "biped", None, opts)
+    ids = []
+    for pattern, pts in branches:
+        ctx = probe.context(pattern)
+        recs = [probe.record(ctx, np.asarray(z, float)) for z in pts]
+        assert all(r is not None for r in recs)
+        ids.append(atlas.add_branch(BranchRecord(pattern, "test", ctx.pmap.keys,
+                                                 "Newton corrector failed at step 9; the map does not fail"), recs))
+    return Explorer(atlas, "biped", None, opts), ids
+
+
+def test_the_end_is_joined_to_the_stored_branch_that_holds_its_gaits(case, tmp_path):
+    """Where a stored branch of a compatible pattern (symmetric-double-stance,
+    the same section) holds the timed continuation's points on both sides of
+    the end, the branch is joined to it by a nonsmooth_end bifurcation and no
+    branch is added; its stop reason says where the gait goes on, and the
+    end no longer counts as a numerical one (numerical_ends.py)."""
+    from gaitatlas.explorer.ends import numerical_end
+    from gaitatlas.explorer.timed import THROUGH_KIND, _store_graze
+
+    _, _, pts, _, _, res, _ = case
+    piece = res.through.pieces[0][0]
+    other = [u[:piece.stride.dim] for u in piece.points[:6]]
+    ex, (b, o) = _atlas_with(tmp_path, {}, [(PATTERN, pts), ("symmetric-double-stance", other)])
+    n = ex.atlas.n_branches()
+    _store_graze(ex, _rec(ex, b), res, {})
+    assert ex.atlas.n_branches() == n
+    bif = [f for f in ex.atlas.bifurcations() if f["kind"] == THROUGH_KIND]
+    assert len(bif) == 1 and bif[0]["branches"] == [b, o] and bif[0]["detail"]["stored_before"]
+    reason = _rec(ex, b).stop_reason
+    assert f"as branch {o} (stored before)" in reason and not numerical_end(reason)
+
+
+def test_with_nothing_stored_beyond_the_timed_branch_is_stored(case, tmp_path):
+    """With no stored branch holding the gaits past the end, the timed
+    continuation from the first point past it is followed and stored (a
+    branch of the pattern's timed reading, its first point past the end and
+    its gaits periodic to 1e-9), joined to the branch by the bifurcation."""
+    from gaitatlas.explorer.timed import THROUGH_KIND, _store_graze
+
+    _, _, pts, _, _, res, _ = case
+    ex, (b,) = _atlas_with(tmp_path, {"max_points_per_branch": 12}, [(PATTERN, pts)])
+    _store_graze(ex, _rec(ex, b), res, {})
+    bif = [f for f in ex.atlas.bifurcations() if f["kind"] == THROUGH_KIND]
+    assert len(bif) == 1 and not bif[0]["detail"]["stored_before"]
+    new = bif[0]["detail"]["beyond"]
+    assert bif[0]["branches"] == sorted([b, new])
+    rec = _rec(ex, new)
+    assert rec.pattern == ex.model.timed_pattern_name(PATTERN)
+    points = ex.atlas.points(new)
+    assert len(points) >= 3 and all(p["residual"] <= 1e-9 for p in points)
+    e = (pts[-1] - pts[-2]) / np.linalg.norm(pts[-1] - pts[-2])
+    first = np.array([points[0]["state"][k] for k in ("xd", "yd", "alpha_l", "alpha_r")])
+    assert float(np.dot(first - pts[-1], e)) > 0
