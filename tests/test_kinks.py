@@ -195,3 +195,48 @@ def test_with_nothing_stored_beyond_the_timed_branch_is_stored(case, tmp_path):
     e = (pts[-1] - pts[-2]) / np.linalg.norm(pts[-1] - pts[-2])
     first = np.array([points[0]["state"][k] for k in ("xd", "yd", "alpha_l", "alpha_r")])
     assert float(np.dot(first - pts[-1], e)) > 0
+
+
+#: two points of the default atlas's forward hopping with two swing oscillations in
+#: symmetric-double-stance (B45), past its fold at E 22.27, on the way down
+HOPPING_PAST_FOLD = ([6.139540264053232, -2.1428506602225807, 1.202187856287628, 1.2021878563138704],
+                     [6.114861548582022, -2.1388725750123023, 1.2050321746780033, 1.205032174820002])
+
+
+def test_no_skipping_branch_point_on_fast_forward_hopping():
+    """§2 Decision 18: skipping would leave forward hopping where the split
+    of the legs' multiplier c of the half-stride map is +1 (Decision 17).
+    Read smoothly (the timed stride, the two lift-offs and the two
+    touch-downs scheduled apart though simultaneous), c rises from 0.373 at
+    E 21.50 to 0.695 at E 20.42 (where the event-driven map's one-sided
+    reading stored a branch point) and stays below 0.75 down to E 20.03:
+    no skipping branch point. The gaits solve the scipy oracle to 1e-8."""
+    from gaitatlas.gaits import PoincareMap
+    from gaitatlas.gaits.shooting import EventSchedule, solve_shooting
+    from gaitatlas.gaits.timed import TimedStride, follow_timed
+
+    pm = PoincareMap("biped", "symmetric-double-stance", rtol=1e-12, atol=1e-12)
+    z0, z1 = (np.array(z) for z in HOPPING_PAST_FOLD)
+    sched = EventSchedule.from_map(pm, z0)
+    assert sched.names == ("liftoff_l", "liftoff_r", "touchdown_l", "touchdown_r")
+    st = TimedStride(pm, sched)
+    u = solve_shooting(st.problem, np.concatenate([z0, sched.times]), tol=1e-11).u
+    t = np.linalg.svd(st.jacobian(u))[2][-1]
+    t = t if np.dot(t[:4], z1 - z0) > 0 else -t
+    br = follow_timed(st, u, t, energy_max=30.0, speed_max=10.0, max_points=45, ds_max=0.01)
+    split = np.array([0.0, 0.0, 1.0, -1.0]) / np.sqrt(2.0)
+    cs, es = [], []
+    for v in br.points:
+        w, V = np.linalg.eig(st.monodromy(v))
+        k = int(np.argmax([abs(np.dot(split, np.real(V[:, i]))) / np.linalg.norm(V[:, i]) for i in range(4)]))
+        cs.append(float(w[k].real))
+        es.append(st.energy(v))
+    assert min(es) < 20.1 and es[0] == pytest.approx(21.5032, abs=1e-3)
+    assert cs[0] == pytest.approx(0.373, abs=2e-3)
+    assert np.all(np.diff(cs) > 0) and max(cs) < 0.75
+    near = int(np.argmin(np.abs(np.array(es) - 20.4262)))
+    assert cs[near] == pytest.approx(0.695, abs=0.01)
+    for v in br.points[::15]:
+        order = np.argsort(v[4:], kind="stable")
+        r, drift = bvp.double_stance_half_stride(*v[:4], [(sched.names[i], v[4 + i]) for i in order])
+        assert np.max(np.abs(r)) < 1e-8 and drift < 1e-9
