@@ -22,6 +22,13 @@ the base class's timed rule (no event against its firing direction is
 physical) has no landing grazes, and the search is skipped
 (:func:`admits_grazes`).
 
+A numerical end that the timed continuation passes with its footfalls
+unchanged, its gaits past the end fixed points of the event-driven map
+(the map only piecewise smooth across the branch: events simultaneous all
+along), is where the gait goes on: a ``nonsmooth_end`` bifurcation joins it
+to the stored branch that holds those gaits, or to the timed branch beyond
+(:func:`through_result`, docs/models.md M26).
+
 The model's timed starts (:meth:`~gaitatlas.models.base.Model.timed_starts`)
 of the explored patterns are followed the same way, the whole branch
 through each (a start whose branch fails is a failed task with the reason). One transaction; a resumed
