@@ -449,6 +449,11 @@ class Atlas(SqliteFile):
         """Append ``text`` to the stop reason of branch ``branch_id``."""
         self.conn.execute("UPDATE branches SET stop_reason = stop_reason || ? WHERE id=?", (text, branch_id))
 
+    def set_stop_reason(self, branch_id: int, text: str) -> None:
+        """Replace the stop reason of branch ``branch_id`` by ``text`` (a
+        later stage that tells why a branch ended, docs/models.md M27)."""
+        self.conn.execute("UPDATE branches SET stop_reason = ? WHERE id=?", (text, branch_id))
+
     def add_bifurcation(self, bif: BifurcationRecord) -> int:
         """Store ``bif``; its id."""
         cur = self.conn.execute(

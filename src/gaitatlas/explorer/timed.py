@@ -396,6 +396,9 @@ class GrazeResult:
     start: tuple
     through: TimedPieces | None
     u0: np.ndarray | None = None
+    #: the first piece runs on past the branch's end to the change, the
+    #: pattern's own map holding its gaits (:func:`held_past_end`, M27): stored too
+    held: bool = False
 
 
 def graze_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
@@ -493,9 +496,17 @@ def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResu
         # not depend on its budget): on past the change only where it ends there
         first = follow_timed(stride, u, t, **_limits(ex, min(budget, KINK_POINTS)))
         cr = cross_timed(first)
+        if cr is None:
+            return unborn_pair(first, pts[-1])
         at = _end_crossing(first, cr)
-        if cr is None or at is None or not np.linalg.norm(at[:stride.dim] - pts[-1]) <= PROBE_REACH:
+        if at is None:
             return None
+        held = None
+        if not np.linalg.norm(at[:stride.dim] - pts[-1]) <= PROBE_REACH:
+            held = held_past_end(pmap, first, pts[-1])
+            if held is None:
+                return None
+            first = _from_point(first, held)
         rest = follow_through(cr.stride, cr.u, cr.tangent, max_crossings=FOLLOW_CROSSINGS - 1,
                               **_limits(ex, budget))
         through = through_pieces([(first, cr)] + rest)
@@ -510,7 +521,92 @@ def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResu
         return None
     return GrazeResult(np.asarray(at, float), "footfall_change",
                        "trade places (a footfall change at the end, M24", list(cr.events), start, through,
-                       np.asarray(at, float))
+                       np.asarray(at, float), held is not None)
+
+
+#: the largest distance (section units) past a numerical end at which the
+#: first timed piece's footfall change is still the end's, where the pattern's
+#: own map holds the piece's gaits up to it (M27; the piece's reach is
+#: KINK_POINTS steps of at most TIMED_DS_MAX)
+HELD_REACH = 0.5
+
+
+def held_past_end(pmap, first, z_end) -> int | None:
+    """Where the first timed piece past a numerical end (``first``, a
+    :class:`~gaitatlas.gaits.timed.TimedBranch` from KINK_BACK back) runs on
+    past the end ``z_end`` to a footfall change farther than PROBE_REACH, and
+    the pattern's own map ``pmap`` holds every point of it from the one
+    nearest the end on as its fixed point (residual ≤ MAX_RESIDUAL) firing
+    the piece's schedule (:func:`~gaitatlas.gaits.timed.footfall_schedule`,
+    the times to 1e-6): the index of that nearest point; else None
+    (docs/models.md M27). Then the end was the corrector's, not the gait's
+    (the branch runs closer to a footfall change than the monodromy's
+    difference step, M17: §2 Decision 19), and the change is the end's."""
+    st = first.stride
+    P = np.asarray(first.points, float)
+    if len(P) < 2:
+        return None
+    dist = np.linalg.norm(P[:, :st.dim] - np.asarray(z_end, float), axis=1)
+    j = int(np.argmin(dist))
+    if not dist[-1] <= HELD_REACH or j == len(P) - 1:
+        return None
+    names = tuple(st.schedule.names)
+    for u in P[j:]:
+        z = u[:st.dim]
+        r = pmap(z)
+        if not r.outcome.ok or not np.linalg.norm(r.z - z) <= MAX_RESIDUAL:
+            return None
+        sched = footfall_schedule(pmap, z, EventSchedule.from_map(pmap, z))
+        if tuple(sched.names) != names or not np.allclose(sched.times, u[st.dim:], rtol=0, atol=1e-6):
+            return None
+    return j
+
+
+def _from_point(br, j: int):
+    """Timed branch ``br`` from its point j on (its period doublings before it left out)."""
+    return replace(br, points=np.asarray(br.points)[j:], period_doublings=[
+        replace(pd, index=pd.index - j) for pd in br.period_doublings if pd.index >= j])
+
+
+def unborn_pair(first, z_end) -> GrazeResult | None:
+    """Where the first timed piece past a numerical end (``first``) ends
+    within PROBE_REACH of the end ``z_end`` because an event's guard touches
+    zero between scheduled events (``ended_by.missed``: a pair of events
+    would appear, M14 item 4) and no branch with the pair is born
+    (:func:`~gaitatlas.gaits.timed.cross_timed` found none, called before):
+    a :class:`GrazeResult` of kind ``pair_not_born`` (no pieces) where the
+    pair's first return (:func:`~gaitatlas.gaits.timed_pairs.flight_return`
+    at the rejected point, just past the tangency) is refused by the model's
+    rule, with its words: the end is physical (docs/models.md M27, §2
+    Decision 16, 19); else None."""
+    from gaitatlas.gaits.timed_pairs import flight_return
+
+    end = first.ended_by
+    if end is None or end.missed is None or first.rejected is None or len(first.points) < 1:
+        return None
+    st = first.stride
+    u_last = np.asarray(first.points[-1], float)
+    past = float(np.linalg.norm(np.asarray(first.rejected, float)[:st.dim] - np.asarray(z_end, float)))
+    if not past <= PROBE_REACH:
+        return None
+    i, k, _ = end.missed
+    partner = st.model.timed_event_partner(k)
+    if partner is None:
+        return None
+    try:
+        fr = flight_return(st, first.rejected, i, k)
+        start = (st.as_dict(u_last), st.energy(u_last), st.speed(u_last))
+    except FAILURES:
+        return None
+    if fr is None or fr.verdict is None or fr.t_return is None:
+        return None
+    names = st.pmap.spec.event_names
+    ev, pe = names[k], names[partner]
+    what = (f"{ev}'s guard touches zero at t {fr.t_peak:.4f} between scheduled events, {past:.1e} past the "
+            f"last point: the pair {ev}, {pe} would appear there, and {pe} at its first return (t "
+            f"{fr.t_return:.4f}, before the guard's peak: ratio {fr.ratio:.2f}) is refused: {fr.verdict}; no "
+            f"gait with the pair is born (the timed continuation, M14 item 4, M27)")
+    return GrazeResult(u_last, "pair_not_born", what, [ev, pe], start, None, u_last)
 
 
 #: the timed continuation's points past a numerical end that must be fixed
@@ -660,7 +756,7 @@ def image_graze(ex, res: GrazeResult | None, sym) -> GrazeResult | None:
     u0 = st.image_point(sym, res.u0)
     through = image_through(ex, res.through, sym)
     return GrazeResult(st.image_point(sym, res.probe), res.kind, res.what, [relabel_events(t, sym) for t in res.turned],
-                       (img.as_dict(u0), img.energy(u0), img.speed(u0)), through, u0)
+                       (img.as_dict(u0), img.energy(u0), img.speed(u0)), through, u0, res.held)
 
 
 def _store_graze(ex, b, res: GrazeResult | None, stored: dict, note: str = "") -> None:
@@ -668,11 +764,14 @@ def _store_graze(ex, b, res: GrazeResult | None, stored: dict, note: str = "") -
     if res is None or _near_stored(stored, ex.model.timed_pattern_name(b.pattern), res.probe,
                                    ex.opt.duplicate_tol):
         return
+    if res.kind == "pair_not_born":
+        _store_unborn(ex, b, res)
+        return
     if res.through is None:
         return
     kind, what, turned = res.kind, res.what, res.turned
     if kind == "footfall_change":
-        _store_end_crossing(ex, b, res, stored, note)
+        (_store_held_crossing if res.held else _store_end_crossing)(ex, b, res, stored, note)
         return
     if kind == THROUGH_KIND:
         _store_through_end(ex, b, res, stored, note)
@@ -776,6 +875,72 @@ def _store_through_end(ex, b, res: GrazeResult, stored: dict, note: str = "") ->
     ex.atlas.append_stop_reason(b.id, f"; the gait goes on past the end (the timed continuation passes it with the "
                                       f"same footfalls, {ties}: a fixed point of the map) as branch {ids[0]}"
                                       f"{' (stored before)' if met is not None else ''} (M26, bifurcation {bif})")
+
+
+#: the head of the stop reason of a branch whose end :func:`unborn_pair` explains
+UNBORN = "a pair of events is not born"
+
+
+def _store_unborn(ex, b, res: GrazeResult) -> None:
+    """The stop reason of event-driven branch ``b`` whose end
+    :func:`unborn_pair` explains (``res``): its head the physical reason,
+    the earlier reason kept in it (docs/models.md M27)."""
+    old = b.stop_reason or ""
+    if old.startswith(UNBORN):
+        return
+    ex.atlas.set_stop_reason(b.id, f"{UNBORN}: {res.what}; was: {old}")
+
+
+def _store_held_crossing(ex, b, res: GrazeResult, stored: dict, note: str = "") -> None:
+    """Store :func:`crossing_result` ``res`` whose first piece runs on past
+    event-driven branch ``b``'s numerical end to the footfall change, the
+    pattern's own map holding its gaits (:func:`held_past_end`, M27): that
+    piece from the end to the change, the branch beyond (or the stored one
+    it lies on, as :func:`_store_end_crossing`), joined by a
+    ``footfall_change`` bifurcation that ``b`` and the piece are on."""
+    pieces = res.through.pieces
+    first, cr = pieces[0]
+    st0, st1 = first.stride, pieces[1][0].stride
+    got = _store_piece(ex, replace(first, stop_reason=f"a footfall change ({_what(cr)})"),
+                       f"past the end of branch {b.id}{note}, where its corrector stopped: the pattern's map "
+                       f"holds these gaits to 1e-9 with the same events (M27)", stored, res.through.records[0])
+    if got is None:
+        return
+    sid, recs = got
+    ex.ctx.setdefault(("timed polylines", st0.pmap.pattern.name), []).append(
+        (sid, np.asarray(first.points[:len(recs)], float)[:, :st0.dim]))
+    beyond = pieces[1][0].points
+    u = np.asarray(beyond[min(2, len(beyond) - 1)], float)
+    met = next((bid for bid, idx, pts in _polylines(ex, st1, (b.id, sid))
+                if _segment_distance(pts, u[idx]) < REJOIN_TOL), None)
+    if met is not None:
+        ids = [met]
+    else:
+        rest = TimedPieces(pieces[1:], res.through.ends[1:], res.through.records[1:])
+        ids = _store_through(ex, rest, f"past the footfall change past the end of branch {b.id}{note}", stored,
+                             (b.id, sid))
+    if not ids:
+        return
+    state, energy, speed = res.start
+    past = float(np.linalg.norm(np.asarray(res.u0, float)[:st0.dim] - np.asarray(first.points[0], float)[:st0.dim]))
+    bif = ex.atlas.add_bifurcation(BifurcationRecord(
+        "footfall_change", ex.model.timed_pattern_name(b.pattern), state, energy, speed, [], [], sid,
+        float(len(recs) - 1), None,
+        detail={"events": list(cr.events), "from_pattern": b.pattern,
+                "to_pattern": ex.model.timed_pattern_name(st1.pmap.pattern.name),
+                "before": list(st0.schedule.names), "after": list(st1.schedule.names),
+                "past_end": past, "held_by": sid,
+                "found_by": "the timed continuation of a numerical end, the pattern's map holding it (M27)"}))
+    ex.atlas.connect(bif, b.id, "on")
+    ex.atlas.connect(bif, sid, "on")
+    ex.atlas.connect(bif, ids[0], "on" if met is not None else "start")
+    ex.atlas.append_stop_reason(sid, f"; goes on past a footfall change ({_what(cr)}) as branch {ids[0]}"
+                                     f"{' (stored before)' if met else ''} (bifurcation {bif})")
+    ex.atlas.append_stop_reason(b.id, f"; the corrector's end, not the gait's: the pattern's map holds the timed "
+                                      f"continuation's gaits past it (branch {sid}) to a footfall change "
+                                      f"({_what(cr)}) {past:.2e} past the last point, where it goes on past a "
+                                      f"footfall change with event times as unknowns as branch {ids[0]}"
+                                      f"{' (stored before)' if met else ''} (M27, bifurcation {bif})")
 
 
 def swing_graze_events(stride: TimedStride, u) -> list[str]:
