@@ -473,8 +473,12 @@ def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResu
     a :class:`GrazeResult` of kind ``footfall_change`` where its first piece
     ends at a located footfall change within PROBE_REACH of the end (the
     pieces past it are the branch beyond; the first one, along the
-    event-driven branch, is not stored), else None. Depends on the branch
-    alone (a worker process may compute it)."""
+    event-driven branch, is not stored), or farther where the pattern's own
+    map holds the piece's gaits from the end to it (:func:`held_past_end`,
+    M27: ``held``, the piece from the end on stored too); of kind
+    ``pair_not_born`` where the piece ends at the end because a pair of
+    events would appear and is not born (:func:`unborn_pair`, M27); else
+    None. Depends on the branch alone (a worker process may compute it)."""
     pts = np.asarray(pts, float)
     if len(pts) < 2:
         return None
