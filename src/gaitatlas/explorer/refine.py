@@ -49,6 +49,11 @@ def points_along(aprob, u0, t, tol: float = REFINE_NEWTON_TOL, max_iter: int = 3
     return point
 
 
+#: half the window of pseudo-arclength next to a root of τ in which σ₂(J − I)'s minimum
+#: is searched when the root's extra multiplier is not within 1e-6 of +1 (M31)
+NEAR_TAU_ROOT = 0.002
+
+
 def refine_branch_point(afam, sp, seed_amplitude: float, direction=None):
     """The branch point, located with tightly integrated maps.
 
@@ -94,9 +99,16 @@ def refine_branch_point(afam, sp, seed_amplitude: float, direction=None):
             found[sg] = (u, J)
             return val
 
+        if candidates:
+            # τ changed sign here: σ₂'s minimum is searched next to that root, not over
+            # the whole window, where the branch's neighbouring branch point can be the
+            # deeper minimum (two 0.0146 apart on galloping in place; docs/models.md M31)
+            s_tau = float(np.dot(candidates[0][0] - sp.u, t))
+            bounds = (s_tau - NEAR_TAU_ROOT, s_tau + NEAR_TAU_ROOT)
+        else:
+            bounds = (-4.0 * seed_amplitude, 4.0 * seed_amplitude)
         try:
-            width = 4.0 * seed_amplitude
-            minimize_scalar(f, bounds=(-width, width), method="bounded", options={"xatol": 1e-10, "maxiter": 80})
+            minimize_scalar(f, bounds=bounds, method="bounded", options={"xatol": 1e-10, "maxiter": 80})
             f(0.0)
             candidates += list(found.values())
         except (ValueError, RuntimeError):
