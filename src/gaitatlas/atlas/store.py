@@ -81,6 +81,12 @@ TASK_ORDERS = ("queue", "novelty")
 #: what ``ExploreOptions.max_branches`` counts (``Atlas.n_branches(budget)``): every stored
 #: branch, or only the followed ones (a mirror image, stored from its partner's branch, is free)
 BRANCH_BUDGETS = ("stored", "followed")
+#: every ``bifurcations.kind`` an atlas holds (:meth:`Atlas.add_bifurcation` refuses
+#: any other; the figures and the report page style each of them)
+BIFURCATION_KINDS = ("branch_point", "period_doubling", "fold", "footfall_change", "nonsmooth",
+                     "landing_graze", "swing_graze")
+#: the options an exploration can change when it is resumed (docs/models.md M29): its budgets
+RESUMABLE_OPTIONS = ("max_branches", "max_points")
 #: the mark of a branch stored as a mirror image (docs/models.md M16) in its stop reason
 IMAGE_NOTE = "(the image of task "
 #: older schema versions this code reads (and upgrades when writing)
@@ -455,7 +461,9 @@ class Atlas(SqliteFile):
         self.conn.execute("UPDATE branches SET stop_reason = ? WHERE id=?", (text, branch_id))
 
     def add_bifurcation(self, bif: BifurcationRecord) -> int:
-        """Store ``bif``; its id."""
+        """Store ``bif``; its id (AtlasError for a kind not in :data:`BIFURCATION_KINDS`)."""
+        if bif.kind not in BIFURCATION_KINDS:
+            raise AtlasError(f"bifurcation kind {bif.kind!r} is not one of: {', '.join(BIFURCATION_KINDS)}")
         cur = self.conn.execute(
             "INSERT INTO bifurcations(kind, pattern, state, energy, speed, eigenvectors, multipliers,"
             " branch_id, point_idx, singular_value, detail, period) VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
@@ -694,4 +702,21 @@ class Atlas(SqliteFile):
             "branches_by_period": self._branches_by_period(),
             # default patterns the explorer left out (their starting family is not found at these parameters)
             "patterns_skipped": {k.split(":", 1)[1]: v for k, v in m.items() if k.startswith("pattern_skipped:")},
+            **self._limits(m),
         }
+
+    def _limits(self, m: dict) -> dict[str, Any]:
+        """``limits``: the exploration's limits and budgets as stored (its
+        options; a resume that raised a budget stored the new one, M29);
+        ``budget_reached``: the budget option that stopped it with tasks
+        left (``max_branches`` or ``max_points``), else None."""
+        opt = m.get("options") if isinstance(m.get("options"), dict) else {}
+        limits = {k: opt.get(k) for k in ("energy_max", "speed_max", *RESUMABLE_OPTIONS)}
+        reached = None
+        if m.get("status") != "complete" and self.pending_count():
+            counted = opt.get("branch_budget") if opt.get("branch_budget") in BRANCH_BUDGETS else "stored"
+            if isinstance(limits["max_branches"], int) and self.n_branches(counted) >= limits["max_branches"]:
+                reached = "max_branches"
+            elif isinstance(limits["max_points"], int) and self.n_points() >= limits["max_points"]:
+                reached = "max_points"
+        return {"limits": limits, "budget_reached": reached}

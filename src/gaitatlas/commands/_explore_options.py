@@ -33,6 +33,20 @@ class ExploreArgs:
     corrector: str = "newton"
     task_order: Optional[str] = None
     branch_budget: Optional[str] = None
+    #: the names of the options given on the command line (None: not known)
+    given: Optional[frozenset] = None
+
+    def resume_changes(self) -> dict:
+        """The options given on the command line as ExploreOptions fields
+        and values: what a resumed exploration is asked to change
+        (``explore(..., resume=True, changes=...)``, docs/models.md M29)."""
+        given = self.given if self.given is not None else frozenset()
+        out = {}
+        for name in given:
+            field = FIELDS.get(name, name)
+            v = getattr(self, name)
+            out[field] = tuple(v) if name == "pattern" and v else v
+        return out
 
     def options(self, model):
         """The :class:`~gaitatlas.explorer.ExploreOptions` for ``model`` (a
@@ -64,6 +78,10 @@ class ExploreArgs:
                               jacobian=self.jacobian, cross_footfall_changes=self.cross,
                               max_period=self.max_period, corrector=self.corrector,
                               task_order=self.task_order, branch_budget=self.branch_budget)
+
+
+#: the ExploreOptions field of each option whose name differs
+FIELDS = {"pattern": "patterns", "max_swing": "max_swing_oscillations", "cross": "cross_footfall_changes"}
 
 
 #: (name, type, typer option) of every explorer option, in the order of the help
@@ -126,17 +144,32 @@ def explore_options(fn):
     added = [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=opt, annotation=tp)
              for name, tp, opt in _OPTIONS]
     names = [name for name, _, _ in _OPTIONS]
+    ctx_param = inspect.Parameter("explore_ctx", inspect.Parameter.KEYWORD_ONLY, annotation=typer.Context)
 
     @functools.wraps(fn)
     def command(**kw):
-        args = ExploreArgs(**{n: kw.pop(n) for n in names})
+        import click
+
+        ctx = kw.pop("explore_ctx")
+        given = frozenset(n for n in names if ctx.get_parameter_source(n) not in
+                          (None, click.core.ParameterSource.DEFAULT, click.core.ParameterSource.DEFAULT_MAP))
+        args = ExploreArgs(**{n: kw.pop(n) for n in names}, given=given)
         return fn(**kw, explore_args=args)
 
-    params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in own] + added
+    params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in own] + added + [ctx_param]
     command.__signature__ = sig.replace(parameters=params)
     command.__annotations__ = {p.name: p.annotation for p in params}
     del command.__wrapped__  # typer reads the signature above, not fn's
     return command
 
 
-__all__ = ["ExploreArgs", "explore_options"]
+def flag(field: str) -> str:
+    """The command-line option of the ExploreOptions ``field``."""
+    name = {v: k for k, v in FIELDS.items()}.get(field, field)
+    for n, _, opt in _OPTIONS:
+        if n == name:
+            return next(d for d in opt.param_decls if d.startswith("--")).split("/")[0]
+    return field
+
+
+__all__ = ["ExploreArgs", "explore_options", "flag"]

@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from ._common import MODEL_HELP, CliError, check_figure_out, check_model, parse_assignments, print_json, run
-from ._explore_options import ExploreArgs, explore_options
+from ._explore_options import ExploreArgs, explore_options, flag
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -24,7 +24,10 @@ def register(app: typer.Typer) -> None:
 def explore(
     model: str = typer.Argument(..., help=MODEL_HELP),
     out: Path = typer.Option(..., "--out", "-o", help="atlas file to write (SQLite)"),
-    resume: bool = typer.Option(False, "--resume", help="continue an interrupted exploration of OUT"),
+    resume: bool = typer.Option(False, "--resume",
+                                help="continue an interrupted exploration of OUT, or one its budget stopped "
+                                     "with a larger --max-branches or --max-points; the other options keep "
+                                     "their stored values (docs/models.md M29)"),
     params: Optional[str] = typer.Option(None, "--param", help="model parameters, e.g. k_leg=20"),
     workers: Optional[int] = typer.Option(None, "--workers", "-j",
                                           help="processes computing branches (default: all cores); "
@@ -38,7 +41,8 @@ def explore(
         import sqlite3
 
         m = check_model(model, "families")
-        from gaitatlas.atlas.store import AtlasError
+        from gaitatlas.atlas.store import RESUMABLE_OPTIONS, AtlasError
+        from gaitatlas.explorer import ResumeRefused
         from gaitatlas.explorer import explore as run_explore
 
         opts = explore_args.options(m)
@@ -65,7 +69,14 @@ def explore(
                             f"elapsed {p.elapsed:.1f} s  {p.message[:80]}")
         try:
             atlas = run_explore(out, model, parse_assignments(params, "--param", allow_infinite=True), opts,
-                                resume=resume, progress=progress, workers=n_workers)
+                                resume=resume, progress=progress, workers=n_workers,
+                                changes=explore_args.resume_changes() if resume else None)
+        except ResumeRefused as exc:   # (docs/models.md M29)
+            what = ", ".join(f"{flag(k)} ({old!r} stored, {new!r} asked)" for k, old, new in exc.refused)
+            budgets = " and ".join(flag(k) for k in RESUMABLE_OPTIONS)
+            raise CliError(f"--resume cannot change {what}: the branches stored in {out} were followed with "
+                           f"the stored value; only {budgets} change on resume (explore afresh into another "
+                           "--out for the others)") from None
         except AtlasError as exc:
             raise CliError(str(exc)) from None
         except sqlite3.OperationalError as exc:  # e.g. the disk filled up while writing
@@ -77,9 +88,19 @@ def explore(
         s = atlas.summary()
         atlas.close()
         typer.echo(f"{out}: {s['branches']} branches, {s['points']} points, "
-                   f"{s['bifurcations']} bifurcations ({s['status']})")
+                   f"{s['bifurcations']} bifurcations ({ended(s)})")
 
     run(go)
+
+
+def ended(s: dict) -> str:
+    """How an exploration ended, from its atlas's summary ``s``: ``complete``,
+    or the budget that stopped it with tasks left and how to go on (M29)."""
+    if s["status"] == "complete" or not s.get("budget_reached"):
+        return s["status"]
+    opt = "--" + s["budget_reached"].replace("_", "-")
+    return (f"{s['status']}: stopped at {opt} {s['limits'][s['budget_reached']]} with {s['tasks_pending']} "
+            f"tasks pending; go on with --resume {opt} N")
 
 
 def _open(path: Path):

@@ -14,12 +14,12 @@ it needs it asks the model (:class:`~gaitatlas.models.base.Model`). See
 docs/atlas.md.
 """
 
-from .driver import Explorer, Progress, explore
+from .driver import Explorer, Progress, ResumeRefused, explore
 from .options import (ACCURATE_FD_STEP, BRANCH_POINT_SV, MAX_RESIDUAL, PERIOD_DOUBLING_TOL,
                       ExploreOptions)
 from .refine import extra_multiplier_distance
 
 __all__ = [
     "ACCURATE_FD_STEP", "BRANCH_POINT_SV", "ExploreOptions", "Explorer", "MAX_RESIDUAL",
-    "PERIOD_DOUBLING_TOL", "Progress", "explore", "extra_multiplier_distance",
+    "PERIOD_DOUBLING_TOL", "Progress", "ResumeRefused", "explore", "extra_multiplier_distance",
 ]

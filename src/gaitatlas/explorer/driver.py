@@ -22,14 +22,16 @@ The parts: :mod:`.options`, :mod:`.seeding`, :mod:`.follow`, :mod:`.crossing`,
 from __future__ import annotations
 
 import contextlib
+import json
 import time
 from pathlib import Path
 from dataclasses import dataclass, field, replace
-from typing import Callable, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
 from gaitatlas.atlas import Atlas, AtlasError, PointRecord
+from gaitatlas.atlas.store import RESUMABLE_OPTIONS
 from gaitatlas.continuation.gaits import GaitFamily
 from gaitatlas.gaits.iterated import IteratedMap, iterate
 from gaitatlas.gaits.poincare import PoincareMap
@@ -292,6 +294,56 @@ def _completed(spec, stored):
         return stored
 
 
+class ResumeRefused(AtlasError):
+    """A resume asked to change options a stored atlas cannot change
+    (docs/models.md M29); ``refused``: ``[(option, stored, asked)]``."""
+
+    def __init__(self, path, refused: list[tuple[str, Any, Any]]):
+        self.refused = refused
+        what = ", ".join(f"{k} ({old!r} stored, {new!r} asked)" for k, old, new in refused)
+        super().__init__(f"{path}: a resumed exploration cannot change {what}: the branches stored so far "
+                         f"were followed with the stored value; only {' and '.join(RESUMABLE_OPTIONS)} change "
+                         "on resume (explore afresh into another file for the others)")
+
+
+def resumed_options(path, stored: ExploreOptions, changes: Mapping[str, Any] | None,
+                    skipped: tuple[str, ...] = ()) -> ExploreOptions:
+    """The options a resume of the atlas ``path``, explored with ``stored``,
+    goes on with: the budgets of ``changes`` (:data:`RESUMABLE_OPTIONS`,
+    raised or lowered: the queue goes on from where a budget stopped it) in
+    place of the stored ones; any other option of ``changes`` that differs
+    from the stored one is refused (:class:`ResumeRefused`, docs/models.md
+    M29), since the branches stored so far were followed with it. The
+    patterns asked for match also with ``skipped`` (the default patterns the
+    exploration left out) among the stored ones."""
+    fields = set(ExploreOptions.__dataclass_fields__)
+    new: dict[str, Any] = {}
+    refused = []
+    for k, v in (changes or {}).items():
+        if k not in fields:
+            raise TypeError(f"{k!r} is not an ExploreOptions field")
+        old = getattr(stored, k)
+        if k in RESUMABLE_OPTIONS:
+            new[k] = v
+        elif k == "patterns":
+            if v is not None and tuple(v) != tuple(old) and set(v) != set(old) | set(skipped):
+                refused.append((k, list(old), list(v)))
+        elif v is not None and v != old:
+            refused.append((k, old, v))
+    if refused:
+        raise ResumeRefused(path, refused)
+    return replace(stored, **new)
+
+
+def _changes_asked(options: ExploreOptions | None) -> dict[str, Any]:
+    """The fields of ``options`` set to other than :class:`ExploreOptions`'s defaults."""
+    if options is None:
+        return {}
+    default = ExploreOptions()
+    return {k: getattr(options, k) for k in ExploreOptions.__dataclass_fields__
+            if getattr(options, k) != getattr(default, k)}
+
+
 def explore(
     path,
     model: str,
@@ -301,15 +353,29 @@ def explore(
     resume: bool = False,
     progress: Callable[[Progress], None] | None = None,
     workers: int = 1,
+    changes: Mapping[str, Any] | None = None,
 ) -> Atlas:
     """Explore the gait atlas of ``model`` into the SQLite file ``path``.
 
     ``workers`` processes compute branches in parallel (1: all in this
     process); this process alone writes the atlas, storing the branches in
     task order, so the atlas is the same for any number of workers.
+
+    ``resume``: go on with the stored atlas ``path`` and its stored options
+    (docs/models.md M29). ``changes`` (ExploreOptions field names and
+    values; with ``resume`` only, else ``options`` says it all): the
+    options this run asks for, e.g. ``{"max_branches": 40}`` to go on past
+    the stored budget; without it, the fields of ``options`` other than
+    ExploreOptions's defaults. Only the budgets (``max_branches``,
+    ``max_points``) may differ from the stored values; the new ones are
+    stored. Any other difference is refused (:class:`ResumeRefused`, an
+    AtlasError) before the file is touched.
     """
     check_workers(workers)
     m = get_model(model)
+    if changes is not None and not resume:
+        raise TypeError("changes is for resume=True; give the options of a new exploration as options")
+    asked_changes = dict(changes) if changes is not None else _changes_asked(options)
     options = (options or ExploreOptions()).for_model(m)
     asked = tuple(options.patterns) != tuple(m.explore_patterns)
     spec = m.spec
@@ -321,9 +387,15 @@ def explore(
             raise AtlasError(f"{path} is an atlas of model {meta.get('model')!r}, not {spec.name!r}")
         if _completed(spec, meta.get("params")) != p:
             raise AtlasError(f"{path} was explored with parameters {meta.get('params')}, not {p}")
-        atlas = Atlas.open(path, writable=True)
         saved = meta.get("options") or {}
-        options = ExploreOptions(**{**saved, "patterns": tuple(saved.get("patterns") or options.patterns)})
+        stored = ExploreOptions(**{**saved, "patterns": tuple(saved.get("patterns") or options.patterns)})
+        skipped = tuple(k[len(SKIPPED_META):] for k in meta if k.startswith(SKIPPED_META))
+        options = resumed_options(path, stored, asked_changes, skipped)
+        atlas = Atlas.open(path, writable=True)
+        if options != stored:
+            with atlas.transaction():
+                budgets = {k: getattr(options, k) for k in RESUMABLE_OPTIONS}
+                atlas.set_meta("options", json.dumps({**saved, **budgets}))
         pool = None
     else:
         # the pool's processes start while the starts are checked (on an empty
