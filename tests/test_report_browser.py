@@ -26,8 +26,8 @@ from gaitatlas.atlas import Atlas
 from gaitatlas.models import get_model
 from gaitatlas.viz.atlas import load_atlas, point_compression
 from gaitatlas.viz.report import (
-    MAX_REPORT_BYTES, REPORT_NAME, anim_frames, grf_code, grf_values, report_data, shown_value, text_label,
-    track_code, track_values, write_report,
+    MAX_REPORT_BYTES, REPORT_NAME, VIEW_ABOVE, anim_frames, grf_code, grf_values, report_data, shown_value,
+    text_label, track_code, track_values, write_report,
 )
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -135,6 +135,37 @@ def test_embedded_data_matches_the_atlas(report, atlas, atlas_path):
     assert d["keyLabels"]["alpha_l"] == {"label": "αₗ", "plain": "α_l"}
     assert d["keyLabels"]["alphad_r"] == {"label": "α̇ᵣ", "plain": "α̇_r"}
     assert set(d["keyLabels"]) == set(model.key_labels)
+
+
+def _frame_points(a: dict) -> np.ndarray:
+    """Every drawn point of every frame of a decoded animation (frames x m x 2)."""
+    n = len(a["trunk"])
+    parts = [a["trunk"].reshape(n, -1, 2)]
+    for L in a["legs"].values():
+        parts += [L["j"].reshape(n, 1, 2), L["f"].reshape(n, 1, 2)]
+    parts += [v.reshape(n, -1, 2) for v in a["seg"].values()]
+    return np.concatenate(parts, axis=1)
+
+
+def test_every_animation_frame_is_inside_its_view(report):
+    # the page draws a stride at one scale (report.py anim_view): every
+    # frame's trunk, joints and feet lie inside [bottom, top] and within the
+    # half width of the trunk's mean x, the camera's centre
+    d = _payload(report["path"])
+    tops = []
+    for key, anim in d["anims"].items():
+        a = anim_frames(anim, d["meta"]["frames"])
+        bottom, top, half = a["view"]
+        pts = _frame_points(a)
+        cx = a["trunk"][:, 0::2].mean(axis=1)
+        assert np.all((pts[..., 1] > bottom) & (pts[..., 1] < top)), key
+        assert np.all(np.abs(pts[..., 0] - cx[:, None]) < half), key
+        assert bottom < 0.0 < top
+        tops.append((float(pts[..., 1].max()), top))
+    # the atlas has hops whose apex is above the fixed view the page had
+    # (1.57 l0 over the ground): there the view grew with the track
+    high = [t for t in tops if t[0] > VIEW_ABOVE]
+    assert high and all(top > apex for apex, top in high)
 
 
 def test_grf_code_keeps_the_rounded_samples():
@@ -381,6 +412,33 @@ def test_animation_advances_and_says_when_it_shows_a_neighbour(page, report, atl
     f0 = _panel(page)["frame"]
     page.wait_for_timeout(300)
     assert _panel(page)["frame"] == f0
+
+
+@browser_only
+def test_the_animation_of_a_high_hop_shows_every_frame_whole(page, report):
+    # the animation with the highest apex: each frame the page draws lies
+    # inside the world rectangle it shows (dataset.view), the old fixed view
+    # (VIEW_ABOVE over the ground) cut it
+    d = _payload(report["path"])
+    key = max(d["anims"], key=lambda k: d["anims"][k]["view"][1])
+    a = anim_frames(d["anims"][key], d["meta"]["frames"])
+    pts = _frame_points(a)
+    assert pts[..., 1].max() > VIEW_ABOVE
+    bid, idx = key.split(":")
+    _open(page, report, f"#branch={bid}&point={idx}")
+    n = len(a["trunk"])
+    seen = set()
+    for _ in range(12):
+        page.wait_for_timeout(90)
+        frame, view = page.evaluate("[Number(document.getElementById('anim-frame').dataset.frame),"
+                                    " JSON.parse(document.getElementById('anim-frame').dataset.view)]")
+        k, loop = frame % n, frame // n
+        p = pts[k] + [loop * a["L"], 0.0]
+        x0, x1, y0, y1 = view
+        assert np.all((p[:, 0] > x0) & (p[:, 0] < x1) & (p[:, 1] > y0) & (p[:, 1] < y1)), (frame, view)
+        seen.add(k)
+    assert len(seen) > 5
+    assert not page.errors
 
 
 @browser_only

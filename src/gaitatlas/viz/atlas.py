@@ -78,15 +78,19 @@ GAIT_CLASS_COLORS: dict[str, str] = {
 EXTRA_COLORS = ("#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd",
                 "#e6550d", "#31a354", "#756bb1", "#636363")
 
-#: marker, short label and long name of each bifurcation kind (atlas schema)
+#: marker, short label and long name of each bifurcation kind the store holds
+#: (``gaitatlas.atlas.store.BIFURCATION_KINDS``, every one styled: tested)
 BIFURCATION_STYLES: dict[str, tuple[str, str, str]] = {
     "branch_point": ("o", "BP", "branch point"),
     "period_doubling": ("s", "PD", "period doubling"),
     "fold": ("^", "LP", "fold"),
+    "footfall_change": ("D", "FC", "footfall change (two events trade places)"),
     "nonsmooth": ("X", "NS", "nonsmooth (derivative jump)"),
     "landing_graze": ("v", "LG", "landing graze (scheduled landings beyond)"),
+    "swing_graze": ("<", "SG", "swing graze (a swing foot reaches the ground)"),
 }
-_OTHER_BIF = ("D", "?", "other")
+#: the style of a kind this version does not know (an atlas written by a newer one)
+_OTHER_BIF = ("*", "?", "other")
 
 STABLE_WIDTH = 2.8     # line width of stable parts (points)
 UNSTABLE_WIDTH = 0.9   # line width of unstable parts
@@ -522,7 +526,7 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True,
     from matplotlib.collections import LineCollection
     from matplotlib.lines import Line2D
 
-    from .draw import new_figure
+    from .draw import new_figure, widen_to_fit
 
     data = load_atlas(source)
     keys = parse_view(view, data)
@@ -701,12 +705,14 @@ def atlas_figure(source, view: str = "3d", *, compression: bool = True,
         for n in sorted(iso_used):
             handles.append(Line2D([], [], color=COMPRESSION_GREY, lw=0.8, ls="-" if n == 1 else ":",
                                   label=f"max. compression, {n} leg{'s' if n > 1 else ''}\n(in place, level in l0)"))
-        fig.legend(handles=handles, loc="center left", bbox_to_anchor=(0.72 if three else 0.69, 0.5),
-                   fontsize="small", frameon=False)
+        leg = fig.legend(handles=handles, loc="center left", bbox_to_anchor=(0.72 if three else 0.69, 0.5),
+                         fontsize="small", frameon=False)
     if title is None:
         par = ", ".join(f"{k} = {v:.4g}" for k, v in data.params.items())
         title = (f"{data.model} atlas: {n_drawn} branches, {len(bifs)} bifurcations"
                  + (f"\n{par}" if par else ""))
     fig.suptitle(title, fontsize="medium", x=0.37 if legend else 0.5)
+    if legend and figsize is None:
+        widen_to_fit(fig, leg)   # long entries widen the figure, not run off its edge
     fig.atlas_keys = keys  # for callers and tests
     return fig

@@ -150,6 +150,46 @@ class PoseArtists:
         return [*self.springs.values(), *self.feet.values(), self.trunk, *self.segments.values()]
 
 
+def outside_figure(fig: Figure, tol: float = 0.5) -> list:
+    """What of ``fig`` a saved file would cut: the legends, the figure's
+    texts (its title) and the axes (with their tick labels, axis labels and
+    texts, as drawn) whose extent reaches beyond the figure's edges by more
+    than ``tol`` pixels."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    w, h = fig.bbox.width, fig.bbox.height
+    out = []
+    for a in [*fig.legends, *fig.texts, *([fig._suptitle] if fig._suptitle is not None else []), *fig.axes]:
+        if not a.get_visible() or (hasattr(a, "get_text") and not a.get_text().strip()):
+            continue
+        e = a.get_tightbbox(r) if a in fig.axes else a.get_window_extent(r)
+        if e is not None and (e.x0 < -tol or e.y0 < -tol or e.x1 > w + tol or e.y1 > h + tol):
+            out.append(a)
+    return out
+
+
+def widen_to_fit(fig: Figure, artist, pad: float = 0.1) -> None:
+    """Widen ``fig`` on the right until ``artist`` (a legend beside the
+    axes) ends ``pad`` inches inside it, everything else kept where it is in
+    inches: the axes, the figure legends and the title are anchored in
+    figure fractions, which are scaled to the new width."""
+    fig.canvas.draw()
+    right = artist.get_window_extent(fig.canvas.get_renderer()).x1 / fig.dpi + pad
+    old = fig.get_figwidth()
+    if right <= old:
+        return
+    r = old / right
+    fig.set_figwidth(right)
+    for ax in fig.axes:
+        p = ax.get_position()
+        ax.set_position([p.x0 * r, p.y0, p.width * r, p.height])
+    for leg in fig.legends:
+        b = leg.get_bbox_to_anchor().transformed(fig.transFigure.inverted())
+        leg.set_bbox_to_anchor((b.x0 * r, b.y0, b.width * r, b.height), transform=fig.transFigure)
+    if fig._suptitle is not None:
+        fig._suptitle.set_x(fig._suptitle.get_position()[0] * r)
+
+
 def draw_ground(ax, x0: float, x1: float, *, hatch: float = 0.1, depth: float = 0.06):
     """The ground line y = 0 from x0 to x1 with hatching below it (moves with
     the world, so a moving camera shows motion)."""

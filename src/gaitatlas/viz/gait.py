@@ -197,10 +197,15 @@ def keyframes_figure(source, n_frames: int = 8, *, strides: int = 1, spacing: fl
     dxs = gap * np.arange(n_frames)
     xs = pts[..., 0] + dxs[:, None]
     x0, x1 = float(xs.min()) - 0.2, float(xs.max()) + 0.2
-    ytop = float(pts[..., 1].max()) + 0.15
-    ybot = -0.3 if show_time else -0.12
+    # room for the trunk's disc (13 pt across) above the highest point: in
+    # l0, more in a long strip drawn at a small scale
+    w = figsize[0] if figsize is not None else float(np.clip(1.05 * (x1 - x0), 6.4, 16.0))
+    ytop = float(pts[..., 1].max()) + max(0.15, 8.0 / 72.0 / (0.98 * w / (x1 - x0)))
+    # (a swing foot may pass below the ground line: the limits and the time
+    # labels below it come from every frame's points)
+    low = min(0.0, float(pts[..., 1].min()) - 0.05)
+    ybot = low - (0.3 if show_time else 0.12)
     if figsize is None:
-        w = float(np.clip(1.05 * (x1 - x0), 6.4, 16.0))
         figsize = (w, w * (ytop - ybot) / (x1 - x0) + (0.45 if title != "" else 0.05))
     fig = new_figure(figsize, dpi)
     ax = fig.add_axes([0.01, 0.01, 0.98, 0.86 if title != "" else 0.98])
@@ -210,7 +215,7 @@ def keyframes_figure(source, n_frames: int = 8, *, strides: int = 1, spacing: fl
     for k in range(n_frames):
         PoseArtists(ax, pose, k, dx=dxs[k], tag=f"_{k}", colors=colors, far_side=far)
         if show_time:
-            ax.text(pose.com[k, 0] + dxs[k], -0.2, f"{(times[k] - data.t0) / data.stride_time:.2f}",
+            ax.text(pose.com[k, 0] + dxs[k], low - 0.2, f"{(times[k] - data.t0) / data.stride_time:.2f}",
                     ha="center", va="center", fontsize="small", color="0.3", gid=f"time_{k}")
     ax.set_xlim(x0, x1)
     ax.set_ylim(ybot, ytop)
@@ -323,8 +328,9 @@ def gait_animation(source, n_frames: int = 60, *, strides: int = 3, fps: float =
                    dpi: float = 80, show_time: bool = True):
     """An animation of ``n_frames`` frames over ``strides`` strides: the model on
     a hatched ground line, the camera following the COM horizontally
-    (``view_width`` l0 wide). Returns a FuncAnimation (its ``save_count`` is
-    ``n_frames``; the figure is ``anim._fig``)."""
+    (``view_width`` l0 wide, or wider where the body is: every frame's body
+    and feet inside, as in height). Returns a FuncAnimation (its
+    ``save_count`` is ``n_frames``; the figure is ``anim._fig``)."""
     if n_frames < 1:
         raise ValueError(f"n_frames={n_frames} must be >= 1")
     if not view_width > 0:
@@ -334,8 +340,11 @@ def gait_animation(source, n_frames: int = 60, *, strides: int = 3, fps: float =
     times = animation_times(data, n_frames, strides)
     pose = data.pose(times)
     pts = pose.points()
+    # the limits from the whole track: every frame's body and feet inside (a
+    # long flight's apex, a swing foot below the ground line, a long trunk)
     ytop = max(float(pts[..., 1].max()) + 0.25, 1.3)
-    ybot = -0.15
+    ybot = min(-0.15, float(pts[..., 1].min()) - 0.1)
+    view_width = max(view_width, 2 * float(np.abs(pts[..., 0] - pose.com[:, None, 0]).max()) + 0.3)
     fig = new_figure((width, width * (ytop - ybot) / view_width), dpi)
     ax = fig.add_axes([0.0, 0.0, 1.0, 1.0])
     ax.set_axis_off()

@@ -57,7 +57,7 @@ from .atlas import (
 from .data import GaitData, vertical_grf
 
 __all__ = ["REPORT_NAME", "report_data", "render_report", "write_report", "ReportResult", "grf_code",
-           "grf_values", "track_code", "track_values", "anim_frames", "shown_value"]
+           "grf_values", "track_code", "track_values", "anim_frames", "anim_view", "shown_value"]
 
 REPORT_NAME = "atlas.html"
 DEFAULT_EVERY = 3
@@ -71,11 +71,12 @@ GRF_SCALE = 1000  # the embedded vertical GRF: integers of 1/GRF_SCALE M g (roun
 #: plotly marker symbols of the bifurcation kinds in 2-D and in 3-D views (scatter3d
 #: knows fewer symbols), as in the matplotlib figures where possible
 PLOTLY_SYMBOLS_2D = {"branch_point": "circle-open", "period_doubling": "square-open",
-                     "fold": "triangle-up-open", "nonsmooth": "x-thin-open",
-                     "landing_graze": "triangle-down-open"}
+                     "fold": "triangle-up-open", "footfall_change": "diamond-open",
+                     "nonsmooth": "x-thin-open", "landing_graze": "triangle-down-open",
+                     "swing_graze": "triangle-left-open"}
 PLOTLY_SYMBOLS_3D = {"branch_point": "circle-open", "period_doubling": "square-open",
-                     "fold": "diamond-open", "nonsmooth": "x",
-                     "landing_graze": "cross"}
+                     "fold": "diamond-open", "footfall_change": "diamond", "nonsmooth": "x",
+                     "landing_graze": "cross", "swing_graze": "square"}
 
 
 class ReportResult(dict):
@@ -243,8 +244,28 @@ def _point_record(data: AtlasData, b: dict, p: dict, pmaps: dict, *, grf_samples
             "trunk": track_code(trunk), "legs": legs,
             "seg": {name: track_code(v.reshape(frames, -1)) for name, v in pose.segments.items()},
             "L": float(p["stride_length"]),
+            "view": anim_view(pose.points(), trunk[:, 0::2].mean(axis=1)),
         }
     return rec, anim, True
+
+
+#: the page's animation shows at least this much (l0): from VIEW_BELOW under
+#: the ground to VIEW_ABOVE over it, VIEW_HALF_WIDTH either side of the trunk
+VIEW_BELOW, VIEW_ABOVE, VIEW_HALF_WIDTH = 0.28, 1.57, 0.9
+VIEW_MARGIN = 0.15   # room around the drawn points (the trunk's disc, the feet's circles)
+
+
+def anim_view(points: np.ndarray, cx: np.ndarray) -> list[float]:
+    """[bottom, top, half width] (l0) of the page's animation of a stride
+    whose drawn points at every frame are ``points`` (frames x m x 2) and
+    whose camera follows ``cx`` (the trunk's mean x, frames): the one scale
+    of the whole stride at which every frame's body and feet are inside the
+    canvas (a long flight's apex, a swing foot below the ground line)."""
+    y = points[..., 1]
+    bottom = min(-VIEW_BELOW, float(y.min()) - VIEW_MARGIN)
+    top = max(VIEW_ABOVE, float(y.max()) + VIEW_MARGIN)
+    half = max(VIEW_HALF_WIDTH, float(np.abs(points[..., 0] - cx[:, None]).max()) + VIEW_MARGIN)
+    return [round(bottom, 3), round(top, 3), round(half, 3)]
 
 
 def report_data(source, *, every: int = DEFAULT_EVERY, frames: int = DEFAULT_FRAMES,

@@ -717,7 +717,7 @@
         j: L.j ? trackValues(L.j) : trunk.map(function (t) { return [t[0], t[1]]; }) };
     });
     Object.keys(a.seg || {}).forEach(function (name) { seg[name] = trackValues(a.seg[name]); });
-    return { trunk: trunk, legs: legs, seg: seg, L: a.L };
+    return { trunk: trunk, legs: legs, seg: seg, L: a.L, view: a.view };
   }
 
   function nearestAnimated(b, i) {
@@ -768,8 +768,10 @@
     var cx = 0, cnt = tr.length / 2;
     for (var q = 0; q < tr.length; q += 2) cx += tr[q];
     cx = cx / cnt + dx;
-    var scale = H / 1.85;             // px per l0
-    var y0 = H - 0.28 * scale;        // ground line in px
+    // one scale for the whole stride (report.py anim_view): every frame's body and feet inside
+    var v = a.view;
+    var scale = Math.min(H / (v[1] - v[0]), W / 2 / v[2]);   // px per l0
+    var y0 = H + v[0] * scale;        // ground line in px
     function X(x) { return W / 2 + (x - cx) * scale; }
     function Y(y) { return y0 - y * scale; }
     // ground with hatching that moves with the world
@@ -827,6 +829,8 @@
     counter.textContent = "frame " + (k + 1) + " / " + n + " · stride " + (loop + 1);
     counter.dataset.frame = String(A.total);
     counter.dataset.comX = String(tr[0] + dx);
+    // the shown world rectangle [x0, x1, y0, y1] in l0 (the tests check every frame fits in it)
+    counter.dataset.view = JSON.stringify([cx - W / 2 / scale, cx + W / 2 / scale, -(H - y0) / scale, y0 / scale]);
   }
 
   $("anim-play").addEventListener("click", function () {
