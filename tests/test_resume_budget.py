@@ -47,9 +47,16 @@ def test_a_resume_with_a_larger_branch_budget_gives_the_atlas_explored_to_it(sto
         ("running", 10, "max_branches", 10)
     assert s["tasks_pending"] > 0
     before = _rows(stopped)
-    # a plain resume keeps the stored budget: nothing is added
+    # a plain resume keeps the stored budget: nothing is added, and the line says how to go on
     explore(stopped, "biped", resume=True).close()
     assert _rows(stopped) == before
+    p = subprocess.run(EXE + ["explore", "biped", "--out", str(stopped), "--resume", "-q"], capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert _rows(stopped) == before
+    assert (f"10 branches, {s['points']} points, {s['bifurcations']} bifurcations (running: stopped at "
+            f"--max-branches 10 with {s['tasks_pending']} tasks pending; go on with --resume --max-branches N)"
+            in p.stdout)
     p = subprocess.run(EXE + ["explore", "biped", "--out", str(stopped), "--resume", "--max-branches", "14",
                               "--workers", "1", "-q"], capture_output=True, text=True, timeout=900)
     assert p.returncode == 0, p.stderr

@@ -148,11 +148,10 @@ def explore_options(fn):
 
     @functools.wraps(fn)
     def command(**kw):
-        import click
-
         ctx = kw.pop("explore_ctx")
-        given = frozenset(n for n in names if ctx.get_parameter_source(n) not in
-                          (None, click.core.ParameterSource.DEFAULT, click.core.ParameterSource.DEFAULT_MAP))
+        # (by name: typer brings its own copy of click's ParameterSource)
+        given = frozenset(n for n in names if getattr(ctx.get_parameter_source(n), "name", "DEFAULT")
+                          not in ("DEFAULT", "DEFAULT_MAP"))
         args = ExploreArgs(**{n: kw.pop(n) for n in names}, given=given)
         return fn(**kw, explore_args=args)
 

@@ -324,7 +324,8 @@ def resumed_options(path, stored: ExploreOptions, changes: Mapping[str, Any] | N
             raise TypeError(f"{k!r} is not an ExploreOptions field")
         old = getattr(stored, k)
         if k in RESUMABLE_OPTIONS:
-            new[k] = v
+            if v is not None:   # (None: not asked for, the stored budget kept)
+                new[k] = v
         elif k == "patterns":
             if v is not None and tuple(v) != tuple(old) and set(v) != set(old) | set(skipped):
                 refused.append((k, list(old), list(v)))
