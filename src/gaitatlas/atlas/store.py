@@ -84,7 +84,7 @@ BRANCH_BUDGETS = ("stored", "followed")
 #: every ``bifurcations.kind`` an atlas holds (:meth:`Atlas.add_bifurcation` refuses
 #: any other; the figures and the report page style each of them)
 BIFURCATION_KINDS = ("branch_point", "period_doubling", "fold", "footfall_change", "nonsmooth",
-                     "landing_graze", "swing_graze")
+                     "landing_graze", "swing_graze", "nonsmooth_end")
 #: the options an exploration can change when it is resumed (docs/models.md M29): its budgets
 RESUMABLE_OPTIONS = ("max_branches", "max_points")
 #: the mark of a branch stored as a mirror image (docs/models.md M16) in its stop reason

@@ -88,6 +88,7 @@ BIFURCATION_STYLES: dict[str, tuple[str, str, str]] = {
     "nonsmooth": ("X", "NS", "nonsmooth (derivative jump)"),
     "landing_graze": ("v", "LG", "landing graze (scheduled landings beyond)"),
     "swing_graze": ("<", "SG", "swing graze (a swing foot reaches the ground)"),
+    "nonsmooth_end": (">", "NE", "nonsmooth end (the gait goes on through it)"),
 }
 #: the style of a kind this version does not know (an atlas written by a newer one)
 _OTHER_BIF = ("*", "?", "other")

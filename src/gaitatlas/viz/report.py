@@ -73,10 +73,10 @@ GRF_SCALE = 1000  # the embedded vertical GRF: integers of 1/GRF_SCALE M g (roun
 PLOTLY_SYMBOLS_2D = {"branch_point": "circle-open", "period_doubling": "square-open",
                      "fold": "triangle-up-open", "footfall_change": "diamond-open",
                      "nonsmooth": "x-thin-open", "landing_graze": "triangle-down-open",
-                     "swing_graze": "triangle-left-open"}
+                     "swing_graze": "triangle-left-open", "nonsmooth_end": "triangle-right-open"}
 PLOTLY_SYMBOLS_3D = {"branch_point": "circle-open", "period_doubling": "square-open",
                      "fold": "diamond-open", "footfall_change": "diamond", "nonsmooth": "x",
-                     "landing_graze": "cross", "swing_graze": "square"}
+                     "landing_graze": "cross", "swing_graze": "square", "nonsmooth_end": "circle"}
 
 
 class ReportResult(dict):
