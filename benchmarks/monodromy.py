@@ -52,7 +52,11 @@ section's differences and the Python call (≈ 0.5 map). Quiet machine at sessio
 exact_over_map=3.79 (forward running 2.86, skipping 2.89, hopping 3.21, walking 4.37, in place
 4.48 and 4.50), fd_over_exact=2.17, shooting_exact_over_map=3.09.
 
-Run: ``.venv/bin/python benchmarks/monodromy.py [--repeats N]``
+``--accuracy RTOL [--tangent-tols 0,1e-9,…]`` prints instead, per point, the replay's
+steps and the monodromy's error against rtol = atol = 1e-13 for each tangent tolerance
+(docs/models.md M25's table; ``default`` is ``tangent_tolerance``'s).
+
+Run: ``.venv/bin/python benchmarks/monodromy.py [--repeats N | --accuracy RTOL]``
 """
 
 from __future__ import annotations
@@ -64,7 +68,7 @@ import time
 import numpy as np
 
 from gaitatlas.gaits import PoincareMap, find_gait
-from gaitatlas.gaits.monodromy import exact_jacobian
+from gaitatlas.gaits.monodromy import exact_jacobian, tangent_tolerance
 from gaitatlas.gaits.shooting import EventSchedule, ShootingProblem
 
 GAITS = [
@@ -107,9 +111,35 @@ def _medians(fns, repeats, inner):
     return [statistics.median(t) for t in times]
 
 
+def _accuracy(points, rtol, tols) -> None:
+    """Per point: the map's steps, then per tangent tolerance the replay's steps and
+    max|J - J_ref| / max(1, max|J_ref|), J_ref at rtol = atol = 1e-13 (old norm)."""
+    tt = [None if t == "default" else float(t) for t in tols.split(",")]
+    print(f"rtol={rtol:g}; per tangent tolerance: replay steps / relative error of J")
+    for name, pattern, state in points:
+        pm = PoincareMap("biped", pattern, rtol=rtol, atol=rtol)
+        z = pm.vector(state)
+        ref = exact_jacobian(PoincareMap("biped", pattern, rtol=1e-13, atol=1e-13), z,
+                             tangent_tol=0.0).jac
+        scale = max(1.0, float(np.max(np.abs(ref))))
+        row = []
+        for t in tt:
+            ex = exact_jacobian(pm, z, tangent_tol=t)
+            label = f"{tangent_tolerance(rtol, rtol):g}*" if t is None else f"{t:g}"
+            row.append(f"{label}: {ex.n_steps} / {np.max(np.abs(ex.jac - ref)) / scale:.1e}")
+        print(f"{name:18s} map {pm(z).n_steps:3d}  " + "  ".join(row))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--accuracy", metavar="RTOL", type=float, default=None,
+                    help="print the steps and error of the exact monodromy at map tolerance "
+                         "RTOL against rtol = atol = 1e-13 for the tangent tolerances of "
+                         "--tangent-tols (docs/models.md M25) and stop")
+    ap.add_argument("--tangent-tols", default="0,1e-9,1e-8,1e-7",
+                    help="comma-separated tangent tolerances for --accuracy (0: the map's, "
+                         "componentwise, as before M25); 'default' is tangent_tolerance's")
     args = ap.parse_args()
     points = []
     for name, pattern, guess in GAITS:
@@ -117,6 +147,9 @@ def main() -> None:
         assert g.solution.converged, (name, g.solution.reason)
         points.append((name, pattern, g.state))
     points += IN_PLACE
+    if args.accuracy is not None:
+        _accuracy(points, args.accuracy, args.tangent_tols)
+        return
     r_map, r_fd = [], []
     print(f"{'point':18s} {'map us':>8s} {'exact us':>9s} {'fd us':>8s} "
           f"{'exact/map':>9s} {'fd/exact':>8s} {'max|diff|':>9s}")

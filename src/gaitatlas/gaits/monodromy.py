@@ -19,7 +19,7 @@ Needs the model's exact Jacobians (``models/<name>/jacobians.py``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -40,11 +40,12 @@ REPLAY_REASONS = {
 }
 
 
-@dataclass(frozen=True)
-class ExactJacobian:
+class ExactJacobian(NamedTuple):
     """∂P/∂z (``jac``, M7), P(z) (``image``), ∂P/∂p (``jac_p``, in the
     model's parameter order, or None), the stride (or half-stride) time and
-    its derivatives ∂T/∂z (``time_grad``) and ∂T/∂p (``time_grad_p``)."""
+    its derivatives ∂T/∂z (``time_grad``) and ∂T/∂p (``time_grad_p``).
+    (A named tuple: a frozen dataclass's construction alone cost a sixth of
+    the monodromy's call, M25.)"""
 
     jac: np.ndarray
     image: np.ndarray
@@ -68,8 +69,23 @@ def exact_kernel(pmap: PoincareMap):
     return kern
 
 
+#: the tangent's tolerance (M25): TANGENT_TOL_FACTOR times the map's
+#: tolerance, at most TANGENT_TOL_MAX (and never below the map's)
+TANGENT_TOL_FACTOR = 100.0
+TANGENT_TOL_MAX = 1e-4
+
+
+def tangent_tolerance(rtol: float, atol: float) -> float:
+    """The variational flow's tolerance on the tangent (M25), relative to
+    each column's size, for a map at tolerances ``rtol``, ``atol``: the
+    monodromy's error is then about 3 times it (the benchmark's points),
+    against ~1e-5 for the central differences at 1e-10."""
+    tol = min(rtol, atol)
+    return max(tol, min(TANGENT_TOL_FACTOR * tol, TANGENT_TOL_MAX))
+
+
 def exact_jacobian(pmap: PoincareMap, zr, *, params: bool = False,
-                   err_all: bool = True) -> ExactJacobian:
+                   err_all: bool = True, tangent_tol: float | None = None) -> ExactJacobian:
     """The exact monodromy matrix ∂P/∂z of ``pmap`` at section state ``zr``
     (M7), with ∂P/∂p when ``params`` (model parameter order).
 
@@ -77,7 +93,10 @@ def exact_jacobian(pmap: PoincareMap, zr, *, params: bool = False,
     sensitivities (``err_all``; False: on the state alone, which is not
     enough where the state is simpler than its perturbations — on an
     in-place orbit x and the leg angles stay 0 and the steps grow as if the
-    motion were vertical); tolerances are the map's. Raises
+    motion were vertical); the state's tolerances are the map's, the
+    tangent's ``tangent_tol`` relative to each column's size (default
+    :func:`tangent_tolerance`, M25; 0: the map's, every component on its
+    own, as before M25). Raises
     :class:`MapFailure` where the map fails (or its replay does).
 
     Where events coincide the map may be only piecewise smooth (two legs
@@ -86,18 +105,17 @@ def exact_jacobian(pmap: PoincareMap, zr, *, params: bool = False,
     (docs/engine.md, "Simultaneous events").
     """
     kern = exact_kernel(pmap)
+    ttol = tangent_tolerance(pmap.rtol, pmap.atol) if tangent_tol is None else tangent_tol
     zr = np.ascontiguousarray(zr, dtype=float)
     if zr.shape != (pmap.dim,):
         pmap(zr)   # raises the map's error for a state of the wrong size
     m = pmap.dim
     npar = pmap.p.size
-    # jac and dT are written in full where the call succeeds (jac_p with params)
-    jac = np.empty((m, m))
-    jac_p = np.empty((m, npar))
-    dT = np.empty(m + (npar if params else 0))
-    image = np.zeros(m)
-    st, code, steps = kern.map_and_monodromy_packed(zr, pmap.p, image, pmap._buf, pmap._ibuf,
-                                                    bool(err_all), bool(params), jac, jac_p, dT)
+    # one array for P, J, ∂P/∂p and dT (written in full where the call
+    # succeeds; ∂P/∂p with params), its parts returned as views
+    out = np.empty(m * (2 + m + npar) + npar)
+    st, code, steps = kern.map_and_monodromy_packed(zr, pmap.p, pmap._buf, pmap._ibuf, out,
+                                                    bool(err_all), bool(params), float(ttol))
     if code != 0:
         # (code 0 only where the map reached its section: its outcome is ok)
         outcome = pmap._outcome()
@@ -105,9 +123,11 @@ def exact_jacobian(pmap: PoincareMap, zr, *, params: bool = False,
             raise MapFailure(outcome)
         raise MapFailure(Outcome(outcome.status, REPLAY_REASONS.get(code, f"code {code}"), 0, 0))
     info = pmap._info
-    return ExactJacobian(jac, image, jac_p if params else None, float(info[3]),
-                         dT[:m].copy(), dT[m:].copy() if params else None, int(info[4]),
-                         int(steps))
+    o = m + m * m
+    dT = out[o + m * npar:]
+    return ExactJacobian(out[m:o].reshape(m, m), out[:m], out[o:o + m * npar].reshape(m, npar)
+                         if params else None, float(info[3]), dT[:m],
+                         dT[m:] if params else None, int(info[4]), int(steps))
 
 
 __all__ = ["ExactJacobian", "exact_jacobian", "exact_kernel"]

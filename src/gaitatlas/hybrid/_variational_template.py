@@ -154,6 +154,54 @@ def _error_norm(U, Unew, h, K, rtol, atol, n_err, acc):
 
 
 @njit(**_OPTS)
+def _error_norm_columns(U, Unew, h, K, rtol, atol, ttol, m, acc, scale):
+    """DOP853's error norm of the step with the tangent's own tolerance
+    (docs/models.md M25): the state's components scaled by atol + rtol |y_i|
+    as in :func:`_error_norm`, tangent column c's by ttol (1 + max_i |T_ic|)
+    (``scale``: m scratch). Summed as :func:`_error_norm` sums, over all
+    components."""
+    n = N_STATE
+    nu = n * (1 + m)
+    for c in range(m):
+        scale[c] = 0.0
+    for i in range(n):
+        b = n + i * m
+        for c in range(m):
+            v = max(abs(U[b + c]), abs(Unew[b + c]))
+            if v > scale[c]:
+                scale[c] = v
+    for c in range(m):
+        scale[c] = 1.0 / (ttol * (1.0 + scale[c]))
+    e5 = 0.0
+    e3 = 0.0
+    for est in range(2):
+        E = E5 if est == 0 else E3
+        for i in range(nu):
+            acc[i] = 0.0
+        for j in range(N_STAGES + 1):
+            ej = E[j]
+            Kj = K[j]
+            for i in range(nu):
+                acc[i] += ej * Kj[i]
+        e = 0.0
+        for i in range(n):
+            a = acc[i] / (atol + rtol * max(abs(U[i]), abs(Unew[i])))
+            e += a * a
+        for i in range(n):
+            b = n + i * m
+            for c in range(m):
+                a = acc[b + c] * scale[c]
+                e += a * a
+        if est == 0:
+            e5 = e
+        else:
+            e3 = e
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * nu)
+
+
+@njit(**_OPTS)
 def _initial_step(t, y, f, z, p, rtol, atol, span, ytmp, ftmp):
     """Hairer's starting step on the state alone."""
     n = N_STATE
@@ -187,12 +235,15 @@ def work_size(m):
     """Size of :func:`flow_tangent`'s float workspace for m tangent columns."""
     nu = N_STATE * (1 + m)
     return (N_STAGES + 1 + 3) * nu + N_STATE * max(N_PARAM, 1) \
-        + N_ZC * m + 2 * N_STATE
+        + N_ZC * m + 2 * N_STATE + m
 
 
 @njit(**_OPTS)
-def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work):
+def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work, ttol=0.0):
     """:func:`flow_tangent` with a caller's workspace (size ``work_size(m)``).
+    With ``err_all`` and ``ttol`` > 0 the tangent's error is measured
+    against its own column-scaled tolerance (:func:`_error_norm_columns`,
+    docs/models.md M25); ``ttol`` 0: every component against rtol, atol.
     Returns (status, steps, the last accepted step size)."""
     n = N_STATE
     m = T.shape[1]
@@ -212,6 +263,7 @@ def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work):
     o += N_ZC * m
     ytmp = work[o:o + n]
     ftmp = work[o + n:o + 2 * n]
+    scale = work[o + 2 * n:o + 2 * n + m]
     for i in range(n):
         U[i] = y[i]
         for c in range(m):
@@ -220,6 +272,7 @@ def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work):
         for c in range(m):
             C[jj * m + c] = T[n + jj, c]
     n_err = nu if err_all else n
+    columns = err_all and ttol > 0.0 and m > 0
     t = t0
     _aug_rhs(t, U, z, p, C, m, nf, B, K[0])
     span = t1 - t0
@@ -237,7 +290,10 @@ def _flow_tangent(t0, t1, y, z, p, rtol, atol, T, nf, err_all, h_init, work):
             h = rest
             last = True
         _rk_step(t, U, h, z, p, C, m, nf, B, K, Unew, Utmp, nu)
-        err = _error_norm(U, Unew, h, K, rtol, atol, n_err, Utmp)
+        if columns:
+            err = _error_norm_columns(U, Unew, h, K, rtol, atol, ttol, m, Utmp, scale)
+        else:
+            err = _error_norm(U, Unew, h, K, rtol, atol, n_err, Utmp)
         if not np.isfinite(err):
             # (written so that a NaN step, from a non-finite state, also ends
             # the run: every comparison with NaN is false)
@@ -378,7 +434,7 @@ def _tangent_jump(k, t, y, z, p, T, nf, R, Rp, dg, dgp, fm, fp, RT, dtrow):
 
 @njit(cache=True, error_model="numpy")
 def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
-                   stop_event, dT):
+                   stop_event, dT, ttol=0.0):
     """Replay a logged run from (t = 0, y, z) through its ``n_ev`` events
     (times ``ev_t``, indices ``ev_k``; ``ev_z`` the logged discrete states
     after each handler, checked against the replay) and carry the tangent T
@@ -434,7 +490,8 @@ def stride_tangent(y, z, p, T, nf, rtol, atol, err_all, ev_t, ev_k, ev_z, n_ev,
     while e < n_ev:
         te = ev_t[e]
         if te > t:
-            st, steps, h = _flow_tangent(t, te, y, z, p, rtol, atol, T, nf, err_all, h, work)
+            st, steps, h = _flow_tangent(t, te, y, z, p, rtol, atol, T, nf, err_all, h, work,
+                                         ttol)
             total += steps
             if st != OK:
                 return st, t, total
@@ -647,7 +704,7 @@ BAD_START_STATE = 12
 
 @njit(cache=True, error_model="numpy")
 def exact_monodromy(zr, p, cfg, rtol, atol, err_all, with_p, ev_t, ev_k, ev_z, n_ev,
-                    jac, jac_p, dT, image):
+                    jac, jac_p, dT, image, ttol=0.0):
     """The exact monodromy ∂P/∂zr (M7) of the section's map at zr from the
     logged run of that map (``ev_t``, ``ev_k``, ``ev_z``, ``n_ev``: its event
     log), with ∂P/∂p (``with_p``) and the end time's derivative dT (length
@@ -678,7 +735,7 @@ def exact_monodromy(zr, p, cfg, rtol, atol, err_all, with_p, ev_t, ev_k, ev_z, n
             return START_NOT_DIFFERENTIABLE, 0.0, 0
     stop_event, _ = section_stop(cfg)
     code, t_end, steps = stride_tangent(y0, z0, p, T, nf, rtol, atol, err_all, ev_t, ev_k,
-                                        ev_z, n_ev, np.int64(stop_event), dT)
+                                        ev_z, n_ev, np.int64(stop_event), dT, ttol)
     if code != 0:
         return code, t_end, steps
     w = np.empty(N_W)
@@ -716,16 +773,21 @@ def exact_monodromy(zr, p, cfg, rtol, atol, err_all, with_p, ev_t, ev_k, ev_z, n
 
 
 @njit(cache=True, error_model="numpy")
-def map_and_monodromy_packed(zr, p, zr_out, buf, ibuf, err_all, with_p, jac, jac_p, dT):
+def map_and_monodromy_packed(zr, p, buf, ibuf, out, err_all, with_p, ttol):
     """The Poincaré map with its setup in the two buffers of the map's packed
     call (``packed_layout`` of the engine module: tolerances, cfg, info,
     event log, workspace) followed by :func:`exact_monodromy` on its event
-    log, in one call. ``zr_out`` receives P(zr) and the buffers' info
-    describes the map as after ``poincare_map_packed``. Returns (map status,
-    replay code, steps); the replay runs only when the map reached its
-    section (status STOPPED, section code 0)."""
+    log (tangent tolerance ``ttol``, M25), in one call. ``out`` (length
+    m + m² + m N_PARAM + m + N_PARAM) receives P(zr), ∂P/∂zr (row-major),
+    ∂P/∂p (with ``with_p``) and the end time's derivative, one after the
+    other; the buffers' info describes the map as after
+    ``poincare_map_packed``. Returns (map status, replay code, steps); the
+    replay runs only when the map reached its section (status STOPPED,
+    section code 0)."""
     nc = ibuf[0]
     cap = ibuf[1]
+    m = zr.shape[0]
+    npar = p.shape[0]
     o = 3
     cfg = buf[o:o + nc]
     o += nc
@@ -740,13 +802,18 @@ def map_and_monodromy_packed(zr, p, zr_out, buf, ibuf, err_all, with_p, jac, jac
     work = buf[o:o + MAP_WORK_SIZE]
     ev_k = ibuf[3:3 + cap]
     iwork = ibuf[3 + cap:3 + cap + MAP_IWORK_SIZE]
+    zr_out = out[:m]
+    jac = out[m:m + m * m].reshape((m, m))
+    jac_p = out[m + m * m:m + m * m + m * npar].reshape((m, npar))
+    dT = out[m + m * m + m * npar:m + m * m + m * npar + m + npar]
     st = _section_map(zr, p, cfg, buf[0], buf[1], buf[2], ibuf[2], zr_out, info, ev_t, ev_k,
                       ev_y, ev_z, work, iwork)
     if st != MAP_STOPPED or info[2] != 0.0:
         return st, -1, 0
-    image = np.empty(zr_out.shape[0])
+    image = np.empty(m)
     code, t_end, steps = exact_monodromy(zr, p, cfg, buf[0], buf[1], err_all, with_p, ev_t,
-                                         ev_k, ev_z, np.int64(info[4]), jac, jac_p, dT, image)
+                                         ev_k, ev_z, np.int64(info[4]), jac, jac_p, dT, image,
+                                         ttol)
     return st, code, steps
 
 
