@@ -51,6 +51,16 @@ replay's 17 steps of ≈ 2.2 µs (≈ 1.8 maps; ``benchmarks/variational_stage.p
 section's differences and the Python call (≈ 0.5 map). Quiet machine at session 15's end:
 exact_over_map=3.79 (forward running 2.86, skipping 2.89, hopping 3.21, walking 4.37, in place
 4.48 and 4.50), fd_over_exact=2.17, shooting_exact_over_map=3.09.
+Session 16 (docs/models.md M25: the tangent's own column-scaled tolerance, 100 times the
+map's; ``ExactJacobian`` a named tuple, one output array), main and the change side by
+side at load ≈ 7, two runs with the order swapped (the change's second run under a load
+spike, every time doubled): exact_over_map 3.17 → 2.64 and 3.09 → 2.78 (forward running
+2.89/2.75 → 2.34/2.63, hopping 2.89/2.97 → 2.63/2.74, skipping 2.79/2.68 → 2.64/2.81,
+walking 3.44/3.21 → 2.78/2.48, running in place 4.04/4.24 → 2.93/3.17, hopping in place
+3.70/3.85 → 2.63/3.58), fd_over_exact 2.46/2.48 → 2.98/2.76; the shooting part is not
+changed (shooting_exact_over_map 2.71/2.39 → 2.84/3.08: noise). The replay's steps at 1e-10: 14, 18, 17, 17, 20,
+20 (were 17, 22, 19, 28, 33, 33). Main measures 3.1–3.2 at this load against 3.79 quiet, so
+the change's quiet figure is not known: ≈ 0.85 × 3.79 ≈ 3.2 if the ratio carries over.
 
 ``--accuracy RTOL [--tangent-tols 0,1e-9,…]`` prints instead, per point, the replay's
 steps and the monodromy's error against rtol = atol = 1e-13 for each tangent tolerance

@@ -130,4 +130,4 @@ def exact_jacobian(pmap: PoincareMap, zr, *, params: bool = False,
                          dT[m:] if params else None, int(info[4]), int(steps))
 
 
-__all__ = ["ExactJacobian", "exact_jacobian", "exact_kernel"]
+__all__ = ["ExactJacobian", "exact_jacobian", "exact_kernel", "tangent_tolerance"]
