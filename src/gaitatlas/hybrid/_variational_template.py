@@ -31,8 +31,12 @@ set at touch-down), N_W = N_STATE + N_ZC. In a fixed mode zc is constant.
   of the run's terminal event.
 """
 
+import re
+
+import llvmlite.binding as _llb
 import numpy as np
-from numba import njit
+from numba import carray, cfunc, njit, types
+from numba.core.registry import CPUDispatcher as Dispatcher
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
 # --- BEGIN MODEL IMPORTS ---
@@ -78,12 +82,20 @@ _tan_inl = _inline(rhs_jacobian_tangent)
 _jacp_inl = _inline(rhs_param_jacobian)
 
 
-@njit(**_OPTS)
-def _aug_rhs(t, U, z, p, C, m, nf, B, out):
+def _aug_body(t, Up, zp, pp, Cp, m, nf, Bp, outp, nz, npar):
     """Derivative of the augmented state U = (y, T_y row-major) (T's zc rows C,
     flat row-major, are constant): f, then A·T (the model's generated
-    ``rhs_jacobian_tangent``, docs/models.md M22) (+ B in the last nf columns)."""
+    ``rhs_jacobian_tangent``, docs/models.md M22) (+ B in the last nf columns).
+    The arrays come as pointers: this is the body of the model's one compiled
+    ``_aug_cfunc`` (docs/engine.md M28)."""
     n = N_STATE
+    nb = max(N_PARAM, 1)
+    U = carray(Up, (n * (1 + m),))
+    z = carray(zp, (nz,))
+    p = carray(pp, (npar,))
+    C = carray(Cp, (N_ZC * m,))
+    B = carray(Bp, (n, nb))
+    out = carray(outp, (n * (1 + m),))
     y = U[:n]
     _rhs_inl(t, y, z, p, out[:n])
     _tan_inl(t, y, z, p, U[n:], C, m, out[n:])
@@ -93,6 +105,62 @@ def _aug_rhs(t, U, z, p, C, m, nf, B, out):
             base = n + i * m + m - nf
             for q in range(nf):
                 out[base + q] += B[i, q]
+
+
+# docs/engine.md M28: the augmented right-hand side, with the model's large
+# generated Jacobians inlined in it, is compiled once per model as a C
+# callable (``register_flow``) and called by its symbol. A call to a numba
+# dispatcher would link the callee's whole LLVM module into every caller's
+# (numba re-optimises and re-emits the linked code in each cached function:
+# _rk_step, _flow_tangent, stride_tangent, each section's exact_monodromy,
+# map_and_monodromy_packed and shoot_jacobian), which is where minutes of a
+# cold compile went. The symbol carries this module's name (which carries
+# the hash of the model's sources), so cached callers resolve the right one.
+_F8P = types.CPointer(types.float64)
+_AUG_SIG = types.void(types.float64, _F8P, _F8P, _F8P, _F8P, types.int64, types.int64, _F8P,
+                      _F8P, types.int64, types.int64)
+AUG_SYMBOL = "gaitatlas_aug_rhs__" + re.sub(r"\W", "_", __name__)
+_aug_ext = types.ExternalFunction(AUG_SYMBOL, _AUG_SIG)
+_aug_cfunc = None
+
+
+def register_flow():
+    """Compile (or load from numba's cache) the augmented right-hand side
+    and register its address under ``AUG_SYMBOL``: before any kernel that
+    calls it is compiled or loaded from the cache (see :func:`defer_flow`)."""
+    global _aug_cfunc
+    if _aug_cfunc is None:
+        # (numba's reference counting on: its carray will not build arrays without it;
+        # the arrays here own no memory, so it adds no work)
+        _aug_cfunc = cfunc(_AUG_SIG, cache=True, error_model="numpy")(_aug_body)
+        _llb.add_symbol(AUG_SYMBOL, _aug_cfunc.address)
+    return _aug_cfunc
+
+
+def defer_flow(namespace):
+    """Have every numba function defined in ``namespace`` (a generated
+    module's globals) call :func:`register_flow` before it compiles or loads from the
+    cache (``Dispatcher.compile`` does both, for a call from Python, for
+    a caller's typing and for the warm-up): loading the module compiles
+    nothing (the warm-up loads it to look up its cache), the first kernel
+    asked for compiles the flow first. The generated modules call it on
+    import; the template itself never does."""
+    for obj in list(namespace.values()):
+        # (its own functions only: not the model's, the section's or the map's)
+        if (isinstance(obj, Dispatcher) and obj.py_func.__module__ == namespace["__name__"]
+                and not getattr(obj, "_defers_flow", False)):
+            def compile(sig, _orig=obj.compile):
+                register_flow()
+                return _orig(sig)
+            obj.compile = compile
+            obj._defers_flow = True
+
+
+@njit(**_OPTS)
+def _aug_rhs(t, U, z, p, C, m, nf, B, out):
+    """:func:`_aug_body` through its symbol (docs/engine.md M28)."""
+    _aug_ext(t, U.ctypes, z.ctypes, p.ctypes, C.ctypes, m, nf, B.ctypes, out.ctypes,
+             z.shape[0], p.shape[0])
 
 
 @njit(**_OPTS)

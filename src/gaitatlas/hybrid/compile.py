@@ -295,7 +295,9 @@ def variational_source(model_module: str, jac_module: str) -> str:
         "# --- END MODEL IMPORTS ---\n"
     )
     return (_VAR_BLOCK.sub(lambda _m: block, template, count=1)
-            + '\n__all__ = [_name for _name in dict(globals()) if not _name.startswith("__")]\n')
+            + '\n__all__ = [_name for _name in dict(globals()) if not _name.startswith("__")]\n'
+            + "\n# the augmented right-hand side, compiled once per model (docs/engine.md M28)\n"
+            + "defer_flow(globals())\n")
 
 
 def load_variational(model_module: str) -> ModuleType:
@@ -349,6 +351,8 @@ def load_variational_section(model_module: str, section_module: str) -> ModuleTy
         raise RuntimeError("variational template lost its MAP IMPORTS markers")
     src = head + _MAP_BLOCK.sub(lambda _m: map_block, _SECTION_BLOCK.sub(
         lambda _m: block, half, count=1), count=1)
+    # (its kernels hold the model's flow's calls by symbol: docs/engine.md M28)
+    src += "\ndefer_flow(globals())\n"
     name = (f"gaitatlas_varsection_{_safe(f'{model_module}__{section_module}')}_"
             f"{_digest(src, (section_module,))}")
     _variational_sections[key] = mod = _import_generated(name, src)
