@@ -77,9 +77,18 @@ def _inline(fn):
     return njit(inline="always", error_model="numpy", _nrt=False)(getattr(fn, "py_func", fn))
 
 
+def _called(fn):
+    """The model function recompiled with the flow's flags, called (not
+    inlined in numba's IR): numba types a function of the swing-leg
+    quadruped's generated size superlinearly, once inlined: 92 CPU s
+    to compile the flow against 200 (docs/models.md M28; the same results bit
+    for bit, the same run time)."""
+    return njit(error_model="numpy", _nrt=False)(getattr(fn, "py_func", fn))
+
+
 _rhs_inl = _inline(rhs)
-_tan_inl = _inline(rhs_jacobian_tangent)
-_jacp_inl = _inline(rhs_param_jacobian)
+_tan_inl = _called(rhs_jacobian_tangent)
+_jacp_inl = _called(rhs_param_jacobian)
 
 
 def _aug_body(t, Up, zp, pp, Cp, m, nf, Bp, outp, nz, npar):
