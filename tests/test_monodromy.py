@@ -51,13 +51,14 @@ def test_flow_stm_in_flight_is_the_parabola_and_the_harmonic_swing():
     leg angle a harmonic oscillator α'' = −ω² α (docs/models.md B3): Φ and
     ∂y/∂ω in closed form."""
     var = load_variational(BIPED)
-    p = np.array([20.0, math.sqrt(5.0)])
+    p = np.array([20.0, math.sqrt(5.0), 0.0])     # k_leg, omega_swing, zeta_swing
+    assert var.N_PARAM == p.size                   # the kernel reads and writes that many
     w = p[1]
     y0 = np.array([0.1, 1.3, 0.5, 0.4, 0.2, -0.1, 0.4, 0.3])
     z = np.zeros(9)
     z[0] = z[1] = 1.0
     T = 0.83
-    y, Phi, Phi_p = np.zeros(8), np.zeros((8, 10)), np.zeros((8, 2))
+    y, Phi, Phi_p = np.zeros(8), np.zeros((8, 10)), np.zeros((8, 3))
     assert var.flow_stm(0.0, T, y0, z, p, 1e-12, 1e-12, y, Phi, Phi_p) == 0
     ref = np.zeros((8, 10))
     ref[0, 0] = ref[1, 1] = ref[2, 2] = ref[3, 3] = 1.0
@@ -90,7 +91,8 @@ def test_flow_stm_in_stance_against_differences_of_the_flow(phases):
     """Φ = ∂y(t1)/∂(y, feet)(t0) and ∂y/∂p in the biped's stance modes against
     central differences of the same compiled flow."""
     var = load_variational(BIPED)
-    p = np.array([20.0, math.sqrt(5.0)])
+    p = np.array([20.0, math.sqrt(5.0), 0.0])     # k_leg, omega_swing, zeta_swing
+    assert var.N_PARAM == p.size
     y0 = np.array([0.0, 0.95, 0.4, -0.3, 0.15, -0.1, 0.3, -0.2])
     z0 = np.zeros(9)
     z0[0], z0[1] = phases
@@ -100,10 +102,10 @@ def test_flow_stm_in_stance_against_differences_of_the_flow(phases):
     def flow(y, z, q):
         out = np.zeros(8)
         var.flow_stm(0.0, t1, y, z, q, 1e-13, 1e-13, out, np.zeros((8, 10)),
-                     np.zeros((8, 2)))
+                     np.zeros((8, 3)))
         return out
 
-    y, Phi, Phi_p = np.zeros(8), np.zeros((8, 10)), np.zeros((8, 2))
+    y, Phi, Phi_p = np.zeros(8), np.zeros((8, 10)), np.zeros((8, 3))
     var.flow_stm(0.0, t1, y0, z0, p, 1e-13, 1e-13, y, Phi, Phi_p)
     h = 1e-5
     for j in range(10):
@@ -116,7 +118,7 @@ def test_flow_stm_in_stance_against_differences_of_the_flow(phases):
             zm[j - 6] -= h
         col = (flow(yp, zp, p) - flow(ym, zm, p)) / (2 * h)
         np.testing.assert_allclose(Phi[:, j], col, atol=1e-8)
-    for q in range(2):
+    for q in range(3):     # ζ acts on a swinging leg (phases 1.0): a real column too
         pp, pm_ = p.copy(), p.copy()
         pp[q] += h
         pm_[q] -= h
