@@ -123,47 +123,45 @@ def energy_and_grf(pmap: PoincareMap, y: np.ndarray, z: np.ndarray) -> tuple[np.
     return energies, grf
 
 
-def _footfalls(legs, traj, T, section_leg: str | None = None) -> list[Footfall]:
-    stance_code = 2.0
+#: the value of a leg's discrete ``phase_<leg>`` in stance (every model's phase coding)
+STANCE_CODE = 2.0
+
+
+def _footfalls(legs, traj, T) -> list[Footfall]:
+    """Every stance of each leg over the stride ``traj`` (period ``T``), read
+    from the leg's discrete phase (docs/models.md M30): a stance starts wherever
+    ``phase_<leg>`` becomes stance and ends wherever it leaves stance, whatever
+    changed it — the leg's own touch-down or lift-off, another leg's touch-down
+    that places it (within the contact tolerance, B7), the state a
+    (half-)stride map starts from. The phase is read off the recorded rows,
+    which hold the discrete state on both sides of every event and at each
+    map's start; a touch-down that leaves the phase as it was (a graze) starts
+    nothing. The stride is a cycle (its end's state is its start's): a stance
+    still on at the end goes on into the start (``liftoff < touchdown``), and
+    one that starts at the end (the section's touch-down) starts at 0. Each
+    leg's stances in the order of their touch-downs."""
+    tol = 1e-12 * max(1.0, T)
+    t = np.append(traj.t, T)
     out = []
-    for i, leg in enumerate(legs):
+    for leg in legs:
         col = traj.discrete_names.index(f"phase_{leg}")
-        ph0 = traj.z[0, col] == stance_code
-        # a touch-down event that does not start a stance is a graze
-        tds = [e.t for e in traj.events if e.name == f"touchdown_{leg}" and e.t < T - 1e-12
-               and e.z[col] == stance_code]
-        los = [e.t for e in traj.events if e.name == f"liftoff_{leg}" and e.t < T - 1e-12]
-        trans = sorted([(t, 1) for t in tds] + [(t, 0) for t in los])
-        in_stance = ph0
-        # the leg whose touch-down is the section starts its stance at t = 0
-        start = 0.0 if ph0 else None
-        wrap_lo = None
-        first_lo_pending = ph0 and not _touched_at_section(traj, leg, section_leg)
-        if first_lo_pending:
-            start = None
-        for t, kind in trans:
-            if kind == 1:
-                start = t
-                in_stance = True
-            else:
-                if start is None:
-                    wrap_lo = t
-                else:
-                    out.append(Footfall(leg, start, t))
-                start = None
-                in_stance = False
-        if in_stance and start is not None:
-            out.append(Footfall(leg, start, wrap_lo if wrap_lo is not None else T))
-        elif wrap_lo is not None:
-            out.append(Footfall(leg, start if start is not None else 0.0, wrap_lo))
+        on = traj.z[:, col] == STANCE_CODE
+        on = np.append(on, on[0])                # the cycle: the start again at T
+        change = np.flatnonzero(on[1:] != on[:-1]) + 1
+        if change.size == 0:
+            if on[0]:
+                out.append(Footfall(leg, 0.0, 0.0))  # in stance all stride (Footfall.duration: T)
+            continue
+        trans = [(float(t[i]), bool(on[i])) for i in change]   # (time, a stance starts)
+        if not trans[0][1]:   # in stance at the start: its lift-off closes the last stance
+            trans = trans[1:] + trans[:1]
+        mine = []
+        for (td, _), (lo, _) in zip(trans[0::2], trans[1::2]):
+            td = 0.0 if td >= T - tol else td
+            if td != lo:      # (a touch-down and a lift-off at one instant: no stance)
+                mine.append(Footfall(leg, td, lo))
+        out += sorted(mine, key=lambda f: f.touchdown)
     return out
-
-
-def _touched_at_section(traj, leg, section_leg: str | None = None) -> bool:
-    """Whether leg's touch-down defines the section (the pattern's
-    ``section_touchdown_leg``: the biped's right leg, docs/models.md B7; None for
-    sections that are no touch-down, whose stance legs started before t = 0)."""
-    return leg == section_leg
 
 
 def stance_humps(seg: np.ndarray, peak: float) -> int:
@@ -230,7 +228,7 @@ def gait_metrics(pmap: PoincareMap, z, n_grf: int = 101, samples_per_stride: int
     # Simpson's rule on each smooth piece between events
     total = grf.sum(axis=1)
     impulse = sum(simpson(total[s], traj.t[s]) for s in _segments(traj.t))
-    feet = _footfalls(legs, traj, T, pmap.pattern.section_touchdown_leg)
+    feet = _footfalls(legs, traj, T)
     duty = {leg: sum(f.duration(T) for f in feet if f.leg == leg) / T for leg in legs}
     phase = np.linspace(0.0, 1.0, n_grf)
     # for duplicate times (events) np.interp uses the later sample; use the
