@@ -19,6 +19,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from gaitatlas.gaits.iterated import IteratedMap
 from gaitatlas.gaits.metrics import Footfall, _footfalls, energy_and_grf, gait_metrics
 from gaitatlas.gaits.poincare import PoincareMap
 from gaitatlas.gaits.stride import stride_trajectory
@@ -91,6 +92,28 @@ def test_a_leg_is_in_stance_exactly_where_its_force_is_positive(hopping):
         assert np.all(grf[inside, i] > 0.0)
         assert np.all(grf[~near, i] == 0.0)
         assert np.count_nonzero(~near) > 0.5 * t.size   # most of the stride is flight
+
+
+def test_two_strides_through_the_fourfold_map_repeat_the_footfalls(hopping):
+    """The same gait read as one of period 4 of the half-stride map (four half
+    strides, two strides, maps chained and relabelled;
+    :class:`~gaitatlas.gaits.iterated.IteratedMap`):
+    each leg's stances are the one-stride ones and those shifted by a stride
+    (1e-5), the legs' together (1e-9), the class the same."""
+    pattern, pm, z, m = hopping
+    m2 = gait_metrics(IteratedMap(pm, 4), z, samples_per_stride=240)
+    T1, T2 = m.stride_time, m2.stride_time
+    assert T2 == pytest.approx(2 * T1, rel=1e-6)     # (the stored point's residual ~1e-8, grown over 4 maps)
+    got = {leg: _stances(m2.footfalls, leg) for leg in ("l", "r")}
+    for leg in ("l", "r"):
+        want = [((td + k * T1) % T2, (lo + (k + (lo < td)) * T1) % T2)   # (a stance over the end: to lo + T1)
+                for td, lo in _stances(m.footfalls, leg) for k in (0, 1)]
+        assert len(got[leg]) == 4
+        for a in want:
+            assert sum(_together(a, b, T2, 1e-5) for b in got[leg]) == 1
+    for a in got["l"]:
+        assert sum(_together(a, b, T2) for b in got["r"]) == 1
+    assert get_model("biped").classify(pattern, m2, pm.as_dict(z)) == "hopping"
 
 
 def test_the_oracle_lands_both_feet_where_the_reading_starts_both_stances():
