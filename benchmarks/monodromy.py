@@ -61,6 +61,10 @@ walking 3.44/3.21 → 2.78/2.48, running in place 4.04/4.24 → 2.93/3.17, hoppi
 changed (shooting_exact_over_map 2.71/2.39 → 2.84/3.08: noise). The replay's steps at 1e-10: 14, 18, 17, 17, 20,
 20 (were 17, 22, 19, 28, 33, 33). Main measures 3.1–3.2 at this load against 3.79 quiet, so
 the change's quiet figure is not known: ≈ 0.85 × 3.79 ≈ 3.2 if the ratio carries over.
+Quiet at session 16's end (M25 and M28 merged; ``--repeats 41``, twice): exact_over_map=2.82
+(2.81) — forward running 2.64, hopping 2.95, skipping 2.62, walking 2.70, running in place
+3.25, hopping in place 3.36 — fd_over_exact=2.99, shooting_exact_over_map=3.33 (3.09 at
+session 15's end).
 
 ``--accuracy RTOL [--tangent-tols 0,1e-9,…]`` prints instead, per point, the replay's
 steps and the monodromy's error against rtol = atol = 1e-13 for each tangent tolerance
