@@ -18,6 +18,13 @@ from gaitatlas.atlas.store import stop_reason_class, stop_reason_counts
     ("footfall sequence broken (a missed or extra event): a -> b", "footfall sequence broken"),
     ("Newton corrector failed at step 1.8e-07 (…); goes on past a footfall change (liftoff_l, "
      "touchdown_r) as asymmetric-single-stance", "goes on past a footfall change"),
+    # the explorer went on past the end: counted by how, not by the corrector's words (M26, M14)
+    ("Newton corrector failed at step 1.6e-07 (…); the map does not fail within 0.05 past the last "
+     "point (M24); the gait goes on past the end (…) as branch 43 (stored before) (M26, bifurcation 539)",
+     "goes on past a nonsmooth end"),
+    ("stalled: 10 steps in a row below 0.001 ds_max (…); there touchdown_l turns at zero (a landing "
+     "graze 500): continued with event times as unknowns as branch 149",
+     "continued with event times as unknowns"),
     ("", "unknown"),
 ])
 def test_a_stop_reason_loses_its_numbers_and_details(reason, kind):

@@ -134,15 +134,26 @@ def _period(row) -> int:
     return int(row["period"]) if "period" in row.keys() else 1
 
 
+#: (what the explorer appends to a stop reason where it went on past the branch's end,
+#: the class counted for it), the first that matches
+CONTINUED_CLASSES = (("goes on past a footfall change", "goes on past a footfall change"),
+                     ("the gait goes on past the end", "goes on past a nonsmooth end"),
+                     ("continued with event times as unknowns", "continued with event times as unknowns"))
+
+
 def stop_reason_class(reason: str) -> str:
     """The kind of a branch's stop reason without its numbers and details:
     "Newton corrector failed at step 1.9e-07 (no convergence …)" → "Newton
     corrector failed", "energy reached its upper limit 3" → "energy reached
     its upper limit", "rejoins branch 22 (…)" → "rejoins branch"; a branch
-    that goes on past a footfall change (its map stopped being smooth there,
-    the explorer went on beyond) counts as "goes on past a footfall change"."""
-    if "goes on past a footfall change" in (reason or ""):
-        return "goes on past a footfall change"
+    the explorer went on past (its map stopped being smooth there) counts by
+    how it went on (:data:`CONTINUED_CLASSES`): "goes on past a footfall
+    change" (M24, M27), "goes on past a nonsmooth end" (M26), "continued with
+    event times as unknowns" (a landing or swing graze, M14) — not by the
+    corrector's words that head it."""
+    for marker, kind in CONTINUED_CLASSES:
+        if marker in (reason or ""):
+            return kind
     head = re.split(r"[(:;]", reason or "", maxsplit=1)[0]
     head = re.sub(r"\s+at step\b.*$", "", head)
     words = [w for w in head.split()
