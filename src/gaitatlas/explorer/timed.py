@@ -460,6 +460,24 @@ KINK_POINTS = 40
 FOLLOW_CROSSINGS = 4
 
 
+def _timed_before_end(ex, pmap, pts: np.ndarray, budget: int):
+    """The timed branch from KINK_BACK before a numerical end (M24): the stored
+    point there with the events the map fires, solved by shooting, followed
+    towards the end for up to KINK_POINTS points (the continuation's points do
+    not depend on its budget: on past a change only where it ends there).
+    Returns (the timed stride, that first piece)."""
+    back = np.linalg.norm(pts - pts[-1], axis=1)
+    k = max([i for i in range(len(pts)) if back[i] >= KINK_BACK] or [0])
+    z = pts[k]
+    sched = footfall_schedule(pmap, z, EventSchedule.from_map(pmap, z))
+    stride = TimedStride(pmap, sched)
+    u = solve_shooting(stride.problem, np.concatenate([z, sched.times]), tol=1e-11).u
+    t = np.linalg.svd(stride.jacobian(u))[2][-1]
+    if float(np.dot(t[:stride.dim], pts[-1] - z)) < 0:
+        t = -t
+    return stride, follow_timed(stride, u, t, **_limits(ex, min(budget, KINK_POINTS)))
+
+
 def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
     """Past a numerical end of an event-driven branch of ``pattern`` (its
     points ``pts``, rows) where two events of the stride coincide or trade
@@ -487,18 +505,7 @@ def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResu
         if dist is not None and not outcome.section_code:
             return None       # a physical end: past it the gait falls (or the like)
         pmap = _accurate(ex, pattern)
-        back = np.linalg.norm(pts - pts[-1], axis=1)
-        k = max([i for i in range(len(pts)) if back[i] >= KINK_BACK] or [0])
-        z = pts[k]
-        sched = footfall_schedule(pmap, z, EventSchedule.from_map(pmap, z))
-        stride = TimedStride(pmap, sched)
-        u = solve_shooting(stride.problem, np.concatenate([z, sched.times]), tol=1e-11).u
-        t = np.linalg.svd(stride.jacobian(u))[2][-1]
-        if float(np.dot(t[:stride.dim], pts[-1] - z)) < 0:
-            t = -t
-        # the first piece, up to KINK_POINTS points (the continuation's points do
-        # not depend on its budget): on past the change only where it ends there
-        first = follow_timed(stride, u, t, **_limits(ex, min(budget, KINK_POINTS)))
+        stride, first = _timed_before_end(ex, pmap, pts, budget)
         cr = cross_timed(first)
         if cr is None:
             return unborn_pair(first, pts[-1])
@@ -650,16 +657,7 @@ def through_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResul
         if dist is not None:
             return None       # the map fails past the end: not this kind of end
         pmap = _accurate(ex, pattern)
-        back = np.linalg.norm(pts - pts[-1], axis=1)
-        k = max([i for i in range(len(pts)) if back[i] >= KINK_BACK] or [0])
-        z = pts[k]
-        sched = footfall_schedule(pmap, z, EventSchedule.from_map(pmap, z))
-        stride = TimedStride(pmap, sched)
-        u = solve_shooting(stride.problem, np.concatenate([z, sched.times]), tol=1e-11).u
-        t = np.linalg.svd(stride.jacobian(u))[2][-1]
-        if float(np.dot(t[:stride.dim], pts[-1] - z)) < 0:
-            t = -t
-        first = follow_timed(stride, u, t, **_limits(ex, min(budget, KINK_POINTS)))
+        stride, first = _timed_before_end(ex, pmap, pts, budget)
         if cross_timed(first) is not None:
             return None       # a footfall change: crossing_result's
         P = np.asarray(first.points, float)
