@@ -197,6 +197,21 @@ def _rk_step(t, U, h, z, p, C, m, nf, B, K, Unew, Utmp, nu):
     _aug_rhs(t + h, Unew, z, p, C, m, nf, B, K[N_STAGES])
 
 
+@njit(inline="always", error_model="numpy", _nrt=False)
+def _stage_error_sums(K, E, n, acc):
+    """acc[i] = Σ_j E[j] K[j, i] over the stages, for the first n components:
+    component-wise, one pass per stage (the compiler vectorises the loop over
+    the components; one sum per component carried across the 13 stages is a
+    chain of dependent additions)."""
+    for i in range(n):
+        acc[i] = 0.0
+    for j in range(N_STAGES + 1):
+        ej = E[j]
+        Kj = K[j]
+        for i in range(n):
+            acc[i] += ej * Kj[i]
+
+
 @njit(**_OPTS)
 def _error_norm(U, Unew, h, K, rtol, atol, n_err, acc):
     """DOP853's error norm of the step over the first ``n_err`` components.
@@ -209,14 +224,7 @@ def _error_norm(U, Unew, h, K, rtol, atol, n_err, acc):
     e5 = 0.0
     e3 = 0.0
     for est in range(2):
-        E = E5 if est == 0 else E3
-        for i in range(n_err):
-            acc[i] = 0.0
-        for j in range(N_STAGES + 1):
-            ej = E[j]
-            Kj = K[j]
-            for i in range(n_err):
-                acc[i] += ej * Kj[i]
+        _stage_error_sums(K, E5 if est == 0 else E3, n_err, acc)
         e = 0.0
         for i in range(n_err):
             a = acc[i] / (atol + rtol * max(abs(U[i]), abs(Unew[i])))
@@ -252,14 +260,7 @@ def _error_norm_columns(U, Unew, h, K, rtol, atol, ttol, m, acc, scale):
     e5 = 0.0
     e3 = 0.0
     for est in range(2):
-        E = E5 if est == 0 else E3
-        for i in range(nu):
-            acc[i] = 0.0
-        for j in range(N_STAGES + 1):
-            ej = E[j]
-            Kj = K[j]
-            for i in range(nu):
-                acc[i] += ej * Kj[i]
+        _stage_error_sums(K, E5 if est == 0 else E3, nu, acc)
         e = 0.0
         for i in range(n):
             a = acc[i] / (atol + rtol * max(abs(U[i]), abs(Unew[i])))
