@@ -478,7 +478,7 @@ def _timed_before_end(ex, pmap, pts: np.ndarray, budget: int):
     return stride, follow_timed(stride, u, t, **_limits(ex, min(budget, KINK_POINTS)))
 
 
-def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
+def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int, probe=None) -> GrazeResult | None:
     """Past a numerical end of an event-driven branch of ``pattern`` (its
     points ``pts``, rows) where two events of the stride coincide or trade
     places (docs/models.md M24): where the pattern's map does not fail within
@@ -501,7 +501,7 @@ def crossing_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResu
     if len(pts) < 2:
         return None
     try:
-        dist, outcome = probe_past_end(ex.context(pattern).pmap, pts[-1], pts[-2])
+        dist, outcome = probe or probe_past_end(ex.context(pattern).pmap, pts[-1], pts[-2])
         if dist is not None and not outcome.section_code:
             return None       # a physical end: past it the gait falls (or the like)
         pmap = _accurate(ex, pattern)
@@ -635,7 +635,7 @@ def _ties(stride: TimedStride, points) -> list[str]:
             if np.max(np.abs(T[:, i] - T[:, j])) < 1e-9]
 
 
-def through_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
+def through_result(ex, pattern: str, pts: np.ndarray, budget: int, probe=None) -> GrazeResult | None:
     """Past a numerical end of an event-driven branch of ``pattern`` (its
     points ``pts``, rows) where the map does not fail within PROBE_REACH (a
     kink, M24) and nothing changes (docs/models.md M26): the timed
@@ -653,7 +653,7 @@ def through_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResul
         return None
     try:
         pm = ex.context(pattern).pmap
-        dist, _ = probe_past_end(pm, pts[-1], pts[-2])
+        dist, _ = probe or probe_past_end(pm, pts[-1], pts[-2])
         if dist is not None:
             return None       # the map fails past the end: not this kind of end
         pmap = _accurate(ex, pattern)
@@ -686,9 +686,17 @@ def through_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResul
 
 def end_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
     """:func:`graze_result` past a branch's numerical end, else
-    :func:`crossing_result` (M24), else :func:`through_result` (M26)."""
-    return (graze_result(ex, pattern, pts, budget) or crossing_result(ex, pattern, pts, budget)
-            or through_result(ex, pattern, pts, budget))
+    :func:`crossing_result` (M24), else :func:`through_result` (M26); the two
+    share one probe of the map past the end (``probe``: probe_past_end's pair)."""
+    res = graze_result(ex, pattern, pts, budget)
+    if res is not None or len(pts) < 2:
+        return res or None
+    pts = np.asarray(pts, float)
+    try:
+        probe = probe_past_end(ex.context(pattern).pmap, pts[-1], pts[-2])
+    except FAILURES:
+        probe = None
+    return crossing_result(ex, pattern, pts, budget, probe) or through_result(ex, pattern, pts, budget, probe)
 
 
 def _own_mirror(ex, pattern: str):
