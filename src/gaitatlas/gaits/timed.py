@@ -557,27 +557,53 @@ class TimedBranch:
 PERIOD_DIVERGES = "the stride time grows without bound at fixed energy"
 #: the window (points) and thresholds of that test: over the window the stride time grows by
 #: more than PERIOD_GROWTH of itself and more than PERIOD_RATIO times the energy's change
-#: (M g l0), and it is more than twice the branch's first stride time
+#: (M g l0), and it is more than twice the branch's first stride time, or one phase (the time
+#: between two events in the order of the branch's first point) more than twice that phase's
+#: first length (M40)
 PERIOD_WINDOW, PERIOD_GROWTH, PERIOD_RATIO = 40, 0.05, 1e4
 
 
-def _period_diverges(history: list, energy: float, stride_time: float) -> TimedCheck:
-    """The test of docs/models.md M14 item 6 on the branch's points so far
+def _phases(times, names):
+    """(the phases' lengths, each one's closing event) of event times ``times``
+    from the section (time 0), in time order."""
+    order = np.argsort(np.asarray(times, float), kind="stable")
+    t = np.concatenate([[0.0], np.asarray(times, float)[order]])
+    return np.diff(t), [names[i] for i in order]
+
+
+def _period_diverges(history: list, energy: float, stride_time: float, times=None, names=None) -> TimedCheck:
+    """The test of docs/models.md M14 item 6 (M40) on the branch's points so far
     (``history``, appended to; ``stride_time``: the last unknown, the time
-    from section to section — the half stride's in a half-stride pattern): a branch that approaches an orbit of
+    from section to section — the half stride's in a half-stride pattern;
+    ``times``, ``names``: all event times of the point and their events, for
+    the phases' test): a branch that approaches an orbit of
     infinite period (a homoclinic orbit: E → E*, T → ∞, E − E* shrinking
     like exp(−λT)) would spend its whole point budget crawling at fixed
-    energy, so it ends there, with E* and the stride time reached."""
-    history.append((energy, stride_time))
+    energy, so it ends there, with E* and the stride time reached. The time
+    diverges in one phase (the orbit lingers near an equilibrium there): where
+    the other phases are long (a long flight) the stride time need not have
+    doubled when the corrector can no longer follow the branch, so a phase
+    that more than doubled counts as well."""
+    if times is None:
+        times, names = [stride_time], ["the section"]
+    phases, closing = _phases(times, names)
+    history.append((energy, stride_time, phases, closing))
     if len(history) <= PERIOD_WINDOW:
         return TimedCheck(True, "")
-    e0, t0 = history[-1 - PERIOD_WINDOW]
+    e0, t0 = history[-1 - PERIOD_WINDOW][:2]
     growth = (stride_time - t0) / stride_time
-    if (stride_time > 2.0 * history[0][1] and growth > PERIOD_GROWTH
-            and growth > PERIOD_RATIO * abs(energy - e0)):
+    if not (growth > PERIOD_GROWTH and growth > PERIOD_RATIO * abs(energy - e0)):
+        return TimedCheck(True, "")
+    first, phase = history[0][2], ""
+    if first.shape == phases.shape:
+        i = int(np.argmax(phases - first))
+        if phases[i] > 2.0 * first[i]:
+            phase = (f"; the phase that grew ends at {closing[i]}: {phases[i]:.3f}, {first[i]:.3f} "
+                     f"at the branch's start")
+    if stride_time > 2.0 * history[0][1] or phase:
         return TimedCheck(False, f"{PERIOD_DIVERGES} (an orbit of infinite period: E → {energy:.7f}, "
                                  f"section-to-section time {stride_time:.3f} √(l0/g), "
-                                 f"{history[0][1]:.3f} at the branch's start)")
+                                 f"{history[0][1]:.3f} at the branch's start{phase})")
     return TimedCheck(True, "")
 
 
@@ -592,12 +618,12 @@ def follow_timed(stride: TimedStride, u0, tangent, *, energy_max: float = 3.0, s
     t0 = np.asarray(tangent, float)
     t0 = t0 / np.linalg.norm(t0)
     verdicts: dict[bytes, TimedCheck] = {}   # the rejected points' verdicts, by their bytes
-    history: list[tuple[float, float]] = []  # (energy, stride time) of the points that passed
+    history: list[tuple] = []  # (energy, stride time, phases, their events) of the points that passed
 
     def point_check(u):
         c = stride.check(u)
         if c.ok:
-            c = _period_diverges(history, stride.energy(u), float(u[-1]))
+            c = _period_diverges(history, stride.energy(u), float(u[-1]), u[stride.dim:], stride.schedule.names)
         if not c.ok:
             verdicts[np.asarray(u, float).tobytes()] = c
         return None if c.ok else c.reason
