@@ -152,3 +152,105 @@ def test_its_ends_the_left_lift_off_crossing_the_section(atlas):
         assert st.energy(end) == pytest.approx(8.1109, abs=2e-3)
         seen.append(np.sign(st.speed(end)))
     assert sorted(seen) == [-1.0, 1.0]
+
+
+def _halves(con, energy, word):
+    bif = _degenerate(con, energy)
+    ids = json.loads(bif["detail"])["branches"]
+    rows = [con.execute("SELECT * FROM branches WHERE id=?", (b,)).fetchone() for b in ids]
+    return [r for r in rows if word in r["name"]]
+
+
+def _saddle(alpha):
+    """The double-stance equilibrium below the rest position: the body at rest at x 0
+    between feet at ±sin α, its weight borne by the two legs' vertical forces,
+    2 k (1/L − 1) y = 1 (the lower root: a saddle); (its height, its energy)."""
+    from scipy.optimize import brentq
+
+    from gaitatlas.models.biped.bvp import K
+
+    d = np.sin(alpha)
+    y = brentq(lambda y: 2 * K * (1 / np.hypot(d, y) - 1) * y - 1, 1e-6, 0.3)
+    return y, y + K * (1 - np.hypot(d, y)) ** 2
+
+
+def test_two_oscillation_skipping_in_place_ends_at_the_double_stance_saddle(atlas):
+    """§2 Decision 27 (M40): the two halves of skipping in place with two swing oscillations
+    (from the point at E 3.22066) end as an orbit of infinite period — the double stance
+    before the lift-offs lengthens without bound while the energy settles on that of the
+    saddle equilibrium of double stance, the body at rest on two splayed legs at y ≈ 0.04
+    (checked here from the equilibrium's equation, and along the last gait with the scipy
+    oracle: it passes the saddle at rest)."""
+    from scipy.integrate import solve_ivp
+
+    from gaitatlas.gaits.timed import PERIOD_DIVERGES
+    from gaitatlas.models.biped.bvp import rhs, stance_rate
+
+    halves = _halves(atlas, 3.22066, "skipping in place")
+    assert len(halves) == 2
+    for br in halves:
+        reason = br["stop_reason"]
+        assert PERIOD_DIVERGES in reason and "the phase that grew ends at liftoff_" in reason, reason
+        P = _points(atlas, br["id"])
+        s0, s = P[0][0], P[-1][0]
+        assert s["t_liftoff_l"] > 2 * s0["t_liftoff_l"]               # the phase more than doubled
+        assert s["t_touchdown_l"] - s["t_liftoff_l"] == pytest.approx(
+            s0["t_touchdown_l"] - s0["t_liftoff_l"], abs=1e-3)          # the flight did not
+        E = [p[4] for p in P]
+        assert max(E[-40:]) - min(E[-40:]) < 1e-5
+        e_end = float(reason.split("E → ")[1].split(",")[0])
+        assert e_end == pytest.approx(E[-1], abs=1e-7)
+        assert abs(s["xd"]) < 1e-9 and abs(s["alpha_l"] + s["alpha_r"]) < 1e-9
+        _, e_star = _saddle(abs(s["alpha_r"]))
+        assert 0 < e_star - e_end < 5e-5            # just below the saddle's energy
+        # the last gait's and the first's double stance, integrated apart from the engine:
+        # the last one comes down to 1.2e-3 above the saddle and lingers there (1.1 of its
+        # 3.03), the first one stays far above it
+        for state, near in ((s, True), (s0, False)):
+            y0 = np.cos(state["alpha_r"])
+            feet = [y0 * np.tan(state["alpha_l"]), np.sin(state["alpha_r"])]
+            q = np.array([0.0, y0, state["xd"], state["yd"], state["alpha_l"], state["alpha_r"], 0.0, 0.0])
+            q[6], q[7] = stance_rate(q, feet[0]), stance_rate(q, feet[1])
+            sol = solve_ivp(rhs, (0.0, state["t_liftoff_l"]), q, method="DOP853", rtol=1e-11, atol=1e-11,
+                            args=([True, True], feet), dense_output=True)
+            t = np.linspace(0.0, state["t_liftoff_l"], 4001)
+            Y = sol.sol(t)[1]
+            assert np.hypot(feet[1] - sol.y[0, -1], sol.y[1, -1]) == pytest.approx(1.0, abs=1e-7)  # lifts off
+            if near:
+                y_star, _ = _saddle(abs(state["alpha_r"]))
+                assert 0 < Y.min() - y_star < 2e-3
+                assert np.ptp(t[Y < y_star + 0.01]) > 1.0
+            else:
+                assert Y.min() > 0.2
+
+
+def test_mirror_halves_are_stored_as_images_and_solve_the_equations(atlas):
+    """M40: of each pair of mirror halves from a degenerate point one is followed and the
+    other stored as its M16 image (x → −x: ẋ and the legs' angles change sign, the event
+    times stay): as many points, point by point S z (1e-12), and each point a gait — the
+    timed equations of its own schedule (1e-9) and the scipy oracle (1e-8)."""
+    from gaitatlas.gaits.shooting import EventSchedule
+    from gaitatlas.gaits.timed import TimedStride
+    from gaitatlas.models.biped.bvp import half_stride
+
+    pm = sh.pmap(sh.HALF, {})
+    S = np.array([-1.0, 1.0, -1.0, -1.0])
+    images = [r for r in atlas.execute("SELECT * FROM branches") if "(the mirror image of branch " in r["stop_reason"]]
+    assert len(images) == 6, [r["name"] for r in images]   # skipping in place, hopping, skipping at each point
+    for img in images:
+        of = int(img["stop_reason"].split("(the mirror image of branch ")[1].split(")")[0])
+        A, B = _points(atlas, of), _points(atlas, img["id"])
+        assert len(A) == len(B) > 20
+        for a, b in zip(A, B):
+            za, zb = np.array([a[0][k] for k in KEYS]), np.array([b[0][k] for k in KEYS])
+            assert np.max(np.abs(S * za - zb)) < 1e-12
+            assert all(a[0][k] == b[0][k] for k in a[0] if k.startswith("t_"))
+        for st, *_ in B[1::max(1, len(B) // 8)]:
+            ev = sorted(((k[2:], x) for k, x in st.items() if k.startswith("t_")), key=lambda kv: kv[1])
+            names = tuple(n for n, _ in ev)
+            kinds = tuple(pm.spec.event_names.index(n) for n in names)
+            ts = TimedStride(pm, EventSchedule(kinds, names, np.array([x for _, x in ev])))
+            u = np.array([st[k] for k in KEYS] + [x for _, x in ev])
+            assert np.max(np.abs(ts.residual(u))) < 1e-9
+            res, drift = half_stride(st["xd"], st["yd"], st["alpha_l"], st["alpha_r"], ev)
+            assert np.max(np.abs(res)) < 1e-8 and drift < 1e-8

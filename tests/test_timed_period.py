@@ -52,5 +52,5 @@ def test_skipping_in_place_below_its_graze_ends_at_an_orbit_of_infinite_period(d
     graze, degenerate = last[False], last[True]
     assert len(graze) == len(degenerate) == 2
     assert abs(graze[0] - graze[1]) < 1e-9 and 0.76 < graze[0] < 0.77
-    # (followed apart, not mapped as images: 2.4e-8 apart)
-    assert abs(degenerate[0] - degenerate[1]) < 1e-7 and 0.8455 < degenerate[0] < 0.8462
+    # (one the M16 image of the other since M40: the same energies; followed apart 2.4e-8 apart)
+    assert degenerate[0] == degenerate[1] and 0.8455 < degenerate[0] < 0.8462

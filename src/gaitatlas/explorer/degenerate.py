@@ -1,4 +1,4 @@
-"""The explorer's degenerate-point stage (docs/models.md M37; the biped's case §2 Decision 25).
+"""The explorer's degenerate-point stage (docs/models.md M37, M40; the biped's case §2 Decisions 25, 27).
 
 At a special point of a branch in place (speed 0) the pattern's map may have
 a +1 eigenspace of dimension > 1 beyond the trivial multiplier (the in-place
@@ -15,6 +15,8 @@ direction the corrector lands on whose first point no stored branch holds is
 followed on past its footfall changes (:func:`~gaitatlas.gaits.timed.follow_through`)
 and stored as the timed stage stores its branches, all of them joined to the
 in-place branch by one ``branch_point`` bifurcation (``detail.degenerate``).
+A family that is the mirror image (M16) of one already followed from the point
+is stored as that one's image, not followed (M40).
 A kernel of dimension > 2 beyond the tangent is reported, not scanned. Nothing
 here knows a model.
 """
@@ -30,7 +32,8 @@ from gaitatlas.atlas import BifurcationRecord
 from gaitatlas.gaits.shooting import EventSchedule, solve_shooting
 from gaitatlas.gaits.timed import TimedStride, follow_through, follow_timed
 
-from .timed import FAILURES, _accurate, _limits, _stage_budget, _store_through, through_pieces
+from .follow import own_symmetries
+from .timed import FAILURES, _accurate, _limits, _stage_budget, _store_through, image_through, through_pieces
 
 #: the atlas ``meta`` flag set when the stage is done
 DONE_FLAG = "degenerate_done"
@@ -161,6 +164,19 @@ def directions_at(ex, pattern: str, state: dict) -> list[tuple[TimedStride, np.n
     return [(st, p, t, u0) for st, p, t, _, u0 in found]
 
 
+def _image_of(ex, pattern: str, st: TimedStride, ws, followed: list):
+    """(partner, S): the first family in ``followed`` ((stride, section
+    direction, pieces, ids) of the families already followed from this point)
+    whose direction an own symmetry S of ``pattern``'s map (M16) takes to ``ws``
+    (to SAME_DIRECTION) with its events relabelled to ``st``'s order, or None (M40)."""
+    for f in followed:
+        for q in own_symmetries(ex, pattern):
+            if (np.linalg.norm(q.matrix @ f[1] - ws) < SAME_DIRECTION
+                    and tuple(q.event(n) for n in f[0].schedule.names) == tuple(st.schedule.names)):
+                return f, q
+    return None
+
+
 def degenerate_stage(ex) -> None:
     """The stage (module docstring); once per atlas, after the timed stage."""
     if not ex.opt.scheduled or ex.atlas.meta().get(DONE_FLAG) == "1":
@@ -178,18 +194,27 @@ def degenerate_stage(ex) -> None:
             except FAILURES as exc:
                 ex.report(f"degenerate point {b['id']}: {exc}")
                 continue
-            new = []
+            new, followed = [], []
             for st, p, t, u0 in dirs:
+                ws = t[:st.dim] / np.linalg.norm(t[:st.dim])
+                note = f"from the degenerate point {b['id']} ({', '.join(st.schedule.names)})"
                 try:
-                    probe = follow_timed(st, p, t, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
-                                         max_points=PROBE_POINTS, ds_max=PROBE_DS)
-                    if _on_stored(polylines, st.pmap.keys, probe.points[-1][:st.dim]):
-                        continue
-                    pieces = follow_through(st, p, t, **_limits(ex, budget))
-                    pieces = _from_point(pieces, u0)
-                    through = through_pieces(pieces)
-                    ids = _store_through(ex, through, f"from the degenerate point {b['id']} "
-                                         f"({', '.join(st.schedule.names)})", stored, origin=tuple(b["branches"]))
+                    # the mirror image of a family already followed from the point is
+                    # mapped from it, not followed (M40, as the timed stage's images)
+                    partner = _image_of(ex, pattern, st, ws, followed)
+                    if partner is not None:
+                        (fst, _, fthrough, fids), q = partner
+                        through = image_through(ex, fthrough, q)
+                        note += f" (the mirror image of branch {fids[0]})"
+                    else:
+                        probe = follow_timed(st, p, t, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
+                                             max_points=PROBE_POINTS, ds_max=PROBE_DS)
+                        if _on_stored(polylines, st.pmap.keys, probe.points[-1][:st.dim]):
+                            continue
+                        pieces = follow_through(st, p, t, **_limits(ex, budget))
+                        pieces = _from_point(pieces, u0)
+                        through = through_pieces(pieces)
+                    ids = _store_through(ex, through, note, stored, origin=tuple(b["branches"]))
                     if ids and len(through.records[0]) > 2:
                         # named by its own gaits: its first point is the in-place branch's
                         ex.atlas.set_name(ids[0], ex.branch_name(through.records[0][1:]))
@@ -197,6 +222,8 @@ def degenerate_stage(ex) -> None:
                     ex.report(f"degenerate point {b['id']}: {exc}")
                     continue
                 if ids:
+                    if partner is None:
+                        followed.append((st, ws, through, ids))
                     new.append((ids, st.schedule.names, st.as_dict(u0)))
                     for bid in ids:
                         pts = ex.atlas.points(bid)
