@@ -31,6 +31,31 @@ def test_a_homoclinic_approach_ends_the_branch_and_a_slowing_gait_does_not():
     assert _first_stop(np.full(400, 1.0), np.full(400, 3.0)) is None
 
 
+def test_a_phase_that_diverges_ends_the_branch_where_the_stride_time_has_not_doubled():
+    """M40: a homoclinic approach in the first phase (section → lift-off, τ from 0.5 to
+    4.0, E − E* = exp(−5 τ)) behind a fixed flight of 4.2 (the stride time 4.7 → 8.2,
+    never doubled): the stride time alone never fires; with the phases it fires once τ
+    more than doubled and E settled, naming the lift-off; a phase that grows with the
+    energy (τ = E) does not fire."""
+    tau = np.linspace(0.5, 4.0, 200)
+    energy = 3.0 + np.exp(-5.0 * tau)
+    history: list = []
+    assert all(_period_diverges(history, float(e), float(t + 4.2)).ok for e, t in zip(energy, tau))
+    history, fired = [], None
+    for i, (e, t) in enumerate(zip(energy, tau)):
+        c = _period_diverges(history, float(e), float(t + 4.2), [t, t + 4.2], ["liftoff_l", "touchdown_r"])
+        if not c.ok:
+            fired = (i, c.reason)
+            break
+    assert fired is not None, "the phase test did not fire"
+    i, reason = fired
+    assert tau[i] > 1.0 and np.exp(-5.0 * tau[i]) < 1e-6 and tau[i] + 4.2 < 2 * 4.7
+    assert PERIOD_DIVERGES in reason and "the phase that grew ends at liftoff_l" in reason
+    history = []
+    assert all(_period_diverges(history, float(t), float(t + 4.2), [t, t + 4.2], ["liftoff_l", "touchdown_r"]).ok
+               for t in tau)
+
+
 def test_skipping_in_place_below_its_graze_ends_at_an_orbit_of_infinite_period(default_atlas_path):
     """In the default biped atlas the two timed branches of skipping in place
     past its graze, and the two halves of skipping in place from the degenerate
