@@ -203,7 +203,7 @@ def degenerate_stage(ex) -> None:
                     # mapped from it, not followed (M40, as the timed stage's images)
                     partner = _image_of(ex, pattern, st, ws, followed)
                     if partner is not None:
-                        (fst, _, fthrough, fids), q = partner
+                        (_, _, fthrough, fids), q = partner
                         through = image_through(ex, fthrough, q)
                         note += f" (the mirror image of branch {fids[0]})"
                     else:
