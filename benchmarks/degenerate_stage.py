@@ -10,8 +10,9 @@ revision of the package (benchmarks/_baseline.py), the two alternated, and
 the ratio of the medians. The last line reads
 ``stage_cpu=<s> baseline_cpu=<s> ratio=<float> points=<n> baseline_points=<n>``.
 
-Measured (session 18, load 8–17, nice 19; M40 against main 8b6751f): see docs/models.md
-§2 Decision 27.
+Measured (session 18, load 14–18, nice 19; M40 against main 8b6751f): stage_cpu=10.32
+baseline_cpu=22.22 ratio=0.464 points=2260 baseline_points=3138 (docs/models.md
+§2 Decision 27).
 """
 
 from __future__ import annotations
