@@ -215,6 +215,9 @@ def test_atlas_cli_json_views(hopping_atlas):
     s = json.loads(subprocess.run(EXE + ["atlas", "summary", path, "--json"], capture_output=True,
                                   text=True, check=True).stdout)
     assert s["model"] == "biped" and s["branches"] == len(hopping_atlas.branches())
+    # every limit the exploration applied: SMALL's, the biped's own (Model.explore_limits), the defaults
+    assert s["limits"] == {"energy_max": 2.0, "speed_max": 100.0, "max_swing_oscillations": 7, "max_period": 1,
+                           "max_branches": 14, "max_points": 200000, "max_points_per_branch": 250}
     br = json.loads(subprocess.run(EXE + ["atlas", "branches", path, "--json"], capture_output=True,
                                    text=True, check=True).stdout)
     assert {"id", "name", "pattern", "points", "gait_classes", "speed_range", "energy_range",
@@ -703,3 +706,17 @@ def test_the_limits_not_given_are_the_model_s(tmp_path):
         opts = a.meta()["options"]
     assert (opts["energy_max"], opts["speed_max"], opts["max_branches"], opts["max_points"]) == (1.2, 100.0, 2, 200000), \
         json.dumps(opts)
+
+
+def test_summary_limits_name_every_limit_of_the_options():
+    """``limits`` (LIMIT_OPTIONS) lists every option that bounds an exploration: the model's
+    limits (DEFAULT_LIMITS, Model.explore_limits) and every max_* / *_max option."""
+    from dataclasses import fields
+
+    from gaitatlas.atlas.store import LIMIT_OPTIONS
+    from gaitatlas.explorer.options import DEFAULT_LIMITS
+
+    bounds = {f.name for f in fields(ExploreOptions) if f.name.startswith("max_") or f.name.endswith("_max")}
+    bounds.discard("ds_max")   # the continuation's largest step: numerics, not a bound of the atlas
+    assert bounds | set(DEFAULT_LIMITS) <= set(LIMIT_OPTIONS)
+    assert len(bounds) == 7

@@ -87,6 +87,11 @@ BIFURCATION_KINDS = ("branch_point", "period_doubling", "fold", "footfall_change
                      "landing_graze", "swing_graze", "nonsmooth_end")
 #: the options an exploration can change when it is resumed (docs/models.md M29): its budgets
 RESUMABLE_OPTIONS = ("max_branches", "max_points")
+#: the options that bound an exploration, as ``summary()["limits"]`` lists them: the limits
+#: every branch meets (energy, speed, swing oscillations per swing phase, period) and the
+#: budgets (tests/test_atlas.py checks every limit of ExploreOptions is here)
+LIMIT_OPTIONS = ("energy_max", "speed_max", "max_swing_oscillations", "max_period",
+                 *RESUMABLE_OPTIONS, "max_points_per_branch")
 #: the mark of a branch stored as a mirror image (docs/models.md M16) in its stop reason
 IMAGE_NOTE = "(the image of task "
 #: older schema versions this code reads (and upgrades when writing)
@@ -805,12 +810,13 @@ class Atlas(SqliteFile):
         }
 
     def _limits(self, m: dict) -> dict[str, Any]:
-        """``limits``: the exploration's limits and budgets as stored (its
-        options; a resume that raised a budget stored the new one, M29);
+        """``limits``: the exploration's limits and budgets as stored
+        (:data:`LIMIT_OPTIONS` of its options, None where an older file
+        stored none; a resume that raised a budget stored the new one, M29);
         ``budget_reached``: the budget option that stopped it with tasks
         left (``max_branches`` or ``max_points``), else None."""
         opt = m.get("options") if isinstance(m.get("options"), dict) else {}
-        limits = {k: opt.get(k) for k in ("energy_max", "speed_max", *RESUMABLE_OPTIONS)}
+        limits = {k: opt.get(k) for k in LIMIT_OPTIONS}
         reached = None
         if m.get("status") != "complete" and self.pending_count():
             counted = opt.get("branch_budget") if opt.get("branch_budget") in BRANCH_BUDGETS else "stored"
