@@ -22,6 +22,7 @@ from gaitatlas.gaits.poincare import MapFailure
 from gaitatlas.hybrid.model import ParameterError
 
 from .crossing import CROSSING_NOTE, Crossing, cross_footfall_change
+from .doubling import check_doubling, exact_family
 from .ends import physical_end
 from .geometry import (bifurcation_on, distance_to_branches, distances_to_branches, find_bifurcation,
                        joins_stored_branch, relabelled_on_branch, retraces_stored_branch)
@@ -308,8 +309,17 @@ def _special_point(ex, fam, pmap, prob, br, sp, kind, opt) -> SpecialResult | No
             pass
     if kind == "period_doubling" and not np.min(np.abs(mu + 1.0)) <= PERIOD_DOUBLING_TOL:
         kind = "nonsmooth"  # det(J + I) jumped sign: no multiplier passes −1
+    detail = {}
+    if kind == "period_doubling":
+        # the differences' −1 checked with the exact monodromy (M43)
+        chk = check_doubling(exact_family(ex, pmap.pattern.name, period_of(pmap)), u, sp.tangent)
+        kind, detail = chk.kind, chk.detail
+        if chk.J is not None:
+            u, mu, sigma2, d_pd = np.array(chk.u, float), np.linalg.eigvals(chk.J), chk.sigma, chk.direction
+            e, v = pmap.energy(u), fam.speed(u)
+            eig = [] if d_pd is None else [pmap.as_dict(d_pd)]
     out = SpecialResult(kind, int(sp.index), u, np.array(sp.tangent, float), mu, float(e), float(v),
-                        eig, float(sigma2), kind0=kind0, u0=u0)
+                        eig, float(sigma2), kind0=kind0, u0=u0, detail=detail)
     if kind == "branch_point":
         dirs, null_dim = multiple_null_directions(ex, pmap, J_bp, u, secant)
         if dirs:

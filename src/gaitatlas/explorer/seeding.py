@@ -107,21 +107,20 @@ def scans_in_parallel(ex, families, pool) -> dict:
 
 
 def checked_crossings(ex, pattern: str, key: str, scan, crossings, span: float) -> list:
-    """[(crossing, :class:`~.inplace.CheckedCrossing`)]: the +1 crossings checked
-    with the exact monodromy (docs/models.md M35), the −1 ones as they are; a
-    +1 crossing relocated onto the place of another one (the same exact
-    crossing, to 1e-9) is left out. ``span``: the family's extent in its key
-    (the grid spacing is span / scan points where the scan keeps no grid)."""
+    """[(crossing, :class:`~.inplace.CheckedCrossing`)]: the +1 and the −1
+    crossings checked with the exact monodromy (docs/models.md M35, M43); a
+    crossing relocated onto the place of another one of its multiplier (the
+    same exact crossing, to 1e-9) is left out. ``span``: the family's extent in
+    its key (the grid spacing is span / scan points where the scan keeps no grid)."""
     amap = ex.accurate_map(pattern)
     spacing = (float(np.mean(np.abs(np.diff(scan.grid)))) if scan.grid is not None and len(scan.grid) > 1
                else abs(span) / ex.opt.scan_points)
     out: list = []
     for c in crossings:
-        if c.multiplier != 1:
-            out.append((c, CheckedCrossing(c.yd0)))
-            continue
-        cc = check_crossing(amap, key, c.yd0, spacing, lambda v: amap.energy(amap.vector({key: v})))
-        if any(o.kind == "branch_point" and abs(o.key_value - cc.key_value) <= 1e-9 for _, o in out):
+        cc = check_crossing(amap, key, c.yd0, spacing, lambda v: amap.energy(amap.vector({key: v})),
+                            multiplier=c.multiplier)
+        if any(o.kind == "branch_point" and oc.multiplier == c.multiplier and abs(o.key_value - cc.key_value) <= 1e-9
+               for oc, o in out):
             continue
         out.append((c, cc))
     return out
@@ -190,7 +189,7 @@ def seed_in_place(ex, family, scan=None) -> None:
                     seed = z + opt.seed_amplitude * tangent
                     ex.atlas.add_task(pattern, bif, seed, tangent, note=("forward" if sign > 0 else "backward")
                                       + (EXACT_NOTE if "relocated" in cc.detail else ""))
-            elif sv[-1] <= PERIOD_DOUBLING_SV:
+            elif kind == "period_doubling" and sv[-1] <= PERIOD_DOUBLING_SV:
                 # the gaits of period 2 that leave the in-place family here
                 queue_period_doubling(ex, pattern, bif, z, period_doubling_direction(J)[0], 1)
     ex.report(f"scanned {pattern}: {len(crossings)} crossings")
