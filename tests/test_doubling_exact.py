@@ -142,3 +142,21 @@ def test_branch_doubling_kept_and_relocated(computer):
     v_old, _ = _minus_one_vector(efam.pmap.jacobian(u, ACCURATE_FD_STEP)[0])
     q_old = _quotients(efam.pmap, u, v_old, (1e-6,))
     assert q_new[1] < 1e-4 and q_new[1] < q_new[0] and q_old[0] > 0.01
+
+
+def test_the_in_place_scan_stores_them_so(tmp_path):
+    # running in place up to E 10 (its in-place branch only): the doubling at E 9.8965 is
+    # stored as nonsmooth, the one at E 8.8356 relocated, the one at E 7.8472 as before
+    from gaitatlas.atlas import Atlas
+    from gaitatlas.explorer import explore
+
+    path = tmp_path / "running.sqlite"
+    explore(path, "biped", options=ExploreOptions(patterns=(RUNNING,), energy_max=10.0, max_branches=1,
+                                                  scheduled=False)).close()
+    with Atlas.open(path) as a:
+        bifs = [b for b in a.bifurcations() if b["kind"] in ("period_doubling", "nonsmooth")]
+    at = {round(b["energy"], 3): b for b in bifs}
+    assert at[9.896]["kind"] == "nonsmooth" and "M43" in at[9.896]["detail"]["not_a_branch_point"]
+    assert at[8.836]["kind"] == "period_doubling" and "relocated" in at[8.836]["detail"]
+    assert at[7.847]["kind"] == "period_doubling" and not at[7.847]["detail"]
+    assert sum(b["kind"] == "period_doubling" for b in bifs) == 12
