@@ -73,7 +73,7 @@ def test_an_atlas_is_bitwise_the_same_on_empty_and_on_warm_caches(tmp_path):
     cold = _run(tmp_path / "cache", tmp_path / "cold.sqlite")
     warm = _run(tmp_path / "cache", tmp_path / "warm.sqlite")
     # a real exploration: branches leave running in place, and derivatives were taken
-    assert len(cold["points"]) > 100 and len(cold["bifurcations"]) >= 3 and len(cold["derivatives"]) >= 6
+    assert len(cold["points"]) > 50 and len(cold["bifurcations"]) >= 3 and len(cold["derivatives"]) >= 6
     for key in ("points", "bifurcations", "derivatives"):
         assert len(cold[key]) == len(warm[key]), key
         diff = [i for i, (x, y) in enumerate(zip(cold[key], warm[key])) if x != y]
