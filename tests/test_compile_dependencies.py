@@ -122,3 +122,14 @@ def test_a_generated_module_written_meanwhile_by_another_process_is_not_rewritte
     assert mod.X == 1
     assert os.stat(path).st_mtime == 1_000_000_000  # untouched
     assert sorted(p.name for p in folder.iterdir() if p.suffix == ".tmp") == []  # no temporary left
+
+
+def test_editing_the_engine_status_codes_renames_every_kernel(monkeypatch):
+    # the template imports the status codes and limits (T_MAX, MAX_EVENTS, …)
+    # by name: numba freezes them into the machine code
+    biped = "gaitatlas.models.biped.dynamics"
+    src = comp.engine_source(biped)
+    assert "from gaitatlas.hybrid.status import" in src
+    before = comp._digest(src, (biped,))
+    _edited(monkeypatch, "gaitatlas.hybrid.status")
+    assert comp._digest(src, (biped,)) != before

@@ -164,8 +164,11 @@ def _digest(src: str, modules: tuple[str, ...]) -> str:
     """Hash of a generated source and of the modules it builds on, with the
     sources of further gaitatlas modules those import (empty for a
     self-contained model, which keeps its hash)."""
-    # the model functions' compile options live in gaitatlas.hybrid.model
-    text = src + _source_of("gaitatlas.hybrid.model") + "".join(_source_of(m) for m in modules)
+    # the model functions' compile options live in gaitatlas.hybrid.model; the
+    # engine's status codes and limits (gaitatlas.hybrid.status) are compiled into
+    # the kernels as constants, so an edit there must not reuse cached kernels
+    text = (src + _source_of("gaitatlas.hybrid.model") + _source_of("gaitatlas.hybrid.status")
+            + "".join(_source_of(m) for m in modules))
     text += "".join(_source_of(m) for m in _dependencies(modules))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
