@@ -699,6 +699,78 @@ def through_result(ex, pattern: str, pts: np.ndarray, budget: int, probe=None) -
                        "across the branch, M26", _ties(stride, P), start, through, np.asarray(u0, float))
 
 
+#: the bifurcation kind joining an event-driven branch to the timed branch
+#: that holds its gaits past a probe that left it (M39): the gait goes on through the end
+HELD_PROBE_KIND = THROUGH_KIND
+#: the ``found_by`` of that bifurcation, and what tells the result apart from M26's
+HELD_PROBE = "the timed continuation past a probe that left the branch, the pattern's map holding it (M39)"
+
+
+def held_past_probe(ex, pattern: str, pts: np.ndarray, budget: int, probe=None) -> GrazeResult | None:
+    """Past a numerical end of an event-driven branch of ``pattern`` (its
+    points ``pts``, rows) where M24's probe along the secant of the last two
+    points fails by the pattern's section (a broken footfall sequence, at
+    ``dist`` past the end) and the timed continuation from KINK_BACK back
+    (the footfall schedule the map fires there) reaches the end with no
+    footfall change (docs/models.md M39): that continuation followed on from
+    its first point past the end with the stage's budget
+    (:func:`~gaitatlas.gaits.timed.follow_through`), where the pattern's own
+    map (rtol 1e-12) holds each of its gaits from there to the first one
+    farther than ``dist`` from the end as its fixed point (residual ≤
+    MAX_RESIDUAL) firing the continuation's schedule (times to 1e-6): the
+    probe's failure is the secant's, which leaves the branch where the map
+    is very sensitive, not the gait's. A :class:`GrazeResult` of kind
+    HELD_PROBE_KIND (``what`` HELD_PROBE; ``turned``: the probe's distance,
+    how far the map holds the gaits, the failing secant point's distance
+    to the timed branch), its pieces the branch beyond, whose end M33/M34
+    name (:func:`_timed_end`); else None. Depends on the branch alone (a
+    worker process may compute it)."""
+    pts = np.asarray(pts, float)
+    if len(pts) < 2:
+        return None
+    try:
+        dist, outcome = probe or probe_past_end(ex.context(pattern).pmap, pts[-1], pts[-2])
+        if dist is None or not outcome.section_code:
+            return None       # no failure (M26's), or the model's (a fall: physical)
+        pmap = _accurate(ex, pattern)
+        stride, first = _timed_before_end(ex, pmap, pts, budget)
+        if cross_timed(first) is not None:
+            return None       # a footfall change: crossing_result's
+        d = stride.dim
+        end = pts[-1]
+        e = (pts[-1] - pts[-2]) / np.linalg.norm(pts[-1] - pts[-2])
+        P = np.asarray(first.points, float)
+        past = [i for i in range(1, len(P)) if float(np.dot(P[i, :d] - end, e)) > 0]
+        # the timed branch passes the end itself (not a parallel curve)
+        if not past or not _segment_distance(P[:, :d], end) <= REJOIN_TOL:
+            return None
+        i0 = past[0]
+        pieces = follow_through(stride, P[i0], P[i0] - P[i0 - 1], max_crossings=FOLLOW_CROSSINGS,
+                                **_limits(ex, budget))
+        Q = np.asarray(pieces[0][0].points, float)
+        beyond = [i for i in range(len(Q)) if np.linalg.norm(Q[i, :d] - end) > dist]
+        if len(Q) < 2 or not beyond:
+            return None
+        names = tuple(stride.schedule.names)
+        for u in Q[:beyond[0] + 1]:
+            z = u[:d]
+            r = pmap(z)
+            if not r.outcome.ok or not np.linalg.norm(r.z - z) <= MAX_RESIDUAL:
+                return None
+            sched = footfall_schedule(pmap, z, EventSchedule.from_map(pmap, z))
+            if tuple(sched.names) != names or not np.allclose(sched.times, u[d:], rtol=0, atol=1e-6):
+                return None
+        held = float(np.linalg.norm(Q[beyond[0], :d] - end))
+        off = _segment_distance(np.vstack([P[:i0, :d], Q[:, :d]]), end + dist * e)
+        u0 = Q[0]
+        start = (stride.as_dict(u0), stride.energy(u0), stride.speed(u0))
+        through = through_pieces(pieces)
+    except FAILURES:
+        return None
+    return GrazeResult(np.asarray(Q[min(2, len(Q) - 1)], float), HELD_PROBE_KIND, HELD_PROBE,
+                       [f"{dist:.2e}", f"{held:.2e}", f"{off:.1e}"], start, through, np.asarray(u0, float), True)
+
+
 def end_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
     """:func:`graze_result` past a branch's numerical end, else
     :func:`crossing_result` (M24), else :func:`through_result` (M26); the two
@@ -711,7 +783,8 @@ def end_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | 
         probe = probe_past_end(ex.context(pattern).pmap, pts[-1], pts[-2])
     except FAILURES:
         probe = None
-    return crossing_result(ex, pattern, pts, budget, probe) or through_result(ex, pattern, pts, budget, probe)
+    return (crossing_result(ex, pattern, pts, budget, probe) or through_result(ex, pattern, pts, budget, probe)
+            or held_past_probe(ex, pattern, pts, budget, probe))
 
 
 def _own_mirror(ex, pattern: str):
@@ -797,6 +870,9 @@ def _store_graze(ex, b, res: GrazeResult | None, stored: dict, note: str = "") -
     kind, what, turned = res.kind, res.what, res.turned
     if kind == "footfall_change":
         (_store_held_crossing if res.held else _store_end_crossing)(ex, b, res, stored, note)
+        return
+    if kind == HELD_PROBE_KIND and what == HELD_PROBE:
+        _store_held_past_probe(ex, b, res, stored, note)
         return
     if kind == THROUGH_KIND:
         _store_through_end(ex, b, res, stored, note)
@@ -900,6 +976,35 @@ def _store_through_end(ex, b, res: GrazeResult, stored: dict, note: str = "") ->
     ex.atlas.append_stop_reason(b.id, f"; the gait goes on past the end (the timed continuation passes it with the "
                                       f"same footfalls, {ties}: a fixed point of the map) as branch {ids[0]}"
                                       f"{' (stored before)' if met is not None else ''} (M26, bifurcation {bif})")
+
+
+def _store_held_past_probe(ex, b, res: GrazeResult, stored: dict, note: str = "") -> None:
+    """Store :func:`held_past_probe` ``res`` past event-driven branch ``b``'s
+    numerical end (M39): its pieces, the timed branch from the first timed
+    gait past the end on (or, where it rejoins a stored branch, up to there:
+    :func:`_store_through`), joined to ``b`` by a HELD_PROBE_KIND
+    bifurcation at that first gait; ``b``'s stop reason says it goes on as
+    that branch."""
+    dist, held, off = res.turned
+    ids = _store_through(ex, res.through, f"past the end of branch {b.id}{note}, where its probe along the secant "
+                         f"left the branch: the pattern's map holds these gaits to 1e-9 with the same events past "
+                         f"the probe's failure (M39)", stored, (b.id,))
+    if not ids:
+        return
+    st = res.through.pieces[0][0].stride
+    state, energy, speed = res.start
+    bif = ex.atlas.add_bifurcation(BifurcationRecord(
+        HELD_PROBE_KIND, ex.model.timed_pattern_name(b.pattern), state, energy, speed, [], [], b.id,
+        float(b.n_points - 1), None,
+        detail={"from_pattern": b.pattern, "schedule": list(st.schedule.names), "beyond": ids[0],
+                "probe_failed_at": float(dist), "held_to": float(held), "probe_off_branch": float(off),
+                "found_by": HELD_PROBE}))
+    ex.atlas.connect(bif, b.id, "on")
+    ex.atlas.connect(bif, ids[0], "start")
+    ex.atlas.append_stop_reason(b.id, f"; the probe's failure is its secant's, not the gait's (its failing point "
+                                      f"{off} off the timed branch): the gait goes on past the end, the pattern's "
+                                      f"map holding the timed continuation's gaits with the same footfalls to "
+                                      f"{held} past the last point, as branch {ids[0]} (M39, bifurcation {bif})")
 
 
 #: the head of the stop reason of a branch whose end :func:`unborn_pair` explains
