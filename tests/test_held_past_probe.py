@@ -255,3 +255,62 @@ def test_the_stage_stores_the_branch_beyond_and_the_event_driven_branch_goes_on_
     Q = np.array([list(q["state"].values()) for q in a.points(beyond["image"])])
     assert P.shape == Q.shape and P.shape[0] == len(results["skipping"].through.pieces[0][0].points)
     assert np.allclose(sym.matrix @ P[:, :4].T, Q[:, :4].T, rtol=0, atol=1e-9)
+
+
+#: the reduced atlas: the skipping with four swing oscillations (B159/B160 of
+#: the default atlas) is its 34th/35th branch; 57 branches on main (40 CPU s)
+REDUCED = dict(patterns=("symmetric-double-stance",), energy_max=11.3, speed_max=1.2)
+
+
+@pytest.fixture(scope="module")
+def reduced(tmp_path_factory):
+    from gaitatlas.atlas import Atlas
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    path = tmp_path_factory.mktemp("held-reduced") / "sds.sqlite"
+    explore(path, "biped", options=ExploreOptions(**REDUCED)).close()
+    a = Atlas.open(path)
+    yield a
+    a.close()
+
+
+@pytest.mark.slow
+def test_in_the_reduced_atlas_the_skipping_goes_on_as_a_timed_branch_to_a_fall(reduced):
+    from gaitatlas.atlas.store import split_timed, stop_reason_class
+    from gaitatlas.explorer.ends import numerical_end, split_reason
+    from gaitatlas.gaits import PoincareMap
+
+    a = reduced
+    br = {b["id"]: b for b in a.branches()}
+    ends = [b for b in br.values() if b["pattern"] == "symmetric-double-stance"
+            and b["name"].startswith("skipping, ") and b["name"].endswith("4 swing osc.")]
+    assert len(ends) == 2
+    pm = PoincareMap("biped", "symmetric-double-stance", rtol=1e-12, atol=1e-12)
+    speeds = []
+    for b in ends:
+        assert stop_reason_class(b["stop_reason"]) == "goes on past a nonsmooth end"
+        assert not numerical_end(b["stop_reason"])
+        t = int(re.search(r"as branch (\d+) \(M39", b["stop_reason"]).group(1))
+        began, end = split_timed(br[t]["stop_reason"])
+        assert began.startswith(f"past the end of branch {b['id']}")
+        assert split_reason(end)[0] == "fell"
+        assert 0 < float(re.search(r"fall's guard ([-+0-9.e]+)", end).group(1)) < 1e-2
+        last = a.points(b["id"])[-1]["state"]
+        z_end = np.array([last[k] for k in ("xd", "yd", "alpha_l", "alpha_r")])
+        pts = a.points(t)
+        names = [k[2:] for k in pts[0]["state"] if k.startswith("t_")]
+        past = 0
+        for p in pts:
+            s = p["state"]
+            z = np.array([s[k] for k in ("xd", "yd", "alpha_l", "alpha_r")])
+            if np.linalg.norm(z - z_end) > 3.7e-2 and past:
+                break
+            past += np.linalg.norm(z - z_end) > 3.7e-2
+            # a fixed point of the accurate map, a solution of the scipy half stride
+            r = pm(z)
+            assert r.outcome.ok and np.linalg.norm(r.z - z) < 1e-9
+            res, drift = bvp.double_stance_half_stride(*z, [(n, s["t_" + n]) for n in names])
+            assert np.max(np.abs(res)) < 1e-8 and drift < 1e-9
+        assert past
+        speeds.append(pts[-1]["speed"])
+    assert speeds[0] == pytest.approx(-speeds[1], abs=1e-9) and abs(speeds[0]) == pytest.approx(1.1572, abs=1e-3)

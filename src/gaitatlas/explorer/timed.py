@@ -721,8 +721,8 @@ def held_past_probe(ex, pattern: str, pts: np.ndarray, budget: int, probe=None) 
     probe's failure is the secant's, which leaves the branch where the map
     is very sensitive, not the gait's. A :class:`GrazeResult` of kind
     HELD_PROBE_KIND (``what`` HELD_PROBE; ``turned``: the probe's distance,
-    how far the map holds the gaits, the failing secant point's distance
-    to the timed branch), its pieces the branch beyond, whose end M33/M34
+    how far the map holds the gaits and the failing secant point's distance
+    to the timed branch, as repr strings), its pieces the branch beyond, whose end M33/M34
     name (:func:`_timed_end`); else None. Depends on the branch alone (a
     worker process may compute it)."""
     pts = np.asarray(pts, float)
@@ -768,13 +768,14 @@ def held_past_probe(ex, pattern: str, pts: np.ndarray, budget: int, probe=None) 
     except FAILURES:
         return None
     return GrazeResult(np.asarray(Q[min(2, len(Q) - 1)], float), HELD_PROBE_KIND, HELD_PROBE,
-                       [f"{dist:.2e}", f"{held:.2e}", f"{off:.1e}"], start, through, np.asarray(u0, float), True)
+                       [repr(float(dist)), repr(held), repr(off)], start, through, np.asarray(u0, float), True)
 
 
 def end_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
     """:func:`graze_result` past a branch's numerical end, else
-    :func:`crossing_result` (M24), else :func:`through_result` (M26); the two
-    share one probe of the map past the end (``probe``: probe_past_end's pair)."""
+    :func:`crossing_result` (M24), else :func:`through_result` (M26), else
+    :func:`held_past_probe` (M39); the last three share one probe of the map
+    past the end (``probe``: probe_past_end's pair)."""
     res = graze_result(ex, pattern, pts, budget)
     if res is not None or len(pts) < 2:
         return res or None
@@ -985,7 +986,7 @@ def _store_held_past_probe(ex, b, res: GrazeResult, stored: dict, note: str = ""
     :func:`_store_through`), joined to ``b`` by a HELD_PROBE_KIND
     bifurcation at that first gait; ``b``'s stop reason says it goes on as
     that branch."""
-    dist, held, off = res.turned
+    dist, held, off = map(float, res.turned)
     ids = _store_through(ex, res.through, f"past the end of branch {b.id}{note}, where its probe along the secant "
                          f"left the branch: the pattern's map holds these gaits to 1e-9 with the same events past "
                          f"the probe's failure (M39)", stored, (b.id,))
@@ -997,14 +998,14 @@ def _store_held_past_probe(ex, b, res: GrazeResult, stored: dict, note: str = ""
         HELD_PROBE_KIND, ex.model.timed_pattern_name(b.pattern), state, energy, speed, [], [], b.id,
         float(b.n_points - 1), None,
         detail={"from_pattern": b.pattern, "schedule": list(st.schedule.names), "beyond": ids[0],
-                "probe_failed_at": float(dist), "held_to": float(held), "probe_off_branch": float(off),
+                "probe_failed_at": dist, "held_to": held, "probe_off_branch": off,
                 "found_by": HELD_PROBE}))
     ex.atlas.connect(bif, b.id, "on")
     ex.atlas.connect(bif, ids[0], "start")
     ex.atlas.append_stop_reason(b.id, f"; the probe's failure is its secant's, not the gait's (its failing point "
-                                      f"{off} off the timed branch): the gait goes on past the end, the pattern's "
+                                      f"{off:.1e} off the timed branch): the gait goes on past the end, the pattern's "
                                       f"map holding the timed continuation's gaits with the same footfalls to "
-                                      f"{held} past the last point, as branch {ids[0]} (M39, bifurcation {bif})")
+                                      f"{held:.2e} past the last point, as branch {ids[0]} (M39, bifurcation {bif})")
 
 
 #: the head of the stop reason of a branch whose end :func:`unborn_pair` explains
