@@ -27,7 +27,10 @@ unchanged, its gaits past the end fixed points of the event-driven map
 (the map only piecewise smooth across the branch: events simultaneous all
 along), is where the gait goes on: a ``nonsmooth_end`` bifurcation joins it
 to the stored branch that holds those gaits, or to the timed branch beyond
-(:func:`through_result`, docs/models.md M26).
+(:func:`through_result`, docs/models.md M26). A numerical end whose probe
+along the secant fails off the branch, where the pattern's map holds the
+timed continuation's gaits past that failure, goes on as that timed
+continuation (:func:`held_past_probe`, M39).
 
 The model's timed starts (:meth:`~gaitatlas.models.base.Model.timed_starts`)
 of the explored patterns are followed the same way, the whole branch
