@@ -774,10 +774,145 @@ def held_past_probe(ex, pattern: str, pts: np.ndarray, budget: int, probe=None) 
                        [repr(float(dist)), repr(held), repr(off)], start, through, np.asarray(u0, float), True)
 
 
+# -- a landing graze past a numerical end (docs/models.md M38) ------------------------
+#: the located graze's width in the branch parameter (arc length along the
+#: secant of the two timed points that bracket it, units of u)
+GRAZE_XTOL = 1e-9
+#: the shooting residual (max-norm) of the gaits solved on that secant
+GRAZE_TOL = 1e-11
+
+
+def guard_rate(stride: TimedStride, u, i: int) -> float:
+    """The time derivative of scheduled event ``i``'s guard at its time along
+    the timed gait u (the flow before the event): the shooting Jacobian's
+    entry ∂g_i/∂t_i, exact where the model's Jacobians are (M38)."""
+    return float(stride.jacobian(np.asarray(u, float))[stride.dim + i, stride.dim + i])
+
+
+def _gait_on_secant(stride: TimedStride, u1, d, s: float) -> np.ndarray:
+    """The timed gait with d·(u − u1) = s (``d`` a unit direction): Newton on
+    the shooting equations and that condition from u1 + s d, to GRAZE_TOL;
+    EvaluationFailure where it does not converge (M38)."""
+    u1 = np.asarray(u1, float)
+    u = u1 + s * d
+    for _ in range(20):
+        r = stride.residual(u)
+        c = float(d @ (u - u1) - s)
+        if np.max(np.abs(r)) <= GRAZE_TOL and abs(c) <= GRAZE_TOL:
+            return u
+        A = np.vstack([stride.jacobian(u), d[None]])
+        u = u - np.linalg.lstsq(A, np.concatenate([r, [c]]), rcond=None)[0]
+    raise EvaluationFailure(f"no timed gait to {GRAZE_TOL:g} on the secant at {s:.3e}")
+
+
+def locate_graze(stride: TimedStride, ua, ub, i: int) -> np.ndarray:
+    """The timed gait between ``ua`` and ``ub`` (points of a timed branch on
+    either side of the zero of event ``i``'s guard rate, :func:`guard_rate`)
+    where that rate is zero: the event's guard reaches zero tangentially (a
+    graze). Regula falsi (Illinois) on the rate along the secant of the two
+    points, each gait solved on it (:func:`_gait_on_secant`), to GRAZE_XTOL
+    in arc length (M38)."""
+    ua, ub = np.asarray(ua, float), np.asarray(ub, float)
+    n = float(np.linalg.norm(ub - ua))
+    d = (ub - ua) / n
+    lo, hi = 0.0, n
+    flo, fhi = guard_rate(stride, ua, i), guard_rate(stride, ub, i)
+    if not flo * fhi < 0:
+        raise EvaluationFailure("the guard's rate does not change sign between the points")
+    best, side = ua, 0
+    for _ in range(100):
+        s = hi - fhi * (hi - lo) / (fhi - flo)
+        s = min(max(s, lo + 0.01 * (hi - lo)), hi - 0.01 * (hi - lo))
+        best = _gait_on_secant(stride, ua, d, s)
+        f = guard_rate(stride, best, i)
+        if f == 0 or hi - lo <= GRAZE_XTOL:
+            break
+        if f * flo > 0:
+            lo, flo = s, f
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        else:
+            hi, fhi = s, f
+            if side == 1:
+                flo *= 0.5
+            side = 1
+        if hi - lo <= GRAZE_XTOL:
+            s = hi - fhi * (hi - lo) / (fhi - flo)
+            best = _gait_on_secant(stride, ua, d, s)
+            break
+    return best
+
+
+def graze_past_end(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
+    """Past a numerical end of an event-driven branch of ``pattern`` (its
+    points ``pts``, rows) that the corrector stopped short of a landing graze
+    (docs/models.md M38): the timed continuation from the branch's last point
+    KINK_BACK back (:func:`_timed_before_end`) runs on past the end with no
+    footfall change, and farther than PROBE_REACH … within HELD_REACH a
+    scheduled event's guard rate (:func:`guard_rate`) changes sign: the event
+    reached against its firing direction from there on (a landing from
+    below). Where the pattern's own map holds the piece's gaits from the one
+    nearest the end to the last one before the sign change
+    (:func:`held_past_end`), the graze is located on the piece
+    (:func:`locate_graze`) and the timed branch is followed on from it
+    through its footfall changes: a :class:`GrazeResult` of kind
+    ``landing_graze``, ``held``, its first piece the held stretch (the end to
+    the graze), the rest the branch beyond; else None. Depends on the branch
+    alone (a worker process may compute it)."""
+    pts = np.asarray(pts, float)
+    if len(pts) < 2:
+        return None
+    try:
+        pmap = _accurate(ex, pattern)
+        stride, first = _timed_before_end(ex, pmap, pts, budget)
+        if cross_timed(first) is not None:
+            return None       # a footfall change: crossing_result's
+        P = np.asarray(first.points, float)
+        d = stride.dim
+        dist = np.linalg.norm(P[:, :d] - pts[-1], axis=1)
+        j = int(np.argmin(dist))
+        rates = [[guard_rate(stride, u, i) for i in range(stride.m)] for u in P[j:]]
+        # the first sign change of a guard rate past the end
+        hit = next(((k, i) for k in range(len(rates) - 1) for i in range(stride.m)
+                    if rates[k][i] * rates[k + 1][i] < 0), None)
+        if hit is None:
+            return None
+        k, i = j + hit[0], hit[1]
+        if not dist[k] <= HELD_REACH or k == j:
+            return None
+        held = held_past_end(pmap, replace(first, points=P[:k + 1]), pts[-1])
+        if held is None:
+            return None
+        ug = locate_graze(stride, P[k], P[k + 1], i)
+        if not stride.check(ug).ok:
+            return None
+        # (the graze itself is the bifurcation's, not a point of either
+        # branch: there the event time does not follow the state, and the
+        # monodromy, whose largest multiplier grows like the rate's inverse, is not defined)
+        past = replace(first, points=P[held:k + 1], period_doublings=[
+            replace(pd, index=pd.index - held) for pd in first.period_doublings if held <= pd.index <= k],
+            stop_reason=f"a landing graze ({stride.schedule.names[i]}'s guard turns at zero)", ended_by=None,
+            rejected=None)
+        t = np.linalg.svd(stride.jacobian(ug))[2][-1]
+        if float(np.dot(t, P[k + 1] - ug)) < 0:
+            t = -t
+        rest = follow_through(stride, ug, t, max_crossings=FOLLOW_CROSSINGS, **_limits(ex, budget))
+        rest[0] = (_from_point(rest[0][0], 1), rest[0][1])
+        through = through_pieces([(past, None)] + rest)
+        start = (stride.as_dict(ug), stride.energy(ug), stride.speed(ug))
+    except FAILURES:
+        return None
+    if len(through.pieces) < 2 or len(through.records[1]) < 2:
+        return None
+    return GrazeResult(np.asarray(ug, float), "landing_graze", "turns at zero (a landing graze past the end, M38",
+                       [stride.schedule.names[i]], start, through, np.asarray(ug, float), True)
+
+
 def end_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | None:
     """:func:`graze_result` past a branch's numerical end, else
     :func:`crossing_result` (M24), else :func:`through_result` (M26), else
-    :func:`held_past_probe` (M39); the last three share one probe of the map
+    :func:`held_past_probe` (M39), else :func:`graze_past_end` (M38); the middle three share one probe of the map
     past the end (``probe``: probe_past_end's pair)."""
     res = graze_result(ex, pattern, pts, budget)
     if res is not None or len(pts) < 2:
@@ -788,7 +923,7 @@ def end_result(ex, pattern: str, pts: np.ndarray, budget: int) -> GrazeResult | 
     except FAILURES:
         probe = None
     return (crossing_result(ex, pattern, pts, budget, probe) or through_result(ex, pattern, pts, budget, probe)
-            or held_past_probe(ex, pattern, pts, budget, probe))
+            or held_past_probe(ex, pattern, pts, budget, probe) or graze_past_end(ex, pattern, pts, budget))
 
 
 def _own_mirror(ex, pattern: str):
@@ -880,6 +1015,9 @@ def _store_graze(ex, b, res: GrazeResult | None, stored: dict, note: str = "") -
         return
     if kind == THROUGH_KIND:
         _store_through_end(ex, b, res, stored, note)
+        return
+    if kind == "landing_graze" and res.held:
+        _store_graze_past_end(ex, b, res, stored, note)
         return
     ids = _store_through(ex, res.through, f"past the {kind.replace('_', ' ')} of branch {b.id}{note}", stored,
                          (b.id,))
@@ -1075,6 +1213,49 @@ def _store_held_crossing(ex, b, res: GrazeResult, stored: dict, note: str = "") 
                                       f"({_what(cr)}) {past:.2e} past the last point, where it goes on past a "
                                       f"footfall change with event times as unknowns as branch {ids[0]}"
                                       f"{' (stored before)' if met else ''} (M27, bifurcation {bif})")
+
+
+def _store_graze_past_end(ex, b, res: GrazeResult, stored: dict, note: str = "") -> None:
+    """Store :func:`graze_past_end` ``res`` past event-driven branch ``b``'s
+    numerical end (docs/models.md M38): the held stretch from the end to the
+    graze (a timed branch, as M27's), the timed branch past the landing graze
+    and its footfall changes (:func:`_store_through`), joined by a
+    ``landing_graze`` bifurcation at the located graze that ``b`` and the
+    stretch are on and the branch beyond starts at."""
+    pieces = res.through.pieces
+    first = pieces[0][0]
+    st = first.stride
+    got = _store_piece(ex, first, f"past the end of branch {b.id}{note}, where its corrector stopped: the pattern's "
+                                  f"map holds these gaits to 1e-9 with the same events (M27, M38)", stored,
+                       res.through.records[0])
+    if got is None:
+        return
+    sid, recs = got
+    ex.ctx.setdefault(("timed polylines", st.pmap.pattern.name), []).append(
+        (sid, np.asarray(first.points[:len(recs)], float)[:, :st.dim]))
+    rest = TimedPieces(pieces[1:], res.through.ends[1:], res.through.records[1:])
+    ids = _store_through(ex, rest, f"past the landing graze of branch {b.id}{note}", stored, (b.id, sid))
+    if not ids:
+        return
+    state, energy, speed = res.start
+    ug = np.asarray(res.u0, float)
+    # (from the branch's last point, in the section coordinates)
+    z_end = np.array([float(v) for v in ex.atlas.points(b.id)[-1]["state"].values()])
+    past = float(np.linalg.norm(ug[:st.dim] - z_end))
+    bif = ex.atlas.add_bifurcation(BifurcationRecord(
+        "landing_graze", ex.model.timed_pattern_name(b.pattern), state, energy, speed, [], [], ids[0], 0.0, None,
+        detail={"events": list(res.turned), "from_pattern": b.pattern, "past_end": past, "held_by": sid,
+                "found_by": "the timed continuation of a numerical end, a guard's rate changing sign (M38)"}))
+    ex.atlas.connect(bif, b.id, "on")
+    ex.atlas.connect(bif, sid, "on")
+    ex.atlas.connect(bif, ids[0], "start")
+    turned = ", ".join(res.turned)
+    ex.atlas.append_stop_reason(sid, f"; continued with event times as unknowns past it as branch {ids[0]} "
+                                     f"(bifurcation {bif})")
+    ex.atlas.append_stop_reason(b.id, f"; the corrector's end, not the gait's: the pattern's map holds the timed "
+                                      f"continuation's gaits past it (branch {sid}) to where {turned} turns at zero "
+                                      f"(a landing graze, bifurcation {bif}, {past:.2e} past the last point): "
+                                      f"continued with event times as unknowns as branch {ids[0]} (M38)")
 
 
 def swing_graze_events(stride: TimedStride, u) -> list[str]:
