@@ -114,8 +114,8 @@ def test_the_branch_ends_at_a_landing_graze_past_its_end(atlas):
         assert roles[bid] == "on" and roles[detail["held_by"]] == "on"
         beyond = next(b for b, r in roles.items() if r == "start")
         assert f"as branch {beyond}" in reason
-        # about 0.026 … 0.033 past the last point (§2 Decision 26)
-        assert 0.02 < detail["past_end"] < 0.04
+        # 0.0253 past the last point (§2 Decision 26: "about 0.026")
+        assert detail["past_end"] == pytest.approx(0.0253, abs=5e-4)
 
 
 def test_the_located_graze_is_a_tangency_of_the_foot_with_the_ground(atlas):
