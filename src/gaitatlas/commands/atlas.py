@@ -33,6 +33,9 @@ def explore(
                                           help="processes computing branches (default: all cores); "
                                                "the atlas is the same for any number"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
+    profile: Optional[Path] = typer.Option(None, "--profile", metavar="FILE",
+                                           help="write the run's timeline to FILE (JSON lines: each stage's "
+                                                "wall and CPU, each worker job's times; docs/models.md M42)"),
     explore_args: ExploreArgs = None,
 ):
     """Grow a gait atlas from the model's in-place motions: follow every branch, switch at every bifurcation."""
@@ -70,7 +73,7 @@ def explore(
         try:
             atlas = run_explore(out, model, parse_assignments(params, "--param", allow_infinite=True), opts,
                                 resume=resume, progress=progress, workers=n_workers,
-                                changes=explore_args.resume_changes() if resume else None)
+                                changes=explore_args.resume_changes() if resume else None, profile=profile)
         except ResumeRefused as exc:   # (docs/models.md M29)
             what = ", ".join(f"{flag(k)} ({old!r} stored, {new!r} asked)" for k, old, new in exc.refused)
             budgets = " and ".join(flag(k) for k in RESUMABLE_OPTIONS)

@@ -144,9 +144,11 @@ class Explorer(BranchComputer):
 
     def __init__(self, atlas: Atlas, model, params: Mapping[str, float] | None,
                  options: ExploreOptions, progress: Callable[[Progress], None] | None = None,
-                 workers: int = 1, pool=None):
+                 workers: int = 1, pool=None, profiler=None):
         super().__init__(model, params, options)
         self._given_pool = pool
+        #: the :class:`~.profile.Profiler` of a profiled run (docs/models.md M42), or None
+        self.profiler = profiler
         self.atlas = atlas
         self.workers = check_workers(workers)
         self.progress_cb = progress
@@ -177,19 +179,31 @@ class Explorer(BranchComputer):
             if self.workers > 1:
                 pool, self._given_pool = self._given_pool, None
                 self.pool = stack.enter_context(pool or worker_pool(self, self.workers))
+                if self.profiler is not None:
+                    from .profile import ProfiledPool
+
+                    self.pool = ProfiledPool(self.pool, self.profiler)
             try:
                 self._run()
             finally:
                 self.pool = None
 
+    def stage(self, name: str):
+        """A context for the part ``name`` of the run: its span in the profile
+        of a profiled run (docs/models.md M42), else nothing."""
+        return contextlib.nullcontext() if self.profiler is None else self.profiler.stage(name)
+
     def _run(self) -> None:
         unseeded = [self.starting_family(p) for p in self.opt.patterns if not self.atlas.seeded(p)]
-        scans = scans_in_parallel(self, unseeded, self.pool)
-        for family in unseeded:
-            seed_in_place(self, family, scans.get(family.pattern))
+        with self.stage("in-place scans"):
+            scans = scans_in_parallel(self, unseeded, self.pool)
+        with self.stage("in-place seeding"):
+            for family in unseeded:
+                seed_in_place(self, family, scans.get(family.pattern))
         # the gaits of period 1 first, then the model's stages (gaits of period 1
         # too), then the branches of the period doublings (budgets cut those)
-        self._run_queue(max_period=1)
+        with self.stage("queue (period 1)"):
+            self._run_queue(max_period=1)
         if not self.atlas.pending_tasks(max_period=1):
             for stage in self.model.explore_stages():
                 self._run_stage(stage)
@@ -201,7 +215,8 @@ class Explorer(BranchComputer):
 
                 self._run_stage(degenerate_stage)
             if self.atlas.pending_tasks():
-                self._run_queue()
+                with self.stage("queue (period > 1)"):
+                    self._run_queue()
             if not self.atlas.pending_tasks():
                 self.atlas.set_status("complete")
 
@@ -251,11 +266,12 @@ class Explorer(BranchComputer):
         if an evaluation fails in it, its transaction is rolled back and the
         reason is kept in ``meta`` (``stage_failed:<name>``); a resumed run
         tries the stage again."""
+        name = getattr(stage, "__name__", type(stage).__name__)
         try:
-            stage(self)
+            with self.stage(name):
+                stage(self)
         except EVALUATION_FAILURES as exc:
             self._forget_unstored()
-            name = getattr(stage, "__name__", type(stage).__name__)
             with self.atlas.transaction():
                 self.atlas.set_meta(f"stage_failed:{name}", describe_failure(exc))
             self.report(f"stage {name} failed: {describe_failure(exc)}")
@@ -360,6 +376,7 @@ def explore(
     progress: Callable[[Progress], None] | None = None,
     workers: int = 1,
     changes: Mapping[str, Any] | None = None,
+    profile=None,
 ) -> Atlas:
     """Explore the gait atlas of ``model`` into the SQLite file ``path``.
 
@@ -376,8 +393,17 @@ def explore(
     ``max_points``) may differ from the stored values; the new ones are
     stored. Any other difference is refused (:class:`ResumeRefused`, an
     AtlasError) before the file is touched.
+
+    ``profile``: a file the run's timeline is written to (its stages and the
+    jobs of its worker processes, JSON lines; :mod:`.profile`, docs/models.md
+    M42); it changes no result.
     """
     check_workers(workers)
+    profiler = None
+    if profile is not None:
+        from .profile import Profiler
+
+        profiler = Profiler(profile)
     m = get_model(model)
     if changes is not None and not resume:
         raise TypeError("changes is for resume=True; give the options of a new exploration as options")
@@ -419,7 +445,10 @@ def explore(
                 pool.shutdown(cancel_futures=True)
             raise
     try:
-        ex = Explorer(atlas, m, p, options, progress, workers, pool=pool)
+        if profiler is not None:
+            profiler.event(kind="stage", name="start", start=0.0, end=time.monotonic() - profiler.t0,
+                           cpu=time.process_time() - profiler.c0)
+        ex = Explorer(atlas, m, p, options, progress, workers, pool=pool, profiler=profiler)
         ex.run()
     except BaseException:
         if pool is not None:  # (shut down by the run already, unless it never began)
@@ -431,4 +460,7 @@ def explore(
             for f in (Path(path), Path(f"{path}-wal"), Path(f"{path}-shm")):
                 f.unlink(missing_ok=True)
         raise
+    finally:
+        if profiler is not None:
+            profiler.close()
     return atlas
