@@ -232,6 +232,54 @@ def _distances(pts: np.ndarray, Z: np.ndarray) -> np.ndarray:
     return out
 
 
+#: segments per box of :func:`_distances_below`
+_BOX = 16
+
+
+def _distances_below(pts: np.ndarray, Z: np.ndarray, tol: float) -> np.ndarray:
+    """:func:`_distances` where it is below ``tol``, the same numbers (the same
+    arithmetic per row and segment); elsewhere a number ≥ ``tol`` (inf). The
+    segments are boxed by _BOX (axis-aligned, their points' bounds) and only
+    the segments of boxes nearer than ``tol`` to a row are measured
+    (docs/models.md M42: the writer's rejoin test off the timed stage's
+    critical path). Below ``tol`` the minimum is over segments that contain
+    the nearest one, so it is the full minimum."""
+    Z = np.atleast_2d(np.asarray(Z, float))
+    a, b = pts[:-1], pts[1:]
+    s, dim = a.shape
+    out = np.full(len(Z), np.inf)
+    if s == 0 or len(Z) == 0:
+        return out
+    nb = -(-s // _BOX)
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    pad = nb * _BOX - s
+    if pad:
+        lo = np.vstack([lo, np.repeat(lo[-1:], pad, axis=0)])
+        hi = np.vstack([hi, np.repeat(hi[-1:], pad, axis=0)])
+    lo = lo.reshape(nb, _BOX, dim).min(axis=1)
+    hi = hi.reshape(nb, _BOX, dim).max(axis=1)
+    # (the box distance, a lower bound of every segment's; a margin for its rounding)
+    gap = np.maximum(np.maximum(lo[None] - Z[:, None], Z[:, None] - hi[None]), 0.0)
+    near = np.sqrt(np.einsum("ijk,ijk->ij", gap, gap)) < tol * (1 + 1e-6) + 1e-300
+    rows, boxes = np.nonzero(near)
+    if not len(rows):
+        return out
+    seg = (boxes[:, None] * _BOX + np.arange(_BOX)[None]).ravel()
+    rows = np.repeat(rows, _BOX)
+    keep = seg < s
+    seg, rows = seg[keep], rows[keep]
+    ab = b - a
+    abab = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    z = Z[rows]
+    d = z - a[seg]
+    abt = ab[seg]
+    w = np.clip(np.einsum("ij,ij->i", d, abt) / abab[seg], 0.0, 1.0)
+    r = a[seg] + w[:, None] * abt - z
+    np.minimum.at(out, rows, np.linalg.norm(r, axis=1))
+    return out
+
+
 def _end_crossing(br, cr):
     """The located footfall change that ends timed branch ``br`` (unknowns u), or None."""
     if cr is not None and cr.at is not None:
@@ -285,7 +333,7 @@ def rejoin_point(ex, stride, points, exclude=(), skip: int = 3, at=None, rejecte
         return None
     # each line's distance to every point (:func:`_distances`), the first
     # point below REJOIN_TOL of any line (the first such line in order)
-    dists = [_distances(pts, P[:, idx]) for _, idx, pts in lines]
+    dists = [_distances_below(pts, P[:, idx], REJOIN_TOL) for _, idx, pts in lines]
     for i in range(skip, len(P)):
         for (bid, idx, pts), D in zip(lines, dists):
             if D[i] < REJOIN_TOL:
