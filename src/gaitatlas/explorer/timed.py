@@ -146,7 +146,8 @@ def _store_piece(ex, br, note: str, stored: dict, records: list):
     if len(recs) < 2:
         return None
     name = ex.branch_name(recs)
-    stop = _timed_end(br) if len(keep) == len(br.points) else "the next point cannot be evaluated"
+    stop = (getattr(br, "end_reason", None) or _timed_end(br)) if len(keep) == len(br.points) else \
+        "the next point cannot be evaluated"
     bid = ex.atlas.add_branch(BranchRecord(pattern, name, st.keys, f"{note}; ends: {stop}"), recs)
     stored.setdefault(pattern, []).append(np.asarray(br.points[:len(keep)]))
     for pd in br.period_doublings:
@@ -173,6 +174,20 @@ def _timed_end(br) -> str:
         return approached_end(br.stride, pts, timed_physical_end(br.stride, pts, br.stop_reason))
     except FAILURES:
         return br.stop_reason
+
+
+def with_end_reasons(res):
+    """``res`` (a job's result, :func:`compute_job`) with each piece's
+    :func:`_timed_end` noted on it (``end_reason``) where it is probed (a
+    numerical stop, every point a record): computed in the worker that
+    computes the job, not by the writer (docs/models.md M42). A piece the
+    writer cuts short (a rejoin: :func:`dataclasses.replace`) has none."""
+    through = getattr(res, "through", None)
+    if through is not None:
+        for (br, _), recs in zip(through.pieces, through.records):
+            if len(recs) == len(br.points) and is_numerical(br.stop_reason):
+                br.end_reason = _timed_end(br)
+    return res
 
 
 def _polylines(ex, stride, exclude) -> list[tuple[int, np.ndarray]]:
@@ -1495,6 +1510,8 @@ def compute_job(ex, job, budget: int):
             out.append((image_start if what == "start" else image_graze)(ex, res, sym))
         except FAILURES:
             out.append(compute(ex, pattern, own, budget))
+    if getattr(ex, "atlas", None) is None:   # (in a worker: the writer's probes of the ends too)
+        return with_end_reasons(res), [with_end_reasons(r) for r in out]
     return res, out
 
 
@@ -1535,9 +1552,9 @@ def _start_image(ex, pattern: str, state: dict, earlier: list):
 class _Jobs:
     """The results of the stage's ``jobs`` (:func:`compute_job`), asked for
     in order (:meth:`result`): computed here one by one as they are asked
-    for, or on the explorer's worker pool (``ex.pool``), at most AHEAD per
-    worker ahead of the one asked for; :meth:`skip` leaves jobs out (not
-    computed, or cancelled)."""
+    for, or on the explorer's worker pool (``ex.pool``), all submitted at
+    once (docs/models.md M42); :meth:`skip` leaves jobs out (cancelled, or
+    not computed)."""
 
     def __init__(self, ex, jobs: list, budget: int):
         self.ex, self.jobs, self.budget = ex, jobs, budget
@@ -1545,9 +1562,14 @@ class _Jobs:
         self.futs: dict = {}
         self.done: dict = {}
         self.skipped: set = set()
-        from .workers import AHEAD
+        if self.pool is not None:
+            from .workers import _timed_job
 
-        self.ahead = max(1, AHEAD * int(getattr(ex, "workers", 1)))
+            self.futs = {i: self.pool.submit(_timed_job, job, budget) for i, job in enumerate(jobs)}
+            # (the next stage's jobs behind these: Explorer.after_timed_jobs)
+            after, ex.after_timed_jobs = getattr(ex, "after_timed_jobs", None), None
+            if after is not None:
+                after()
 
     def result(self, k: int):
         if k in self.done:
@@ -1555,12 +1577,8 @@ class _Jobs:
         if self.pool is None:
             self.done[k] = compute_job(self.ex, self.jobs[k], self.budget)
             return self.done[k]
-        from .workers import _timed_job
-
-        todo = [i for i in range(k, len(self.jobs)) if i not in self.skipped and i not in self.done][:self.ahead]
-        for i in todo:
-            if i not in self.futs:
-                self.futs[i] = self.pool.submit(_timed_job, self.jobs[i], self.budget)
+        # (every job was submitted at once, in order: the jobs depend on nothing
+        # stored, so the workers never wait for the writer while jobs are left, M42)
         self.done[k] = self.futs.pop(k).result()
         return self.done[k]
 
