@@ -177,72 +177,176 @@ def _image_of(ex, pattern: str, st: TimedStride, ws, followed: list):
     return None
 
 
+def point_directions(ex, pattern: str, state: dict) -> list | str:
+    """The atlas-free scan at one degenerate point ``state`` of ``pattern``
+    (:func:`directions_at`) and each direction's probe: ``[(stride, first
+    point, tangent, u0, the probe's last section state or None, what failed
+    or "")]``, or a str (why the directions were not found)."""
+    try:
+        dirs = directions_at(ex, pattern, state)
+    except FAILURES as exc:
+        return str(exc)
+    out = []
+    for st, p, t, u0 in dirs:
+        try:
+            probe = follow_timed(st, p, t, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
+                                 max_points=PROBE_POINTS, ds_max=PROBE_DS)
+            out.append((st, p, t, u0, probe.points[-1][:st.dim], ""))
+        except FAILURES as exc:
+            out.append((st, p, t, u0, None, str(exc)))
+    return out
+
+
+def direction_pieces(ex, st, p, t, u0, budget: int):
+    """One direction followed on past its footfall changes, with its records
+    (:class:`~.timed.TimedPieces`) and "", or None and what failed."""
+    try:
+        pieces = follow_through(st, p, t, **_limits(ex, budget))
+        return through_pieces(_from_point(pieces, u0)), ""
+    except FAILURES as exc:
+        return None, str(exc)
+
+
+def _point_key(b: dict):
+    return (b["pattern"], tuple(sorted(b["state"].items())))
+
+
+def submit_points(ex) -> None:
+    """The stage's scans on the explorer's worker pool, computed ahead
+    (:func:`point_directions`; ``ex.ctx["degenerate jobs"]``, docs/models.md
+    M42): they depend on the in-place branches alone, not on what the timed
+    stage stores. Nothing without a pool, once the stage is done or when it
+    would not run."""
+    pool = getattr(ex, "pool", None)
+    if pool is None or not ex.opt.scheduled or ex.atlas.meta().get(DONE_FLAG) == "1":
+        return
+    from .workers import _degenerate_point
+
+    jobs = ex.ctx.setdefault("degenerate jobs", {})
+    for b in degenerate_points(ex):
+        if _point_key(b) not in jobs:
+            jobs[_point_key(b)] = pool.submit(_degenerate_point, b["pattern"], dict(b["state"]))
+
+
+def _direction(st, t):
+    return t[:st.dim] / np.linalg.norm(t[:st.dim])
+
+
+def _cancel_stored(follows: dict, found: dict, polylines) -> None:
+    """Cancel the directions not yet begun whose probe a branch stored now
+    holds (each would be left out at its turn: stored branches only accumulate)."""
+    for key, fut in list(follows.items()):
+        if fut.running() or fut.done():
+            continue
+        st, last = found[key[0]][key[1]][0], found[key[0]][key[1]][4]
+        if _on_stored(polylines, st.pmap.keys, last) and fut.cancel():
+            del follows[key]
+
+
 def degenerate_stage(ex) -> None:
-    """The stage (module docstring); once per atlas, after the timed stage."""
+    """The stage (module docstring); once per atlas, after the timed stage.
+    The scan at each point and each direction's branches are computed as
+    they depend on the point alone (:func:`point_directions`,
+    :func:`direction_pieces`): on the worker pool if the explorer has one
+    (the scans submitted ahead by :func:`submit_points`, the directions at
+    the stage's start, all at once, but those whose probe a stored branch
+    holds already and those that may be the mirror image of an earlier one,
+    M40), stored here in order with the stored-branch test on each probe:
+    the atlas is the same for any number of workers (M42)."""
     if not ex.opt.scheduled or ex.atlas.meta().get(DONE_FLAG) == "1":
         return
     budget = _stage_budget(ex)
     stored: dict = {}
-    with ex.atlas.transaction():
-        polylines = _section_polylines(ex)
-        for b in degenerate_points(ex):
-            if ex.atlas.n_branches(ex.opt.branch_budget or "stored") >= ex.opt.max_branches:
-                break           # (the branch budget, as in the timed stage)
-            pattern = b["pattern"]
-            try:
-                dirs = directions_at(ex, pattern, b["state"])
-            except FAILURES as exc:
-                ex.report(f"degenerate point {b['id']}: {exc}")
-                continue
-            new, followed = [], []
-            for st, p, t, u0 in dirs:
-                ws = t[:st.dim] / np.linalg.norm(t[:st.dim])
-                note = f"from the degenerate point {b['id']} ({', '.join(st.schedule.names)})"
-                try:
-                    # the mirror image of a family already followed from the point is
-                    # mapped from it, not followed (M40, as the timed stage's images)
-                    partner = _image_of(ex, pattern, st, ws, followed)
-                    if partner is not None:
-                        (_, _, fthrough, fids), q = partner
-                        through = image_through(ex, fthrough, q)
-                        note += f" (the mirror image of branch {fids[0]})"
-                    else:
-                        probe = follow_timed(st, p, t, energy_max=ex.opt.energy_max, speed_max=ex.opt.speed_max,
-                                             max_points=PROBE_POINTS, ds_max=PROBE_DS)
-                        if _on_stored(polylines, st.pmap.keys, probe.points[-1][:st.dim]):
+    pool = getattr(ex, "pool", None)
+    submit_points(ex)
+    scans = ex.ctx.pop("degenerate jobs", {})
+    follows: dict = {}
+    try:
+        with ex.atlas.transaction():
+            polylines = _section_polylines(ex)
+            points = degenerate_points(ex)
+            found = {}
+            if pool is not None:
+                from .workers import _degenerate_direction
+
+                for b in points:
+                    fut = scans.pop(_point_key(b), None)
+                    found[b["id"]] = dirs = (point_directions(ex, b["pattern"], b["state"]) if fut is None
+                                             else fut.result())
+                    dirs = [] if isinstance(dirs, str) else dirs
+                    for k, (st, p, t, u0, last, failed) in enumerate(dirs):
+                        # (one that may be an earlier one's image is followed here if that one gives no branch)
+                        earlier = [(d[0], _direction(d[0], d[2]), None, None) for d in dirs[:k]]
+                        if _image_of(ex, b["pattern"], st, _direction(st, t), earlier) is not None:
                             continue
-                        pieces = follow_through(st, p, t, **_limits(ex, budget))
-                        pieces = _from_point(pieces, u0)
-                        through = through_pieces(pieces)
-                    ids = _store_through(ex, through, note, stored, origin=tuple(b["branches"]))
-                    if ids and len(through.records[0]) > 2:
-                        # named by its own gaits: its first point is the in-place branch's
-                        ex.atlas.set_name(ids[0], ex.branch_name(through.records[0][1:]))
-                except FAILURES as exc:
-                    ex.report(f"degenerate point {b['id']}: {exc}")
+                        # (a probe on a branch stored now is on it at its turn too: stored branches only accumulate)
+                        if not failed and not _on_stored(polylines, st.pmap.keys, last):
+                            follows[b["id"], k] = pool.submit(_degenerate_direction, st, p, t, u0, budget)
+            for b in points:
+                if ex.atlas.n_branches(ex.opt.branch_budget or "stored") >= ex.opt.max_branches:
+                    break           # (the branch budget, as in the timed stage)
+                pattern = b["pattern"]
+                dirs = found[b["id"]] if b["id"] in found else point_directions(ex, pattern, b["state"])
+                if isinstance(dirs, str):
+                    ex.report(f"degenerate point {b['id']}: {dirs}")
                     continue
-                if ids:
-                    if partner is None:
-                        followed.append((st, ws, through, ids))
-                    new.append((ids, st.schedule.names, st.as_dict(u0)))
-                    for bid in ids:
-                        pts = ex.atlas.points(bid)
-                        polylines.append((tuple(pts[0]["state"]),
-                                          np.array([list(q["state"].values()) for q in pts], float)))
-            if not new:
-                continue
-            tp = ex.model.timed_pattern_name(pattern)
-            on = b["branches"][0] if b["branches"] else None
-            bif = ex.atlas.add_bifurcation(BifurcationRecord(
-                "branch_point", tp, new[0][2], b["energy"], b["speed"], [], b["multipliers"],
-                on, None, None,
-                detail={"degenerate": True, "of": b["id"], "found_by": "the degenerate-point stage (M37)",
-                        "branches": [ids[0] for ids, _, _ in new],
-                        "orders": [list(n) for _, n, _ in new]}))
-            for o in b["branches"]:
-                ex.atlas.connect(bif, o, "on")
-            for ids, _, _ in new:
-                ex.atlas.connect(bif, ids[0], "start")
-            ex.report(f"degenerate point {b['id']} ({pattern}, E {b['energy']:.6f}): branches "
-                      f"{[ids for ids, _, _ in new]}")
-        ex.atlas.set_meta(DONE_FLAG, "1")
+                new, followed = [], []
+                for k, (st, p, t, u0, last, failed) in enumerate(dirs):
+                    ws = _direction(st, t)
+                    note = f"from the degenerate point {b['id']} ({', '.join(st.schedule.names)})"
+                    try:
+                        # the mirror image of a family already followed from the point is
+                        # mapped from it, not followed (M40, as the timed stage's images)
+                        partner = _image_of(ex, pattern, st, ws, followed)
+                        if partner is not None:
+                            (_, _, fthrough, fids), q = partner
+                            through = image_through(ex, fthrough, q)
+                            note += f" (the mirror image of branch {fids[0]})"
+                        else:
+                            if failed:
+                                ex.report(f"degenerate point {b['id']}: {failed}")
+                                continue
+                            if _on_stored(polylines, st.pmap.keys, last):
+                                continue
+                            fut = follows.pop((b["id"], k), None)
+                            through, why = (direction_pieces(ex, st, p, t, u0, budget) if fut is None
+                                            else fut.result())
+                            if why:
+                                ex.report(f"degenerate point {b['id']}: {why}")
+                                continue
+                        ids = _store_through(ex, through, note, stored, origin=tuple(b["branches"]))
+                        if ids and len(through.records[0]) > 2:
+                            # named by its own gaits: its first point is the in-place branch's
+                            ex.atlas.set_name(ids[0], ex.branch_name(through.records[0][1:]))
+                    except FAILURES as exc:
+                        ex.report(f"degenerate point {b['id']}: {exc}")
+                        continue
+                    if ids:
+                        if partner is None:
+                            followed.append((st, ws, through, ids))
+                        new.append((ids, st.schedule.names, st.as_dict(u0)))
+                        for bid in ids:
+                            pts = ex.atlas.points(bid)
+                            polylines.append((tuple(pts[0]["state"]),
+                                              np.array([list(q["state"].values()) for q in pts], float)))
+                        _cancel_stored(follows, found, polylines)
+                if not new:
+                    continue
+                tp = ex.model.timed_pattern_name(pattern)
+                on = b["branches"][0] if b["branches"] else None
+                bif = ex.atlas.add_bifurcation(BifurcationRecord(
+                    "branch_point", tp, new[0][2], b["energy"], b["speed"], [], b["multipliers"],
+                    on, None, None,
+                    detail={"degenerate": True, "of": b["id"], "found_by": "the degenerate-point stage (M37)",
+                            "branches": [ids[0] for ids, _, _ in new],
+                            "orders": [list(n) for _, n, _ in new]}))
+                for o in b["branches"]:
+                    ex.atlas.connect(bif, o, "on")
+                for ids, _, _ in new:
+                    ex.atlas.connect(bif, ids[0], "start")
+                ex.report(f"degenerate point {b['id']} ({pattern}, E {b['energy']:.6f}): branches "
+                          f"{[ids for ids, _, _ in new]}")
+            ex.atlas.set_meta(DONE_FLAG, "1")
+    finally:
+        for fut in [*scans.values(), *follows.values()]:
+            fut.cancel()

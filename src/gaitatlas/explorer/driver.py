@@ -121,6 +121,9 @@ class BranchComputer:
     def branch_name(self, recs: list[PointRecord]) -> str:
         return branch_name(self.model, recs)
 
+    def report(self, message: str = "") -> None:
+        """A progress message (none in a worker process: the explorer's own shows them)."""
+
     def starting_family(self, pattern: str) -> StartingFamily:
         """The model's starting family of ``pattern`` (the default one, bouncing
         in place along ẏ, if the model declares none for it)."""
@@ -208,11 +211,14 @@ class Explorer(BranchComputer):
             for stage in self.model.explore_stages():
                 self._run_stage(stage)
             if self.opt.scheduled:
+                from .degenerate import degenerate_stage, submit_points
                 from .timed import timed_stage
 
+                # the degenerate points depend on nothing the timed stage stores: on
+                # the pool behind the timed stage's jobs (docs/models.md M42)
+                self.after_timed_jobs = lambda: submit_points(self)
                 self._run_stage(timed_stage)
-                from .degenerate import degenerate_stage
-
+                self.after_timed_jobs = None
                 self._run_stage(degenerate_stage)
             if self.atlas.pending_tasks():
                 with self.stage("queue (period > 1)"):

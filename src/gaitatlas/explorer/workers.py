@@ -21,6 +21,7 @@ import multiprocessing
 import os
 import threading
 import time
+from types import SimpleNamespace
 from concurrent.futures import Future, ProcessPoolExecutor
 
 from gaitatlas.hybrid.model import ParameterError
@@ -101,6 +102,25 @@ def _timed_job(job, budget: int):
     from .timed import compute_job
 
     return compute_job(_worker, job, budget)
+
+
+def _degenerate_point(pattern: str, state: dict):
+    """The scan at one point of the degenerate-point stage (:func:`~gaitatlas.explorer.degenerate.point_directions`)."""
+    from .degenerate import point_directions
+
+    return point_directions(_worker, pattern, state)
+
+
+def _degenerate_direction(st, p, t, u0, budget: int):
+    """One direction of the degenerate-point stage (:func:`~gaitatlas.explorer.degenerate.direction_pieces`),
+    the writer's probes of its pieces' ends too (:func:`~gaitatlas.explorer.timed.with_end_reasons`)."""
+    from .degenerate import direction_pieces
+    from .timed import with_end_reasons
+
+    through, failed = direction_pieces(_worker, st, p, t, u0, budget)
+    if through is not None:
+        with_end_reasons(SimpleNamespace(through=through))
+    return through, failed
 
 
 def worker_pool(ex, workers: int) -> ProcessPoolExecutor:
