@@ -149,26 +149,32 @@ def read(path) -> list[dict]:
 
 def summary(events: list[dict]) -> dict:
     """Per stage (in the order they ended) its wall, the writer's CPU, the
-    workers' CPU, jobs and each worker's busy and idle seconds; and the
-    totals (``idle_fraction``: the workers' idle time over workers × wall)."""
+    workers' CPU in it (each job's CPU shared out over the stages its span
+    overlaps, in proportion), the jobs submitted in it and each worker's busy
+    and idle seconds in its span (a job submitted ahead counts where it
+    runs); and the totals over the top-level stages (``idle_fraction``: the
+    workers' idle time over workers × wall)."""
     stages = [e for e in events if e["kind"] == "stage"]
     jobs = [e for e in events if e["kind"] == "job"]
     workers = sorted({j["worker"] for j in jobs})
     out = []
     for s in stages:
-        mine = [j for j in jobs if j["stage"] == s["name"]]
         wall = s["end"] - s["start"]
         busy = {w: 0.0 for w in workers}
-        for j in mine:
-            # (a job's span clipped to its stage: a job computed ahead may start before)
-            busy[j["worker"]] += max(0.0, min(j["end"], s["end"]) - max(j["start"], s["start"]))
-        out.append({"stage": s["name"], "wall": wall, "writer_cpu": s["cpu"],
-                    "workers_cpu": sum(j["cpu"] for j in mine), "jobs": len(mine),
+        cpu = 0.0
+        for j in jobs:
+            overlap = max(0.0, min(j["end"], s["end"]) - max(j["start"], s["start"]))
+            busy[j["worker"]] += overlap
+            span = j["end"] - j["start"]
+            cpu += j["cpu"] * (overlap / span if span > 0 else float(j["start"] >= s["start"] and
+                                                                      j["start"] < s["end"]))
+        out.append({"stage": s["name"], "wall": wall, "writer_cpu": s["cpu"], "workers_cpu": cpu,
+                    "jobs": sum(j["stage"] == s["name"] for j in jobs),
                     "busy": busy, "idle": {w: max(0.0, wall - b) for w, b in busy.items()}})
-    # (nested stages are not double counted: only the top-level ones sum)
+    # (nested stages are not counted twice: only the top-level ones sum)
     top = [r for r, s in zip(out, stages) if not any(
-        o is not s and o["start"] <= s["start"] and s["end"] <= o["end"] and (o["end"] - o["start"]) > (s["end"] - s["start"])
-        for o in stages)]
+        o is not s and o["start"] <= s["start"] and s["end"] <= o["end"]
+        and (o["end"] - o["start"]) > (s["end"] - s["start"]) for o in stages)]
     wall = max((s["end"] for s in stages), default=0.0)
     idle = sum(sum(r["idle"].values()) for r in top)
     return {"stages": out, "workers": workers, "wall": wall,
