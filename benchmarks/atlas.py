@@ -84,6 +84,7 @@ import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+from gaitatlas.explorer.profile import format_summary, read, summary  # noqa: E402
 from gaitatlas.explorer.workers import default_workers  # noqa: E402
 
 BIN = Path(sys.executable).with_name("gaitatlas")
@@ -96,13 +97,14 @@ FULL_RANGE = ("--energy-max", "1000", "--speed-max", "100", "--max-branches", "1
 SMALL = ("--energy-max", "3", "--speed-max", "3", "--max-branches", "150")
 
 
-def run(workers: int, extra=(), label: str = "", env=None):
+def run(workers: int, extra=(), label: str = "", env=None, profile: bool = False):
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "atlas.sqlite")
+        prof = ("--profile", os.path.join(d, "profile.jsonl")) if profile else ()
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        subprocess.run([str(BIN), "explore", "biped", "--out", out, "-q", "--workers", str(workers), *extra],
-                       check=True, stdout=subprocess.DEVNULL, env=env)
+        subprocess.run([str(BIN), "explore", "biped", "--out", out, "-q", "--workers", str(workers), *extra,
+                        *prof], check=True, stdout=subprocess.DEVNULL, env=env)
         wall = time.perf_counter() - t0
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -111,10 +113,13 @@ def run(workers: int, extra=(), label: str = "", env=None):
         branches = json.loads(subprocess.run([str(BIN), "atlas", "branches", out, "--json"], check=True,
                                              capture_output=True, text=True).stdout)
         names = [(b["pattern"], b["name"], b["points"]) for b in branches]
+        stages = summary(read(prof[1])) if profile else None
     print(f"default exploration{label}, {workers} worker(s): wall {wall:.1f} s, cpu {cpu:.1f} s, "
           f"{s['branches']} branches, {s['points']} points, {s['bifurcations']} bifurcations "
           f"{s['bifurcations_by_kind']}", flush=True)
-    return wall, cpu, s, names
+    if stages is not None:
+        print(format_summary(stages), flush=True)
+    return wall, cpu, s, names, stages
 
 
 def main() -> None:
@@ -127,6 +132,8 @@ def main() -> None:
                     help="also run git revision REV of the package (the old path) and print the ratios")
     ap.add_argument("--full-range", action="store_true",
                     help=f"the full range, explicitly ({' '.join(FULL_RANGE)}; the biped's defaults)")
+    ap.add_argument("--no-profile", action="store_true",
+                    help="no per-stage breakdown (explore --profile, docs/models.md M42)")
     ap.add_argument("--small", action="store_true",
                     help=f"the defaults before session 14 ({' '.join(SMALL)})")
     args = ap.parse_args()
@@ -147,21 +154,25 @@ def main() -> None:
               [1] if args.one_only or args.workers == 1 else [1, args.workers])
     res, base = {}, {}
     for n in counts:   # the two versions alternate
-        res[n] = run(n, scope)
+        res[n] = run(n, scope, profile=not args.no_profile)
         if benv is not None:
             base[n] = run(n, scope, f" (baseline {args.baseline})", benv)
     first = counts[0]
-    wall, cpu, s, names = res[first]
+    wall, cpu, s, names, stages = res[first]
     line = (f"wall_s={wall:.2f} cpu_s={cpu:.1f} branches={s['branches']} points={s['points']} "
             f"bifurcations={s['bifurcations']}")
     if first != 1:
         line = f"workers={first} " + line
+        if stages is not None:
+            line += f" idle_fraction={stages['idle_fraction']:.3f}"
     if len(counts) > 1:
-        wall_n, cpu_n, s_n, names_n = res[args.workers]
+        wall_n, cpu_n, s_n, names_n, stages_n = res[args.workers]
         print(f"speed-up with {args.workers} workers: {wall / wall_n:.2f}; same branches: {names == names_n}")
         line += f" wall_workers_s={wall_n:.2f} cpu_workers_s={cpu_n:.1f} workers={args.workers} speedup={wall / wall_n:.2f}"
+        if stages_n is not None:
+            line += f" idle_fraction={stages_n['idle_fraction']:.3f}"
     for n in base:
-        w, c, sb, nb = base[n]
+        w, c, sb, nb, _ = base[n]
         print(f"{n} worker(s): this/baseline wall {res[n][0] / w:.2f}, cpu {res[n][1] / c:.2f}; "
               f"same branches: {res[n][3] == nb}")
     if base:
@@ -170,7 +181,7 @@ def main() -> None:
     if args.chord:
         other = {n: run(n, (*scope, "--corrector", "chord"), " (chord corrector)") for n in counts}
         for n in counts:
-            w, c, sb, nb = other[n]
+            w, c, sb, nb, _ = other[n]
             print(f"{n} worker(s): chord/newton wall {w / res[n][0]:.2f}, cpu {c / res[n][1]:.2f}; "
                   f"same branches: {res[n][3] == nb}")
         line += f" chord_wall_s={other[first][0]:.2f} chord_cpu_s={other[first][1]:.1f}"
