@@ -140,3 +140,46 @@ def test_two_workers_write_the_one_worker_timed_stage(tmp_path):
     assert kinds.count("swing_graze") >= 2 and kinds.count("footfall_change") >= 3
     assert any("grounded running" in b[2] for b in timed) and len(timed) >= 6
     assert two == one
+
+
+@pytest.mark.slow
+def test_two_workers_write_the_one_worker_degenerate_stage_and_profile_it(tmp_path):
+    """The degenerate-point stage (M37) computes its points on the worker pool,
+    submitted behind the timed stage's jobs, and the timed stage submits all
+    its jobs at once (docs/models.md M42): two workers store what one stores —
+    the skipping families of symmetric double stance's two degenerate points
+    in place (E ≤ 4, as tests/test_degenerate.py). The 2-worker run's
+    ``--profile`` holds each stage and each worker job, with both workers."""
+    args = ["explore", "biped", "--pattern", "symmetric-double-stance", "--energy-max", "4", "--speed-max", "4",
+            "-q"]
+    out = {}
+    for n in (1, 2):
+        out[n] = tmp_path / f"w{n}.sqlite"
+        p = subprocess.run(EXE + args + ["--out", str(out[n]), "--workers", str(n), "--profile",
+                                         str(tmp_path / f"w{n}.jsonl")], capture_output=True, text=True,
+                           timeout=1800)
+        assert p.returncode == 0, p.stderr
+    one, two = listing(out[1]), listing(out[2])
+    assert two == one
+    with Atlas.open(out[1]) as a:
+        assert sum(bool((b.get("detail") or {}).get("degenerate")) for b in a.bifurcations()) == 2
+        timed = sum(b["pattern"].endswith("+times") for b in a.branches())
+    assert timed >= 8
+
+    from gaitatlas.explorer.profile import read, summary
+
+    ev = read(tmp_path / "w2.jsonl")
+    names = [e["name"] for e in ev if e["kind"] == "stage"]
+    for stage in ("in-place scans", "queue (period 1)", "timed_stage", "degenerate_stage"):
+        assert stage in names
+    jobs = [e for e in ev if e["kind"] == "job"]
+    assert sum(j["fn"] == "_degenerate_point" for j in jobs) == 2
+    assert len({j["worker"] for j in jobs}) == 2
+    assert all(j["submit"] <= j["start"] <= j["end"] and j["cpu"] >= 0 for j in jobs)
+    s = summary(ev)
+    for r in s["stages"]:
+        assert all(0.0 <= v <= r["wall"] + 1e-9 for v in r["idle"].values())
+    assert 0.0 <= s["idle_fraction"] < 1.0
+    # the 1-worker run: stages only, no jobs
+    ev1 = read(tmp_path / "w1.jsonl")
+    assert ev1 and not any(e["kind"] == "job" for e in ev1)
