@@ -82,6 +82,9 @@ class _Future(Future):
     def cancel(self) -> bool:
         return self._inner.cancel()
 
+    def running(self) -> bool:
+        return self._inner.running()
+
 
 class ProfiledPool:
     """``pool`` with every job's times written to ``profiler`` (the rest delegated)."""
