@@ -65,7 +65,16 @@ points, 634 bifurcations, CPU 229.5 s (writer 20.7, workers 208.8), wall 395 s; 
 the same atlas bit for bit, CPU 230.7 s, wall 694.5 s (CPU ratio 0.995, speed-up 1.76 at
 that load). Session 13's full range: 379 CPU s.
 
-Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV] [--full-range | --small]``
+Measured (session 18, docs/models.md M42; the runs with this code print each stage's wall,
+the writer's and the workers' CPU and each worker's idle seconds, from ``explore --profile``,
+and ``idle_fraction`` on the last line): at main 8b6751f the 2-worker default atlas's workers
+idled 64 % of 2 × wall (the timed stage's jobs paced by the writer, 38 % idle; the degenerate
+stage in the writer alone, 66 CPU s); with the timed stage's jobs all submitted at once, the
+ends probed in the workers, the rejoin test boxed and the degenerate stage on the pool: 8–9 %,
+the same atlas bit for bit; the two versions run at the same time (load 7–10): 697 s wall, 313
+CPU s against 895 s, 304 CPU s.
+
+Run: ``.venv/bin/python benchmarks/atlas.py [--workers N] [--one-only | --workers-only] [--chord] [--baseline REV] [--full-range | --small] [--no-profile]``
 """
 
 from __future__ import annotations
