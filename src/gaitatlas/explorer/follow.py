@@ -30,6 +30,7 @@ from .options import BRANCH_POINT_SV, MAX_RESIDUAL, PERIOD_DOUBLING_TOL
 from .refine import extra_multiplier_distance, refine_branch_point, refine_period_doubling
 from .inplace import task_context
 from .joins import join_other_section
+from .sameorbit import join_same_gait, same_gait_branch
 from .unbranched import note_unbranched
 
 
@@ -395,6 +396,21 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
     d_all, w_all = distances_to_branches(ctx.branch_points, np.asarray(all_points))
     joined = joins_stored_branch(d_all, w_all, opt.duplicate_tol)
     points = all_points
+    # the same gaits stored from another section (M41): checked before the
+    # junction of this pattern's own, which may come later along them
+    same = same_gait_branch(ex, pattern, task.period, all_points)
+    if same is not None and same.start:
+        _duplicate(ex, task, same.which, f"the branch from this seed runs along branch {same.which}, "
+                                         f"{same.words()} (distance {same.distance:.2e}; its map fixes "
+                                         f"that branch's gaits to {same.residual:.0e}: M41)")
+        return
+    if same is not None and joined is not None and joined[0] <= same.k:
+        same = None
+    if same is not None:
+        joined = None
+        points = all_points[:same.k + 1]
+        stop_reason = (f"rejoins branch {same.which} ({same.words()}, M41: from here on it would run "
+                       f"along it, distance {same.distance:.1e})")
     if joined is not None:
         k_join, which_join = joined
         points = all_points[:k_join + 1]
@@ -443,6 +459,8 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
                                       10 * opt.duplicate_tol)
             if junction is not None:
                 atlas.connect(junction, bid, "on")
+        if same is not None and kept == len(points):
+            join_same_gait(ex, pattern, bid, recs[-1], float(len(recs) - 1), same)   # (M41)
         for sp in res.specials:
             if sp.index >= kept:
                 continue
@@ -475,9 +493,9 @@ def store_result(ex, task: TaskRecord, res: BranchResult) -> None:
                         t_new = sign * d / np.linalg.norm(d)
                         atlas.add_task(pattern, bif, u_start + opt.seed_amplitude * t_new, t_new, note=sp.note,
                                        period=task.period)
-        if res.crossing is not None and joined is None and kept == len(res.points):
+        if res.crossing is not None and joined is None and same is None and kept == len(res.points):
             _store_crossing(ex, task, bid, res, recs[-1])
-        elif task.period == 1 and joined is None and kept == len(res.points):
+        elif task.period == 1 and joined is None and same is None and kept == len(res.points):
             join_other_section(ex, pattern, bid, recs[-1], float(len(recs) - 1), stop_reason)  # (M35)
         atlas.finish_task(task.id, "done", bid, "")
     ex.report(f"branch {bid}: {name}, {len(recs)} points, {stop_reason}")
