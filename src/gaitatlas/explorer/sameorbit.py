@@ -12,16 +12,19 @@ Where a new branch's points lie on a stored branch of such a pattern (closer
 than the duplicate tolerance to its polyline) and its own map fixes that
 branch's gaits next to them (the stored points nearest its first, middle and
 last points on it: |P(z) − z| ≤ MAX_RESIDUAL, the same footfall events in
-both maps) it is that branch seen from its own section: from its start to its
-end (its first points may still lie nearer the parent, as
+both maps) and it ends where the stored branch ends, it is that branch seen
+from its own section: from its start to its end (its first points may still
+lie nearer the parent, as
 :func:`~.geometry.retraces_stored_branch` allows) it is not stored, the task a
 duplicate of the stored branch (connected to the task's bifurcation); where
 it joins the stored branch after leaving every branch and runs along it to its
 end, it ends at the junction ("rejoins branch N (the same gait seen from the P
 section)"), joined to it there by a ``nonsmooth_end`` bifurcation (M26's and
 M35's kind: the gaits go on as branch N). A branch that leaves the stored one
-again (its map goes on past that branch's end) is stored whole: its gaits past
-the end are new.
+again (its map goes on past that branch's end) or ends inside it (the two maps
+part there: the biped's skipping in place, whose symmetric-single-double-stance
+map fires a swing graze where the symmetric-double-stance one goes on) is
+stored whole: its gaits past the end, and its end, are its own.
 """
 
 from __future__ import annotations
@@ -97,7 +100,9 @@ def _nearest_stored(pts: np.ndarray, u) -> np.ndarray:
 def same_gait_branch(ex, pattern: str, period: int, points) -> SameGait | None:
     """The stored branch of a compatible pattern (:func:`compatible_patterns`)
     that the branch of ``points`` (of ``pattern``, period 1) runs along to its
-    end, from its start or from a junction (module docstring), or None."""
+    end, from its start or from a junction (module docstring), and ends where
+    that one ends (its last point within the duplicate tolerance of the stored
+    branch's first or last one), or None."""
     points = np.asarray(points, float)
     n = len(points)
     if period != 1 or n < 2:
@@ -120,6 +125,8 @@ def same_gait_branch(ex, pattern: str, period: int, points) -> SameGait | None:
         if not start and (n - k < JOIN_POINTS or not np.any(d[:k] > 10 * tol)):
             continue
         pts = ctx.branch_points[w]
+        if not min(np.linalg.norm(points[-1] - pts[0]), np.linalg.norm(points[-1] - pts[-1])) < tol:
+            continue   # it ends inside the stored branch: there the two maps part (an end of its own)
         checked = {k, (k + n - 1) // 2, n - 1}
         res = max(map_residual(ex, pattern, other, _nearest_stored(pts, points[j])) for j in checked)
         if not res <= MAX_RESIDUAL:
