@@ -1,0 +1,169 @@
+"""M41: a branch that runs along a stored branch of another section pattern with
+the same coordinates and map end (the biped's symmetric-double-stance and
+symmetric-single-double-stance: the right touch-down with the left leg in stance,
+half a stride), from its start to where that one ends, is the same gait seen from
+the other section, and is not stored twice.
+
+A reduced atlas of the two patterns (E ≤ 1.2, no timed stage). Skipping in place
+leaves both patterns' hopping in place at E 1.1726; the
+symmetric-single-double-stance copy ends inside the symmetric-double-stance one
+(at E 1.0151, where its continuation stops at the simultaneous touch-downs) and
+is kept: its end is its own.
+At its branch point (E 1.16) the forward and backward skipping with one swing
+oscillation leave it, gaits that symmetric-double-stance's skipping in place
+has branched to already: those tasks are duplicates of the stored branches,
+connected to their bifurcation (on main, 8b6751f, they were stored again, the
+default atlas's B161–B164, 18 and 37 points, and the timed stage followed the
+graze at B162's end again, B225: the same gaits as B202). Checked against what
+the explorer does not use: the scipy reference integrator of the other
+pattern's map maps every stored gait of the kept branch onto itself (the orbit
+seen from the other section is the same orbit), and the other pattern's
+continuation from the duplicate task's seed runs along the kept branch."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.xdist_group("same_orbit")
+
+P2, P3 = "symmetric-double-stance", "symmetric-single-double-stance"
+
+
+@pytest.fixture(scope="module")
+def atlas_path(tmp_path_factory):
+    from gaitatlas.explorer import ExploreOptions, explore
+
+    path = tmp_path_factory.mktemp("same_orbit") / "a.sqlite"
+    explore(path, "biped", options=ExploreOptions(patterns=(P2, P3), energy_max=1.2, scheduled=False),
+            workers=1).close()
+    return path
+
+
+@pytest.fixture(scope="module")
+def con(atlas_path):
+    con = sqlite3.connect(atlas_path)
+    con.row_factory = sqlite3.Row
+    yield con
+    con.close()
+
+
+def _points(con, bid):
+    return np.array([list(json.loads(r["state"]).values())
+                     for r in con.execute("SELECT state FROM points WHERE branch_id=? ORDER BY idx", (bid,))])
+
+
+def _duplicates(con):
+    return [r for r in con.execute("SELECT * FROM tasks WHERE status='duplicate' AND pattern=?", (P3,))
+            if "the same gait seen from the symmetric-double-stance section" in (r["note"] or "")]
+
+
+def test_compatible_patterns_are_the_same_map_end():
+    from gaitatlas.explorer.driver import BranchComputer
+    from gaitatlas.explorer.options import ExploreOptions
+    from gaitatlas.explorer.sameorbit import compatible_patterns
+
+    ex = BranchComputer("biped", None, ExploreOptions())
+    assert compatible_patterns(ex, P2) == [P3]
+    assert compatible_patterns(ex, P3) == [P2]
+    # a full stride from the same section is another map (its fixed points include asymmetric gaits)
+    assert compatible_patterns(ex, "asymmetric-double-stance") == []
+
+
+def test_the_second_copy_is_connected_not_stored(con):
+    dups = _duplicates(con)
+    assert len(dups) == 4   # forward and backward, each from both sides of the branch point
+    kept_names = set()
+    for t in dups:
+        kept = con.execute("SELECT * FROM branches WHERE id=?", (t["branch_id"],)).fetchone()
+        assert kept["pattern"] == P2 and kept["name"].startswith("skipping")
+        kept_names.add(kept["name"])
+        # the task's bifurcation (on P3's skipping in place) starts the kept branch
+        bif = con.execute("SELECT * FROM bifurcations WHERE id=?", (t["bifurcation_id"],)).fetchone()
+        on = con.execute("SELECT * FROM branches WHERE id=?", (bif["branch_id"],)).fetchone()
+        assert bif["pattern"] == P3 and bif["kind"] == "branch_point"
+        assert on["pattern"] == P3 and on["name"].startswith("skipping in place")
+        roles = {r["branch_id"]: r["role"] for r in
+                 con.execute("SELECT * FROM connections WHERE bifurcation_id=?", (bif["id"],))}
+        assert roles[kept["id"]] == "start"
+    assert len(kept_names) == 4   # skipping and skipping → walking, forward and backward
+    # P3 keeps its hopping and skipping in place only
+    names = sorted(r["name"] for r in con.execute("SELECT name FROM branches WHERE pattern=?", (P3,)))
+    assert names == [f"hopping in place ({P3})", "skipping in place, left leg in front, 0 swing osc.",
+                     "skipping in place, right leg in front, 0 swing osc."]
+
+
+def test_a_copy_that_ends_inside_is_kept(con):
+    """P3's skipping in place lies on P2's from its start, but ends 0.24 inside it
+    (at E 1.0151 its continuation stops where the simultaneous touch-downs part in
+    its reading; the timed stage goes on past that end): its end is its own."""
+    for side in ("right", "left"):
+        name = f"skipping in place, {side} leg in front, 0 swing osc."
+        (b3,), (b2,) = ([r["id"] for r in con.execute("SELECT id FROM branches WHERE pattern=? AND name=?", (p, name))]
+                        for p in (P3, P2))
+        p3, p2 = _points(con, b3), _points(con, b2)
+        assert np.min(np.linalg.norm(p2 - p3[-1], axis=1)) < 2e-3          # on it ...
+        assert min(np.linalg.norm(p3[-1] - p2[0]), np.linalg.norm(p3[-1] - p2[-1])) > 0.2   # ... not at its end
+
+
+def test_the_orbit_seen_from_the_other_section_is_the_kept_one(con):
+    """Every third stored gait z of each kept P2 branch: the scipy reference
+    integrator gives the same image from both sections' maps (P3's half stride
+    is P2's: one orbit) to 1e-10 (measured: bit for bit), and P3's compiled map
+    (rtol = atol = 1e-12) and that image fix z to 2e-9 (measured 1.15e-9: the
+    stored gaits are the corrector's, periodic to its tolerance in the
+    explorer's map)."""
+    from gaitatlas.gaits import PoincareMap
+    from gaitatlas.hybrid.reference import reference_poincare_map
+
+    maps = {p: PoincareMap("biped", p, rtol=1e-12, atol=1e-12) for p in (P2, P3)}
+    dups = _duplicates(con)
+    assert dups
+    fixed = same = off = 0.0
+    for t in dups:
+        pts = _points(con, t["branch_id"])
+        assert len(pts) >= 10
+        for z in pts[::3]:
+            fixed = max(fixed, float(np.max(np.abs(maps[P3].image(z) - z))))
+            img = {}
+            for p in (P2, P3):
+                img[p], _, _, code, _ = reference_poincare_map(maps[p], z)
+                assert img[p] is not None and code == 0
+            same = max(same, float(np.max(np.abs(img[P3] - img[P2]))))
+            off = max(off, float(np.max(np.abs(img[P3] - z))))
+    assert fixed <= 2e-9 and same <= 1e-10 and off <= 2e-9
+
+
+def test_the_duplicate_tasks_branch_runs_along_the_kept_one(con, atlas_path):
+    """The P3 continuation from the duplicate task's seed (what main stored):
+    every point from the fourth on within the duplicate tolerance of the kept
+    branch's polyline, and P3's branch is found by same_gait_branch from its
+    start; the same points behind an approach from elsewhere are a junction."""
+    from gaitatlas.atlas import Atlas
+    from gaitatlas.explorer.driver import Explorer
+    from gaitatlas.explorer.follow import compute_task
+    from gaitatlas.explorer.geometry import distances_to_branches
+    from gaitatlas.explorer.options import ExploreOptions
+    from gaitatlas.explorer.sameorbit import same_gait_branch
+
+    with Atlas.open(atlas_path) as atlas:
+        ex = Explorer(atlas, "biped", None, ExploreOptions(patterns=(P2, P3), energy_max=1.2, scheduled=False))
+        task = next(t for t in atlas.finished_tasks() if t.id == _duplicates(con)[0]["id"])
+        res = compute_task(ex, task)
+        assert res.outcome == "branch" and len(res.points) >= 8
+        kept = task.branch_id
+        d, which = distances_to_branches({kept: ex.context(P2).branch_points[kept]}, res.points)
+        assert np.all(d[3:] < ex.opt.duplicate_tol) and np.all(which == kept)
+        same = same_gait_branch(ex, P3, 1, res.points)
+        assert same is not None and same.start and same.which == kept and same.pattern == P2
+        assert same.residual <= 1e-9
+        # an approach from 0.1 away (first along the kept branch's normal, then onto it)
+        off = res.points[:4] + np.array([0.0, 0.1, 0.0, 0.0])
+        joined = same_gait_branch(ex, P3, 1, np.vstack([off, res.points[4:]]))
+        assert joined is not None and not joined.start and joined.k == 4 and joined.which == kept
+        # a branch that leaves the kept one again is not it
+        away = np.vstack([res.points, res.points[-1] + np.array([0.0, 0.1, 0.0, 0.0])])
+        assert same_gait_branch(ex, P3, 1, away) is None
