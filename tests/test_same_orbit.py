@@ -167,3 +167,40 @@ def test_the_duplicate_tasks_branch_runs_along_the_kept_one(con, atlas_path):
         # a branch that leaves the kept one again is not it
         away = np.vstack([res.points, res.points[-1] + np.array([0.0, 0.1, 0.0, 0.0])])
         assert same_gait_branch(ex, P3, 1, away) is None
+
+
+def test_a_footfall_change_located_twice_is_followed_once(con, atlas_path, tmp_path):
+    """The timed stage's check (``timed.same_change_branch``): a piece past a
+    footfall change that starts on a timed branch stored in the stage, of the
+    same stride, whose stored gaits the stride fixes, is that branch; not one
+    excluded (the pieces of its own run) nor one that starts 0.1 away."""
+    import shutil
+
+    from gaitatlas.atlas import Atlas
+    from gaitatlas.explorer.driver import Explorer
+    from gaitatlas.explorer.options import ExploreOptions
+    from gaitatlas.explorer.timed import _limits, _store_piece, graze_start, piece_records, same_change_branch
+    from gaitatlas.gaits.timed import follow_timed
+
+    path = tmp_path / "b.sqlite"
+    shutil.copy(atlas_path, path)
+    (bid,) = [r["id"] for r in con.execute(
+        "SELECT id FROM branches WHERE pattern=? AND name LIKE 'skipping → %walking, forward%'", (P2,))]
+    with Atlas.open(path, writable=True) as atlas:
+        ex = Explorer(atlas, "biped", None, ExploreOptions(patterns=(P2, P3), energy_max=1.2, scheduled=False))
+        pts = np.array([list(p["state"].values()) for p in atlas.points(bid)])
+        stride, un, ub = graze_start(ex, P2, pts)
+        br = follow_timed(stride, un, un - ub, **_limits(ex, 8))
+        assert len(br.points) >= 6
+        with atlas.transaction():
+            got = _store_piece(ex, br, "a test piece", {}, piece_records(br))
+        assert got is not None
+        tid = got[0]
+        ex.ctx.setdefault(("timed polylines", P2), []).append((tid, np.asarray(br.points, float)[:, :stride.dim]))
+        later = np.asarray(br.points[2:], float)
+        assert float(np.max(np.abs(stride.residual(later[0])))) <= 1e-9
+        assert same_change_branch(ex, stride, later) == tid
+        assert same_change_branch(ex, stride, later, exclude=(tid,)) is None
+        off = later.copy()
+        off[:, 1] += 0.1
+        assert same_change_branch(ex, stride, off) is None

@@ -21,10 +21,12 @@ it joins the stored branch after leaving every branch and runs along it to its
 end, it ends at the junction ("rejoins branch N (the same gait seen from the P
 section)"), joined to it there by a ``nonsmooth_end`` bifurcation (M26's and
 M35's kind: the gaits go on as branch N). A branch that leaves the stored one
-again (its map goes on past that branch's end) or ends inside it (the two maps
-part there: the biped's skipping in place, whose symmetric-single-double-stance
-map fires a swing graze where the symmetric-double-stance one goes on) is
-stored whole: its gaits past the end, and its end, are its own.
+again (its map goes on past that branch's end) or ends inside it is stored
+whole: its gaits past the end, and its end, are its own (the biped's skipping
+in place in symmetric-single-double-stance stops at E 1.0151, inside the
+symmetric-double-stance branch, where its continuation reads the simultaneous
+touch-downs apart, and the timed stage goes on from there along gaits that
+branch does not hold).
 """
 
 from __future__ import annotations
@@ -126,7 +128,7 @@ def same_gait_branch(ex, pattern: str, period: int, points) -> SameGait | None:
             continue
         pts = ctx.branch_points[w]
         if not min(np.linalg.norm(points[-1] - pts[0]), np.linalg.norm(points[-1] - pts[-1])) < tol:
-            continue   # it ends inside the stored branch: there the two maps part (an end of its own)
+            continue   # it ends inside the stored branch: an end of its own
         checked = {k, (k + n - 1) // 2, n - 1}
         res = max(map_residual(ex, pattern, other, _nearest_stored(pts, points[j])) for j in checked)
         if not res <= MAX_RESIDUAL:

@@ -411,6 +411,12 @@ def _store_through(ex, through: TimedPieces, first_note: str, stored: dict,
     pieces = through.pieces
     for k, (br, cr) in enumerate(pieces):
         st = br.stride
+        if prev is not None:
+            met = same_change_branch(ex, st, br.points, tuple(origin) + tuple(ids))
+            if met is not None:
+                # the footfall change was located before at this state (M41): followed once
+                _change_bifurcation(ex, prev, pieces[k - 1][0], st, [], met, "on")
+                break
         note = first_note if k == 0 else f"past a footfall change ({_what(pieces[k - 1][1])})"
         meet = rejoin_point(ex, st, br.points, tuple(origin) + tuple(ids), skip=3 if k == 0 else 0,
                             at=through.ends[k], rejected=br.rejected)
@@ -432,34 +438,72 @@ def _store_through(ex, through: TimedPieces, first_note: str, stored: dict,
         if meet is not None and len(recs) == len(br.points):
             _store_rejoin(ex, st, bid, recs, meet[3], meet[1], meet[2])
         if prev is not None:
-            pbid, pst, pcr = prev
-            # the located change (for a pair that vanished, in the new
-            # stride's unknowns), else the last point before it
-            ast, at = (st if pcr.change == "vanished" else pst), pcr.at
-            try:
-                where = (ast.as_dict(at), ast.energy(at), ast.speed(at)) if at is not None else None
-            except FAILURES:
-                where = None
-            if where is None:
-                at = pieces[k - 1][0].points[-1]
-                where = (pst.as_dict(at), pst.energy(at), pst.speed(at))
-            bif = ex.atlas.add_bifurcation(BifurcationRecord(
-                "footfall_change", ex.model.timed_pattern_name(pst.pmap.pattern.name), where[0],
-                where[1], where[2], [], recs[0].multipliers, pbid, None, None,
-                detail={"events": pcr.events, "to_pattern": ex.model.timed_pattern_name(st.pmap.pattern.name),
-                        "before": list(pst.schedule.names), "after": list(st.schedule.names),
-                        **({} if pcr.change == "traded places" else
-                           {"change": pcr.change, "located": pcr.at is not None,
-                            **({} if pcr.at_time is None else {"time": pcr.at_time})})}))
-            ex.atlas.connect(bif, pbid, "on")
-            ex.atlas.connect(bif, bid, "start")
-            ex.atlas.append_stop_reason(pbid, f"; goes on past a footfall change ({_what(pcr)}) "
-                                              f"as branch {bid}")
+            _change_bifurcation(ex, prev, pieces[k - 1][0], st, recs[0].multipliers, bid, "start")
         ids.append(bid)
         prev = (bid, st, cr)
         if cr is None:
             break
     return ids
+
+
+def _change_bifurcation(ex, prev, prev_piece, st, multipliers, bid: int, role: str) -> int:
+    """The ``footfall_change`` bifurcation at the end of the piece ``prev``
+    (its branch id, stride and crossing; ``prev_piece`` its branch), on it and
+    on branch ``bid`` (``role``: "start", the piece past it, or "on", a
+    stored branch that holds the gaits past it, M41); its stop reason says so."""
+    pbid, pst, pcr = prev
+    # the located change (for a pair that vanished, in the new
+    # stride's unknowns), else the last point before it
+    ast, at = (st if pcr.change == "vanished" else pst), pcr.at
+    try:
+        where = (ast.as_dict(at), ast.energy(at), ast.speed(at)) if at is not None else None
+    except FAILURES:
+        where = None
+    if where is None:
+        at = prev_piece.points[-1]
+        where = (pst.as_dict(at), pst.energy(at), pst.speed(at))
+    bif = ex.atlas.add_bifurcation(BifurcationRecord(
+        "footfall_change", ex.model.timed_pattern_name(pst.pmap.pattern.name), where[0],
+        where[1], where[2], [], multipliers, pbid, None, None,
+        detail={"events": pcr.events, "to_pattern": ex.model.timed_pattern_name(st.pmap.pattern.name),
+                "before": list(pst.schedule.names), "after": list(st.schedule.names),
+                **({} if pcr.change == "traded places" else
+                   {"change": pcr.change, "located": pcr.at is not None,
+                    **({} if pcr.at_time is None else {"time": pcr.at_time})})}))
+    ex.atlas.connect(bif, pbid, "on")
+    ex.atlas.connect(bif, bid, role)
+    stored = " (stored before: the same footfall change, M41)" if role == "on" else ""
+    ex.atlas.append_stop_reason(pbid, f"; goes on past a footfall change ({_what(pcr)}) as branch {bid}{stored}")
+    return bif
+
+
+def same_change_branch(ex, st, points, exclude=()) -> int | None:
+    """The timed branch stored in this stage on ``st``'s pattern (not those in
+    ``exclude``) that a piece past a footfall change (``points``, rows u of
+    stride ``st``) starts on: its first point and its fourth (its last if it
+    has fewer) closer than REJOIN_TOL to that branch's polyline in the section
+    state, and ``st`` fixing the stored gait nearest its first point (the same
+    unknowns, |residual| ≤ MAX_RESIDUAL): the footfall change was located
+    before at this state and the gaits past it are stored (M41). None
+    otherwise."""
+    P = np.asarray(points, float)
+    if not len(P):
+        return None
+    sel = P[[0, min(3, len(P) - 1)], :st.dim]
+    for bid, pts in ex.ctx.get(("timed polylines", st.pmap.pattern.name), []):
+        if bid in exclude or len(pts) < 2 or not np.all(_distances(pts, sel) < REJOIN_TOL):
+            continue
+        b = next((r for r in ex.atlas.branch_records() if r.id == bid), None)
+        if b is None or tuple(b.keys) != tuple(st.keys):
+            continue
+        stored = np.array([[q["state"][key] for key in st.keys] for q in ex.atlas.points(bid)], float)
+        u = stored[int(np.argmin(np.linalg.norm(stored - P[0], axis=1)))]
+        try:
+            if float(np.max(np.abs(st.residual(u)))) <= MAX_RESIDUAL:
+                return bid
+        except FAILURES:
+            continue
+    return None
 
 
 @dataclass
