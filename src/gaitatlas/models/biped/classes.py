@@ -11,16 +11,18 @@ and the literature on its passive gaits). The rules, per footfall pattern:
   legs land split (one in front, one behind: α_l = −α_r at the section), so
   a leading and a trailing leg exist although their footfalls coincide;
 - symmetric-double-stance: hopping (in place) when the legs move together,
-  otherwise skipping (in place) — the split in-place orbit is skipping in
-  place for the same reason; without a flight phase the section holds
-  walks too (the half stride of walking starts and ends as this pattern's),
-  named as below;
+  skipping in place on the split in-place orbit; a moving gait with a
+  flight phase by the same rule as in symmetric-single-double-stance below
+  (:func:`flight_class`, M45: the class is the orbit's, not the section's);
+  without a flight phase the section holds walks too (the half stride of
+  walking starts and ends as this pattern's), named as below;
 - asymmetric-single-stance (full strides from a single-stance touch-down):
   running in place, running where the two half strides mirror each other,
   otherwise bipedal galloping with two flight phases (the galloping
   branches reach it where their double stance vanishes);
 - symmetric-single-double-stance: hopping in place on the in-place orbit,
-  skipping in place on the split in-place orbits; with a flight phase and
+  skipping in place on the split in-place orbits; with a flight phase
+  (:func:`flight_class`, shared with symmetric-double-stance) and
   two contacts of each leg per stride 4-beat hopping where the legs share
   most of their stance time (double support at least as long as single
   support: near the in-place orbit the legs land almost together) and
@@ -75,6 +77,21 @@ def walking_class(humps: int, force_mid_single: float) -> str:
     return "level walking"
 
 
+def flight_class(feet, T: float) -> str:
+    """A moving gait with a flight phase whose legs neither move together nor
+    land split in place, seen from either half-stride double-stance section
+    (docs/models.md M45: one rule, so one orbit has one class whichever
+    section it was followed from). With two contacts of a leg per stride:
+    4-beat hopping when double support lasts at least as long as single
+    support, else skipping (the step-hop); with one contact per leg, each
+    touch-down overlapping the other leg's push-off: running."""
+    contacts = max(sum(1 for f in feet if f.leg == leg) for leg in {f.leg for f in feet}) if feet else 0
+    if contacts >= 2:
+        _, single, double = support_fractions(feet, T)
+        return "4-beat hopping" if double >= single else "skipping"
+    return "running"
+
+
 def classify(pattern: str, metrics, state=None) -> str:
     """The gait class of a gait with :class:`~gaitatlas.gaits.metrics.GaitMetrics` ``metrics``.
 
@@ -109,18 +126,16 @@ def classify(pattern: str, metrics, state=None) -> str:
             return "hopping in place" if in_place else "hopping"
         if in_place:
             return "skipping in place"
-        return "skipping" if flight else walking_class(humps, mid_single_support_force(metrics))
+        if flight:
+            return flight_class(feet, T)
+        return walking_class(humps, mid_single_support_force(metrics))
     if pattern == "symmetric-single-double-stance":
         if together:
             return "hopping in place" if in_place else "hopping"
         if in_place and flight:
             return "skipping in place"
-        contacts = max(sum(1 for f in feet if f.leg == leg) for leg in {f.leg for f in feet}) if feet else 0
-        if flight and contacts >= 2:
-            _, single, double = support_fractions(feet, T)
-            return "4-beat hopping" if double >= single else "skipping"
-        if flight:  # one contact per leg, overlapping at the touch-downs
-            return "running"
+        if flight:
+            return flight_class(feet, T)
         return walking_class(humps, mid_single_support_force(metrics))
     if pattern in ("apex", "apex-alternating"):     # B10: a full stride with a flight
         if together:
