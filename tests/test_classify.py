@@ -58,19 +58,22 @@ def test_single_humped_walk_is_grounded_running_only_well_above_body_weight():
     assert classify(SSDS, metrics(feet, grf, {"l": 3, "r": 3})) == "triple-humped walking"
 
 
-def test_flight_with_one_contact_per_leg_is_running_and_two_contacts_skipping_or_4_beat():
+@pytest.mark.parametrize("pattern", [SSDS, "symmetric-double-stance"])
+def test_flight_with_one_contact_per_leg_is_running_and_two_contacts_skipping_or_4_beat(pattern):
+    """M45: both half-stride double-stance sections (the same orbits, M41) by one rule."""
     T = 2.0
     grf = {"l": np.zeros(101), "r": np.zeros(101)}
     one = [Footfall("r", 0.0, 0.6), Footfall("l", 0.5, 1.1)]  # flight [1.1, 2.0)
-    assert classify(SSDS, metrics(one, grf, {"l": 1, "r": 1}, T)) == "running"
+    assert classify(pattern, metrics(one, grf, {"l": 1, "r": 1}, T)) == "running"
     # each leg twice; contacts shared (double support dominates): 4-beat hopping
     shared = [Footfall("r", 0.0, 0.5), Footfall("l", 0.05, 0.55),
               Footfall("r", 1.0, 1.5), Footfall("l", 1.05, 1.55)]
-    assert classify(SSDS, metrics(shared, grf, {"l": 1, "r": 1}, T)) == "4-beat hopping"
+    assert support_fractions(shared, T)[2] == pytest.approx(0.45, abs=1e-2)   # double 0.9 of 2
+    assert classify(pattern, metrics(shared, grf, {"l": 1, "r": 1}, T)) == "4-beat hopping"
     # step-hop: each leg twice in a row, single support dominates
     step_hop = [Footfall("r", 0.0, 0.5), Footfall("r", 0.6, 0.95), Footfall("l", 0.9, 1.4),
                 Footfall("l", 1.5, 1.95)]
-    assert classify(SSDS, metrics(step_hop, grf, {"l": 1, "r": 1}, T)) == "skipping"
+    assert classify(pattern, metrics(step_hop, grf, {"l": 1, "r": 1}, T)) == "skipping"
 
 
 def test_legs_landing_together_split_are_galloping_or_skipping_in_place():

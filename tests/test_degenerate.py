@@ -109,16 +109,29 @@ def test_the_skipping_family_starts_there_and_its_gaits_are_gaits(atlas):
 
 
 def test_its_footfalls_read_as_skipping(atlas):
-    """Past its first points (hopping in place, the start) the family reads as
-    skipping: in each half stride the right leg lands before the left one, which ends it
+    """Past its first point (hopping in place, the start) the family reads as
+    4-beat hopping, then skipping (M45: the legs land almost together near the
+    in-place point, double support at least single support; from 68 points on
+    single support dominates — symmetric-double-stance called all of it skipping
+    before): in each half stride the right leg lands before the left one, which ends it
     — relabelled (B8), the next flight's first landing is the other leg's: the lead
     alternates."""
     bif = _degenerate(atlas)
     for bid in _skipping(atlas, bif):
         P = _points(atlas, bid)
         assert P[0][2] == "hopping in place"
+        classes = [p[2] for p in P[1:]]
+        k = classes.index("skipping")
+        assert k > 0 and set(classes[:k]) == {"4-beat hopping"} and set(classes[k:]) == {"skipping"}
+        # the boundary from the stored footfalls, counted apart from gaits.classify
+        for st, ff, cls, v, e in P[1:]:
+            T = atlas.execute("SELECT stride_time FROM points WHERE branch_id=? AND energy=?", (bid, e)).fetchone()[0]
+            t = (np.arange(20000) + 0.5) * T / 20000
+            n = sum(((t - f["touchdown"]) % T) < ((f["liftoff"] - f["touchdown"]) % T) for f in ff)
+            double, single = np.mean(n == 2), np.mean(n == 1)
+            if abs(double - single) > 1e-3:
+                assert cls == ("4-beat hopping" if double > single else "skipping"), (double, single)
         for st, ff, cls, v, e in P[3:]:
-            assert cls == "skipping"
             assert st["t_touchdown_r"] < st["t_touchdown_l"]
             assert st["t_liftoff_l"] < st["t_liftoff_r"]
 

@@ -9,8 +9,8 @@ leaves both patterns' hopping in place at E 1.1726; the
 symmetric-single-double-stance copy ends inside the symmetric-double-stance one
 (at E 1.0151, where its continuation stops at the simultaneous touch-downs) and
 is kept: its end is its own.
-At its branch point (E 1.16) the forward and backward skipping with one swing
-oscillation leave it, gaits that symmetric-double-stance's skipping in place
+At its branch point (E 1.16) the forward and backward 4-beat hopping with one
+swing oscillation (M45: so named from either section) leave it, gaits that symmetric-double-stance's skipping in place
 has branched to already: those tasks are duplicates of the stored branches,
 connected to their bifurcation (on main, 8b6751f, they were stored again, the
 default atlas's B161–B164, 18 and 37 points, and the timed stage followed the
@@ -79,7 +79,8 @@ def test_the_second_copy_is_connected_not_stored(con):
     kept_names = set()
     for t in dups:
         kept = con.execute("SELECT * FROM branches WHERE id=?", (t["branch_id"],)).fetchone()
-        assert kept["pattern"] == P2 and kept["name"].startswith("skipping")
+        # named as main's P3 copies (B161–B164) were: M45, one orbit one class
+        assert kept["pattern"] == P2 and kept["name"].startswith("4-beat hopping")
         kept_names.add(kept["name"])
         # the task's bifurcation (on P3's skipping in place) starts the kept branch
         bif = con.execute("SELECT * FROM bifurcations WHERE id=?", (t["bifurcation_id"],)).fetchone()
@@ -89,7 +90,8 @@ def test_the_second_copy_is_connected_not_stored(con):
         roles = {r["branch_id"]: r["role"] for r in
                  con.execute("SELECT * FROM connections WHERE bifurcation_id=?", (bif["id"],))}
         assert roles[kept["id"]] == "start"
-    assert len(kept_names) == 4   # skipping and skipping → walking, forward and backward
+    assert kept_names == {f"4-beat hopping{w}, {d}, 1 swing osc." for d in ("forward", "backward") for w in
+                          ("", " → skipping → double-humped walking → level walking → triple-humped walking")}
     # P3 keeps its hopping and skipping in place only
     names = sorted(r["name"] for r in con.execute("SELECT name FROM branches WHERE pattern=?", (P3,)))
     assert names == [f"hopping in place ({P3})", "skipping in place, left leg in front, 0 swing osc.",
@@ -185,7 +187,7 @@ def test_a_footfall_change_located_twice_is_followed_once(con, atlas_path, tmp_p
     path = tmp_path / "b.sqlite"
     shutil.copy(atlas_path, path)
     (bid,) = [r["id"] for r in con.execute(
-        "SELECT id FROM branches WHERE pattern=? AND name LIKE 'skipping → %walking, forward%'", (P2,))]
+        "SELECT id FROM branches WHERE pattern=? AND name LIKE '4-beat hopping → %walking, forward%'", (P2,))]
     with Atlas.open(path, writable=True) as atlas:
         ex = Explorer(atlas, "biped", None, ExploreOptions(patterns=(P2, P3), energy_max=1.2, scheduled=False))
         pts = np.array([list(p["state"].values()) for p in atlas.points(bid)])
@@ -204,3 +206,31 @@ def test_a_footfall_change_located_twice_is_followed_once(con, atlas_path, tmp_p
         off = later.copy()
         off[:, 1] += 0.1
         assert same_change_branch(ex, stride, off) is None
+
+
+def test_one_orbit_one_class_from_both_sections(con):
+    """M45: the gait class is the orbit's. Every other stored gait z of each kept
+    P2 branch (and of P2's skipping in place, which P3's copy lies on) has
+    metrics from both sections' maps and the biped's classifier gives it the
+    same class from either pattern, the stored one. Not vacuous: the kept
+    branches pass 4-beat hopping near their branch point (E 1.16) — on
+    `sameorbit` P2 named those gaits skipping and P3 4-beat hopping."""
+    from gaitatlas.gaits import PoincareMap
+    from gaitatlas.gaits.metrics import gait_metrics
+    from gaitatlas.models.biped.classes import classify
+
+    maps = {p: PoincareMap("biped", p) for p in (P2, P3)}
+    bids = {t["branch_id"] for t in _duplicates(con)}
+    bids |= {r["id"] for r in con.execute("SELECT id FROM branches WHERE pattern=? AND name LIKE 'skipping in place%'",
+                                          (P2,))}
+    assert len(bids) == 6
+    seen = set()
+    for bid in sorted(bids):
+        rows = con.execute("SELECT state, gait_class FROM points WHERE branch_id=? ORDER BY idx", (bid,)).fetchall()
+        for r in rows[::2]:
+            state = json.loads(r["state"])
+            z = np.array(list(state.values()))
+            cls = {p: classify(p, gait_metrics(maps[p], z, samples_per_stride=240), state) for p in (P2, P3)}
+            assert cls[P2] == cls[P3] == r["gait_class"], (bid, state, cls, r["gait_class"])
+            seen.add(cls[P2])
+    assert {"4-beat hopping", "skipping", "skipping in place"} <= seen
