@@ -132,7 +132,12 @@ def rows(branches: list[dict], bifs: list[dict], points_of) -> list[tuple[str, s
                 "forward hopping", _ids(gal), "; ".join(text)))
     # 6. skipping in place and forward skipping
     sip = named(lambda n: n.startswith("skipping in place"))
-    skip = named(lambda n: n.startswith("skipping,") or n.startswith("skipping →"))
+    # the branches that pass skipping (M45: from either half-stride section a branch from skipping in
+    # place may begin as 4-beat hopping, "4-beat hopping → skipping → …")
+    def classes_of(n):
+        return n.split(", ")[0].split(" → ")
+
+    skip = named(lambda n: "skipping" in classes_of(n))
     meets = [b for b in skip if b["stop_reason"].startswith("rejoins branch")
              and by_id.get(int(b["stop_reason"].split()[2]), {}).get("name", "").startswith("hopping")]
     # at a degenerate in-place point (M37): skipping families starting on hopping in place
@@ -142,8 +147,10 @@ def rows(branches: list[dict], bifs: list[dict], points_of) -> list[tuple[str, s
             continue
         on = [by_id[i] for i in f["branches"] if i in by_id and by_id[i]["name"].startswith("hopping in place")]
         sk = [by_id[i] for i in f["branches"] if i in by_id and by_id[i] in skip]
-        if on and sk:
-            degen.append(f"at hopping in place ({_ids(on)}) E {f['energy']:.4f}: {_ids(sk)}")
+        four = [by_id[i] for i in f["branches"] if i in by_id and classes_of(by_id[i]["name"]) == ["4-beat hopping"]]
+        if on and (sk or four):
+            degen.append(f"at hopping in place ({_ids(on)}) E {f['energy']:.4f}: "
+                         + ", ".join(([_ids(sk)] if sk else []) + ([f"{_ids(four)} (4-beat hopping only)"] if four else [])))
     out.append(("skipping in place and forward skipping; skipping meeting hopping", f"{_ids(sip)}; {_ids(skip)}",
                 (f"skipping v ≤ {_max_speed(skip):.2f}; " if skip else "")
                 + ("meets hopping " + "; ".join(degen) + "; forward hopping: " if degen else "")
