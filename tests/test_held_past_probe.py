@@ -283,7 +283,7 @@ def test_in_the_reduced_atlas_the_skipping_goes_on_as_a_timed_branch_to_a_fall(r
     a = reduced
     br = {b["id"]: b for b in a.branches()}
     ends = [b for b in br.values() if b["pattern"] == "symmetric-double-stance"
-            and b["name"].startswith("skipping, ") and b["name"].endswith("4 swing osc.")]
+            and b["name"].endswith("4 swing osc.") and "(M39" in (b["stop_reason"] or "")]
     assert len(ends) == 2
     pm = PoincareMap("biped", "symmetric-double-stance", rtol=1e-12, atol=1e-12)
     speeds = []
