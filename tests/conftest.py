@@ -275,3 +275,39 @@ def quadruped_named_atlas(path: Path, names=QUADRUPED_NAMED) -> Path:
 @pytest.fixture(scope="session")
 def quadruped_atlas_path(tmp_path_factory) -> Path:
     return quadruped_named_atlas(tmp_path_factory.mktemp("quadruped-atlas") / "quadruped.sqlite")
+
+
+def biped_atlas_with(path: Path, branches, **options):
+    """A biped atlas at ``path`` holding ``branches`` — (name, pattern, section
+    states, stop reason) each — as stored event-driven branches, recorded by an
+    :class:`~gaitatlas.explorer.driver.Explorer` with ``ExploreOptions(**options)``:
+    the atlas (open), the explorer and the branches' ids by name. For tests of
+    what the timed stage stores past such ends."""
+    from gaitatlas.atlas import Atlas
+    from gaitatlas.explorer.driver import Explorer
+    from gaitatlas.explorer.options import ExploreOptions
+    from gaitatlas.models import get_model
+
+    m = get_model("biped")
+    opt = ExploreOptions(**options)
+    p = m.spec.params_dict(m.spec.params(None))
+    a = Atlas.create(path, m.spec.name, m.spec.version, p, opt.as_dict())
+    ex = Explorer(a, m, p, opt)
+    return a, ex, store_branches(a, ex, branches)
+
+
+def store_branches(a, ex, branches) -> dict:
+    """Store ``branches`` — (name, pattern, section states, stop reason) each —
+    in atlas ``a`` as event-driven branches recorded by explorer ``ex``: their ids by name."""
+    import numpy as np
+
+    from gaitatlas.atlas import BranchRecord
+
+    ids = {}
+    for name, pattern, pts, why in branches:
+        ctx = ex.context(pattern)
+        recs = [ex.record(ctx, np.array(z)) for z in pts]
+        assert all(r is not None for r in recs)
+        with a.transaction():
+            ids[name] = a.add_branch(BranchRecord(pattern, ex.branch_name(recs), ctx.pmap.keys, why), recs)
+    return ids

@@ -23,6 +23,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
+from conftest import biped_atlas_with
+
 from gaitatlas.models.biped import bvp
 
 pytestmark = pytest.mark.xdist_group("broken_sequences")
@@ -180,31 +182,18 @@ def test_the_galloping_end_is_a_flight_that_is_not_born(galloping):
 def stored(tmp_path_factory, skipping, galloping):
     """A small atlas holding the two ends' last points as event-driven
     branches, and what the timed stage stores past them (M27)."""
-    from gaitatlas.atlas import Atlas, BranchRecord
-    from gaitatlas.explorer.driver import Explorer
-    from gaitatlas.explorer.options import ExploreOptions
     from gaitatlas.explorer.timed import _store_graze
-    from gaitatlas.models import get_model
 
-    m = get_model("biped")
-    opt = ExploreOptions(energy_max=8.0, speed_max=3.0)
-    p = m.spec.params_dict(m.spec.params(None))
-    a = Atlas.create(tmp_path_factory.mktemp("broken") / "a.sqlite", m.spec.name, m.spec.version, p, opt.as_dict())
-    ex = Explorer(a, m, p, opt)
-    ids = {}
-    for name, pattern, pts, why in (("skipping", "symmetric-double-stance", SKIPPING,
-                                     "footfall sequence broken: the right leg is in the air at the left touch-down, "
-                                     "6.49e-03 past the last point (the pattern's map along the secant of the last "
-                                     "two points, M24; stalled: 10 steps in a row)"),
-                                    ("galloping", "asymmetric-double-stance", GALLOPING,
-                                     "footfall sequence broken: the left leg is in the air at the right touch-down, "
-                                     "4.80e-08 past the last point (the pattern's map along the secant of the last "
-                                     "two points, M24; Newton corrector failed at step 1.4e-07)")):
-        ctx = ex.context(pattern)
-        recs = [ex.record(ctx, np.array(z)) for z in pts]
-        assert all(r is not None for r in recs)
-        with a.transaction():
-            ids[name] = a.add_branch(BranchRecord(pattern, ex.branch_name(recs), ctx.pmap.keys, why), recs)
+    ends = (("skipping", "symmetric-double-stance", SKIPPING,
+             "footfall sequence broken: the right leg is in the air at the left touch-down, "
+             "6.49e-03 past the last point (the pattern's map along the secant of the last "
+             "two points, M24; stalled: 10 steps in a row)"),
+            ("galloping", "asymmetric-double-stance", GALLOPING,
+             "footfall sequence broken: the left leg is in the air at the right touch-down, "
+             "4.80e-08 past the last point (the pattern's map along the secant of the last "
+             "two points, M24; Newton corrector failed at step 1.4e-07)"))
+    a, ex, ids = biped_atlas_with(tmp_path_factory.mktemp("broken") / "a.sqlite", ends,
+                                  energy_max=8.0, speed_max=3.0)
     recs = {b.id: b for b in a.branch_records()}
     with a.transaction():
         _store_graze(ex, recs[ids["skipping"]], skipping, {})

@@ -21,6 +21,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from conftest import biped_atlas_with, store_branches
+
 from gaitatlas.models.biped import bvp
 
 pytestmark = pytest.mark.xdist_group("held_past_probe")
@@ -190,28 +192,16 @@ def stored(tmp_path_factory, results):
     """A small atlas holding the two ends' last points as event-driven
     branches and the skipping's mirror image (B160), and what the timed
     stage stores past them (M39; the image's result mapped, M16)."""
-    from gaitatlas.atlas import Atlas, BranchRecord
-    from gaitatlas.explorer.driver import Explorer
     from gaitatlas.explorer.follow import own_symmetries
-    from gaitatlas.explorer.options import ExploreOptions
     from gaitatlas.explorer.timed import _store_graze, image_graze
-    from gaitatlas.models import get_model
 
-    m = get_model("biped")
-    opt = ExploreOptions(energy_max=15.0, speed_max=3.0)
-    p = m.spec.params_dict(m.spec.params(None))
-    a = Atlas.create(tmp_path_factory.mktemp("held") / "a.sqlite", m.spec.name, m.spec.version, p, opt.as_dict())
-    ex = Explorer(a, m, p, opt)
-    ids = {}
+    ends = [(name, pattern, pts, why) for name, (pattern, pts, _, why) in ENDS.items()]
+    a, ex, ids = biped_atlas_with(tmp_path_factory.mktemp("held") / "a.sqlite", ends,
+                                  energy_max=15.0, speed_max=3.0)
     pattern = ENDS["skipping"][0]
     sym = own_symmetries(ex, pattern)[0]
     image = [sym.matrix @ np.array(z) for z in SKIPPING]
-    for name, (pattern, pts, _, why) in list(ENDS.items()) + [("image", (pattern, image, 0, ENDS["skipping"][3]))]:
-        ctx = ex.context(pattern)
-        recs = [ex.record(ctx, np.array(z)) for z in pts]
-        assert all(r is not None for r in recs)
-        with a.transaction():
-            ids[name] = a.add_branch(BranchRecord(pattern, ex.branch_name(recs), ctx.pmap.keys, why), recs)
+    ids.update(store_branches(a, ex, [("image", pattern, image, ENDS["skipping"][3])]))
     recs = {b.id: b for b in a.branch_records()}
     with a.transaction():
         stage: dict = {}
