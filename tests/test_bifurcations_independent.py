@@ -90,8 +90,11 @@ def test_branch_points_and_period_doublings_of_the_default_atlas(default_atlas_p
             assert e_lo * e_hi <= 0 or min(abs(e_lo), abs(e_hi)) <= 1e-9, (b["id"], b["kind"], e_lo, e_hi)
             counts["crossing"] += 1
         if b["kind"] == "branch_point":
+            # the branches of its pattern, and those of a pattern with the same section
+            # coordinates that hold a gait seen from both sections (stored once, M41)
             branch_pts = {i: np.array([m.vector(p["state"]) for p in points[i]])
-                          for i in b["branches"] if patterns[i] == b["pattern"]}
+                          for i in b["branches"] if patterns[i] == b["pattern"]
+                          or (i in points and set(points[i][0]["state"]) == set(m.keys))}
             near = [i for i, pts_i in branch_pts.items()
                     if distances_to_branches({i: pts_i}, z[None, :])[0][0] <= 3 * amp]
             assert len(near) >= 2 or len(b["branches"]) < 2, (b["id"], b["branches"], near)
@@ -101,8 +104,10 @@ def test_branch_points_and_period_doublings_of_the_default_atlas(default_atlas_p
     # measured on the default atlas (regression pin, session 7): 137 bifurcations
     # (51 branch points, 86 period doublings), all periodic by the oracle; 58
     # with the crossing checked, 79 next to a kink; 50 branch points where two
-    # stored branches meet
-    assert counts["crossing"] >= 50 and counts["meeting"] >= 45
+    # stored branches meet; session 18: 120 (49, 71), 47 crossings checked, 73 kinked, 49
+    # meeting — the gaits seen from both half-stride double-stance sections are stored once
+    # (docs/models.md M41) and false period doublings are stored nonsmooth (M43)
+    assert counts["crossing"] >= 45 and counts["meeting"] >= 45
 
 
 def test_the_bifurcation_table_of_the_default_atlas_lists_every_point(default_atlas_path):

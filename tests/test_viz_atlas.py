@@ -145,7 +145,8 @@ def test_palette_is_fixed_and_covers_the_classifier():
 
     from gaitatlas.models.biped import classes as classify
 
-    src = inspect.getsource(classify.classify) + inspect.getsource(classify.walking_class)
+    src = (inspect.getsource(classify.classify) + inspect.getsource(classify.walking_class)
+           + inspect.getsource(classify.flight_class))
     import re
 
     names = set(re.findall(r'"([a-z0-9][a-z0-9 ()\-]+)"', src)) - set(

@@ -66,8 +66,8 @@ class Biped(Model):
         DemoGait("hopping", "hopping", "asymmetric-double-stance"),
         DemoGait("skipping", "skipping", "symmetric-double-stance"),
         DemoGait("galloping", "bipedal galloping (leaping)", "asymmetric-double-stance"),
-        DemoGait("walking", "double-humped walking", "symmetric-single-double-stance"),
-        DemoGait("walking-triple", "triple-humped walking", "symmetric-single-double-stance"),
+        DemoGait("walking", "double-humped walking", "symmetric-double-stance"),
+        DemoGait("walking-triple", "triple-humped walking", "symmetric-double-stance"),
     )
     # the classic SLIP walk, for comparison with the swing-leg biped's walks
     demo_extras = (DemoExtra("walking-slip", "biped_slip", "walk", fix="xd"),)
